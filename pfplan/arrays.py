@@ -1,0 +1,41 @@
+"""The one place that normalises array input (like spatialmath's ``getvector``)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def getvector(value, dim: int | None = None, name: str = "value") -> np.ndarray:
+    """Return ``value`` as a float vector of shape ``(dim,)``.
+
+    Parameters
+    ----------
+    value : array_like
+        Numbers; a scalar is accepted when ``dim == 1``.
+    dim : int, optional
+        The required length; any length when ``None``.
+    name : str
+        What the vector is, for the error message.
+
+    Raises
+    ------
+    ValueError
+        ``"<name>: expected shape (dim,), got (k,)"``.
+    """
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = arr.reshape(1)
+    if arr.ndim != 1:
+        raise ValueError(f"{name}: expected a vector, got shape {arr.shape}")
+    if dim is not None and arr.shape[0] != dim:
+        raise ValueError(f"{name}: expected shape ({dim},), got ({arr.shape[0]},)")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: expected finite numbers, got {arr.tolist()}")
+    return arr
+
+
+def unit(v: np.ndarray, eps: float = 1e-12) -> np.ndarray:
+    """Return ``v / |v|`` row-wise; zero rows stay zero."""
+    v = np.asarray(v, dtype=float)
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.where(n > eps, v / np.maximum(n, eps), 0.0)

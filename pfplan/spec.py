@@ -1,0 +1,383 @@
+"""The task file (DESIGN.md §8): a typed, strict schema.
+
+Every value is checked here, so the library and the CLI share one set of rules. Each
+error is a :class:`~pfplan.errors.TaskError` whose message is one line naming the key,
+the bad value and what is allowed, e.g.
+``moving.size: expected 3 numbers for a box, got [0.04, 0.04]``.
+
+Units are SI (metres, radians, newtons); configurations follow the order of ``dofs``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from pfplan.errors import TaskError
+
+ALL_DOFS = ("x", "y", "z", "rx", "ry", "rz")
+ROTATIONAL = frozenset({"rx", "ry", "rz"})
+SHAPES = ("box", "cylinder", "convex", "mesh")
+MODES = ("damping", "stiffness", "hybrid")
+
+
+@dataclass(frozen=True)
+class Part:
+    """A rigid part: its shape and the pose of the shape in the part's frame."""
+
+    name: str  #: unique name, used by ``goal.contacts``
+    shape: str  #: one of :data:`SHAPES`
+    size: tuple[float, ...] = ()  #: box: full sizes (3); cylinder: radius, length
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: shape origin in the part frame (m)
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: shape rotation in the part frame (rad)
+    vertices: tuple[tuple[float, float, float], ...] = ()  #: convex: hull points in the shape frame (m)
+    file: str | None = None  #: mesh: path of an OBJ file, absolute after loading
+
+
+@dataclass(frozen=True)
+class Start:
+    """Where the fine motion starts: a nominal configuration and its spread."""
+
+    configuration: tuple[float, ...]  #: nominal start, one value per dof
+    spread: tuple[float, ...]  #: half-widths of the start box, one per dof
+
+
+@dataclass(frozen=True)
+class Goal:
+    """The goal: environment parts that must all be touched."""
+
+    contacts: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """Worst-case sensing errors (DESIGN.md §3)."""
+
+    position: tuple[float, ...]  #: half-widths of the measured-pose box, per dof (m or rad)
+    force_magnitude: float  #: U_M: a measured force at most this large may be zero (N)
+    force_angle: float  #: U_phi: worst angle between measured and true force (rad)
+
+
+@dataclass(frozen=True)
+class Planning:
+    """Resolution of the dense partition (not in DESIGN.md §8; optional, with defaults)."""
+
+    resolution: float = 0.25  #: grid cell of measured configurations, as a fraction of U
+    directions: int = 720  #: candidate directions on the circle (2 dof); sphere sizes scale from it
+    surface_step: float = 0.125  #: spacing of C-surface sampling lines, as a fraction of the grid cell
+
+
+@dataclass(frozen=True)
+class Control:
+    """Gains of the three control modes (DESIGN.md §6) and run limits of the executor."""
+
+    speed: float = 0.01  #: commanded speed s along delta (m/s, scaled)
+    admittance: float = 0.002  #: damping: A in v = s*delta + A*f (m/s/N)
+    stiffness: float = 2000.0  #: stiffness: K of tau = K(x_d - x) - D xdot (N/m)
+    lead: float = 0.002  #: stiffness: bound of the setpoint's lead over the measured pose (m)
+    force: float = 2.0  #: hybrid: desired contact force along the state's normals (N)
+    force_gain: float = 0.002  #: hybrid: velocity per newton of force error (m/s/N)
+    timeout: float = 8.0  #: executor: simulated seconds before a trial times out
+    loop_limit: int = 6  #: executor: visits of a repetitive loop before giving up
+    jam_time: float = 1.0  #: executor: seconds without progress in a non-goal state = jam
+
+
+@dataclass(frozen=True)
+class Task:
+    """One task file, validated."""
+
+    name: str
+    summary: str
+    dofs: tuple[str, ...]
+    moving: Part
+    environment: tuple[Part, ...]
+    workspace: tuple[tuple[float, float], ...]  #: ranges per dof, in ``dofs`` order
+    start: Start
+    goal: Goal
+    uncertainty: Uncertainty
+    friction: float = 0.0  #: Coulomb coefficient between the moving part and the environment
+    scale_length: float | None = None  #: L; None: the moving part's bounding-sphere radius
+    planning: Planning = field(default_factory=Planning)
+    control: Control = field(default_factory=Control)
+    source: str | None = None  #: the file it was read from
+
+    @property
+    def n(self) -> int:
+        """Number of dofs."""
+        return len(self.dofs)
+
+    @property
+    def rotational(self) -> tuple[bool, ...]:
+        """For each dof, whether it is a rotation."""
+        return tuple(d in ROTATIONAL for d in self.dofs)
+
+    def part(self, name: str) -> Part:
+        """The environment part called ``name``."""
+        for p in self.environment:
+            if p.name == name:
+                return p
+        raise KeyError(name)
+
+
+# --------------------------------------------------------------------------- readers
+
+
+def _fail(key: str, value: Any, allowed: str) -> TaskError:
+    return TaskError(f"{key}: {allowed}, got {_show(value)}")
+
+
+def _show(value: Any) -> str:
+    text = repr(value) if isinstance(value, str) else str(value)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _mapping(value: Any, key: str, allowed_keys: tuple[str, ...], required: tuple[str, ...] = ()) -> dict:
+    if not isinstance(value, dict):
+        raise _fail(key, value, "expected a mapping")
+    for k in value:
+        if k not in allowed_keys:
+            where = f"{key}.{k}" if key else str(k)
+            raise TaskError(f"{where}: unknown key; allowed keys here: {', '.join(allowed_keys)}")
+    for k in required:
+        if k not in value:
+            where = f"{key}.{k}" if key else k
+            raise TaskError(f"{where}: missing (required)")
+    return value
+
+
+def _number(value: Any, key: str, minimum: float | None = None, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise _fail(key, value, "expected a number")
+    if positive and value <= 0:
+        raise _fail(key, value, "expected a positive number")
+    if minimum is not None and value < minimum:
+        raise _fail(key, value, f"expected a number >= {minimum}")
+    return float(value)
+
+
+def _vector(value: Any, key: str, length: int | None, what: str = "numbers", nonneg: bool = False,
+            positive: bool = False) -> tuple[float, ...]:
+    if not isinstance(value, (list, tuple)) or any(
+        isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in value
+    ):
+        raise _fail(key, value, f"expected a list of {length if length else ''} {what}".replace("  ", " "))
+    if length is not None and len(value) != length:
+        raise _fail(key, list(value), f"expected {length} {what}")
+    if positive and any(v <= 0 for v in value):
+        raise _fail(key, list(value), "expected positive numbers")
+    if nonneg and any(v < 0 for v in value):
+        raise _fail(key, list(value), "expected numbers >= 0")
+    return tuple(float(v) for v in value)
+
+
+def _string(value: Any, key: str) -> str:
+    if not isinstance(value, str) or not value.strip():
+        raise _fail(key, value, "expected a non-empty string")
+    return value
+
+
+_PART_KEYS = ("name", "shape", "size", "position", "rpy", "vertices", "file")
+
+
+def _part(value: Any, key: str, base: Path | None) -> Part:
+    d = _mapping(value, key, _PART_KEYS, required=("name", "shape"))
+    name = _string(d["name"], f"{key}.name")
+    shape = d["shape"]
+    if shape not in SHAPES:
+        raise _fail(f"{key}.shape", shape, f"expected one of {', '.join(SHAPES)}")
+    position = _vector(d.get("position", [0, 0, 0]), f"{key}.position", 3)
+    rpy = _vector(d.get("rpy", [0, 0, 0]), f"{key}.rpy", 3)
+    size: tuple[float, ...] = ()
+    vertices: tuple[tuple[float, float, float], ...] = ()
+    file = None
+    if shape == "box":
+        if "size" not in d:
+            raise TaskError(f"{key}.size: missing (a box needs its 3 full sizes)")
+        size = _vector(d["size"], f"{key}.size", 3, "numbers for a box", positive=True)
+    elif shape == "cylinder":
+        if "size" not in d:
+            raise TaskError(f"{key}.size: missing (a cylinder needs radius and length)")
+        size = _vector(d["size"], f"{key}.size", 2, "numbers for a cylinder (radius, length)", positive=True)
+    elif shape == "convex":
+        raw = d.get("vertices")
+        if not isinstance(raw, (list, tuple)) or len(raw) < 4:
+            raise _fail(f"{key}.vertices", raw, "expected a list of at least 4 [x, y, z] points")
+        vertices = tuple(_vector(v, f"{key}.vertices[{i}]", 3) for i, v in enumerate(raw))
+    else:  # mesh
+        raw = d.get("file")
+        if not isinstance(raw, str):
+            raise _fail(f"{key}.file", raw, "expected the path of an OBJ file, relative to the task file")
+        path = (base / raw) if base is not None and not Path(raw).is_absolute() else Path(raw)
+        if not path.is_file():
+            raise _fail(f"{key}.file", raw, "expected an existing OBJ file")
+        file = str(path.resolve())
+    for k, needed in (("size", ("box", "cylinder")), ("vertices", ("convex",)), ("file", ("mesh",))):
+        if k in d and shape not in needed:
+            raise TaskError(f"{key}.{k}: not used by shape {shape!r} (only by {', '.join(needed)})")
+    return Part(name=name, shape=shape, size=size, position=position, rpy=rpy, vertices=vertices, file=file)
+
+
+_TOP_KEYS = ("name", "summary", "dofs", "moving", "environment", "workspace", "start", "goal",
+             "uncertainty", "friction", "scale_length", "planning", "control")
+
+
+def task_from_dict(data: Any, source: str | None = None) -> Task:
+    """Validate a parsed task file and return the :class:`Task`.
+
+    Raises
+    ------
+    TaskError
+        The first problem found, as one line naming the key.
+    """
+    base = Path(source).parent if source else None
+    d = _mapping(data, "", _TOP_KEYS, required=("name", "dofs", "moving", "environment", "start", "goal",
+                                                 "uncertainty"))
+    name = _string(d["name"], "name")
+    summary = d.get("summary", "")
+    if not isinstance(summary, str):
+        raise _fail("summary", summary, "expected a string")
+
+    dofs = d["dofs"]
+    if not isinstance(dofs, list) or not all(isinstance(x, str) for x in dofs):
+        raise _fail("dofs", dofs, f"expected a list of dof names from {' '.join(ALL_DOFS)}")
+    for x in dofs:
+        if x not in ALL_DOFS:
+            raise _fail("dofs", x, f"unknown dof; allowed: {' '.join(ALL_DOFS)}")
+    for x in dofs:
+        if dofs.count(x) > 1:
+            raise _fail("dofs", dofs, f"dof {x!r} is repeated; list each dof once")
+    if not 2 <= len(dofs) <= 6:
+        raise _fail("dofs", dofs, "expected 2 to 6 dofs")
+    n = len(dofs)
+
+    moving = _part(d["moving"], "moving", base)
+    env_raw = d["environment"]
+    if not isinstance(env_raw, list) or not env_raw:
+        raise _fail("environment", env_raw, "expected a non-empty list of parts")
+    environment = tuple(_part(p, f"environment[{i}]", base) for i, p in enumerate(env_raw))
+    names = [moving.name] + [p.name for p in environment]
+    for nm in names:
+        if names.count(nm) > 1:
+            raise _fail("environment", nm, "part names must be unique (moving part included)")
+
+    st = _mapping(d["start"], "start", ("configuration", "spread"), required=("configuration",))
+    start = Start(
+        configuration=_vector(st["configuration"], "start.configuration", n, f"numbers (one per dof {dofs})"),
+        spread=_vector(st.get("spread", [0.0] * n), "start.spread", n, "numbers >= 0", nonneg=True),
+    )
+
+    g = _mapping(d["goal"], "goal", ("contacts",), required=("contacts",))
+    contacts = g["contacts"]
+    if not isinstance(contacts, list) or not contacts or not all(isinstance(c, str) for c in contacts):
+        raise _fail("goal.contacts", contacts, "expected a non-empty list of environment part names")
+    env_names = [p.name for p in environment]
+    for c in contacts:
+        if c not in env_names:
+            raise _fail("goal.contacts", c, f"unknown part; environment parts: {', '.join(env_names)}")
+    if len(set(contacts)) != len(contacts):
+        raise _fail("goal.contacts", contacts, "each part once")
+    goal = Goal(contacts=tuple(contacts))
+
+    u = _mapping(d["uncertainty"], "uncertainty", ("position", "force_magnitude", "force_angle"),
+                 required=("position", "force_magnitude", "force_angle"))
+    uncertainty = Uncertainty(
+        position=_vector(u["position"], "uncertainty.position", n, "positive numbers", positive=True),
+        force_magnitude=_number(u["force_magnitude"], "uncertainty.force_magnitude", minimum=0.0),
+        force_angle=_number(u["force_angle"], "uncertainty.force_angle", minimum=0.0),
+    )
+    if uncertainty.force_angle >= math.pi / 4:
+        raise _fail("uncertainty.force_angle", uncertainty.force_angle, "expected an angle below pi/4 rad")
+
+    ws_raw = d.get("workspace")
+    workspace = []
+    if ws_raw is None:
+        ws_raw = {}
+    ws = _mapping(ws_raw, "workspace", tuple(dofs))
+    for i, x in enumerate(dofs):
+        if x in ws:
+            lo, hi = _vector(ws[x], f"workspace.{x}", 2, "numbers [low, high]")
+            if not lo < hi:
+                raise _fail(f"workspace.{x}", [lo, hi], "expected low < high")
+        else:
+            c = start.configuration[i]
+            span = 20.0 * uncertainty.position[i] + start.spread[i]
+            lo, hi = c - span, c + span
+        workspace.append((lo, hi))
+    for i, x in enumerate(dofs):
+        lo, hi = workspace[i]
+        c, s = start.configuration[i], start.spread[i]
+        if not lo <= c - s or not c + s <= hi:
+            raise _fail("start", [c - s, c + s], f"the start region along {x} must lie inside workspace.{x} "
+                        f"[{lo}, {hi}]")
+
+    friction = _number(d.get("friction", 0.0), "friction", minimum=0.0)
+    if friction > 2.0:
+        raise _fail("friction", friction, "expected a coefficient between 0 and 2")
+    scale_length = d.get("scale_length")
+    if scale_length is not None:
+        scale_length = _number(scale_length, "scale_length", positive=True)
+
+    planning = Planning()
+    if "planning" in d:
+        p = _mapping(d["planning"], "planning", ("resolution", "directions", "surface_step"))
+        res = _number(p.get("resolution", planning.resolution), "planning.resolution", positive=True)
+        if res > 1.0:
+            raise _fail("planning.resolution", res, "expected a fraction of the position uncertainty in (0, 1]")
+        dirs = p.get("directions", planning.directions)
+        if isinstance(dirs, bool) or not isinstance(dirs, int) or not 36 <= dirs <= 7200:
+            raise _fail("planning.directions", dirs, "expected an integer from 36 to 7200")
+        step = _number(p.get("surface_step", planning.surface_step), "planning.surface_step", positive=True)
+        if step > 1.0:
+            raise _fail("planning.surface_step", step, "expected a fraction of the grid cell in (0, 1]")
+        planning = Planning(resolution=res, directions=dirs, surface_step=step)
+
+    control = Control()
+    if "control" in d:
+        fields = tuple(Control.__dataclass_fields__)
+        c = _mapping(d["control"], "control", fields)
+        values = {}
+        for k, v in c.items():
+            if k == "loop_limit":
+                if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                    raise _fail("control.loop_limit", v, "expected a positive integer")
+                values[k] = v
+            else:
+                values[k] = _number(v, f"control.{k}", positive=True)
+        control = Control(**values)
+
+    return Task(name=name, summary=summary, dofs=tuple(dofs), moving=moving, environment=environment,
+                workspace=tuple(workspace), start=start, goal=goal, uncertainty=uncertainty,
+                friction=friction, scale_length=scale_length, planning=planning, control=control,
+                source=source)
+
+
+def load_task(path: str | Path) -> Task:
+    """Read and validate a task file.
+
+    Raises
+    ------
+    TaskError
+        The file is missing, is not YAML, or breaks the schema.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise TaskError(f"{path}: cannot read the task file ({exc.strerror or exc})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or "invalid syntax"
+        raise TaskError(f"{path}: not a YAML file{where}: {problem}") from None
+    if not isinstance(data, dict):
+        raise TaskError(f"{path}: expected a YAML mapping of task keys, got {type(data).__name__}")
+    try:
+        return task_from_dict(data, source=str(path))
+    except TaskError as exc:
+        raise TaskError(f"{path}: {exc}") from None
