@@ -148,6 +148,13 @@ class Scene:
     X_MS: np.ndarray  # moving shape in the moving part frame
     queries: int = 0
 
+    def __post_init__(self):
+        self._bool_request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
+        self._axes = None
+        if not any(self.task.rotational):
+            self._axes = np.array(["xyz".index(d) for d in self.task.dofs])
+            self.moving.setRotation(self.X_MS[:3, :3])
+
     @classmethod
     def from_task(cls, task: Task, offset_W: np.ndarray | None = None) -> "Scene":
         try:
@@ -165,6 +172,11 @@ class Scene:
         return cls(task=task, moving=moving, environment=env, X_MS=shape_pose(task.moving))
 
     def _place(self, q: np.ndarray) -> None:
+        if self._axes is not None:  # translations only: the rotation never changes
+            p = self.X_MS[:3, 3].copy()
+            p[self._axes] += q
+            self.moving.setTranslation(p)
+            return
         X = pose_from_q(self.task.dofs, q) @ self.X_MS
         self.moving.setTransform(fcl.Transform(X[:3, :3], X[:3, 3]))
 
@@ -180,20 +192,28 @@ class Scene:
                 out[i] = max((c.penetration_depth for c in res.contacts), default=0.0)
         return out
 
-    def colliding(self, q: np.ndarray, part: int | None = None, depth: float = TOUCH_DEPTH) -> bool:
-        """Whether the moving part penetrates (deeper than ``depth``) any (or one) environment part."""
+    def colliding(self, q: np.ndarray, part: int | None = None, depth: float | None = None) -> bool:
+        """Whether the moving part overlaps any (or one) environment part at ``q``.
+
+        With ``depth`` it must penetrate deeper than that (m), so touching is not colliding;
+        without it a plain yes/no ``collide`` is used (the fast path for sampling).
+        """
         self._place(q)
         objs = self.environment if part is None else [self.environment[part]]
         for obj in objs:
+            self.queries += 1
+            if depth is None:
+                if fcl.collide(self.moving, obj, self._bool_request, fcl.CollisionResult()):
+                    return True
+                continue
             req = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
             res = fcl.CollisionResult()
-            self.queries += 1
             if fcl.collide(self.moving, obj, req, res):
                 if max((c.penetration_depth for c in res.contacts), default=depth + 1) > depth:
                     return True
         return False
 
-    def colliding_parts(self, q: np.ndarray, depth: float = TOUCH_DEPTH) -> list[int]:
+    def colliding_parts(self, q: np.ndarray, depth: float | None = TOUCH_DEPTH) -> list[int]:
         """Indices of the environment parts the moving part penetrates at ``q``."""
         return [i for i in range(len(self.environment)) if self.colliding(q, i, depth)]
 

@@ -1,0 +1,154 @@
+"""Contiguity of PF-states (DESIGN.md §3): the CGraph, and the SP frontiers it rests on.
+
+Two PF-states are contiguous when their common frontier in PF-space has dimension 2n-1:
+
+* same SP: the null state with each force state; two force states whose direction
+  regions are neighbours on the sphere of directions;
+* SPs sharing a frontier of dimension n-1 (on the grid: at least ``MIN_FACES`` shared cell
+  faces, so SPs meeting at a corner point are not contiguous): null with null, and force
+  with force when their direction regions share directions (a non-empty interior).
+
+The frontier normals ``n_sc`` the operator rules need are estimated at each shared cell
+face from the gradient of the box distance of the hypotheses that enter or leave the
+label there (in scaled coordinates, pointing from ``s`` into ``c``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+
+from pfplan.pfstates import Partition
+
+#: shared cell faces needed for two SPs to have a frontier of dimension n-1
+MIN_FACES = 2
+
+
+@dataclass
+class Frontiers:
+    """SP adjacency with the outward frontier normals of each ordered pair."""
+
+    faces: dict[tuple[int, int], int]  #: (p, c) with p < c -> number of shared cell faces
+    normals: dict[tuple[int, int], np.ndarray]  #: (p, c) ordered -> (k, n) unit normals from p into c
+
+    def adjacent(self, p: int, c: int) -> bool:
+        return self.faces.get((min(p, c), max(p, c)), 0) >= MIN_FACES
+
+
+def frontiers(part: Partition) -> Frontiers:
+    """Find which SPs share a frontier and its normals."""
+    cs = part.cs
+    grid = part.sp_grid
+    n = grid.ndim
+    faces: dict[tuple[int, int], int] = {}
+    raw: dict[tuple[int, int], list] = {}
+    for ax in range(n):
+        a = np.moveaxis(grid, ax, 0)
+        lo, hi = a[:-1], a[1:]
+        diff = (lo != hi) & (lo >= 0) & (hi >= 0)
+        if not diff.any():
+            continue
+        where = np.argwhere(diff)
+        for w in where:
+            p, c = int(lo[tuple(w)]), int(hi[tuple(w)])
+            key = (min(p, c), max(p, c))
+            faces[key] = faces.get(key, 0) + 1
+        # face midpoints: the lower cell's index (back in dof order) plus half a cell along ax
+        orig = np.empty_like(where)
+        orig[:, ax] = where[:, 0]
+        orig[:, [i for i in range(n) if i != ax]] = where[:, 1:]
+        lo_pts = part.origin + orig * part.cell
+        hi_pts = lo_pts + part.cell * np.eye(n)[ax]
+        z = _bisect_label(part, lo_pts, hi_pts, part.label_grid[tuple(orig.T)])
+        for k in range(len(z)):
+            p, c = int(lo[tuple(where[k])]), int(hi[tuple(where[k])])
+            raw.setdefault((min(p, c), max(p, c)), []).append((z[k], (1 if p < c else -1) * np.eye(n)[ax]))
+    normals = {}
+    for (p, c), lst in raw.items():
+        zs = np.asarray([z for z, _ in lst]) * cs.scales
+        axis = np.asarray([a for a, _ in lst])
+        nr = _fit_normals(zs, axis, radius=2.5 * float(np.max(part.cell * cs.scales)))
+        nr = np.unique(np.round(nr, 2), axis=0)
+        nr /= np.linalg.norm(nr, axis=1, keepdims=True)
+        normals[(p, c)] = nr
+        normals[(c, p)] = -nr
+    return Frontiers(faces=faces, normals=normals)
+
+
+def _bisect_label(part: Partition, a: np.ndarray, b: np.ndarray, label_a: np.ndarray, iters: int = 20):
+    """Points between ``a`` and ``b`` (k, n) where the SP label stops being ``label_a``."""
+    cs = part.cs
+    lo, hi = np.zeros(len(a)), np.ones(len(a))
+    for _ in range(iters):
+        t = 0.5 * (lo + hi)
+        x = a + t[:, None] * (b - a)
+        # compare contact bits only (free is not a C-surface and has no frontier of its own)
+        same = (cs.labels(x, free_mask=np.zeros(len(x), bool)) & ~np.int64(1)) == (label_a & ~np.int64(1))
+        lo = np.where(same, t, lo)
+        hi = np.where(same, hi, t)
+    t = 0.5 * (lo + hi)
+    return a + t[:, None] * (b - a)
+
+
+def _fit_normals(z: np.ndarray, axis: np.ndarray, radius: float) -> np.ndarray:
+    """Unit normals of a frontier from its points (k, n), oriented like ``axis`` (k, n)."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(z)
+    out = []
+    n = z.shape[1]
+    for k, nb in enumerate(tree.query_ball_point(z, r=radius)):
+        normal = axis[k]
+        if len(nb) >= n:
+            pts = z[nb] - z[nb].mean(axis=0)
+            _, sv, vt = np.linalg.svd(pts, full_matrices=True)
+            if len(sv) == n and sv[-1] < 0.3 * sv[0]:  # a clear hyperplane, not a corner blob
+                normal = vt[-1]
+        out.append(normal if normal @ axis[k] >= 0 else -normal)
+    return np.asarray(out)
+def _gradient(part: Partition, h: int, pts: np.ndarray) -> np.ndarray:
+    """Unit gradient (scaled coordinates) of the box distance to C_h at points (k, n)."""
+    cs = part.cs
+    n = pts.shape[1]
+    g = np.zeros_like(pts)
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = 0.5 * part.cell[i]
+        g[:, i] = (cs.box_distance(pts + e, h) - cs.box_distance(pts - e, h)) / part.cell[i]
+    g = g / cs.scales
+    norm = np.linalg.norm(g, axis=1, keepdims=True)
+    return np.where(norm > 1e-12, g / np.maximum(norm, 1e-12), 0.0)
+
+
+def build_cgraph(part: Partition, fr: Frontiers | None = None) -> nx.Graph:
+    """The CGraph: nodes are state names (with attribute ``state``), edges the contiguous pairs."""
+    fr = fr or frontiers(part)
+    g = nx.Graph()
+    for s in part.states:
+        g.add_node(s.name, state=s)
+    e = part.dirs.edges
+    member = {s.index: np.isin(np.arange(len(part.dirs)), s.directions) for s in part.states}
+    sets = {s.index: set(s.directions.tolist()) for s in part.states}
+    states = part.states
+    for i, s in enumerate(states):
+        for t in states[i + 1:]:
+            if s.sp == t.sp:
+                if s.null_force or t.null_force:
+                    ok = s.null_force != t.null_force
+                else:
+                    ms, mt = member[s.index], member[t.index]
+                    ok = bool(np.any((ms[e[:, 0]] & mt[e[:, 1]]) | (mt[e[:, 0]] & ms[e[:, 1]])))
+            elif fr.adjacent(s.sp, t.sp):
+                if s.null_force and t.null_force:
+                    ok = True
+                elif not s.null_force and not t.null_force:
+                    ok = bool(sets[s.index] & sets[t.index])
+                else:
+                    ok = False
+            else:
+                ok = False
+            if ok:
+                g.add_edge(s.name, t.name)
+    return g

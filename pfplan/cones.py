@@ -1,0 +1,65 @@
+"""Polyhedral cones of generalized normals: angles, projections and the damper motion.
+
+All vectors are in scaled coordinates (DESIGN.md §2). A hypothesis's normal cone is
+``N_h = cone(normals)``; with friction ``mu`` it is widened by the friction angle
+``atan(mu)`` (exact for one contact, a conservative widening for several).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import nnls
+
+
+def project_cone(v: np.ndarray, generators: np.ndarray) -> np.ndarray:
+    """Euclidean projection of ``v`` (n,) onto ``cone(generators)`` ((m, n) rows)."""
+    if len(generators) == 0:
+        return np.zeros_like(v)
+    if len(generators) == 1:
+        g = generators[0]
+        return max(0.0, float(v @ g)) / float(g @ g) * g
+    lam, _ = nnls(generators.T, v)
+    return generators.T @ lam
+
+
+def angle_to_cone(d: np.ndarray, generators: np.ndarray) -> np.ndarray:
+    """Angle (rad) from each unit direction in ``d`` (k, n) to the cone; pi/2 when >= 90 deg."""
+    d = np.atleast_2d(d)
+    if len(generators) == 1:
+        return np.arccos(np.clip(d @ generators[0], -1.0, 1.0))
+    out = np.empty(len(d))
+    for i, v in enumerate(d):
+        p = project_cone(v, generators)
+        norm = np.linalg.norm(p)
+        out[i] = np.arccos(min(1.0, norm)) if norm > 1e-12 else np.pi / 2
+    return out
+
+
+def damper(delta: np.ndarray, normals: np.ndarray, convex: bool = False, tol: float = 1e-9):
+    """Frictionless generalized damper: motion and reaction for a commanded direction.
+
+    ``v = argmin |v - delta|`` subject to ``N_k . v >= 0`` for all contacts (a concave
+    formation or a single contact), or for at least one contact (a convex formation,
+    whose free side is the union of half-spaces).
+
+    Returns
+    -------
+    v : (n,) the motion.
+    f : (n,) the reaction force, ``v - delta`` (in the normal cone).
+    active : tuple of contact indices with ``N_k . v = 0`` that carry force.
+    """
+    delta = np.asarray(delta, dtype=float)
+    if len(normals) == 0:
+        return delta.copy(), np.zeros_like(delta), ()
+    if convex and len(normals) > 1:
+        if np.any(normals @ delta >= -tol):
+            return delta.copy(), np.zeros_like(delta), ()
+        k = int(np.argmax(normals @ delta))  # the surface it slides off onto
+        f = -(normals[k] @ delta) * normals[k]
+        return delta + f, f, (k,)
+    f = project_cone(-delta, normals)
+    v = delta + f
+    if np.linalg.norm(f) <= tol:
+        return delta.copy(), np.zeros_like(delta), ()
+    active = tuple(int(k) for k in np.flatnonzero(np.abs(normals @ v) <= 1e-7))
+    return v, f, active

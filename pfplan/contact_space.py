@@ -1,0 +1,338 @@
+"""Contact space (DESIGN.md §3): C-surfaces, contact formations and generalized normals.
+
+The C-obstacle boundary is found by sampling with FCL, never by signed distance:
+
+1. a grid of true configurations (spacing ``g``) covering the measured-configuration
+   domain widened by the position uncertainty is classified colliding/free, part by part,
+   only where the part can be reached (a bound from bounding boxes or spheres);
+2. every grid edge whose ends differ is bisected with ``collide`` to a boundary point;
+3. at each boundary point the FCL contact normal ``n_W`` and point ``p_W`` give the
+   generalized normal ``J(q)^T n_W`` (scaled, DESIGN.md §2), and the point is kept only
+   if no other part is penetrated there (it lies on the boundary of the union);
+4. points of one part with the same normal form one C-surface (a basic contact; exact for
+   translational tasks, where C-surfaces are flat). C-surfaces are lettered ``a, b, c, …``
+   in the order of the environment parts in the task file, then, within a part, by the
+   lexicographic order of the mean configuration of their samples (first dof first);
+5. two C-surfaces whose samples come within a grid step meet in a contact formation
+   (an edge or vertex of the C-obstacle); its points are the samples projected onto both
+   surfaces. A formation is *concave* when the free space near it is the intersection of
+   the surfaces' free half-spaces (a corner the part can sit in), *convex* otherwise.
+"""
+
+from __future__ import annotations
+
+import string
+from dataclasses import dataclass, field
+from itertools import combinations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from pfplan.errors import GeometryError
+from pfplan.geometry import Scene, dof_scales, part_vertices, pose_from_q, shape_pose
+from pfplan.spec import Task
+
+FREE = "free"
+
+
+@dataclass(frozen=True)
+class Surface:
+    """One C-surface: a basic contact between the moving part and one environment part."""
+
+    letter: str  #: its name: a, b, c, ...
+    part: int  #: index of the environment part in the task file
+    part_name: str  #: that part's name
+    normal: np.ndarray  #: unit generalized normal in scaled coordinates, shape (n,)
+    points: np.ndarray  #: sampled configurations on it (dof units), shape (k, n)
+    contact_W: np.ndarray  #: world normal of the touching faces (from the environment), shape (3,)
+
+
+@dataclass(frozen=True)
+class Hypothesis:
+    """A contact hypothesis: ``free``, one C-surface, or a contact formation of several."""
+
+    name: str  #: ``free``, a surface letter, or the sorted letters of a formation
+    surfaces: tuple[int, ...]  #: indices into :attr:`ContactSpace.surfaces` (empty for free)
+    points: np.ndarray  #: sampled configurations of C_h (dof units), shape (k, n); empty for free
+    normals: np.ndarray  #: generalized normals of its basic contacts (scaled, unit), shape (m, n)
+    convex: bool = False  #: formations: the free space near it is the union of half-spaces
+    parts: frozenset = frozenset()  #: names of the environment parts it touches
+
+    @property
+    def is_free(self) -> bool:
+        return not self.surfaces
+
+
+@dataclass(frozen=True)
+class ContactSpace:
+    """C-surfaces and hypotheses of a task, with the label query of DESIGN.md §3."""
+
+    dofs: tuple[str, ...]
+    scales: np.ndarray  #: dof units -> scaled coordinates, shape (n,)
+    U: np.ndarray  #: position uncertainty half-widths (dof units), shape (n,)
+    domain: np.ndarray  #: sampled true-configuration box (dof units), shape (n, 2)
+    surfaces: tuple[Surface, ...]
+    hypotheses: tuple[Hypothesis, ...]  #: free first, then surfaces, then formations
+    step: np.ndarray  #: sampling grid step (dof units), shape (n,)
+    fcl_queries: int = 0
+    _trees: list = field(default_factory=list, repr=False, compare=False)
+    _scene: Scene | None = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self):
+        for h in self.hypotheses:
+            self._trees.append(None if h.is_free else cKDTree(h.points / self.U))
+
+    def index(self, name: str) -> int:
+        """Index of the hypothesis called ``name``."""
+        return [h.name for h in self.hypotheses].index(name)
+
+    def box_distance(self, q_hat: np.ndarray, h: int, bound: float = 1.5) -> np.ndarray:
+        """For points ``q_hat`` (k, n): the smallest ``max_i |q_i - p_i| / U_i`` over p in C_h.
+
+        A value <= 1 means the uncertainty box of ``q_hat`` meets C_h; values beyond
+        ``bound`` are returned as ``inf`` (the query is much faster with a bound).
+        """
+        tree = self._trees[h]
+        q_hat = np.atleast_2d(q_hat)
+        if tree is None:
+            return np.zeros(len(q_hat))
+        d, _ = tree.query(q_hat / self.U, p=np.inf, distance_upper_bound=bound)
+        return d
+
+    def labels(self, q_hat: np.ndarray, free_mask: np.ndarray | None = None) -> np.ndarray:
+        """SP labels of measured configurations, as bit masks (bit j: hypothesis j).
+
+        ``P(q_hat) = {h : (q_hat ± U) meets C_h}``; ``free`` is in it when the box meets any
+        C-surface (it then touches free space) or ``q_hat`` itself is free.
+
+        Parameters
+        ----------
+        q_hat : (k, n) array of measured configurations (dof units).
+        free_mask : (k,) bool array, optional
+            Whether each ``q_hat`` is collision-free; computed with FCL when omitted.
+        """
+        q_hat = np.atleast_2d(np.asarray(q_hat, dtype=float))
+        out = np.zeros(len(q_hat), dtype=np.int64)
+        for j in range(1, len(self.hypotheses)):
+            out |= (self.box_distance(q_hat, j) <= 1.0).astype(np.int64) << j
+        if free_mask is None:
+            free_mask = np.array([not self._scene.colliding(q) for q in q_hat]) if self._scene else np.zeros(
+                len(q_hat), bool)
+        out |= ((out != 0) | free_mask).astype(np.int64)  # bit 0: free
+        return out
+
+    def hypotheses_of(self, mask: int) -> list[int]:
+        """Indices of the hypotheses in a label bit mask."""
+        return [j for j in range(len(self.hypotheses)) if mask >> j & 1]
+
+
+# --------------------------------------------------------------------------- sampling
+
+
+def _reach_box(task: Task, scene: Scene, part: int, domain: np.ndarray) -> np.ndarray | None:
+    """Configurations (n, 2) outside which the moving part cannot touch environment part ``part``."""
+    env = part_vertices(task.environment[part])
+    env_lo, env_hi = env.min(axis=0), env.max(axis=0)
+    box = domain.copy()
+    if not any(task.rotational):
+        mov = part_vertices(task.moving)  # moving shape in its frame; translations only
+        lo, hi = env_lo - mov.max(axis=0), env_hi - mov.min(axis=0)
+    else:
+        r = np.max(np.linalg.norm(part_vertices(task.moving), axis=1))
+        lo, hi = env_lo - r, env_hi + r
+    for i, d in enumerate(task.dofs):
+        if d in ("x", "y", "z"):
+            k = "xyz".index(d)
+            box[i, 0], box[i, 1] = max(box[i, 0], lo[k]), min(box[i, 1], hi[k])
+    if np.any(box[:, 0] > box[:, 1]):
+        return None
+    return box
+
+
+def _jacobian(task: Task, q: np.ndarray, p_W: np.ndarray, eps: float = 1e-7) -> np.ndarray:
+    """``J = dp_W/dq`` (3, n) of a point fixed in the moving frame, by central differences."""
+    X = pose_from_q(task.dofs, q)
+    p_M = X[:3, :3].T @ (p_W - X[:3, 3])
+    J = np.zeros((3, len(q)))
+    for i in range(len(q)):
+        dq = np.zeros(len(q))
+        dq[i] = eps
+        Xp, Xm = pose_from_q(task.dofs, q + dq), pose_from_q(task.dofs, q - dq)
+        J[:, i] = ((Xp[:3, :3] @ p_M + Xp[:3, 3]) - (Xm[:3, :3] @ p_M + Xm[:3, 3])) / (2 * eps)
+    return J
+
+
+def generalized_normal(task: Task, q: np.ndarray, p_W: np.ndarray, n_W: np.ndarray, scales: np.ndarray):
+    """Unit generalized normal ``J^T n`` in scaled coordinates (DESIGN.md §2)."""
+    g = _jacobian(task, q, p_W).T @ n_W / scales
+    norm = np.linalg.norm(g)
+    return g / norm if norm > 1e-12 else g
+
+
+def _bisect(scene: Scene, part: int, q_free: np.ndarray, q_in: np.ndarray, iters: int) -> tuple:
+    for _ in range(iters):
+        mid = 0.5 * (q_free + q_in)
+        if scene.colliding(mid, part):
+            q_in = mid
+        else:
+            q_free = mid
+    return q_free, q_in
+
+
+def build_contact_space(task: Task, resolution: float | None = None, scene: Scene | None = None) -> ContactSpace:
+    """Sample the C-obstacle boundary of a task and identify its surfaces and formations.
+
+    Parameters
+    ----------
+    task : the validated task.
+    resolution : float, optional
+        Grid cell of measured configurations as a fraction of U (default: the task's
+        ``planning.resolution``); the sampling grid is half of it.
+
+    Raises
+    ------
+    GeometryError
+        No C-surface lies within reach of the workspace.
+    """
+    scene = scene or Scene.from_task(task)
+    res = resolution if resolution is not None else task.planning.resolution
+    n = task.n
+    U = np.asarray(task.uncertainty.position)
+    scales = dof_scales(task)
+    ws = np.asarray(task.workspace, dtype=float)
+    domain = np.c_[ws[:, 0] - 1.5 * U, ws[:, 1] + 1.5 * U]
+    step = 0.5 * res * U
+    iters = int(np.ceil(np.log2(np.max(step / (1e-4 * res * U)))))
+
+    samples: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []  # part, q, g (scaled), n_W
+    for part in range(len(task.environment)):
+        box = _reach_box(task, scene, part, domain)
+        if box is None:
+            continue
+        axes = [np.arange(lo - step[i], hi + 2 * step[i], step[i]) for i, (lo, hi) in enumerate(box)]
+        grids = np.meshgrid(*axes, indexing="ij")
+        pts = np.stack([g.ravel() for g in grids], axis=1)
+        inside = np.array([scene.colliding(q, part) for q in pts]).reshape(grids[0].shape)
+        flat = np.arange(inside.size).reshape(inside.shape)
+        for ax in range(n):
+            a = np.moveaxis(inside, ax, 0)
+            f = np.moveaxis(flat, ax, 0)
+            change = a[1:] != a[:-1]
+            for j0, j1 in zip(f[:-1][change], f[1:][change]):
+                q0, q1 = pts[j0], pts[j1]
+                q_free, q_in = (q0, q1) if not inside.flat[j0] else (q1, q0)
+                q_free, q_in = _bisect(scene, part, q_free.copy(), q_in.copy(), iters)
+                if np.any(q_free < domain[:, 0]) or np.any(q_free > domain[:, 1]):
+                    continue
+                # the point must lie on the boundary of the union: no other part penetrated
+                if any(scene.colliding(q_free, other) for other in range(len(task.environment)) if other != part):
+                    continue
+                probe = q_free + 4.0 * (q_in - q_free)
+                contacts = scene.contacts(probe, part)
+                if not contacts:
+                    continue
+                n_W = np.mean([c[1] for c in contacts], axis=0)
+                if np.linalg.norm(n_W) < 1e-9:
+                    continue
+                p_W = np.mean([c[0] for c in contacts], axis=0)
+                n_W /= np.linalg.norm(n_W)
+                g = generalized_normal(task, q_free, p_W, n_W, scales)
+                samples.append((part, q_free, g, n_W))
+
+    if not samples:
+        raise GeometryError("no C-surface within reach of the workspace: the moving part never touches the "
+                            "environment there; widen workspace or move the parts")
+    surfaces = _cluster_surfaces(task, samples, step)
+    formations = _formations(task, scene, surfaces, step, scales)
+    hyps = [Hypothesis(name=FREE, surfaces=(), points=np.zeros((0, n)), normals=np.zeros((0, n)))]
+    for i, s in enumerate(surfaces):
+        extra = [f[1] for f in formations if i in f[0]]
+        pts = np.vstack([_densify(s.points, step)] + extra) if extra else _densify(s.points, step)
+        hyps.append(Hypothesis(name=s.letter, surfaces=(i,), points=pts, normals=s.normal[None, :],
+                               parts=frozenset({s.part_name})))
+    for members, pts, convex in formations:
+        name = "".join(sorted(surfaces[i].letter for i in members))
+        hyps.append(Hypothesis(name=name, surfaces=tuple(members), points=pts,
+                               normals=np.stack([surfaces[i].normal for i in members]), convex=convex,
+                               parts=frozenset(surfaces[i].part_name for i in members)))
+    return ContactSpace(dofs=task.dofs, scales=scales, U=U, domain=domain, surfaces=tuple(surfaces),
+                        hypotheses=tuple(hyps), step=step, fcl_queries=scene.queries, _scene=scene)
+
+
+def _cluster_surfaces(task: Task, samples, step, angle_tol: float = 0.02) -> list[Surface]:
+    """Group boundary samples into C-surfaces by part and generalized normal."""
+    groups: list[dict] = []
+    for part, q, g, n_W in samples:
+        for grp in groups:
+            if grp["part"] == part and np.dot(grp["g"], g) > np.cos(angle_tol):
+                grp["q"].append(q)
+                grp["n_W"].append(n_W)
+                break
+        else:
+            groups.append({"part": part, "g": g, "q": [q], "n_W": [n_W]})
+    # samples at C-obstacle edges can carry a stray normal: keep groups that form a surface
+    groups = [grp for grp in groups if len(grp["q"]) >= 3]
+    groups.sort(key=lambda grp: (grp["part"], *np.mean(grp["q"], axis=0)))
+    out = []
+    letters = string.ascii_lowercase
+    if len(groups) > len(letters):
+        raise GeometryError(f"{len(groups)} C-surfaces found; at most {len(letters)} are supported")
+    for i, grp in enumerate(groups):
+        pts = np.asarray(grp["q"])
+        # refine the normal from all samples: the mean of unit normals of the group
+        out.append(Surface(letter=letters[i], part=grp["part"], part_name=task.environment[grp["part"]].name,
+                           normal=grp["g"], points=pts, contact_W=np.mean(grp["n_W"], axis=0)))
+    return out
+
+
+def _densify(points: np.ndarray, step: np.ndarray, k: int = 8) -> np.ndarray:
+    """Add points along segments between neighbouring samples of a surface (k per pair)."""
+    if len(points) < 2:
+        return points
+    tree = cKDTree(points / step)
+    pairs = np.array(sorted(tree.query_pairs(r=1.6)))
+    if len(pairs) == 0:
+        return points
+    t = (np.arange(1, k) / k)[:, None, None]
+    a, b = points[pairs[:, 0]], points[pairs[:, 1]]
+    mids = (a[None] + t * (b - a)[None]).reshape(-1, points.shape[1])
+    return np.vstack([points, mids])
+
+
+def _formations(task: Task, scene: Scene, surfaces: list[Surface], step, scales):
+    """Pairs of C-surfaces that meet: (members, points (k, n), convex)."""
+    out = []
+    for i, j in combinations(range(len(surfaces)), 2):
+        si, sj = surfaces[i], surfaces[j]
+        if abs(np.dot(si.normal, sj.normal)) > 1 - 1e-6:
+            continue  # parallel surfaces do not meet in a formation
+        ti = cKDTree(si.points / step)
+        near = ti.query_ball_point(sj.points / step, r=2.5)
+        cand = [sj.points[k] for k, lst in enumerate(near) if lst]
+        if not cand:
+            continue
+        # project onto both (locally flat) surfaces in scaled coordinates
+        N = np.stack([si.normal, sj.normal])
+        ci = np.median(si.points * scales @ si.normal)
+        cj = np.median(sj.points * scales @ sj.normal)
+        pts = []
+        for q in cand:
+            x = q * scales
+            # minimal-norm correction with N x = c
+            r = np.array([ci - si.normal @ x, cj - sj.normal @ x])
+            x = x + N.T @ np.linalg.solve(N @ N.T, r)
+            pts.append(x / scales)
+        pts = np.unique(np.round(np.asarray(pts) / (1e-6 * step), 0), axis=0) * (1e-6 * step)
+        # keep only points on the C-obstacle boundary (touching, not penetrating)
+        tol = 1e-3 * float(np.min(step))
+        pts = np.asarray([p for p in pts if np.max(scene.penetration(p)) <= tol]).reshape(-1, len(scales))
+        if len(pts) == 0:
+            continue
+        # convex or concave: a point on the free side of i only
+        t = (si.normal - sj.normal) / scales
+        t /= np.linalg.norm(t)
+        eps = float(np.min(step))
+        v = pts[len(pts) // 2]
+        convex = not scene.colliding(v + eps * t)
+        out.append(((i, j), pts, convex))
+    return out

@@ -1,0 +1,105 @@
+"""Candidate directions on the unit sphere of scaled coordinates, and their neighbours.
+
+Operators and force regions are subsets of one fixed, antipodally symmetric set of unit
+directions (DESIGN.md §4, implementation hint), so every rule is a vectorised test.
+In 2 dof the set is a ring of ``M`` directions (spacing ``2*pi/M``); in more dof a
+golden-spiral point set on the sphere with its nearest neighbours.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+#: fraction of a spacing by which the ring is turned, so no direction falls on an axis
+_TURN = 0.0173
+
+
+@dataclass(frozen=True)
+class Directions:
+    """A set of unit directions with a neighbour graph."""
+
+    vectors: np.ndarray  #: (M, n) unit vectors
+    edges: np.ndarray  #: (E, 2) index pairs of neighbouring directions
+    spacing: float  #: typical angle between neighbours (rad)
+    antipode: np.ndarray  #: (M,) index of -v for each v
+
+    @property
+    def n(self) -> int:
+        return self.vectors.shape[1]
+
+    def __len__(self) -> int:
+        return len(self.vectors)
+
+    def nearest(self, v: np.ndarray) -> np.ndarray:
+        """Index of the direction nearest to each row of ``v`` (any length, non-zero)."""
+        v = np.atleast_2d(v)
+        return np.argmax(v @ self.vectors.T, axis=1)
+
+    def angles_deg(self) -> np.ndarray:
+        """2 dof only: the polar angle of each direction, in degrees [0, 360)."""
+        return np.degrees(np.arctan2(self.vectors[:, 1], self.vectors[:, 0])) % 360.0
+
+    def components(self, mask: np.ndarray) -> list[np.ndarray]:
+        """Connected components (index arrays) of the directions where ``mask`` holds."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        idx = np.flatnonzero(mask)
+        if len(idx) == 0:
+            return []
+        keep = mask[self.edges[:, 0]] & mask[self.edges[:, 1]]
+        e = self.edges[keep]
+        M = len(self.vectors)
+        g = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(M, M))
+        _, lab = connected_components(g, directed=False)
+        comps = {}
+        for i in idx:
+            comps.setdefault(lab[i], []).append(i)
+        return [np.array(v) for v in sorted(comps.values(), key=lambda c: c[0])]
+
+
+def ring(m: int) -> Directions:
+    """``m`` (even) directions evenly spaced on the circle."""
+    m += m % 2
+    a = (np.arange(m) + _TURN) * 2 * np.pi / m
+    vec = np.stack([np.cos(a), np.sin(a)], axis=1)
+    i = np.arange(m)
+    edges = np.stack([i, (i + 1) % m], axis=1)
+    return Directions(vectors=vec, edges=edges, spacing=2 * np.pi / m, antipode=(i + m // 2) % m)
+
+
+def sphere(n: int, count: int) -> Directions:
+    """About ``count`` antipodally symmetric directions in ``n`` >= 3 dimensions."""
+    half = max(count // 2, 8)
+    rng = np.random.default_rng(12345)
+    if n == 3:
+        k = np.arange(half) + 0.5
+        z = k / half  # upper hemisphere by a golden spiral
+        phi = k * np.pi * (3 - np.sqrt(5))
+        r = np.sqrt(1 - z**2)
+        v = np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+    else:
+        v = rng.normal(size=(half, n))
+        v /= np.linalg.norm(v, axis=1, keepdims=True)
+        v[v[:, -1] < 0] *= -1
+    vec = np.vstack([v, -v])
+    m = len(vec)
+    tree = cKDTree(vec)
+    k = 2 * n
+    _, nb = tree.query(vec, k=k + 1)
+    edges = np.unique(np.sort(np.stack([np.repeat(np.arange(m), k), nb[:, 1:].ravel()], axis=1), axis=1), axis=0)
+    spacing = float(np.median(np.arccos(np.clip(np.sum(vec[edges[:, 0]] * vec[edges[:, 1]], axis=1), -1, 1))))
+    antipode = np.r_[np.arange(half, m), np.arange(half)]
+    return Directions(vectors=vec, edges=edges, spacing=spacing, antipode=antipode)
+
+
+def candidate_directions(n: int, m: int) -> Directions:
+    """The candidate set for ``n`` dof with ``m`` directions on a great circle."""
+    if n == 2:
+        return ring(m)
+    step = 4 * 2 * np.pi / m  # coarser on spheres: about 2 degrees for m = 720
+    count = int(min(40000, 4 * np.pi / step**2 * (n - 2)))
+    return sphere(n, count)

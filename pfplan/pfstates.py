@@ -1,0 +1,255 @@
+"""PF-states (DESIGN.md §3): SP labels, SPs, null-force and force states, goal states.
+
+The dense method (exact up to the grid resolution, for up to 3 dof):
+
+* a grid of measured configurations over the workspace, cell ``resolution * U``; each
+  cell centre gets its SP label ``P(q_hat)`` exactly from the sampled C-surfaces
+  (:meth:`ContactSpace.labels`);
+* an SP is a face-connected component of cells with one and the same non-empty label;
+* each SP has one null-force state and one force state per connected region of the
+  candidate directions with one and the same non-empty force label
+  ``F(f) = {h in label, h != free : angle(f, N_h) <= U_phi}``.
+
+Names follow the paper: lower-case letters of the C-surfaces in the SP label, then ``O``
+(null force) or the upper-case letters of the single-surface hypotheses of the force
+label (the surfaces of its formations when it has none); free space alone is ``OO``.
+A name met twice gets a suffix ``_2``, ``_3``, … in grid order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from pfplan.cones import angle_to_cone
+from pfplan.contact_space import ContactSpace
+from pfplan.directions import Directions, candidate_directions
+from pfplan.spec import Task
+
+
+@dataclass(frozen=True)
+class SP:
+    """A state position projection: a connected region of one SP label."""
+
+    index: int
+    name: str  #: the lower-case letters (empty for free space alone)
+    label: int  #: bit mask of hypotheses
+    hypotheses: tuple[int, ...]  #: indices into ``ContactSpace.hypotheses``
+    cells: int  #: number of grid cells
+
+
+@dataclass(frozen=True)
+class PFState:
+    """A PF-state: an SP times a set of force directions."""
+
+    index: int
+    name: str
+    sp: int  #: index of its SP
+    null_force: bool
+    hypotheses: tuple[int, ...]  #: the null state: the SP label; a force state: its force label
+    directions: np.ndarray  #: force states: indices of its force directions; null: empty
+    goal: bool
+
+
+@dataclass
+class Partition:
+    """The PF-states of a task and everything needed to classify an observation."""
+
+    task: Task
+    cs: ContactSpace
+    dirs: Directions
+    origin: np.ndarray  #: centre of cell 0 (dof units), shape (n,)
+    cell: np.ndarray  #: cell size (dof units), shape (n,)
+    sp_grid: np.ndarray  #: SP index of each cell, -1 outside the uncertain contact subspace
+    label_grid: np.ndarray  #: label bit mask of each cell
+    sps: list[SP]
+    states: list[PFState]
+    force_labels: dict[int, np.ndarray]  #: per SP: (M,) force-label bit mask of each direction
+    null_of: dict[int, int]  #: SP index -> its null state's index
+    angles: np.ndarray  #: (H, M) angle of each candidate direction to each hypothesis's cone
+
+    @property
+    def names(self) -> list[str]:
+        return [s.name for s in self.states]
+
+    def state(self, name: str) -> PFState:
+        """The state called ``name``.
+
+        Raises
+        ------
+        KeyError
+        """
+        for s in self.states:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+    def hypothesis_names(self, s: PFState) -> list[str]:
+        return [self.cs.hypotheses[h].name for h in s.hypotheses]
+
+    def centres(self) -> np.ndarray:
+        """Cell centres (cells, n), in C order of the grid."""
+        idx = np.indices(self.sp_grid.shape).reshape(self.cs.U.size, -1).T
+        return self.origin + idx * self.cell
+
+    # ------------------------------------------------------------ classification
+
+    def sp_of(self, q_hat: np.ndarray, label: int | None = None) -> int | None:
+        """The SP of a measured configuration, or ``None`` outside the uncertain contact subspace."""
+        q_hat = np.asarray(q_hat, dtype=float)
+        if label is None:
+            label = int(self.cs.labels(q_hat[None])[0])
+        if label == 0:
+            return None
+        k = np.round((q_hat - self.origin) / self.cell).astype(int)
+        shape = np.array(self.sp_grid.shape)
+        for radius in range(0, 4):
+            lo = np.clip(k - radius, 0, shape - 1)
+            hi = np.clip(k + radius, 0, shape - 1)
+            win = tuple(slice(a, b + 1) for a, b in zip(lo, hi))
+            cand = self.sp_grid[win][self.label_grid[win] == label]
+            cand = cand[cand >= 0]
+            if len(cand):
+                return int(np.bincount(cand).argmax())
+        same = [sp.index for sp in self.sps if sp.label == label]
+        return same[0] if len(same) == 1 else None
+
+    def classify(self, q_hat: np.ndarray, f_hat: np.ndarray) -> PFState | None:
+        """The PF-state of an observation: measured configuration and generalized force.
+
+        Parameters
+        ----------
+        q_hat : (n,) measured configuration (dof units).
+        f_hat : (n,) measured generalized reaction force, scaled coordinates (N).
+
+        Returns
+        -------
+        The one PF-state holding the observation, or ``None`` when it lies outside the
+        uncertain contact subspace (it cannot happen).
+        """
+        sp = self.sp_of(q_hat)
+        if sp is None:
+            return None
+        f_hat = np.asarray(f_hat, dtype=float)
+        mag = float(np.linalg.norm(f_hat))
+        if mag <= self.task.uncertainty.force_magnitude:
+            return self.states[self.null_of[sp]]
+        j = int(self.dirs.nearest(f_hat / mag)[0])
+        for s in self.states:
+            if s.sp == sp and not s.null_force and j in set(s.directions.tolist()):
+                return s
+        return None
+
+
+def _letters(cs: ContactSpace, hyps) -> str:
+    return "".join(sorted({cs.surfaces[i].letter for h in hyps for i in cs.hypotheses[h].surfaces}))
+
+
+def _force_name(cs: ContactSpace, hyps) -> str:
+    singles = [cs.hypotheses[h] for h in hyps if len(cs.hypotheses[h].surfaces) == 1]
+    if singles:
+        return "".join(sorted(h.name for h in singles)).upper()
+    return _letters(cs, hyps).upper()
+
+
+def _grid(task: Task, cs: ContactSpace, resolution: float):
+    ws = np.asarray(task.workspace, dtype=float)
+    cell = resolution * cs.U
+    shape = np.maximum(1, np.ceil((ws[:, 1] - ws[:, 0]) / cell).astype(int))
+    origin = ws[:, 0] + (0.5 + 0.0173) * cell
+    return origin, cell, tuple(shape)
+
+
+def build_partition(task: Task, cs: ContactSpace, resolution: float | None = None,
+                    dirs: Directions | None = None) -> Partition:
+    """Partition the uncertain contact subspace of a task into PF-states.
+
+    Parameters
+    ----------
+    task, cs : the task and its contact space.
+    resolution : float, optional
+        Grid cell as a fraction of U (default ``task.planning.resolution``).
+    dirs : Directions, optional
+        Candidate directions (default from ``task.planning.directions``).
+    """
+    res = resolution if resolution is not None else task.planning.resolution
+    dirs = dirs or candidate_directions(task.n, task.planning.directions)
+    origin, cell, shape = _grid(task, cs, res)
+    n = task.n
+    idx = np.indices(shape).reshape(n, -1).T
+    centres = origin + idx * cell
+    # contact bits first; free is decided per connected contact-free region (one FCL query each)
+    label = cs.labels(centres, free_mask=np.zeros(len(centres), bool)).reshape(shape)
+    nocontact = label == 0
+    comp, ncomp = ndimage.label(nocontact)
+    for c in range(1, ncomp + 1):
+        first = np.argwhere(comp == c)[0]
+        if not cs._scene.colliding(origin + first * cell):
+            label[comp == c] = 1
+    sp_grid = -np.ones(shape, dtype=int)
+    sps: list[SP] = []
+    for value in np.unique(label):
+        if value == 0:
+            continue
+        comp, ncomp = ndimage.label(label == value)
+        for c in range(1, ncomp + 1):
+            mask = comp == c
+            sp_grid[mask] = len(sps)
+            hyps = tuple(cs.hypotheses_of(int(value)))
+            sps.append(SP(index=len(sps), name=_letters(cs, hyps), label=int(value), hypotheses=hyps,
+                          cells=int(mask.sum())))
+    # order SPs by their first cell in grid order, for stable names
+    first = {}
+    for i, v in enumerate(sp_grid.ravel()):
+        if v >= 0 and v not in first:
+            first[v] = i
+    order = sorted(range(len(sps)), key=lambda k: first[k])
+    remap = {old: new for new, old in enumerate(order)}
+    sps = [SP(index=remap[s.index], name=s.name, label=s.label, hypotheses=s.hypotheses, cells=s.cells)
+           for s in sorted(sps, key=lambda s: remap[s.index])]
+    sp_grid = np.where(sp_grid >= 0, np.vectorize(lambda v: remap.get(v, -1))(sp_grid), -1)
+
+    mu_angle = np.arctan(task.friction)
+    H = len(cs.hypotheses)
+    angles = np.full((H, len(dirs)), np.pi)
+    for h in range(1, H):
+        angles[h] = np.maximum(0.0, angle_to_cone(dirs.vectors, cs.hypotheses[h].normals) - mu_angle)
+    u_phi = task.uncertainty.force_angle
+    goal_parts = set(task.goal.contacts)
+
+    states: list[PFState] = []
+    force_labels: dict[int, np.ndarray] = {}
+    null_of: dict[int, int] = {}
+    for sp in sps:
+        null_of[sp.index] = len(states)
+        states.append(PFState(index=len(states), name=(sp.name or "O") + "O", sp=sp.index, null_force=True,
+                              hypotheses=sp.hypotheses, directions=np.zeros(0, int), goal=False))
+        contact = [h for h in sp.hypotheses if h != 0]
+        fl = np.zeros(len(dirs), dtype=np.int64)
+        for h in contact:
+            fl |= (angles[h] <= u_phi).astype(np.int64) << h
+        force_labels[sp.index] = fl
+        for value in np.unique(fl):
+            if value == 0:
+                continue
+            for comp_idx in dirs.components(fl == value):
+                hyps = tuple(cs.hypotheses_of(int(value)))
+                goal = all(goal_parts <= cs.hypotheses[h].parts for h in hyps)
+                states.append(PFState(index=len(states), name=(sp.name or "O") + _force_name(cs, hyps), sp=sp.index,
+                                      null_force=False, hypotheses=hyps, directions=comp_idx, goal=goal))
+    states = _unique_names(states)
+    return Partition(task=task, cs=cs, dirs=dirs, origin=origin, cell=cell, sp_grid=sp_grid, label_grid=label,
+                     sps=sps, states=states, force_labels=force_labels, null_of=null_of, angles=angles)
+
+
+def _unique_names(states: list[PFState]) -> list[PFState]:
+    seen: dict[str, int] = {}
+    out = []
+    for s in states:
+        seen[s.name] = seen.get(s.name, 0) + 1
+        name = s.name if seen[s.name] == 1 else f"{s.name}_{seen[s.name]}"
+        out.append(PFState(index=s.index, name=name, sp=s.sp, null_force=s.null_force, hypotheses=s.hypotheses,
+                           directions=s.directions, goal=s.goal))
+    return out
