@@ -1,0 +1,139 @@
+"""Meshcat markers and offline recordings of a trial.
+
+A recording holds transforms and properties over time, not new objects, so every marker
+is created before the run: an arrow (a line and a cone, along its local +x) placed at the
+moving part and turned to the commanded direction, and one small coloured cube per PF-state
+name under ``/pfplan/state/<name>``, of which only the current state's is ``visible``
+(the name shows in Meshcat's scene-tree panel; Drake's Meshcat has no text object).
+
+The arrow shows the translational part of the command (the task's x, y, z components);
+a command that is purely rotational hides it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from pfplan.geometry import pose_from_q, shape_pose
+from pfplan.spec import Task
+
+ROOT = "/pfplan"
+ARROW = f"{ROOT}/arrow"
+STATES = f"{ROOT}/state"
+#: arrow length (m)
+ARROW_LENGTH = 0.04
+
+_PALETTE = [(0.9, 0.2, 0.2), (0.2, 0.6, 0.9), (0.2, 0.8, 0.3), (0.95, 0.7, 0.1), (0.6, 0.3, 0.8),
+            (0.1, 0.8, 0.8), (0.9, 0.4, 0.7), (0.5, 0.5, 0.5), (0.4, 0.25, 0.1)]
+
+
+def _rotation_x_to(d: np.ndarray) -> np.ndarray:
+    """A rotation taking +x to the unit vector ``d``."""
+    x = np.array([1.0, 0.0, 0.0])
+    c = float(np.dot(x, d))
+    axis = np.cross(x, d)
+    s = np.linalg.norm(axis)
+    if s < 1e-12:
+        return np.eye(3) if c > 0 else np.diag([-1.0, -1.0, 1.0])
+    k = axis / s
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + s * K + (1 - c) * K @ K
+
+
+class TrialMarkers:
+    """The arrow and PF-state markers of a trial in a Meshcat.
+
+    Parameters
+    ----------
+    meshcat : ``pydrake.geometry.Meshcat``.
+    task : the task (for dof names and the moving part's shape pose).
+    state_names : PF-state names to create markers for up front; others are added when
+        first reported (they then exist in a saved page but cannot be animated before).
+    """
+
+    def __init__(self, meshcat, task: Task, state_names=()):
+        from pydrake.geometry import Box, MeshcatCone, Rgba
+        from pydrake.math import RigidTransform
+
+        self._meshcat = meshcat
+        self._task = task
+        self._names: list[str] = []
+        self._visible: str | None = None
+        self._arrow_on: bool | None = None
+        L = ARROW_LENGTH
+        meshcat.SetLine(f"{ARROW}/shaft", np.array([[0.0, 0.8 * L], [0.0, 0.0], [0.0, 0.0]]), 3.0,
+                        Rgba(0.9, 0.1, 0.1, 1.0))
+        # MeshcatCone's apex is at its origin, opening along +z; turn it to point along +x.
+        meshcat.SetObject(f"{ARROW}/head", MeshcatCone(0.2 * L, 0.05 * L, 0.05 * L), Rgba(0.9, 0.1, 0.1, 1.0))
+        from pydrake.math import RotationMatrix
+        meshcat.SetTransform(f"{ARROW}/head", RigidTransform(RotationMatrix.MakeYRotation(-np.pi / 2), [L, 0, 0]))
+        self._box = Box(0.01, 0.01, 0.01)
+        self._rgba = Rgba
+        for name in state_names:
+            self._add_state(name)
+
+    def _add_state(self, name: str) -> None:
+        from pydrake.math import RigidTransform
+
+        k = len(self._names)
+        r, g, b = _PALETTE[k % len(_PALETTE)]
+        path = f"{STATES}/{name}"
+        self._meshcat.SetObject(path, self._box, self._rgba(r, g, b, 1.0))
+        self._meshcat.SetTransform(path, RigidTransform([0.0, 0.0, 0.0]))
+        self._meshcat.SetProperty(path, "visible", False)
+        self._names.append(name)
+
+    def state_paths(self) -> list[str]:
+        return [f"{STATES}/{n}" for n in self._names]
+
+    def update(self, t: float, q: np.ndarray, direction: np.ndarray | None, state: str | None,
+               recording: bool = False) -> None:
+        """Show the command at time ``t`` (s): the arrow at the part, the state's marker."""
+        from pydrake.math import RigidTransform
+
+        when = t if recording else None
+        task = self._task
+        X_WM = pose_from_q(task.dofs, q)
+        p_W = (X_WM @ shape_pose(task.moving))[:3, 3]
+        d_W = np.zeros(3)
+        if direction is not None:
+            for name, value in zip(task.dofs, direction):
+                if name in ("x", "y", "z"):
+                    d_W["xyz".index(name)] = value
+        on = bool(np.linalg.norm(d_W) > 1e-9)
+        if on:
+            R = _rotation_x_to(d_W / np.linalg.norm(d_W))
+            self._meshcat.SetTransform(ARROW, RigidTransform(_rotation(R), p_W), time_in_recording=when)
+        if on != self._arrow_on:
+            self._meshcat.SetProperty(ARROW, "visible", on, time_in_recording=when)
+            self._arrow_on = on
+        if state != self._visible:
+            if state is not None and state not in self._names:
+                self._add_state(state)
+            if self._visible is not None:
+                self._meshcat.SetProperty(f"{STATES}/{self._visible}", "visible", False, time_in_recording=when)
+            if state is not None:
+                path = f"{STATES}/{state}"
+                # the state marker hovers above the part
+                self._meshcat.SetTransform(path, RigidTransform(p_W + [0.0, 0.0, 0.06]), time_in_recording=when)
+                self._meshcat.SetProperty(path, "visible", True, time_in_recording=when)
+            self._visible = state
+        elif state is not None:
+            self._meshcat.SetTransform(f"{STATES}/{state}", RigidTransform(p_W + [0.0, 0.0, 0.06]),
+                                       time_in_recording=when)
+
+
+def _rotation(R: np.ndarray):
+    from pydrake.math import RotationMatrix
+
+    return RotationMatrix(R)
+
+
+def save_static_html(meshcat, path: str | Path) -> Path:
+    """Write ``meshcat.StaticHtml()`` (a self-contained offline replay) to ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(meshcat.StaticHtml())
+    return path

@@ -1,0 +1,414 @@
+"""A Drake scene built from a task: the moving part on an actuated hand, and its F/T sensor.
+
+Frames (Drake monogram notation): W world, H hand, M the moving part's frame (the task's
+part frame; ``q`` is the pose ``X_WM``, DESIGN.md §2), E_i environment part i.
+
+The hand is a serial chain world → prismatic x → y → z → revolute rz → ry → rx → hand,
+holding only the task's dofs. The revolute order rz, ry, rx makes the chain's rotation
+``Rz(rz) @ Ry(ry) @ Rx(rx)``, the fixed-axis roll-pitch-yaw of
+:func:`pfplan.geometry.pose_from_q`, so the joint positions *are* the task configuration
+``q``. The moving part is welded to the hand (``X_HM = I``); the weld's reaction wrench is
+the F/T sensor. Environment parts are welded to the world at :func:`shape_pose`, shifted
+by the trial's true offset ``offset_W`` (which the robot does not know).
+
+Each actuator runs the plant's implicit PD (``PdControllerGains``), fed through the
+diagram input ``desired_state`` = ``[q_d, v_d]``; see :mod:`controllers` for how the three
+control modes are written as desired states, and :func:`servo_gains` for the gains.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
+    Box,
+    Convex,
+    Cylinder,
+    GeometryId,
+    ProximityProperties,
+)
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    ContactResults,
+    CoulombFriction,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import (
+    JacobianWrtVariable,
+    PdControllerGains,
+    PrismaticJoint,
+    RevoluteJoint,
+    SpatialInertia,
+    UnitInertia,
+)
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import ConstantVectorSource
+
+from pfplan.geometry import dof_scales, part_vertices, read_obj_vertices, scale_length, shape_pose
+from pfplan.spec import Part, Task
+
+#: simulation step and controller period (s)
+TIME_STEP = 1e-3
+#: mass of the hand body (kg); it carries the part, and dominates its inertia
+HAND_MASS = 1.0
+#: mass of the moving part (kg); small against the hand so the F/T inertial load is small
+PART_MASS = 0.05
+#: mass of each intermediate link of the chain (kg)
+LINK_MASS = 1e-3
+#: hydroelastic modulus of the compliant moving part (Pa)
+HYDROELASTIC_MODULUS = 5e6
+#: Hunt-Crossley dissipation of the contact (s/m)
+DISSIPATION = 20.0
+
+_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0),
+         "rx": (1.0, 0.0, 0.0), "ry": (0.0, 1.0, 0.0), "rz": (0.0, 0.0, 1.0)}
+#: joint order of the chain, world outwards (translations, then rz, ry, rx: see the module doc)
+CHAIN_ORDER = ("x", "y", "z", "rz", "ry", "rx")
+
+
+@dataclass(frozen=True)
+class ServoGains:
+    """Joint-space PD gains of the actuators, per task dof in dof units.
+
+    Translations: ``kp`` in N/m, ``kd`` in N s/m; rotations: N m/rad and N m s/rad.
+    """
+
+    kp: np.ndarray  #: shape (n,)
+    kd: np.ndarray  #: shape (n,)
+
+
+def servo_gains(task: Task, mode: str = "damping") -> ServoGains:
+    """The actuator PD gains used for a control mode.
+
+    Velocity-type modes (damping, hybrid, and ``stop``) use a stiff position servo that
+    tracks an integrated velocity reference (1e4 N/m, critically damped on the hand
+    mass). The stiffness mode uses the task's impedance ``K = task.control.stiffness``,
+    critically damped. Rotational gains are the translational ones times ``L**2``, so the
+    loops behave alike in scaled coordinates.
+    """
+    k = float(task.control.stiffness) if mode == "stiffness" else 1e4
+    d = 2.0 * np.sqrt(k * (HAND_MASS + PART_MASS))
+    s2 = dof_scales(task) ** 2
+    return ServoGains(kp=k * s2, kd=d * s2)
+
+
+@dataclass
+class SceneHandles:
+    """What :func:`build_scene` made: the diagram and the handles a trial needs."""
+
+    task: Task
+    diagram: Diagram  #: inputs: ``desired_state``; outputs: see :class:`ForceTorqueSensor`
+    plant: MultibodyPlant
+    scene_graph: object
+    gains: ServoGains
+    joint_names: tuple[str, ...]  #: the actuated joints, in task dof order
+    moving_geometry: GeometryId
+    environment_geometry: dict  #: GeometryId -> environment part name
+    sensor: "ForceTorqueSensor"
+    visualizer: object | None = None  #: MeshcatVisualizer when a meshcat was given
+    offset_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def plant_context(self, root_context):
+        """The plant's context inside a context of :attr:`diagram` (or of a diagram holding it)."""
+        return self.plant.GetMyMutableContextFromRoot(root_context)
+
+    def set_configuration(self, root_context, q: np.ndarray, v: np.ndarray | None = None) -> None:
+        """Place the hand at joint positions ``q`` (task dof units), velocities ``v`` (default 0)."""
+        ctx = self.plant_context(root_context)
+        self.plant.SetPositions(ctx, np.asarray(q, float))
+        self.plant.SetVelocities(ctx, np.zeros(self.task.n) if v is None else np.asarray(v, float))
+
+
+# ----------------------------------------------------------------------------- shapes
+
+
+def _write_obj(points: np.ndarray, directory: Path, name: str) -> Path:
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(points)
+    path = directory / f"{name}.obj"
+    lines = [f"v {p[0]:.9g} {p[1]:.9g} {p[2]:.9g}" for p in points]
+    centre = points[hull.vertices].mean(axis=0)
+    for simplex in hull.simplices:
+        a, b, c = points[simplex]
+        if np.dot(np.cross(b - a, c - a), a - centre) < 0:
+            simplex = simplex[[0, 2, 1]]
+        lines.append("f " + " ".join(str(i + 1) for i in simplex))
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def drake_shape(part: Part, workdir: Path | None = None):
+    """The Drake shape of a part, in its shape frame (the pose is :func:`shape_pose`).
+
+    Convex parts and meshes both become a :class:`Convex` (the planner, too, treats a
+    mesh as its convex hull). Points go through an OBJ file written to ``workdir``.
+    """
+    if part.shape == "box":
+        return Box(*part.size)
+    if part.shape == "cylinder":
+        r, length = part.size
+        return Cylinder(r, length)
+    if part.shape == "mesh":
+        return Convex(Path(part.file))
+    pts = np.asarray(part.vertices, float)
+    workdir = workdir or Path(tempfile.mkdtemp(prefix="pfplan_shapes_"))
+    return Convex(_write_obj(pts, workdir, part.name))
+
+
+def _resolution_hint(part: Part) -> float:
+    extent = np.ptp(part_vertices(part) if part.shape != "mesh" else read_obj_vertices(part.file), axis=0)
+    return float(max(np.max(extent) / 8.0, 1e-3))
+
+
+# ----------------------------------------------------------------------------- sensor
+
+
+class ForceTorqueSensor(LeafSystem):
+    """The F/T sensor of the weld hand→part, as a generalized force of the task dofs.
+
+    Inputs: ``state`` (plant state ``[q, v]``), ``reaction_forces`` (the plant's),
+    ``contact_results`` (the plant's). Outputs, all shape (n,), in **scaled** coordinates
+    (translations in N; rotations the torque about the task's rotation axis divided by
+    ``L``, N):
+
+    - ``generalized_force``: from the weld reaction, ``-F_M`` (the environment's wrench on
+      the part, in quasi-static contact; it also carries the part's inertial load);
+    - ``true_generalized_force``: the sum of the contact wrenches on the part from the
+      plant's contact results (the truth, for logs and tests).
+
+    Both map a wrench on M about M's origin, expressed in W, through the plant's spatial
+    velocity Jacobian of M: ``Q = J_V_WM(q)ᵀ F_M_W``, i.e. the rpy Jacobian of DESIGN §2.
+    """
+
+    def __init__(self, plant: MultibodyPlant, weld_index, part_body, task: Task, moving_geometry,
+                 environment_geometry: dict):
+        super().__init__()
+        self._plant = plant
+        self._ctx = plant.CreateDefaultContext()
+        self._weld = weld_index
+        self._body = part_body
+        self._scale = dof_scales(task)
+        self._n = task.n
+        self._moving = moving_geometry
+        self._env = dict(environment_geometry)
+        nx = plant.num_multibody_states()
+        self.state_port = self.DeclareVectorInputPort("state", nx)
+        self.reaction_port = self.DeclareAbstractInputPort(
+            "reaction_forces", AbstractValue.Make([SpatialForce()] * plant.num_joints()))
+        self.contact_port = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
+        self.DeclareVectorOutputPort("generalized_force", self._n, self._calc_measured)
+        self.DeclareVectorOutputPort("true_generalized_force", self._n, self._calc_true)
+
+    def _map(self, context, tau_W: np.ndarray, f_W: np.ndarray) -> np.ndarray:
+        self._X_WM(context)  # sets the internal context's state
+        J = self._plant.CalcJacobianSpatialVelocity(
+            self._ctx, JacobianWrtVariable.kV, self._body.body_frame(), np.zeros(3),
+            self._plant.world_frame(), self._plant.world_frame())
+        return (J.T @ np.concatenate([tau_W, f_W])) / self._scale
+
+    def _X_WM(self, context) -> RigidTransform:
+        x = self.state_port.Eval(context)
+        if not np.array_equal(x, self._plant.GetPositionsAndVelocities(self._ctx)):
+            self._plant.SetPositionsAndVelocities(self._ctx, x)
+        return self._plant.EvalBodyPoseInWorld(self._ctx, self._body)
+
+    def _calc_measured(self, context, output: BasicVector) -> None:
+        F_M_M = self.reaction_port.Eval(context)[int(self._weld)]
+        R_WM = self._X_WM(context).rotation()
+        tau_W = -(R_WM @ F_M_M.rotational())
+        f_W = -(R_WM @ F_M_M.translational())
+        output.SetFromVector(self._map(context, tau_W, f_W))
+
+    def contact_wrench(self, context) -> tuple[np.ndarray, np.ndarray, dict]:
+        """Total contact wrench on the part about M's origin in W, and force magnitude per part name."""
+        results: ContactResults = self.contact_port.Eval(context)
+        p_WMo = self._X_WM(context).translation()
+        inspector = None
+        tau = np.zeros(3)
+        force = np.zeros(3)
+        per_part: dict[str, float] = {}
+        for i in range(results.num_hydroelastic_contacts()):
+            info = results.hydroelastic_contact_info(i)
+            surf = info.contact_surface()
+            F = info.F_Ac_W()
+            ids = (surf.id_M(), surf.id_N())
+            if self._moving not in ids:
+                continue
+            # F_Ac_W acts on the body of geometry M; flip it when the part is N.
+            sign = 1.0 if ids[0] == self._moving else -1.0
+            other = ids[1] if sign > 0 else ids[0]
+            f = sign * F.translational()
+            t = sign * F.rotational() + np.cross(surf.centroid() - p_WMo, f)
+            tau += t
+            force += f
+            name = self._env.get(other)
+            if name is not None:
+                per_part[name] = per_part.get(name, 0.0) + float(np.linalg.norm(f))
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            pair = info.point_pair()
+            ids = (pair.id_A, pair.id_B)
+            if self._moving not in ids:
+                continue
+            # contact_force is on body B; flip it when the part is A.
+            sign = 1.0 if ids[1] == self._moving else -1.0
+            other = ids[0] if sign > 0 else ids[1]
+            f = sign * info.contact_force()
+            tau += np.cross(info.contact_point() - p_WMo, f)
+            force += f
+            name = self._env.get(other)
+            if name is not None:
+                per_part[name] = per_part.get(name, 0.0) + float(np.linalg.norm(f))
+        del inspector
+        return tau, force, per_part
+
+    def _calc_true(self, context, output: BasicVector) -> None:
+        tau, force, _ = self.contact_wrench(context)
+        output.SetFromVector(self._map(context, tau, force))
+
+
+# ----------------------------------------------------------------------------- builder
+
+
+def _add_chain(plant: MultibodyPlant, task: Task, instance):
+    """Bodies and actuated joints of the hand chain; returns (hand body, joints in dof order)."""
+    tiny = SpatialInertia(LINK_MASS, np.zeros(3), UnitInertia.SolidSphere(0.01))
+    L = scale_length(task)
+    hand_inertia = SpatialInertia(HAND_MASS, np.zeros(3), UnitInertia.SolidSphere(max(L, 1e-3)))
+    ordered = [d for d in CHAIN_ORDER if d in task.dofs]
+    parent = plant.world_body()
+    joints = {}
+    for k, dof in enumerate(ordered):
+        last = k == len(ordered) - 1
+        body = plant.AddRigidBody("hand" if last else f"link_{dof}", instance, hand_inertia if last else tiny)
+        kind = PrismaticJoint if dof in ("x", "y", "z") else RevoluteJoint
+        joint = plant.AddJoint(kind(f"joint_{dof}", parent.body_frame(), body.body_frame(), np.array(_AXES[dof])))
+        joints[dof] = joint
+        parent = body
+    return parent, [joints[d] for d in task.dofs]
+
+
+def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mode: str = "damping",
+                gains: ServoGains | None = None, hydroelastic_modulus: float = HYDROELASTIC_MODULUS,
+                discrete_contact_approximation: str = "lagged") -> SceneHandles:
+    """Build the Drake diagram of a task.
+
+    Parameters
+    ----------
+    task : the validated task.
+    offset_W : shape (3,), the true environment offset (m, world frame) of this trial.
+    meshcat : a ``pydrake.geometry.Meshcat``; adds a ``MeshcatVisualizer`` when given.
+    mode : control mode, which chooses the actuators' PD gains (:func:`servo_gains`).
+    gains : explicit PD gains instead.
+    hydroelastic_modulus : of the compliant moving part (Pa).
+    discrete_contact_approximation : ``"lagged"`` or ``"sap"``.
+
+    Returns
+    -------
+    SceneHandles
+        ``diagram`` has the input ``desired_state`` (2n: ``[q_d, v_d]``) and the outputs
+        ``configuration`` (n), ``velocity`` (n), ``state`` (2n), ``generalized_force`` (n,
+        scaled), ``true_generalized_force`` (n, scaled) and ``contact_results``.
+    """
+    offset_W = np.asarray(offset_W, float).reshape(3)
+    builder = DiagramBuilder()
+    config = MultibodyPlantConfig(time_step=TIME_STEP, discrete_contact_approximation=discrete_contact_approximation,
+                                  contact_model="hydroelastic_with_fallback")
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))
+    instance = plant.AddModelInstance("hand")
+    hand, joints = _add_chain(plant, task, instance)
+
+    L = scale_length(task)
+    part_inertia = SpatialInertia(PART_MASS, np.zeros(3), UnitInertia.SolidSphere(max(L, 1e-3)))
+    part_body = plant.AddRigidBody(task.moving.name, instance, part_inertia)
+    weld = plant.WeldFrames(hand.body_frame(), part_body.body_frame(), RigidTransform())
+
+    friction = CoulombFriction(task.friction, task.friction)
+    workdir = Path(tempfile.mkdtemp(prefix="pfplan_shapes_"))
+    X_MS = RigidTransform(shape_pose(task.moving))
+    props = ProximityProperties()
+    AddCompliantHydroelasticProperties(_resolution_hint(task.moving), hydroelastic_modulus, props)
+    AddContactMaterial(DISSIPATION, 1e5, friction, props)
+    shape = drake_shape(task.moving, workdir)
+    moving_geometry = plant.RegisterCollisionGeometry(part_body, X_MS, shape, task.moving.name, props)
+    plant.RegisterVisualGeometry(part_body, X_MS, shape, task.moving.name, np.array([0.85, 0.45, 0.1, 1.0]))
+
+    env_geometry = {}
+    for part in task.environment:
+        X = shape_pose(part)
+        X[:3, 3] += offset_W
+        X_WE = RigidTransform(X)
+        props = ProximityProperties()
+        AddRigidHydroelasticProperties(_resolution_hint(part), props)
+        AddContactMaterial(DISSIPATION, 1e5, friction, props)
+        shape = drake_shape(part, workdir)
+        gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WE, shape, part.name, props)
+        plant.RegisterVisualGeometry(plant.world_body(), X_WE, shape, part.name, np.array([0.55, 0.6, 0.65, 0.6]))
+        env_geometry[gid] = part.name
+
+    gains = gains or servo_gains(task, mode)
+    for i, (dof, joint) in enumerate(zip(task.dofs, joints)):
+        act = plant.AddJointActuator(f"act_{dof}", joint)
+        act.set_controller_gains(PdControllerGains(p=float(gains.kp[i]), d=float(gains.kd[i])))
+    plant.Finalize()
+    # joint (position) order must be the task's dof order
+    if [plant.get_joint(j.index()).position_start() for j in joints] != list(range(task.n)):
+        order = {j.name(): j.position_start() for j in joints}
+        raise RuntimeError(f"unexpected joint ordering in the plant: {order}")
+
+    sensor = builder.AddSystem(ForceTorqueSensor(plant, weld.index(), part_body, task, moving_geometry, env_geometry))
+    sensor.set_name("ft_sensor")
+    builder.Connect(plant.get_state_output_port(), sensor.state_port)
+    builder.Connect(plant.get_reaction_forces_output_port(), sensor.reaction_port)
+    builder.Connect(plant.get_contact_results_output_port(), sensor.contact_port)
+    zero = builder.AddSystem(ConstantVectorSource(np.zeros(task.n)))
+    builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(instance))
+
+    builder.ExportInput(plant.get_desired_state_input_port(instance), "desired_state")
+    builder.ExportOutput(plant.get_state_output_port(), "state")
+    from pydrake.systems.primitives import Demultiplexer
+
+    demux = builder.AddSystem(Demultiplexer([task.n, task.n]))
+    builder.Connect(plant.get_state_output_port(), demux.get_input_port())
+    builder.ExportOutput(demux.get_output_port(0), "configuration")
+    builder.ExportOutput(demux.get_output_port(1), "velocity")
+    builder.ExportOutput(sensor.GetOutputPort("generalized_force"), "generalized_force")
+    builder.ExportOutput(sensor.GetOutputPort("true_generalized_force"), "true_generalized_force")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+
+    visualizer = None
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+
+        params = MeshcatVisualizerParams()
+        params.role = Role.kIllustration
+        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+
+    diagram = builder.Build()
+    diagram.set_name(f"scene:{task.name}")
+    return SceneHandles(task=task, diagram=diagram, plant=plant, scene_graph=scene_graph, gains=gains,
+                        joint_names=tuple(j.name() for j in joints), moving_geometry=moving_geometry,
+                        environment_geometry=env_geometry, sensor=sensor, visualizer=visualizer,
+                        offset_W=offset_W)
+
+
+def touching_parts(scene: SceneHandles, root_context, min_force: float = 1e-3) -> list[str]:
+    """Names of the environment parts the moving part touches in the simulator (true contacts).
+
+    A part counts when its contact force on the moving part exceeds ``min_force`` (N).
+    """
+    ctx = scene.sensor.GetMyContextFromRoot(root_context)
+    _, _, per_part = scene.sensor.contact_wrench(ctx)
+    return sorted(name for name, f in per_part.items() if f > min_force)

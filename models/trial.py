@@ -1,0 +1,171 @@
+"""One simulated trial: a policy closing the loop through a controller on the Drake scene.
+
+The measured configuration is the hand's joint position ``q``; the environment is shifted
+by the trial's true offset ``offset_W`` (so the true relative configuration is
+``q − offset``). The F/T reading the policy sees carries a constant bias and Gaussian
+noise. Logs are taken every :data:`LOG_PERIOD`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from controllers.base import ForceSensorModel
+from controllers.command import Command, Policy
+from controllers.registry import CONTROLLERS
+from models.scene import build_scene, touching_parts
+from pfplan.geometry import dof_scales
+from pfplan.spec import Task
+
+#: logging period (s)
+LOG_PERIOD = 0.01
+
+
+@dataclass
+class TrialLog:
+    """What a trial did, sampled every :data:`LOG_PERIOD`.
+
+    Arrays have one row per sample; forces are generalized forces in scaled coordinates (N).
+    """
+
+    mode: str
+    t: np.ndarray  #: (k,) simulated time (s)
+    q: np.ndarray  #: (k, n) measured configuration (joint positions, dof units)
+    f_meas: np.ndarray  #: (k, n) F/T reading given to the policy (bias and noise included)
+    f_true: np.ndarray  #: (k, n) true generalized contact force, from the plant's contact results
+    states: list  #: (k,) PF-state name reported by the policy (None when it reports none)
+    directions: np.ndarray  #: (k, n) commanded direction (scaled; NaN for stop)
+    contacts: list[str]  #: environment parts the part truly touches at the end
+    outcome: str | None  #: the policy's verdict, "stopped" (stop_fn), or None (ran the full duration)
+    sim_time: float  #: simulated seconds
+    wall_time: float  #: wall-clock seconds of the simulation loop
+    offset_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time per wall-clock time (> 1: faster than real time)."""
+        return self.sim_time / self.wall_time if self.wall_time > 0 else float("inf")
+
+    @property
+    def peak_force(self) -> float:
+        """Largest true contact force magnitude seen (N, scaled)."""
+        return float(np.max(np.linalg.norm(self.f_true, axis=1))) if len(self.t) else 0.0
+
+
+def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), ft_bias=None,
+              ft_noise_std: float = 0.0, rng: np.random.Generator | None = None, duration: float | None = None,
+              meshcat=None, record: str | Path | None = None,
+              stop_fn: Callable[[float, np.ndarray, np.ndarray], bool] | None = None,
+              state_names=()) -> TrialLog:
+    """Simulate one trial.
+
+    Parameters
+    ----------
+    task : the task.
+    policy : ``policy(t, q_meas, f_meas) -> Command``, called at 1 kHz.
+    mode : ``"damping"``, ``"stiffness"`` or ``"hybrid"``: the controller (and its servo gains).
+    q0 : shape (n,), start configuration (joint positions, dof units).
+    offset_W : shape (3,), the true environment offset (m, world).
+    ft_bias : shape (n,), constant F/T bias (scaled N); default zero.
+    ft_noise_std : standard deviation of the F/T noise (N), per component and sample.
+    rng : source of the noise (default ``np.random.default_rng(0)``).
+    duration : simulated seconds at most (default ``task.control.timeout``).
+    meshcat : a ``pydrake.geometry.Meshcat`` to show the run in.
+    record : path of a self-contained HTML replay to write (needs ``meshcat``; one is made
+        when omitted).
+    stop_fn : ``stop_fn(t, q_meas, f_meas) -> bool``; True ends the run (outcome "stopped").
+    state_names : PF-state names for the recording's markers (created before the run).
+
+    Returns
+    -------
+    TrialLog
+    """
+    if mode not in CONTROLLERS:
+        raise ValueError(f"mode: expected one of {', '.join(CONTROLLERS)}, got {mode!r}")
+    n = task.n
+    q0 = np.asarray(q0, float).reshape(n)
+    rng = rng if rng is not None else np.random.default_rng(0)
+    duration = float(task.control.timeout if duration is None else duration)
+    if record is not None and meshcat is None:
+        from pydrake.geometry import Meshcat, MeshcatParams
+
+        meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+
+    scene = build_scene(task, offset_W=offset_W, meshcat=meshcat, mode=mode)
+    sensor = ForceSensorModel(bias=np.zeros(n) if ft_bias is None else np.asarray(ft_bias, float),
+                              std=float(ft_noise_std), rng=rng)
+    ctrl_cls = CONTROLLERS[mode]
+    controller = ctrl_cls(policy, dof_scales(task), scene.gains.kp, task.control.speed, sensor=sensor, q0=q0,
+                          force_gain=task.control.force_gain)
+    builder = DiagramBuilder()
+    sub = builder.AddSystem(scene.diagram)
+    builder.AddSystem(controller)
+    builder.Connect(sub.GetOutputPort("state"), controller.state_port)
+    builder.Connect(sub.GetOutputPort("generalized_force"), controller.force_port)
+    builder.Connect(controller.GetOutputPort("desired_state"), sub.GetInputPort("desired_state"))
+    diagram = builder.Build()
+
+    simulator = Simulator(diagram)
+    root = simulator.get_mutable_context()
+    scene.set_configuration(root, q0)
+    controller.reset(controller.GetMyMutableContextFromRoot(root), q0)
+    simulator.Initialize()
+
+    markers = None
+    if meshcat is not None:
+        from models.recording import TrialMarkers
+
+        markers = TrialMarkers(meshcat, task, state_names)
+        if record is not None:
+            scene.visualizer.StartRecording(set_transforms_while_recording=False)
+
+    ctrl_ctx = controller.GetMyContextFromRoot(root)
+    sub_ctx = sub.GetMyContextFromRoot(root)
+    t_log, q_log, fm_log, ft_log, st_log, d_log = [], [], [], [], [], []
+    outcome = None
+    wall0 = time.perf_counter()
+    t = 0.0
+    steps = int(round(duration / LOG_PERIOD))
+    for k in range(1, steps + 1):
+        simulator.AdvanceTo(k * LOG_PERIOD)
+        t = root.get_time()
+        q = sub.GetOutputPort("configuration").Eval(sub_ctx).copy()
+        f_meas = controller.measured_force(ctrl_ctx)
+        f_true = sub.GetOutputPort("true_generalized_force").Eval(sub_ctx).copy()
+        cmd: Command = controller.command(ctrl_ctx)
+        d = cmd.direction
+        t_log.append(t)
+        q_log.append(q)
+        fm_log.append(f_meas)
+        ft_log.append(f_true)
+        st_log.append(cmd.state)
+        d_log.append(np.full(n, np.nan) if d is None else d)
+        if markers is not None:
+            markers.update(t, q, d, cmd.state, recording=record is not None)
+        if cmd.outcome is not None:
+            outcome = cmd.outcome
+            break
+        if stop_fn is not None and stop_fn(t, q, f_meas):
+            outcome = "stopped"
+            break
+    wall = time.perf_counter() - wall0
+    contacts = touching_parts(scene, root)
+
+    if record is not None:
+        from models.recording import save_static_html
+
+        scene.visualizer.StopRecording()
+        scene.visualizer.PublishRecording()
+        save_static_html(meshcat, record)
+
+    return TrialLog(mode=mode, t=np.asarray(t_log), q=np.asarray(q_log).reshape(-1, n),
+                    f_meas=np.asarray(fm_log).reshape(-1, n), f_true=np.asarray(ft_log).reshape(-1, n),
+                    states=st_log, directions=np.asarray(d_log).reshape(-1, n), contacts=contacts,
+                    outcome=outcome, sim_time=t, wall_time=wall, offset_W=np.asarray(offset_W, float))
