@@ -1,0 +1,246 @@
+"""State transition operators (DESIGN.md §4): which commanded directions may produce what.
+
+For every PF-state ``s`` and every candidate direction ``delta`` this module decides the
+possible successor states (among the CGraph neighbours of ``s``) and whether ``delta``
+jams in ``s`` or leaves the workspace. Both are failures outside goal states and are
+excluded from every transition operator set ``TS``.
+
+The rules (``R_s`` the force directions of ``s``, ``n_sc`` the frontier normals from the SP
+of ``s`` into that of ``c``, ``v_h`` the damper motion of hypothesis ``h``,
+:func:`pfplan.cones.damper`):
+
+==========================  =========================================================
+null -> null, other SP      ``delta . n_sc >= 0`` for some frontier normal
+null -> force, same SP      ``delta . d <= 0`` for some ``d`` in ``R_c``
+force -> null, same SP      ``delta . d >= 0`` for some ``d`` in ``R_s`` (contact lost)
+force -> force, other SP    ``delta . d <= 0`` for some ``d`` in ``R_s``, and for some ``h``
+                            of ``s`` whose kept contacts form a hypothesis of ``c``,
+                            ``v_h . n_sc >= 0`` and the force lies within ``U_phi`` of ``R_c``
+force -> force, same SP     the damper motion of some ``h`` of ``s`` keeps, breaks or makes
+                            contacts so that the resulting hypothesis is one of ``c`` and
+                            its force lies within ``U_phi`` of ``R_c`` (paper case B2)
+jam in force state ``s``    ``-delta`` in ``R_s`` (widened by ``atan(mu)`` with friction)
+leaving the workspace       the SP of ``s`` touches the workspace boundary and the motion
+                            (``delta``, or ``v_h`` in a force state) points out of it
+==========================  =========================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from pfplan.cones import damper
+from pfplan.cgraph import Frontiers
+from pfplan.pfstates import Partition, PFState
+
+TOL = 1e-9
+
+
+@dataclass
+class TransitionModel:
+    """Successor masks over the candidate directions for every PF-state."""
+
+    part: Partition
+    cgraph: nx.Graph
+    frontiers: Frontiers
+    successors: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  #: s -> c -> (M,) bool
+    jam: dict[str, np.ndarray] = field(default_factory=dict)  #: s -> (M,) bool
+    exit: dict[str, np.ndarray] = field(default_factory=dict)  #: s -> (M,) bool
+
+    def bad(self, name: str) -> np.ndarray:
+        """Directions that jam in ``name`` or leave the workspace from it."""
+        return self.jam[name] | self.exit[name]
+
+    def successor_set(self, name: str, mask: np.ndarray) -> set[str]:
+        """Possible successors of ``name`` under any direction of ``mask``."""
+        return {c for c, m in self.successors[name].items() if np.any(m & mask)}
+
+    def successor_count(self, name: str) -> np.ndarray:
+        """(M,) number of possible successors of each direction."""
+        return np.sum([m for m in self.successors[name].values()], axis=0) if self.successors[name] else \
+            np.zeros(len(self.part.dirs), int)
+
+
+def _boundary_normals(part: Partition) -> dict[int, np.ndarray]:
+    """For each SP, the outward (scaled) normals of the workspace faces it touches."""
+    out: dict[int, list] = {}
+    g = part.sp_grid
+    n = g.ndim
+    for ax in range(n):
+        for side, sl in ((-1, 0), (1, -1)):
+            face = np.take(g, sl, axis=ax)
+            for sp in np.unique(face[face >= 0]):
+                e = np.zeros(n)
+                e[ax] = side
+                out.setdefault(int(sp), []).append(e)
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def _angle_to_set(f: np.ndarray, region: np.ndarray) -> float:
+    """Angle (rad) from unit ``f`` to the nearest direction of ``region`` (k, n)."""
+    return float(np.arccos(np.clip(np.max(region @ f), -1.0, 1.0)))
+
+
+def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> TransitionModel:
+    """Evaluate the rules of the module docstring for all states and directions."""
+    cs = part.cs
+    D = part.dirs.vectors
+    M = len(D)
+    task = part.task
+    u_phi = task.uncertainty.force_angle
+    slack = u_phi + 0.5 * part.dirs.spacing
+    mu_angle = float(np.arctan(task.friction))
+    bnormals = _boundary_normals(part)
+    model = TransitionModel(part=part, cgraph=cgraph, frontiers=fr)
+
+    # damper results per contact hypothesis and direction
+    motion: dict[int, tuple[np.ndarray, np.ndarray, list]] = {}
+
+    def dampers(h: int):
+        if h not in motion:
+            hyp = cs.hypotheses[h]
+            V, F, A = np.zeros_like(D), np.zeros_like(D), []
+            for j in range(M):
+                v, f, act = damper(D[j], hyp.normals, hyp.convex)
+                V[j], F[j] = v, f
+                A.append(frozenset(hyp.surfaces[k] for k in act))
+            motion[h] = (V, F, A)
+        return motion[h]
+
+    by_surfaces = {frozenset(h.surfaces): i for i, h in enumerate(cs.hypotheses)}
+    states = {s.name: s for s in part.states}
+
+    for s in part.states:
+        succ: dict[str, np.ndarray] = {}
+        region = D[s.directions] if not s.null_force else np.zeros((0, task.n))
+        for cname in cgraph.neighbors(s.name):
+            c = states[cname]
+            succ[cname] = _rule(part, model, s, c, region, D, dampers, by_surfaces, slack)
+        model.successors[s.name] = succ
+        if s.null_force:
+            model.jam[s.name] = np.zeros(M, bool)
+        else:
+            cosmax = np.max(-D @ region.T, axis=1)
+            model.jam[s.name] = cosmax >= np.cos(mu_angle + 0.5 * part.dirs.spacing) - TOL
+        ex = np.zeros(M, bool)
+        outward = bnormals.get(s.sp)
+        if outward is not None:
+            if s.null_force:
+                ex = np.any(D @ outward.T > 1e-6, axis=1)
+            else:
+                for h in s.hypotheses:
+                    V, _, _ = dampers(h)
+                    ex |= np.any(V @ outward.T > 1e-6, axis=1)
+        model.exit[s.name] = ex
+    return model
+
+
+def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, region, D, dampers, by_surfaces,
+          slack) -> np.ndarray:
+    M = len(D)
+    fr = model.frontiers
+    cs = part.cs
+    if s.null_force:
+        if c.sp != s.sp:  # null -> null across a frontier
+            nrm = fr.normals.get((s.sp, c.sp))
+            return np.any(D @ nrm.T >= -TOL, axis=1) if nrm is not None else np.zeros(M, bool)
+        rc = D[c.directions]  # null -> force, same SP: pushing against a possible normal
+        return np.min(D @ rc.T, axis=1) <= TOL
+    # from a force state
+    if c.null_force:
+        if c.sp != s.sp:
+            return np.zeros(M, bool)  # not contiguous
+        return np.max(D @ region.T, axis=1) >= -TOL  # contact may be lost
+    rc = D[c.directions]
+    out = np.zeros(M, bool)
+    push = np.min(D @ region.T, axis=1) <= TOL
+    c_hyps = set(c.hypotheses)
+    label_hyps = set(part.sps[s.sp].hypotheses)
+    nrm = fr.normals.get((s.sp, c.sp)) if c.sp != s.sp else None
+    for h in s.hypotheses:
+        V, F, A = dampers(h)
+        hyp_surfaces = frozenset(cs.hypotheses[h].surfaces)
+        for j in range(M):
+            if out[j]:
+                continue
+            v, f, kept = V[j], F[j], A[j]
+            moving = np.linalg.norm(v) > 1e-6
+            fnorm = np.linalg.norm(f)
+            if c.sp != s.sp:
+                if not (push[j] and moving and nrm is not None and kept):
+                    continue
+                hk = by_surfaces.get(kept)
+                if hk in c_hyps and np.any(nrm @ (v / np.linalg.norm(v)) >= -TOL) and fnorm > 1e-9 and \
+                        _angle_to_set(f / fnorm, rc) <= slack:
+                    out[j] = True
+                continue
+            # same SP, force -> force
+            if not moving:
+                out[j] = h in c_hyps and fnorm > 1e-9 and _angle_to_set(f / fnorm, rc) <= slack
+                continue
+            hk = by_surfaces.get(kept) if kept else None
+            if hk is not None and hk in c_hyps and fnorm > 1e-9 and _angle_to_set(f / fnorm, rc) <= slack:
+                out[j] = True  # contacts kept or some broken, force still within reach of R_c
+                continue
+            for h2 in c.hypotheses:
+                s2 = frozenset(cs.hypotheses[h2].surfaces)
+                if h2 == h or not s2:
+                    continue
+                if len(s2) == 1 and len(hyp_surfaces) == 1:
+                    # over a convex edge, from one surface onto the other of a formation in the label
+                    joint = by_surfaces.get(hyp_surfaces | s2)
+                    if joint is None or joint not in label_hyps or not cs.hypotheses[joint].convex:
+                        continue
+                    nq = cs.surfaces[next(iter(s2))].normal
+                    if not (nq @ v < -TOL and nq @ D[j] <= TOL):
+                        continue
+                else:
+                    if not kept < s2:  # a contact is made on top of those kept
+                        continue
+                    made = np.stack([cs.surfaces[k].normal for k in s2 - kept])
+                    if not np.any(made @ v < -TOL):
+                        continue
+                f2 = dampers(h2)[1][j]
+                n2 = np.linalg.norm(f2)
+                if n2 > 1e-9 and _angle_to_set(f2 / n2, rc) <= slack:
+                    out[j] = True
+                    break
+    return out
+
+
+def central_direction(dirs, mask: np.ndarray) -> tuple[np.ndarray, float]:
+    """The direction of ``mask`` with the largest angular margin to its boundary, and that margin."""
+    D = dirs.vectors
+    inside = np.flatnonzero(mask)
+    if len(inside) == 0:
+        raise ValueError("empty operator set")
+    outside = np.flatnonzero(~mask)
+    if len(outside) == 0:
+        return D[inside[0]], np.pi
+    cos = np.max(D[inside] @ D[outside].T, axis=1)
+    k = int(np.argmin(cos))
+    return D[inside[k]], float(np.arccos(np.clip(cos[k], -1, 1)))
+
+
+def arcs_deg(dirs, mask: np.ndarray) -> list[tuple[float, float]]:
+    """2 dof: the operator set as arcs ``(from, to)`` in degrees, counter-clockwise."""
+    if dirs.n != 2 or not mask.any():
+        return []
+    ang = dirs.angles_deg()
+    m = len(mask)
+    if mask.all():
+        return [(0.0, 360.0)]
+    start = int(np.flatnonzero(~mask)[0])
+    out, run = [], None
+    for k in range(1, m + 1):
+        i = (start + k) % m
+        if mask[i] and run is None:
+            run = i
+        if run is not None and (not mask[i] or k == m):
+            last = (i - 1) % m if not mask[i] else i
+            out.append((round(float(ang[run]), 2), round(float(ang[last]), 2)))
+            run = None
+    return out

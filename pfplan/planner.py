@@ -1,0 +1,274 @@
+"""The planner (DESIGN.md §5): sequence, operators, filtering, branching, SOLGraph, loops.
+
+1. **Sequence**: a shortest path of contiguous states from an initial state to a goal (or
+   to a state already solved), over the transitions some non-failing direction can make;
+   fewest states first, then fewest force states.
+2. **Operators**: for each step the directions that may produce it and neither jam nor
+   leave the workspace; of those, the ones with the fewest possible successors (among
+   sets at least ``MIN_WIDTH`` directions wide), then the widest connected range.
+3. **Filtering**: consecutive operator sets with common directions are intersected.
+4. **Branching**: every possible successor not yet solved is planned from in turn. A
+   successor that cannot reach the goal is cut off by removing the directions that lead
+   to it from its predecessors' sets, when something is left; otherwise there is no plan.
+5. **Loops**: cycles of SOLGraph, *pseudo* when no two directions of their sets differ by
+   more than 90 degrees, else *repetitive*.
+6. **Common operator**: the intersection of all sets, when it is not empty.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from itertools import islice
+
+import networkx as nx
+import numpy as np
+
+from pfplan.errors import NoPlanError
+from pfplan.operators import TransitionModel, central_direction
+
+#: narrowest operator set (in candidate directions) the successor-count criterion may pick
+MIN_WIDTH = 4
+#: at most this many cycles are enumerated and classified
+MAX_LOOPS = 200
+
+
+@dataclass
+class Operator:
+    """A transition operator set: a mask over the candidate directions."""
+
+    mask: np.ndarray  #: (M,) bool
+    central: np.ndarray  #: (n,) the direction with the largest margin
+    margin: float  #: that margin (rad)
+
+
+@dataclass
+class Loop:
+    states: list[str]
+    kind: str  #: "pseudo" or "repetitive"
+
+
+@dataclass
+class Solution:
+    """SOLGraph with its operators."""
+
+    initial: list[str]
+    states: list[str]
+    transitions: list[tuple[str, str]]
+    operators: dict[str, Operator]
+    loops: list[Loop]
+    common: Operator | None
+    goals: list[str] = field(default_factory=list)
+
+    def graph(self) -> nx.DiGraph:
+        g = nx.DiGraph()
+        g.add_nodes_from(self.states)
+        g.add_edges_from(self.transitions)
+        return g
+
+
+def initial_states(model: TransitionModel) -> list[str]:
+    """Null states whose SP meets the start region widened by U (DESIGN.md §5.1)."""
+    part = model.part
+    task = part.task
+    c = np.asarray(task.start.configuration)
+    half = np.asarray(task.start.spread) + part.cs.U
+    lo = np.floor((c - half - part.origin) / part.cell).astype(int)
+    hi = np.ceil((c + half - part.origin) / part.cell).astype(int)
+    shape = np.array(part.sp_grid.shape)
+    lo, hi = np.clip(lo, 0, shape - 1), np.clip(hi, 0, shape - 1)
+    win = part.sp_grid[tuple(slice(a, b + 1) for a, b in zip(lo, hi))]
+    sps = sorted(set(win[win >= 0].tolist()))
+    return [part.states[part.null_of[sp]].name for sp in sps]
+
+
+def _feasible_graph(model: TransitionModel, goals: set[str], dead: set[str]) -> nx.DiGraph:
+    g = nx.DiGraph()
+    part = model.part
+    for s in part.states:
+        g.add_node(s.name, force=not s.null_force)
+    for s in part.states:
+        if s.name in goals or s.name in dead:
+            continue
+        ok = ~model.bad(s.name)
+        for c, m in model.successors[s.name].items():
+            if c not in dead and np.any(m & ok):
+                # entering a force state costs a little more: fewest states, then fewest force states
+                g.add_edge(s.name, c, weight=1.0 + (1e-3 if g.nodes[c]["force"] else 0.0))
+    return g
+
+
+def _choose(model: TransitionModel, name: str, mask: np.ndarray) -> np.ndarray:
+    """Operator choice: fewest possible successors, then the widest connected range."""
+    dirs = model.part.dirs
+    count = model.successor_count(name)
+    for k in np.unique(count[mask]):
+        sub = mask & (count == k)
+        comps = dirs.components(sub)
+        best = max(comps, key=len)
+        if len(best) >= MIN_WIDTH:
+            out = np.zeros_like(mask)
+            out[best] = True
+            return out
+    comps = dirs.components(mask)
+    out = np.zeros_like(mask)
+    out[max(comps, key=len)] = True
+    return out
+
+
+def _step_mask(model: TransitionModel, s: str, c: str) -> np.ndarray:
+    return model.successors[s][c] & ~model.bad(s)
+
+
+def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
+    """Plan from the initial states to the goal; return the complete solution graph.
+
+    Raises
+    ------
+    NoPlanError
+        When some initial state (or a branch that cannot be avoided) has no way to a goal.
+    """
+    part = model.part
+    goals = {s.name for s in part.states if s.goal}
+    if not goals:
+        raise NoPlanError(f"no PF-state is a goal: no state's hypotheses all touch {', '.join(part.task.goal.contacts)}"
+                          " (is the goal reachable inside the workspace?)")
+    initial = list(initial) if initial is not None else initial_states(model)
+    if not initial:
+        raise NoPlanError("the start region lies outside every SP (inside an obstacle or outside the workspace)")
+    ops: dict[str, np.ndarray] = {}
+    dead: set[str] = set()
+    queue = list(initial)
+    parents: dict[str, set[str]] = {}
+    depth: dict[str, int] = {gname: 0 for gname in goals}  # steps to a goal along the plan
+
+    while queue:
+        s0 = queue.pop(0)
+        if s0 in ops or s0 in goals or s0 in dead:
+            continue
+        g = _feasible_graph(model, goals, dead)
+        path = _shortest_to(g, s0, depth)
+        if path is None:
+            if s0 in initial:
+                raise NoPlanError(f"no plan from initial state {s0}: every operator jams, leaves the workspace, or "
+                                  f"leads to states that cannot reach a goal state ({', '.join(sorted(goals))})")
+            dead.add(s0)
+            for p in sorted(parents.get(s0, ())):
+                keep = ops[p] & ~model.successors[p].get(s0, np.zeros_like(ops[p]))
+                if not keep.any():
+                    raise NoPlanError(f"no plan: from {p} every operator may lead to {s0}, from which no operator "
+                                      f"reaches a goal state")
+                ops[p] = keep
+            continue
+        # operators, filtered as they are chosen: a step keeps to the directions it shares
+        # with the run of steps before it when there are any (one command for several steps)
+        masks, current = [], None
+        for a, b in zip(path[:-1], path[1:]):
+            step = _step_mask(model, a, b)
+            if current is not None and (step & current).any():
+                current = _choose(model, a, step & current)
+                for k in range(len(masks) - 1, -1, -1):
+                    if not (masks[k] & current).any():
+                        break
+                    masks[k] = masks[k] & current if (masks[k] & current).any() else masks[k]
+            else:
+                current = _choose(model, a, step)
+            masks.append(current)
+        # a run's sets are its intersection
+        for k in range(len(masks) - 2, -1, -1):
+            if (masks[k] & masks[k + 1]).any():
+                masks[k] = masks[k] & masks[k + 1]
+        for k, a in enumerate(path[:-1]):
+            depth[a] = len(path) - 1 - k + depth[path[-1]]
+        for a, m in zip(path[:-1], masks):
+            ops[a] = m
+        # branching
+        for a in path[:-1]:
+            for c in sorted(model.successor_set(a, ops[a])):
+                parents.setdefault(c, set()).add(a)
+                if c not in ops and c not in goals:
+                    queue.append(c)
+        # a cut may have removed states reached only through a dead branch: re-branch all
+        for a in list(ops):
+            for c in sorted(model.successor_set(a, ops[a])):
+                parents.setdefault(c, set()).add(a)
+                if c not in ops and c not in goals and c not in dead and c not in queue:
+                    queue.append(c)
+    return _assemble(model, initial, ops, goals)
+
+
+def _shortest_to(g: nx.DiGraph, s0: str, depth: dict[str, int]) -> list[str] | None:
+    """Shortest path to a goal, or to a solved state counting its own way to the goal."""
+    try:
+        dist, paths = nx.single_source_dijkstra(g, s0, weight="weight")
+    except nx.NodeNotFound:
+        return None
+    reach = [t for t in depth if t in dist and t != s0]
+    if not reach:
+        return None
+    best = min(reach, key=lambda t: (dist[t] + depth[t], t))
+    return paths[best]
+
+
+def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndarray], goals: set[str]) -> Solution:
+    part = model.part
+    dirs = part.dirs
+    reached: list[str] = []
+    stack = [s for s in initial]
+    seen = set()
+    transitions = []
+    while stack:
+        s = stack.pop(0)
+        if s in seen:
+            continue
+        seen.add(s)
+        reached.append(s)
+        if s in goals:
+            continue
+        for c in sorted(model.successor_set(s, ops[s])):
+            transitions.append((s, c))
+            stack.append(c)
+    operators = {}
+    for s in reached:
+        if s in goals:
+            continue
+        central, margin = central_direction(dirs, ops[s])
+        operators[s] = Operator(mask=ops[s], central=central, margin=margin)
+    g = nx.DiGraph(transitions)
+    loops = []
+    D = dirs.vectors
+    for cyc in islice(nx.simple_cycles(g), MAX_LOOPS):
+        union = np.any([ops[s] for s in cyc], axis=0)
+        v = D[union]
+        pseudo = float(np.min(v @ v.T)) >= -1e-9
+        loops.append(Loop(states=list(cyc), kind="pseudo" if pseudo else "repetitive"))
+    common_mask = np.all([operators[s].mask for s in operators], axis=0) if operators else None
+    common = None
+    if common_mask is not None and common_mask.any():
+        c, m = central_direction(dirs, common_mask)
+        common = Operator(mask=common_mask, central=c, margin=m)
+    order = {s.name: s.index for s in part.states}
+    return Solution(initial=list(initial), states=sorted(reached, key=order.get), transitions=sorted(transitions),
+                    operators=operators, loops=loops, common=common, goals=sorted(g for g in goals if g in reached))
+
+
+def soundness(model: TransitionModel, sol: Solution) -> list[str]:
+    """Problems with a solution (DESIGN.md §5, 'Soundness'); an empty list when it is sound."""
+    problems = []
+    goals = {s.name for s in model.part.states if s.goal}
+    states = set(sol.states)
+    g = sol.graph()
+    for s in sol.states:
+        if s in goals:
+            continue
+        op = sol.operators.get(s)
+        if op is None or not op.mask.any():
+            problems.append(f"{s}: no operator")
+            continue
+        if np.any(op.mask & model.bad(s)):
+            problems.append(f"{s}: its operator may jam or leave the workspace")
+        extra = model.successor_set(s, op.mask) - states
+        if extra:
+            problems.append(f"{s}: successors outside SOLGraph: {sorted(extra)}")
+        if not any(nx.has_path(g, s, t) for t in goals & states):
+            problems.append(f"{s}: no goal state reachable")
+    return problems
