@@ -60,7 +60,7 @@ from pfplan.spec import Part, Task
 #: simulation step and controller period (s)
 TIME_STEP = 1e-3
 #: mass of the hand body (kg); it carries the part, and dominates its inertia
-HAND_MASS = 1.0
+HAND_MASS = 0.3
 #: mass of the moving part (kg); small against the hand so the F/T inertial load is small
 PART_MASS = 0.05
 #: mass of each intermediate link of the chain (kg)
