@@ -1,0 +1,47 @@
+"""Operators as control specs (DESIGN.md §6): pure data for the three control modes.
+
+Every vector is in scaled coordinates (DESIGN.md §2). The gains come from the task's
+``control`` section.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pfplan.pfstates import Partition, PFState
+
+
+def force_basis(part: Partition, s: PFState) -> np.ndarray:
+    """Orthonormal basis (k, n) of the span of the normals of a force state's hypotheses.
+
+    Vectors keep the orientation of the normals they come from (Gram-Schmidt in the order
+    of the surfaces), so pushing along ``-b`` presses the part onto the surfaces.
+    """
+    if s.null_force:
+        return np.zeros((0, part.task.n))
+    cs = part.cs
+    surf = sorted({k for h in s.hypotheses for k in cs.hypotheses[h].surfaces})
+    basis: list[np.ndarray] = []
+    for k in surf:
+        v = cs.surfaces[k].normal.astype(float).copy()
+        for b in basis:
+            v -= (v @ b) * b
+        if np.linalg.norm(v) > 1e-6:
+            basis.append(v / np.linalg.norm(v))
+    return np.asarray(basis).reshape(-1, part.task.n)
+
+
+def specs_for(part: Partition, s: PFState, central: np.ndarray) -> dict:
+    """The damping, stiffness and hybrid spec of the operator ``central`` in state ``s``."""
+    c = part.task.control
+    d = [float(x) for x in central]
+    B = force_basis(part, s)
+    tangential = central - (B.T @ (B @ central) if len(B) else 0.0)
+    norm = float(np.linalg.norm(tangential))
+    vdir = (tangential / norm).tolist() if norm > 1e-6 else [0.0] * len(d)
+    return {
+        "damping": {"direction": d, "speed": c.speed, "admittance": c.admittance},
+        "stiffness": {"direction": d, "stiffness": c.stiffness, "lead": c.lead, "speed": c.speed},
+        "hybrid": {"force_basis": B.tolist(), "force": c.force, "velocity_direction": vdir,
+                   "speed": c.speed if norm > 1e-6 else 0.0},
+    }

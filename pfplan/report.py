@@ -1,0 +1,93 @@
+"""Readable terminal text for what the planner found (returned as strings; no printing)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pfplan.geometry import scale_length
+from pfplan.operators import arcs_deg
+from pfplan.pipeline import Analysis
+from pfplan.planner import Solution
+from pfplan.spec import Task
+
+
+def table(rows: list[list[str]], header: list[str]) -> str:
+    """A plain left-aligned text table."""
+    cols = [header] + rows
+    width = [max(len(str(r[i])) for r in cols) for i in range(len(header))]
+    line = lambda r: "  ".join(str(c).ljust(w) for c, w in zip(r, width)).rstrip()  # noqa: E731
+    return "\n".join([line(header), line(["-" * w for w in width])] + [line(r) for r in rows])
+
+
+def describe_task(task: Task) -> str:
+    """What a task file describes (``pfplan check``)."""
+    u = task.uncertainty
+    lines = [f"{task.name}: {task.summary}" if task.summary else task.name,
+             f"  dofs        {' '.join(task.dofs)}  (scale length L = {scale_length(task) * 1000:.1f} mm)",
+             f"  moving      {task.moving.name} ({task.moving.shape} {list(task.moving.size or task.moving.vertices[:1])})",
+             "  environment " + ", ".join(f"{p.name} ({p.shape})" for p in task.environment),
+             "  workspace   " + ", ".join(f"{d} [{lo:g}, {hi:g}]" for d, (lo, hi) in zip(task.dofs, task.workspace)),
+             f"  start       {list(task.start.configuration)} +- {list(task.start.spread)}",
+             f"  goal        touch {', '.join(task.goal.contacts)}",
+             f"  uncertainty position +-{list(u.position)}, force magnitude {u.force_magnitude:g} N, "
+             f"force angle {np.degrees(u.force_angle):.1f} deg",
+             f"  friction    {task.friction:g}"]
+    return "\n".join(lines)
+
+
+def _direction(an: Analysis, v: np.ndarray) -> str:
+    if an.task.n == 2:
+        return f"{np.degrees(np.arctan2(v[1], v[0])) % 360:.1f}°"
+    return "[" + " ".join(f"{x:+.2f}" for x in v) + "]"
+
+
+def _range(an: Analysis, mask: np.ndarray, margin: float) -> str:
+    if an.task.n == 2:
+        return " ∪ ".join(f"[{a:.1f}°, {b:.1f}°]" for a, b in arcs_deg(an.partition.dirs, mask))
+    return f"{int(mask.sum())} dirs, margin {np.degrees(margin):.1f}°"
+
+
+def describe_partition(an: Analysis) -> str:
+    """C-surfaces, formations, PF-states and CGraph size."""
+    cs, part = an.cs, an.partition
+    rows = [[s.letter, s.part_name, "(" + ", ".join(f"{x:+.3f}" for x in s.normal) + ")", str(len(s.points))]
+            for s in cs.surfaces]
+    out = ["C-surfaces:", table(rows, ["surface", "part", "normal (scaled)", "samples"])]
+    forms = [h for h in cs.hypotheses if len(h.surfaces) > 1]
+    if forms:
+        out.append("formations: " + ", ".join(f"{h.name} ({'convex' if h.convex else 'concave'})" for h in forms))
+    nulls = sum(s.null_force for s in part.states)
+    out.append(f"PF-states: {len(part.states)} ({nulls} null-force, {len(part.states) - nulls} force): "
+               + " ".join(part.names))
+    out.append(f"CGraph: {an.cgraph.number_of_nodes()} states, {an.cgraph.number_of_edges()} edges")
+    return "\n".join(out)
+
+
+def describe_solution(an: Analysis, sol: Solution) -> str:
+    """SOLGraph with each state's operator, loops and the common operator."""
+    part = an.partition
+    succ = {}
+    for a, b in sol.transitions:
+        succ.setdefault(a, []).append(b)
+    rows = []
+    for name in sol.states:
+        s = part.state(name)
+        hyps = " ".join(part.hypothesis_names(s))
+        if name in sol.operators:
+            op = sol.operators[name]
+            rows.append([name, hyps, _direction(an, op.central), _range(an, op.mask, op.margin),
+                         " ".join(succ.get(name, []))])
+        else:
+            rows.append([name, hyps, "goal", "", ""])
+    out = [f"SOLGraph from {' '.join(sol.initial)}: {len(sol.states)} states, {len(sol.transitions)} transitions",
+           table(rows, ["state", "hypotheses", "central", "operator range", "successors"])]
+    if sol.loops:
+        out.append("loops: " + "; ".join(f"{' -> '.join(lp.states)} ({lp.kind})" for lp in sol.loops))
+    else:
+        out.append("loops: none")
+    if sol.common is not None:
+        out.append(f"common operator: {_direction(an, sol.common.central)} "
+                   f"{_range(an, sol.common.mask, sol.common.margin)}: one command solves the task from every state")
+    else:
+        out.append("common operator: none (the states need different commands)")
+    return "\n".join(out)
