@@ -117,6 +117,7 @@ class SceneHandles:
     sensor: "ForceTorqueSensor"
     visualizer: object | None = None  #: MeshcatVisualizer when a meshcat was given
     offset_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    perm: np.ndarray | None = None  #: plant position index of each task dof
 
     def plant_context(self, root_context):
         """The plant's context inside a context of :attr:`diagram` (or of a diagram holding it)."""
@@ -125,8 +126,13 @@ class SceneHandles:
     def set_configuration(self, root_context, q: np.ndarray, v: np.ndarray | None = None) -> None:
         """Place the hand at joint positions ``q`` (task dof units), velocities ``v`` (default 0)."""
         ctx = self.plant_context(root_context)
-        self.plant.SetPositions(ctx, np.asarray(q, float))
-        self.plant.SetVelocities(ctx, np.zeros(self.task.n) if v is None else np.asarray(v, float))
+        n = self.task.n
+        q_plant, v_plant = np.zeros(n), np.zeros(n)
+        q_plant[self.perm] = np.asarray(q, float)
+        if v is not None:
+            v_plant[self.perm] = np.asarray(v, float)
+        self.plant.SetPositions(ctx, q_plant)
+        self.plant.SetVelocities(ctx, v_plant)
 
 
 # ----------------------------------------------------------------------------- shapes
@@ -177,7 +183,7 @@ def _resolution_hint(part: Part) -> float:
 class ForceTorqueSensor(LeafSystem):
     """The F/T sensor of the weld hand→part, as a generalized force of the task dofs.
 
-    Inputs: ``state`` (plant state ``[q, v]``), ``reaction_forces`` (the plant's),
+    Inputs: ``state`` (plant state ``[q, v]``, in the plant's joint order), ``reaction_forces`` (the plant's),
     ``contact_results`` (the plant's). Outputs, all shape (n,), in **scaled** coordinates
     (translations in N; rotations the torque about the task's rotation axis divided by
     ``L``, N):
@@ -192,8 +198,9 @@ class ForceTorqueSensor(LeafSystem):
     """
 
     def __init__(self, plant: MultibodyPlant, weld_index, part_body, task: Task, moving_geometry,
-                 environment_geometry: dict):
+                 environment_geometry: dict, perm: np.ndarray):
         super().__init__()
+        self._perm = np.asarray(perm)
         self._plant = plant
         self._ctx = plant.CreateDefaultContext()
         self._weld = weld_index
@@ -215,7 +222,7 @@ class ForceTorqueSensor(LeafSystem):
         J = self._plant.CalcJacobianSpatialVelocity(
             self._ctx, JacobianWrtVariable.kV, self._body.body_frame(), np.zeros(3),
             self._plant.world_frame(), self._plant.world_frame())
-        return (J.T @ np.concatenate([tau_W, f_W])) / self._scale
+        return (J.T @ np.concatenate([tau_W, f_W]))[self._perm] / self._scale
 
     def _X_WM(self, context) -> RigidTransform:
         x = self.state_port.Eval(context)
@@ -363,12 +370,21 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
         act = plant.AddJointActuator(f"act_{dof}", joint)
         act.set_controller_gains(PdControllerGains(p=float(gains.kp[i]), d=float(gains.kd[i])))
     plant.Finalize()
-    # joint (position) order must be the task's dof order
-    if [plant.get_joint(j.index()).position_start() for j in joints] != list(range(task.n)):
-        order = {j.name(): j.position_start() for j in joints}
-        raise RuntimeError(f"unexpected joint ordering in the plant: {order}")
+    # The plant orders positions along the chain (rz before rx); the task orders them as
+    # `dofs`. perm[i] is the plant index of task dof i (velocities share the order).
+    perm = np.array([j.position_start() for j in joints])
+    if [j.velocity_start() for j in joints] != perm.tolist():
+        raise RuntimeError("joint position and velocity orders differ")
+    P = np.zeros((task.n, task.n))
+    P[np.arange(task.n), perm] = 1.0  # q_task = P @ q_plant
+    from pydrake.systems.primitives import MatrixGain
 
-    sensor = builder.AddSystem(ForceTorqueSensor(plant, weld.index(), part_body, task, moving_geometry, env_geometry))
+    to_task = builder.AddSystem(MatrixGain(np.kron(np.eye(2), P)))
+    to_task.set_name("state_in_task_order")
+    builder.Connect(plant.get_state_output_port(), to_task.get_input_port())
+
+    sensor = builder.AddSystem(ForceTorqueSensor(plant, weld.index(), part_body, task, moving_geometry, env_geometry,
+                                                 perm))
     sensor.set_name("ft_sensor")
     builder.Connect(plant.get_state_output_port(), sensor.state_port)
     builder.Connect(plant.get_reaction_forces_output_port(), sensor.reaction_port)
@@ -377,11 +393,11 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(instance))
 
     builder.ExportInput(plant.get_desired_state_input_port(instance), "desired_state")
-    builder.ExportOutput(plant.get_state_output_port(), "state")
+    builder.ExportOutput(to_task.get_output_port(), "state")
     from pydrake.systems.primitives import Demultiplexer
 
     demux = builder.AddSystem(Demultiplexer([task.n, task.n]))
-    builder.Connect(plant.get_state_output_port(), demux.get_input_port())
+    builder.Connect(to_task.get_output_port(), demux.get_input_port())
     builder.ExportOutput(demux.get_output_port(0), "configuration")
     builder.ExportOutput(demux.get_output_port(1), "velocity")
     builder.ExportOutput(sensor.GetOutputPort("generalized_force"), "generalized_force")
@@ -401,7 +417,7 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     return SceneHandles(task=task, diagram=diagram, plant=plant, scene_graph=scene_graph, gains=gains,
                         joint_names=tuple(j.name() for j in joints), moving_geometry=moving_geometry,
                         environment_geometry=env_geometry, sensor=sensor, visualizer=visualizer,
-                        offset_W=offset_W)
+                        offset_W=offset_W, perm=perm)
 
 
 def touching_parts(scene: SceneHandles, root_context, min_force: float = 1e-3) -> list[str]:

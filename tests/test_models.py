@@ -164,3 +164,45 @@ def test_recording_is_self_contained_with_animation(corner, tmp_path):
         assert track in a
     assert a.count(b"time") > 40  # keyframes over the 0.8 s run
     assert b"visible" in a
+
+
+def test_six_dof_chain_matches_pose_from_q_and_all_shapes_build(tmp_path):
+    from pfplan.geometry import pose_from_q
+
+    obj = tmp_path / "tet.obj"
+    obj.write_text("v 0 0 0\nv 0.02 0 0\nv 0 0.02 0\nv 0 0 0.02\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    data = {
+        "name": "shapes-6d", "dofs": ["x", "y", "z", "rx", "ry", "rz"],
+        "moving": {"name": "peg", "shape": "cylinder", "size": [0.01, 0.04], "position": [0.0, 0.0, 0.02]},
+        "environment": [
+            {"name": "base", "shape": "box", "size": [0.2, 0.2, 0.02], "position": [0.0, 0.0, -0.01]},
+            {"name": "wedge", "shape": "convex", "position": [0.05, 0.0, 0.0],
+             "vertices": [[0, 0, 0], [0.02, 0, 0], [0, 0.02, 0], [0, 0, 0.02]]},
+            {"name": "tet", "shape": "mesh", "file": str(obj), "position": [-0.05, 0.0, 0.0]},
+        ],
+        "start": {"configuration": [0.0, 0.0, 0.05, 0.0, 0.0, 0.0]}, "goal": {"contacts": ["base"]},
+        "uncertainty": {"position": [0.001] * 3 + [0.01] * 3, "force_magnitude": 0.5, "force_angle": 0.17},
+    }
+    task = task_from_dict(data, source=str(tmp_path / "t.yaml"))
+    scene = build_scene(task)
+    assert scene.plant.num_positions() == 6
+    assert sorted(scene.environment_geometry.values()) == ["base", "tet", "wedge"]
+    ctx = scene.diagram.CreateDefaultContext()
+    q = np.array([0.01, -0.02, 0.05, 0.3, -0.4, 0.5])
+    scene.set_configuration(ctx, q)
+    pc = scene.plant_context(ctx)
+    X = scene.plant.EvalBodyPoseInWorld(pc, scene.plant.GetBodyByName("peg")).GetAsMatrix4()
+    assert np.allclose(X, pose_from_q(task.dofs, q), atol=1e-12)
+    assert np.allclose(scene.diagram.GetOutputPort("configuration").Eval(ctx), q)
+    assert np.allclose(scene.diagram.GetOutputPort("generalized_force").Eval(ctx), 0.0)
+    # the wrench → generalized force map is the rpy Jacobian of DESIGN §2, torques over L:
+    # rz turns about e_z, ry about Rz e_y, rx about Rz Ry e_x (fixed axes, x then y then z)
+    from pfplan.geometry import rot_rpy
+
+    tau_W, f_W = np.array([0.3, -0.2, 0.5]), np.array([1.0, 2.0, -3.0])
+    Q = scene.sensor._map(scene.sensor.GetMyContextFromRoot(ctx), tau_W, f_W)
+    rx, ry, rz = q[3:]
+    axes = [rot_rpy(0, 0, rz) @ rot_rpy(0, ry, 0) @ [1, 0, 0], rot_rpy(0, 0, rz) @ [0, 1, 0], [0, 0, 1]]
+    L = scale_length(task)
+    assert np.allclose(Q[:3], f_W)
+    assert np.allclose(Q[3:], [tau_W @ a / L for a in axes])
