@@ -68,9 +68,10 @@ def frontiers(part: Partition) -> Frontiers:
     normals = {}
     for (p, c), lst in raw.items():
         zs = np.asarray([z for z, _ in lst]) * cs.scales
-        axis = np.asarray([a for a, _ in lst])
+        axis = np.asarray([e for _, e in lst])
         nr = _fit_normals(zs, axis, radius=2.5 * float(np.max(part.cell * cs.scales)))
-        nr = np.unique(np.round(nr, 2), axis=0)
+        nr = np.unique(np.round(nr[np.all(np.isfinite(nr), axis=1)], 2), axis=0)
+        nr = nr[np.linalg.norm(nr, axis=1) > 0.5]
         nr /= np.linalg.norm(nr, axis=1, keepdims=True)
         normals[(p, c)] = nr
         normals[(c, p)] = -nr

@@ -12,7 +12,8 @@ of ``s`` into that of ``c``, ``v_h`` the damper motion of hypothesis ``h``,
 ==========================  =========================================================
 null -> null, other SP      ``delta . n_sc >= 0`` for some frontier normal
 null -> force, same SP      ``delta . d <= 0`` for some ``d`` in ``R_c``
-force -> null, same SP      ``delta . d >= 0`` for some ``d`` in ``R_s`` (contact lost)
+force -> null, same SP      ``delta . d >= 0`` for some ``d`` in ``R_s``, or the damper
+                            motion of some ``h`` of ``s`` separates all its contacts
 force -> force, other SP    ``delta . d <= 0`` for some ``d`` in ``R_s``, and for some ``h``
                             of ``s`` whose kept contacts form a hypothesis of ``c``,
                             ``v_h . n_sc >= 0`` and the force lies within ``U_phi`` of ``R_c``
@@ -153,7 +154,11 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, regio
     if c.null_force:
         if c.sp != s.sp:
             return np.zeros(M, bool)  # not contiguous
-        return np.max(D @ region.T, axis=1) >= -TOL  # contact may be lost
+        lost = np.max(D @ region.T, axis=1) >= -TOL  # pulling away: contact may be lost
+        for h in s.hypotheses:  # or every contact of a hypothesis separates (off a convex edge)
+            _, F, _ = dampers(h)
+            lost |= np.linalg.norm(F, axis=1) <= 1e-9
+        return lost
     rc = D[c.directions]
     out = np.zeros(M, bool)
     push = np.min(D @ region.T, axis=1) <= TOL

@@ -97,21 +97,35 @@ def _feasible_graph(model: TransitionModel, goals: set[str], dead: set[str]) -> 
     return g
 
 
-def _choose(model: TransitionModel, name: str, mask: np.ndarray) -> np.ndarray:
-    """Operator choice: fewest possible successors, then the widest connected range."""
+def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str, int],
+            avoid: set[str] = frozenset()) -> np.ndarray:
+    """Operator choice: no loops, best worst-case progress, fewest successors, widest range.
+
+    Directions are ranked by how many of their possible successors are in ``avoid`` (the
+    solved states that lead here, so a successor among them closes a loop), then by the
+    largest ``togo`` (steps to a goal over the feasible transitions) of their successors,
+    then by how many successors they may produce; sets narrower than ``MIN_WIDTH``
+    directions are skipped.
+    """
     dirs = model.part.dirs
+    succ = model.successors[name]
+    names = sorted(succ)
+    far = len(model.part.states) + 1
+    worst = np.zeros(len(mask), int)
+    for c in names:
+        worst = np.maximum(worst, np.where(succ[c], togo.get(c, far), 0))
     count = model.successor_count(name)
-    for k in np.unique(count[mask]):
-        sub = mask & (count == k)
-        comps = dirs.components(sub)
-        best = max(comps, key=len)
+    loops = np.sum([succ[c] for c in names if c in avoid], axis=0) if any(c in avoid for c in names) else 0
+    key = (loops * (far + 1) + worst) * (len(names) + 1) + count
+    for k in np.unique(key[mask]):
+        sub = mask & (key == k)
+        best = max(dirs.components(sub), key=len)
         if len(best) >= MIN_WIDTH:
             out = np.zeros_like(mask)
             out[best] = True
             return out
-    comps = dirs.components(mask)
     out = np.zeros_like(mask)
-    out[max(comps, key=len)] = True
+    out[max(dirs.components(mask), key=len)] = True
     return out
 
 
@@ -146,7 +160,13 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
         if s0 in ops or s0 in goals or s0 in dead:
             continue
         g = _feasible_graph(model, goals, dead)
-        path = _shortest_to(g, s0, depth)
+        togo = _steps_to_goal(g, goals)
+        # avoid closing a loop: first try without the solved states that can reach s0
+        ancestors = _ancestors(model, ops, s0)
+        free_g = g.subgraph([v for v in g if v not in ancestors])
+        path = _shortest_to(free_g, s0, {k: v for k, v in depth.items() if k not in ancestors})
+        if path is None:
+            path = _shortest_to(g, s0, depth)
         if path is None:
             if s0 in initial:
                 raise NoPlanError(f"no plan from initial state {s0}: every operator jams, leaves the workspace, or "
@@ -165,18 +185,20 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
         for a, b in zip(path[:-1], path[1:]):
             step = _step_mask(model, a, b)
             if current is not None and (step & current).any():
-                current = _choose(model, a, step & current)
+                current = _choose(model, a, step & current, togo, ancestors)
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
                         break
                     masks[k] = masks[k] & current if (masks[k] & current).any() else masks[k]
             else:
-                current = _choose(model, a, step)
+                current = _choose(model, a, step, togo, ancestors)
             masks.append(current)
-        # a run's sets are its intersection
-        for k in range(len(masks) - 2, -1, -1):
-            if (masks[k] & masks[k + 1]).any():
-                masks[k] = masks[k] & masks[k + 1]
+        # a run's sets are its intersection, joined to the set of the solved state reached
+        nxt = ops.get(path[-1])
+        for k in range(len(masks) - 1, -1, -1):
+            if nxt is not None and (masks[k] & nxt).any():
+                masks[k] = masks[k] & nxt
+            nxt = masks[k]
         for k, a in enumerate(path[:-1]):
             depth[a] = len(path) - 1 - k + depth[path[-1]]
         for a, m in zip(path[:-1], masks):
@@ -194,6 +216,25 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
                 if c not in ops and c not in goals and c not in dead and c not in queue:
                     queue.append(c)
     return _assemble(model, initial, ops, goals)
+
+
+def _steps_to_goal(g: nx.DiGraph, goals: set[str]) -> dict[str, int]:
+    """Fewest transitions from each state to any goal state."""
+    rev = g.reverse(copy=False)
+    out: dict[str, int] = {}
+    for gname in goals:
+        for k, d in nx.single_source_shortest_path_length(rev, gname).items():
+            out[k] = min(out.get(k, d), d)
+    return out
+
+
+def _ancestors(model: TransitionModel, ops: dict[str, np.ndarray], s0: str) -> set[str]:
+    """Solved states from which ``s0`` can be reached under their operators."""
+    g = nx.DiGraph()
+    for a, m in ops.items():
+        for c in model.successor_set(a, m):
+            g.add_edge(a, c)
+    return nx.ancestors(g, s0) if s0 in g else set()
 
 
 def _shortest_to(g: nx.DiGraph, s0: str, depth: dict[str, int]) -> list[str] | None:

@@ -75,13 +75,13 @@ class Planning:
 class Control:
     """Gains of the three control modes (DESIGN.md §6) and run limits of the executor."""
 
-    speed: float = 0.01  #: commanded speed s along delta (m/s, scaled)
-    admittance: float = 0.002  #: damping: A in v = s*delta + A*f (m/s/N)
+    speed: float = 0.03  #: commanded speed s along delta (m/s, scaled)
+    admittance: float = 0.006  #: damping: A in v = s*delta + A*f (m/s/N); s/A is the steady push (N)
     stiffness: float = 2000.0  #: stiffness: K of tau = K(x_d - x) - D xdot (N/m)
     lead: float = 0.002  #: stiffness: bound of the setpoint's lead over the measured pose (m)
     force: float = 2.0  #: hybrid: desired contact force along the state's normals (N)
     force_gain: float = 0.002  #: hybrid: velocity per newton of force error (m/s/N)
-    timeout: float = 8.0  #: executor: simulated seconds before a trial times out
+    timeout: float = 12.0  #: executor: simulated seconds before a trial times out
     loop_limit: int = 6  #: executor: visits of a repetitive loop before giving up
     jam_time: float = 1.0  #: executor: seconds without progress in a non-goal state = jam
 
