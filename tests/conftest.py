@@ -1,0 +1,33 @@
+"""Shared task catalogue: the shipped tasks, the reference partition, and degenerate ones."""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT.parent / "shared"
+TASKS = sorted((ROOT / "tasks").glob("*.yaml"))
+REFERENCE = SHARED / "reference" / "partitions"
+
+
+@functools.lru_cache(maxsize=None)
+def analysis(path: str, resolution: float | None = None):
+    """Analyse a task once per test session (the planner is deterministic)."""
+    from pfplan.pipeline import analyse
+    from pfplan.spec import load_task
+
+    return analyse(load_task(path), resolution)
+
+
+@pytest.fixture(params=[p.name for p in TASKS])
+def shipped(request):
+    """The analysis of each shipped task."""
+    return analysis(str(ROOT / "tasks" / request.param))
+
+
+@pytest.fixture
+def corner():
+    return analysis(str(ROOT / "tasks" / "block_corner_2d.yaml"))

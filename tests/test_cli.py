@@ -1,0 +1,39 @@
+"""The plan verb: summary, plan file, figure, and refusing to overwrite what is not ours."""
+
+from __future__ import annotations
+
+import json
+
+from conftest import ROOT
+from pfplan.cli import main
+
+CORNER = str(ROOT / "tasks" / "block_corner_2d.yaml")
+
+
+def test_plan_writes_a_plan_file_and_a_figure(tmp_path, capsys):
+    out, fig = tmp_path / "plan.json", tmp_path / "graphs.png"
+    assert main(["plan", CORNER, "--from", "aO", "-o", str(out), "--figure", str(fig)]) == 0
+    text = capsys.readouterr().out
+    assert "CGraph: 9 states, 13 edges" in text and "common operator: 225.0°" in text
+    doc = json.loads(out.read_text())
+    assert doc["format"] == "pfplan.plan/1" and doc["initial"] == ["aO"]
+    ops = doc["solution"]["operators"]
+    assert set(ops) == {"aO", "aA", "abO", "abA", "abB"}
+    for op in ops.values():
+        assert set(op["specs"]) == {"damping", "stiffness", "hybrid"}
+        assert abs(sum(x * x for x in op["central"]) - 1) < 1e-6
+    assert fig.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_plan_refuses_to_overwrite_a_file_that_is_not_a_plan(tmp_path, capsys):
+    notes = tmp_path / "notes.json"
+    notes.write_text('{"mine": true}')
+    assert main(["plan", CORNER, "-o", str(notes)]) != 0
+    assert json.loads(notes.read_text()) == {"mine": True}
+    assert "refusing to overwrite" in capsys.readouterr().err
+
+
+def test_plan_from_an_unknown_state_is_an_error(capsys):
+    assert main(["plan", CORNER, "--from", "zzZ"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown PF-state 'zzZ'" in err and len(err.strip().splitlines()) == 1

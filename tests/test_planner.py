@@ -1,0 +1,75 @@
+"""Planner: the paper's SOLGraph and common operator, soundness, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from conftest import ROOT, analysis
+from pfplan.pipeline import solve
+from pfplan.plan_io import dumps, plan_document
+from pfplan.planner import soundness
+
+FIG11_STATES = {"aO", "aA", "abO", "abA", "abB", "abAB"}
+FIG11_TRANSITIONS = {("aO", "aA"), ("aO", "abO"), ("aA", "abA"), ("abO", "abA"), ("abO", "abB"), ("abO", "abAB"),
+                     ("abA", "abAB"), ("abB", "abAB")}
+
+
+def test_planning_from_aO_gives_the_papers_solgraph(corner):
+    sol = solve(corner, "aO")
+    assert set(sol.states) == FIG11_STATES
+    assert set(sol.transitions) == FIG11_TRANSITIONS
+    assert not sol.loops
+
+
+def test_the_common_operator_points_into_the_corner_u_phi_from_both_walls(corner):
+    sol = solve(corner, "aO")
+    assert sol.common is not None
+    dirs = corner.partition.dirs
+    ang = dirs.angles_deg()
+    u = np.degrees(corner.task.uncertainty.force_angle)
+    sp = np.degrees(dirs.spacing)
+    inside = ang[sol.common.mask]
+    assert inside.min() >= 180 + u - sp and inside.max() <= 270 - u + sp
+    must = (ang >= 180 + u + sp) & (ang <= 270 - u - sp)
+    assert np.all(sol.common.mask[must])
+    assert abs(np.degrees(np.arctan2(sol.common.central[1], sol.common.central[0])) % 360 - 225) <= sp
+
+
+def test_every_shipped_task_has_a_sound_plan_from_its_start(shipped):
+    sol = solve(shipped)
+    assert soundness(shipped.model, sol) == []
+    assert sol.goals
+    for name, op in sol.operators.items():
+        assert op.mask.any()
+        assert not np.any(op.mask & shipped.model.bad(name))
+
+
+def test_soundness_catches_a_broken_plan(corner):
+    """The checker is not vacuous: drop an operator or add a jamming direction and it says so."""
+    sol = solve(corner, "aO")
+    del sol.operators["aA"]
+    assert any("aA: no operator" in p for p in soundness(corner.model, sol))
+    sol = solve(corner, "aO")
+    jam = corner.model.jam["abA"]
+    sol.operators["abA"].mask = sol.operators["abA"].mask | jam
+    assert any("abA" in p for p in soundness(corner.model, sol))
+
+
+def test_the_same_task_and_seed_give_a_byte_identical_plan_file():
+    path = str(ROOT / "tasks" / "peg_hole_2d.yaml")
+    from pfplan.pipeline import analyse
+    from pfplan.spec import load_task
+
+    first = dumps(plan_document(analysis(path), solve(analysis(path)), seed=7))
+    fresh = analyse(load_task(path))
+    second = dumps(plan_document(fresh, solve(fresh), seed=7))
+    assert first == second
+
+
+def test_loops_are_classified_by_the_spread_of_their_directions(shipped):
+    sol = solve(shipped)
+    D = shipped.partition.dirs.vectors
+    for loop in sol.loops:
+        union = np.any([sol.operators[s].mask for s in loop.states], axis=0)
+        widest = np.degrees(np.arccos(np.clip(np.min(D[union] @ D[union].T), -1, 1)))
+        assert (loop.kind == "pseudo") == (widest <= 90 + 1e-6)
