@@ -152,7 +152,9 @@ class CommandController(LeafSystem):
         holding = x[5 * n] > 0.5
         if cmd.mode == "stop" or cmd.outcome is not None:
             if not holding:
-                x[4 * n:5 * n] = q
+                # a plain stop holds the measured pose; a verdict holds the reference, so a part
+                # pressed into its goal stays pressed (and its true contacts can be checked)
+                x[4 * n:5 * n] = r if cmd.outcome is not None else q
                 x[5 * n] = 1.0
             q_d, v_d, r = x[4 * n:5 * n].copy(), np.zeros(n), q.copy()
         else:

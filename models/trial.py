@@ -63,7 +63,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
               ft_noise_std: float = 0.0, rng: np.random.Generator | None = None, duration: float | None = None,
               meshcat=None, record: str | Path | None = None,
               stop_fn: Callable[[float, np.ndarray, np.ndarray], bool] | None = None,
-              state_names=()) -> TrialLog:
+              state_names=(), realtime: bool = False) -> TrialLog:
     """Simulate one trial.
 
     Parameters
@@ -82,6 +82,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
         when omitted).
     stop_fn : ``stop_fn(t, q_meas, f_meas) -> bool``; True ends the run (outcome "stopped").
     state_names : PF-state names for the recording's markers (created before the run).
+    realtime : pace the simulation to wall-clock time (for a live Meshcat view).
 
     Returns
     -------
@@ -113,6 +114,8 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     diagram = builder.Build()
 
     simulator = Simulator(diagram)
+    if realtime:
+        simulator.set_target_realtime_rate(1.0)
     root = simulator.get_mutable_context()
     scene.set_configuration(root, q0)
     controller.reset(controller.GetMyMutableContextFromRoot(root), q0)

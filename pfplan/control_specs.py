@@ -12,15 +12,20 @@ from pfplan.pfstates import Partition, PFState
 
 
 def force_basis(part: Partition, s: PFState) -> np.ndarray:
-    """Orthonormal basis (k, n) of the span of the normals of a force state's hypotheses.
+    """Orthonormal basis (k, n) of the normals a force state is sure to press on.
 
-    Vectors keep the orientation of the normals they come from (Gram-Schmidt in the order
-    of the surfaces), so pushing along ``-b`` presses the part onto the surfaces.
+    These are the normals of its single-surface hypotheses (the upper-case letters of its
+    name), or, when it has none, those of the surfaces of its formations. A formation that
+    is only possible (``abA``: on the floor ``a``, maybe at the edge ``ab``) does not get
+    force control along its other normal, which would push away from the one surface the
+    part surely touches. Vectors keep the orientation of their normals (Gram-Schmidt in
+    surface order), so pushing along ``-b`` presses the part onto the surfaces.
     """
     if s.null_force:
         return np.zeros((0, part.task.n))
     cs = part.cs
-    surf = sorted({k for h in s.hypotheses for k in cs.hypotheses[h].surfaces})
+    singles = {k for h in s.hypotheses if len(cs.hypotheses[h].surfaces) == 1 for k in cs.hypotheses[h].surfaces}
+    surf = sorted(singles or {k for h in s.hypotheses for k in cs.hypotheses[h].surfaces})
     basis: list[np.ndarray] = []
     for k in surf:
         v = cs.surfaces[k].normal.astype(float).copy()
@@ -38,10 +43,12 @@ def specs_for(part: Partition, s: PFState, central: np.ndarray) -> dict:
     B = force_basis(part, s)
     tangential = central - (B.T @ (B @ central) if len(B) else 0.0)
     norm = float(np.linalg.norm(tangential))
-    vdir = (tangential / norm).tolist() if norm > 1e-6 else [0.0] * len(d)
+    # the controller projects the velocity off the force subspace itself; when nothing is
+    # left (delta inside the span of the normals) it only regulates force
+    vdir = (tangential / norm).tolist() if norm > 1e-6 else d
     return {
         "damping": {"direction": d, "speed": c.speed, "admittance": c.admittance},
-        "stiffness": {"direction": d, "stiffness": c.stiffness, "lead": c.lead, "speed": c.speed},
+        "stiffness": {"direction": d, "stiffness": c.stiffness, "lead": c.lead},
         "hybrid": {"force_basis": B.tolist(), "force": c.force, "velocity_direction": vdir,
-                   "speed": c.speed if norm > 1e-6 else 0.0},
+                   "speed": c.speed},
     }

@@ -1,0 +1,247 @@
+"""Plans executed in Drake: Monte Carlo trials, and the ``simulate`` / ``compare`` verbs.
+
+A trial (DESIGN.md §7) draws its errors with :func:`pfplan.trials.draw_trial`, runs the
+executor (:class:`pfplan.executor.Executor`) as the policy of a controller on the Drake
+scene, and is judged twice: the executor must recognise a goal state from sensing, and
+the simulator's true contacts must confirm it (touching every goal part).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from controllers.command import Command
+from models.trial import TrialLog, run_trial
+from pfplan.errors import PfplanError, PlanFileError
+from pfplan.executor import Executor, Operators
+from pfplan.pipeline import Analysis, analyse, solve
+from pfplan.plan_io import read_plan, task_digest
+from pfplan.spec import Task, load_task
+from pfplan.trials import TrialDraw, draw_trial, summarise
+
+#: the executor decides every this many controller periods (1 ms each)
+DECISION_EVERY = 5
+
+
+class ExecutorPolicy:
+    """Adapter: the pure executor as a ``policy(t, q, f) -> Command`` for the controllers."""
+
+    def __init__(self, executor: Executor):
+        self.ex = executor
+        self._cmd = Command.stop()
+        self._k = 0
+        self.goal_time: float | None = None
+
+    def __call__(self, t: float, q: np.ndarray, f: np.ndarray) -> Command:
+        self._k += 1
+        if self._k % DECISION_EVERY != 1 and self._cmd.outcome is None:
+            return self._cmd
+        d = self.ex.decide(t, q, f)
+        if d.outcome is not None:
+            if d.outcome == "success" and self.goal_time is None:
+                self.goal_time = t
+            self._cmd = Command.stop(state=d.state, outcome=d.outcome)
+        elif d.spec is not None:
+            self._cmd = Command(self.ex.mode, d.spec, state=d.state)
+        else:
+            self._cmd = Command.stop(state=d.state)
+        return self._cmd
+
+
+def judge(task: Task, log: TrialLog, outcome: str | None) -> tuple[bool, str | None]:
+    """Success only when the executor saw a goal state and the true contacts confirm it."""
+    goal = set(task.goal.contacts)
+    if outcome == "success":
+        if goal <= set(log.contacts):
+            return True, None
+        return False, "goal not confirmed"
+    return False, outcome or "timeout"
+
+
+def run_one(an: Analysis, ops: Operators, mode: str, draw: TrialDraw, meshcat=None, record=None,
+            realtime: bool = False) -> tuple[dict, TrialLog]:
+    """One trial of the plan under one control mode."""
+    task = an.task
+    ex = Executor(an, Operators(dict(ops.central), dict(ops.specs), set(ops.repetitive)), mode)
+    policy = ExecutorPolicy(ex)
+    log = run_trial(task, policy, mode, draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
+                    ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]),
+                    meshcat=meshcat, record=record, state_names=an.partition.names, realtime=realtime)
+    ok, reason = judge(task, log, ex.outcome)
+    rec = {"trial": draw.index, "success": ok, "reason": reason,
+           "time": policy.goal_time if ok else log.sim_time, "peak_force": log.peak_force,
+           "replans": ex.replans, "sim_time": log.sim_time, "wall_time": log.wall_time,
+           "states": [s for _, s in ex.sequence], "contacts": log.contacts,
+           "offset": draw.offset.tolist(), "start": draw.q0.tolist()}
+    return rec, log
+
+
+def run_trials(an: Analysis, ops: Operators, mode: str, trials: int, seed: int, record: str | None = None,
+               meshcat=None, realtime: bool = False, progress: bool = True) -> dict:
+    """``trials`` trials of a plan; the results document of :func:`pfplan.trials.summarise`."""
+    from tqdm import tqdm
+
+    records = []
+    bar = tqdm(range(trials), desc=f"{an.task.name} {mode}", unit="trial", disable=not progress,
+               file=sys.stderr, leave=False)
+    for i in bar:
+        rec, _ = run_one(an, ops, mode, draw_trial(an.task, seed, i), meshcat=meshcat,
+                         record=record if i == 0 else None, realtime=realtime)
+        records.append(rec)
+        bar.set_postfix(ok=sum(r["success"] for r in records))
+    return summarise(an.task, mode, seed, records)
+
+
+def operators_for(an: Analysis, plan_path: str | None) -> Operators:
+    """The operators to execute: from a plan file (checked against the task) or planned now."""
+    if plan_path is None:
+        return Operators.from_solution(an, solve(an))
+    doc = read_plan(plan_path)
+    digest = task_digest(an.task.source)
+    if doc.get("task_sha256") and digest and doc["task_sha256"] != digest:
+        raise PlanFileError(f"--plan: {plan_path} was made from another version of {an.task.source}; plan again")
+    unknown = sorted(set(doc["solution"]["operators"]) - set(an.partition.names))
+    if unknown:
+        raise PlanFileError(f"--plan: states {unknown} of {plan_path} are not PF-states of this task")
+    return Operators.from_plan(an, doc)
+
+
+def results_table(results: list[dict]) -> str:
+    from pfplan.report import table
+
+    rows = []
+    for r in results:
+        t, f = r["time_to_goal"], r["peak_force"]
+        rows.append([r["mode"], f"{r['successes']}/{r['trials']}", f"{100 * r['success_rate']:.0f}%",
+                     "-" if t["mean"] is None else f"{t['mean']:.2f} / {t['p95']:.2f}",
+                     "-" if f["mean"] is None else f"{f['mean']:.1f} / {f['max']:.1f}", str(r["replans"]),
+                     " ".join(f"{k}:{v}" for k, v in r["failures"].items()) or "-",
+                     "-" if r["realtime_factor"] is None else f"{r['realtime_factor']:.1f}x"])
+    return table(rows, ["mode", "success", "rate", "time to goal mean/p95 (s)", "peak force mean/max (N)",
+                        "replans", "failures", "real-time"])
+
+
+def _check_out(path: str | None, suffix: str, flag: str) -> None:
+    if path is None:
+        return
+    p = Path(path)
+    if p.exists() and p.suffix.lower() != suffix:
+        raise PlanFileError(f"{flag}: {p} exists and is not a {suffix} file; refusing to overwrite it")
+    if not p.parent.exists():
+        raise PlanFileError(f"{flag}: folder {p.parent} does not exist")
+
+
+def simulate_cli(args) -> int:
+    """``pfplan simulate``."""
+    if args.trials < 1:
+        raise PfplanError(f"--trials: expected a positive number, got {args.trials}")
+    _check_out(args.json, ".json", "--json")
+    _check_out(args.record, ".html", "--record")
+    task = load_task(args.task)
+    an = analyse(task)
+    ops = operators_for(an, args.plan)
+    meshcat = None
+    if args.meshcat:
+        from pydrake.geometry import Meshcat, MeshcatParams
+
+        meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+        print(f"Meshcat: {meshcat.web_url()} (running in real time)", flush=True)
+    res = run_trials(an, ops, args.mode, args.trials, args.seed, record=args.record, meshcat=meshcat,
+                     realtime=args.meshcat)
+    print(results_table([res]))
+    if args.record:
+        print(f"replay of trial 0 written to {args.record} (open it in a browser; works offline)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
+        print(f"results written to {args.json}")
+    return 0
+
+
+# ---------------------------------------------------------------------- baseline
+
+
+def goal_configuration(an: Analysis) -> np.ndarray:
+    """A nominal configuration of the goal: the centre of the goal hypotheses' samples."""
+    goal = set(an.task.goal.contacts)
+    pts = [h.points for h in an.cs.hypotheses if h.surfaces and goal <= h.parts]
+    if not pts:
+        raise PfplanError("no sampled configuration touches all goal parts")
+    best = min(pts, key=len)  # the most specific hypothesis (a formation has few points)
+    return best.mean(axis=0)
+
+
+def run_baseline(an: Analysis, draw: TrialDraw, tol: float = 1e-4) -> dict:
+    """Position control alone: move straight to the nominal goal configuration, then stop."""
+    task = an.task
+    target = goal_configuration(an)
+    c = task.control
+    scales = an.cs.scales
+
+    def policy(t, q, f):
+        d = (target - q) * scales
+        if np.linalg.norm(d) <= tol:
+            return Command.stop(state="position", outcome="arrived")
+        return Command.stiffness(d, c.stiffness, min(c.lead, float(np.linalg.norm(d))), state="position")
+
+    log = run_trial(task, policy, "stiffness", draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
+                    ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]))
+    ok = set(task.goal.contacts) <= set(log.contacts)
+    return {"trial": draw.index, "success": ok, "reason": None if ok else "goal not touched",
+            "time": log.sim_time, "peak_force": log.peak_force, "replans": 0, "sim_time": log.sim_time,
+            "wall_time": log.wall_time, "contacts": log.contacts, "offset": draw.offset.tolist()}
+
+
+def compare_cli(args) -> int:
+    """``pfplan compare``: every mode and the position-only baseline on the same draws."""
+    from tqdm import tqdm
+
+    modes = [m.strip() for m in args.modes.split(",") if m.strip()]
+    bad = [m for m in modes if m not in ("damping", "stiffness", "hybrid")]
+    if bad or not modes:
+        raise PfplanError(f"--modes: expected a comma-separated list of damping, stiffness, hybrid, got {args.modes!r}")
+    if args.trials < 1:
+        raise PfplanError(f"--trials: expected a positive number, got {args.trials}")
+    _check_out(args.json, ".json", "--json")
+    _check_out(args.figure, ".png", "--figure")
+    task = load_task(args.task)
+    an = analyse(task)
+    ops = operators_for(an, None)
+    results = [run_trials(an, ops, m, args.trials, args.seed) for m in modes]
+    base = [run_baseline(an, draw_trial(task, args.seed, i))
+            for i in tqdm(range(args.trials), desc="position only", file=sys.stderr, leave=False)]
+    results.append(summarise(task, "position only", args.seed, base))
+    print(results_table(results))
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=1) + "\n")
+        print(f"results written to {args.json}")
+    if args.figure:
+        _compare_figure(results, args.figure)
+        print(f"figure written to {args.figure}")
+    return 0
+
+
+def _compare_figure(results: list[dict], path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [r["mode"] for r in results]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    axes[0].bar(names, [100 * r["success_rate"] for r in results], color="tab:green")
+    axes[0].set_ylabel("success (%)")
+    axes[0].set_ylim(0, 105)
+    axes[1].bar(names, [r["time_to_goal"]["mean"] or 0 for r in results], color="tab:blue")
+    axes[1].set_ylabel("mean time to goal (s)")
+    axes[2].bar(names, [r["peak_force"]["max"] or 0 for r in results], color="tab:red")
+    axes[2].set_ylabel("max peak force (N)")
+    for ax in axes:
+        ax.tick_params(axis="x", rotation=20)
+    fig.suptitle(f"{results[0]['task']}: {results[0]['trials']} trials per mode, seed {results[0]['seed']}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

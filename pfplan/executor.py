@@ -1,0 +1,161 @@
+"""The executor (DESIGN.md §7): identify the PF-state, apply its operator, watch, replan.
+
+Pure: it takes measurements and returns decisions; ``models/`` turns decisions into
+controller commands. At every decision it
+
+1. classifies the measured configuration and generalized force with the planner's own
+   :meth:`Partition.classify` (a new state must be seen ``confirm`` times in a row, so a
+   single noisy sample does not switch the operator);
+2. in a goal state ends with ``success``; in a SOLGraph state applies the central
+   direction of that state's operator set; in a state outside SOLGraph replans from it
+   (``replan failed`` when no plan exists from there);
+3. counts entries into the states of repetitive loops (``loop limit`` past the task's
+   ``control.loop_limit``) and ends with ``jam`` when a non-goal state holds while the
+   measured pose stays still for ``control.jam_time``.
+
+A run that ends without an outcome has timed out; the trial runner says so.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pfplan.control_specs import specs_for
+from pfplan.errors import NoPlanError
+from pfplan.pipeline import Analysis, solve
+from pfplan.planner import Solution
+
+OUTCOMES = ("success", "jam", "loop limit", "timeout", "no plan", "replan failed")
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What to do now."""
+
+    state: str | None  #: the PF-state the executor believes it is in
+    spec: dict | None  #: the control spec of the operator to apply (None: keep the last)
+    direction: np.ndarray | None  #: its central direction (scaled)
+    outcome: str | None = None  #: set when the run is over
+
+
+@dataclass
+class Operators:
+    """Central directions and specs of the operators the executor may apply."""
+
+    central: dict[str, np.ndarray]
+    specs: dict[str, dict]
+    repetitive: set[str] = field(default_factory=set)  #: states on repetitive loops
+
+    @classmethod
+    def from_solution(cls, an: Analysis, sol: Solution) -> "Operators":
+        part = an.partition
+        central = {s: op.central for s, op in sol.operators.items()}
+        specs = {s: specs_for(part, part.state(s), op.central) for s, op in sol.operators.items()}
+        rep = {s for lp in sol.loops if lp.kind == "repetitive" for s in lp.states}
+        return cls(central=central, specs=specs, repetitive=rep)
+
+    @classmethod
+    def from_plan(cls, an: Analysis, doc: dict) -> "Operators":
+        ops = doc["solution"]["operators"]
+        central = {s: np.asarray(o["central"], float) for s, o in ops.items()}
+        specs = {s: o["specs"] for s, o in ops.items()}
+        rep = {s for lp in doc["solution"]["loops"] if lp["kind"] == "repetitive" for s in lp["states"]}
+        return cls(central=central, specs=specs, repetitive=rep)
+
+    def merge(self, other: "Operators") -> None:
+        self.central.update(other.central)
+        self.specs.update(other.specs)
+        self.repetitive |= other.repetitive
+
+
+class Executor:
+    """Run-time identification and operator choice for one trial.
+
+    Parameters
+    ----------
+    an : the task's analysis (the same partition the plan was made on).
+    ops : the operators of the plan.
+    mode : ``damping``, ``stiffness`` or ``hybrid``: which spec to return.
+    confirm : consecutive identical classifications needed to switch state.
+    """
+
+    def __init__(self, an: Analysis, ops: Operators, mode: str, confirm: int = 2):
+        self.an = an
+        self.ops = ops
+        self.mode = mode
+        self.confirm = confirm
+        self.goals = {s.name for s in an.partition.states if s.goal}
+        c = an.task.control
+        self.loop_limit = c.loop_limit
+        self.jam_time = c.jam_time
+        self.state: str | None = None
+        self._candidate: str | None = None
+        self._seen = 0
+        self.visits: dict[str, int] = {}
+        self.sequence: list[tuple[float, str]] = []  #: (time, state) at each switch
+        self.replans = 0
+        self.outcome: str | None = None
+        self._still_since: float | None = None
+        self._still_q: np.ndarray | None = None
+
+    def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
+        """One decision from the measured configuration (dof units) and force (scaled, N)."""
+        if self.outcome is not None:
+            return Decision(self.state, None, None, self.outcome)
+        s = self.an.partition.classify(q_hat, f_hat)
+        name = s.name if s is not None else None
+        if name is not None and name != self.state:
+            self._seen = self._seen + 1 if name == self._candidate else 1
+            self._candidate = name
+            if self._seen >= self.confirm or self.state is None:
+                self._enter(t, name)
+        elif name == self.state:
+            self._candidate, self._seen = None, 0
+        if self.state is None:  # nothing identified yet (outside the uncertain contact subspace)
+            return Decision(None, None, None)
+        if self.state in self.goals:
+            return self._end("success")
+        if self.outcome is not None:
+            return Decision(self.state, None, None, self.outcome)
+        self._watch_jam(t, q_hat)
+        if self.outcome is not None:
+            return Decision(self.state, None, None, self.outcome)
+        return Decision(self.state, self.ops.specs[self.state][self.mode], self.ops.central[self.state])
+
+    def _enter(self, t: float, name: str) -> None:
+        self.state = name
+        self._candidate, self._seen = None, 0
+        self._still_since = None
+        self.sequence.append((t, name))
+        self.visits[name] = self.visits.get(name, 0) + 1
+        if name in self.ops.repetitive and self.visits[name] > self.loop_limit:
+            self.outcome = "loop limit"
+            return
+        if name not in self.goals and name not in self.ops.specs:
+            self._replan(name)
+
+    def _replan(self, name: str) -> None:
+        self.replans += 1
+        try:
+            sol = solve(self.an, name)
+        except NoPlanError:
+            self.outcome = "replan failed"
+            return
+        self.ops.merge(Operators.from_solution(self.an, sol))
+
+    def _watch_jam(self, t: float, q_hat: np.ndarray) -> None:
+        s = self.an.partition.state(self.state)
+        if s.null_force:
+            self._still_since = None
+            return
+        tol = 0.02 * float(np.min(self.an.cs.U))
+        if self._still_since is None or np.max(np.abs(q_hat - self._still_q)) > tol:
+            self._still_since, self._still_q = t, np.asarray(q_hat, float).copy()
+        elif t - self._still_since >= self.jam_time:
+            self.outcome = "jam"
+
+    def _end(self, outcome: str) -> Decision:
+        self.outcome = outcome
+        return Decision(self.state, None, None, outcome)

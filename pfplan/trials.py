@@ -1,0 +1,89 @@
+"""Monte Carlo trials (DESIGN.md §7): what each trial draws, and how results are summed up.
+
+Pure: the draws come from ``numpy.random.default_rng([seed, index])``, so a trial is
+reproducible on its own and the same seed gives the same set of trials.
+
+A trial draws
+* the true environment offset, uniform inside ``±U`` per translational dof (the measured
+  pose is then off by it; rotational offsets are not drawn);
+* an F/T bias, uniform in a ball of radius ``BIAS_FRACTION * U_M``, and white noise of
+  standard deviation ``NOISE_FRACTION * U_M`` per component and sample, so that a zero
+  force still reads below ``U_M`` and a contact force of the commanded size (``s/A``) is
+  seen within ``U_phi`` of its true direction;
+* the start, uniform inside ``start.configuration ± start.spread``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pfplan.spec import Task
+
+BIAS_FRACTION = 0.4
+NOISE_FRACTION = 0.05
+
+
+@dataclass(frozen=True)
+class TrialDraw:
+    index: int
+    q0: np.ndarray  #: (n,) start configuration (dof units)
+    offset: np.ndarray  #: (n,) true environment offset in dof units (0 for rotations)
+    offset_W: np.ndarray  #: (3,) the same, as a world translation (m)
+    ft_bias: np.ndarray  #: (n,) F/T bias (scaled N)
+    ft_noise_std: float  #: F/T noise standard deviation (N)
+
+
+def draw_trial(task: Task, seed: int, index: int) -> TrialDraw:
+    """The random quantities of trial ``index`` of a run with ``seed``."""
+    rng = np.random.default_rng([seed, index])
+    n = task.n
+    U = np.asarray(task.uncertainty.position)
+    offset = rng.uniform(-U, U)
+    offset[list(task.rotational)] = 0.0
+    offset_W = np.zeros(3)
+    for i, d in enumerate(task.dofs):
+        if d in ("x", "y", "z"):
+            offset_W["xyz".index(d)] = offset[i]
+    um = task.uncertainty.force_magnitude
+    b = rng.normal(size=n)
+    b *= BIAS_FRACTION * um * rng.uniform() ** (1 / n) / np.linalg.norm(b)
+    spread = np.asarray(task.start.spread)
+    q0 = np.asarray(task.start.configuration) + rng.uniform(-spread, spread)
+    return TrialDraw(index=index, q0=q0, offset=offset, offset_W=offset_W, ft_bias=b,
+                     ft_noise_std=NOISE_FRACTION * um)
+
+
+def summarise(task: Task, mode: str, seed: int, records: list[dict]) -> dict:
+    """The results document of a run (``pfplan simulate --json``).
+
+    Each record has ``success`` (bool), ``reason`` (failure reason or None), ``time``
+    (simulated seconds to the goal or to the end), ``peak_force`` (N), ``replans``,
+    ``sim_time`` and ``wall_time``.
+    """
+    ok = [r for r in records if r["success"]]
+    failures: dict[str, int] = {}
+    for r in records:
+        if not r["success"]:
+            failures[r["reason"]] = failures.get(r["reason"], 0) + 1
+    times = np.array([r["time"] for r in ok]) if ok else np.zeros(0)
+    peaks = np.array([r["peak_force"] for r in records]) if records else np.zeros(0)
+    sim = sum(r["sim_time"] for r in records)
+    wall = sum(r["wall_time"] for r in records)
+    return {
+        "task": task.name,
+        "mode": mode,
+        "trials": len(records),
+        "successes": len(ok),
+        "success_rate": len(ok) / len(records) if records else 0.0,
+        "failures": dict(sorted(failures.items())),
+        "time_to_goal": {"mean": float(times.mean()) if len(times) else None,
+                         "p95": float(np.percentile(times, 95)) if len(times) else None},
+        "peak_force": {"mean": float(peaks.mean()) if len(peaks) else None,
+                       "max": float(peaks.max()) if len(peaks) else None},
+        "replans": int(sum(r["replans"] for r in records)),
+        "realtime_factor": sim / wall if wall > 0 else None,
+        "seed": seed,
+        "runs": records,
+    }
