@@ -250,3 +250,35 @@ def test_more_than_three_dof_is_refused():
     task = NS(n=4, name="t", dofs=("x", "y", "z", "rz"))
     with pytest.raises(TaskError, match="2 or 3 dof"):
         view.picture_of(task)
+
+
+def test_three_dof_uses_the_third_axis_scaled_by_L():
+    """A synthetic 3-dof partition (x, y, rz): rz is drawn on z as an arc length L·rz."""
+    from types import SimpleNamespace as NS
+
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    L = 0.05
+    task = NS(n=3, name="synthetic", dofs=("x", "y", "rz"), rotational=(False, False, True), scale_length=L,
+              workspace=((0.0, 0.1), (0.0, 0.1), (-1.0, 1.0)))
+    shape = (4, 4, 4)
+    grid = np.full(shape, 1)
+    grid[0] = 0  # the contact SP: the slab x = 0
+    origin, cell = np.array([0.0125, 0.0125, -0.75]), np.array([0.025, 0.025, 0.5])
+    idx = np.indices(shape).reshape(3, -1).T
+    part = NS(sps=[NS(index=0, name="a", label=3, cells=16), NS(index=1, name="", label=1, cells=48)],
+              states=[], sp_grid=grid, origin=origin, cell=cell, centres=lambda: origin + idx * cell)
+    surf = NS(letter="a", points=np.array([[0.0, 0.05, 0.0], [0.0, 0.05, 1.0]]))
+    an = NS(task=task, partition=part, cs=NS(surfaces=[surf]))
+    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+    view.show_cspace(an, meshcat)
+    objs = _objects(meshcat.StaticHtml())
+    a = _points(objs[f"{view.CELLS}/a"])
+    assert len(a) == 16
+    # scaled workspace: 0.1 x 0.1 x 2L = 0.1: every side 1 m in the picture
+    assert np.allclose(a.min(axis=0), [-0.375, -0.375, -0.375]) and np.allclose(a.max(axis=0), [-0.375, 0.375, 0.375])
+    free = _points(objs[f"{view.CELLS}/OO"])
+    assert len(free) == 4  # free space thinned in 3-D: every other cell per axis (x = 2, y, z in {0, 2})
+    s = _points(objs[f"{view.SURFACES}/a"])
+    assert np.allclose(s[1] - s[0], [0.0, 0.0, L * 10.0])  # 1 rad -> L m -> x10 picture scale
+    assert view.OUTSIDE not in objs
