@@ -1,4 +1,4 @@
-"""Shared machinery of the three controllers: a 1 kHz LeafSystem calling a policy.
+"""Shared machinery of the three controllers: a 1 kHz LeafSystem (PERIOD) calling a policy.
 
 Every controller writes its law as a desired state ``[q_d, v_d]`` for the plant's
 implicit PD actuators (``u = Kp (q_d - q) + Kd (v_d - v)``, evaluated implicitly by the

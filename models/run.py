@@ -23,7 +23,7 @@ from pfplan.plan_io import read_plan, task_digest
 from pfplan.spec import Task, load_task
 from pfplan.trials import TrialDraw, draw_trial, summarise
 
-#: the executor decides every this many controller periods (1 ms each)
+#: the executor decides every this many controller periods (controllers.base.PERIOD each)
 DECISION_EVERY = 5
 
 

@@ -58,7 +58,9 @@ from pfplan.geometry import dof_scales, part_vertices, read_obj_vertices, scale_
 from pfplan.spec import Part, Task
 
 #: simulation step and controller period (s)
-TIME_STEP = 1e-3
+TIME_STEP = 2e-3
+#: "hydroelastic_with_fallback" (face contact; shared/DEPENDENCIES.md) or "point"
+CONTACT_MODEL = "hydroelastic_with_fallback"
 #: mass of the hand body (kg); it carries the part, and dominates its inertia
 HAND_MASS = 0.3
 #: mass of the moving part (kg); small against the hand so the F/T inertial load is small
@@ -331,7 +333,7 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     offset_W = np.asarray(offset_W, float).reshape(3)
     builder = DiagramBuilder()
     config = MultibodyPlantConfig(time_step=TIME_STEP, discrete_contact_approximation=discrete_contact_approximation,
-                                  contact_model="hydroelastic_with_fallback")
+                                  contact_model=CONTACT_MODEL)
     plant, scene_graph = AddMultibodyPlant(config, builder)
     plant.mutable_gravity_field().set_gravity_vector(np.zeros(3))
     instance = plant.AddModelInstance("hand")

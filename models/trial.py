@@ -25,7 +25,7 @@ from pfplan.geometry import dof_scales
 from pfplan.spec import Task
 
 #: logging period (s)
-LOG_PERIOD = 0.01
+LOG_PERIOD = 0.02
 
 
 @dataclass
@@ -69,7 +69,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     Parameters
     ----------
     task : the task.
-    policy : ``policy(t, q_meas, f_meas) -> Command``, called at 1 kHz.
+    policy : ``policy(t, q_meas, f_meas) -> Command``, called every controller period (controllers.base.PERIOD).
     mode : ``"damping"``, ``"stiffness"`` or ``"hybrid"``: the controller (and its servo gains).
     q0 : shape (n,), start configuration (joint positions, dof units).
     offset_W : shape (3,), the true environment offset (m, world).

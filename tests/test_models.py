@@ -117,7 +117,10 @@ def test_trial_logs_and_contacts(corner):
     policy = constant_policy(Command.damping([0.0, -1.0], c.speed, c.admittance, state="aO"))
     log = run_trial(task, policy, "damping", [0.10, 0.01], duration=1.0, rng=np.random.default_rng(1),
                     ft_bias=[0.0, 1.0], ft_noise_std=0.05)
-    assert len(log.t) == 100 and log.q.shape == (100, 2) and log.f_meas.shape == (100, 2)
+    from models.trial import LOG_PERIOD
+
+    k = int(round(1.0 / LOG_PERIOD))
+    assert len(log.t) == k and log.q.shape == (k, 2) and log.f_meas.shape == (k, 2)
     assert log.contacts == ["floor"]
     assert log.states[-1] == "aO" and np.allclose(log.directions[-1], [0.0, -1.0])
     # the law balances the *measured* force: s/A = f_true + bias
