@@ -20,12 +20,17 @@ test: $(STAMP)
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ''
 
+# the main job on a shipped task: plan it, simulate the plan (5 trials), record a replay
 demo: $(STAMP)
 	mkdir -p out
-	$(BIN)/pfplan plan tasks/block_corner_2d.yaml -o out/block_corner_2d.plan.json --figure out/block_corner_2d.graphs.png
+	$(BIN)/pfplan plan tasks/peg_hole_2d.yaml -o out/peg_hole_2d.plan.json --figure out/peg_hole_2d.graphs.png
+	$(BIN)/pfplan simulate tasks/peg_hole_2d.yaml --plan out/peg_hole_2d.plan.json --mode damping --trials 5 \
+		--seed 1 --json out/peg_hole_2d.results.json --record out/peg_hole_2d.replay.html
+	@echo "demo: open out/peg_hole_2d.replay.html in a browser (self-contained, works offline)"
 
 bench: $(STAMP)
 	$(BIN)/python bench/plan_2d.py
+	$(BIN)/python bench/sim_trials.py --trials 100 --seed 1
 
 clean:
 	rm -rf $(VENV) out .pytest_cache

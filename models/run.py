@@ -101,6 +101,8 @@ def operators_for(an: Analysis, plan_path: str | None) -> Operators:
     if plan_path is None:
         return Operators.from_solution(an, solve(an))
     doc = read_plan(plan_path)
+    if doc.get("task") != an.task.name:
+        raise PlanFileError(f"--plan: {plan_path} is a plan for task {doc.get('task')!r}, not {an.task.name!r}")
     digest = task_digest(an.task.source)
     if doc.get("task_sha256") and digest and doc["task_sha256"] != digest:
         raise PlanFileError(f"--plan: {plan_path} was made from another version of {an.task.source}; plan again")

@@ -1,0 +1,57 @@
+"""pfplan simulate end to end in Drake: a short run per mode and task, and the replay file."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from conftest import ROOT
+from pfplan.cli import main
+
+pytest.importorskip("pydrake")
+
+
+@pytest.mark.parametrize("task", ["block_corner_2d.yaml", "peg_hole_2d.yaml"])
+@pytest.mark.parametrize("mode", ["damping", "stiffness", "hybrid"])
+def test_a_short_run_reaches_the_goal(tmp_path, capsys, task, mode):
+    out = tmp_path / "results.json"
+    code = main(["simulate", str(ROOT / "tasks" / task), "--mode", mode, "--trials", "1", "--seed", "3",
+                 "--json", str(out)])
+    assert code == 0
+    res = json.loads(out.read_text())
+    for key in ("task", "mode", "trials", "successes", "failures", "time_to_goal", "peak_force", "replans",
+                "realtime_factor", "seed"):
+        assert key in res
+    assert res["mode"] == mode and res["trials"] == 1 and res["seed"] == 3
+    run = res["runs"][0]
+    assert res["successes"] == 1, run
+    assert set(run["contacts"]) >= set(json.loads(json.dumps(["floor", "wall"] if "corner" in task else ["bottom"])))
+    assert res["realtime_factor"] > 0 and res["peak_force"]["max"] > 0
+    assert mode in capsys.readouterr().out
+
+
+def test_the_replay_holds_the_scene_the_motion_the_state_and_the_arrow(tmp_path):
+    plan, html = tmp_path / "plan.json", tmp_path / "run.html"
+    task = str(ROOT / "tasks" / "block_corner_2d.yaml")
+    assert main(["plan", task, "-o", str(plan)]) == 0
+    assert main(["simulate", task, "--plan", str(plan), "--record", str(html)]) == 0
+    text = html.read_text()
+    assert "<html" in text[:500].lower() and not re.search(r'<script[^>]+src="http', text)
+    import base64
+
+    blobs = [base64.b64decode(m.group(1)) for m in re.finditer(r'data:[^;"]*;base64,([A-Za-z0-9+/=]+)', text)]
+    everything = b"".join(blobs)
+    assert b"set_animation" in everything
+    for needle in (b"floor", b"wall", b"block", b"/pfplan/state/abAB", b"/pfplan/state/OO", b"arrow"):
+        assert needle in everything, needle
+
+
+def test_simulate_refuses_a_plan_of_another_task(tmp_path, capsys):
+    plan = tmp_path / "plan.json"
+    assert main(["plan", str(ROOT / "tasks" / "peg_hole_2d.yaml"), "-o", str(plan)]) == 0
+    code = main(["simulate", str(ROOT / "tasks" / "block_corner_2d.yaml"), "--plan", str(plan)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "is a plan for task 'peg-hole-2d', not 'block-corner-2d'" in err and len(err.strip().splitlines()) == 1
