@@ -18,6 +18,7 @@ from controllers.command import Command
 from models.trial import TrialLog, run_trial
 from pfplan.errors import PfplanError, PlanFileError
 from pfplan.executor import Executor, Operators
+from pfplan.outputs import guard_output
 from pfplan.pipeline import Analysis, analyse, solve
 from pfplan.plan_io import read_plan, task_digest
 from pfplan.spec import Task, load_task
@@ -127,22 +128,14 @@ def results_table(results: list[dict]) -> str:
                         "replans", "failures", "real-time"])
 
 
-def _check_out(path: str | None, suffix: str, flag: str) -> None:
-    if path is None:
-        return
-    p = Path(path)
-    if p.exists() and p.suffix.lower() != suffix:
-        raise PlanFileError(f"{flag}: {p} exists and is not a {suffix} file; refusing to overwrite it")
-    if not p.parent.exists():
-        raise PlanFileError(f"{flag}: folder {p.parent} does not exist")
-
-
 def simulate_cli(args) -> int:
     """``pfplan simulate``."""
     if args.trials < 1:
         raise PfplanError(f"--trials: expected a positive number, got {args.trials}")
-    _check_out(args.json, ".json", "--json")
-    _check_out(args.record, ".html", "--record")
+    if args.json:
+        guard_output(args.json, (".json",), "--json")
+    if args.record:
+        guard_output(args.record, (".html", ".htm"), "--record")
     task = load_task(args.task)
     an = analyse(task)
     ops = operators_for(an, args.plan)
@@ -207,8 +200,10 @@ def compare_cli(args) -> int:
         raise PfplanError(f"--modes: expected a comma-separated list of damping, stiffness, hybrid, got {args.modes!r}")
     if args.trials < 1:
         raise PfplanError(f"--trials: expected a positive number, got {args.trials}")
-    _check_out(args.json, ".json", "--json")
-    _check_out(args.figure, ".png", "--figure")
+    if args.json:
+        guard_output(args.json, (".json",), "--json")
+    if args.figure:
+        guard_output(args.figure, (".png",), "--figure")
     task = load_task(args.task)
     an = analyse(task)
     ops = operators_for(an, None)

@@ -34,7 +34,7 @@ from pydrake.geometry import (
     GeometryId,
     ProximityProperties,
 )
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import (
     AddMultibodyPlant,

@@ -26,12 +26,12 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from pfplan.errors import PlanFileError, TaskError
+from pfplan.errors import TaskError
+from pfplan.outputs import guard_output
 from pfplan.geometry import dof_scales
 
 ROOT = "/cspace"
@@ -232,16 +232,6 @@ def show_cspace(an, meshcat, size: float = SIZE) -> None:
         meshcat.SetCameraPose([0.0, -0.35 * size, 1.3 * size], [0.0, 0.0, 0.0])
 
 
-def _guard_html(path: str) -> Path:
-    """Refuse to overwrite a file that is not a web page, or to write into a missing folder."""
-    out = Path(path)
-    if out.exists() and out.suffix.lower() not in (".html", ".htm"):
-        raise PlanFileError(f"--html: {out} exists and is not an .html file; refusing to overwrite it")
-    if not out.parent.exists():
-        raise PlanFileError(f"--html: folder {out.parent} does not exist")
-    return out
-
-
 def _serve_forever() -> None:
     while True:
         time.sleep(1.0)
@@ -274,7 +264,7 @@ def view_cli(args, wait: Callable[[], None] | None = None) -> int:
 
     task = load_task(args.task)
     picture_of(task)  # refuses > 3 dof before the analysis
-    out = _guard_html(args.html) if args.html else None
+    out = guard_output(args.html, (".html", ".htm"), "--html") if args.html else None
     an = analyse(task)
     print(summary_table(an))
     meshcat = Meshcat(MeshcatParams(host="localhost", port=0))

@@ -10,9 +10,8 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from pathlib import Path
-
 from pfplan.errors import PfplanError, PlanFileError
+from pfplan.outputs import guard_output
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -54,16 +53,6 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _guard_output(path: str, suffixes: tuple[str, ...], flag: str) -> Path:
-    """Refuse to overwrite a file that is not one of ours (by suffix)."""
-    out = Path(path)
-    if out.exists() and out.suffix.lower() not in suffixes:
-        raise PlanFileError(f"{flag}: {out} exists and is not a {'/'.join(suffixes)} file; refusing to overwrite it")
-    if not out.parent.exists():
-        raise PlanFileError(f"{flag}: folder {out.parent} does not exist")
-    return out
-
-
 def cmd_check(args) -> int:
     from pfplan.geometry import check_start
     from pfplan.report import describe_task
@@ -86,9 +75,9 @@ def cmd_plan(args) -> int:
     if args.resolution is not None and not 0 < args.resolution <= 1:
         raise PlanFileError(f"--resolution: expected a fraction of U in (0, 1], got {args.resolution}")
     if args.output:
-        _guard_output(args.output, (".json",), "-o")
+        guard_output(args.output, (".json",), "-o")
     if args.figure:
-        _guard_output(args.figure, (".png",), "--figure")
+        guard_output(args.figure, (".png",), "--figure")
     an = analyse(task, args.resolution)
     print(describe_partition(an))
     sol = solve(an, args.from_state)

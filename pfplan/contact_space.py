@@ -29,7 +29,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pfplan.errors import GeometryError
-from pfplan.geometry import Scene, dof_scales, part_vertices, pose_from_q, shape_pose
+from pfplan.geometry import Scene, dof_scales, part_vertices, pose_from_q
 from pfplan.spec import Task
 
 FREE = "free"
