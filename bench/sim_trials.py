@@ -39,7 +39,7 @@ def main() -> int:
             t0 = time.perf_counter()
             r = run_trials(an, ops, mode, args.trials, args.seed)
             r["wall_seconds"] = time.perf_counter() - t0
-            r.pop("runs")
+            r["failed_runs"] = [x for x in r.pop("runs") if not x["success"]]
             results.append(r)
         print(f"\n{an.task.name}: {args.trials} trials per mode, seed {args.seed}")
         print(results_table(results), flush=True)

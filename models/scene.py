@@ -211,6 +211,8 @@ class ForceTorqueSensor(LeafSystem):
         self._n = task.n
         self._moving = moving_geometry
         self._env = dict(environment_geometry)
+        # translations only: the part never turns, so the map to the dofs is a selection
+        self._axes = None if any(task.rotational) else np.array(["xyz".index(d) for d in task.dofs])
         nx = plant.num_multibody_states()
         self.state_port = self.DeclareVectorInputPort("state", nx)
         self.reaction_port = self.DeclareAbstractInputPort(
@@ -220,6 +222,8 @@ class ForceTorqueSensor(LeafSystem):
         self.DeclareVectorOutputPort("true_generalized_force", self._n, self._calc_true)
 
     def _map(self, context, tau_W: np.ndarray, f_W: np.ndarray) -> np.ndarray:
+        if self._axes is not None:
+            return f_W[self._axes] / self._scale
         self._X_WM(context)  # sets the internal context's state
         J = self._plant.CalcJacobianSpatialVelocity(
             self._ctx, JacobianWrtVariable.kV, self._body.body_frame(), np.zeros(3),
@@ -234,6 +238,9 @@ class ForceTorqueSensor(LeafSystem):
 
     def _calc_measured(self, context, output: BasicVector) -> None:
         F_M_M = self.reaction_port.Eval(context)[int(self._weld)]
+        if self._axes is not None:  # M is parallel to W
+            output.SetFromVector(-F_M_M.translational()[self._axes] / self._scale)
+            return
         R_WM = self._X_WM(context).rotation()
         tau_W = -(R_WM @ F_M_M.rotational())
         f_W = -(R_WM @ F_M_M.translational())
