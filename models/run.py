@@ -170,16 +170,26 @@ def goal_configuration(an: Analysis) -> np.ndarray:
 
 
 def run_baseline(an: Analysis, draw: TrialDraw, tol: float = 1e-4) -> dict:
-    """Position control alone: move straight to the nominal goal configuration, then stop."""
+    """Position control alone: move straight to the nominal goal configuration, then stop.
+
+    It stops on arrival (within ``tol``) or when blocked for ``control.jam_time``; it
+    succeeds when the true contacts then touch every goal part.
+    """
     task = an.task
     target = goal_configuration(an)
     c = task.control
     scales = an.cs.scales
 
+    still = {"t": 0.0, "q": np.asarray(draw.q0, float)}
+
     def policy(t, q, f):
         d = (target - q) * scales
         if np.linalg.norm(d) <= tol:
             return Command.stop(state="position", outcome="arrived")
+        if np.max(np.abs(q - still["q"])) > tol:
+            still["t"], still["q"] = t, q.copy()
+        elif t - still["t"] >= c.jam_time:  # blocked short of the target: position control is done
+            return Command.stop(state="position", outcome="stalled")
         return Command.stiffness(d, c.stiffness, min(c.lead, float(np.linalg.norm(d))), state="position")
 
     log = run_trial(task, policy, "stiffness", draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
