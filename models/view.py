@@ -31,6 +31,7 @@ from typing import Callable
 import numpy as np
 
 from pfplan.errors import TaskError
+from models.meshcat_text import text_mesh
 from pfplan.outputs import guard_output
 from pfplan.geometry import dof_scales
 
@@ -129,37 +130,6 @@ def _cloud(xyz: np.ndarray, rgb):
     return cloud
 
 
-def _text_mesh(text: str, height: float) -> tuple[np.ndarray, np.ndarray]:
-    """The letters of ``text`` as a flat triangle mesh in z = 0, lower-left at the origin.
-
-    Returns vertices (3, V) and faces (3, F): one quad (two triangles) per horizontal run
-    of dark pixels of the text rasterised at 32 px per ``height``.
-    """
-    from PIL import Image, ImageDraw, ImageFont
-
-    px = 32
-    font = ImageFont.load_default(size=px)
-    x0, y0, x1, y1 = ImageDraw.Draw(Image.new("L", (1, 1))).textbbox((0, 0), text, font=font)
-    img = Image.new("L", (x1 - x0 + 2, y1 - y0 + 2), 0)
-    ImageDraw.Draw(img).text((1 - x0, 1 - y0), text, fill=255, font=font)
-    ink = np.asarray(img) > 127
-    rows = ink.shape[0]
-    verts, faces = [], []
-    for r in range(rows):
-        line = np.concatenate([[False], ink[r], [False]]).astype(np.int8)
-        starts = np.flatnonzero(np.diff(line) == 1)
-        ends = np.flatnonzero(np.diff(line) == -1)
-        for a, b in zip(starts, ends):
-            k = len(verts)
-            top, bottom = rows - r, rows - r - 1  # image rows grow downwards
-            verts += [(a, bottom), (b, bottom), (b, top), (a, top)]
-            faces += [(k, k + 1, k + 2), (k, k + 2, k + 3)]
-    v = np.zeros((3, len(verts)))
-    if verts:
-        v[:2] = np.asarray(verts, dtype=float).T * (height / px)
-    return v, np.asarray(faces, dtype=np.int32).reshape(-1, 3).T
-
-
 def _label_cell(partition, k: int) -> np.ndarray:
     """Grid index (n,) of a most interior cell of SP ``k`` (largest distance to its border),
     the one nearest the SP's centroid (the middle of a strip, not its end)."""
@@ -224,7 +194,7 @@ def show_cspace(an, meshcat, size: float = SIZE) -> None:
             p[2] = 0.01
         meshcat.SetObject(f"{SPS}/{name}/marker", box, Rgba(r, g, b, 1.0))
         meshcat.SetTransform(f"{SPS}/{name}/marker", RigidTransform(p))
-        verts, faces = _text_mesh(name, LABEL_HEIGHT)
+        verts, faces = text_mesh(name, LABEL_HEIGHT)
         meshcat.SetTriangleMesh(f"{SPS}/{name}/label", verts, faces, Rgba(0.0, 0.0, 0.0, 1.0))
         meshcat.SetTransform(f"{SPS}/{name}/label",
                              RigidTransform(p + [0.5 * LABEL_HEIGHT, -0.4 * LABEL_HEIGHT, 0.001]))

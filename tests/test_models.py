@@ -158,7 +158,8 @@ def test_recording_is_self_contained_with_animation(corner, tmp_path):
     blobs = _blobs(html)
     objects = {m.decode() for b in blobs if b"set_object" in b for m in re.findall(rb"/[\w/.-]+", b)[:1]}
     assert "/pfplan/arrow/shaft" in objects and "/pfplan/arrow/head" in objects
-    assert "/pfplan/state/OO" in objects and "/pfplan/state/aA" in objects
+    for name in ("OO", "aA"):  # each state: a coloured cube and its name as a mesh
+        assert f"/pfplan/state/{name}/cube" in objects and f"/pfplan/state/{name}/label" in objects
     assert any(o.startswith("/drake/visualizer/") and o.endswith("block") for o in objects)
     anim = [b for b in blobs if b"set_animation" in b]
     assert len(anim) == 1

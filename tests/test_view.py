@@ -218,7 +218,9 @@ def test_sp_names_are_unique():
 
 
 def test_text_mesh_spells_something():
-    v, f = view._text_mesh("ab", view.LABEL_HEIGHT)
+    from models.meshcat_text import text_mesh
+
+    v, f = text_mesh("ab", view.LABEL_HEIGHT)
     assert v.shape[0] == 3 and f.shape[0] == 3 and f.shape[1] > 10
     assert f.max() < v.shape[1]
     assert np.allclose(v[2], 0.0)
