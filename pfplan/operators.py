@@ -22,7 +22,8 @@ force -> force, same SP     the damper motion of some ``h`` of ``s`` keeps, brea
                             its force lies within ``U_phi`` of ``R_c`` (paper case B2)
 jam in force state ``s``    ``-delta`` in ``R_s`` (widened by ``atan(mu)`` with friction)
 leaving the workspace       the SP of ``s`` touches the workspace boundary and the motion
-                            (``delta``, or ``v_h`` in a force state) points out of it
+                            (``delta``, or ``v_h`` in a force state) points out of it by more
+                            than ``EXIT_TOLERANCE_DEG``
 ==========================  =========================================================
 """
 
@@ -38,6 +39,8 @@ from pfplan.cgraph import Frontiers
 from pfplan.pfstates import Partition, PFState
 
 TOL = 1e-9
+#: motion within this angle of a workspace face is taken to stay inside the workspace (deg)
+EXIT_TOLERANCE_DEG = 1.0
 
 
 @dataclass
@@ -127,14 +130,15 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
             cosmax = np.max(-D @ region.T, axis=1)
             model.jam[s.name] = cosmax >= np.cos(mu_angle + 0.5 * part.dirs.spacing) - TOL
         ex = np.zeros(M, bool)
+        out_tol = np.sin(np.radians(EXIT_TOLERANCE_DEG))
         outward = bnormals.get(s.sp)
         if outward is not None:
             if s.null_force:
-                ex = np.any(D @ outward.T > 1e-6, axis=1)
+                ex = np.any(D @ outward.T > out_tol, axis=1)
             else:
                 for h in s.hypotheses:
                     V, _, _ = dampers(h)
-                    ex |= np.any(V @ outward.T > 1e-6, axis=1)
+                    ex |= np.any(V @ outward.T > out_tol * np.linalg.norm(V, axis=1, keepdims=True), axis=1)
         model.exit[s.name] = ex
     return model
 

@@ -18,7 +18,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import islice
 
 import networkx as nx
 import numpy as np
@@ -274,10 +273,10 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
             continue
         central, margin = central_direction(dirs, ops[s])
         operators[s] = Operator(mask=ops[s], central=central, margin=margin)
-    g = nx.DiGraph(transitions)
+    order = {s.name: s.index for s in part.states}
     loops = []
     D = dirs.vectors
-    for cyc in islice(nx.simple_cycles(g), MAX_LOOPS):
+    for cyc in _simple_cycles(transitions, order, MAX_LOOPS):
         union = np.any([ops[s] for s in cyc], axis=0)
         v = D[union]
         pseudo = float(np.min(v @ v.T)) >= -1e-9
@@ -287,9 +286,39 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
     if common_mask is not None and common_mask.any():
         c, m = central_direction(dirs, common_mask)
         common = Operator(mask=common_mask, central=c, margin=m)
-    order = {s.name: s.index for s in part.states}
     return Solution(initial=list(initial), states=sorted(reached, key=order.get), transitions=sorted(transitions),
                     operators=operators, loops=loops, common=common, goals=sorted(g for g in goals if g in reached))
+
+
+def _simple_cycles(edges: list[tuple[str, str]], order: dict[str, int], limit: int) -> list[list[str]]:
+    """Simple cycles of a directed graph, deterministically: each starts at its lowest state
+    (in partition order) and they come in order of that state, then of the path."""
+    succ: dict[str, list[str]] = {}
+    for a, b in edges:
+        succ.setdefault(a, []).append(b)
+    for a in succ:
+        succ[a].sort(key=order.get)
+    out: list[list[str]] = []
+    for start in sorted(succ, key=order.get):
+        rank = order[start]
+        stack = [(start, iter(succ.get(start, [])))]
+        path, on_path = [start], {start}
+        while stack and len(out) < limit:
+            node, it = stack[-1]
+            nxt = next(it, None)
+            if nxt is None:
+                stack.pop()
+                on_path.discard(path.pop())
+                continue
+            if nxt == start:
+                out.append(list(path))
+            elif nxt not in on_path and order[nxt] > rank:
+                stack.append((nxt, iter(succ.get(nxt, []))))
+                path.append(nxt)
+                on_path.add(nxt)
+        if len(out) >= limit:
+            break
+    return out
 
 
 def soundness(model: TransitionModel, sol: Solution) -> list[str]:

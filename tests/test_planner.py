@@ -55,15 +55,24 @@ def test_soundness_catches_a_broken_plan(corner):
     assert any("abA" in p for p in soundness(corner.model, sol))
 
 
-def test_the_same_task_and_seed_give_a_byte_identical_plan_file():
-    path = str(ROOT / "tasks" / "peg_hole_2d.yaml")
-    from pfplan.pipeline import analyse
-    from pfplan.spec import load_task
+def test_the_same_task_and_seed_give_a_byte_identical_plan_file(tmp_path):
+    """Two processes with different hash seeds (set iteration order) write the same bytes."""
+    import os
+    import subprocess
+    import sys
 
-    first = dumps(plan_document(analysis(path), solve(analysis(path)), seed=7))
-    fresh = analyse(load_task(path))
-    second = dumps(plan_document(fresh, solve(fresh), seed=7))
-    assert first == second
+    path = str(ROOT / "tasks" / "peg_hole_2d.yaml")
+    outs = []
+    for hash_seed in ("1", "2"):
+        out = tmp_path / f"plan{hash_seed}.json"
+        env = dict(os.environ, PYTHONHASHSEED=hash_seed)
+        r = subprocess.run([sys.executable, "-m", "pfplan.cli", "plan", path, "-o", str(out), "--seed", "7"],
+                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        outs.append(out.read_bytes())
+    assert outs[0] == outs[1]
+    in_process = dumps(plan_document(analysis(path), solve(analysis(path)), seed=7)).encode()
+    assert in_process == outs[0]
 
 
 def test_loops_are_classified_by_the_spread_of_their_directions(shipped):
