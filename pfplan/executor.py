@@ -5,7 +5,8 @@ controller commands. At every decision it
 
 1. classifies the measured configuration and generalized force with the planner's own
    :meth:`Partition.classify` (a new state must be seen ``confirm`` times in a row, so a
-   single noisy sample does not switch the operator);
+   single noisy sample does not switch the operator; an observation the partition calls
+   impossible is moved by at most 5% of U to the nearest state);
 2. in a goal state ends with ``success``; in a SOLGraph state applies the central
    direction of that state's operator set; in a state outside SOLGraph replans from it
    (``replan failed`` when no plan exists from there);
@@ -28,6 +29,8 @@ from pfplan.pipeline import Analysis, solve
 from pfplan.planner import Solution
 
 OUTCOMES = ("success", "jam", "loop limit", "timeout", "no plan", "replan failed")
+#: fractions of U by which an impossible observation's pose is moved to find a state
+SNAP = (0.02, 0.05)
 
 
 @dataclass(frozen=True)
@@ -104,7 +107,7 @@ class Executor:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
-        s = self.an.partition.classify(q_hat, f_hat)
+        s = self._classify(q_hat, f_hat)
         name = s.name if s is not None else None
         if name is not None and name != self.state:
             self._seen = self._seen + 1 if name == self._candidate else 1
@@ -123,6 +126,25 @@ class Executor:
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
         return Decision(self.state, self.ops.specs[self.state][self.mode], self.ops.central[self.state])
+
+    def _classify(self, q_hat: np.ndarray, f_hat: np.ndarray):
+        """The planner's classification; an impossible observation is snapped to the nearest
+        state within ``SNAP`` of U (contact compliance can put the measured pose a few
+        micrometres outside the uncertainty box the plan was made for)."""
+        part = self.an.partition
+        s = part.classify(q_hat, f_hat)
+        if s is not None:
+            return s
+        U = self.an.cs.U
+        for frac in SNAP:
+            for i in range(len(U)):
+                for sign in (-1.0, 1.0):
+                    dq = np.zeros(len(U))
+                    dq[i] = sign * frac * U[i]
+                    s = part.classify(q_hat + dq, f_hat)
+                    if s is not None:
+                        return s
+        return None
 
     def _enter(self, t: float, name: str) -> None:
         self.state = name

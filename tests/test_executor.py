@@ -86,3 +86,15 @@ def test_each_mode_gets_its_own_spec(corner):
         assert set(d.spec) == keys
     d = _ex(corner, mode="hybrid").decide(0.0, np.array([0.08, 0.0005]), UP)
     assert np.allclose(d.spec["force_basis"], [[0.0, 1.0]], atol=1e-6)  # aA: force along the floor normal only
+
+
+def test_an_observation_just_outside_the_uncertainty_is_snapped_to_the_nearest_state(corner):
+    """Contact compliance can put the measured pose a hair outside U: not 'impossible'."""
+    U = corner.cs.U
+    q = np.array([0.5 * U[0], -1.01 * U[1]])  # the corner, pressed, with the floor 1% beyond U
+    f = np.array([3.0, 3.0])
+    assert corner.partition.classify(q, f) is None
+    ex = _ex(corner)
+    for k in range(3):
+        d = ex.decide(0.01 * k, q, f)
+    assert d.state == "abAB" and d.outcome == "success"
