@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.geometry import (
     AddCompliantHydroelasticProperties,
     AddContactMaterial,
@@ -35,29 +34,27 @@ from pydrake.geometry import (
     ProximityProperties,
 )
 from pydrake.math import RigidTransform
-from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
-    ContactResults,
     CoulombFriction,
     MultibodyPlant,
     MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import (
-    JacobianWrtVariable,
     PdControllerGains,
     PrismaticJoint,
     RevoluteJoint,
     SpatialInertia,
     UnitInertia,
 )
-from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from pfplan.geometry import dof_scales, part_vertices, read_obj_vertices, scale_length, shape_pose
+from models.ft_sensor import ForceTorqueSensor
 from pfplan.spec import Part, Task
 
-#: simulation step and controller period (s)
+#: simulation step (s); the controllers run at their own period (controllers.base.PERIOD)
 TIME_STEP = 2e-3
 #: "hydroelastic_with_fallback" (face contact; shared/DEPENDENCIES.md) or "point"
 CONTACT_MODEL = "hydroelastic_with_fallback"
@@ -177,121 +174,6 @@ def drake_shape(part: Part, workdir: Path | None = None):
 def _resolution_hint(part: Part) -> float:
     extent = np.ptp(part_vertices(part) if part.shape != "mesh" else read_obj_vertices(part.file), axis=0)
     return float(max(np.max(extent) / 8.0, 1e-3))
-
-
-# ----------------------------------------------------------------------------- sensor
-
-
-class ForceTorqueSensor(LeafSystem):
-    """The F/T sensor of the weld hand→part, as a generalized force of the task dofs.
-
-    Inputs: ``state`` (plant state ``[q, v]``, in the plant's joint order), ``reaction_forces`` (the plant's),
-    ``contact_results`` (the plant's). Outputs, all shape (n,), in **scaled** coordinates
-    (translations in N; rotations the torque about the task's rotation axis divided by
-    ``L``, N):
-
-    - ``generalized_force``: from the weld reaction, ``-F_M`` (the environment's wrench on
-      the part, in quasi-static contact; it also carries the part's inertial load);
-    - ``true_generalized_force``: the sum of the contact wrenches on the part from the
-      plant's contact results (the truth, for logs and tests).
-
-    Both map a wrench on M about M's origin, expressed in W, through the plant's spatial
-    velocity Jacobian of M: ``Q = J_V_WM(q)ᵀ F_M_W``, i.e. the rpy Jacobian of DESIGN §2.
-    """
-
-    def __init__(self, plant: MultibodyPlant, weld_index, part_body, task: Task, moving_geometry,
-                 environment_geometry: dict, perm: np.ndarray):
-        super().__init__()
-        self._perm = np.asarray(perm)
-        self._plant = plant
-        self._ctx = plant.CreateDefaultContext()
-        self._weld = weld_index
-        self._body = part_body
-        self._scale = dof_scales(task)
-        self._n = task.n
-        self._moving = moving_geometry
-        self._env = dict(environment_geometry)
-        # translations only: the part never turns, so the map to the dofs is a selection
-        self._axes = None if any(task.rotational) else np.array(["xyz".index(d) for d in task.dofs])
-        nx = plant.num_multibody_states()
-        self.state_port = self.DeclareVectorInputPort("state", nx)
-        self.reaction_port = self.DeclareAbstractInputPort(
-            "reaction_forces", AbstractValue.Make([SpatialForce()] * plant.num_joints()))
-        self.contact_port = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
-        self.DeclareVectorOutputPort("generalized_force", self._n, self._calc_measured)
-        self.DeclareVectorOutputPort("true_generalized_force", self._n, self._calc_true)
-
-    def _map(self, context, tau_W: np.ndarray, f_W: np.ndarray) -> np.ndarray:
-        if self._axes is not None:
-            return f_W[self._axes] / self._scale
-        self._X_WM(context)  # sets the internal context's state
-        J = self._plant.CalcJacobianSpatialVelocity(
-            self._ctx, JacobianWrtVariable.kV, self._body.body_frame(), np.zeros(3),
-            self._plant.world_frame(), self._plant.world_frame())
-        return (J.T @ np.concatenate([tau_W, f_W]))[self._perm] / self._scale
-
-    def _X_WM(self, context) -> RigidTransform:
-        x = self.state_port.Eval(context)
-        if not np.array_equal(x, self._plant.GetPositionsAndVelocities(self._ctx)):
-            self._plant.SetPositionsAndVelocities(self._ctx, x)
-        return self._plant.EvalBodyPoseInWorld(self._ctx, self._body)
-
-    def _calc_measured(self, context, output: BasicVector) -> None:
-        F_M_M = self.reaction_port.Eval(context)[int(self._weld)]
-        if self._axes is not None:  # M is parallel to W
-            output.SetFromVector(-F_M_M.translational()[self._axes] / self._scale)
-            return
-        R_WM = self._X_WM(context).rotation()
-        tau_W = -(R_WM @ F_M_M.rotational())
-        f_W = -(R_WM @ F_M_M.translational())
-        output.SetFromVector(self._map(context, tau_W, f_W))
-
-    def contact_wrench(self, context) -> tuple[np.ndarray, np.ndarray, dict]:
-        """Total contact wrench on the part about M's origin in W, and force magnitude per part name."""
-        results: ContactResults = self.contact_port.Eval(context)
-        p_WMo = self._X_WM(context).translation()
-        inspector = None
-        tau = np.zeros(3)
-        force = np.zeros(3)
-        per_part: dict[str, float] = {}
-        for i in range(results.num_hydroelastic_contacts()):
-            info = results.hydroelastic_contact_info(i)
-            surf = info.contact_surface()
-            F = info.F_Ac_W()
-            ids = (surf.id_M(), surf.id_N())
-            if self._moving not in ids:
-                continue
-            # F_Ac_W acts on the body of geometry M; flip it when the part is N.
-            sign = 1.0 if ids[0] == self._moving else -1.0
-            other = ids[1] if sign > 0 else ids[0]
-            f = sign * F.translational()
-            t = sign * F.rotational() + np.cross(surf.centroid() - p_WMo, f)
-            tau += t
-            force += f
-            name = self._env.get(other)
-            if name is not None:
-                per_part[name] = per_part.get(name, 0.0) + float(np.linalg.norm(f))
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            pair = info.point_pair()
-            ids = (pair.id_A, pair.id_B)
-            if self._moving not in ids:
-                continue
-            # contact_force is on body B; flip it when the part is A.
-            sign = 1.0 if ids[1] == self._moving else -1.0
-            other = ids[0] if sign > 0 else ids[1]
-            f = sign * info.contact_force()
-            tau += np.cross(info.contact_point() - p_WMo, f)
-            force += f
-            name = self._env.get(other)
-            if name is not None:
-                per_part[name] = per_part.get(name, 0.0) + float(np.linalg.norm(f))
-        del inspector
-        return tau, force, per_part
-
-    def _calc_true(self, context, output: BasicVector) -> None:
-        tau, force, _ = self.contact_wrench(context)
-        output.SetFromVector(self._map(context, tau, force))
 
 
 # ----------------------------------------------------------------------------- builder
