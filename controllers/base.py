@@ -1,4 +1,4 @@
-"""Shared machinery of the three controllers: a 1 kHz LeafSystem (PERIOD) calling a policy.
+"""Shared machinery of the three controllers: a 500 Hz LeafSystem (PERIOD) calling a policy.
 
 Every controller writes its law as a desired state ``[q_d, v_d]`` for the plant's
 implicit PD actuators (``u = Kp (q_d - q) + Kd (v_d - v)``, evaluated implicitly by the
@@ -25,7 +25,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 from controllers.command import Command, Policy
 
 #: controller period (s)
-PERIOD = 1e-3
+PERIOD = 2e-3
 #: bound of the velocity reference's lead over the measured pose (m, scaled)
 VELOCITY_LEAD = 0.005
 

@@ -25,7 +25,7 @@ from pfplan.spec import Task, load_task
 from pfplan.trials import TrialDraw, draw_trial, summarise
 
 #: the executor decides every this many controller periods (controllers.base.PERIOD each)
-DECISION_EVERY = 10
+DECISION_EVERY = 5
 
 
 class ExecutorPolicy:

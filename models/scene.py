@@ -55,7 +55,7 @@ from models.ft_sensor import ForceTorqueSensor
 from pfplan.spec import Part, Task
 
 #: simulation step (s); the controllers run at their own period (controllers.base.PERIOD)
-TIME_STEP = 2e-3
+TIME_STEP = 4e-3
 #: "hydroelastic_with_fallback" (face contact; shared/DEPENDENCIES.md) or "point"
 CONTACT_MODEL = "hydroelastic_with_fallback"
 #: mass of the hand body (kg); it carries the part, and dominates its inertia
