@@ -145,6 +145,7 @@ def simulate_cli(args) -> int:
 
         meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
         print(f"Meshcat: {meshcat.web_url()} (running in real time)", flush=True)
+        _wait_for_viewer(meshcat)
     res = run_trials(an, ops, args.mode, args.trials, args.seed, record=args.record, meshcat=meshcat,
                      realtime=args.meshcat)
     print(results_table([res]))
@@ -153,7 +154,24 @@ def simulate_cli(args) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
         print(f"results written to {args.json}")
+    if meshcat is not None and sys.stdin.isatty():
+        try:
+            input("the view stays up until you press Enter (or Ctrl-C) ")
+        except (EOFError, KeyboardInterrupt):
+            pass
     return 0
+
+
+def _wait_for_viewer(meshcat, seconds: float = 30.0) -> None:
+    """Give a person time to open the live page: wait (at most ``seconds``) for a browser."""
+    import time
+
+    if not sys.stdin.isatty():
+        return
+    print(f"waiting up to {seconds:.0f} s for a browser to connect...", flush=True)
+    end = time.monotonic() + seconds
+    while meshcat.GetNumActiveConnections() == 0 and time.monotonic() < end:
+        time.sleep(0.2)
 
 
 # ---------------------------------------------------------------------- baseline
