@@ -323,9 +323,18 @@ def _formations(task: Task, scene: Scene, surfaces: list[Surface], step, scales)
             x = x + N.T @ np.linalg.solve(N @ N.T, r)
             pts.append(x / scales)
         pts = np.unique(np.round(np.asarray(pts) / (1e-6 * step), 0), axis=0) * (1e-6 * step)
-        # keep only points on the C-obstacle boundary (touching, not penetrating)
+        # keep only points on the C-obstacle boundary (touching, not penetrating) that lie on
+        # both sampled surfaces: within 1.5 grid steps of each (two surfaces whose planes cross
+        # where neither reaches, e.g. across a narrow slot, do not form a formation)
         tol = 1e-3 * float(np.min(step))
-        pts = np.asarray([p for p in pts if np.max(scene.penetration(p)) <= tol]).reshape(-1, len(scales))
+        tj = cKDTree(sj.points / step)
+
+        def touches_both(p):
+            if np.max(scene.penetration(p)) > tol:
+                return False
+            return ti.query(p / step, p=np.inf)[0] <= 1.5 and tj.query(p / step, p=np.inf)[0] <= 1.5
+
+        pts = np.asarray([p for p in pts if touches_both(p)]).reshape(-1, len(scales))
         if len(pts) == 0:
             continue
         # convex or concave: a point on the free side of i only

@@ -1,0 +1,49 @@
+"""Contact space: C-surfaces and formations from FCL sampling."""
+
+from __future__ import annotations
+
+import numpy as np
+import yaml
+
+from conftest import ROOT
+from pfplan.contact_space import build_contact_space
+from pfplan.spec import task_from_dict
+
+
+def _narrow_slot(clearance: float):
+    d = yaml.safe_load((ROOT / "tasks" / "peg_hole_2d.yaml").read_text())
+    half = 0.005 + clearance / 2
+    d["environment"][0].update(size=[0.06 - half, 0.010, 0.030], position=[-(half + (0.06 - half) / 2), -0.005, 0.0])
+    d["environment"][1].update(size=[0.06 - half, 0.030, 0.030], position=[half + (0.06 - half) / 2, 0.005, 0.0])
+    return task_from_dict(d, source=str(ROOT / "tasks" / "peg_hole_2d.yaml"))
+
+
+def test_peg_hole_surfaces_and_formations():
+    cs = build_contact_space(_narrow_slot(0.0004))
+    names = {s.letter: (s.part_name, tuple(np.round(s.normal, 3))) for s in cs.surfaces}
+    assert names == {"a": ("rim", (0.0, 1.0)), "b": ("rim", (1.0, 0.0)), "c": ("shoulder", (-1.0, 0.0)),
+                     "d": ("bottom", (0.0, 1.0))}
+    kinds = {h.name: h.convex for h in cs.hypotheses if len(h.surfaces) > 1}
+    assert kinds == {"ab": True, "bd": False, "cd": False}  # the rim's edge, the slot's two bottom corners
+
+
+def test_surfaces_whose_planes_cross_beyond_their_samples_form_no_formation():
+    """Two surfaces whose sample sets come within the search radius, but whose planes cross
+    where neither reaches (across a narrow slot), do not form a formation."""
+    from pfplan.contact_space import Surface, _formations
+    from pfplan.geometry import Scene
+
+    task = _narrow_slot(0.000275)
+    scene = Scene.from_task(task)
+    step = np.array([0.000125, 0.000125])
+    scales = np.ones(2)
+    rim_top = Surface("a", 0, "rim", np.array([0.0, 1.0]), np.c_[np.linspace(-0.004, -0.00015, 31), np.zeros(31)],
+                      np.array([0.0, 1.0, 0.0]))
+    x_c = 0.0001375  # the shoulder's face: the peg touches it here, and not the rim
+    shoulder = Surface("c", 1, "shoulder", np.array([-1.0, 0.0]), np.c_[np.full(20, x_c), np.arange(20) * 0.000125],
+                       np.array([-1.0, 0.0, 0.0]))
+    assert np.max(scene.penetration(np.array([x_c, 0.0]))) < 1e-9  # the crossing point is free
+    assert _formations(task, scene, [rim_top, shoulder], step, scales) == []
+    # the same surfaces, sampled up to their crossing, do form one
+    rim_top = Surface("a", 0, "rim", rim_top.normal, np.r_[rim_top.points, [[x_c, 0.0]]], rim_top.contact_W)
+    assert [f[0] for f in _formations(task, scene, [rim_top, shoulder], step, scales)] == [(0, 1)]
