@@ -116,20 +116,55 @@ class Partition:
         same = [sp.index for sp in self.sps if sp.label == label]
         return same[0] if len(same) == 1 else None
 
-    def classify(self, q_hat: np.ndarray, f_hat: np.ndarray) -> PFState | None:
+    def _interior_sp(self, q_hat: np.ndarray) -> int | None:
+        """The SP of the cell holding ``q_hat`` when that cell and its face neighbours all
+        belong to it (the point is then well inside it); ``None`` near a frontier."""
+        k = np.round((q_hat - self.origin) / self.cell).astype(int)
+        shape = self.sp_grid.shape
+        if np.any(k < 1) or np.any(k >= np.array(shape) - 1):
+            return None
+        v = int(self.sp_grid[tuple(k)])
+        if v < 0:
+            return None
+        for i in range(len(k)):
+            for d in (-1, 1):
+                k[i] += d
+                same = self.sp_grid[tuple(k)] == v
+                k[i] -= d
+                if not same:
+                    return None
+        return v
+
+    def _force_table(self) -> np.ndarray:
+        """(SPs, directions) index of the force state holding each direction, -1 for none."""
+        if getattr(self, "_table", None) is None:
+            table = -np.ones((len(self.sps), len(self.dirs)), dtype=int)
+            for s in self.states:
+                if not s.null_force:
+                    table[s.sp, s.directions] = s.index
+            self._table = table
+        return self._table
+
+    def classify(self, q_hat: np.ndarray, f_hat: np.ndarray, exact: bool = False) -> PFState | None:
         """The PF-state of an observation: measured configuration and generalized force.
 
         Parameters
         ----------
         q_hat : (n,) measured configuration (dof units).
         f_hat : (n,) measured generalized reaction force, scaled coordinates (N).
+        exact : always compute the SP label from the sampled C-surfaces; by default a
+            point well inside an SP (its grid cell and their neighbours all in it) takes
+            the cell's SP, which is what the exact label gives there (the run-time path).
 
         Returns
         -------
         The one PF-state holding the observation, or ``None`` when it lies outside the
         uncertain contact subspace (it cannot happen).
         """
-        sp = self.sp_of(q_hat)
+        q_hat = np.asarray(q_hat, dtype=float)
+        sp = None if exact else self._interior_sp(q_hat)
+        if sp is None:
+            sp = self.sp_of(q_hat)
         if sp is None:
             return None
         f_hat = np.asarray(f_hat, dtype=float)
@@ -137,10 +172,8 @@ class Partition:
         if mag <= self.task.uncertainty.force_magnitude:
             return self.states[self.null_of[sp]]
         j = int(self.dirs.nearest(f_hat / mag)[0])
-        for s in self.states:
-            if s.sp == sp and not s.null_force and j in set(s.directions.tolist()):
-                return s
-        return None
+        k = int(self._force_table()[sp, j])
+        return self.states[k] if k >= 0 else None
 
 
 def _letters(cs: ContactSpace, hyps) -> str:

@@ -92,7 +92,9 @@ def test_an_observation_lies_in_at_most_one_state_consistent_with_its_label(task
     ws = np.asarray(an.task.workspace)
     q_hat = ws[:, 0] + np.array([u, v]) * (ws[:, 1] - ws[:, 0])
     f_hat = np.array([fx, fy])
-    s = part.classify(q_hat, f_hat)
+    s = part.classify(q_hat, f_hat, exact=True)
+    fast = part.classify(q_hat, f_hat)
+    assert (fast is None) == (s is None) and (fast is None or fast.index == s.index)
     holders = _independent_state(part, q_hat, f_hat)
     assert len(holders) <= 1
     assert (s is None) == (not holders)
