@@ -14,9 +14,16 @@ from pfplan.errors import PfplanError, PlanFileError
 from pfplan.outputs import guard_output
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with bad arguments reported on one line (and ``--help`` for the usage)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="pfplan", description="Fine-motion planning with position/force states")
-    sub = p.add_subparsers(dest="verb", required=True)
+    p = _Parser(prog="pfplan", description="Fine-motion planning with position/force states")
+    sub = p.add_subparsers(dest="verb", required=True, parser_class=_Parser)
 
     c = sub.add_parser("check", help="validate a task file and print what it describes")
     c.add_argument("task")

@@ -37,3 +37,14 @@ def test_plan_from_an_unknown_state_is_an_error(capsys):
     assert main(["plan", CORNER, "--from", "zzZ"]) == 2
     err = capsys.readouterr().err
     assert "unknown PF-state 'zzZ'" in err and len(err.strip().splitlines()) == 1
+
+
+def test_bad_arguments_are_one_line(capsys):
+    import pytest
+
+    for argv in (["simulate", CORNER, "--mode", "magic"], ["plan"], ["frobnicate"], ["plan", CORNER, "--seed", "x"]):
+        with pytest.raises(SystemExit) as exc:
+            main(argv)
+        assert exc.value.code == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and "error:" in err, err
