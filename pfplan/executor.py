@@ -68,8 +68,16 @@ class Operators:
         return cls(central=central, specs=specs, repetitive=rep)
 
     def merge(self, other: "Operators") -> None:
-        self.central.update(other.central)
-        self.specs.update(other.specs)
+        """Add the operators of states this plan does not cover; keep its own.
+
+        The result stays sound: the old plan is closed under its operators (its states lead
+        only to its states and to goals), so a new state's way to the goal through an old
+        state continues on the old plan.
+        """
+        for s in other.central:
+            if s not in self.central:
+                self.central[s] = other.central[s]
+                self.specs[s] = other.specs[s]
         self.repetitive |= other.repetitive
 
 

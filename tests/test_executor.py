@@ -52,6 +52,23 @@ def test_a_state_outside_the_solgraph_is_replanned(corner):
     assert "bB" in ex.ops.specs
 
 
+def test_replanning_adds_operators_and_keeps_the_plans_own():
+    """A replan from a new state must not change the operators of states already planned:
+    a plan made from scratch may pick others for them, and mixing both looped in the peg
+    hole (abA <-> abcA until the loop limit, seen in a hybrid trial)."""
+    from conftest import ROOT, analysis
+
+    peg = analysis(str(ROOT / "tasks" / "peg_hole_2d.yaml"))
+    ops = Operators.from_solution(peg, solve(peg))
+    assert "abcAB" not in ops.specs  # the state the trial fell into
+    before = {s: dict(spec) for s, spec in ops.specs.items()}
+    fresh = Operators.from_solution(peg, solve(peg, "abcAB"))
+    assert any(s in before and fresh.specs[s] != before[s] for s in fresh.specs)  # the scenario exists
+    ops.merge(fresh)
+    assert all(ops.specs[s] == before[s] for s in before)
+    assert "abcAB" in ops.specs
+
+
 def test_holding_still_in_a_force_state_is_a_jam(corner):
     ex = _ex(corner)
     q = np.array([0.08, 0.0005])
