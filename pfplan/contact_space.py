@@ -279,7 +279,7 @@ def _cluster_surfaces(task: Task, samples, step, angle_tol: float = 0.02) -> lis
         raise GeometryError(f"{len(groups)} C-surfaces found; at most {len(letters)} are supported")
     for i, grp in enumerate(groups):
         pts = np.asarray(grp["q"])
-        # refine the normal from all samples: the mean of unit normals of the group
+        # the normal of the group's first sample: on a flat C-surface every sample has it
         out.append(Surface(letter=letters[i], part=grp["part"], part_name=task.environment[grp["part"]].name,
                            normal=grp["g"], points=pts, contact_W=np.mean(grp["n_W"], axis=0)))
     return out

@@ -123,14 +123,12 @@ def convex_from_points(points: np.ndarray):
     from scipy.spatial import ConvexHull
 
     hull = ConvexHull(points)
-    centre = points[hull.vertices].mean(axis=0)
     faces = []
     for simplex, eq in zip(hull.simplices, hull.equations):
         a, b, c = points[simplex]
         if np.dot(np.cross(b - a, c - a), eq[:3]) < 0:
             simplex = simplex[[0, 2, 1]]
         faces.append([3, *simplex])
-    del centre
     return fcl.Convex(points.astype(float), len(faces), np.concatenate(faces).astype(np.int32))
 
 
@@ -168,7 +166,8 @@ class Scene:
         except GeometryError:
             raise
         except Exception as exc:  # qhull or FCL refusing a degenerate shape
-            raise GeometryError(f"cannot build the parts' geometry: {exc}") from None
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise GeometryError(f"cannot build the parts' geometry: {first}") from None
         return cls(task=task, moving=moving, environment=env, X_MS=shape_pose(task.moving))
 
     def _place(self, q: np.ndarray) -> None:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from pfplan.errors import TaskError
@@ -174,6 +175,11 @@ def _vector(value: Any, key: str, length: int | None, what: str = "numbers", non
     return tuple(float(v) for v in value)
 
 
+def _rank(rows: list[list[float]], tol: float = 1e-9) -> int:
+    """Numerical rank of a few 3-vectors."""
+    return int(np.linalg.matrix_rank(np.asarray(rows, dtype=float), tol=tol)) if rows else 0
+
+
 def _string(value: Any, key: str) -> str:
     if not isinstance(value, str) or not value.strip():
         raise _fail(key, value, "expected a non-empty string")
@@ -207,6 +213,10 @@ def _part(value: Any, key: str, base: Path | None) -> Part:
         if not isinstance(raw, (list, tuple)) or len(raw) < 4:
             raise _fail(f"{key}.vertices", raw, "expected a list of at least 4 [x, y, z] points")
         vertices = tuple(_vector(v, f"{key}.vertices[{i}]", 3) for i, v in enumerate(raw))
+        pts = [[c - o for c, o in zip(v, vertices[0])] for v in vertices[1:]]
+        if _rank(pts) < 3:
+            raise _fail(f"{key}.vertices", [list(v) for v in vertices[:4]] + (["..."] if len(vertices) > 4 else []),
+                        "expected points that enclose a volume (these lie in a plane or on a line)")
     else:  # mesh
         raw = d.get("file")
         if not isinstance(raw, str):
