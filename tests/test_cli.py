@@ -48,3 +48,17 @@ def test_bad_arguments_are_one_line(capsys):
         assert exc.value.code == 2
         err = capsys.readouterr().err
         assert len(err.strip().splitlines()) == 1 and "error:" in err, err
+
+
+def test_an_impossible_task_is_reported_as_such(tmp_path, capsys):
+    """Floor and wall far apart: no state touches both, so no plan exists (exit 3, one line)."""
+    import yaml
+
+    d = yaml.safe_load(open(CORNER))
+    d["environment"][1]["position"] = [-0.125, 0.12, 0.0]  # the wall 10 cm left of the floor's end
+    d["workspace"] = {"x": [-0.01, 0.15], "y": [-0.01, 0.15]}
+    p = tmp_path / "apart.yaml"
+    p.write_text(yaml.safe_dump(d))
+    assert main(["plan", str(p)]) == 3
+    err = capsys.readouterr().err
+    assert "no PF-state is a goal" in err and len(err.strip().splitlines()) == 1
