@@ -65,10 +65,17 @@ def cmd_check(args) -> int:
     from pfplan.report import describe_task
     from pfplan.spec import load_task
 
+    from pfplan.errors import UnsupportedTaskError
+    from pfplan.pipeline import check_supported
+
     task = load_task(args.task)
     check_start(task)
     print(describe_task(task))
     print("ok: the task file is valid and the start is collision-free")
+    try:
+        check_supported(task)
+    except UnsupportedTaskError as exc:
+        print(f"note: `pfplan plan` cannot plan it yet: {exc}")
     return 0
 
 

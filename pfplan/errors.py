@@ -38,3 +38,9 @@ class UnknownStateError(PfplanError):
     """A PF-state name that the partition does not have (e.g. ``--from XYZ``)."""
 
     exit_code = 2
+
+
+class UnsupportedTaskError(PfplanError):
+    """A valid task the planner cannot handle yet (rotations, more than 3 dof, a grid too big)."""
+
+    exit_code = 4

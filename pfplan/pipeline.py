@@ -12,7 +12,9 @@ import networkx as nx
 
 from pfplan.cgraph import Frontiers, build_cgraph, frontiers
 from pfplan.contact_space import ContactSpace, build_contact_space
-from pfplan.errors import UnknownStateError
+import numpy as np
+
+from pfplan.errors import UnknownStateError, UnsupportedTaskError
 from pfplan.geometry import Scene, check_start
 from pfplan.operators import TransitionModel, build_transitions
 from pfplan.pfstates import Partition, build_partition
@@ -33,14 +35,45 @@ class Analysis:
     timings: dict[str, float] = field(default_factory=dict)  #: seconds per stage
 
 
+#: the dense method refuses grids of more measured-configuration cells than this
+MAX_CELLS = 2_000_000
+
+
+def check_supported(task: Task, resolution: float | None = None) -> None:
+    """Refuse, with the reason, a task the dense planner cannot handle.
+
+    Raises
+    ------
+    UnsupportedTaskError
+        Rotational dofs (C-surfaces are grouped by normal, exact only for translations),
+        more than 3 dofs (DESIGN.md §11's lazy method is not built), or a grid too large.
+    """
+    rot = [d for d, r in zip(task.dofs, task.rotational) if r]
+    if rot:
+        raise UnsupportedTaskError(f"dofs: {' '.join(rot)} rotate; the planner handles translational dofs only so far "
+                                   "(its C-surfaces are grouped by normal, exact for translations)")
+    if task.n > 3:
+        raise UnsupportedTaskError(f"dofs: {task.n} dofs; the dense partition handles up to 3 "
+                                   "(the lazy method of DESIGN.md section 11 is not built)")
+    res = resolution if resolution is not None else task.planning.resolution
+    span = np.array([hi - lo for lo, hi in task.workspace])
+    cells = int(np.prod(np.ceil(span / (res * np.asarray(task.uncertainty.position)))))
+    if cells > MAX_CELLS:
+        raise UnsupportedTaskError(f"planning.resolution: {res} gives a grid of {cells:,} cells (at most "
+                                   f"{MAX_CELLS:,}); use a coarser resolution or a smaller workspace")
+
+
 def analyse(task: Task, resolution: float | None = None) -> Analysis:
     """Build the contact space, the PF-states, the CGraph and the transition model.
 
     Raises
     ------
+    UnsupportedTaskError
+        See :func:`check_supported`.
     GeometryError
         The start is inside an obstacle, or nothing can be touched in the workspace.
     """
+    check_supported(task, resolution)
     t = {}
     t0 = time.perf_counter()
     scene = Scene.from_task(task)

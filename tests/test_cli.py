@@ -62,3 +62,26 @@ def test_an_impossible_task_is_reported_as_such(tmp_path, capsys):
     assert main(["plan", str(p)]) == 3
     err = capsys.readouterr().err
     assert "no PF-state is a goal" in err and len(err.strip().splitlines()) == 1
+
+
+def test_tasks_the_planner_cannot_handle_yet_are_refused_with_the_reason(tmp_path, capsys):
+    import yaml
+
+    cases = []
+    d = yaml.safe_load(open(CORNER))
+    d["dofs"] = ["x", "y", "rz"]
+    d["start"] = {"configuration": [0.10, 0.03, 0.0], "spread": [0.005, 0.005, 0.0]}
+    d["uncertainty"]["position"] = [0.003, 0.003, 0.02]
+    d["workspace"]["rz"] = [-0.2, 0.2]
+    cases.append((d, "rotate"))
+    d = yaml.safe_load(open(CORNER))
+    d["planning"] = {"resolution": 0.01}
+    cases.append((d, "cells"))
+    for k, (task, needle) in enumerate(cases):
+        p = tmp_path / f"t{k}.yaml"
+        p.write_text(yaml.safe_dump(task))
+        assert main(["check", str(p)]) == 0  # a valid task file
+        capsys.readouterr()
+        assert main(["plan", str(p)]) == 4
+        err = capsys.readouterr().err
+        assert needle in err and len(err.strip().splitlines()) == 1, err
