@@ -15,7 +15,7 @@ The C-obstacle boundary is found by sampling with FCL, never by signed distance:
    lexicographic order of the mean configuration of their samples (first dof first);
 5. two C-surfaces whose samples come within a grid step meet in a contact formation
    (an edge or vertex of the C-obstacle); its points are the samples projected onto both
-   surfaces. A formation is *concave* when the free space near it is the intersection of
+   surfaces; in 3 dof, three surfaces that meet pairwise may also meet at a vertex. A formation is *concave* when the free space near it is the intersection of
    the surfaces' free half-spaces (a corner the part can sit in), *convex* otherwise.
 """
 
@@ -344,4 +344,32 @@ def _formations(task: Task, scene: Scene, surfaces: list[Surface], step, scales)
         v = pts[len(pts) // 2]
         convex = not scene.colliding(v + eps * t)
         out.append(((i, j), pts, convex))
+    if task.n >= 3:
+        out += _vertices(scene, surfaces, out, step, scales)
+    return out
+
+
+def _vertices(scene: Scene, surfaces: list[Surface], pairs, step, scales):
+    """Three C-surfaces meeting at a point (3 dof): where each two of them meet already.
+
+    The point solves the three (flat) surfaces' equations; it must touch without
+    penetrating and lie on all three sampled surfaces. It is concave when all three edges
+    are, convex otherwise (an approximation: mixed vertices are treated as convex).
+    """
+    edges = {members: (pts, convex) for members, pts, convex in pairs}
+    out = []
+    tol = 1e-3 * float(np.min(step))
+    for i, j, k in combinations(range(len(surfaces)), 3):
+        if not all(e in edges for e in ((i, j), (i, k), (j, k))):
+            continue
+        N = np.stack([surfaces[m].normal for m in (i, j, k)])
+        if abs(np.linalg.det(N)) < 1e-6:
+            continue
+        c = np.array([np.median(surfaces[m].points * scales @ surfaces[m].normal) for m in (i, j, k)])
+        p = np.linalg.solve(N, c) / scales
+        trees = [cKDTree(surfaces[m].points / step) for m in (i, j, k)]
+        if np.max(scene.penetration(p)) > tol or any(t.query(p / step, p=np.inf)[0] > 1.5 for t in trees):
+            continue
+        convex = any(edges[e][1] for e in ((i, j), (i, k), (j, k)))
+        out.append(((i, j, k), p[None, :], convex))
     return out

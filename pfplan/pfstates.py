@@ -12,7 +12,7 @@ The dense method (exact up to the grid resolution, for up to 3 dof):
 
 Names follow the paper: lower-case letters of the C-surfaces in the SP label, then ``O``
 (null force) or the upper-case letters of the single-surface hypotheses of the force
-label (the surfaces of its formations when it has none); free space alone is ``OO``.
+label (when it has none, the surfaces of its smallest formations); free space alone is ``OO``.
 A name met twice gets a suffix ``_2``, ``_3``, … in grid order.
 """
 
@@ -184,7 +184,10 @@ def _force_name(cs: ContactSpace, hyps) -> str:
     singles = [cs.hypotheses[h] for h in hyps if len(cs.hypotheses[h].surfaces) == 1]
     if singles:
         return "".join(sorted(h.name for h in singles)).upper()
-    return _letters(cs, hyps).upper()
+    # no single surface: the letters of its formations, the smallest ones (a vertex state
+    # that may also be on one of its edges is named by that edge)
+    least = min(len(cs.hypotheses[h].surfaces) for h in hyps)
+    return _letters(cs, [h for h in hyps if len(cs.hypotheses[h].surfaces) == least]).upper()
 
 
 def _grid(task: Task, cs: ContactSpace, resolution: float):

@@ -47,3 +47,14 @@ def test_surfaces_whose_planes_cross_beyond_their_samples_form_no_formation():
     # the same surfaces, sampled up to their crossing, do form one
     rim_top = Surface("a", 0, "rim", rim_top.normal, np.r_[rim_top.points, [[x_c, 0.0]]], rim_top.contact_W)
     assert [f[0] for f in _formations(task, scene, [rim_top, shoulder], step, scales)] == [(0, 1)]
+
+
+def test_three_surfaces_meet_at_the_vertex_of_a_3d_corner():
+    from conftest import analysis
+
+    an = analysis(str(ROOT / "tasks" / "block_corner_3d.yaml"))
+    forms = {h.name: h for h in an.cs.hypotheses if len(h.surfaces) > 1}
+    assert set(forms) == {"ab", "ac", "bc", "abc"} and not any(h.convex for h in forms.values())
+    assert np.allclose(forms["abc"].points[0], [0, 0, 0], atol=1e-6)
+    goals = [s for s in an.partition.states if s.goal]
+    assert [an.partition.hypothesis_names(s) for s in goals] == [["abc"]]

@@ -13,8 +13,11 @@ from pfplan.cli import main
 pytest.importorskip("pydrake")
 
 
-@pytest.mark.parametrize("task", ["block_corner_2d.yaml", "peg_hole_2d.yaml"])
-@pytest.mark.parametrize("mode", ["damping", "stiffness", "hybrid"])
+RUNS = [(t, m) for t in ("block_corner_2d.yaml", "peg_hole_2d.yaml") for m in ("damping", "stiffness", "hybrid")]
+RUNS.append(("block_corner_3d.yaml", "damping"))
+
+
+@pytest.mark.parametrize("task,mode", RUNS)
 def test_a_short_run_reaches_the_goal(tmp_path, capsys, task, mode):
     out = tmp_path / "results.json"
     code = main(["simulate", str(ROOT / "tasks" / task), "--mode", mode, "--trials", "1", "--seed", "3",
@@ -27,7 +30,9 @@ def test_a_short_run_reaches_the_goal(tmp_path, capsys, task, mode):
     assert res["mode"] == mode and res["trials"] == 1 and res["seed"] == 3
     run = res["runs"][0]
     assert res["successes"] == 1, run
-    assert set(run["contacts"]) >= set(json.loads(json.dumps(["floor", "wall"] if "corner" in task else ["bottom"])))
+    from pfplan.spec import load_task
+
+    assert set(run["contacts"]) >= set(load_task(ROOT / "tasks" / task).goal.contacts)
     assert res["realtime_factor"] > 0 and res["peak_force"]["max"] > 0
     assert mode in capsys.readouterr().out
 
