@@ -2,7 +2,9 @@
 
 1. **Sequence**: a shortest path of contiguous states from an initial state to a goal (or
    to a state already solved), over the transitions some non-failing direction can make;
-   fewest states first, then fewest force states.
+   fewest states first, then fewest force states. Where a state has a guaranteed way to the
+   goal (finite worst-case steps, :func:`_strong_steps`), only directions whose every
+   possible successor is closer in that sense count, so such parts of a plan cannot loop.
 2. **Operators**: for each step the directions that may produce it and neither jam nor
    leave the workspace; of those, the ones with the fewest possible successors (among
    sets at least ``MIN_WIDTH`` directions wide), then the widest connected range.
@@ -80,7 +82,22 @@ def initial_states(model: TransitionModel) -> list[str]:
     return [part.states[part.null_of[sp]].name for sp in sps]
 
 
-def _feasible_graph(model: TransitionModel, goals: set[str], dead: set[str]) -> nx.DiGraph:
+def _progress(model: TransitionModel, name: str, strong: dict[str, float] | None) -> np.ndarray:
+    """Directions that neither fail nor may lead away from the goal: every possible
+    successor needs fewer worst-case steps than ``name`` (all directions that do not fail
+    when ``name`` has no such guarantee, ``strong[name]`` infinite)."""
+    ok = ~model.bad(name)
+    if strong is None or not np.isfinite(strong.get(name, np.inf)):
+        return ok
+    v = strong[name]
+    for c, m in model.successors[name].items():
+        if not strong.get(c, np.inf) < v:
+            ok = ok & ~m
+    return ok
+
+
+def _feasible_graph(model: TransitionModel, goals: set[str], dead: set[str],
+                    strong: dict[str, float] | None = None) -> nx.DiGraph:
     g = nx.DiGraph()
     part = model.part
     for s in part.states:
@@ -88,7 +105,7 @@ def _feasible_graph(model: TransitionModel, goals: set[str], dead: set[str]) -> 
     for s in part.states:
         if s.name in goals or s.name in dead:
             continue
-        ok = ~model.bad(s.name)
+        ok = _progress(model, s.name, strong)
         for c, m in model.successors[s.name].items():
             if c not in dead and np.any(m & ok):
                 # entering a force state costs a little more: fewest states, then fewest force states
@@ -97,25 +114,30 @@ def _feasible_graph(model: TransitionModel, goals: set[str], dead: set[str]) -> 
 
 
 def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str, int],
-            avoid: set[str] = frozenset()) -> np.ndarray:
+            avoid: set[str] = frozenset(), strong: dict[str, float] | None = None) -> np.ndarray:
     """Operator choice: no loops, best worst-case progress, fewest successors, widest range.
 
     Directions are ranked by how many of their possible successors are in ``avoid`` (the
     solved states that lead here, so a successor among them closes a loop), then by the
-    largest ``togo`` (steps to a goal over the feasible transitions) of their successors,
-    then by how many successors they may produce; sets narrower than ``MIN_WIDTH``
-    directions are skipped.
+    largest ``strong`` value of their successors (the worst-case number of transitions to
+    a goal under the best directions, :func:`_strong_steps`), then by the largest ``togo``
+    (steps to a goal over the feasible transitions, the optimistic count), then by how
+    many successors they may produce; sets narrower than ``MIN_WIDTH`` directions are
+    skipped.
     """
     dirs = model.part.dirs
     succ = model.successors[name]
     names = sorted(succ)
     far = len(model.part.states) + 1
     worst = np.zeros(len(mask), int)
+    worst_strong = np.zeros(len(mask), int)
     for c in names:
         worst = np.maximum(worst, np.where(succ[c], togo.get(c, far), 0))
+        v = strong.get(c, np.inf) if strong is not None else 0
+        worst_strong = np.maximum(worst_strong, np.where(succ[c], int(min(v, far)), 0))
     count = model.successor_count(name)
     loops = np.sum([succ[c] for c in names if c in avoid], axis=0) if any(c in avoid for c in names) else 0
-    key = (loops * (far + 1) + worst) * (len(names) + 1) + count
+    key = ((loops * (far + 1) + worst_strong) * (far + 1) + worst) * (len(names) + 1) + count
     for k in np.unique(key[mask]):
         sub = mask & (key == k)
         best = max(dirs.components(sub), key=len)
@@ -128,8 +150,35 @@ def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str,
     return out
 
 
-def _step_mask(model: TransitionModel, s: str, c: str) -> np.ndarray:
-    return model.successors[s][c] & ~model.bad(s)
+def _strong_steps(model: TransitionModel, goals: set[str], dead: set[str]) -> dict[str, float]:
+    """Worst-case transitions to a goal from each state, choosing the best direction there.
+
+    AND-OR value iteration: ``V(goal) = 0``, ``V(s) = 1 + min over non-failing directions of
+    the max of V over that direction's possible successors``; ``inf`` where no direction
+    guarantees progress (only loops can then reach the goal).
+    """
+    names = [s.name for s in model.part.states]
+    V = {n: (0.0 if n in goals else np.inf) for n in names}
+    for _ in range(len(names)):
+        changed = False
+        for s in names:
+            if s in goals or s in dead or not model.successors[s]:
+                continue
+            cs = sorted(model.successors[s])
+            S = np.stack([model.successors[s][c] for c in cs])
+            vals = np.array([np.inf if c in dead else V[c] for c in cs])[:, None]
+            worst = np.max(np.where(S, vals, -np.inf), axis=0)
+            worst[~S.any(axis=0) | model.bad(s)] = np.inf
+            best = 1.0 + float(worst.min())
+            if best < V[s]:
+                V[s], changed = best, True
+        if not changed:
+            break
+    return V
+
+
+def _step_mask(model: TransitionModel, s: str, c: str, strong: dict[str, float] | None = None) -> np.ndarray:
+    return model.successors[s][c] & _progress(model, s, strong)
 
 
 def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
@@ -158,7 +207,8 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
         s0 = queue.pop(0)
         if s0 in ops or s0 in goals or s0 in dead:
             continue
-        g = _feasible_graph(model, goals, dead)
+        strong = _strong_steps(model, goals, dead)
+        g = _feasible_graph(model, goals, dead, strong)
         togo = _steps_to_goal(g, goals)
         # avoid closing a loop: first try without the solved states that can reach s0
         ancestors = _ancestors(model, ops, s0)
@@ -182,15 +232,15 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
         # with the run of steps before it when there are any (one command for several steps)
         masks, current = [], None
         for a, b in zip(path[:-1], path[1:]):
-            step = _step_mask(model, a, b)
+            step = _step_mask(model, a, b, strong)
             if current is not None and (step & current).any():
-                current = _choose(model, a, step & current, togo, ancestors)
+                current = _choose(model, a, step & current, togo, ancestors, strong)
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
                         break
                     masks[k] = masks[k] & current if (masks[k] & current).any() else masks[k]
             else:
-                current = _choose(model, a, step, togo, ancestors)
+                current = _choose(model, a, step, togo, ancestors, strong)
             masks.append(current)
         # a run's sets are its intersection, joined to the set of the solved state reached
         nxt = ops.get(path[-1])
