@@ -82,3 +82,18 @@ def test_loops_are_classified_by_the_spread_of_their_directions(shipped):
         union = np.any([sol.operators[s].mask for s in loop.states], axis=0)
         widest = np.degrees(np.arccos(np.clip(np.min(D[union] @ D[union].T), -1, 1)))
         assert (loop.kind == "pseudo") == (widest <= 90 + 1e-6)
+
+
+def test_where_progress_is_guaranteed_every_transition_gets_closer_to_the_goal():
+    """The 3-D corner has a guaranteed (acyclic) way to the goal from every state: the plan
+    must keep to it, so no loop, and each transition lowers the worst-case steps to go."""
+    from pfplan.planner import _strong_steps
+
+    an = analysis(str(ROOT / "tasks" / "block_corner_3d.yaml"))
+    goals = {s.name for s in an.partition.states if s.goal}
+    V = _strong_steps(an.model, goals, set())
+    assert all(np.isfinite(v) for v in V.values())
+    sol = solve(an)
+    assert sol.loops == [] and soundness(an.model, sol) == []
+    for a, b in sol.transitions:
+        assert V[b] < V[a], (a, b)
