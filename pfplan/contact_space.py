@@ -252,6 +252,9 @@ def build_contact_space(task: Task, resolution: float | None = None, scene: Scen
                                parts=frozenset({s.part_name})))
     for members, pts, convex in formations:
         name = "".join(sorted(surfaces[i].letter for i in members))
+        # a formation's set is closed: it holds the vertices where it meets a third surface
+        ends = [f[1] for f in formations if set(members) < set(f[0])]
+        pts = np.vstack([pts] + ends) if ends else pts
         hyps.append(Hypothesis(name=name, surfaces=tuple(members), points=pts,
                                normals=np.stack([surfaces[i].normal for i in members]), convex=convex,
                                parts=frozenset(surfaces[i].part_name for i in members)))

@@ -12,4 +12,4 @@ workspace: {x: [-0.005, 0.05], y: [-0.005, 0.05], z: [-0.005, 0.05]}
 start: {configuration: [0.03, 0.03, 0.03], spread: [0.002, 0.002, 0.002]}
 goal: {contacts: [floor, wall, back]}
 uncertainty: {position: [0.003, 0.003, 0.003], force_magnitude: 0.5, force_angle: 0.17}
-planning: {resolution: 0.5, directions: 180}
+planning: {resolution: 0.5, directions: 360}
