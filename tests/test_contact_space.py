@@ -56,5 +56,7 @@ def test_three_surfaces_meet_at_the_vertex_of_a_3d_corner():
     forms = {h.name: h for h in an.cs.hypotheses if len(h.surfaces) > 1}
     assert set(forms) == {"ab", "ac", "bc", "abc"} and not any(h.convex for h in forms.values())
     assert np.allclose(forms["abc"].points[0], [0, 0, 0], atol=1e-6)
+    for edge in ("ab", "ac", "bc"):  # each edge's set is closed: it ends at the vertex
+        assert np.min(np.max(np.abs(forms[edge].points), axis=1)) < 1e-6
     goals = [s for s in an.partition.states if s.goal]
     assert [an.partition.hypothesis_names(s) for s in goals] == [["abc"]]
