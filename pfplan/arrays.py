@@ -33,9 +33,3 @@ def getvector(value, dim: int | None = None, name: str = "value") -> np.ndarray:
         raise ValueError(f"{name}: expected finite numbers, got {arr.tolist()}")
     return arr
 
-
-def unit(v: np.ndarray, eps: float = 1e-12) -> np.ndarray:
-    """Return ``v / |v|`` row-wise; zero rows stay zero."""
-    v = np.asarray(v, dtype=float)
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return np.where(n > eps, v / np.maximum(n, eps), 0.0)

@@ -21,9 +21,6 @@ import numpy as np
 from pfplan.errors import GeometryError
 from pfplan.spec import ALL_DOFS, Part, Task
 
-#: penetration depth below which two parts count as touching, not colliding (m)
-TOUCH_DEPTH = 1e-9
-
 
 def rot_rpy(rx: float, ry: float, rz: float) -> np.ndarray:
     """Rotation matrix of fixed-axis roll-pitch-yaw: ``Rz(rz) @ Ry(ry) @ Rx(rx)``."""
@@ -211,10 +208,6 @@ class Scene:
                 if max((c.penetration_depth for c in res.contacts), default=depth + 1) > depth:
                     return True
         return False
-
-    def colliding_parts(self, q: np.ndarray, depth: float | None = TOUCH_DEPTH) -> list[int]:
-        """Indices of the environment parts the moving part penetrates at ``q``."""
-        return [i for i in range(len(self.environment)) if self.colliding(q, i, depth)]
 
     def contacts(self, q: np.ndarray, part: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
         """FCL contacts with one environment part: ``(p_W, n_W, depth)``, ``n_W`` from the part onto M.

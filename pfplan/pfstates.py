@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from pfplan.arrays import getvector
 from pfplan.cones import angle_to_cone
 from pfplan.contact_space import ContactSpace
 from pfplan.directions import Directions, candidate_directions
@@ -160,14 +161,20 @@ class Partition:
         -------
         The one PF-state holding the observation, or ``None`` when it lies outside the
         uncertain contact subspace (it cannot happen).
+
+        Raises
+        ------
+        ValueError
+            An observation of the wrong shape ("measured force: expected shape (2,), got (3,)").
         """
-        q_hat = np.asarray(q_hat, dtype=float)
+        n = self.task.n
+        q_hat = getvector(q_hat, n, "measured configuration")
+        f_hat = getvector(f_hat, n, "measured force")
         sp = None if exact else self._interior_sp(q_hat)
         if sp is None:
             sp = self.sp_of(q_hat)
         if sp is None:
             return None
-        f_hat = np.asarray(f_hat, dtype=float)
         mag = float(np.linalg.norm(f_hat))
         if mag <= self.task.uncertainty.force_magnitude:
             return self.states[self.null_of[sp]]

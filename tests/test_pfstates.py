@@ -147,3 +147,10 @@ def test_goal_states_touch_every_goal_part(shipped):
     for s in shipped.partition.states:
         touches = all(goal <= cs.hypotheses[h].parts for h in s.hypotheses)
         assert s.goal == touches
+
+
+def test_classify_names_a_wrong_shape(corner):
+    import pytest
+
+    with pytest.raises(ValueError, match=r"measured force: expected shape \(2,\), got \(3,\)"):
+        corner.partition.classify(np.array([0.1, 0.03]), np.zeros(3))
