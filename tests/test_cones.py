@@ -15,7 +15,7 @@ def _unit(a):
     return np.array([np.cos(a), np.sin(a)])
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300, deadline=None, derandomize=True)
 @given(a=angle, b=angle, c=angle)
 def test_concave_damper_motion_is_feasible_and_force_is_in_the_cone(a, b, c):
     N = np.stack([_unit(a), _unit(b)])
@@ -30,7 +30,7 @@ def test_concave_damper_motion_is_feasible_and_force_is_in_the_cone(a, b, c):
         assert active
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300, deadline=None, derandomize=True)
 @given(a=angle, b=angle, d=angle)
 def test_angle_to_cone_is_zero_inside_and_positive_outside(a, b, d):
     N = np.stack([_unit(a), _unit(b)])
@@ -41,7 +41,7 @@ def test_angle_to_cone_is_zero_inside_and_positive_outside(a, b, d):
     assert (ang <= 1e-6) == inside or abs(ang) < 1e-4
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=200, deadline=None, derandomize=True)
 @given(a=angle, b=angle, c=angle)
 def test_convex_formation_slides_off_onto_one_face(a, b, c):
     N = np.stack([_unit(a), _unit(b)])

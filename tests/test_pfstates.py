@@ -83,7 +83,7 @@ def _independent_state(part, q_hat, f_hat):
     return holders
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=150, deadline=None, derandomize=True)
 @given(task=st.sampled_from(["block_corner_2d.yaml", "peg_hole_2d.yaml"]), u=st.floats(0, 1), v=st.floats(0, 1),
        fx=st.floats(-3, 3), fy=st.floats(-3, 3))
 def test_an_observation_lies_in_at_most_one_state_consistent_with_its_label(task, u, v, fx, fy):
