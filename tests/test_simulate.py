@@ -78,3 +78,18 @@ def test_compare_runs_every_mode_and_the_position_only_baseline(tmp_path, capsys
 def test_compare_refuses_an_unknown_mode(capsys):
     assert main(["compare", str(ROOT / "tasks" / "peg_hole_2d.yaml"), "--modes", "damping,magic"]) != 0
     assert "--modes" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ["block_corner_2d.yaml", "peg_hole_2d.yaml", "block_corner_3d.yaml"])
+def test_forty_trials_per_mode_reach_the_goal_at_least_95_percent(task):
+    """The acceptance figure at a smaller sample (bench/sim_trials.py runs 100)."""
+    from models.run import operators_for, run_trials
+    from pfplan.pipeline import analyse
+    from pfplan.spec import load_task
+
+    an = analyse(load_task(ROOT / "tasks" / task))
+    ops = operators_for(an, None)
+    for mode in ("damping", "stiffness", "hybrid"):
+        res = run_trials(an, ops, mode, 40, seed=11, progress=False)
+        assert res["success_rate"] >= 0.95, (mode, res["failures"])
