@@ -187,7 +187,8 @@ def build_contact_space(task: Task, resolution: float | None = None, scene: Scen
     task : the validated task.
     resolution : float, optional
         Grid cell of measured configurations as a fraction of U (default: the task's
-        ``planning.resolution``); the sampling grid is half of it.
+        ``planning.resolution``); the sampling grid's step is ``planning.surface_step``
+        of it (default a half).
 
     Raises
     ------
@@ -201,7 +202,7 @@ def build_contact_space(task: Task, resolution: float | None = None, scene: Scen
     scales = dof_scales(task)
     ws = np.asarray(task.workspace, dtype=float)
     domain = np.c_[ws[:, 0] - 1.5 * U, ws[:, 1] + 1.5 * U]
-    step = 0.5 * res * U
+    step = task.planning.surface_step * res * U
     iters = int(np.ceil(np.log2(np.max(step / (1e-4 * res * U)))))
 
     samples: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []  # part, q, g (scaled), n_W

@@ -69,7 +69,7 @@ class Planning:
 
     resolution: float = 0.25  #: grid cell of measured configurations, as a fraction of U
     directions: int = 720  #: candidate directions on the circle (2 dof); sphere sizes scale from it
-    surface_step: float = 0.125  #: spacing of C-surface sampling lines, as a fraction of the grid cell
+    surface_step: float = 0.5  #: step of the C-obstacle sampling grid, as a fraction of the grid cell
 
 
 @dataclass(frozen=True)

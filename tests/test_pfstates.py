@@ -154,3 +154,17 @@ def test_classify_names_a_wrong_shape(corner):
 
     with pytest.raises(ValueError, match=r"measured force: expected shape \(2,\), got \(3,\)"):
         corner.partition.classify(np.array([0.1, 0.03]), np.zeros(3))
+
+
+def test_the_partition_does_not_change_with_a_finer_c_obstacle_sampling():
+    import dataclasses
+
+    from pfplan.pipeline import analyse
+    from pfplan.spec import load_task
+
+    task = load_task(ROOT / "tasks" / "peg_hole_2d.yaml")
+    fine = analyse(dataclasses.replace(task, planning=dataclasses.replace(task.planning, surface_step=0.25)))
+    coarse = analysis(str(ROOT / "tasks" / "peg_hole_2d.yaml"))
+    assert fine.cs.fcl_queries > 2 * coarse.cs.fcl_queries  # it did sample more finely
+    assert sorted(fine.partition.names) == sorted(coarse.partition.names)
+    assert _edges(fine.cgraph) == _edges(coarse.cgraph)
