@@ -200,8 +200,10 @@ def show_cspace(an, meshcat, size: float = SIZE) -> None:
                              RigidTransform(p + [0.5 * LABEL_HEIGHT, -0.4 * LABEL_HEIGHT, 0.001]))
     if n == 2:
         meshcat.SetCameraPose([0.0, -0.35 * size, 1.3 * size], [0.0, 0.0, 0.0])
-        meshcat.SetProperty("/Grid", "visible", False)
-        meshcat.SetProperty("/Axes", "visible", False)
+    else:  # an oblique view of the cube of configurations
+        meshcat.SetCameraPose([1.2 * size, -1.6 * size, 1.4 * size], [0.0, 0.0, 0.0])
+    meshcat.SetProperty("/Grid", "visible", False)
+    meshcat.SetProperty("/Axes", "visible", False)
 
 
 def _serve_forever() -> None:
