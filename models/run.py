@@ -154,7 +154,7 @@ def simulate_cli(args) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
         print(f"results written to {args.json}")
-    if meshcat is not None and sys.stdin.isatty():
+    if meshcat is not None and (sys.stdin is not None and sys.stdin.isatty()):
         try:
             input("the view stays up until you press Enter (or Ctrl-C) ")
         except (EOFError, KeyboardInterrupt):
@@ -166,7 +166,7 @@ def _wait_for_viewer(meshcat, seconds: float = 30.0) -> None:
     """Give a person time to open the live page: wait (at most ``seconds``) for a browser."""
     import time
 
-    if not sys.stdin.isatty():
+    if not (sys.stdin is not None and sys.stdin.isatty()):
         return
     print(f"waiting up to {seconds:.0f} s for a browser to connect...", flush=True)
     end = time.monotonic() + seconds
