@@ -51,10 +51,7 @@ def frontiers(part: Partition) -> Frontiers:
         if not diff.any():
             continue
         where = np.argwhere(diff)
-        for w in where:
-            p, c = int(lo[tuple(w)]), int(hi[tuple(w)])
-            key = (min(p, c), max(p, c))
-            faces[key] = faces.get(key, 0) + 1
+        sp_lo, sp_hi = lo[diff], hi[diff]  # the SPs on either side of each face, in `where` order
         # face midpoints: the lower cell's index (back in dof order) plus half a cell along ax
         orig = np.empty_like(where)
         orig[:, ax] = where[:, 0]
@@ -63,8 +60,10 @@ def frontiers(part: Partition) -> Frontiers:
         hi_pts = lo_pts + part.cell * np.eye(n)[ax]
         z = _bisect_label(part, lo_pts, hi_pts, part.label_grid[tuple(orig.T)])
         for k in range(len(z)):
-            p, c = int(lo[tuple(where[k])]), int(hi[tuple(where[k])])
-            raw.setdefault((min(p, c), max(p, c)), []).append((z[k], (1 if p < c else -1) * np.eye(n)[ax]))
+            p, c = int(sp_lo[k]), int(sp_hi[k])
+            key = (min(p, c), max(p, c))
+            faces[key] = faces.get(key, 0) + 1
+            raw.setdefault(key, []).append((z[k], (1 if p < c else -1) * np.eye(n)[ax]))
     normals = {}
     for (p, c), lst in raw.items():
         zs = np.asarray([z for z, _ in lst]) * cs.scales
@@ -109,20 +108,6 @@ def _fit_normals(z: np.ndarray, axis: np.ndarray, radius: float) -> np.ndarray:
                 normal = vt[-1]
         out.append(normal if normal @ axis[k] >= 0 else -normal)
     return np.asarray(out)
-def _gradient(part: Partition, h: int, pts: np.ndarray) -> np.ndarray:
-    """Unit gradient (scaled coordinates) of the box distance to C_h at points (k, n)."""
-    cs = part.cs
-    n = pts.shape[1]
-    g = np.zeros_like(pts)
-    for i in range(n):
-        e = np.zeros(n)
-        e[i] = 0.5 * part.cell[i]
-        g[:, i] = (cs.box_distance(pts + e, h) - cs.box_distance(pts - e, h)) / part.cell[i]
-    g = g / cs.scales
-    norm = np.linalg.norm(g, axis=1, keepdims=True)
-    return np.where(norm > 1e-12, g / np.maximum(norm, 1e-12), 0.0)
-
-
 def build_cgraph(part: Partition, fr: Frontiers | None = None) -> nx.Graph:
     """The CGraph: nodes are state names (with attribute ``state``), edges the contiguous pairs."""
     fr = fr or frontiers(part)
@@ -131,7 +116,6 @@ def build_cgraph(part: Partition, fr: Frontiers | None = None) -> nx.Graph:
         g.add_node(s.name, state=s)
     e = part.dirs.edges
     member = {s.index: np.isin(np.arange(len(part.dirs)), s.directions) for s in part.states}
-    sets = {s.index: set(s.directions.tolist()) for s in part.states}
     states = part.states
     for i, s in enumerate(states):
         for t in states[i + 1:]:
@@ -145,7 +129,7 @@ def build_cgraph(part: Partition, fr: Frontiers | None = None) -> nx.Graph:
                 if s.null_force and t.null_force:
                     ok = True
                 elif not s.null_force and not t.null_force:
-                    ok = bool(sets[s.index] & sets[t.index])
+                    ok = bool(np.any(member[s.index] & member[t.index]))
                 else:
                     ok = False
             else:

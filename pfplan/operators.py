@@ -119,16 +119,17 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
 
     for s in part.states:
         succ: dict[str, np.ndarray] = {}
-        region = D[s.directions] if not s.null_force else np.zeros((0, task.n))
+        # per direction delta: the least and the largest delta . d over the force region of s
+        dots = D @ D[s.directions].T if not s.null_force else None
+        reach = (dots.min(axis=1), dots.max(axis=1)) if dots is not None else None
         for cname in cgraph.neighbors(s.name):
             c = states[cname]
-            succ[cname] = _rule(part, model, s, c, region, D, dampers, by_surfaces, slack)
+            succ[cname] = _rule(part, model, s, c, reach, D, dampers, by_surfaces, slack)
         model.successors[s.name] = succ
         if s.null_force:
             model.jam[s.name] = np.zeros(M, bool)
-        else:
-            cosmax = np.max(-D @ region.T, axis=1)
-            model.jam[s.name] = cosmax >= np.cos(mu_angle + 0.5 * part.dirs.spacing) - TOL
+        else:  # -delta in R_s: max over d of (-delta . d) = -min(delta . d)
+            model.jam[s.name] = -reach[0] >= np.cos(mu_angle + 0.5 * part.dirs.spacing) - TOL
         ex = np.zeros(M, bool)
         out_tol = np.sin(np.radians(EXIT_TOLERANCE_DEG))
         outward = bnormals.get(s.sp)
@@ -143,7 +144,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
     return model
 
 
-def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, region, D, dampers, by_surfaces,
+def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach, D, dampers, by_surfaces,
           slack) -> np.ndarray:
     M = len(D)
     fr = model.frontiers
@@ -158,14 +159,14 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, regio
     if c.null_force:
         if c.sp != s.sp:
             return np.zeros(M, bool)  # not contiguous
-        lost = np.max(D @ region.T, axis=1) >= -TOL  # pulling away: contact may be lost
+        lost = reach[1] >= -TOL  # pulling away: contact may be lost
         for h in s.hypotheses:  # or every contact of a hypothesis separates (off a convex edge)
             _, F, _ = dampers(h)
             lost |= np.linalg.norm(F, axis=1) <= 1e-9
         return lost
     rc = D[c.directions]
     out = np.zeros(M, bool)
-    push = np.min(D @ region.T, axis=1) <= TOL
+    push = reach[0] <= TOL
     c_hyps = set(c.hypotheses)
     label_hyps = set(part.sps[s.sp].hypotheses)
     nrm = fr.normals.get((s.sp, c.sp)) if c.sp != s.sp else None

@@ -244,15 +244,14 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
             sps.append(SP(index=len(sps), name=_letters(cs, hyps), label=int(value), hypotheses=hyps,
                           cells=int(mask.sum())))
     # order SPs by their first cell in grid order, for stable names
-    first = {}
-    for i, v in enumerate(sp_grid.ravel()):
-        if v >= 0 and v not in first:
-            first[v] = i
-    order = sorted(range(len(sps)), key=lambda k: first[k])
-    remap = {old: new for new, old in enumerate(order)}
-    sps = [SP(index=remap[s.index], name=s.name, label=s.label, hypotheses=s.hypotheses, cells=s.cells)
-           for s in sorted(sps, key=lambda s: remap[s.index])]
-    sp_grid = np.where(sp_grid >= 0, np.vectorize(lambda v: remap.get(v, -1))(sp_grid), -1)
+    values, first = np.unique(sp_grid.ravel(), return_index=True)
+    keep = values >= 0
+    order = values[keep][np.argsort(first[keep])]  # old SP indices, by their first cell
+    remap = np.empty(len(sps), dtype=int)
+    remap[order] = np.arange(len(sps))
+    sps = [SP(index=k, name=sps[old].name, label=sps[old].label, hypotheses=sps[old].hypotheses,
+              cells=sps[old].cells) for k, old in enumerate(order)]
+    sp_grid = np.where(sp_grid >= 0, remap[np.maximum(sp_grid, 0)], -1)
 
     mu_angle = np.arctan(task.friction)
     H = len(cs.hypotheses)

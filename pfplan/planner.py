@@ -6,8 +6,9 @@
    goal (finite worst-case steps, :func:`_strong_steps`), only directions whose every
    possible successor is closer in that sense count, so such parts of a plan cannot loop.
 2. **Operators**: for each step the directions that may produce it and neither jam nor
-   leave the workspace; of those, the ones with the fewest possible successors (among
-   sets at least ``MIN_WIDTH`` directions wide), then the widest connected range.
+   leave the workspace; of those, the best ranked by :func:`_choose` (no loop closed,
+   worst-case progress, fewest possible successors, among sets at least ``MIN_WIDTH``
+   directions wide), then the widest connected range.
 3. **Filtering**: consecutive operator sets with common directions are intersected.
 4. **Branching**: every possible successor not yet solved is planned from in turn. A
    successor that cannot reach the goal is cut off by removing the directions that lead
@@ -203,13 +204,16 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
     parents: dict[str, set[str]] = {}
     depth: dict[str, int] = {gname: 0 for gname in goals}  # steps to a goal along the plan
 
+    graphs_for = None  # the dead states the graphs below were made for
     while queue:
         s0 = queue.pop(0)
         if s0 in ops or s0 in goals or s0 in dead:
             continue
-        strong = _strong_steps(model, goals, dead)
-        g = _feasible_graph(model, goals, dead, strong)
-        togo = _steps_to_goal(g, goals)
+        if graphs_for != dead:  # they change only when a branch is cut off
+            strong = _strong_steps(model, goals, dead)
+            g = _feasible_graph(model, goals, dead, strong)
+            togo = _steps_to_goal(g, goals)
+            graphs_for = set(dead)
         # avoid closing a loop: first try without the solved states that can reach s0
         ancestors = _ancestors(model, ops, s0)
         free_g = g.subgraph([v for v in g if v not in ancestors])
@@ -238,7 +242,7 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
                         break
-                    masks[k] = masks[k] & current if (masks[k] & current).any() else masks[k]
+                    masks[k] = masks[k] & current
             else:
                 current = _choose(model, a, step, togo, ancestors, strong)
             masks.append(current)
