@@ -67,7 +67,7 @@ def run_one(an: Analysis, ops: Operators, mode: str, draw: TrialDraw, meshcat=No
             realtime: bool = False) -> tuple[dict, TrialLog]:
     """One trial of the plan under one control mode."""
     task = an.task
-    ex = Executor(an, Operators(dict(ops.central), dict(ops.specs), set(ops.repetitive)), mode)
+    ex = Executor(an, ops.copy(), mode)
     policy = ExecutorPolicy(ex)
     log = run_trial(task, policy, mode, draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
                     ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]),

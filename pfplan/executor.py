@@ -67,6 +67,10 @@ class Operators:
         rep = {s for lp in doc["solution"]["loops"] if lp["kind"] == "repetitive" for s in lp["states"]}
         return cls(central=central, specs=specs, repetitive=rep)
 
+    def copy(self) -> "Operators":
+        """An independent copy (a trial's replans must not leak into the next trial)."""
+        return Operators(dict(self.central), dict(self.specs), set(self.repetitive))
+
     def merge(self, other: "Operators") -> None:
         """Add the operators of states this plan does not cover; keep its own.
 
