@@ -185,7 +185,25 @@ def _rotation(R: np.ndarray):
 
 def save_static_html(meshcat, path: str | Path) -> Path:
     """Write ``meshcat.StaticHtml()`` (a self-contained offline replay) to ``path``."""
+    from pfplan.outputs import atomic_write
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(meshcat.StaticHtml())
+    atomic_write(path, meshcat.StaticHtml())
     return path
+
+
+def quiet_meshcat():
+    """A Meshcat on a free localhost port, made without Drake's "Meshcat listening" log line
+    (for recording only: nobody is meant to connect)."""
+    import logging
+
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    logger = logging.getLogger("drake")
+    level = logger.level
+    logger.setLevel(logging.WARNING)
+    try:
+        return Meshcat(MeshcatParams(host="localhost", port=0))
+    finally:
+        logger.setLevel(level)

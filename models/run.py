@@ -18,12 +18,14 @@ from controllers.command import Command
 from models.trial import TrialLog, run_trial
 from pfplan.errors import PfplanError, PlanFileError
 from pfplan.executor import Executor, Operators
-from pfplan.outputs import guard_output
+from pfplan.outputs import atomic_write, guard_output
 from pfplan.pipeline import Analysis, analyse, solve
 from pfplan.plan_io import read_plan, task_digest
 from pfplan.spec import Task, load_task
 from pfplan.trials import TrialDraw, draw_trial, summarise
 
+#: ``format`` of the results documents of ``simulate --json`` and ``compare --json``
+RESULTS_FORMAT = "pfplan.results/1"
 #: the executor decides every this many controller periods (controllers.base.PERIOD each)
 DECISION_EVERY = 5
 
@@ -97,16 +99,41 @@ def run_trials(an: Analysis, ops: Operators, mode: str, trials: int, seed: int, 
     return summarise(an.task, mode, seed, records)
 
 
-def operators_for(an: Analysis, plan_path: str | None) -> Operators:
+def _read_plan_for(task: Task, plan_path: str | None) -> dict | None:
+    """The plan file, checked against the task before any analysis (``None`` without ``--plan``)."""
+    if plan_path is None:
+        return None
+    doc = read_plan(plan_path)
+    if doc.get("task") != task.name:
+        raise PlanFileError(f"--plan: {plan_path} is a plan for task {doc.get('task')!r}, not {task.name!r}")
+    digest = task_digest(task.source)
+    if doc.get("task_sha256") and digest and doc["task_sha256"] != digest:
+        raise PlanFileError(f"--plan: {plan_path} was made from another version of {task.source}; plan again")
+    sol = doc.get("solution")
+    if not isinstance(sol, dict) or not isinstance(sol.get("operators"), dict) or not isinstance(
+            sol.get("loops", []), list):
+        raise PlanFileError(f"--plan: {plan_path} has no solution.operators mapping; plan again")
+    for name, op in sol["operators"].items():
+        central, specs = (op.get("central"), op.get("specs")) if isinstance(op, dict) else (None, None)
+        try:
+            ok = np.asarray(central, float).shape == (task.n,) and np.all(np.isfinite(np.asarray(central, float)))
+        except (TypeError, ValueError):
+            ok = False
+        if not ok or not isinstance(specs, dict) or not {"damping", "stiffness", "hybrid"} <= set(specs):
+            raise PlanFileError(f"--plan: solution.operators.{name} of {plan_path} needs a central direction of "
+                                f"{task.n} finite numbers and specs for damping, stiffness and hybrid; plan again")
+    for lp in sol.get("loops", []):
+        if not isinstance(lp, dict) or not isinstance(lp.get("states"), list) or "kind" not in lp:
+            raise PlanFileError(f"--plan: solution.loops of {plan_path} is malformed; plan again")
+    return doc
+
+
+def operators_for(an: Analysis, plan_path: str | None, doc: dict | None = None) -> Operators:
     """The operators to execute: from a plan file (checked against the task) or planned now."""
     if plan_path is None:
         return Operators.from_solution(an, solve(an))
-    doc = read_plan(plan_path)
-    if doc.get("task") != an.task.name:
-        raise PlanFileError(f"--plan: {plan_path} is a plan for task {doc.get('task')!r}, not {an.task.name!r}")
-    digest = task_digest(an.task.source)
-    if doc.get("task_sha256") and digest and doc["task_sha256"] != digest:
-        raise PlanFileError(f"--plan: {plan_path} was made from another version of {an.task.source}; plan again")
+    if doc is None:
+        doc = _read_plan_for(an.task, plan_path)
     unknown = sorted(set(doc["solution"]["operators"]) - set(an.partition.names))
     if unknown:
         raise PlanFileError(f"--plan: states {unknown} of {plan_path} are not PF-states of this task")
@@ -129,16 +156,25 @@ def results_table(results: list[dict]) -> str:
 
 
 def simulate_cli(args) -> int:
-    """``pfplan simulate``."""
-    if args.trials < 1:
-        raise PfplanError(f"--trials: expected a positive number, got {args.trials}")
+    """``pfplan simulate``: cheap checks first (flags, outputs, task, plan file), then the work."""
+    from pfplan.cli import analysis_for, note
+    from pfplan.errors import UsageError
+    from models.campaign import run_campaign
+
+    inputs = (args.task, args.plan)
     if args.json:
-        guard_output(args.json, (".json",), "--json")
+        guard_output(args.json, "results", "--json", inputs, args.force)
     if args.record:
-        guard_output(args.record, (".html", ".htm"), "--record")
+        guard_output(args.record, "html", "--record", inputs, args.force)
+        if args.json and Path(args.json).resolve() == Path(args.record).resolve():
+            raise UsageError(f"--record: {args.record} is also the --json file; give two names")
+    if isinstance(args.record_trial, int) and args.record_trial >= args.trials:
+        raise UsageError(f"--record-trial: expected a trial number below --trials {args.trials}, got "
+                         f"{args.record_trial}")
     task = load_task(args.task)
-    an = analyse(task)
-    ops = operators_for(an, args.plan)
+    plan_doc = _read_plan_for(task, args.plan)
+    an = analysis_for(args, task)
+    ops = operators_for(an, args.plan, plan_doc)
     meshcat = None
     if args.meshcat:
         from pydrake.geometry import Meshcat, MeshcatParams
@@ -146,20 +182,34 @@ def simulate_cli(args) -> int:
         meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
         print(f"Meshcat: {meshcat.web_url()} (running in real time)", flush=True)
         _wait_for_viewer(meshcat)
-    res = run_trials(an, ops, args.mode, args.trials, args.seed, record=args.record, meshcat=meshcat,
-                     realtime=args.meshcat)
+    res = run_campaign(an, ops, args.mode, args.trials, args.seed, push=args.push, record=args.record,
+                       record_trial=args.record_trial, meshcat=meshcat, realtime=args.meshcat, quiet=args.quiet)
     print(results_table([res]))
+    if args.push > 0:
+        print(f"push {args.push:g} N: began before the end in {res['pushed']} of {res['trials']} trials; "
+              f"{res['recovered']} of those reached the goal")
+    faults = [r for r in res["runs"] if r.get("fault")]
+    for r in faults[:5]:
+        print(f"trial {r['trial']}: {r['fault']}")
     if args.record:
-        print(f"replay of trial 0 written to {args.record} (open it in a browser; works offline)")
+        print(f"replay of trial {res['recorded_trial']} written to {args.record} (open it in a browser; works offline)")
     if args.json:
-        Path(args.json).write_text(json.dumps(res, indent=1) + "\n")
+        atomic_write(args.json, json.dumps({"format": RESULTS_FORMAT, **res}, indent=1) + "\n")
         print(f"results written to {args.json}")
-    if meshcat is not None and (sys.stdin is not None and sys.stdin.isatty()):
+    if meshcat is not None and _interactive():
+        print("the view stays up until Ctrl-C", flush=True)
         try:
-            input("the view stays up until you press Enter (or Ctrl-C) ")
-        except (EOFError, KeyboardInterrupt):
-            pass
+            while True:
+                import time
+
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            note(args, "stopped")
     return 0
+
+
+def _interactive() -> bool:
+    return sys.stdin is not None and sys.stdin.isatty()
 
 
 def _wait_for_viewer(meshcat, seconds: float = 30.0) -> None:
@@ -220,28 +270,27 @@ def run_baseline(an: Analysis, draw: TrialDraw, tol: float = 1e-4) -> dict:
 
 def compare_cli(args) -> int:
     """``pfplan compare``: every mode and the position-only baseline on the same draws."""
-    from tqdm import tqdm
+    from pfplan.cli import analysis_for
+    from pfplan.progress import trial_bar
+    from models.campaign import run_campaign
 
-    modes = [m.strip() for m in args.modes.split(",") if m.strip()]
-    bad = [m for m in modes if m not in ("damping", "stiffness", "hybrid")]
-    if bad or not modes:
-        raise PfplanError(f"--modes: expected a comma-separated list of damping, stiffness, hybrid, got {args.modes!r}")
-    if args.trials < 1:
-        raise PfplanError(f"--trials: expected a positive number, got {args.trials}")
+    inputs = (args.task, args.plan)
     if args.json:
-        guard_output(args.json, (".json",), "--json")
+        guard_output(args.json, "results", "--json", inputs, args.force)
     if args.figure:
-        guard_output(args.figure, (".png",), "--figure")
+        guard_output(args.figure, "png", "--figure", inputs, args.force)
     task = load_task(args.task)
-    an = analyse(task)
-    ops = operators_for(an, None)
-    results = [run_trials(an, ops, m, args.trials, args.seed) for m in modes]
+    plan_doc = _read_plan_for(task, args.plan)
+    an = analysis_for(args, task)
+    ops = operators_for(an, args.plan, plan_doc)
+    results = [run_campaign(an, ops, m, args.trials, args.seed, push=args.push, quiet=args.quiet)
+               for m in args.modes]
     base = [run_baseline(an, draw_trial(task, args.seed, i))
-            for i in tqdm(range(args.trials), desc="position only", file=sys.stderr, leave=False)]
+            for i in trial_bar(range(args.trials), "position only", args.quiet)]
     results.append(summarise(task, "position only", args.seed, base))
     print(results_table(results))
     if args.json:
-        Path(args.json).write_text(json.dumps(results, indent=1) + "\n")
+        atomic_write(args.json, json.dumps([{"format": RESULTS_FORMAT, **r} for r in results], indent=1) + "\n")
         print(f"results written to {args.json}")
     if args.figure:
         _compare_figure(results, args.figure)
@@ -268,5 +317,7 @@ def _compare_figure(results: list[dict], path: str) -> None:
         ax.tick_params(axis="x", rotation=20)
     fig.suptitle(f"{results[0]['task']}: {results[0]['trials']} trials per mode, seed {results[0]['seed']}")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    from pfplan.figures import save_figure
+
+    save_figure(fig, path)
     plt.close(fig)

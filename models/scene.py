@@ -197,9 +197,48 @@ def _add_chain(plant: MultibodyPlant, task: Task, instance):
     return parent, [joints[d] for d in task.dofs]
 
 
+@dataclass(frozen=True)
+class Push:
+    """A force pulse on the moving part: ``newtons`` along ``direction_W`` from ``start`` for ``duration`` s."""
+
+    newtons: float  #: magnitude (N)
+    start: float  #: simulated s
+    duration: float  #: s
+    direction_W: np.ndarray  #: (3,) unit vector, world frame
+
+
+def _push_source(plant: MultibodyPlant, body, push: Push):
+    """A LeafSystem whose output is the pulse as a list of ``ExternallyAppliedSpatialForce``."""
+    from pydrake.common.value import AbstractValue
+    from pydrake.multibody.math import SpatialForce
+    from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
+    from pydrake.systems.framework import LeafSystem
+
+    Force = ExternallyAppliedSpatialForce_[float]
+    f_W = float(push.newtons) * np.asarray(push.direction_W, float).reshape(3)
+
+    def applied(on: bool):
+        force = Force()
+        force.body_index = body.index()
+        force.p_BoBq_B = np.zeros(3)
+        force.F_Bq_W = SpatialForce(np.zeros(3), f_W if on else np.zeros(3))
+        return [force]
+
+    class PushSource(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make(applied(False)), self._calc)
+
+        def _calc(self, context, output):
+            t = context.get_time()
+            output.set_value(applied(push.start <= t < push.start + push.duration))
+
+    return PushSource()
+
+
 def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mode: str = "damping",
                 gains: ServoGains | None = None, hydroelastic_modulus: float = HYDROELASTIC_MODULUS,
-                discrete_contact_approximation: str = "lagged") -> SceneHandles:
+                discrete_contact_approximation: str = "lagged", push: Push | None = None) -> SceneHandles:
     """Build the Drake diagram of a task.
 
     Parameters
@@ -211,6 +250,7 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     gains : explicit PD gains instead.
     hydroelastic_modulus : of the compliant moving part (Pa).
     discrete_contact_approximation : ``"lagged"`` or ``"sap"``.
+    push : a force pulse on the moving part (a disturbance the robot does not command).
 
     Returns
     -------
@@ -280,6 +320,10 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     builder.Connect(plant.get_state_output_port(), sensor.state_port)
     builder.Connect(plant.get_reaction_forces_output_port(), sensor.reaction_port)
     builder.Connect(plant.get_contact_results_output_port(), sensor.contact_port)
+    if push is not None and push.newtons > 0:
+        source = builder.AddSystem(_push_source(plant, part_body, push))
+        source.set_name("push")
+        builder.Connect(source.get_output_port(), plant.get_applied_spatial_force_input_port())
     zero = builder.AddSystem(ConstantVectorSource(np.zeros(task.n)))
     builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(instance))
 

@@ -26,6 +26,8 @@ from pfplan.spec import Task
 
 #: logging period (s)
 LOG_PERIOD = 0.02
+#: a measured pose this many U outside the workspace ends the run (``left the workspace``)
+WORKSPACE_MARGIN = 3.0
 
 
 @dataclass
@@ -47,6 +49,8 @@ class TrialLog:
     sim_time: float  #: simulated seconds
     wall_time: float  #: wall-clock seconds of the simulation loop
     offset_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    fault: str | None = None  #: why the simulation was cut short (diverged, solver failure, left the workspace)
+    push_applied: bool = False  #: whether a push was given and its pulse began before the run ended
 
     @property
     def real_time_factor(self) -> float:
@@ -63,7 +67,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
               ft_noise_std: float = 0.0, rng: np.random.Generator | None = None, duration: float | None = None,
               meshcat=None, record: str | Path | None = None,
               stop_fn: Callable[[float, np.ndarray, np.ndarray], bool] | None = None,
-              state_names=(), realtime: bool = False) -> TrialLog:
+              state_names=(), realtime: bool = False, push=None) -> TrialLog:
     """Simulate one trial.
 
     Parameters
@@ -83,6 +87,12 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     stop_fn : ``stop_fn(t, q_meas, f_meas) -> bool``; True ends the run (outcome "stopped").
     state_names : PF-state names for the recording's markers (created before the run).
     realtime : pace the simulation to wall-clock time (for a live Meshcat view).
+    push : a :class:`models.scene.Push` pulse on the part (default none).
+
+    A run that diverges is cut short and reported in :attr:`TrialLog.fault`, never raised:
+    a non-finite pose or force (``diverged``), the simulator failing (``solver failure``),
+    or the measured pose leaving the workspace by more than :data:`WORKSPACE_MARGIN` times
+    U (``left the workspace``).
 
     Returns
     -------
@@ -95,11 +105,11 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     rng = rng if rng is not None else np.random.default_rng(0)
     duration = float(task.control.timeout if duration is None else duration)
     if record is not None and meshcat is None:
-        from pydrake.geometry import Meshcat, MeshcatParams
+        from models.recording import quiet_meshcat
 
-        meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+        meshcat = quiet_meshcat()
 
-    scene = build_scene(task, offset_W=offset_W, meshcat=meshcat, mode=mode)
+    scene = build_scene(task, offset_W=offset_W, meshcat=meshcat, mode=mode, push=push)
     sensor = ForceSensorModel(bias=np.zeros(n) if ft_bias is None else np.asarray(ft_bias, float),
                               std=float(ft_noise_std), rng=rng)
     ctrl_cls = CONTROLLERS[mode]
@@ -133,15 +143,38 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     sub_ctx = sub.GetMyContextFromRoot(root)
     t_log, q_log, fm_log, ft_log, st_log, d_log = [], [], [], [], [], []
     outcome = None
+    fault = None
     wall0 = time.perf_counter()
     t = 0.0
+    ws = np.asarray(task.workspace, float)
+    margin = WORKSPACE_MARGIN * np.asarray(task.uncertainty.position, float)
     steps = int(round(duration / LOG_PERIOD))
     for k in range(1, steps + 1):
-        simulator.AdvanceTo(k * LOG_PERIOD)
+        try:
+            simulator.AdvanceTo(k * LOG_PERIOD)
+        except Exception as exc:  # a fault of the run, or a bug: told apart by the state
+            t = root.get_time()
+            x = sub.GetOutputPort("state").Eval(sub_ctx)
+            if not np.all(np.isfinite(x)):
+                fault = f"diverged at t = {t:.2f} s (non-finite state)"
+            elif isinstance(exc, RuntimeError):
+                fault = f"solver failure at t = {t:.2f} s: {(str(exc).strip().splitlines() or [''])[0][:160]}"
+            else:
+                raise
+            break
         t = root.get_time()
         q = sub.GetOutputPort("configuration").Eval(sub_ctx).copy()
-        f_meas = controller.measured_force(ctrl_ctx)
         f_true = sub.GetOutputPort("true_generalized_force").Eval(sub_ctx).copy()
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(f_true))):
+            fault = f"diverged at t = {t:.2f} s (non-finite pose or force)"
+            break
+        out = (q < ws[:, 0] - margin) | (q > ws[:, 1] + margin)
+        if np.any(out):
+            i = int(np.argmax(out))
+            fault = (f"left the workspace at t = {t:.2f} s ({task.dofs[i]} = {q[i]:.4g}, workspace "
+                     f"[{ws[i, 0]:g}, {ws[i, 1]:g}])")
+            break
+        f_meas = controller.measured_force(ctrl_ctx)
         cmd: Command = controller.command(ctrl_ctx)
         d = cmd.direction
         t_log.append(t)
@@ -159,7 +192,10 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
             outcome = "stopped"
             break
     wall = time.perf_counter() - wall0
-    contacts = touching_parts(scene, root)
+    try:
+        contacts = touching_parts(scene, root) if fault is None else []
+    except Exception:  # the contact results of a diverged state may not evaluate
+        contacts = []
 
     if record is not None:
         from models.recording import save_static_html
@@ -171,4 +207,5 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     return TrialLog(mode=mode, t=np.asarray(t_log), q=np.asarray(q_log).reshape(-1, n),
                     f_meas=np.asarray(fm_log).reshape(-1, n), f_true=np.asarray(ft_log).reshape(-1, n),
                     states=st_log, directions=np.asarray(d_log).reshape(-1, n), contacts=contacts,
-                    outcome=outcome, sim_time=t, wall_time=wall, offset_W=np.asarray(offset_W, float))
+                    outcome=outcome, sim_time=t, wall_time=wall, offset_W=np.asarray(offset_W, float), fault=fault,
+                    push_applied=bool(push is not None and push.newtons > 0 and push.start < t))

@@ -233,18 +233,23 @@ def view_cli(args, wait: Callable[[], None] | None = None) -> int:
     """
     from pydrake.geometry import Meshcat, MeshcatParams
 
-    from pfplan.pipeline import analyse
+    from models.recording import quiet_meshcat
+    from pfplan.cli import analysis_for
+    from pfplan.outputs import atomic_write
+    from pfplan.pipeline import check_supported
     from pfplan.spec import load_task
 
+    out = (guard_output(args.html, "html", "--html", (args.task,), getattr(args, "force", False))
+           if args.html else None)
     task = load_task(args.task)
     picture_of(task)  # refuses > 3 dof before the analysis
-    out = guard_output(args.html, (".html", ".htm"), "--html") if args.html else None
-    an = analyse(task)
+    check_supported(task)
+    an = analysis_for(args, task)
     print(summary_table(an))
-    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+    meshcat = quiet_meshcat() if out is not None else Meshcat(MeshcatParams(host="localhost", port=0))
     show_cspace(an, meshcat)
     if out is not None:
-        out.write_text(meshcat.StaticHtml())
+        atomic_write(out, meshcat.StaticHtml())
         print(f"page written to {out}")
         return 0
     print(f"Meshcat: {meshcat.web_url()}  (Ctrl-C to stop)")

@@ -1,8 +1,10 @@
 """The command line (DESIGN.md §10): one library call per verb.
 
-Errors are one line on stderr and a non-zero exit code (2 bad input, 3 no plan); set
-``PFPLAN_DEBUG=1`` to see the traceback of an unexpected failure. The Drake side is
-imported lazily, inside ``simulate``, ``compare`` and ``view``.
+Exit codes: 0 ok, 2 bad input (a flag, a task or plan file, an output that may not be
+written), 3 no plan, 4 a valid task the planner cannot handle yet, 130 interrupted, 141
+stdout closed by its reader (``| head``), 70 an internal error (a bug: the message and a
+request to report it; ``PFPLAN_DEBUG=1`` shows the traceback). Errors are one line on
+stderr. The Drake side is imported lazily, inside ``simulate``, ``compare`` and ``view``.
 """
 
 from __future__ import annotations
@@ -10,8 +12,13 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-from pfplan.errors import PfplanError, PlanFileError
-from pfplan.outputs import guard_output
+
+from pfplan.errors import DependencyError, PfplanError, PlanFileError
+from pfplan.outputs import atomic_write, guard_output
+
+MODES = ("damping", "stiffness", "hybrid")
+#: where to report internal errors
+ISSUES = "the pfplan issue tracker"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -21,52 +28,179 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Help that shows each flag's default (only where there is one to show)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.default in (None, False, argparse.SUPPRESS) or "%(default)" in text:
+            return text
+        return text + " (default: %(default)s)"
+
+
+def _int_at_least(low: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {value}")
+        return value
+
+    parse.__name__ = f"integer >= {low}"
+    return parse
+
+
+def _number(low: float, high: float | None = None, low_open: bool = False):
+    def parse(text: str) -> float:
+        import math
+
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        ok = math.isfinite(value) and (value > low if low_open else value >= low) and (high is None or value <= high)
+        if not ok:
+            span = f"{'(' if low_open else '['}{low:g}, {high:g}]" if high is not None else f">= {low:g}"
+            raise argparse.ArgumentTypeError(f"expected a number {'in ' if high is not None else ''}{span}, "
+                                             f"got {text!r}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+def _modes(text: str) -> list[str]:
+    modes = [m.strip() for m in text.split(",") if m.strip()]
+    bad = [m for m in modes if m not in MODES]
+    if bad or not modes or len(set(modes)) != len(modes):
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(MODES)} (each once), "
+                                         f"got {text!r}")
+    return modes
+
+
+def _record_trial(text: str):
+    if text == "first-failure":
+        return text
+    try:
+        return _int_at_least(0)(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"expected a trial number >= 0 or 'first-failure', got {text!r}") from None
+
+
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="pfplan", description="Fine-motion planning with position/force states")
-    sub = p.add_subparsers(dest="verb", required=True, parser_class=_Parser)
+    p = _Parser(prog="pfplan", description="Fine-motion planning with position/force states (Suarez & Basanez "
+                "1989), executed in Drake. Exit codes: 0 ok, 2 bad input, 3 no plan, 4 unsupported task, 70 bug.")
+    sub = p.add_subparsers(dest="verb", required=True, parser_class=_Parser, metavar="VERB")
 
-    c = sub.add_parser("check", help="validate a task file and print what it describes")
-    c.add_argument("task")
+    def verb(name, helptext):
+        return sub.add_parser(name, help=helptext, description=helptext, formatter_class=_Help)
 
-    pl = sub.add_parser("plan", help="PF-states, CGraph and SOLGraph of a task")
-    pl.add_argument("task")
-    pl.add_argument("-o", "--output", help="write the plan file (JSON) here")
-    pl.add_argument("--from", dest="from_state", metavar="STATE", help="plan from this PF-state only")
-    pl.add_argument("--figure", help="write a PNG of the SP map, CGraph and SOLGraph")
-    pl.add_argument("--resolution", type=float, help="grid cell as a fraction of U (default: the task's)")
-    pl.add_argument("--seed", type=int, default=0, help="seed of any random draw (recorded in the plan)")
+    def task_arg(v):
+        v.add_argument("task", metavar="TASK.yaml", help="the task file (YAML, schema in DESIGN.md section 8)")
 
-    s = sub.add_parser("simulate", help="execute a plan in Drake")
-    s.add_argument("task")
-    s.add_argument("--plan", help="plan file (default: plan the task now)")
-    s.add_argument("--mode", choices=("damping", "stiffness", "hybrid"), default="damping")
-    s.add_argument("--trials", type=int, default=1)
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--json", help="write results here")
-    s.add_argument("--meshcat", action="store_true", help="serve a live view on localhost, in real time")
-    s.add_argument("--record", help="write a self-contained HTML replay of the first trial")
+    def common(v, writes=True, analyses=True):
+        v.add_argument("--quiet", "-q", action="store_true", help="no progress bars or notes on stderr")
+        if analyses:
+            v.add_argument("--no-cache", action="store_true",
+                           help="analyse the task afresh, neither reading nor writing the analysis cache "
+                                "($PFPLAN_CACHE, default ~/.cache/pfplan)")
+        if writes:
+            v.add_argument("--force", action="store_true",
+                           help="replace existing output files even when they are not of the kind written "
+                                "(inputs are never replaced)")
 
-    cm = sub.add_parser("compare", help="success, time and force per control mode and a position-only baseline")
-    cm.add_argument("task")
-    cm.add_argument("--modes", default="damping,stiffness,hybrid")
-    cm.add_argument("--trials", type=int, default=10)
-    cm.add_argument("--seed", type=int, default=0)
-    cm.add_argument("--json")
-    cm.add_argument("--figure", help="write a PNG bar chart")
+    c = verb("check", "validate a task file and print what it describes")
+    task_arg(c)
 
-    v = sub.add_parser("view", help="the sampled C-space coloured by SP, in Meshcat")
-    v.add_argument("task")
-    v.add_argument("--html", help="save the page here")
+    pl = verb("plan", "PF-states, CGraph and SOLGraph of a task")
+    task_arg(pl)
+    pl.add_argument("-o", "--output", metavar="PLAN.json", help="write the plan file (JSON) here")
+    pl.add_argument("--from", dest="from_state", metavar="STATE",
+                    help="plan from this PF-state only (default: from the states of the task's start region)")
+    pl.add_argument("--figure", metavar="FIG.png", help="write a PNG of the SP map, CGraph and SOLGraph")
+    pl.add_argument("--resolution", type=_number(0.0, 1.0, low_open=True), metavar="R",
+                    help="grid cell as a fraction of U, in (0, 1] (default: the task's planning.resolution)")
+    pl.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S",
+                    help="seed of any random draw (recorded in the plan)")
+    common(pl)
+
+    s = verb("simulate", "execute a plan in Drake: Monte Carlo trials under one control mode")
+    task_arg(s)
+    s.add_argument("--plan", metavar="PLAN.json", help="plan file from `pfplan plan -o` (default: plan the task now)")
+    s.add_argument("--mode", choices=MODES, default="damping", help="control mode that executes the operators")
+    s.add_argument("--trials", type=_int_at_least(1), default=1, metavar="N", help="number of trials (>= 1)")
+    s.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S",
+                   help="seed of the trials' draws (offset, F/T bias and noise, start, push); trial i uses "
+                        "numpy default_rng([S, i])")
+    s.add_argument("--push", type=_number(0.0), default=0.0, metavar="NEWTONS",
+                   help="a force pulse of this many newtons on the part, once per trial, at a random time and "
+                        "direction drawn from the trial's seed (0: none)")
+    s.add_argument("--json", metavar="RESULTS.json", help="write the results document here")
+    s.add_argument("--meshcat", action="store_true",
+                   help="serve a live view on localhost and run in real time; on a terminal it keeps serving "
+                        "after the trials until Ctrl-C")
+    s.add_argument("--record", metavar="REPLAY.html", help="write a self-contained HTML replay of one trial")
+    s.add_argument("--record-trial", type=_record_trial, default=0, metavar="K",
+                   help="the trial --record replays: a trial number, or 'first-failure' (trial 0 when none fails)")
+    common(s)
+
+    cm = verb("compare", "success, time and force per control mode, and a position-only baseline, on the same draws")
+    task_arg(cm)
+    cm.add_argument("--plan", metavar="PLAN.json", help="plan file from `pfplan plan -o` (default: plan the task now)")
+    cm.add_argument("--modes", type=_modes, default=list(MODES), metavar="M1,M2",
+                    help=f"comma-separated control modes, from {', '.join(MODES)} (default: all three)")
+    cm.add_argument("--trials", type=_int_at_least(1), default=10, metavar="N", help="trials per mode (>= 1)")
+    cm.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S",
+                    help="seed of the draws; every mode and the baseline see the same draws")
+    cm.add_argument("--push", type=_number(0.0), default=0.0, metavar="NEWTONS",
+                    help="a force pulse per trial, as for simulate (0: none)")
+    cm.add_argument("--json", metavar="RESULTS.json", help="write the results (a list, one document per mode) here")
+    cm.add_argument("--figure", metavar="FIG.png", help="write a PNG bar chart of success, time and force")
+    common(cm)
+
+    v = verb("view", "the sampled C-space coloured by SP, in Meshcat (served live until Ctrl-C, or saved)")
+    task_arg(v)
+    v.add_argument("--html", metavar="PAGE.html", help="save a self-contained page here instead of serving it")
+    common(v)
     return p
 
 
+def note(args, text: str) -> None:
+    """A line on stderr, unless ``--quiet``."""
+    if not getattr(args, "quiet", False):
+        print(text, file=sys.stderr, flush=True)
+
+
+def analysis_for(args, task, resolution: float | None = None):
+    """The analysis of ``task`` for a verb: through the cache unless ``--no-cache``, with a
+    progress bar, and with the warnings of :func:`pfplan.diagnostics.warnings_for` on stderr."""
+    from pfplan.cache import analyse_cached
+    from pfplan.diagnostics import warnings_for
+    from pfplan.progress import StageBar
+
+    bar = StageBar(f"analysing {task.name}", ("contact space", "partition", "cgraph", "operators"),
+                   quiet=getattr(args, "quiet", False))
+    try:
+        an, cache = analyse_cached(task, resolution, use_cache=not getattr(args, "no_cache", False), on_stage=bar)
+    finally:
+        bar.close()
+    if cache.status == "rebuilt":
+        note(args, f"note: analysis cache entry {cache.path} was rebuilt ({cache.reason})")
+    elif cache.reason:
+        note(args, f"note: {cache.reason}")
+    for w in warnings_for(an):
+        note(args, f"warning: {w}")
+    return an
+
+
 def cmd_check(args) -> int:
+    from pfplan.errors import UnsupportedTaskError
     from pfplan.geometry import check_start
+    from pfplan.pipeline import check_supported
     from pfplan.report import describe_task
     from pfplan.spec import load_task
-
-    from pfplan.errors import UnsupportedTaskError
-    from pfplan.pipeline import check_supported
 
     task = load_task(args.task)
     check_start(task)
@@ -80,26 +214,37 @@ def cmd_check(args) -> int:
 
 
 def cmd_plan(args) -> int:
-    from pfplan.pipeline import analyse, solve
-    from pfplan.plan_io import plan_document, write_plan
+    from pfplan.pipeline import check_supported, solve
+    from pfplan.plan_io import dumps, plan_document
     from pfplan.report import describe_partition, describe_solution
     from pfplan.spec import load_task
 
-    task = load_task(args.task)
-    if args.resolution is not None and not 0 < args.resolution <= 1:
-        raise PlanFileError(f"--resolution: expected a fraction of U in (0, 1], got {args.resolution}")
+    inputs = (args.task,)
     if args.output:
-        guard_output(args.output, (".json",), "-o")
+        guard_output(args.output, "plan", "-o", inputs, args.force)
     if args.figure:
-        guard_output(args.figure, (".png",), "--figure")
-    an = analyse(task, args.resolution)
+        guard_output(args.figure, "png", "--figure", inputs, args.force)
+        if args.output and os.path.abspath(args.output) == os.path.abspath(args.figure):
+            raise PlanFileError(f"--figure: {args.figure} is also the -o file; give two names")
+    task = load_task(args.task)
+    check_supported(task, args.resolution)
+    an = analysis_for(args, task, args.resolution)
     print(describe_partition(an))
-    sol = solve(an, args.from_state)
+    try:
+        sol = solve(an, args.from_state)
+    except PfplanError as exc:
+        from pfplan.diagnostics import explain_no_plan
+
+        hint = explain_no_plan(an, exc)
+        if hint:
+            raise type(exc)(f"{exc}; {hint}") from None
+        raise
     print(describe_solution(an, sol))
     t = an.timings
-    print("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in t.items()) + f" ({an.cs.fcl_queries} FCL queries)")
+    print("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in t.items()) + f" ({an.cs.fcl_queries} FCL queries"
+          + (", analysis read from the cache)" if "cache_load" in t else ")"))
     if args.output:
-        write_plan(plan_document(an, sol, seed=args.seed), args.output)
+        atomic_write(args.output, dumps(plan_document(an, sol, seed=args.seed)))
         print(f"plan written to {args.output}")
     if args.figure:
         from pfplan.figures import draw_graphs
@@ -113,7 +258,7 @@ def cmd_simulate(args) -> int:
     try:
         from models.run import simulate_cli
     except ImportError as exc:
-        raise PfplanError(f"simulate needs the Drake side (models/): {exc}") from None
+        raise DependencyError(f"simulate needs the Drake side (models/): {exc}") from None
     return simulate_cli(args)
 
 
@@ -121,7 +266,7 @@ def cmd_compare(args) -> int:
     try:
         from models.run import compare_cli
     except ImportError as exc:
-        raise PfplanError(f"compare needs the Drake side (models/): {exc}") from None
+        raise DependencyError(f"compare needs the Drake side (models/): {exc}") from None
     return compare_cli(args)
 
 
@@ -129,8 +274,17 @@ def cmd_view(args) -> int:
     try:
         from models.view import view_cli
     except ImportError as exc:
-        raise PfplanError(f"view needs the Drake side (models/): {exc}") from None
+        raise DependencyError(f"view needs the Drake side (models/): {exc}") from None
     return view_cli(args)
+
+
+def _quiet_stdout() -> None:
+    """After a broken pipe: send what is left of stdout to /dev/null, so exit does not fail again."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, AttributeError, ValueError):
+        pass
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -139,7 +293,12 @@ def main(argv: list[str] | None = None) -> int:
     verbs = {"check": cmd_check, "plan": cmd_plan, "simulate": cmd_simulate, "compare": cmd_compare,
              "view": cmd_view}
     try:
-        return verbs[args.verb](args)
+        code = verbs[args.verb](args)
+        sys.stdout.flush()
+        return code
+    except BrokenPipeError:
+        _quiet_stdout()
+        return 141
     except PfplanError as exc:
         print(f"pfplan {args.verb}: error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -149,8 +308,10 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # a bug: one line, the traceback on request
         if os.environ.get("PFPLAN_DEBUG"):
             raise
-        print(f"pfplan {args.verb}: internal error: {type(exc).__name__}: {exc} (PFPLAN_DEBUG=1 shows the traceback)",
-              file=sys.stderr)
+        text = str(exc).strip().splitlines()
+        print(f"pfplan {args.verb}: internal error (a bug in pfplan): {type(exc).__name__}: "
+              f"{text[0] if text else ''}; please report it to {ISSUES} with the command and the task file "
+              "(PFPLAN_DEBUG=1 shows the traceback)", file=sys.stderr)
         return 70
 
 

@@ -44,3 +44,15 @@ class UnsupportedTaskError(PfplanError):
     """A valid task the planner cannot handle yet (rotations, more than 3 dof, a grid too big)."""
 
     exit_code = 4
+
+
+class UsageError(PfplanError):
+    """A command-line value that is out of range or inconsistent (the flag is named)."""
+
+    exit_code = 2
+
+
+class DependencyError(PfplanError):
+    """A part of pfplan that needs a package that is not installed (e.g. Drake for ``simulate``)."""
+
+    exit_code = 4

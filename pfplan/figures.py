@@ -16,6 +16,17 @@ def _layout(g: nx.Graph) -> dict:
     return nx.kamada_kawai_layout(g) if g.number_of_nodes() > 2 else nx.circular_layout(g)
 
 
+def save_figure(fig, path: str | Path, dpi: int = 110) -> None:
+    """Render a matplotlib figure as PNG and write it atomically (:func:`pfplan.outputs.atomic_write`)."""
+    import io
+
+    from pfplan.outputs import atomic_write
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    atomic_write(path, buf.getvalue())
+
+
 def draw_graphs(an: Analysis, sol: Solution | None, path: str | Path) -> None:
     """Write a PNG: the SP map (2 dof), the CGraph and the SOLGraph."""
     import matplotlib
@@ -62,5 +73,5 @@ def draw_graphs(an: Analysis, sol: Solution | None, path: str | Path) -> None:
         axes[2].set_title(f"SOLGraph: {len(sol.states)} states, {len(sol.transitions)} transitions\n"
                           "red initial, green goal")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path)
     plt.close(fig)

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 import networkx as nx
 
@@ -63,8 +64,13 @@ def check_supported(task: Task, resolution: float | None = None) -> None:
                                    f"{MAX_CELLS:,}); use a coarser resolution or a smaller workspace")
 
 
-def analyse(task: Task, resolution: float | None = None) -> Analysis:
+def analyse(task: Task, resolution: float | None = None, *,
+            on_stage: Callable[[str], None] | None = None) -> Analysis:
     """Build the contact space, the PF-states, the CGraph and the transition model.
+
+    ``on_stage(name)`` is called as each stage starts (``contact space``, ``partition``,
+    ``cgraph``, ``operators``) and with ``done`` at the end, for a progress display.
+    :func:`pfplan.cache.analyse_cached` is the same through the on-disk cache.
 
     Raises
     ------
@@ -74,19 +80,25 @@ def analyse(task: Task, resolution: float | None = None) -> Analysis:
         The start is inside an obstacle, or nothing can be touched in the workspace.
     """
     check_supported(task, resolution)
+    stage = on_stage or (lambda name: None)
     t = {}
     t0 = time.perf_counter()
+    stage("contact space")
     scene = Scene.from_task(task)
     check_start(task, scene)
     cs = build_contact_space(task, resolution, scene)
     t1 = time.perf_counter()
+    stage("partition")
     part = build_partition(task, cs, resolution)
     t2 = time.perf_counter()
+    stage("cgraph")
     fr = frontiers(part)
     cg = build_cgraph(part, fr)
     t3 = time.perf_counter()
+    stage("operators")
     model = build_transitions(part, cg, fr)
     t4 = time.perf_counter()
+    stage("done")
     t.update(contact_space=t1 - t0, partition=t2 - t1, cgraph=t3 - t2, operators=t4 - t3)
     return Analysis(task=task, cs=cs, partition=part, frontiers=fr, cgraph=cg, model=model, timings=t)
 

@@ -10,12 +10,15 @@ A trial draws
   standard deviation ``NOISE_FRACTION * U_M`` per component and sample, so that a zero
   force still reads below ``U_M`` and a contact force of the commanded size (``s/A``) is
   seen within ``U_phi`` of its true direction;
-* the start, uniform inside ``start.configuration ± start.spread``.
+* the start, uniform inside ``start.configuration ± start.spread``;
+* a push (``simulate --push N``): its start time, uniform in :data:`PUSH_WINDOW`, and its
+  direction, uniform on the unit circle or sphere of the task's translational dofs
+  (world frame). These come after the draws above, so adding them changed none of those.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -23,6 +26,10 @@ from pfplan.spec import Task
 
 BIAS_FRACTION = 0.4
 NOISE_FRACTION = 0.05
+#: a push starts at a time uniform in this window (simulated s)
+PUSH_WINDOW = (0.2, 3.0)
+#: and lasts this long (s)
+PUSH_DURATION = 0.05
 
 
 @dataclass(frozen=True)
@@ -33,10 +40,13 @@ class TrialDraw:
     offset_W: np.ndarray  #: (3,) the same, as a world translation (m)
     ft_bias: np.ndarray  #: (n,) F/T bias (scaled N)
     ft_noise_std: float  #: F/T noise standard deviation (N)
+    push_newtons: float = 0.0  #: magnitude of the push pulse (N); 0: no push
+    push_time: float = 0.0  #: when the push starts (simulated s)
+    push_direction_W: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: (3,) unit, world frame
 
 
-def draw_trial(task: Task, seed: int, index: int) -> TrialDraw:
-    """The random quantities of trial ``index`` of a run with ``seed``."""
+def draw_trial(task: Task, seed: int, index: int, push: float = 0.0) -> TrialDraw:
+    """The random quantities of trial ``index`` of a run with ``seed``; ``push`` (N) its pulse's size."""
     rng = np.random.default_rng([seed, index])
     n = task.n
     U = np.asarray(task.uncertainty.position)
@@ -51,8 +61,15 @@ def draw_trial(task: Task, seed: int, index: int) -> TrialDraw:
     b *= BIAS_FRACTION * um * rng.uniform() ** (1 / n) / np.linalg.norm(b)
     spread = np.asarray(task.start.spread)
     q0 = np.asarray(task.start.configuration) + rng.uniform(-spread, spread)
+    push_time = float(rng.uniform(*PUSH_WINDOW))
+    axes = [i for i, d in enumerate("xyz") if d in task.dofs]
+    u = np.zeros(3)
+    if axes:
+        v = rng.normal(size=len(axes))
+        u[axes] = v / np.linalg.norm(v)
     return TrialDraw(index=index, q0=q0, offset=offset, offset_W=offset_W, ft_bias=b,
-                     ft_noise_std=NOISE_FRACTION * um)
+                     ft_noise_std=NOISE_FRACTION * um, push_newtons=float(push), push_time=push_time,
+                     push_direction_W=u)
 
 
 def summarise(task: Task, mode: str, seed: int, records: list[dict]) -> dict:

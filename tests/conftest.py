@@ -31,3 +31,17 @@ def shipped(request):
 @pytest.fixture
 def corner():
     return analysis(str(ROOT / "tasks" / "block_corner_2d.yaml"))
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _analysis_cache_in_a_temporary_folder(tmp_path_factory):
+    """Tests never write the user's analysis cache (~/.cache/pfplan): PFPLAN_CACHE points elsewhere."""
+    import os
+
+    old = os.environ.get("PFPLAN_CACHE")
+    os.environ["PFPLAN_CACHE"] = str(tmp_path_factory.mktemp("pfplan-cache"))
+    yield
+    if old is None:
+        os.environ.pop("PFPLAN_CACHE", None)
+    else:
+        os.environ["PFPLAN_CACHE"] = old

@@ -61,7 +61,9 @@ def test_an_impossible_task_is_reported_as_such(tmp_path, capsys):
     p.write_text(yaml.safe_dump(d))
     assert main(["plan", str(p)]) == 3
     err = capsys.readouterr().err
-    assert "no PF-state is a goal" in err and len(err.strip().splitlines()) == 1
+    lines = err.strip().splitlines()
+    assert "no PF-state is a goal" in lines[-1] and all(x.startswith("warning:") for x in lines[:-1]), err
+    assert any("'wall' has no C-surface" in x for x in lines[:-1]), err  # the part out of reach is named
 
 
 def test_tasks_the_planner_cannot_handle_yet_are_refused_with_the_reason(tmp_path, capsys):

@@ -76,7 +76,9 @@ def test_compare_runs_every_mode_and_the_position_only_baseline(tmp_path, capsys
 
 
 def test_compare_refuses_an_unknown_mode(capsys):
-    assert main(["compare", str(ROOT / "tasks" / "peg_hole_2d.yaml"), "--modes", "damping,magic"]) != 0
+    with pytest.raises(SystemExit) as exc:
+        main(["compare", str(ROOT / "tasks" / "peg_hole_2d.yaml"), "--modes", "damping,magic"])
+    assert exc.value.code == 2
     assert "--modes" in capsys.readouterr().err
 
 

@@ -1,0 +1,212 @@
+"""The analysis cache: a task's analysis (contact space, partition, CGraph, transitions) kept on disk.
+
+:func:`analyse_cached` returns what :func:`pfplan.pipeline.analyse` returns, reading it
+from the cache when an entry for the same key exists. The key is the SHA-256 of
+
+* the task file's bytes and the bytes of every mesh file it names,
+* the effective resolution (the flag's, or the task's ``planning.resolution``),
+* the source of every module of the ``pfplan`` package (any code change invalidates the
+  cache) and the versions of Python, numpy, scipy, networkx and python-fcl.
+
+Where: ``$PFPLAN_CACHE`` if set, else ``$XDG_CACHE_HOME/pfplan``, else ``~/.cache/pfplan``;
+one file ``<key>.pickle`` per entry. An entry is a header line (format, key, SHA-256 of
+the payload) and a pickle; one whose header, checksum or unpickling fails is reported
+(``CacheNote``), deleted and rebuilt. Entries are written atomically, so two processes
+analysing the same task at once do no harm. ``rm -rf ~/.cache/pfplan`` empties it.
+
+The task object itself is not stored: on loading, the caller's :class:`~pfplan.spec.Task`
+(same bytes, possibly another path) is put back in its place, and the FCL scene, which
+does not pickle, is rebuilt from it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import os
+import pickle
+import sys
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Callable
+
+from pfplan.spec import Task
+
+FORMAT = b"pfplan.analysis-cache/1"
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def cache_dir() -> Path:
+    """The folder of the cache (see the module docstring); not created here."""
+    env = os.environ.get("PFPLAN_CACHE")
+    if env:
+        return Path(env).expanduser()
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg).expanduser() if xdg else Path.home() / ".cache") / "pfplan"
+
+
+@lru_cache(maxsize=1)
+def code_version() -> str:
+    """SHA-256 over the ``pfplan`` package's source files and the numeric libraries' versions."""
+    h = hashlib.sha256()
+    for path in sorted(_PACKAGE.rglob("*.py")):
+        h.update(str(path.relative_to(_PACKAGE)).encode() + b"\0" + path.read_bytes() + b"\0")
+    import fcl
+    import networkx
+    import numpy
+    import scipy
+
+    versions = [sys.version, numpy.__version__, scipy.__version__, networkx.__version__,
+                getattr(fcl, "__version__", "?")]
+    h.update("|".join(versions).encode())
+    return h.hexdigest()
+
+
+def cache_key(task: Task, resolution: float | None) -> str | None:
+    """The key of a task's analysis, or ``None`` when the task was not read from a file."""
+    if not task.source:
+        return None
+    h = hashlib.sha256(FORMAT + b"\0")
+    try:
+        h.update(Path(task.source).read_bytes())
+        for part in (task.moving, *task.environment):
+            if part.file:
+                h.update(b"\0mesh\0" + Path(part.file).read_bytes())
+    except OSError:
+        return None
+    res = resolution if resolution is not None else task.planning.resolution
+    h.update(f"\0resolution={float(res)!r}\0".encode())
+    h.update(code_version().encode())
+    return h.hexdigest()
+
+
+@dataclass(frozen=True)
+class CacheNote:
+    """What the cache did for one call (for a line of output)."""
+
+    status: str  #: "hit", "miss", "rebuilt" (a bad entry was replaced), "off"
+    path: Path | None = None
+    reason: str | None = None  #: why an entry was rebuilt
+
+
+class _Pickler(pickle.Pickler):
+    def __init__(self, file, task):
+        super().__init__(file, protocol=pickle.HIGHEST_PROTOCOL)
+        self._task = task
+
+    def persistent_id(self, obj):
+        from pfplan.geometry import Scene
+
+        if obj is self._task:
+            return "task"
+        if isinstance(obj, Scene):
+            return "scene"
+        return None
+
+
+class _Unpickler(pickle.Unpickler):
+    def __init__(self, file, task):
+        super().__init__(file)
+        self._task = task
+        self._scene = None
+
+    def persistent_load(self, pid):
+        if pid == "task":
+            return self._task
+        if pid == "scene":
+            from pfplan.geometry import Scene
+
+            if self._scene is None:
+                self._scene = Scene.from_task(self._task)
+            return self._scene
+        raise pickle.UnpicklingError(f"unknown persistent id {pid!r}")
+
+
+def dumps(an, task: Task, key: str) -> bytes:
+    """An entry's bytes: header line, then the pickled analysis (``task`` left out)."""
+    buf = io.BytesIO()
+    _Pickler(buf, task).dump(an)
+    payload = buf.getvalue()
+    header = b" ".join([FORMAT, key.encode(), hashlib.sha256(payload).hexdigest().encode()]) + b"\n"
+    return header + payload
+
+
+def loads(data: bytes, task: Task, key: str):
+    """The analysis of an entry's bytes.
+
+    Raises
+    ------
+    ValueError
+        The entry is not of this format, belongs to another key, or is corrupt.
+    """
+    head, sep, payload = data.partition(b"\n")
+    parts = head.split(b" ")
+    if not sep or len(parts) != 3 or parts[0] != FORMAT:
+        raise ValueError("not a pfplan cache entry")
+    if parts[1].decode(errors="replace") != key:
+        raise ValueError("the entry belongs to another task or code version")
+    if hashlib.sha256(payload).hexdigest().encode() != parts[2]:
+        raise ValueError("checksum mismatch (truncated or corrupt)")
+    try:
+        an = _Unpickler(io.BytesIO(payload), task).load()
+    except Exception as exc:  # any unpickling failure means: rebuild
+        raise ValueError(f"cannot unpickle ({type(exc).__name__})") from None
+    from pfplan.pipeline import Analysis
+
+    if not isinstance(an, Analysis) or an.task is not task:
+        raise ValueError("the entry does not hold an analysis of this task")
+    return an
+
+
+def analyse_cached(task: Task, resolution: float | None = None, use_cache: bool = True,
+                   on_stage: Callable[[str], None] | None = None):
+    """:func:`pfplan.pipeline.analyse`, through the cache.
+
+    Returns
+    -------
+    (Analysis, CacheNote)
+        The analysis (its ``timings`` are those of the run that built it, plus
+        ``cache_load`` on a hit) and what the cache did.
+
+    Raises
+    ------
+    Whatever :func:`pfplan.pipeline.analyse` raises. A cache that cannot be read or
+    written is not an error: the analysis is then built and not stored.
+    """
+    import time
+
+    from pfplan.outputs import atomic_write
+    from pfplan.pipeline import analyse, check_supported
+
+    check_supported(task, resolution)
+    key = cache_key(task, resolution) if use_cache else None
+    if key is None:
+        return analyse(task, resolution, on_stage=on_stage), CacheNote("off")
+    path = cache_dir() / f"{key}.pickle"
+    reason = None
+    t0 = time.perf_counter()
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        data = None
+    except OSError as exc:
+        data, reason = None, f"unreadable ({exc.strerror or exc})"
+    if data is not None:
+        try:
+            an = loads(data, task, key)
+            an.timings = dict(an.timings, cache_load=time.perf_counter() - t0)
+            return an, CacheNote("hit", path)
+        except ValueError as exc:
+            reason = str(exc)
+            try:
+                path.unlink()
+            except OSError:
+                pass
+    an = analyse(task, resolution, on_stage=on_stage)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write(path, dumps(an, task, key))
+    except OSError as exc:
+        return an, CacheNote("off", path, f"cannot write the cache ({exc.strerror or exc})")
+    return an, CacheNote("rebuilt" if reason else "miss", path, reason)

@@ -1,0 +1,129 @@
+"""The analysis cache (issue 12, item 2): hits give the same plan, bad entries are rebuilt, cheap checks first."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from conftest import ROOT
+from pfplan import cache
+from pfplan.cache import analyse_cached, cache_dir, cache_key
+from pfplan.cli import main
+from pfplan.pipeline import solve
+from pfplan.plan_io import dumps, plan_document
+from pfplan.spec import load_task
+
+CORNER = ROOT / "tasks" / "block_corner_2d.yaml"
+
+
+@pytest.fixture
+def own_cache(tmp_path, monkeypatch):
+    d = tmp_path / "cache"
+    monkeypatch.setenv("PFPLAN_CACHE", str(d))
+    return d
+
+
+def _plan_bytes(an) -> str:
+    return dumps(plan_document(an, solve(an)))
+
+
+def test_tests_do_not_write_the_users_cache():
+    assert cache_dir() != Path.home() / ".cache" / "pfplan"
+    assert os.environ["PFPLAN_CACHE"] == str(cache_dir())
+
+
+def test_a_hit_gives_the_same_plan_bytes_even_from_another_path(tmp_path, own_cache):
+    fresh, note = analyse_cached(load_task(CORNER))
+    assert note.status == "miss" and note.path.parent == own_cache
+    copy = tmp_path / "elsewhere.yaml"
+    copy.write_bytes(CORNER.read_bytes())
+    task = load_task(copy)
+    hit, note2 = analyse_cached(task)
+    assert note2.status == "hit" and "cache_load" in hit.timings
+    assert hit.task is task and hit.partition.task is task  # the caller's task, not a pickled copy
+    from pfplan.pipeline import analyse
+
+    assert _plan_bytes(hit) == _plan_bytes(analyse(task))  # task_file names the copy in both
+    assert _plan_bytes(fresh) == _plan_bytes(analyse(load_task(CORNER)))
+
+
+def test_the_key_follows_the_task_bytes_the_resolution_and_the_code(tmp_path, monkeypatch):
+    task = load_task(CORNER)
+    k = cache_key(task, None)
+    assert k == cache_key(task, task.planning.resolution)
+    assert k != cache_key(task, 0.125)
+    edited = tmp_path / "t.yaml"
+    edited.write_bytes(CORNER.read_bytes() + b"\n# a comment changes the bytes\n")
+    assert cache_key(load_task(edited), None) != k
+    monkeypatch.setattr(cache, "code_version", lambda: "another version of the planner")
+    assert cache_key(task, None) != k
+
+
+@pytest.mark.parametrize("damage", ["truncate", "garbage", "other key", "flip a byte"])
+def test_a_corrupt_or_stale_entry_is_detected_and_rebuilt(own_cache, damage):
+    task = load_task(CORNER)
+    an, note = analyse_cached(task)
+    data = note.path.read_bytes()
+    if damage == "truncate":
+        note.path.write_bytes(data[: len(data) // 2])
+    elif damage == "garbage":
+        note.path.write_bytes(b"\x00not a cache entry at all")
+    elif damage == "other key":
+        head, _, rest = data.partition(b"\n")
+        f, key, digest = head.split(b" ")
+        note.path.write_bytes(b" ".join([f, b"0" * len(key), digest]) + b"\n" + rest)
+    else:
+        mid = len(data) // 2
+        note.path.write_bytes(data[:mid] + bytes([data[mid] ^ 0xFF]) + data[mid + 1:])
+    again, note2 = analyse_cached(task)
+    assert note2.status == "rebuilt" and note2.reason
+    assert _plan_bytes(again) == _plan_bytes(an)
+    assert analyse_cached(task)[1].status == "hit"
+
+
+def test_no_cache_neither_reads_nor_writes(own_cache, capsys):
+    assert main(["plan", str(CORNER), "--no-cache", "--quiet"]) == 0
+    assert not own_cache.exists() or not any(own_cache.iterdir())
+    assert main(["plan", str(CORNER), "--quiet"]) == 0
+    assert len(list(own_cache.iterdir())) == 1
+
+
+def _no_analysis(*args, **kwargs):
+    raise AssertionError("the analysis was run")
+
+
+def test_plan_view_and_simulate_reuse_the_analysis(tmp_path, own_cache, monkeypatch, capsys):
+    plan = tmp_path / "p.json"
+    assert main(["plan", str(CORNER), "-o", str(plan), "--quiet"]) == 0
+    first = plan.read_bytes()
+    import pfplan.pipeline
+
+    monkeypatch.setattr(pfplan.pipeline, "analyse", _no_analysis)
+    assert main(["plan", str(CORNER), "-o", str(plan), "--quiet"]) == 0
+    assert plan.read_bytes() == first
+    assert "read from the cache" in capsys.readouterr().out
+    pytest.importorskip("pydrake")
+    assert main(["view", str(CORNER), "--html", str(tmp_path / "v.html"), "--quiet"]) == 0
+    assert main(["simulate", str(CORNER), "--plan", str(plan), "--trials", "1", "--quiet"]) == 0
+    assert main(["compare", str(CORNER), "--plan", str(plan), "--modes", "hybrid", "--trials", "1",
+                 "--quiet"]) == 0
+
+
+def test_refusals_come_before_the_analysis(tmp_path, own_cache, monkeypatch, capsys):
+    import pfplan.pipeline
+
+    monkeypatch.setattr(pfplan.pipeline, "analyse", _no_analysis)
+    notes = tmp_path / "notes.json"
+    notes.write_text("{}")
+    assert main(["plan", str(CORNER), "-o", str(notes)]) == 2
+    bad_plan = tmp_path / "bad.json"
+    bad_plan.write_text('{"format": "pfplan.plan/1", "task": "peg-hole-2d"}')
+    pytest.importorskip("pydrake")
+    for verb in ("simulate", "compare"):
+        assert main([verb, str(CORNER), "--plan", str(bad_plan)]) == 2
+        assert "is a plan for task 'peg-hole-2d'" in capsys.readouterr().err
+    assert main(["simulate", str(CORNER), "--trials", "2", "--record", str(tmp_path / "r.html"),
+                 "--record-trial", "2"]) == 2
+    assert "--record-trial" in capsys.readouterr().err
