@@ -77,7 +77,8 @@ def run_one(an: Analysis, ops: Operators, mode: str, draw: TrialDraw, meshcat=No
     ok, reason = judge(task, log, ex.outcome)
     rec = {"trial": draw.index, "success": ok, "reason": reason,
            "time": policy.goal_time if ok else log.sim_time, "peak_force": log.peak_force,
-           "replans": ex.replans, "sim_time": log.sim_time, "wall_time": log.wall_time,
+           "replans": ex.replans, "loop_escapes": len(ex.escapes), "sim_time": log.sim_time,
+           "wall_time": log.wall_time,
            "states": [s for _, s in ex.sequence], "contacts": log.contacts,
            "offset": draw.offset.tolist(), "start": draw.q0.tolist()}
     return rec, log

@@ -10,9 +10,14 @@ controller commands. At every decision it
 2. in a goal state ends with ``success``; in a SOLGraph state applies the central
    direction of that state's operator set; in a state outside SOLGraph replans from it
    (``replan failed`` when no plan exists from there);
-3. counts entries into the states of repetitive loops (``loop limit`` past the task's
-   ``control.loop_limit``) and ends with ``jam`` when a non-goal state holds while the
-   measured pose stays still for ``control.jam_time``.
+3. watches for loops (DESIGN.md §5.5): when a state is entered more than the task's
+   ``control.loop_limit`` times, the states entered since its previous entry are a loop
+   met at run time; it re-plans from there with those states' operator sets forbidden
+   (the paper's "different strategy"), the new plan's operators replacing the old ones,
+   and goes on. ``loop limit`` ends the run only when no such plan exists or when
+   ``MAX_ESCAPES`` escapes did not end the looping; and
+4. ends with ``jam`` when a non-goal state holds while the measured pose stays still for
+   ``control.jam_time``.
 
 A run that ends without an outcome has timed out; the trial runner says so.
 """
@@ -31,6 +36,8 @@ from pfplan.planner import Solution
 OUTCOMES = ("success", "jam", "loop limit", "timeout", "no plan", "replan failed")
 #: fractions of U by which an impossible observation's pose is moved to find a state
 SNAP = (0.02, 0.05)
+#: loops escaped by re-planning in one run before ``loop limit`` ends it
+MAX_ESCAPES = 3
 
 
 @dataclass(frozen=True)
@@ -50,26 +57,36 @@ class Operators:
     central: dict[str, np.ndarray]
     specs: dict[str, dict]
     repetitive: set[str] = field(default_factory=set)  #: states on repetitive loops
+    masks: dict[str, np.ndarray] = field(default_factory=dict)  #: the sets, over the candidate directions
 
     @classmethod
     def from_solution(cls, an: Analysis, sol: Solution) -> "Operators":
         part = an.partition
         central = {s: op.central for s, op in sol.operators.items()}
         specs = {s: specs_for(part, part.state(s), op.central) for s, op in sol.operators.items()}
-        rep = {s for lp in sol.loops if lp.kind == "repetitive" for s in lp.states}
-        return cls(central=central, specs=specs, repetitive=rep)
+        rep = {s for lp in sol.loops if lp.kind == "repetitive" for s in lp.component or lp.states}
+        masks = {s: op.mask.copy() for s, op in sol.operators.items()}
+        return cls(central=central, specs=specs, repetitive=rep, masks=masks)
 
     @classmethod
     def from_plan(cls, an: Analysis, doc: dict) -> "Operators":
         ops = doc["solution"]["operators"]
         central = {s: np.asarray(o["central"], float) for s, o in ops.items()}
         specs = {s: o["specs"] for s, o in ops.items()}
-        rep = {s for lp in doc["solution"]["loops"] if lp["kind"] == "repetitive" for s in lp["states"]}
-        return cls(central=central, specs=specs, repetitive=rep)
+        rep = {s for lp in doc["solution"]["loops"] if lp["kind"] == "repetitive"
+               for s in lp.get("component") or lp["states"]}
+        dirs = an.partition.dirs
+        masks = {}
+        for s, o in ops.items():
+            m = np.zeros(len(dirs), bool)
+            if o["directions"]:
+                m[dirs.nearest(np.asarray(o["directions"], float))] = True
+            masks[s] = m
+        return cls(central=central, specs=specs, repetitive=rep, masks=masks)
 
     def copy(self) -> "Operators":
         """An independent copy (a trial's replans must not leak into the next trial)."""
-        return Operators(dict(self.central), dict(self.specs), set(self.repetitive))
+        return Operators(dict(self.central), dict(self.specs), set(self.repetitive), dict(self.masks))
 
     def merge(self, other: "Operators") -> None:
         """Add the operators of states this plan does not cover; keep its own.
@@ -82,6 +99,16 @@ class Operators:
             if s not in self.central:
                 self.central[s] = other.central[s]
                 self.specs[s] = other.specs[s]
+                if s in other.masks:
+                    self.masks[s] = other.masks[s]
+        self.repetitive |= other.repetitive
+
+    def override(self, other: "Operators") -> None:
+        """Take the operators of ``other`` for every state it covers (a plan that escapes a
+        loop: closed under its own operators, so it stays sound where it replaces ours)."""
+        self.central.update(other.central)
+        self.specs.update(other.specs)
+        self.masks.update(other.masks)
         self.repetitive |= other.repetitive
 
 
@@ -108,9 +135,11 @@ class Executor:
         self.state: str | None = None
         self._candidate: str | None = None
         self._seen = 0
-        self.visits: dict[str, int] = {}
+        self.visits: dict[str, int] = {}  #: entries per state since the last loop escape
         self.sequence: list[tuple[float, str]] = []  #: (time, state) at each switch
         self.replans = 0
+        self.escapes: list[list[str]] = []  #: the loops escaped by re-planning, as met
+        self._since = 0  #: index in ``sequence`` where the visit counts start
         self.outcome: str | None = None
         self._still_since: float | None = None
         self._still_q: np.ndarray | None = None
@@ -164,11 +193,35 @@ class Executor:
         self._still_since = None
         self.sequence.append((t, name))
         self.visits[name] = self.visits.get(name, 0) + 1
-        if name in self.ops.repetitive and self.visits[name] > self.loop_limit:
-            self.outcome = "loop limit"
+        if name not in self.goals and self.visits[name] > self.loop_limit:
+            self._escape(name)
             return
         if name not in self.goals and name not in self.ops.specs:
             self._replan(name)
+
+    def loop_at(self, name: str) -> list[str]:
+        """The states entered since the previous entry of ``name`` (the loop just closed)."""
+        seq = [s for _, s in self.sequence[self._since:]]
+        prev = len(seq) - 2 - seq[-2::-1].index(name) if name in seq[:-1] else 0
+        return list(dict.fromkeys(seq[prev:]))
+
+    def _escape(self, name: str) -> None:
+        """A loop met at run time: re-plan from ``name`` with its states' sets forbidden."""
+        loop = self.loop_at(name)
+        if len(self.escapes) >= MAX_ESCAPES:
+            self.outcome = "loop limit"
+            return
+        self.escapes.append(loop)
+        self.replans += 1
+        forbid = {s: self.ops.masks[s] for s in loop if s in self.ops.masks}
+        try:
+            sol = solve(self.an, name, forbid=forbid)
+        except NoPlanError:
+            self.outcome = "loop limit"
+            return
+        self.ops.override(Operators.from_solution(self.an, sol))
+        self.visits = {name: 1}
+        self._since = len(self.sequence) - 1
 
     def _replan(self, name: str) -> None:
         self.replans += 1

@@ -103,8 +103,11 @@ def analyse(task: Task, resolution: float | None = None, *,
     return Analysis(task=task, cs=cs, partition=part, frontiers=fr, cgraph=cg, model=model, timings=t)
 
 
-def solve(an: Analysis, from_state: str | None = None) -> Solution:
+def solve(an: Analysis, from_state: str | None = None, forbid: dict | None = None) -> Solution:
     """Plan on an analysis, from the task's start or from one named state.
+
+    ``forbid`` maps states to directions (``(M,)`` bool) their operators may not hold (the
+    executor's escape from a loop met at run time).
 
     Raises
     ------
@@ -120,6 +123,6 @@ def solve(an: Analysis, from_state: str | None = None) -> Solution:
             raise UnknownStateError(f"--from: unknown PF-state {from_state!r}; states: {' '.join(names)}")
         initial = [from_state]
     t0 = time.perf_counter()
-    sol = plan(an.model, initial)
+    sol = plan(an.model, initial, forbid=forbid)
     an.timings["plan"] = time.perf_counter() - t0
     return sol

@@ -87,7 +87,8 @@ def plan_document(an: Analysis, sol: Solution, seed: int = 0) -> dict:
             "goals": sol.goals,
             "transitions": [list(t) for t in sol.transitions],
             "operators": {name: op_doc(op, part.state(name)) for name, op in sol.operators.items()},
-            "loops": [{"states": lp.states, "kind": lp.kind} for lp in sol.loops],
+            "loops": [{"states": lp.states, "kind": lp.kind, "component": lp.component,
+                       **({"reason": lp.reason} if lp.reason else {})} for lp in sol.loops],
             "common": op_doc(sol.common) if sol.common is not None else None,
         },
     }

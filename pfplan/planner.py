@@ -13,8 +13,17 @@
 4. **Branching**: every possible successor not yet solved is planned from in turn. A
    successor that cannot reach the goal is cut off by removing the directions that lead
    to it from its predecessors' sets, when something is left; otherwise there is no plan.
-5. **Loops**: cycles of SOLGraph, *pseudo* when no two directions of their sets differ by
-   more than 90 degrees, else *repetitive*.
+5. **Loops** (:func:`find_loops`), in polynomial time: the strongly connected components
+   of SOLGraph's transitions, together with the frontiers that measurement noise alone can
+   cross (contiguous states of two SPs, both null-force or both force states, the part at
+   rest near their frontier). A component is *repetitive* when two of its states command
+   central directions more than 90 degrees apart (the executor applies the central
+   direction), else *pseudo*; each finding reports one witness closed walk through that pair.
+   :func:`plan` avoids repetitive loops where an alternative exists (DESIGN.md §5.5): it
+   forbids, in one state of the offending pair, the directions that lead back into the
+   component (else the set it chose) and plans again, keeping a change only when it leaves
+   fewer repetitive loops (fewer states in them), within ``MAX_REPAIRS`` re-plans; those
+   it cannot avoid are reported with the reason.
 6. **Common operator**: the intersection of all sets, when it is not empty.
 """
 
@@ -30,8 +39,10 @@ from pfplan.operators import TransitionModel, central_direction
 
 #: narrowest operator set (in candidate directions) the successor-count criterion may pick
 MIN_WIDTH = 4
-#: at most this many cycles are enumerated and classified
-MAX_LOOPS = 200
+#: at most this many re-plans are spent avoiding repetitive loops
+MAX_REPAIRS = 12
+#: two central directions closer than this (cosine) agree: a loop through them is pseudo
+PSEUDO_COS = -1e-9
 
 
 @dataclass
@@ -45,8 +56,12 @@ class Operator:
 
 @dataclass
 class Loop:
-    states: list[str]
+    """A loop finding: one strongly connected set of SOLGraph states (DESIGN.md §5.5)."""
+
+    states: list[str]  #: a witness closed walk (the first state is not repeated at the end)
     kind: str  #: "pseudo" or "repetitive"
+    component: list[str] = field(default_factory=list)  #: every state of the component
+    reason: str | None = None  #: for a repetitive loop the planner could not avoid: why
 
 
 @dataclass
@@ -66,6 +81,30 @@ class Solution:
         g.add_nodes_from(self.states)
         g.add_edges_from(self.transitions)
         return g
+
+
+class _Forbidding:
+    """The transition model with some directions forbidden in some states (read-only view).
+
+    A forbidden direction counts as failing (``bad``), so the planner neither chooses it
+    nor counts the transitions only it makes.
+    """
+
+    def __init__(self, model: TransitionModel, forbid: dict[str, np.ndarray]):
+        self._model = model
+        self.forbid = forbid
+        self.part = model.part
+        self.successors = model.successors
+
+    def bad(self, name: str) -> np.ndarray:
+        f = self.forbid.get(name)
+        return self._model.bad(name) if f is None else self._model.bad(name) | f
+
+    def successor_set(self, name: str, mask: np.ndarray) -> set[str]:
+        return self._model.successor_set(name, mask)
+
+    def successor_count(self, name: str) -> np.ndarray:
+        return self._model.successor_count(name)
 
 
 def initial_states(model: TransitionModel) -> list[str]:
@@ -97,25 +136,41 @@ def _progress(model: TransitionModel, name: str, strong: dict[str, float] | None
     return ok
 
 
+#: extra cost of a transition, where progress is not guaranteed, that only directions more
+#: than 45 (first) or 90 degrees (second) from the goal direction can make
+AWAY_COST = (0.5, 1.5)
+
+
 def _feasible_graph(model: TransitionModel, goals: set[str], dead: set[str],
-                    strong: dict[str, float] | None = None) -> nx.DiGraph:
+                    strong: dict[str, float] | None = None,
+                    goalward: dict[str, np.ndarray] | None = None) -> nx.DiGraph:
     g = nx.DiGraph()
     part = model.part
+    D = part.dirs.vectors
     for s in part.states:
         g.add_node(s.name, force=not s.null_force)
     for s in part.states:
         if s.name in goals or s.name in dead:
             continue
         ok = _progress(model, s.name, strong)
+        toward = None
+        if goalward is not None and s.name in goalward and not (
+                strong is not None and np.isfinite(strong.get(s.name, np.inf))):
+            cos = D @ goalward[s.name]
+            toward = (cos >= np.cos(np.pi / 4) - 1e-9, cos >= -1e-9)
         for c, m in model.successors[s.name].items():
             if c not in dead and np.any(m & ok):
                 # entering a force state costs a little more: fewest states, then fewest force states
-                g.add_edge(s.name, c, weight=1.0 + (1e-3 if g.nodes[c]["force"] else 0.0))
+                w = 1.0 + (1e-3 if g.nodes[c]["force"] else 0.0)
+                if toward is not None and not np.any(m & ok & toward[0]):
+                    w += AWAY_COST[0] if np.any(m & ok & toward[1]) else AWAY_COST[1]
+                g.add_edge(s.name, c, weight=w)
     return g
 
 
 def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str, int],
-            avoid: set[str] = frozenset(), strong: dict[str, float] | None = None) -> np.ndarray:
+            avoid: set[str] = frozenset(), strong: dict[str, float] | None = None,
+            goalward: dict[str, np.ndarray] | None = None) -> np.ndarray:
     """Operator choice: no loops, best worst-case progress, fewest successors, widest range.
 
     Directions are ranked by how many of their possible successors are in ``avoid`` (the
@@ -124,7 +179,9 @@ def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str,
     a goal under the best directions, :func:`_strong_steps`), then by the largest ``togo``
     (steps to a goal over the feasible transitions, the optimistic count), then by how
     many successors they may produce; sets narrower than ``MIN_WIDTH`` directions are
-    skipped.
+    skipped. Where ``strong`` gives no guarantee, directions within 45 degrees of
+    ``goalward`` (:func:`goal_directions`) come before the largest ``togo``, and those within
+    90 degrees before the rest.
     """
     dirs = model.part.dirs
     succ = model.successors[name]
@@ -138,7 +195,13 @@ def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str,
         worst_strong = np.maximum(worst_strong, np.where(succ[c], int(min(v, far)), 0))
     count = model.successor_count(name)
     loops = np.sum([succ[c] for c in names if c in avoid], axis=0) if any(c in avoid for c in names) else 0
-    key = ((loops * (far + 1) + worst_strong) * (far + 1) + worst) * (len(names) + 1) + count
+    bucket = 0
+    if goalward is not None and name in goalward and (strong is None or not np.isfinite(strong.get(name, np.inf))):
+        # no guaranteed progress here: prefer commands towards the goal (no opposite commands
+        # in neighbouring states, the source of repetitive loops), in 45-degree bands
+        cos = dirs.vectors @ goalward[name]
+        bucket = np.where(cos >= np.cos(np.pi / 4) - 1e-9, 0, np.where(cos >= -1e-9, 1, 2))
+    key = (((loops * (far + 1) + worst_strong) * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
     for k in np.unique(key[mask]):
         sub = mask & (key == k)
         best = max(dirs.components(sub), key=len)
@@ -148,6 +211,29 @@ def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str,
             return out
     out = np.zeros_like(mask)
     out[max(dirs.components(mask), key=len)] = True
+    return out
+
+
+def goal_directions(part, goals: set[str]) -> dict[str, np.ndarray]:
+    """For each state, the unit direction (scaled) from the centre of its SP's cells to the
+    nearest centre of a goal state's SP; states of a goal SP get none."""
+    grid = part.sp_grid.ravel()
+    X = part.centres() * part.cs.scales
+    centre = {}
+    for sp in np.unique(grid[grid >= 0]):
+        centre[int(sp)] = X[grid == sp].mean(axis=0)
+    targets = np.array([centre[part.state(gname).sp] for gname in sorted(goals) if part.state(gname).sp in centre])
+    out = {}
+    if not len(targets):
+        return out
+    for s in part.states:
+        if s.sp not in centre:
+            continue
+        d = targets - centre[s.sp]
+        dist = np.linalg.norm(d, axis=1)
+        k = int(np.argmin(dist))
+        if dist[k] > 1e-12:
+            out[s.name] = d[k] / dist[k]
     return out
 
 
@@ -182,14 +268,93 @@ def _step_mask(model: TransitionModel, s: str, c: str, strong: dict[str, float] 
     return model.successors[s][c] & _progress(model, s, strong)
 
 
-def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
+def plan(model: TransitionModel, initial: list[str] | None = None,
+         forbid: dict[str, np.ndarray] | None = None, avoid_loops: bool = True) -> Solution:
     """Plan from the initial states to the goal; return the complete solution graph.
+
+    Parameters
+    ----------
+    model : the task's transition model.
+    initial : the states to plan from (default: the task's initial states).
+    forbid : directions (``(M,)`` bool masks) no operator of a state may hold, e.g. the
+        operators of a loop met at run time.
+    avoid_loops : re-plan to avoid repetitive loops (module docstring, item 5).
 
     Raises
     ------
     NoPlanError
         When some initial state (or a branch that cannot be avoided) has no way to a goal.
     """
+    forbid = dict(forbid or {})
+    sol = _plan_once(_Forbidding(model, forbid), initial)
+    if not avoid_loops:
+        return sol
+    tried, budget = set(), MAX_REPAIRS
+    while budget > 0 and _badness(sol) > (0, 0):
+        better = None
+        for lp in (lp for lp in sol.loops if lp.kind == "repetitive"):
+            for x, mask in _repairs(model, sol, lp, forbid):
+                key = (x, mask.tobytes())
+                if key in tried or budget <= 0:
+                    continue
+                tried.add(key)
+                budget -= 1
+                trial = dict(forbid)
+                trial[x] = forbid[x] | mask if x in forbid else mask
+                try:
+                    new = _plan_once(_Forbidding(model, trial), initial)
+                except NoPlanError:
+                    continue
+                if _badness(new) < _badness(sol):
+                    better = (trial, new)
+                    break
+            if better is not None:
+                break
+        if better is None:
+            break
+        forbid, sol = better
+    for lp in sol.loops:
+        if lp.kind == "repetitive":
+            lp.reason = (f"not avoided: {len(tried)} alternative operator sets tried in its states (the ways back "
+                         "into it forbidden, or the chosen set) left no plan or no fewer repetitive loops; "
+                         "the executor watches it and re-plans when it repeats")
+    return sol
+
+
+def _badness(sol: Solution) -> tuple[int, int]:
+    rep = [lp for lp in sol.loops if lp.kind == "repetitive"]
+    return len(rep), sum(len(lp.component) for lp in rep)
+
+
+def _repairs(model: TransitionModel, sol: Solution, lp: Loop, forbid: dict[str, np.ndarray]):
+    """Candidate forbids that may break repetitive loop ``lp``: for each state of its witness
+    pair (then the rest of its component), the directions leading back into the component,
+    then the set the plan chose there."""
+    comp = set(lp.component)
+    order = list(dict.fromkeys(lp.states[:1] + lp.states[-1:] + sorted(lp.component)))
+    pair = [lp.states[0], lp.states[_far_index(sol, lp)]]
+    order = list(dict.fromkeys(pair + order))
+    for x in order:
+        if x not in sol.operators:
+            continue
+        back = np.zeros(len(model.part.dirs), bool)
+        for c, m in model.successors[x].items():
+            if c in comp:
+                back |= m
+        if back.any():
+            yield x, back
+        yield x, sol.operators[x].mask.copy()
+
+
+def _far_index(sol: Solution, lp: Loop) -> int:
+    """Index in the witness of the state whose command is farthest from the first state's."""
+    c0 = sol.operators[lp.states[0]].central
+    dots = [float(c0 @ sol.operators[s].central) if s in sol.operators else 1.0 for s in lp.states]
+    return int(np.argmin(dots))
+
+
+def _plan_once(model: "_Forbidding", initial: list[str] | None = None) -> Solution:
+    """One pass of the paper's procedure (module docstring, items 1-4 and 6)."""
     part = model.part
     goals = {s.name for s in part.states if s.goal}
     if not goals:
@@ -200,6 +365,7 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
         raise NoPlanError("the start region lies outside every SP (inside an obstacle or outside the workspace)")
     ops: dict[str, np.ndarray] = {}
     dead: set[str] = set()
+    goalward = goal_directions(part, goals)
     queue = list(initial)
     parents: dict[str, set[str]] = {}
     depth: dict[str, int] = {gname: 0 for gname in goals}  # steps to a goal along the plan
@@ -207,11 +373,14 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
     graphs_for = None  # the dead states the graphs below were made for
     while queue:
         s0 = queue.pop(0)
-        if s0 in ops or s0 in goals or s0 in dead:
+        if s0 in dead:  # reached again by a state planned after it was cut off: cut it there too
+            _cut(model, ops, parents, s0)
+            continue
+        if s0 in ops or s0 in goals:
             continue
         if graphs_for != dead:  # they change only when a branch is cut off
             strong = _strong_steps(model, goals, dead)
-            g = _feasible_graph(model, goals, dead, strong)
+            g = _feasible_graph(model, goals, dead, strong, goalward)
             togo = _steps_to_goal(g, goals)
             graphs_for = set(dead)
         # avoid closing a loop: first try without the solved states that can reach s0
@@ -225,12 +394,7 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
                 raise NoPlanError(f"no plan from initial state {s0}: every operator jams, leaves the workspace, or "
                                   f"leads to states that cannot reach a goal state ({', '.join(sorted(goals))})")
             dead.add(s0)
-            for p in sorted(parents.get(s0, ())):
-                keep = ops[p] & ~model.successors[p].get(s0, np.zeros_like(ops[p]))
-                if not keep.any():
-                    raise NoPlanError(f"no plan: from {p} every operator may lead to {s0}, from which no operator "
-                                      f"reaches a goal state")
-                ops[p] = keep
+            _cut(model, ops, parents, s0)
             continue
         # operators, filtered as they are chosen: a step keeps to the directions it shares
         # with the run of steps before it when there are any (one command for several steps)
@@ -238,13 +402,13 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
         for a, b in zip(path[:-1], path[1:]):
             step = _step_mask(model, a, b, strong)
             if current is not None and (step & current).any():
-                current = _choose(model, a, step & current, togo, ancestors, strong)
+                current = _choose(model, a, step & current, togo, ancestors, strong, goalward)
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
                         break
                     masks[k] = masks[k] & current
             else:
-                current = _choose(model, a, step, togo, ancestors, strong)
+                current = _choose(model, a, step, togo, ancestors, strong, goalward)
             masks.append(current)
         # a run's sets are its intersection, joined to the set of the solved state reached
         nxt = ops.get(path[-1])
@@ -269,6 +433,24 @@ def plan(model: TransitionModel, initial: list[str] | None = None) -> Solution:
                 if c not in ops and c not in goals and c not in dead and c not in queue:
                     queue.append(c)
     return _assemble(model, initial, ops, goals)
+
+
+def _cut(model, ops: dict[str, np.ndarray], parents: dict[str, set[str]], s0: str) -> None:
+    """Remove from the solved states' sets the directions that may lead to dead ``s0``.
+
+    Raises
+    ------
+    NoPlanError
+        A state's every direction may lead there.
+    """
+    for p in sorted(parents.get(s0, ())):
+        if p not in ops:
+            continue
+        keep = ops[p] & ~model.successors[p].get(s0, np.zeros_like(ops[p]))
+        if not keep.any():
+            raise NoPlanError(f"no plan: from {p} every operator may lead to {s0}, from which no operator "
+                              f"reaches a goal state")
+        ops[p] = keep
 
 
 def _steps_to_goal(g: nx.DiGraph, goals: set[str]) -> dict[str, int]:
@@ -328,13 +510,7 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
         central, margin = central_direction(dirs, ops[s])
         operators[s] = Operator(mask=ops[s], central=central, margin=margin)
     order = {s.name: s.index for s in part.states}
-    loops = []
-    D = dirs.vectors
-    for cyc in _simple_cycles(transitions, order, MAX_LOOPS):
-        union = np.any([ops[s] for s in cyc], axis=0)
-        v = D[union]
-        pseudo = float(np.min(v @ v.T)) >= -1e-9
-        loops.append(Loop(states=list(cyc), kind="pseudo" if pseudo else "repetitive"))
+    loops = find_loops(transitions, {s: op.central for s, op in operators.items()}, order)
     common_mask = np.all([operators[s].mask for s in operators], axis=0) if operators else None
     common = None
     if common_mask is not None and common_mask.any():
@@ -344,35 +520,87 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
                     operators=operators, loops=loops, common=common, goals=sorted(g for g in goals if g in reached))
 
 
-def _simple_cycles(edges: list[tuple[str, str]], order: dict[str, int], limit: int) -> list[list[str]]:
-    """Simple cycles of a directed graph, deterministically: each starts at its lowest state
-    (in partition order) and they come in order of that state, then of the path."""
-    succ: dict[str, list[str]] = {}
-    for a, b in edges:
-        succ.setdefault(a, []).append(b)
-    for a in succ:
-        succ[a].sort(key=order.get)
-    out: list[list[str]] = []
-    for start in sorted(succ, key=order.get):
-        rank = order[start]
-        stack = [(start, iter(succ.get(start, [])))]
-        path, on_path = [start], {start}
-        while stack and len(out) < limit:
-            node, it = stack[-1]
-            nxt = next(it, None)
-            if nxt is None:
-                stack.pop()
-                on_path.discard(path.pop())
-                continue
-            if nxt == start:
-                out.append(list(path))
-            elif nxt not in on_path and order[nxt] > rank:
-                stack.append((nxt, iter(succ.get(nxt, []))))
-                path.append(nxt)
-                on_path.add(nxt)
-        if len(out) >= limit:
-            break
+def noise_edges(model, states) -> list[tuple[str, str]]:
+    """Frontiers measurement noise alone can cross, among ``states``: both ways between
+    CGraph-contiguous states of two SPs that are both null-force or both force states."""
+    part = model.part
+    inside = set(states)
+    out = []
+    for a in sorted(inside, key=lambda n: part.state(n).index):
+        sa = part.state(a)
+        for b in sorted(model.successors[a], key=lambda n: part.state(n).index):
+            sb = part.state(b)
+            if b in inside and sb.sp != sa.sp and sb.null_force == sa.null_force:
+                out.append((a, b))
     return out
+
+
+def find_loops(transitions, central: dict[str, np.ndarray], order: dict[str, int],
+               noise=()) -> list[Loop]:
+    """Loop findings from the strongly connected components (polynomial time).
+
+    Parameters
+    ----------
+    transitions : the SOLGraph's ``(from, to)`` pairs.
+    central : the central direction (unit, scaled) each non-goal state commands.
+    order : a rank per state, for deterministic output.
+    noise : extra ``(from, to)`` pairs that noise alone may produce (:func:`noise_edges`).
+
+    Returns
+    -------
+    One :class:`Loop` per component of more than one state (or a state with a self-loop),
+    in order of its lowest state. ``kind`` is ``repetitive`` when two of its states'
+    central directions differ by more than 90 degrees; the witness ``states`` is a closed
+    walk through the two farthest apart (shortest paths both ways), else the shortest cycle
+    through its lowest state.
+    """
+    g = nx.DiGraph()
+    g.add_edges_from(transitions)
+    g.add_edges_from(noise)
+    out = []
+    for comp in nx.strongly_connected_components(g):
+        members = sorted(comp, key=order.get)
+        if len(members) == 1 and not g.has_edge(members[0], members[0]):
+            continue
+        sub = g.subgraph(members)
+        cmd = [m for m in members if m in central]
+        worst, pair = 1.0, None
+        if len(cmd) >= 2:
+            C = np.stack([central[m] for m in cmd])
+            dots = C @ C.T
+            i, j = np.unravel_index(int(np.argmin(dots)), dots.shape)
+            worst, pair = float(dots[i, j]), (cmd[min(i, j)], cmd[max(i, j)])
+        if pair is not None and worst < PSEUDO_COS:
+            a, b = pair
+            walk = _path(sub, a, b, order)[:-1] + _path(sub, b, a, order)[:-1]
+            out.append(Loop(states=walk, kind="repetitive", component=members))
+        else:
+            a = members[0]
+            back = min((p for p in sub.predecessors(a)), key=order.get)
+            walk = _path(sub, a, back, order) if back != a else [a]
+            out.append(Loop(states=walk, kind="pseudo", component=members))
+    out.sort(key=lambda lp: order[lp.component[0]])
+    return out
+
+
+def _path(g: nx.DiGraph, a: str, b: str, order: dict[str, int]) -> list[str]:
+    """A shortest path from ``a`` to ``b``, ties broken by state order (deterministic)."""
+    if a == b:
+        return [a]
+    prev = {a: None}
+    frontier = [a]
+    while frontier and b not in prev:
+        nxt = []
+        for u in frontier:
+            for v in sorted(g.successors(u), key=order.get):
+                if v not in prev:
+                    prev[v] = u
+                    nxt.append(v)
+        frontier = nxt
+    path = [b]
+    while prev[path[-1]] is not None:
+        path.append(prev[path[-1]])
+    return path[::-1]
 
 
 def soundness(model: TransitionModel, sol: Solution) -> list[str]:
