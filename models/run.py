@@ -100,6 +100,68 @@ def run_trials(an: Analysis, ops: Operators, mode: str, trials: int, seed: int, 
     return summarise(an.task, mode, seed, records)
 
 
+def _vectors(value, n: int, rows: bool = False) -> bool:
+    """Whether ``value`` is n finite numbers (``rows``: a list of such, possibly empty)."""
+    try:
+        a = np.asarray(value, float)
+    except (TypeError, ValueError):
+        return False
+    if isinstance(value, (str, bytes, dict)) or (rows and isinstance(value, list) and not value):
+        return rows and isinstance(value, list)
+    shape_ok = (a.ndim == 2 and a.shape[1] == n) if rows else a.shape == (n,)
+    return bool(shape_ok and np.all(np.isfinite(a)))
+
+
+def _positive(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value) and value > 0
+
+
+#: what each control mode's spec holds: key -> check(value, n)
+_SPEC_FIELDS = {
+    "damping": {"direction": lambda v, n: _vectors(v, n), "speed": lambda v, n: _positive(v),
+                "admittance": lambda v, n: _positive(v)},
+    "stiffness": {"direction": lambda v, n: _vectors(v, n), "stiffness": lambda v, n: _positive(v),
+                  "lead": lambda v, n: _positive(v)},
+    "hybrid": {"force_basis": lambda v, n: _vectors(v, n, rows=True), "force": lambda v, n: _positive(v),
+               "velocity_direction": lambda v, n: _vectors(v, n), "speed": lambda v, n: _positive(v)},
+}
+
+
+def _plan_problem(doc: dict, n: int) -> str | None:
+    """What makes a plan document unusable by the executor, or ``None``."""
+    sol = doc.get("solution")
+    if not isinstance(sol, dict) or not isinstance(sol.get("operators"), dict):
+        return "no solution.operators mapping"
+    for name, op in sol["operators"].items():
+        where = f"solution.operators.{name}"
+        if not isinstance(op, dict):
+            return f"{where} is not a mapping"
+        if not _vectors(op.get("central"), n):
+            return f"{where}.central: expected {n} finite numbers"
+        if "directions" in op and not _vectors(op["directions"], n, rows=True):
+            return f"{where}.directions: expected a list of directions of {n} finite numbers"
+        specs = op.get("specs")
+        if not isinstance(specs, dict):
+            return f"{where}.specs: expected a mapping of damping, stiffness and hybrid specs"
+        for mode, fields in _SPEC_FIELDS.items():
+            spec = specs.get(mode)
+            if not isinstance(spec, dict):
+                return f"{where}.specs.{mode}: missing"
+            for key, ok in fields.items():
+                if not ok(spec.get(key), n):
+                    return f"{where}.specs.{mode}.{key}: missing or malformed"
+    loops = sol.get("loops", [])
+    if not isinstance(loops, list):
+        return "solution.loops: expected a list"
+    for lp in loops:
+        if (not isinstance(lp, dict) or lp.get("kind") not in ("repetitive", "pseudo")
+                or not isinstance(lp.get("states"), list) or not all(isinstance(x, str) for x in lp["states"])
+                or not isinstance(lp.get("component") or [], list)
+                or not all(isinstance(x, str) for x in (lp.get("component") or []))):
+            return "solution.loops: expected entries with kind (repetitive or pseudo) and a list of states"
+    return None
+
+
 def _read_plan_for(task: Task, plan_path: str | None) -> dict | None:
     """The plan file, checked against the task before any analysis (``None`` without ``--plan``)."""
     if plan_path is None:
@@ -110,22 +172,9 @@ def _read_plan_for(task: Task, plan_path: str | None) -> dict | None:
     digest = task_digest(task.source)
     if doc.get("task_sha256") and digest and doc["task_sha256"] != digest:
         raise PlanFileError(f"--plan: {plan_path} was made from another version of {task.source}; plan again")
-    sol = doc.get("solution")
-    if not isinstance(sol, dict) or not isinstance(sol.get("operators"), dict) or not isinstance(
-            sol.get("loops", []), list):
-        raise PlanFileError(f"--plan: {plan_path} has no solution.operators mapping; plan again")
-    for name, op in sol["operators"].items():
-        central, specs = (op.get("central"), op.get("specs")) if isinstance(op, dict) else (None, None)
-        try:
-            ok = np.asarray(central, float).shape == (task.n,) and np.all(np.isfinite(np.asarray(central, float)))
-        except (TypeError, ValueError):
-            ok = False
-        if not ok or not isinstance(specs, dict) or not {"damping", "stiffness", "hybrid"} <= set(specs):
-            raise PlanFileError(f"--plan: solution.operators.{name} of {plan_path} needs a central direction of "
-                                f"{task.n} finite numbers and specs for damping, stiffness and hybrid; plan again")
-    for lp in sol.get("loops", []):
-        if not isinstance(lp, dict) or not isinstance(lp.get("states"), list) or "kind" not in lp:
-            raise PlanFileError(f"--plan: solution.loops of {plan_path} is malformed; plan again")
+    problem = _plan_problem(doc, task.n)
+    if problem:
+        raise PlanFileError(f"--plan: {plan_path}: {problem}; plan again")
     return doc
 
 
@@ -138,7 +187,10 @@ def operators_for(an: Analysis, plan_path: str | None, doc: dict | None = None) 
     unknown = sorted(set(doc["solution"]["operators"]) - set(an.partition.names))
     if unknown:
         raise PlanFileError(f"--plan: states {unknown} of {plan_path} are not PF-states of this task")
-    return Operators.from_plan(an, doc)
+    try:
+        return Operators.from_plan(an, doc)
+    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:  # a field the checks above missed
+        raise PlanFileError(f"--plan: {plan_path} is malformed ({type(exc).__name__}: {exc}); plan again") from None
 
 
 def results_table(results: list[dict]) -> str:
