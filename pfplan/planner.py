@@ -269,7 +269,8 @@ def _step_mask(model: TransitionModel, s: str, c: str, strong: dict[str, float] 
 
 
 def plan(model: TransitionModel, initial: list[str] | None = None,
-         forbid: dict[str, np.ndarray] | None = None, avoid_loops: bool = True) -> Solution:
+         forbid: dict[str, np.ndarray] | None = None, avoid_loops: bool = True,
+         goal_ward: bool = True) -> Solution:
     """Plan from the initial states to the goal; return the complete solution graph.
 
     Parameters
@@ -279,6 +280,8 @@ def plan(model: TransitionModel, initial: list[str] | None = None,
     forbid : directions (``(M,)`` bool masks) no operator of a state may hold, e.g. the
         operators of a loop met at run time.
     avoid_loops : re-plan to avoid repetitive loops (module docstring, item 5).
+    goal_ward : where progress is not guaranteed, prefer transitions and directions towards
+        the goal (:func:`goal_directions`); ``False`` is the earlier rule, kept for tests.
 
     Raises
     ------
@@ -286,7 +289,7 @@ def plan(model: TransitionModel, initial: list[str] | None = None,
         When some initial state (or a branch that cannot be avoided) has no way to a goal.
     """
     forbid = dict(forbid or {})
-    sol = _plan_once(_Forbidding(model, forbid), initial)
+    sol = _plan_once(_Forbidding(model, forbid), initial, goal_ward)
     if not avoid_loops:
         return sol
     tried, budget = set(), MAX_REPAIRS
@@ -302,7 +305,7 @@ def plan(model: TransitionModel, initial: list[str] | None = None,
                 trial = dict(forbid)
                 trial[x] = forbid[x] | mask if x in forbid else mask
                 try:
-                    new = _plan_once(_Forbidding(model, trial), initial)
+                    new = _plan_once(_Forbidding(model, trial), initial, goal_ward)
                 except NoPlanError:
                     continue
                 if _badness(new) < _badness(sol):
@@ -353,7 +356,7 @@ def _far_index(sol: Solution, lp: Loop) -> int:
     return int(np.argmin(dots))
 
 
-def _plan_once(model: "_Forbidding", initial: list[str] | None = None) -> Solution:
+def _plan_once(model: "_Forbidding", initial: list[str] | None = None, goal_ward: bool = True) -> Solution:
     """One pass of the paper's procedure (module docstring, items 1-4 and 6)."""
     part = model.part
     goals = {s.name for s in part.states if s.goal}
@@ -365,7 +368,7 @@ def _plan_once(model: "_Forbidding", initial: list[str] | None = None) -> Soluti
         raise NoPlanError("the start region lies outside every SP (inside an obstacle or outside the workspace)")
     ops: dict[str, np.ndarray] = {}
     dead: set[str] = set()
-    goalward = goal_directions(part, goals)
+    goalward = goal_directions(part, goals) if goal_ward else None
     queue = list(initial)
     parents: dict[str, set[str]] = {}
     depth: dict[str, int] = {gname: 0 for gname in goals}  # steps to a goal along the plan

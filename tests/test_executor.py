@@ -57,16 +57,33 @@ def test_replanning_adds_operators_and_keeps_the_plans_own():
     a plan made from scratch may pick others for them, and mixing both looped in the peg
     hole (abA <-> abcA until the loop limit, seen in a hybrid trial)."""
     from conftest import ROOT, analysis
+    from pfplan.errors import NoPlanError
 
-    peg = analysis(str(ROOT / "tasks" / "peg_hole_2d.yaml"))
-    ops = Operators.from_solution(peg, solve(peg))
-    assert "abcAB" not in ops.specs  # the state the trial fell into
+    peg = analysis(str(ROOT / "tasks" / "block_corner_2d.yaml"))
+    ops = Operators.from_solution(peg, solve(peg, "aO"))
     before = {s: dict(spec) for s, spec in ops.specs.items()}
-    fresh = Operators.from_solution(peg, solve(peg, "abcAB"))
-    assert any(s in before and fresh.specs[s] != before[s] for s in fresh.specs)  # the scenario exists
+    goals = {s.name for s in peg.partition.states if s.goal}
+    scenario = None
+    for s in peg.partition.names:  # a state outside the plan, whose own plan meets the plan's states
+        if s in before or s in goals:
+            continue
+        try:
+            fresh = Operators.from_solution(peg, solve(peg, s))
+        except NoPlanError:
+            continue
+        shared = sorted(t for t in fresh.specs if t in before)
+        if shared:
+            scenario = (s, fresh, shared)
+            break
+    assert scenario is not None  # the scenario exists
+    s, fresh, shared = scenario
+    for t in shared:  # a plan made from scratch may pick other operators for them
+        fresh.specs[t] = {mode: dict(spec, direction=[0.0, 1.0]) for mode, spec in fresh.specs[t].items()}
+        fresh.central[t] = np.array([0.0, 1.0])
     ops.merge(fresh)
-    assert all(ops.specs[s] == before[s] for s in before)
-    assert "abcAB" in ops.specs
+    assert all(np.allclose(ops.central[t], Operators.from_solution(peg, solve(peg, "aO")).central[t]) for t in shared)
+    assert all(ops.specs[t] == before[t] for t in before)
+    assert s in ops.specs
 
 
 def test_holding_still_in_a_force_state_is_a_jam(corner):
@@ -81,18 +98,44 @@ def test_holding_still_in_a_force_state_is_a_jam(corner):
     assert 0.01 * k >= corner.task.control.jam_time
 
 
-def test_too_many_visits_of_a_repetitive_loop_stop_the_run(corner):
-    ops = Operators.from_solution(corner, solve(corner))
-    ops.repetitive = {"aO", "aA"}
-    ex = Executor(corner, ops, "damping", confirm=1)
+def _alternate(ex, a, b, rounds=60):
+    """Feed observations that switch between the two given (q, f) pairs; the outcome."""
     outcome, t = None, 0.0
-    for k in range(50):
-        for q, f in ((np.array([0.08, 0.002]), np.zeros(2)), (np.array([0.08, 0.0005]), UP)):
+    for _ in range(rounds):
+        for q, f in (a, b):
             t += 0.01
             outcome = ex.decide(t, q, f).outcome
-        if outcome:
+            if outcome:
+                return outcome
+    return outcome
+
+
+FREE_ABOVE = (np.array([0.08, 0.002]), np.zeros(2))  # aO: just above the floor, no force
+ON_FLOOR = (np.array([0.08, 0.0005]), UP)  # aA: on the floor, pressed
+
+
+def test_a_loop_met_at_run_time_is_escaped_by_replanning_without_its_operators(corner):
+    ex = Executor(corner, Operators.from_solution(corner, solve(corner)), "damping", confirm=1)
+    old = {s: ex.ops.masks[s].copy() for s in ("aO", "aA")}
+    limit = corner.task.control.loop_limit
+    for k in range(limit + 1):  # aO -> aA -> aO ... until aO is entered limit + 1 times
+        ex.decide(0.02 * k, *FREE_ABOVE)
+        if ex.escapes:
             break
-    assert outcome == "loop limit"
+        ex.decide(0.02 * k + 0.01, *ON_FLOOR)
+    assert ex.outcome is None and ex.replans == 1
+    assert set(ex.escapes[0]) == {"aO", "aA"}
+    # the re-plan starts where the loop closed and avoids every direction of the looping sets
+    assert not np.any(ex.ops.masks["aO"] & old["aO"])
+    assert not any(np.any(ex.ops.masks[s] & old[s]) for s in ("aO", "aA") if not np.array_equal(ex.ops.masks[s], old[s]))
+
+
+def test_a_loop_that_goes_on_after_every_escape_ends_the_run(corner):
+    import pfplan.executor as executor
+
+    ex = Executor(corner, Operators.from_solution(corner, solve(corner)), "damping", confirm=1)
+    assert _alternate(ex, FREE_ABOVE, ON_FLOOR) == "loop limit"
+    assert 1 <= len(ex.escapes) <= executor.MAX_ESCAPES
     assert max(ex.visits.values()) == corner.task.control.loop_limit + 1
 
 

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from conftest import ROOT, analysis
 from pfplan.pipeline import solve
 from pfplan.plan_io import dumps, plan_document
-from pfplan.planner import soundness
+from pfplan.planner import find_loops, goal_directions, plan, soundness
 
 FIG11_STATES = {"aO", "aA", "abO", "abA", "abB", "abAB"}
 FIG11_TRANSITIONS = {("aO", "aA"), ("aO", "abO"), ("aA", "abA"), ("abO", "abA"), ("abO", "abB"), ("abO", "abAB"),
@@ -75,13 +78,106 @@ def test_the_same_task_and_seed_give_a_byte_identical_plan_file(tmp_path):
     assert in_process == outs[0]
 
 
-def test_loops_are_classified_by_the_spread_of_their_directions(shipped):
+def _unit(deg):
+    a = np.radians(deg)
+    return np.array([np.cos(a), np.sin(a)])
+
+
+def _brute_force_loops(edges, central):
+    """Every simple cycle (exponential), merged where cycles share a state: the components;
+    repetitive where two states of one component command more than 90 degrees apart."""
+    import networkx as nx
+
+    g = nx.DiGraph(edges)
+    comps = []
+    for cyc in nx.simple_cycles(g):
+        merged = set(cyc)
+        rest = []
+        for c in comps:
+            if c & merged:
+                merged |= c
+            else:
+                rest.append(c)
+        comps = rest + [merged]
+    out = {}
+    for c in comps:
+        cmd = [s for s in c if s in central]
+        rep = any(central[a] @ central[b] < -1e-9 for a in cmd for b in cmd)
+        out[frozenset(c)] = "repetitive" if rep else "pseudo"
+    return out
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.integers(2, 7).flatmap(lambda n: st.tuples(
+    st.just(n),
+    st.sets(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=3 * n),
+    st.lists(st.sampled_from([0.0, 45.0, 80.0, 100.0, 180.0, 270.0]), min_size=n, max_size=n))))
+def test_loop_findings_agree_with_enumerating_every_cycle(graph):
+    n, edges, angles = graph
+    names = [f"s{k}" for k in range(n)]
+    edges = [(names[a], names[b]) for a, b in edges]
+    central = {names[k]: _unit(a) for k, a in enumerate(angles)}
+    order = {s: k for k, s in enumerate(names)}
+    found = find_loops(edges, central, order)
+    assert {frozenset(lp.component): lp.kind for lp in found} == _brute_force_loops(edges, central)
+    es = set(edges)
+    for lp in found:  # each witness is a closed walk of the graph inside its component
+        walk = lp.states + lp.states[:1]
+        assert set(lp.states) <= set(lp.component)
+        assert all((a, b) in es for a, b in zip(walk[:-1], walk[1:])) or (len(lp.states) == 1 and (
+            lp.states[0], lp.states[0]) in es)
+        if lp.kind == "repetitive":  # through two states that command opposite motions
+            C = np.stack([central[s] for s in lp.states])
+            assert np.min(C @ C.T) < 0
+
+
+def test_loop_findings_do_not_enumerate_cycles():
+    """A complete graph of 40 states has more simple cycles than can be listed (about 10^47);
+    the components give one finding, with a witness through the two opposite commands."""
+    names = [f"s{k}" for k in range(40)]
+    edges = [(a, b) for a in names for b in names if a != b]
+    central = {s: _unit(0.0) for s in names}
+    central["s17"] = _unit(180.0)
+    found = find_loops(edges, central, {s: k for k, s in enumerate(names)})
+    assert len(found) == 1 and found[0].kind == "repetitive"
+    assert set(found[0].states) == {"s0", "s17"} and len(found[0].component) == 40
+
+
+def test_the_loops_of_a_shipped_plan_are_its_strongly_connected_states(shipped):
+    import networkx as nx
+
     sol = solve(shipped)
-    D = shipped.partition.dirs.vectors
-    for loop in sol.loops:
-        union = np.any([sol.operators[s].mask for s in loop.states], axis=0)
-        widest = np.degrees(np.arccos(np.clip(np.min(D[union] @ D[union].T), -1, 1)))
-        assert (loop.kind == "pseudo") == (widest <= 90 + 1e-6)
+    g = sol.graph()
+    comps = {frozenset(c) for c in nx.strongly_connected_components(g) if len(c) > 1}
+    assert {frozenset(lp.component) for lp in sol.loops} == comps
+    for lp in sol.loops:
+        C = np.stack([sol.operators[s].central for s in lp.component if s in sol.operators])
+        assert (lp.kind == "repetitive") == bool(np.min(C @ C.T) < -1e-9)
+        assert (lp.reason is not None) == (lp.kind == "repetitive")
+
+
+def test_the_chamfered_slot_plan_has_no_opposite_commands_above_the_slot():
+    """The case of issue 7: with the earlier rule (fewest successors first) the null states
+    over the chamfers commanded opposite motions (abeO 355 deg, befO 184 deg here), a
+    repetitive loop the runs chattered in; goal-ward commands remove it."""
+    an = analysis(str(ROOT / "tasks" / "chamfer_slot_2d.yaml"))
+    old = plan(an.model, goal_ward=False, avoid_loops=False)
+    free = [s.name for s in an.partition.states if s.null_force and "free" in an.partition.hypothesis_names(s)]
+
+    def opposite_loop(sol):
+        return [lp for lp in sol.loops if lp.kind == "repetitive" and
+                any(a in free and b in free and sol.operators[a].central @ sol.operators[b].central < 0
+                    for a in lp.component for b in lp.component if a in sol.operators and b in sol.operators)]
+
+    assert opposite_loop(old)  # the case is reproduced
+    new = solve(an)
+    assert soundness(an.model, new) == []
+    assert not opposite_loop(new)
+    goals = {s.name for s in an.partition.states if s.goal}
+    above = goal_directions(an.partition, goals)  # the states outside the goal's SPs
+    for s in free:  # every free-space state over the slot commands within 90 degrees of down
+        if s in new.operators and s in above:
+            assert new.operators[s].central[1] < 0, s
 
 
 def test_where_progress_is_guaranteed_every_transition_gets_closer_to_the_goal():
