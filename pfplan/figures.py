@@ -1,4 +1,16 @@
-"""Pictures of the partition and the graphs (matplotlib, imported only here)."""
+"""Pictures of the partition and the graphs (matplotlib, imported only here).
+
+``draw_graphs`` writes one PNG of three panels:
+
+* the SP map of the measured configurations in millimetres, one colour per SP with a
+  legend, the C-surfaces' samples in black, labels only where they do not overlap, and an
+  inset around the goal when the goal's SPs are small against the workspace; for 3 dof a
+  slice through the goal along the third dof;
+* the CGraph and the SOLGraph in layers (:func:`layered_layout`): the initial states on
+  top, the goal states at the bottom, every other state at its graph distance from the
+  initial states, evenly spaced in its layer (so no two nodes overlap) and ordered to
+  shorten the edges.
+"""
 
 from __future__ import annotations
 
@@ -10,10 +22,11 @@ import numpy as np
 from pfplan.pipeline import Analysis
 from pfplan.planner import Solution
 
-
-def _layout(g: nx.Graph) -> dict:
-    """A deterministic layout that keeps the graph readable."""
-    return nx.kamada_kawai_layout(g) if g.number_of_nodes() > 2 else nx.circular_layout(g)
+#: the free SP's colour, and the palette of the others (RGB 0..1)
+FREE_RGB = (0.86, 0.91, 0.97)
+PALETTE = [(0.90, 0.25, 0.20), (0.20, 0.55, 0.90), (0.25, 0.75, 0.30), (0.95, 0.65, 0.10),
+           (0.60, 0.35, 0.80), (0.10, 0.75, 0.75), (0.90, 0.40, 0.70), (0.55, 0.40, 0.20),
+           (0.45, 0.60, 0.10), (0.85, 0.15, 0.50), (0.40, 0.40, 0.40), (0.70, 0.70, 0.20)]
 
 
 def save_figure(fig, path: str | Path, dpi: int = 110) -> None:
@@ -27,51 +40,276 @@ def save_figure(fig, path: str | Path, dpi: int = 110) -> None:
     atomic_write(path, buf.getvalue())
 
 
+def layered_layout(g: nx.Graph, initial: list[str], goals: set[str], sweeps: int = 4) -> dict:
+    """Positions ``{node: (x, y)}`` in layers: initial states at y = 0, goals at the lowest y.
+
+    A node's layer is its shortest-path distance from the initial states (along the edges'
+    directions in a directed graph); nodes not reached come after the deepest reached
+    layer, goals after everything else. Within a layer nodes are one unit apart, centred,
+    and ordered by the mean position of their neighbours in the layers above and below
+    (a few barycentre sweeps), ties by name, so the layout is deterministic.
+    """
+    nodes = sorted(g.nodes)
+    start = [s for s in initial if s in g] or nodes[:1]
+    dist = nx.multi_source_dijkstra_path_length(g, start, weight=lambda u, v, d: 1)
+    reached = [d for n, d in dist.items() if n not in goals]
+    deepest = max(reached, default=0)
+    layer = {}
+    for n in nodes:
+        if n in goals:
+            continue
+        layer[n] = dist.get(n, deepest + 1)
+    bottom = max(layer.values(), default=-1) + 1
+    for n in nodes:
+        if n in goals:
+            layer[n] = max(bottom, 1) if n not in start else 0
+    rows: dict[int, list[str]] = {}
+    for n in nodes:
+        rows.setdefault(layer[n], []).append(n)
+    order = {k: sorted(v) for k, v in rows.items()}
+    und = g.to_undirected(as_view=True) if g.is_directed() else g
+
+    def place():
+        return {n: i - (len(row) - 1) / 2 for row in order.values() for i, n in enumerate(row)}
+
+    for sweep in range(sweeps):
+        x = place()
+        keys = sorted(order) if sweep % 2 == 0 else sorted(order, reverse=True)
+        for k in keys:
+            ref = k - 1 if sweep % 2 == 0 else k + 1
+
+            def bary(n):
+                nb = [x[m] for m in und.neighbors(n) if layer[m] == ref]
+                return (np.mean(nb) if nb else x[n], n)
+
+            order[k] = sorted(order[k], key=bary)
+            x = place()
+    x = place()
+    return {n: (float(x[n]), -float(layer[n])) for n in nodes}
+
+
+def _sp_colours(part) -> list:
+    out, k = [], 0
+    for sp in part.sps:
+        if sp.label == 1:  # free space alone
+            out.append(FREE_RGB)
+        else:
+            out.append(PALETTE[k % len(PALETTE)])
+            k += 1
+    return out
+
+
+def _sp_image(part, grid: np.ndarray, colours: list) -> np.ndarray:
+    """RGBA image (rows = second axis) of an SP index grid (first axis x, second y)."""
+    img = np.ones(grid.shape + (4,))
+    img[..., 3] = 0.0
+    for k, c in enumerate(colours):
+        img[grid == k] = (*c, 1.0)
+    return np.transpose(img, (1, 0, 2))
+
+
+def _label_point(mask: np.ndarray) -> tuple[int, ...] | None:
+    """Grid index of the most interior cell of a region (None when empty)."""
+    from scipy import ndimage
+
+    if not mask.any():
+        return None
+    depth = ndimage.distance_transform_edt(np.pad(mask, 1))[(slice(1, -1),) * mask.ndim]
+    return tuple(np.unravel_index(int(np.argmax(depth)), mask.shape))
+
+
+def _place_labels(ax, items, fig) -> None:
+    """Write labels (x, y, text) that do not overlap one another (greedy, largest regions first)."""
+    renderer = fig.canvas.get_renderer()
+    taken = []
+    for x, y, text in items:
+        t = ax.text(x, y, text, ha="center", va="center", fontsize=7,
+                    bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.7))
+        box = t.get_window_extent(renderer).expanded(1.05, 1.1)
+        inside = ax.get_window_extent(renderer)
+        if any(box.overlaps(b) for b in taken) or not (inside.x0 <= box.x0 and box.x1 <= inside.x1
+                                                        and inside.y0 <= box.y0 and box.y1 <= inside.y1):
+            t.remove()
+        else:
+            taken.append(box)
+
+
+def goal_window(an: Analysis) -> tuple[np.ndarray, np.ndarray] | None:
+    """The (lo, hi) corners (mm, first two dofs) of a zoom on the goal SPs, when they are small
+    against the workspace (under 35% of it along both axes); ``None`` otherwise."""
+    part, task = an.partition, an.task
+    grid = _map_grid(an)[0]
+    mask = np.isin(grid, [s.sp for s in part.states if s.goal])
+    if not mask.any():
+        return None
+    idx = np.argwhere(mask)
+    U = np.asarray(task.uncertainty.position[:2])
+    lo = (part.origin[:2] + idx.min(axis=0) * part.cell[:2] - 2 * U) * 1e3
+    hi = (part.origin[:2] + idx.max(axis=0) * part.cell[:2] + 2 * U) * 1e3
+    ws = np.asarray(task.workspace, float)[:2] * 1e3
+    return (lo, hi) if np.all(hi - lo < 0.35 * (ws[:, 1] - ws[:, 0])) else None
+
+
+def _map_grid(an: Analysis):
+    """The 2-D SP grid drawn (a slice through the goal along the third dof for 3 dof), the
+    C-surface samples to draw on it, and the title."""
+    part, task = an.partition, an.task
+    grid = part.sp_grid
+    title = "SPs of measured configurations; C-surface samples in black"
+    pts = [s.points for s in an.cs.surfaces]
+    if task.n == 3:
+        goal_pts = [h.points for h in an.cs.hypotheses if h.surfaces and set(task.goal.contacts) <= h.parts]
+        z = float(np.mean(min(goal_pts, key=len)[:, 2])) if goal_pts else float(np.mean(task.workspace[2]))
+        k = int(np.clip(np.round((z - part.origin[2]) / part.cell[2]), 0, grid.shape[2] - 1))
+        z_cell = part.origin[2] + k * part.cell[2]
+        grid = grid[:, :, k]
+        # surfaces crossing the slice (not those lying in it), near it
+        pts = [s.points[np.abs(s.points[:, 2] - z_cell) <= part.cell[2]] for s in an.cs.surfaces
+               if abs(s.normal[2]) < 0.9]
+        title = (f"SPs in the slice {task.dofs[2]} = {z_cell * 1e3:.2f} mm (through the goal);\n"
+                 "C-surfaces crossing it in black")
+    return grid, pts, title
+
+
+def _sp_map(ax, an: Analysis, fig, zoom=None) -> None:
+    """The SP map panel (2 dof, or a slice of 3 dof through the goal); ``zoom``: an axes for
+    the goal window (:func:`goal_window`)."""
+    from matplotlib.patches import Patch
+
+    part, task = an.partition, an.task
+    names = [sp.name or "OO" for sp in part.sps]
+    colours = _sp_colours(part)
+    ws = np.asarray(task.workspace, float) * 1e3  # mm
+    goal_sps = {s.sp for s in part.states if s.goal}
+    grid, pts, title = _map_grid(an)
+    extent = [ws[0, 0], ws[0, 1], ws[1, 0], ws[1, 1]]
+    present = sorted(set(np.unique(grid).tolist()) - {-1})
+    anchors = []
+    for k in sorted(present, key=lambda k: -np.sum(grid == k)):
+        c = _label_point(grid == k)
+        anchors.append(((part.origin[0] + c[0] * part.cell[0]) * 1e3, (part.origin[1] + c[1] * part.cell[1]) * 1e3,
+                        names[k]))
+
+    def draw(a, window=None):
+        a.imshow(_sp_image(part, grid, colours), origin="lower", extent=extent, interpolation="nearest",
+                 aspect="equal")
+        for p in pts:
+            if len(p):
+                a.plot(p[:, 0] * 1e3, p[:, 1] * 1e3, ".", ms=1, color="k")
+        a.set_xlabel(f"{task.dofs[0]} measured (mm)", fontsize=8)
+        a.set_ylabel(f"{task.dofs[1]} measured (mm)", fontsize=8)
+        a.tick_params(labelsize=7)
+        if window is not None:
+            a.set_xlim(window[0][0], window[1][0])
+            a.set_ylim(window[0][1], window[1][1])
+        fig.canvas.draw()  # so that label boxes are measured in the final axes
+        lo, hi = (a.get_xlim(), a.get_ylim())
+        _place_labels(a, [(x, y, t) for x, y, t in anchors if lo[0] <= x <= lo[1] and hi[0] <= y <= hi[1]], fig)
+
+    draw(ax)
+    ax.set_title(title, fontsize=9)
+    handles = [Patch(facecolor=colours[k], edgecolor="0.5", label=names[k] + (" (goal)" if k in goal_sps else ""))
+               for k in present]
+    ax.legend(handles=handles, title="SP", fontsize=7, title_fontsize=8, loc="upper left",
+              bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, ncol=1 if len(handles) <= 14 else 2)
+    window = goal_window(an)
+    if zoom is not None and window is not None:
+        draw(zoom, window)
+        zoom.set_title("around the goal (the box in the map above)", fontsize=8)
+        from matplotlib.patches import Rectangle
+
+        ax.add_patch(Rectangle(window[0], *(window[1] - window[0]), fill=False, ec="0.2", lw=1.0, ls="--"))
+
+
+def node_size(g: nx.Graph) -> float:
+    """Marker area (points²) of the graph panels: a circle that holds the longest state name."""
+    longest = max((len(str(n)) for n in g.nodes), default=2)
+    return float(max(26.0, 4.1 * longest + 6.0) ** 2)
+
+
+def _graph_panel(ax, g: nx.Graph, pos: dict, colours: list, title: str, directed: bool) -> None:
+    layers = {}
+    for n, (x, y) in pos.items():
+        layers.setdefault(y, []).append(x)
+    width = max(len(v) for v in layers.values())
+    size = node_size(g)
+    nx.draw_networkx_nodes(g, pos=pos, ax=ax, node_color=colours, node_size=size, edgecolors="0.2", linewidths=0.5)
+    nx.draw_networkx_labels(g, pos=pos, ax=ax, font_size=6.5)
+    down = [(u, v) for u, v in g.edges if pos[u][1] != pos[v][1]]
+    flat = [(u, v) for u, v in g.edges if pos[u][1] == pos[v][1]]
+    kw = dict(arrows=True, arrowsize=10, node_size=size, width=0.8, edge_color="0.35") if directed else dict(
+        width=0.7, edge_color="0.5", node_size=size)
+    nx.draw_networkx_edges(g, pos=pos, ax=ax, edgelist=down, **kw,
+                           **({"connectionstyle": "arc3,rad=0.08"} if directed else {}))
+    if flat:
+        nx.draw_networkx_edges(g, pos=pos, ax=ax, edgelist=flat, **dict(kw, arrows=True, arrowstyle="-|>" if directed
+                                                                         else "-"),
+                               connectionstyle="arc3,rad=0.35")
+    ax.set_xlim(-(width + 1) / 2, (width + 1) / 2)
+    ys = [y for _, y in pos.values()]
+    ax.set_ylim(min(ys) - 1.0, max(ys) + 0.6)
+    ax.set_title(title, fontsize=9)
+    ax.axis("off")
+
+
 def draw_graphs(an: Analysis, sol: Solution | None, path: str | Path) -> None:
-    """Write a PNG: the SP map (2 dof), the CGraph and the SOLGraph."""
+    """Write a PNG: the SP map (2 dof; a slice through the goal for 3), the CGraph and the SOLGraph."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
+
+    from pfplan.planner import initial_states
 
     part = an.partition
-    panels = 3 if sol is not None else 2
-    fig, axes = plt.subplots(1, panels, figsize=(6 * panels, 5.5))
-    ax = axes[0]
-    if part.task.n == 2:
-        grid = part.sp_grid.T.astype(float)
-        grid[grid < 0] = np.nan
-        ws = np.asarray(part.task.workspace)
-        ax.imshow(grid, origin="lower", extent=[ws[0, 0], ws[0, 1], ws[1, 0], ws[1, 1]], cmap="tab20",
-                  interpolation="nearest", aspect="auto")
-        centres = part.centres()
-        flat = part.sp_grid.ravel()
-        for sp in part.sps:
-            c = centres[flat == sp.index].mean(axis=0)
-            ax.text(c[0], c[1], sp.name or "OO", ha="center", va="center", fontsize=8)
-        for s in an.cs.surfaces:
-            ax.plot(s.points[:, 0], s.points[:, 1], ".", ms=1, color="k")
-        ax.set_xlabel(f"{part.task.dofs[0]} (measured)")
-        ax.set_ylabel(f"{part.task.dofs[1]} (measured)")
-        ax.set_title("SPs of measured configurations; C-surfaces in black")
-    else:
-        ax.axis("off")
-        ax.text(0.5, 0.5, f"{part.task.n}-dof SP map: see `pfplan view`", ha="center")
-    pos = _layout(an.cgraph)
     goal = {s.name for s in part.states if s.goal}
-    colours = ["tab:green" if n in goal else ("tab:blue" if part.state(n).null_force else "tab:orange")
-               for n in an.cgraph.nodes]
-    nx.draw_networkx(an.cgraph, pos=pos, ax=axes[1], node_color=colours, node_size=500, font_size=7)
-    axes[1].set_title(f"CGraph: {an.cgraph.number_of_nodes()} states, {an.cgraph.number_of_edges()} edges\n"
-                      "blue null-force, orange force, green goal")
+    initial = list(sol.initial) if sol is not None else initial_states(an.model)
+    cpos = layered_layout(an.cgraph, initial, goal)
+    graphs = [cpos]
     if sol is not None:
         g = sol.graph()
-        pos2 = _layout(g)
-        colours = ["tab:green" if n in goal else ("tab:red" if n in sol.initial else "tab:gray") for n in g.nodes]
-        nx.draw_networkx(g, pos=pos2, ax=axes[2], node_color=colours, node_size=500, font_size=7, arrows=True,
-                         arrowsize=14, connectionstyle="arc3,rad=0.1")
-        axes[2].set_title(f"SOLGraph: {len(sol.states)} states, {len(sol.transitions)} transitions\n"
-                          "red initial, green goal")
+        spos = layered_layout(g, initial, goal)
+        graphs.append(spos)
+
+    def extent(pos):
+        rows = {}
+        for x, y in pos.values():
+            rows[y] = rows.get(y, 0) + 1
+        return max(rows.values()), len(rows)
+
+    per_node = max(0.75, 1.5 * np.sqrt(node_size(an.cgraph)) / 72)  # inches per node in a layer
+    widths = [max(5.0, per_node * extent(p)[0] + 1) for p in graphs]
+    height = max(6.0, max(0.8 * extent(p)[1] + 1.5 for p in graphs))
+    map_w = 7.0 if part.task.n in (2, 3) else 4
+    window = goal_window(an) if part.task.n in (2, 3) else None
+    fig = plt.figure(figsize=(map_w + 1.2 + sum(widths), height))
+    gs = fig.add_gridspec(2, 1 + len(graphs), width_ratios=[map_w + 1.2] + widths,
+                          height_ratios=[1.0, 1.0] if window is not None else [1.0, 0.0001])
+    map_ax = fig.add_subplot(gs[0, 0] if window is not None else gs[:, 0])
+    zoom_ax = fig.add_subplot(gs[1, 0]) if window is not None else None
+    axes = [map_ax] + [fig.add_subplot(gs[:, 1 + i]) for i in range(len(graphs))]
+    if part.task.n in (2, 3):
+        _sp_map(map_ax, an, fig, zoom_ax)
+    else:
+        map_ax.axis("off")
+        map_ax.text(0.5, 0.5, f"{part.task.n}-dof SP map: see `pfplan view`", ha="center")
+    ccol = ["tab:green" if n in goal else ("tab:blue" if part.state(n).null_force else "tab:orange")
+            for n in an.cgraph.nodes]
+    _graph_panel(axes[1], an.cgraph, cpos, ccol,
+                 f"CGraph: {an.cgraph.number_of_nodes()} states, {an.cgraph.number_of_edges()} edges\n"
+                 "layers by distance from the initial states; goals at the bottom", directed=False)
+    axes[1].legend(handles=[Patch(color="tab:blue", label="null-force state"),
+                            Patch(color="tab:orange", label="force state"), Patch(color="tab:green", label="goal")],
+                   fontsize=7, loc="upper left", frameon=False)
+    if sol is not None:
+        scol = ["tab:green" if n in goal else ("tab:red" if n in sol.initial else "0.75") for n in g.nodes]
+        _graph_panel(axes[2], g, spos, scol,
+                     f"SOLGraph: {len(sol.states)} states, {len(sol.transitions)} transitions\n"
+                     "initial states on top, goals at the bottom", directed=True)
+        axes[2].legend(handles=[Patch(color="tab:red", label="initial"), Patch(color="0.75", label="on the way"),
+                                Patch(color="tab:green", label="goal")], fontsize=7, loc="upper left",
+                       frameon=False)
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)

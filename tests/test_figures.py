@@ -1,0 +1,47 @@
+"""Figures (issue 12, item 10): layered graphs without overlapping nodes, SP maps in mm with a legend."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, TASKS, analysis
+from pfplan.figures import draw_graphs, layered_layout, node_size
+from pfplan.pipeline import solve
+
+
+@pytest.mark.parametrize("task", [p.name for p in TASKS])
+def test_graph_layouts_are_layered_and_no_two_nodes_overlap(task):
+    an = analysis(str(ROOT / "tasks" / task))
+    sol = solve(an)
+    goals = {s.name for s in an.partition.states if s.goal}
+    for g in (an.cgraph, sol.graph()):
+        pos = layered_layout(g, sol.initial, goals)
+        assert set(pos) == set(g.nodes)
+        ys = {n: y for n, (x, y) in pos.items()}
+        top, bottom = max(ys.values()), min(ys.values())
+        assert all(ys[s] == top for s in sol.initial if s in g)
+        assert all(ys[s] == bottom for s in goals if s in g and s not in sol.initial)
+        assert all(ys[n] > bottom for n in g.nodes if n not in goals)
+        for a, b in itertools.combinations(pos, 2):  # one unit apart at least: circles of < 1 unit never touch
+            assert np.hypot(pos[a][0] - pos[b][0], pos[a][1] - pos[b][1]) >= 1.0 - 1e-9, (a, b)
+
+
+def test_symmetric_states_of_the_corner_get_their_own_places():
+    an = analysis(str(ROOT / "tasks" / "block_corner_2d.yaml"))
+    sol = solve(an, "aO")
+    pos = layered_layout(sol.graph(), sol.initial, {"abAB"})
+    assert pos["abA"] != pos["abB"] and pos["abA"][1] == pos["abB"][1]
+
+
+def test_the_figure_is_a_png_of_the_expected_size(tmp_path):
+    an = analysis(str(ROOT / "tasks" / "peg_hole_2d.yaml"))
+    out = tmp_path / "f.png"
+    draw_graphs(an, solve(an), out)
+    from matplotlib.image import imread
+
+    img = imread(out)
+    assert out.read_bytes()[:4] == b"\x89PNG" and img.shape[1] > 2 * img.shape[0]
+    assert node_size(an.cgraph) >= 26.0 ** 2
