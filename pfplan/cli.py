@@ -33,7 +33,8 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter):
 
     def _get_help_string(self, action):
         text = action.help or ""
-        if action.default in (None, False, argparse.SUPPRESS) or "%(default)" in text:
+        if action.default is None or action.default is False or action.default == argparse.SUPPRESS \
+                or "%(default)" in text or "default:" in text:
             return text
         return text + " (default: %(default)s)"
 

@@ -164,3 +164,89 @@ def test_a_closed_pipe_is_quiet(tmp_path):
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 141
     assert "Traceback" not in err and "internal error" not in err and "Exception ignored" not in err, err
+
+
+# ----------------------------------------------------------------- 10. help, recording, live view
+
+
+def test_every_flag_has_help_and_shows_its_default():
+    from pfplan.cli import _parser
+
+    p = _parser()
+    sub = next(a for a in p._actions if a.__class__.__name__ == "_SubParsersAction")
+    for verb, vp in sub.choices.items():
+        for action in vp._actions:
+            if action.dest == "help":
+                continue
+            assert action.help, (verb, action.dest)
+        text = " ".join(vp.format_help().split())
+        for action in vp._actions:
+            if action.option_strings and action.dest != "help" and action.default not in (None, False):
+                assert "default" in vp._get_formatter()._get_help_string(action), (verb, action.dest)
+        assert "TASK.yaml" in text
+    sim = " ".join(sub.choices["simulate"].format_help().split())
+    for shown in ("--trials N number of trials (>= 1) (default: 1)", "(default: damping)", "(default: 0)"):
+        assert shown in sim, shown
+
+
+def test_record_a_chosen_trial_without_a_meshcat_server_line(tmp_path, capfd):
+    pytest.importorskip("pydrake")
+    html = tmp_path / "r.html"
+    assert main(["simulate", PEG, "--trials", "2", "--record", str(html), "--record-trial", "1", "--quiet"]) == 0
+    out, err = capfd.readouterr()
+    assert "replay of trial 1" in out and "listening" not in (out + err).lower()
+    assert html.read_text()[:200].lower().count("<html") == 1
+
+
+def test_record_the_first_failure(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("pydrake")
+    import models.campaign
+
+    real = models.campaign.run_disturbed
+    recorded = []
+
+    def fail_trial_one(an, ops, mode, draw, meshcat=None, record=None, realtime=False):
+        rec, log = real(an, ops, mode, draw, meshcat=meshcat, record=record, realtime=realtime)
+        if draw.index == 1:
+            rec = dict(rec, success=False, reason="jam")
+        if record is not None:
+            recorded.append(draw.index)
+        return rec, log
+
+    monkeypatch.setattr(models.campaign, "run_disturbed", fail_trial_one)
+    html = tmp_path / "r.html"
+    assert main(["simulate", PEG, "--trials", "3", "--record", str(html), "--record-trial", "first-failure",
+                 "--quiet"]) == 0
+    assert recorded == [1] and "replay of trial 1" in capsys.readouterr().out and html.exists()
+
+
+def test_meshcat_keeps_serving_until_ctrl_c_on_a_terminal(monkeypatch, capsys):
+    pytest.importorskip("pydrake")
+    import time
+
+    import models.run
+
+    monkeypatch.setattr(models.run, "_interactive", lambda: True)
+    monkeypatch.setattr(models.run, "_wait_for_viewer", lambda meshcat, seconds=30.0: None)
+    sleeps = []
+
+    def sleep(s):
+        sleeps.append(s)
+        if len(sleeps) >= 3:
+            raise KeyboardInterrupt
+
+    import models.campaign
+
+    monkeypatch.setattr(models.campaign, "run_campaign", _fake_campaign)
+    monkeypatch.setattr(time, "sleep", sleep)
+    assert main(["simulate", PEG, "--meshcat"]) == 0
+    out = capsys.readouterr().out
+    assert "Meshcat: http://" in out and "until Ctrl-C" in out and len(sleeps) == 3
+
+
+def _fake_campaign(an, ops, mode, trials, seed, **kw):
+    from pfplan.trials import summarise
+
+    rec = {"trial": 0, "success": True, "reason": None, "time": 1.0, "peak_force": 1.0, "replans": 0,
+           "sim_time": 1.0, "wall_time": 1.0}
+    return summarise(an.task, mode, seed, [rec])
