@@ -102,7 +102,7 @@ def slot_document(*, width: float, clearance: float, depth: float, chamfer_left:
     # the C-obstacle sampling must resolve the slot: at least 3 samples across the clearance
     surface_step = min(0.5, clearance / (3 * 0.25 * u))
     if surface_step < 0.5:
-        doc["planning"] = {"surface_step": round(surface_step, 3)}
+        doc["planning"] = {"surface_step": math.floor(surface_step * 1000) / 1000}
     return doc
 
 

@@ -55,4 +55,4 @@ uncertainty:
   force_magnitude: 0.5
   force_angle: 0.15
 friction: 0.0
-planning: {surface_step: 0.356}
+planning: {surface_step: 0.355}
