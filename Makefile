@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup test test-all demo bench clean
+.PHONY: setup test test-all demo bench clean clean-cache
 
 setup: $(STAMP)
 
@@ -31,6 +31,11 @@ demo: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/plan_2d.py
 	$(BIN)/python bench/sim_trials.py --trials 100 --seed 1
+	$(BIN)/python bench/push.py --trials 100 --push 20 --seed 1
 
 clean:
 	rm -rf $(VENV) out .pytest_cache
+
+# the analysis cache of pfplan (PFPLAN_CACHE, else XDG_CACHE_HOME/pfplan, else ~/.cache/pfplan)
+clean-cache:
+	rm -rf "$${PFPLAN_CACHE:-$${XDG_CACHE_HOME:-$$HOME/.cache}/pfplan}"

@@ -123,6 +123,7 @@ def test_faults_are_failed_trials_and_the_campaign_goes_on(monkeypatch):
     assert reasons == {"left the workspace"}, thrown["runs"]
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
 def test_a_non_finite_state_is_a_fault_not_a_crash():
     from models.scene import Push
     from models.trial import run_trial
