@@ -58,6 +58,10 @@ def main() -> int:
         print(f"\n{an.task.name}: {args.trials} trials per mode")
         print(results_table(results))
         for r in results:
+            if "pushed" not in r:  # --push 0: the control run
+                print(f"  {r['mode']:<9} no push, all trials {r['successes']}/{r['trials']}, wall "
+                      f"{r['wall_seconds']:.0f} s", flush=True)
+                continue
             rate = r["recovered"] / r["pushed"] if r["pushed"] else float("nan")
             print(f"  {r['mode']:<9} pushed {r['pushed']:>3}, recovered {r['recovered']:>3} ({100 * rate:.1f}%), "
                   f"all trials {r['successes']}/{r['trials']}, replans {r['replans']}, wall {r['wall_seconds']:.0f} s",
