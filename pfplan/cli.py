@@ -156,7 +156,8 @@ def _parser() -> argparse.ArgumentParser:
     cm.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S",
                     help="seed of the draws; every mode and the baseline see the same draws")
     cm.add_argument("--push", type=_number(0.0), default=0.0, metavar="NEWTONS",
-                    help="a force pulse per trial, as for simulate (0: none)")
+                    help="a force pulse per trial of every mode, as for simulate (0: none); the position-only "
+                         "baseline is not pushed")
     cm.add_argument("--json", metavar="RESULTS.json", help="write the results (a list, one document per mode) here")
     cm.add_argument("--figure", metavar="FIG.png", help="write a PNG bar chart of success, time and force")
     common(cm)
