@@ -12,7 +12,9 @@ Where: ``$PFPLAN_CACHE`` if set, else ``$XDG_CACHE_HOME/pfplan``, else ``~/.cach
 one file ``<key>.pickle`` per entry. An entry is a header line (format, key, SHA-256 of
 the payload) and a pickle; one whose header, checksum or unpickling fails is reported
 (``CacheNote``), deleted and rebuilt. Entries are written atomically, so two processes
-analysing the same task at once do no harm. ``rm -rf ~/.cache/pfplan`` empties it.
+analysing the same task at once do no harm. The least recently used entries beyond
+:data:`MAX_ENTRIES` entries or :data:`MAX_BYTES` bytes are deleted as new ones are written;
+``make clean-cache`` (or ``rm -rf ~/.cache/pfplan``) empties it.
 
 The task object itself is not stored: on loading, the caller's :class:`~pfplan.spec.Task`
 (same bytes, possibly another path) is put back in its place, and the FCL scene, which
@@ -159,6 +161,36 @@ def loads(data: bytes, task: Task, key: str):
     return an
 
 
+#: the cache keeps at most this many entries and this many bytes (the least recently used go first)
+MAX_ENTRIES = 64
+MAX_BYTES = 2 * 2**30
+
+
+def prune(folder: Path, keep: Path | None = None, max_entries: int = MAX_ENTRIES, max_bytes: int = MAX_BYTES) -> list:
+    """Delete the least recently used entries of ``folder`` beyond the limits; return what was deleted.
+
+    Entries are ranked by access or modification time, whichever is later; ``keep`` is never deleted.
+    """
+    entries = []
+    for p in folder.glob("*.pickle"):
+        try:
+            st = p.stat()
+        except OSError:
+            continue
+        entries.append((max(st.st_atime, st.st_mtime), st.st_size, p))
+    entries.sort(reverse=True)
+    total, gone = 0, []
+    for k, (_, size, p) in enumerate(entries):
+        total += size
+        if p != keep and (k >= max_entries or total > max_bytes):
+            try:
+                p.unlink()
+                gone.append(p)
+            except OSError:
+                pass
+    return gone
+
+
 def analyse_cached(task: Task, resolution: float | None = None, use_cache: bool = True,
                    on_stage: Callable[[str], None] | None = None):
     """:func:`pfplan.pipeline.analyse`, through the cache.
@@ -207,6 +239,7 @@ def analyse_cached(task: Task, resolution: float | None = None, use_cache: bool 
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write(path, dumps(an, task, key))
+        prune(path.parent, keep=path)
     except OSError as exc:
         return an, CacheNote("off", path, f"cannot write the cache ({exc.strerror or exc})")
     return an, CacheNote("rebuilt" if reason else "miss", path, reason)

@@ -127,3 +127,22 @@ def test_refusals_come_before_the_analysis(tmp_path, own_cache, monkeypatch, cap
     assert main(["simulate", str(CORNER), "--trials", "2", "--record", str(tmp_path / "r.html"),
                  "--record-trial", "2"]) == 2
     assert "--record-trial" in capsys.readouterr().err
+
+
+def test_the_cache_keeps_the_most_recent_entries_within_its_limits(tmp_path):
+    import time
+
+    from pfplan.cache import prune
+
+    paths = []
+    for k in range(6):
+        p = tmp_path / f"{k}.pickle"
+        p.write_bytes(b"x" * 100)
+        t = time.time() - 1000 + k * 10  # entry 5 is the newest
+        os.utime(p, (t, t))
+        paths.append(p)
+    gone = prune(tmp_path, keep=paths[0], max_entries=3)
+    assert sorted(p.name for p in gone) == ["1.pickle", "2.pickle"]  # 0 is kept though oldest
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["0.pickle", "3.pickle", "4.pickle", "5.pickle"]
+    gone = prune(tmp_path, max_bytes=250)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["4.pickle", "5.pickle"]
