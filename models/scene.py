@@ -64,8 +64,10 @@ HAND_MASS = 0.3
 PART_MASS = 0.05
 #: mass of each intermediate link of the chain (kg)
 LINK_MASS = 1e-3
-#: hydroelastic modulus of the compliant moving part (Pa)
-HYDROELASTIC_MODULUS = 5e6
+#: hydroelastic modulus of the compliant moving part (Pa). 5e6 let a vertex pressed on a
+#: face (a slanted wall, a chamfer) sink about 0.5 mm under 5 N, past the position
+#: uncertainty of small-clearance tasks, so the measured pose fitted no PF-state (issue 7)
+HYDROELASTIC_MODULUS = 5e7
 #: Hunt-Crossley dissipation of the contact (s/m)
 DISSIPATION = 20.0
 
