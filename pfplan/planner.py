@@ -15,8 +15,8 @@
    to it from its predecessors' sets, when something is left; otherwise there is no plan.
 5. **Loops** (:func:`find_loops`), in polynomial time: the strongly connected components
    of SOLGraph's transitions, together with the frontiers that measurement noise alone can
-   cross (contiguous states of two SPs, both null-force or both force states, the part at
-   rest near their frontier). A component is *repetitive* when two of its states command
+   cross (:func:`noise_edges`: a force state where the part comes to rest under its
+   command, and the contiguous force states of other SPs). A component is *repetitive* when two of its states command
    central directions more than 90 degrees apart (the executor applies the central
    direction), else *pseudo*; each finding reports one witness closed walk through that pair.
    :func:`plan` avoids repetitive loops where an alternative exists (DESIGN.md §5.5): it
@@ -513,7 +513,8 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
         central, margin = central_direction(dirs, ops[s])
         operators[s] = Operator(mask=ops[s], central=central, margin=margin)
     order = {s.name: s.index for s in part.states}
-    loops = find_loops(transitions, {s: op.central for s, op in operators.items()}, order)
+    central = {s: op.central for s, op in operators.items()}
+    loops = find_loops(transitions, central, order, noise_edges(model, reached, central))
     common_mask = np.all([operators[s].mask for s in operators], axis=0) if operators else None
     common = None
     if common_mask is not None and common_mask.any():
@@ -523,19 +524,34 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
                     operators=operators, loops=loops, common=common, goals=sorted(g for g in goals if g in reached))
 
 
-def noise_edges(model, states) -> list[tuple[str, str]]:
-    """Frontiers measurement noise alone can cross, among ``states``: both ways between
-    CGraph-contiguous states of two SPs that are both null-force or both force states."""
+def noise_edges(model, states, central: dict[str, np.ndarray]) -> list[tuple[str, str]]:
+    """Frontiers measurement noise alone can cross, among ``states``: both ways between a
+    force state where the part comes to rest under its command (the damper motion of one of
+    its hypotheses is zero: pressed into a concave formation) and each CGraph-contiguous
+    force state of another SP. Elsewhere the part moves, so noise does not keep it at a
+    frontier; a null state moves freely."""
+    from pfplan.cones import damper
+
     part = model.part
+    cs = part.cs
     inside = set(states)
-    out = []
+    out = set()
     for a in sorted(inside, key=lambda n: part.state(n).index):
         sa = part.state(a)
-        for b in sorted(model.successors[a], key=lambda n: part.state(n).index):
+        if sa.null_force or sa.goal or a not in central:
+            continue
+        rest = False
+        for h in sa.hypotheses:
+            hyp = cs.hypotheses[h]
+            v, _, _ = damper(central[a], hyp.normals, hyp.convex)
+            rest |= bool(np.linalg.norm(v) < 1e-6)
+        if not rest:
+            continue
+        for b in model.successors[a]:
             sb = part.state(b)
-            if b in inside and sb.sp != sa.sp and sb.null_force == sa.null_force:
-                out.append((a, b))
-    return out
+            if b in inside and sb.sp != sa.sp and not sb.null_force:
+                out |= {(a, b), (b, a)}
+    return sorted(out, key=lambda e: (part.state(e[0]).index, part.state(e[1]).index))
 
 
 def find_loops(transitions, central: dict[str, np.ndarray], order: dict[str, int],

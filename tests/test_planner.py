@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from conftest import ROOT, analysis
 from pfplan.pipeline import solve
 from pfplan.plan_io import dumps, plan_document
-from pfplan.planner import find_loops, goal_directions, plan, soundness
+from pfplan.planner import find_loops, goal_directions, noise_edges, plan, soundness
 
 FIG11_STATES = {"aO", "aA", "abO", "abA", "abB", "abAB"}
 FIG11_TRANSITIONS = {("aO", "aA"), ("aO", "abO"), ("aA", "abA"), ("abO", "abA"), ("abO", "abB"), ("abO", "abAB"),
@@ -131,6 +131,17 @@ def test_loop_findings_agree_with_enumerating_every_cycle(graph):
             assert np.min(C @ C.T) < 0
 
 
+def test_a_part_at_rest_by_a_frontier_links_the_states_on_both_sides(corner):
+    """In abA (on the floor, maybe at the corner) a command into the corner stops the part
+    there (the damper of hypothesis ab gives no motion), by the frontier with aA's SP, which
+    noise alone can then cross: the two force states are linked both ways. Commanded away
+    from the wall the part moves on, and nothing is linked."""
+    into, away = _unit(225.0), _unit(0.0)
+    edges = noise_edges(corner.model, ["aA", "abA", "abAB"], {"aA": into, "abA": into})
+    assert ("abA", "aA") in edges and ("aA", "abA") in edges
+    assert noise_edges(corner.model, ["aA", "abA", "abAB"], {"aA": into, "abA": away}) == []
+
+
 def test_loop_findings_do_not_enumerate_cycles():
     """A complete graph of 40 states has more simple cycles than can be listed (about 10^47);
     the components give one finding, with a witness through the two opposite commands."""
@@ -148,6 +159,7 @@ def test_the_loops_of_a_shipped_plan_are_its_strongly_connected_states(shipped):
 
     sol = solve(shipped)
     g = sol.graph()
+    g.add_edges_from(noise_edges(shipped.model, sol.states, {s: op.central for s, op in sol.operators.items()}))
     comps = {frozenset(c) for c in nx.strongly_connected_components(g) if len(c) > 1}
     assert {frozenset(lp.component) for lp in sol.loops} == comps
     for lp in sol.loops:
