@@ -57,9 +57,21 @@ def old_simple_cycles(edges, order, limit, deadline):
     return out, True
 
 
-def graphs():
+def _row(label, edges, central, order):
+    """Time both methods on one graph; a table row."""
     from pfplan.planner import find_loops
 
+    t0 = time.perf_counter()
+    found = find_loops(edges, central, order)
+    t_new = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    cycles, done = old_simple_cycles(edges, order, 200, t0 + 10.0)
+    t_old = time.perf_counter() - t0
+    return [label, str(len(edges)), f"{1e3 * t_new:.1f} ms", str(len(found)),
+            f"{t_old:.2f} s" + ("" if done else " (stopped)"), str(len(cycles))]
+
+
+def graphs():
     rows = []
     rng = np.random.default_rng(0)
     for n in (10, 20, 40, 80, 160):
@@ -74,14 +86,7 @@ def graphs():
         edges = sorted(edges)
         ang = rng.uniform(0, 2 * np.pi, n)
         central = {s: np.array([np.cos(a), np.sin(a)]) for s, a in zip(names, ang)}
-        t0 = time.perf_counter()
-        found = find_loops(edges, central, order)
-        t_new = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        cycles, done = old_simple_cycles(edges, order, 200, t0 + 10.0)
-        t_old = time.perf_counter() - t0
-        rows.append([str(n), str(len(edges)), f"{1e3 * t_new:.1f} ms", str(len(found)),
-                     f"{t_old:.2f} s" + ("" if done else " (stopped)"), str(len(cycles))])
+        rows.append(_row(str(n), edges, central, order))
     # many paths, few cycles: a lattice of layers two states wide (each state leads to both of
     # the next layer), closed by a two-state loop at the end, as a plan's branches fan out
     for k in (10, 14, 18, 22):
@@ -91,14 +96,7 @@ def graphs():
         edges += [(f"s{k - 1}_{i}", "end_a") for i in range(2)] + [("end_a", "end_b"), ("end_b", "end_a")]
         central = {s: np.array([0.0, -1.0]) for s in names}
         central["end_b"] = np.array([0.0, 1.0])
-        t0 = time.perf_counter()
-        found = find_loops(edges, central, order)
-        t_new = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        cycles, done = old_simple_cycles(edges, order, 200, t0 + 10.0)
-        t_old = time.perf_counter() - t0
-        rows.append([f"{len(names)} (lattice)", str(len(edges)), f"{1e3 * t_new:.1f} ms", str(len(found)),
-                     f"{t_old:.2f} s" + ("" if done else " (stopped)"), str(len(cycles))])
+        rows.append(_row(f"{len(names)} (lattice)", edges, central, order))
     return rows
 
 
@@ -126,7 +124,7 @@ def pocket_task():
         "start": {"configuration": [0.0, 0.0, 0.002], "spread": [0.0, 0.0, 0.0]},
         "goal": {"contacts": ["bottom"]},
         "uncertainty": {"position": [0.001, 0.001, 0.001], "force_magnitude": 0.5, "force_angle": 0.15},
-        "planning": {"resolution": 0.5},
+        "planning": {"resolution": 0.5, "surface_step": 0.25},  # 3 samples across the 0.4 mm gap
     }
 
 
