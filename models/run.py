@@ -178,6 +178,15 @@ def _read_plan_for(task: Task, plan_path: str | None) -> dict | None:
     return doc
 
 
+def _plan_resolution(task: Task, doc: dict | None) -> float | None:
+    """The resolution a plan file was made at, when it is not the task's (``plan --resolution``),
+    so that it is executed on the partition it was planned on; ``None`` for the task's own."""
+    res = doc.get("resolution") if doc else None
+    if isinstance(res, bool) or not isinstance(res, (int, float)) or not 0 < res <= 1:
+        return None
+    return None if abs(res - task.planning.resolution) <= 1e-6 * task.planning.resolution else float(res)
+
+
 def operators_for(an: Analysis, plan_path: str | None, doc: dict | None = None) -> Operators:
     """The operators to execute: from a plan file (checked against the task) or planned now."""
     if plan_path is None:
@@ -226,7 +235,7 @@ def simulate_cli(args) -> int:
                          f"{args.record_trial}")
     task = load_task(args.task)
     plan_doc = _read_plan_for(task, args.plan)
-    an = analysis_for(args, task)
+    an = analysis_for(args, task, _plan_resolution(task, plan_doc))
     ops = operators_for(an, args.plan, plan_doc)
     meshcat = None
     if args.meshcat:
@@ -334,7 +343,7 @@ def compare_cli(args) -> int:
         guard_output(args.figure, "png", "--figure", inputs, args.force)
     task = load_task(args.task)
     plan_doc = _read_plan_for(task, args.plan)
-    an = analysis_for(args, task)
+    an = analysis_for(args, task, _plan_resolution(task, plan_doc))
     ops = operators_for(an, args.plan, plan_doc)
     results = [run_campaign(an, ops, m, args.trials, args.seed, push=args.push, quiet=args.quiet)
                for m in args.modes]

@@ -146,3 +146,14 @@ def test_the_cache_keeps_the_most_recent_entries_within_its_limits(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["0.pickle", "3.pickle", "4.pickle", "5.pickle"]
     gone = prune(tmp_path, max_bytes=250)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["4.pickle", "5.pickle"]
+
+
+def test_a_plan_made_at_another_resolution_is_executed_on_its_own_partition(tmp_path, own_cache, monkeypatch,
+                                                                            capsys):
+    pytest.importorskip("pydrake")
+    plan = tmp_path / "fine.json"
+    assert main(["plan", str(CORNER), "--resolution", "0.125", "-o", str(plan), "--quiet"]) == 0
+    import pfplan.pipeline
+
+    monkeypatch.setattr(pfplan.pipeline, "analyse", _no_analysis)  # only the 0.125 analysis is cached
+    assert main(["simulate", str(CORNER), "--plan", str(plan), "--trials", "1", "--quiet"]) == 0
