@@ -373,6 +373,9 @@ def _compare_figure(results: list[dict], path: str) -> None:
     axes[0].set_ylim(0, 105)
     axes[1].bar(names, [r["time_to_goal"]["mean"] or 0 for r in results], color="tab:blue")
     axes[1].set_ylabel("mean time to goal (s)")
+    for i, r in enumerate(results):
+        if r["time_to_goal"]["mean"] is None:  # no trial reached the goal: no time to show
+            axes[1].text(i, 0, "none\nreached", ha="center", va="bottom", fontsize=8)
     axes[2].bar(names, [r["peak_force"]["max"] or 0 for r in results], color="tab:red")
     axes[2].set_ylabel("max peak force (N)")
     for ax in axes:
