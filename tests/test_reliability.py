@@ -159,8 +159,7 @@ def test_a_closed_pipe_is_quiet(tmp_path):
     script = "import sys; from pfplan.cli import main; sys.exit(main(sys.argv[1:]))"
     proc = subprocess.Popen([sys.executable, "-c", script, "plan", PEG, "--no-cache"], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE)
-    proc.stdout.readline()
-    proc.stdout.close()  # the reader goes away after one line
+    proc.stdout.close()  # the reader goes away before the first line: every write then fails, as after head -1
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 141
     assert "Traceback" not in err and "internal error" not in err and "Exception ignored" not in err, err
