@@ -64,10 +64,10 @@ HAND_MASS = 0.3
 PART_MASS = 0.05
 #: mass of each intermediate link of the chain (kg)
 LINK_MASS = 1e-3
-#: hydroelastic modulus of the compliant moving part (Pa). 5e6 let a vertex pressed on a
-#: face (a slanted wall, a chamfer) sink about 0.5 mm under 5 N, past the position
-#: uncertainty of small-clearance tasks, so the measured pose fitted no PF-state (issue 7)
-HYDROELASTIC_MODULUS = 5e7
+#: hydroelastic modulus of the compliant moving part (Pa). A vertex pressed on a face sinks
+#: up to about 0.5 mm under 5 N at this value (the executor allows for it, see
+#: pfplan.executor); 5e7 and 1e8 made a damped approach bounce off the floor (issue 7)
+HYDROELASTIC_MODULUS = 5e6
 #: Hunt-Crossley dissipation of the contact (s/m)
 DISSIPATION = 20.0
 

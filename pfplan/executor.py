@@ -6,7 +6,8 @@ controller commands. At every decision it
 1. classifies the measured configuration and generalized force with the planner's own
    :meth:`Partition.classify` (a new state must be seen ``confirm`` times in a row, so a
    single noisy sample does not switch the operator; an observation the partition calls
-   impossible is moved by at most 5% of U to the nearest state);
+   impossible is moved by at most 5% of U to the nearest state, or, pressed, back along its
+   force by at most 0.8 mm: contact compliance);
 2. in a goal state ends with ``success``; in a SOLGraph state applies the central
    direction of that state's operator set; in a state outside SOLGraph replans from it
    (``replan failed`` when no plan exists from there);
@@ -36,6 +37,8 @@ from pfplan.planner import Solution
 OUTCOMES = ("success", "jam", "loop limit", "timeout", "no plan", "replan failed")
 #: fractions of U by which an impossible observation's pose is moved to find a state
 SNAP = (0.02, 0.05)
+#: distances (m, scaled) by which a pressed impossible observation is moved back along its force
+COMPLIANCE = (5e-5, 1e-4, 2e-4, 3e-4, 4.5e-4, 6e-4, 8e-4)
 #: loops escaped by re-planning in one run before ``loop limit`` ends it
 MAX_ESCAPES = 3
 
@@ -169,9 +172,14 @@ class Executor:
         return Decision(self.state, self.ops.specs[self.state][self.mode], self.ops.central[self.state])
 
     def _classify(self, q_hat: np.ndarray, f_hat: np.ndarray):
-        """The planner's classification; an impossible observation is snapped to the nearest
-        state within ``SNAP`` of U (contact compliance can put the measured pose a few
-        micrometres outside the uncertainty box the plan was made for)."""
+        """The planner's classification, allowing for contact compliance.
+
+        An impossible observation is snapped to the nearest state within ``SNAP`` of U along
+        each axis (compliance puts the measured pose a few micrometres outside the box the
+        plan was made for); pressed (``|f| > U_M``), it is also moved back along the measured
+        reaction force by up to ``COMPLIANCE`` (a vertex pressed on a face sinks into it:
+        about 0.5 mm under 5 N in the simulated contact, far more than U on a tight slot).
+        """
         part = self.an.partition
         s = part.classify(q_hat, f_hat)
         if s is not None:
@@ -185,6 +193,13 @@ class Executor:
                     s = part.classify(q_hat + dq, f_hat)
                     if s is not None:
                         return s
+        mag = float(np.linalg.norm(f_hat))
+        if mag > self.an.task.uncertainty.force_magnitude:
+            out = f_hat / mag / self.an.cs.scales  # the reaction's direction, in dof units
+            for depth in COMPLIANCE:
+                s = part.classify(q_hat + depth * out, f_hat)
+                if s is not None:
+                    return s
         return None
 
     def _enter(self, t: float, name: str) -> None:

@@ -296,7 +296,7 @@ def plan(model: TransitionModel, initial: list[str] | None = None,
     while budget > 0 and _badness(sol) > (0, 0):
         better = None
         for lp in (lp for lp in sol.loops if lp.kind == "repetitive"):
-            for x, mask in _repairs(model, sol, lp, forbid):
+            for x, mask in _repairs(model, sol, lp):
                 key = (x, mask.tobytes())
                 if key in tried or budget <= 0:
                     continue
@@ -329,14 +329,13 @@ def _badness(sol: Solution) -> tuple[int, int]:
     return len(rep), sum(len(lp.component) for lp in rep)
 
 
-def _repairs(model: TransitionModel, sol: Solution, lp: Loop, forbid: dict[str, np.ndarray]):
-    """Candidate forbids that may break repetitive loop ``lp``: for each state of its witness
-    pair (then the rest of its component), the directions leading back into the component,
-    then the set the plan chose there."""
+def _repairs(model: TransitionModel, sol: Solution, lp: Loop):
+    """Candidate forbids that may break repetitive loop ``lp``, as ``(state, mask)``: for the
+    two states of its witness that command opposite motions, then the rest of its component
+    in state order, the directions leading back into the component, then the set the plan
+    chose there."""
     comp = set(lp.component)
-    order = list(dict.fromkeys(lp.states[:1] + lp.states[-1:] + sorted(lp.component)))
-    pair = [lp.states[0], lp.states[_far_index(sol, lp)]]
-    order = list(dict.fromkeys(pair + order))
+    order = list(dict.fromkeys([lp.states[0], lp.states[_far_index(sol, lp)]] + list(lp.component)))
     for x in order:
         if x not in sol.operators:
             continue
