@@ -158,3 +158,20 @@ def test_an_observation_just_outside_the_uncertainty_is_snapped_to_the_nearest_s
     for k in range(3):
         d = ex.decide(0.01 * k, q, f)
     assert d.state == "abAB" and d.outcome == "success"
+
+
+def test_a_pressed_pose_sunk_past_the_uncertainty_is_read_back_along_its_force(corner):
+    """A vertex pressed on a face sinks into it (0.5 mm under 5 N in the simulated contact):
+    the measured pose is then beyond U, where no state is, and the executor must read it
+    back along the measured reaction force, not as impossible (or along any other way)."""
+    U = corner.cs.U
+    q = np.array([0.08, -U[1] - 4e-4])  # on the floor, sunk 0.4 mm past the box's reach
+    assert corner.partition.classify(q, UP) is None
+    ex = _ex(corner)
+    for k in range(3):
+        d = ex.decide(0.01 * k, q, UP)
+    assert d.state == "aA"
+    ex = _ex(corner)
+    for k in range(3):  # pulled away from the floor instead: no force to read it back by
+        d = ex.decide(0.01 * k, q, np.zeros(2))
+    assert d.state is None
