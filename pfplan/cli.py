@@ -302,7 +302,8 @@ def main(argv: list[str] | None = None) -> int:
         _quiet_stdout()
         return 141
     except PfplanError as exc:
-        print(f"pfplan {args.verb}: error: {exc}", file=sys.stderr)
+        text = str(exc).replace("\r", "\\r").replace("\n", "\\n")  # one line, whatever a value held
+        print(f"pfplan {args.verb}: error: {text}", file=sys.stderr)
         return exc.exit_code
     except KeyboardInterrupt:
         print(f"pfplan {args.verb}: interrupted", file=sys.stderr)

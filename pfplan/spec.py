@@ -142,7 +142,8 @@ def _mapping(value: Any, key: str, allowed_keys: tuple[str, ...], required: tupl
         raise _fail(key, value, "expected a mapping")
     for k in value:
         if k not in allowed_keys:
-            where = f"{key}.{k}" if key else str(k)
+            name = k if isinstance(k, str) and k.isprintable() and k.strip() == k and k else repr(k)
+            where = f"{key}.{name}" if key else name
             raise TaskError(f"{where}: unknown key; allowed keys here: {', '.join(allowed_keys)}")
     for k in required:
         if k not in value:
