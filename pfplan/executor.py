@@ -13,9 +13,10 @@ controller commands. At every decision it
    (``replan failed`` when no plan exists from there);
 3. watches for loops (DESIGN.md §5.5): when a state is entered more than the task's
    ``control.loop_limit`` times, the states entered since its previous entry are a loop
-   met at run time; it re-plans from there with those states' operator sets forbidden
-   (the paper's "different strategy"), the new plan's operators replacing the old ones,
-   and goes on. ``loop limit`` ends the run only when no such plan exists or when
+   met at run time; it re-plans from there with every direction that may lead from one
+   of those states to another forbidden (else only their operator sets), together with
+   what its earlier escapes forbade (the paper's "different strategy"), the new plan's
+   operators replacing the old ones, and goes on. ``loop limit`` ends the run only when no such plan exists or when
    ``MAX_ESCAPES`` escapes did not end the looping; and
 4. ends with ``jam`` when a non-goal state holds while the measured pose stays still for
    ``control.jam_time``.
@@ -143,6 +144,7 @@ class Executor:
         self.replans = 0
         self.escapes: list[list[str]] = []  #: the loops escaped by re-planning, as met
         self._since = 0  #: index in ``sequence`` where the visit counts start
+        self._forbidden: dict[str, np.ndarray] = {}  #: directions forbidden by the escapes so far
         self.outcome: str | None = None
         self._still_since: float | None = None
         self._still_q: np.ndarray | None = None
@@ -228,12 +230,27 @@ class Executor:
             return
         self.escapes.append(loop)
         self.replans += 1
-        forbid = {s: self.ops.masks[s] for s in loop if s in self.ops.masks}
-        try:
-            sol = solve(self.an, name, forbid=forbid)
-        except NoPlanError:
+        model = self.an.model
+        sets = dict(self._forbidden)  # the sets of earlier escapes stay forbidden: each is new
+        for s in loop:
+            if s in self.ops.masks:
+                sets[s] = sets[s] | self.ops.masks[s] if s in sets else self.ops.masks[s]
+        ways_back = dict(sets)  # first try without every way from one loop state to another
+        for s in loop:
+            for c, m in model.successors.get(s, {}).items():
+                if c in loop and c != s:
+                    ways_back[s] = ways_back[s] | m if s in ways_back else m
+        sol = None
+        for forbid in (ways_back, sets):
+            try:
+                sol = solve(self.an, name, forbid=forbid)
+                break
+            except NoPlanError:
+                continue
+        if sol is None:
             self.outcome = "loop limit"
             return
+        self._forbidden = forbid
         self.ops.override(Operators.from_solution(self.an, sol))
         self.visits = {name: 1}
         self._since = len(self.sequence) - 1
