@@ -38,11 +38,14 @@ def main() -> int:
     ap.add_argument("--trials", type=int, default=100, help="trials per mode and task")
     ap.add_argument("--push", type=float, default=20.0, help="pulse size (N)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--offset-scale", type=float, default=1.0,
+                    help="draw the environment offset in +-K*U (K > 1: beyond the declared uncertainty)")
     ap.add_argument("--modes", default=",".join(MODES))
     ap.add_argument("--tasks", default=",".join(TASKS))
     ap.add_argument("--json", help="write every mode's results document (failed runs kept) here")
     args = ap.parse_args()
-    print(f"push {args.push:g} N for {PUSH_DURATION} s, starting uniformly in {PUSH_WINDOW} s; seed {args.seed}")
+    print(f"push {args.push:g} N for {PUSH_DURATION} s, starting uniformly in {PUSH_WINDOW} s; offsets in "
+          f"+-{args.offset_scale:g} U; seed {args.seed}")
     out = []
     for task_path in args.tasks.split(","):
         an, _ = analyse_cached(load_task(ROOT / task_path))
@@ -50,7 +53,8 @@ def main() -> int:
         results = []
         for mode in args.modes.split(","):
             t0 = time.perf_counter()
-            r = run_campaign(an, ops, mode, args.trials, args.seed, push=args.push, quiet=True)
+            r = run_campaign(an, ops, mode, args.trials, args.seed, push=args.push, quiet=True,
+                             offset_scale=args.offset_scale)
             r["wall_seconds"] = time.perf_counter() - t0
             runs = r.pop("runs")
             r["failed_runs"] = [x for x in runs if not x["success"]]

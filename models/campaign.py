@@ -10,6 +10,8 @@ command line adds (issue 12):
   replans from them;
 * faults: a run that diverges is a failed trial whose reason is the fault
   (:attr:`models.trial.TrialLog.fault`), and the campaign goes on;
+* ``offset_scale``: the environment offset drawn in ``±k·U``, beyond the declared
+  uncertainty when k > 1 (observations the partition may call impossible);
 * the trial to record: a number, or ``"first-failure"`` (the first failed trial is run
   again with the recorder; trials are deterministic given the seed; trial 0 when none
   fails).
@@ -65,7 +67,7 @@ def run_disturbed(an: Analysis, ops: Operators, mode: str, draw: TrialDraw, mesh
 
 def run_campaign(an: Analysis, ops: Operators, mode: str, trials: int, seed: int, push: float = 0.0,
                  record: str | None = None, record_trial: int | str = 0, meshcat=None, realtime: bool = False,
-                 quiet: bool = False) -> dict:
+                 quiet: bool = False, offset_scale: float = 1.0) -> dict:
     """``trials`` trials of a plan under ``mode``; the results document of :func:`pfplan.trials.summarise`.
 
     With ``push`` > 0 the document has ``push`` (N) and ``pushed`` (trials whose pulse began
@@ -75,13 +77,13 @@ def run_campaign(an: Analysis, ops: Operators, mode: str, trials: int, seed: int
     records = []
     for i in trial_bar(range(trials), f"{an.task.name} {mode}", quiet):
         rec_path = record if record is not None and record_trial == i else None
-        rec, _ = run_disturbed(an, ops, mode, draw_trial(an.task, seed, i, push), meshcat=meshcat,
+        rec, _ = run_disturbed(an, ops, mode, draw_trial(an.task, seed, i, push, offset_scale), meshcat=meshcat,
                                record=rec_path, realtime=realtime)
         records.append(rec)
     recorded = record_trial if isinstance(record_trial, int) else None
     if record is not None and record_trial == "first-failure":
         recorded = next((r["trial"] for r in records if not r["success"]), 0)
-        run_disturbed(an, ops, mode, draw_trial(an.task, seed, recorded, push), record=record)
+        run_disturbed(an, ops, mode, draw_trial(an.task, seed, recorded, push, offset_scale), record=record)
     doc = summarise(an.task, mode, seed, records)
     if push > 0:
         pushed = [r for r in records if r["push"]["applied"]]
@@ -90,4 +92,6 @@ def run_campaign(an: Analysis, ops: Operators, mode: str, trials: int, seed: int
         doc["recovered"] = sum(r["success"] for r in pushed)
     if record is not None:
         doc["recorded_trial"] = recorded
+    if offset_scale != 1.0:
+        doc["offset_scale"] = offset_scale
     return doc

@@ -245,7 +245,8 @@ def simulate_cli(args) -> int:
         print(f"Meshcat: {meshcat.web_url()} (running in real time)", flush=True)
         _wait_for_viewer(meshcat)
     res = run_campaign(an, ops, args.mode, args.trials, args.seed, push=args.push, record=args.record,
-                       record_trial=args.record_trial, meshcat=meshcat, realtime=args.meshcat, quiet=args.quiet)
+                       record_trial=args.record_trial, meshcat=meshcat, realtime=args.meshcat, quiet=args.quiet,
+                       offset_scale=args.offset_scale)
     print(results_table([res]))
     if args.push > 0:
         print(f"push {args.push:g} N: began before the end in {res['pushed']} of {res['trials']} trials; "

@@ -138,6 +138,9 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--push", type=_number(0.0), default=0.0, metavar="NEWTONS",
                    help="a force pulse of this many newtons on the part, once per trial, at a random time and "
                         "direction drawn from the trial's seed (0: none)")
+    s.add_argument("--offset-scale", type=_number(0.0), default=1.0, metavar="K",
+                   help="draw the true environment offset in +-K*U instead of +-U; K > 1 puts the true pose "
+                        "beyond the task's declared position uncertainty")
     s.add_argument("--json", metavar="RESULTS.json", help="write the results document here")
     s.add_argument("--meshcat", action="store_true",
                    help="serve a live view on localhost and run in real time; on a terminal it keeps serving "

@@ -5,7 +5,8 @@ reproducible on its own and the same seed gives the same set of trials.
 
 A trial draws
 * the true environment offset, uniform inside ``±U`` per translational dof (the measured
-  pose is then off by it; rotational offsets are not drawn);
+  pose is then off by it; rotational offsets are not drawn), or ``±k·U`` to test readings
+  beyond the declared bounds (``simulate --offset-scale k``);
 * an F/T bias, uniform in a ball of radius ``BIAS_FRACTION * U_M``, and white noise of
   standard deviation ``NOISE_FRACTION * U_M`` per component and sample, so that a zero
   force still reads below ``U_M`` and a contact force of the commanded size (``s/A``) is
@@ -45,11 +46,16 @@ class TrialDraw:
     push_direction_W: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: (3,) unit, world frame
 
 
-def draw_trial(task: Task, seed: int, index: int, push: float = 0.0) -> TrialDraw:
-    """The random quantities of trial ``index`` of a run with ``seed``; ``push`` (N) its pulse's size."""
+def draw_trial(task: Task, seed: int, index: int, push: float = 0.0, offset_scale: float = 1.0) -> TrialDraw:
+    """The random quantities of trial ``index`` of a run with ``seed``.
+
+    ``push`` (N) is the size of its pulse; ``offset_scale`` k draws the environment offset in
+    ``±k·U`` instead of ``±U`` (k > 1: the true pose lies beyond the declared uncertainty; the
+    same random numbers, scaled, so k = 1 gives the usual draws).
+    """
     rng = np.random.default_rng([seed, index])
     n = task.n
-    U = np.asarray(task.uncertainty.position)
+    U = np.asarray(task.uncertainty.position) * float(offset_scale)
     offset = rng.uniform(-U, U)
     offset[list(task.rotational)] = 0.0
     offset_W = np.zeros(3)

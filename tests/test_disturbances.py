@@ -148,3 +148,28 @@ def test_simulate_push_reports_the_pushed_and_recovered_trials(tmp_path, capsys)
     assert res["pushed"] == sum(r["push"]["applied"] for r in res["runs"])
     assert res["recovered"] == sum(r["success"] for r in res["runs"] if r["push"]["applied"])
     assert "push 20 N" in capsys.readouterr().out
+
+
+def test_offsets_beyond_the_declared_uncertainty_are_the_same_draws_scaled():
+    task = load_task(PEG)
+    U = np.asarray(task.uncertainty.position)
+    for i in range(20):
+        a, b = draw_trial(task, 3, i), draw_trial(task, 3, i, offset_scale=1.5)
+        assert np.array_equal(a.offset, draw_trial(task, 3, i, offset_scale=1.0).offset)
+        assert np.allclose(b.offset, 1.5 * a.offset) and np.array_equal(a.q0, b.q0)
+    big = np.array([draw_trial(task, 3, i, offset_scale=1.5).offset for i in range(200)])
+    assert np.any(np.abs(big) > U) and np.all(np.abs(big) <= 1.5 * U)
+
+
+def test_simulate_offset_scale_runs_and_is_recorded(tmp_path):
+    from pfplan.cli import main
+
+    out = tmp_path / "r.json"
+    assert main(["simulate", str(PEG), "--offset-scale", "1.5", "--trials", "2", "--seed", "4", "--json", str(out),
+                 "--quiet"]) == 0
+    res = json.loads(out.read_text())
+    U = np.asarray(load_task(PEG).uncertainty.position)
+    assert res["offset_scale"] == 1.5
+    want = [draw_trial(load_task(PEG), 4, i, offset_scale=1.5).offset for i in range(2)]
+    assert all(np.allclose(r["offset"], w) for r, w in zip(res["runs"], want))
+    assert np.max(np.abs(want) / U) <= 1.5
