@@ -101,8 +101,8 @@ def graphs():
 
 
 def pocket_task():
-    """A 20 mm cube into a 20.4 mm square pocket, 8 mm deep, position known to +-1 mm."""
-    w, gap, depth = 0.020, 0.0004, 0.008
+    """A 20 mm cube into a 21 mm square pocket, 8 mm deep, position known to +-1.5 mm."""
+    w, gap, depth = 0.020, 0.001, 0.008
     half = (w + gap) / 2
     outer = 0.03
     env = [
@@ -120,11 +120,11 @@ def pocket_task():
         "name": "cube-pocket-3d", "dofs": ["x", "y", "z"],
         "moving": {"name": "cube", "shape": "box", "size": [w, w, w], "position": [0, 0, w / 2]},
         "environment": env,
-        "workspace": {"x": [-0.004, 0.004], "y": [-0.004, 0.004], "z": [-0.0095, 0.004]},
+        "workspace": {"x": [-0.005, 0.005], "y": [-0.005, 0.005], "z": [-0.0095, 0.004]},
         "start": {"configuration": [0.0, 0.0, 0.002], "spread": [0.0, 0.0, 0.0]},
         "goal": {"contacts": ["bottom"]},
-        "uncertainty": {"position": [0.001, 0.001, 0.001], "force_magnitude": 0.5, "force_angle": 0.15},
-        "planning": {"resolution": 0.5, "surface_step": 0.25},  # 3 samples across the 0.4 mm gap
+        "uncertainty": {"position": [0.0015, 0.0015, 0.0015], "force_magnitude": 0.5, "force_angle": 0.15},
+        "planning": {"resolution": 0.5, "surface_step": 0.44},  # 3 samples across the 1 mm gap
     }
 
 

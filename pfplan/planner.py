@@ -513,7 +513,7 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
         operators[s] = Operator(mask=ops[s], central=central, margin=margin)
     order = {s.name: s.index for s in part.states}
     central = {s: op.central for s, op in operators.items()}
-    loops = find_loops(transitions, central, order, noise_edges(model, reached, central))
+    loops = _loops(transitions, central, order, noise_edges(model, reached, central))
     common_mask = np.all([operators[s].mask for s in operators], axis=0) if operators else None
     common = None
     if common_mask is not None and common_mask.any():
@@ -597,6 +597,19 @@ def find_loops(transitions, central: dict[str, np.ndarray], order: dict[str, int
             back = min((p for p in sub.predecessors(a)), key=order.get)
             walk = _path(sub, a, back, order) if back != a else [a]
             out.append(Loop(states=walk, kind="pseudo", component=members))
+    out.sort(key=lambda lp: order[lp.component[0]])
+    return out
+
+
+def _loops(transitions, central, order, noise) -> list[Loop]:
+    """The plan's loop findings: repetitive components of the transitions with the noise
+    links, then the pseudo loops of the transitions alone that no repetitive one holds (a
+    pseudo component made only by noise, the part resting by a frontier under one command,
+    is no loop of the plan)."""
+    rep = [lp for lp in find_loops(transitions, central, order, noise) if lp.kind == "repetitive"]
+    held = set().union(*(lp.component for lp in rep)) if rep else set()
+    out = rep + [lp for lp in find_loops(transitions, central, order)
+                 if not set(lp.component) <= held]
     out.sort(key=lambda lp: order[lp.component[0]])
     return out
 

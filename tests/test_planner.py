@@ -159,9 +159,13 @@ def test_the_loops_of_a_shipped_plan_are_its_strongly_connected_states(shipped):
 
     sol = solve(shipped)
     g = sol.graph()
+    plain = {frozenset(c) for c in nx.strongly_connected_components(g) if len(c) > 1}
     g.add_edges_from(noise_edges(shipped.model, sol.states, {s: op.central for s, op in sol.operators.items()}))
-    comps = {frozenset(c) for c in nx.strongly_connected_components(g) if len(c) > 1}
-    assert {frozenset(lp.component) for lp in sol.loops} == comps
+    noisy = {frozenset(c) for c in nx.strongly_connected_components(g) if len(c) > 1}
+    for lp in sol.loops:  # repetitive: with the noise links; pseudo: of the transitions alone
+        assert frozenset(lp.component) in (noisy if lp.kind == "repetitive" else plain)
+    held = [set(lp.component) for lp in sol.loops]
+    assert all(any(c <= h for h in held) for c in plain)  # every loop of the plan is reported
     for lp in sol.loops:
         C = np.stack([sol.operators[s].central for s in lp.component if s in sol.operators])
         assert (lp.kind == "repetitive") == bool(np.min(C @ C.T) < -1e-9)
