@@ -19,50 +19,16 @@ command line adds (issue 12):
 
 from __future__ import annotations
 
-import numpy as np
 
-from models.run import ExecutorPolicy, judge
-from models.scene import Push
-from models.trial import TrialLog, run_trial
-from pfplan.executor import Executor, Operators
+from models.run import run_one
+from pfplan.executor import Operators
 from pfplan.pipeline import Analysis
 from pfplan.progress import trial_bar
-from pfplan.trials import PUSH_DURATION, TrialDraw, draw_trial, summarise
+from pfplan.trials import draw_trial, summarise
 
 
-def push_of(draw: TrialDraw) -> Push | None:
-    """The pulse of a trial's draw, or ``None`` without one."""
-    if draw.push_newtons <= 0:
-        return None
-    return Push(newtons=draw.push_newtons, start=draw.push_time, duration=PUSH_DURATION,
-                direction_W=draw.push_direction_W)
-
-
-def run_disturbed(an: Analysis, ops: Operators, mode: str, draw: TrialDraw, meshcat=None, record=None,
-                  realtime: bool = False) -> tuple[dict, TrialLog]:
-    """One trial, as :func:`models.run.run_one`, with the draw's push and faults as reasons."""
-    task = an.task
-    ex = Executor(an, ops.copy(), mode)
-    policy = ExecutorPolicy(ex)
-    log = run_trial(task, policy, mode, draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
-                    ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]),
-                    meshcat=meshcat, record=record, state_names=an.partition.names, realtime=realtime,
-                    push=push_of(draw))
-    if log.fault is not None:
-        ok, reason = False, log.fault.split(" at t = ")[0]
-    else:
-        ok, reason = judge(task, log, ex.outcome)
-    rec = {"trial": draw.index, "success": ok, "reason": reason,
-           "time": policy.goal_time if ok else log.sim_time, "peak_force": log.peak_force,
-           "replans": ex.replans, "sim_time": log.sim_time, "wall_time": log.wall_time,
-           "states": [s for _, s in ex.sequence], "contacts": log.contacts,
-           "offset": draw.offset.tolist(), "start": draw.q0.tolist()}
-    if log.fault is not None:
-        rec["fault"] = log.fault
-    if draw.push_newtons > 0:
-        rec["push"] = {"newtons": draw.push_newtons, "time": draw.push_time,
-                       "direction_W": draw.push_direction_W.tolist(), "applied": log.push_applied}
-    return rec, log
+#: one trial with the draw's push and faults as reasons: :func:`models.run.run_one`
+run_disturbed = run_one
 
 
 def run_campaign(an: Analysis, ops: Operators, mode: str, trials: int, seed: int, push: float = 0.0,

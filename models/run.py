@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from controllers.command import Command
+from models.scene import Push
 from models.trial import TrialLog, run_trial
 from pfplan.errors import PfplanError, PlanFileError
 from pfplan.executor import Executor, Operators
@@ -22,7 +23,7 @@ from pfplan.outputs import atomic_write, guard_output
 from pfplan.pipeline import Analysis, analyse, solve
 from pfplan.plan_io import read_plan, task_digest
 from pfplan.spec import Task, load_task
-from pfplan.trials import TrialDraw, draw_trial, summarise
+from pfplan.trials import PUSH_DURATION, TrialDraw, draw_trial, summarise
 
 #: ``format`` of the results documents of ``simulate --json`` and ``compare --json``
 RESULTS_FORMAT = "pfplan.results/1"
@@ -67,22 +68,40 @@ def judge(task: Task, log: TrialLog, outcome: str | None) -> tuple[bool, str | N
     return False, outcome or "timeout"
 
 
+def push_of(draw: TrialDraw) -> Push | None:
+    """The pulse of a trial's draw, or ``None`` without one."""
+    if draw.push_newtons <= 0:
+        return None
+    return Push(newtons=draw.push_newtons, start=draw.push_time, duration=PUSH_DURATION,
+                direction_W=draw.push_direction_W)
+
+
 def run_one(an: Analysis, ops: Operators, mode: str, draw: TrialDraw, meshcat=None, record=None,
             realtime: bool = False) -> tuple[dict, TrialLog]:
-    """One trial of the plan under one control mode."""
+    """One trial of the plan under one control mode, with the draw's push if it has one; a
+    run that diverges is a failed trial whose reason is the fault."""
     task = an.task
     ex = Executor(an, ops.copy(), mode)
     policy = ExecutorPolicy(ex)
     log = run_trial(task, policy, mode, draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
                     ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]),
-                    meshcat=meshcat, record=record, state_names=an.partition.names, realtime=realtime)
-    ok, reason = judge(task, log, ex.outcome)
+                    meshcat=meshcat, record=record, state_names=an.partition.names, realtime=realtime,
+                    push=push_of(draw))
+    if log.fault is not None:
+        ok, reason = False, log.fault.split(" at t = ")[0]
+    else:
+        ok, reason = judge(task, log, ex.outcome)
     rec = {"trial": draw.index, "success": ok, "reason": reason,
            "time": policy.goal_time if ok else log.sim_time, "peak_force": log.peak_force,
            "replans": ex.replans, "loop_escapes": len(ex.escapes), "sim_time": log.sim_time,
            "wall_time": log.wall_time,
            "states": [s for _, s in ex.sequence], "contacts": log.contacts,
            "offset": draw.offset.tolist(), "start": draw.q0.tolist()}
+    if log.fault is not None:
+        rec["fault"] = log.fault
+    if draw.push_newtons > 0:
+        rec["push"] = {"newtons": draw.push_newtons, "time": draw.push_time,
+                       "direction_W": draw.push_direction_W.tolist(), "applied": log.push_applied}
     return rec, log
 
 
