@@ -19,7 +19,6 @@ command line adds (issue 12):
 
 from __future__ import annotations
 
-
 from models.run import run_one
 from pfplan.executor import Operators
 from pfplan.pipeline import Analysis
