@@ -12,7 +12,9 @@ What is drawn, under ``/cspace`` in the scene tree:
   as a flat triangle mesh (``label``) at the SP's most interior cell. Drake 1.51's Meshcat
   has no text object (drake#20884), so the name is rasterised with Pillow (a dependency of
   matplotlib) and each run of dark pixels becomes a quad; the name is also the path.
-* ``/cspace/workspace``: the outline of the workspace (2 dof).
+* ``/cspace/workspace``: the outline of the workspace (2 dof);
+* ``/cspace/axes/<dof>``: each dof's axis from the workspace's lower corner, captioned with
+  the dof, its unit and range (2 and 3 dof).
 
 The picture frame: dof 1, 2, 3 on world x, y, z (rotational dofs multiplied by the scale
 length ``L``, DESIGN.md §2), centred on the workspace and scaled so that its largest side
@@ -41,6 +43,7 @@ OUTSIDE = f"{ROOT}/outside"
 SURFACES = f"{ROOT}/surfaces"
 SPS = f"{ROOT}/sp"
 WORKSPACE = f"{ROOT}/workspace"
+AXES = f"{ROOT}/axes"
 #: largest side of the picture (m)
 SIZE = 1.0
 #: height of an SP label's letters (m, in the picture)
@@ -186,6 +189,7 @@ def show_cspace(an, meshcat, size: float = SIZE) -> None:
         corners = np.array([[ws[0, 0], ws[1, 0]], [ws[0, 1], ws[1, 0]], [ws[0, 1], ws[1, 1]],
                             [ws[0, 0], ws[1, 1]], [ws[0, 0], ws[1, 0]]])
         meshcat.SetLine(WORKSPACE, pic.xyz(corners), 2.0, Rgba(0.3, 0.3, 0.3, 1.0))
+    _axes(task, pic, meshcat)
     box = Box(0.6 * LABEL_HEIGHT, 0.6 * LABEL_HEIGHT, 0.6 * LABEL_HEIGHT)
     for k, name in enumerate(names):
         r, g, b = sp_colour(part, k)
@@ -197,13 +201,51 @@ def show_cspace(an, meshcat, size: float = SIZE) -> None:
         verts, faces = text_mesh(name, LABEL_HEIGHT)
         meshcat.SetTriangleMesh(f"{SPS}/{name}/label", verts, faces, Rgba(0.0, 0.0, 0.0, 1.0))
         meshcat.SetTransform(f"{SPS}/{name}/label",
-                             RigidTransform(p + [0.5 * LABEL_HEIGHT, -0.4 * LABEL_HEIGHT, 0.001]))
+                             RigidTransform(_upright(n), p + [0.5 * LABEL_HEIGHT, -0.4 * LABEL_HEIGHT, 0.001]))
     if n == 2:
         meshcat.SetCameraPose([0.0, -0.35 * size, 1.3 * size], [0.0, 0.0, 0.0])
     else:  # an oblique view of the cube of configurations
-        meshcat.SetCameraPose([1.2 * size, -1.6 * size, 1.4 * size], [0.0, 0.0, 0.0])
+        meshcat.SetCameraPose([0.95 * size, -1.3 * size, 1.1 * size], [0.0, 0.0, 0.0])
     meshcat.SetProperty("/Grid", "visible", False)
     meshcat.SetProperty("/Axes", "visible", False)
+
+
+def axis_labels(task) -> list[str]:
+    """The caption of each dof's axis: its name, unit and workspace range."""
+    out = []
+    for d, rot, (lo, hi) in zip(task.dofs, task.rotational, task.workspace):
+        if rot:
+            out.append(f"{d} ({lo:.3f} to {hi:.3f} rad)")
+        else:
+            out.append(f"{d} ({lo * 1e3:.1f} to {hi * 1e3:.1f} mm)")
+    return out
+
+
+def _axes(task, pic: Picture, meshcat) -> None:
+    """``/cspace/axes/<dof>``: a line along each dof from the workspace's lower corner, and
+    its caption (:func:`axis_labels`) past the end."""
+    from pydrake.geometry import Rgba
+    from pydrake.math import RigidTransform
+
+    ws = np.asarray(task.workspace, dtype=float)
+    lo = ws[:, 0]
+    for i, (d, caption) in enumerate(zip(task.dofs, axis_labels(task))):
+        end = lo.copy()
+        end[i] = ws[i, 1]
+        a, b = pic.xyz(lo)[:, 0], pic.xyz(end)[:, 0]
+        meshcat.SetLine(f"{AXES}/{d}/line", np.c_[a, b], 3.0, Rgba(0.1, 0.1, 0.1, 1.0))
+        verts, faces = text_mesh(caption, 1.2 * LABEL_HEIGHT)
+        meshcat.SetTriangleMesh(f"{AXES}/{d}/label", verts, faces, Rgba(0.1, 0.1, 0.1, 1.0))
+        off = (b - a) / max(float(np.linalg.norm(b - a)), 1e-9) * 0.05
+        meshcat.SetTransform(f"{AXES}/{d}/label", RigidTransform(_upright(task.n), b + off + [0.0, 0.0, 0.002]))
+
+
+def _upright(n: int):
+    """The orientation of a caption: flat on the picture (2 dof), upright facing the oblique
+    3-dof camera (which looks from -y)."""
+    from pydrake.math import RotationMatrix
+
+    return RotationMatrix() if n == 2 else RotationMatrix.MakeXRotation(np.pi / 2)
 
 
 def _serve_forever() -> None:

@@ -284,3 +284,16 @@ def test_three_dof_uses_the_third_axis_scaled_by_L():
     s = _points(objs[f"{view.SURFACES}/a"])
     assert np.allclose(s[1] - s[0], [0.0, 0.0, L * 10.0])  # 1 rad -> L m -> x10 picture scale
     assert view.OUTSIDE not in objs
+
+
+def test_every_axis_is_drawn_and_captioned_with_its_unit_and_range(page, block):
+    _, an = block
+    objs = _objects(page)
+    for d in an.task.dofs:
+        assert f"{view.AXES}/{d}/line" in objs and f"{view.AXES}/{d}/label" in objs, d
+    assert view.axis_labels(an.task) == ["x (-10.0 to 150.0 mm)", "y (-10.0 to 150.0 mm)"]
+    from types import SimpleNamespace as NS
+
+    rot = NS(dofs=("x", "z", "ry"), rotational=(False, False, True),
+             workspace=((0.0, 0.01), (-0.005, 0.0), (-0.02, 0.02)))
+    assert view.axis_labels(rot) == ["x (0.0 to 10.0 mm)", "z (-5.0 to 0.0 mm)", "ry (-0.020 to 0.020 rad)"]
