@@ -8,8 +8,8 @@ controller commands. At every decision it
    single noisy sample does not switch the operator; an observation the partition calls
    impossible is moved by at most 5% of U to the nearest state, or, pressed, back along its
    force by at most 0.8 mm: contact compliance);
-2. in a goal state ends with ``success`` once the pose has held still there for
-   ``GOAL_HOLD`` (the last command still applied); in a SOLGraph state applies the central
+2. in a goal state ends with ``success`` on a firm reading (``GOAL_FORCE`` times U_M;
+   until then the last command goes on); in a SOLGraph state applies the central
    direction of that state's operator set; in a state outside SOLGraph replans from it
    (``replan failed`` when no plan exists from there);
 3. watches for loops (DESIGN.md §5.5): when a state is entered more than the task's
@@ -41,9 +41,8 @@ OUTCOMES = ("success", "jam", "loop limit", "timeout", "no plan", "replan failed
 SNAP = (0.02, 0.05)
 #: distances (m, scaled) by which a pressed impossible observation is moved back along its force
 COMPLIANCE = (5e-5, 1e-4, 2e-4, 3e-4, 4.5e-4, 6e-4, 8e-4)
-#: a goal state is success once the measured pose held within GOAL_STILL * U for GOAL_HOLD s
-GOAL_HOLD = 0.05
-GOAL_STILL = 0.05
+#: a goal state is success on a reading of at least GOAL_FORCE * U_M
+GOAL_FORCE = 2.0
 #: loops escaped by re-planning in one run before ``loop limit`` ends it
 MAX_ESCAPES = 3
 
@@ -149,8 +148,6 @@ class Executor:
         self.escapes: list[list[str]] = []  #: the loops escaped by re-planning, as met
         self._since = 0  #: index in ``sequence`` where the visit counts start
         self._forbidden: dict[str, np.ndarray] = {}  #: directions forbidden by the escapes so far
-        self._goal_since: float | None = None  #: since when a goal state has held still
-        self._goal_q: np.ndarray | None = None
         self.outcome: str | None = None
         self._still_since: float | None = None
         self._still_q: np.ndarray | None = None
@@ -171,8 +168,9 @@ class Executor:
         if self.state is None:  # nothing identified yet (outside the uncertain contact subspace)
             return Decision(None, None, None)
         if self.state in self.goals:
-            return self._hold_goal(t, q_hat)
-        self._goal_since = None
+            if self._goal_reached(f_hat):
+                return self._end("success")
+            return Decision(self.state, None, None)  # keep pushing until the reading is firm
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
         self._watch_jam(t, q_hat)
@@ -271,17 +269,12 @@ class Executor:
             return
         self.ops.merge(Operators.from_solution(self.an, sol))
 
-    def _hold_goal(self, t: float, q_hat: np.ndarray) -> Decision:
-        """In a goal state: success once the measured pose has held still (within
-        ``GOAL_STILL`` of U) for ``GOAL_HOLD`` seconds, the last command still applied. A
-        light reading while the part slides on (its direction turned past U_phi by the F/T
-        bias) or a passing push does not hold, and is no goal."""
-        tol = GOAL_STILL * float(np.min(self.an.cs.U))
-        if self._goal_since is None or np.max(np.abs(q_hat - self._goal_q)) > tol:
-            self._goal_since, self._goal_q = t, np.asarray(q_hat, float).copy()
-        if t - self._goal_since >= GOAL_HOLD:
-            return self._end("success")
-        return Decision(self.state, None, None)
+    def _goal_reached(self, f_hat: np.ndarray) -> bool:
+        """A goal state is success only on a firm reading, ``|f| >= GOAL_FORCE * U_M``: just
+        above U_M the F/T bias can turn a light reading's direction past U_phi (a part sliding
+        along a wall then reads as pressed into the goal corner), and success is the one
+        decision that cannot be taken back."""
+        return float(np.linalg.norm(f_hat)) >= GOAL_FORCE * self.an.task.uncertainty.force_magnitude
 
     def _watch_jam(self, t: float, q_hat: np.ndarray) -> None:
         s = self.an.partition.state(self.state)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-import pfplan.executor as executor
 from pfplan.executor import Executor, Operators
 from pfplan.pipeline import solve
 
@@ -27,33 +26,25 @@ def test_the_corner_pressed_from_both_walls_is_success(corner):
     ex = _ex(corner)
     ex.decide(0.0, np.array([0.10, 0.03]), np.zeros(2))
     q, f = np.array([0.0005, 0.0005]), np.array([3.0, 3.0])
-    for k in range(3):  # a new state must be confirmed, then hold still for GOAL_HOLD
+    for k in range(3):  # a new state must be confirmed
         d = ex.decide(0.01 * (k + 1), q, f)
-    assert d.state == "abAB" and d.outcome is None and d.spec is None  # holding: the last command goes on
-    t = _hold(ex, 0.03, q, f)
-    assert ex.outcome == "success" and t >= 0.02 + executor.GOAL_HOLD - 1e-9  # entered at 0.02
+    assert d.state == "abAB" and d.outcome == "success"
     assert [s for _, s in ex.sequence] == ["OO", "abAB"]
 
 
-def _hold(ex, t0, q, f, moving=0.0):
-    """Decide every 10 ms from ``t0`` for 0.3 s (the pose moving by ``moving`` each time); the
-    time of the last decision."""
-    t = t0
-    for k in range(30):
-        t = t0 + 0.01 * k
-        if ex.decide(t, q + np.array([moving * k, 0.0]), f).outcome:
-            break
-    return t
-
-
-def test_a_goal_reading_while_the_part_moves_on_is_not_success(corner):
-    """A light reading sliding along a wall can look like the goal's force (the F/T bias turns
-    its direction by more than U_phi): the goal must hold still before it is success."""
+def test_a_light_goal_reading_is_no_success_until_it_is_firm(corner):
+    """Just above U_M the F/T bias can turn a reading's direction past U_phi: a part sliding
+    along a wall then reads as pressed into the goal corner. Success needs a firm reading."""
+    um = corner.task.uncertainty.force_magnitude
     ex = _ex(corner)
     ex.decide(0.0, np.array([0.10, 0.03]), np.zeros(2))
-    q, f = np.array([0.0005, 0.0005]), np.array([3.0, 3.0])
-    _hold(ex, 0.01, q, f, moving=0.2 * float(np.min(corner.cs.U)))
-    assert ex.state == "abAB" and ex.outcome is None
+    q = np.array([0.0005, 0.0005])
+    light = 1.2 * um * np.array([1.0, 1.0]) / np.sqrt(2)  # into the corner, just above U_M
+    for k in range(10):
+        d = ex.decide(0.01 * (k + 1), q, light)
+    assert d.state == "abAB" and d.outcome is None and d.spec is None  # the last command goes on
+    d = ex.decide(0.2, q, np.array([3.0, 3.0]))
+    assert d.outcome == "success"
 
 
 def test_one_noisy_sample_does_not_switch_state(corner):
@@ -179,8 +170,9 @@ def test_an_observation_just_outside_the_uncertainty_is_snapped_to_the_nearest_s
     f = np.array([3.0, 3.0])
     assert corner.partition.classify(q, f) is None
     ex = _ex(corner)
-    _hold(ex, 0.0, q, f)
-    assert ex.state == "abAB" and ex.outcome == "success"
+    for k in range(3):
+        d = ex.decide(0.01 * k, q, f)
+    assert d.state == "abAB" and d.outcome == "success"
 
 
 def test_a_pressed_pose_sunk_past_the_uncertainty_is_read_back_along_its_force(corner):
