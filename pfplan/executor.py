@@ -15,7 +15,8 @@ controller commands. At every decision it
 3. watches for loops (DESIGN.md §5.5): when a state is entered more than the task's
    ``control.loop_limit`` times, the states entered since its previous entry are a loop
    met at run time; it re-plans from there with every direction that may lead from one
-   of those states to another forbidden (else only their operator sets), together with
+   of those states to another forbidden (else only their operator sets, else only the set
+   of the state where it closed), together with
    what its earlier escapes forbade (the paper's "different strategy"), the new plan's
    operators replacing the old ones, and goes on. ``loop limit`` ends the run only when no such plan exists or when
    ``MAX_ESCAPES`` escapes did not end the looping; and
@@ -44,7 +45,7 @@ COMPLIANCE = (5e-5, 1e-4, 2e-4, 3e-4, 4.5e-4, 6e-4, 8e-4)
 #: a goal state is success on a reading of at least GOAL_FORCE * U_M
 GOAL_FORCE = 2.0
 #: loops escaped by re-planning in one run before ``loop limit`` ends it
-MAX_ESCAPES = 3
+MAX_ESCAPES = 5
 
 
 @dataclass(frozen=True)
@@ -245,8 +246,11 @@ class Executor:
             for c, m in model.successors.get(s, {}).items():
                 if c in loop and c != s:
                     ways_back[s] = ways_back[s] | m if s in ways_back else m
+        here = dict(self._forbidden)  # last, only the set of the state the loop closed at
+        if name in self.ops.masks:
+            here[name] = here[name] | self.ops.masks[name] if name in here else self.ops.masks[name]
         sol = None
-        for forbid in (ways_back, sets):
+        for forbid in (ways_back, sets, here):
             try:
                 sol = solve(self.an, name, forbid=forbid)
                 break
