@@ -20,7 +20,7 @@ from models.trial import TrialLog, run_trial
 from pfplan.errors import PfplanError, PlanFileError
 from pfplan.executor import Executor, Operators
 from pfplan.outputs import atomic_write, guard_output
-from pfplan.pipeline import Analysis, analyse, solve
+from pfplan.pipeline import Analysis, solve
 from pfplan.plan_io import read_plan, task_digest
 from pfplan.spec import Task, load_task
 from pfplan.trials import PUSH_DURATION, TrialDraw, draw_trial, summarise
