@@ -34,6 +34,7 @@ import numpy as np
 
 from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
+from pfplan.loops import ways_into, with_forbidden
 from pfplan.pipeline import Analysis, solve
 from pfplan.planner import Solution
 
@@ -236,19 +237,12 @@ class Executor:
             return
         self.escapes.append(loop)
         self.replans += 1
-        model = self.an.model
-        sets = dict(self._forbidden)  # the sets of earlier escapes stay forbidden: each is new
-        for s in loop:
-            if s in self.ops.masks:
-                sets[s] = sets[s] | self.ops.masks[s] if s in sets else self.ops.masks[s]
-        ways_back = dict(sets)  # first try without every way from one loop state to another
-        for s in loop:
-            for c, m in model.successors.get(s, {}).items():
-                if c in loop and c != s:
-                    ways_back[s] = ways_back[s] | m if s in ways_back else m
-        here = dict(self._forbidden)  # last, only the set of the state the loop closed at
-        if name in self.ops.masks:
-            here[name] = here[name] | self.ops.masks[name] if name in here else self.ops.masks[name]
+        # the sets of earlier escapes stay forbidden, so each escape is a new strategy; first
+        # try without every way from one loop state to another, then without the loop's sets,
+        # last without the set of the state where it closed
+        sets = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in loop if s in self.ops.masks})
+        ways_back = with_forbidden(sets, {s: ways_into(self.an.model, s, loop) for s in loop})
+        here = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in (name,) if s in self.ops.masks})
         sol = None
         for forbid in (ways_back, sets, here):
             try:

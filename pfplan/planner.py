@@ -13,17 +13,14 @@
 4. **Branching**: every possible successor not yet solved is planned from in turn. A
    successor that cannot reach the goal is cut off by removing the directions that lead
    to it from its predecessors' sets, when something is left; otherwise there is no plan.
-5. **Loops** (:func:`find_loops`), in polynomial time: the strongly connected components
-   of SOLGraph's transitions, together with the frontiers that measurement noise alone can
-   cross (:func:`noise_edges`: a force state where the part comes to rest under its
-   command, and the contiguous force states of other SPs). A component is *repetitive* when two of its states command
-   central directions more than 90 degrees apart (the executor applies the central
-   direction), else *pseudo*; each finding reports one witness closed walk through that pair.
-   :func:`plan` avoids repetitive loops where an alternative exists (DESIGN.md §5.5): it
-   forbids, in one state of the offending pair, the directions that lead back into the
-   component (else the set it chose) and plans again, keeping a change only when it leaves
-   fewer repetitive loops (fewer states in them), within ``MAX_REPAIRS`` re-plans; those
-   it cannot avoid are reported with the reason.
+5. **Loops** (:mod:`pfplan.loops`): the strongly connected components of SOLGraph, with
+   the frontiers noise alone can cross; *repetitive* when two of their states' central
+   directions are more than 90 degrees apart, else *pseudo*. :func:`plan` avoids repetitive
+   loops where an alternative exists (DESIGN.md §5.5): it forbids, in one state of the
+   offending pair, the directions that lead back into the component (else the set it
+   chose) and plans again, keeping a change only when it leaves fewer repetitive loops
+   (fewer states in them), within ``MAX_REPAIRS`` re-plans; those it cannot avoid are
+   reported with the reason.
 6. **Common operator**: the intersection of all sets, when it is not empty.
 """
 
@@ -35,14 +32,13 @@ import networkx as nx
 import numpy as np
 
 from pfplan.errors import NoPlanError
+from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
 from pfplan.operators import TransitionModel, central_direction
 
 #: narrowest operator set (in candidate directions) the successor-count criterion may pick
 MIN_WIDTH = 4
 #: at most this many re-plans are spent avoiding repetitive loops
 MAX_REPAIRS = 12
-#: two central directions closer than this (cosine) agree: a loop through them is pseudo
-PSEUDO_COS = -1e-9
 
 
 @dataclass
@@ -52,16 +48,6 @@ class Operator:
     mask: np.ndarray  #: (M,) bool
     central: np.ndarray  #: (n,) the direction with the largest margin
     margin: float  #: that margin (rad)
-
-
-@dataclass
-class Loop:
-    """A loop finding: one strongly connected set of SOLGraph states (DESIGN.md §5.5)."""
-
-    states: list[str]  #: a witness closed walk (the first state is not repeated at the end)
-    kind: str  #: "pseudo" or "repetitive"
-    component: list[str] = field(default_factory=list)  #: every state of the component
-    reason: str | None = None  #: for a repetitive loop the planner could not avoid: why
 
 
 @dataclass
@@ -146,24 +132,19 @@ def _feasible_graph(model: TransitionModel, goals: set[str], dead: set[str],
                     goalward: dict[str, np.ndarray] | None = None) -> nx.DiGraph:
     g = nx.DiGraph()
     part = model.part
-    D = part.dirs.vectors
     for s in part.states:
         g.add_node(s.name, force=not s.null_force)
     for s in part.states:
         if s.name in goals or s.name in dead:
             continue
         ok = _progress(model, s.name, strong)
-        toward = None
-        if goalward is not None and s.name in goalward and not (
-                strong is not None and np.isfinite(strong.get(s.name, np.inf))):
-            cos = D @ goalward[s.name]
-            toward = (cos >= np.cos(np.pi / 4) - 1e-9, cos >= -1e-9)
+        band = _goal_band(model, s.name, strong, goalward)
         for c, m in model.successors[s.name].items():
             if c not in dead and np.any(m & ok):
                 # entering a force state costs a little more: fewest states, then fewest force states
                 w = 1.0 + (1e-3 if g.nodes[c]["force"] else 0.0)
-                if toward is not None and not np.any(m & ok & toward[0]):
-                    w += AWAY_COST[0] if np.any(m & ok & toward[1]) else AWAY_COST[1]
+                if band is not None:  # the best band among the directions making it
+                    w += (0.0, *AWAY_COST)[int(band[m & ok].min())]
                 g.add_edge(s.name, c, weight=w)
     return g
 
@@ -195,12 +176,8 @@ def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str,
         worst_strong = np.maximum(worst_strong, np.where(succ[c], int(min(v, far)), 0))
     count = model.successor_count(name)
     loops = np.sum([succ[c] for c in names if c in avoid], axis=0) if any(c in avoid for c in names) else 0
-    bucket = 0
-    if goalward is not None and name in goalward and (strong is None or not np.isfinite(strong.get(name, np.inf))):
-        # no guaranteed progress here: prefer commands towards the goal (no opposite commands
-        # in neighbouring states, the source of repetitive loops), in 45-degree bands
-        cos = dirs.vectors @ goalward[name]
-        bucket = np.where(cos >= np.cos(np.pi / 4) - 1e-9, 0, np.where(cos >= -1e-9, 1, 2))
+    band = _goal_band(model, name, strong, goalward)
+    bucket = 0 if band is None else band
     key = (((loops * (far + 1) + worst_strong) * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
     for k in np.unique(key[mask]):
         sub = mask & (key == k)
@@ -212,6 +189,20 @@ def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str,
     out = np.zeros_like(mask)
     out[max(dirs.components(mask), key=len)] = True
     return out
+
+
+def _goal_band(model, name: str, strong: dict[str, float] | None,
+               goalward: dict[str, np.ndarray] | None) -> np.ndarray | None:
+    """(M,) 0, 1 or 2 per direction: within 45 degrees of the goal direction of ``name``,
+    within 90, or farther; ``None`` where the rule does not apply (progress guaranteed by
+    ``strong``, or no goal direction). Commanding towards the goal avoids opposite commands
+    in neighbouring states, the source of repetitive loops."""
+    if goalward is None or name not in goalward:
+        return None
+    if strong is not None and np.isfinite(strong.get(name, np.inf)):
+        return None
+    cos = model.part.dirs.vectors @ goalward[name]
+    return np.where(cos >= np.cos(np.pi / 4) - 1e-9, 0, np.where(cos >= -1e-9, 1, 2))
 
 
 def goal_directions(part, goals: set[str]) -> dict[str, np.ndarray]:
@@ -289,7 +280,9 @@ def plan(model: TransitionModel, initial: list[str] | None = None,
         When some initial state (or a branch that cannot be avoided) has no way to a goal.
     """
     forbid = dict(forbid or {})
-    sol = _plan_once(_Forbidding(model, forbid), initial, goal_ward)
+    goals = {s.name for s in model.part.states if s.goal}
+    goalward = goal_directions(model.part, goals) if goal_ward else None  # once: each re-plan uses it
+    sol = _plan_once(_Forbidding(model, forbid), initial, goalward)
     if not avoid_loops:
         return sol
     tried, budget = set(), MAX_REPAIRS
@@ -302,10 +295,9 @@ def plan(model: TransitionModel, initial: list[str] | None = None,
                     continue
                 tried.add(key)
                 budget -= 1
-                trial = dict(forbid)
-                trial[x] = forbid[x] | mask if x in forbid else mask
+                trial = with_forbidden(forbid, {x: mask})
                 try:
-                    new = _plan_once(_Forbidding(model, trial), initial, goal_ward)
+                    new = _plan_once(_Forbidding(model, trial), initial, goalward)
                 except NoPlanError:
                     continue
                 if _badness(new) < _badness(sol):
@@ -339,10 +331,7 @@ def _repairs(model: TransitionModel, sol: Solution, lp: Loop):
     for x in order:
         if x not in sol.operators:
             continue
-        back = np.zeros(len(model.part.dirs), bool)
-        for c, m in model.successors[x].items():
-            if c in comp:
-                back |= m
+        back = ways_into(model, x, comp)
         if back.any():
             yield x, back
         yield x, sol.operators[x].mask.copy()
@@ -355,8 +344,10 @@ def _far_index(sol: Solution, lp: Loop) -> int:
     return int(np.argmin(dots))
 
 
-def _plan_once(model: "_Forbidding", initial: list[str] | None = None, goal_ward: bool = True) -> Solution:
-    """One pass of the paper's procedure (module docstring, items 1-4 and 6)."""
+def _plan_once(model: "_Forbidding", initial: list[str] | None = None,
+               goalward: dict[str, np.ndarray] | None = None) -> Solution:
+    """One pass of the paper's procedure (module docstring, items 1-4 and 6); ``goalward``
+    from :func:`goal_directions` (``None``: the earlier rule)."""
     part = model.part
     goals = {s.name for s in part.states if s.goal}
     if not goals:
@@ -367,7 +358,6 @@ def _plan_once(model: "_Forbidding", initial: list[str] | None = None, goal_ward
         raise NoPlanError("the start region lies outside every SP (inside an obstacle or outside the workspace)")
     ops: dict[str, np.ndarray] = {}
     dead: set[str] = set()
-    goalward = goal_directions(part, goals) if goal_ward else None
     queue = list(initial)
     parents: dict[str, set[str]] = {}
     depth: dict[str, int] = {gname: 0 for gname in goals}  # steps to a goal along the plan
@@ -513,7 +503,7 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
         operators[s] = Operator(mask=ops[s], central=central, margin=margin)
     order = {s.name: s.index for s in part.states}
     central = {s: op.central for s, op in operators.items()}
-    loops = _loops(transitions, central, order, noise_edges(model, reached, central))
+    loops = plan_loops(transitions, central, order, noise_edges(model, reached, central))
     common_mask = np.all([operators[s].mask for s in operators], axis=0) if operators else None
     common = None
     if common_mask is not None and common_mask.any():
@@ -521,117 +511,6 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
         common = Operator(mask=common_mask, central=c, margin=m)
     return Solution(initial=list(initial), states=sorted(reached, key=order.get), transitions=sorted(transitions),
                     operators=operators, loops=loops, common=common, goals=sorted(g for g in goals if g in reached))
-
-
-def noise_edges(model, states, central: dict[str, np.ndarray]) -> list[tuple[str, str]]:
-    """Frontiers measurement noise alone can cross, among ``states``: both ways between a
-    force state where the part comes to rest under its command (the damper motion of one of
-    its hypotheses is zero: pressed into a concave formation) and each CGraph-contiguous
-    force state of another SP. Elsewhere the part moves, so noise does not keep it at a
-    frontier; a null state moves freely."""
-    from pfplan.cones import damper
-
-    part = model.part
-    cs = part.cs
-    inside = set(states)
-    out = set()
-    for a in sorted(inside, key=lambda n: part.state(n).index):
-        sa = part.state(a)
-        if sa.null_force or sa.goal or a not in central:
-            continue
-        rest = False
-        for h in sa.hypotheses:
-            hyp = cs.hypotheses[h]
-            v, _, _ = damper(central[a], hyp.normals, hyp.convex)
-            rest |= bool(np.linalg.norm(v) < 1e-6)
-        if not rest:
-            continue
-        for b in model.successors[a]:
-            sb = part.state(b)
-            if b in inside and sb.sp != sa.sp and not sb.null_force:
-                out |= {(a, b), (b, a)}
-    return sorted(out, key=lambda e: (part.state(e[0]).index, part.state(e[1]).index))
-
-
-def find_loops(transitions, central: dict[str, np.ndarray], order: dict[str, int],
-               noise=()) -> list[Loop]:
-    """Loop findings from the strongly connected components (polynomial time).
-
-    Parameters
-    ----------
-    transitions : the SOLGraph's ``(from, to)`` pairs.
-    central : the central direction (unit, scaled) each non-goal state commands.
-    order : a rank per state, for deterministic output.
-    noise : extra ``(from, to)`` pairs that noise alone may produce (:func:`noise_edges`).
-
-    Returns
-    -------
-    One :class:`Loop` per component of more than one state (or a state with a self-loop),
-    in order of its lowest state. ``kind`` is ``repetitive`` when two of its states'
-    central directions differ by more than 90 degrees; the witness ``states`` is a closed
-    walk through the two farthest apart (shortest paths both ways), else the shortest cycle
-    through its lowest state.
-    """
-    g = nx.DiGraph()
-    g.add_edges_from(transitions)
-    g.add_edges_from(noise)
-    out = []
-    for comp in nx.strongly_connected_components(g):
-        members = sorted(comp, key=order.get)
-        if len(members) == 1 and not g.has_edge(members[0], members[0]):
-            continue
-        sub = g.subgraph(members)
-        cmd = [m for m in members if m in central]
-        worst, pair = 1.0, None
-        if len(cmd) >= 2:
-            C = np.stack([central[m] for m in cmd])
-            dots = C @ C.T
-            i, j = np.unravel_index(int(np.argmin(dots)), dots.shape)
-            worst, pair = float(dots[i, j]), (cmd[min(i, j)], cmd[max(i, j)])
-        if pair is not None and worst < PSEUDO_COS:
-            a, b = pair
-            walk = _path(sub, a, b, order)[:-1] + _path(sub, b, a, order)[:-1]
-            out.append(Loop(states=walk, kind="repetitive", component=members))
-        else:
-            a = members[0]
-            back = min((p for p in sub.predecessors(a)), key=order.get)
-            walk = _path(sub, a, back, order) if back != a else [a]
-            out.append(Loop(states=walk, kind="pseudo", component=members))
-    out.sort(key=lambda lp: order[lp.component[0]])
-    return out
-
-
-def _loops(transitions, central, order, noise) -> list[Loop]:
-    """The plan's loop findings: repetitive components of the transitions with the noise
-    links, then the pseudo loops of the transitions alone that no repetitive one holds (a
-    pseudo component made only by noise, the part resting by a frontier under one command,
-    is no loop of the plan)."""
-    rep = [lp for lp in find_loops(transitions, central, order, noise) if lp.kind == "repetitive"]
-    held = set().union(*(lp.component for lp in rep)) if rep else set()
-    out = rep + [lp for lp in find_loops(transitions, central, order)
-                 if not set(lp.component) <= held]
-    out.sort(key=lambda lp: order[lp.component[0]])
-    return out
-
-
-def _path(g: nx.DiGraph, a: str, b: str, order: dict[str, int]) -> list[str]:
-    """A shortest path from ``a`` to ``b``, ties broken by state order (deterministic)."""
-    if a == b:
-        return [a]
-    prev = {a: None}
-    frontier = [a]
-    while frontier and b not in prev:
-        nxt = []
-        for u in frontier:
-            for v in sorted(g.successors(u), key=order.get):
-                if v not in prev:
-                    prev[v] = u
-                    nxt.append(v)
-        frontier = nxt
-    path = [b]
-    while prev[path[-1]] is not None:
-        path.append(prev[path[-1]])
-    return path[::-1]
 
 
 def soundness(model: TransitionModel, sol: Solution) -> list[str]:
