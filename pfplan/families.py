@@ -35,15 +35,16 @@ def _rng(seed) -> np.random.Generator:
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
 
-def prism(points_xy, name: str) -> dict:
-    """A convex part: the polygon ``points_xy`` (m, in the world xy plane) extruded along z."""
-    verts = [[float(x), float(y), z] for x, y in points_xy for z in (-DEPTH / 2, DEPTH / 2)]
-    return {"name": name, "shape": "convex", "vertices": verts}
-
-
 def _r(x: float) -> float:
     """Round to a micrometre fraction so documents print as short numbers."""
     return round(float(x), 7)
+
+
+def prism(points_xy, name: str) -> dict:
+    """A convex part: the polygon ``points_xy`` (m, in the world xy plane) extruded along z,
+    its vertices rounded by :func:`_r`."""
+    verts = [[_r(x), _r(y), _r(z)] for x, y in points_xy for z in (-DEPTH / 2, DEPTH / 2)]
+    return {"name": name, "shape": "convex", "vertices": verts}
 
 
 def slot_document(*, width: float, clearance: float, depth: float, chamfer_left: float | None,
@@ -91,8 +92,7 @@ def slot_document(*, width: float, clearance: float, depth: float, chamfer_left:
         "dofs": ["x", "y"],
         "moving": {"name": "peg", "shape": "box", "size": [_r(width), peg_h, DEPTH],
                    "position": [0.0, peg_h / 2, 0.0]},
-        "environment": [{**p, "vertices": [[_r(c) for c in v] for v in p["vertices"]]} if "vertices" in p else p
-                        for p in env],
+        "environment": env,
         "workspace": {"x": [_r(lo_x), _r(hi_x)], "y": [_r(-depth - margin), _r(top + margin)]},
         "start": {"configuration": [_r(start_dx), _r(top)], "spread": [_r(0.5 * u), _r(0.5 * u)]},
         "goal": {"contacts": ["bottom"]},
@@ -130,17 +130,18 @@ def slot_task(seed, index: int = 0) -> dict:
     u = clearance * float(np.exp(rng.uniform(np.log(0.5), np.log(5.0))))
     u = max(u, 1.5e-4)
     side = float(rng.choice([-1.0, 1.0])) if step == 0.0 else -1.0  # with a step, start on the low side
-    start_dx = side * rng.uniform(0.002, 0.008) - (0.0 if side < 0 else 0.0)
+    start_dx = side * rng.uniform(0.002, 0.008)
     start_dy = rng.uniform(0.002, 0.005)
     phi = rng.uniform(0.1, 0.2)
-    doc = slot_document(width=width, clearance=clearance, depth=depth, chamfer_left=cl, chamfer_right=cr,
-                        chamfer_size=size, step=step, start_dx=start_dx, start_dy=start_dy, u=u,
-                        force_angle=phi, name=f"slot-{index:03d}")
+    def make(u):
+        return slot_document(width=width, clearance=clearance, depth=depth, chamfer_left=cl, chamfer_right=cr,
+                             chamfer_size=size, step=step, start_dx=start_dx, start_dy=start_dy, u=u,
+                             force_angle=phi, name=f"slot-{index:03d}")
+
+    doc = make(u)
     while _cells(doc) > MAX_FAMILY_CELLS:
         u *= 1.25
-        doc = slot_document(width=width, clearance=clearance, depth=depth, chamfer_left=cl, chamfer_right=cr,
-                            chamfer_size=size, step=step, start_dx=start_dx, start_dy=start_dy, u=u,
-                            force_angle=phi, name=f"slot-{index:03d}")
+        doc = make(u)
     return doc
 
 
@@ -163,8 +164,7 @@ def corner_task(seed, index: int = 0) -> dict:
                    f"{math.degrees(a_wall):+.1f} deg, position known to +-{u * 1e3:.1f} mm",
         "dofs": ["x", "y"],
         "moving": {"name": "block", "shape": "box", "size": [_r(side)] * 3, "position": [_r(side / 2), _r(side / 2), 0]},
-        "environment": [{**prism([(_r(x), _r(y)) for x, y in floor], "floor")},
-                        {**prism([(_r(x), _r(y)) for x, y in wall], "wall")}],
+        "environment": [prism(floor, "floor"), prism(wall, "wall")],
         "workspace": {"x": [-0.012, 0.12], "y": [-0.012, 0.12]},
         "start": {"configuration": [_r(x0), _r(x0 * math.tan(a_floor) + rng.uniform(0.02, 0.04))],
                   "spread": [0.004, 0.004]},
