@@ -51,7 +51,7 @@ class ExecutorPolicy:
             self._cmd = Command.stop(state=d.state, outcome=d.outcome)
         elif d.spec is not None:
             self._cmd = Command(self.ex.mode, d.spec, state=d.state)
-        elif d.state is None or self._cmd.outcome is not None:  # nothing identified yet: stand still
+        elif d.state is None:  # nothing identified yet: stand still
             self._cmd = Command.stop(state=d.state)
         else:  # keep applying the last command (a goal state holding before success)
             self._cmd = Command(self._cmd.mode, self._cmd.spec, state=d.state)

@@ -65,7 +65,6 @@ class Operators:
 
     central: dict[str, np.ndarray]
     specs: dict[str, dict]
-    repetitive: set[str] = field(default_factory=set)  #: states on repetitive loops
     masks: dict[str, np.ndarray] = field(default_factory=dict)  #: the sets, over the candidate directions
 
     @classmethod
@@ -73,17 +72,14 @@ class Operators:
         part = an.partition
         central = {s: op.central for s, op in sol.operators.items()}
         specs = {s: specs_for(part, part.state(s), op.central) for s, op in sol.operators.items()}
-        rep = {s for lp in sol.loops if lp.kind == "repetitive" for s in lp.component or lp.states}
         masks = {s: op.mask.copy() for s, op in sol.operators.items()}
-        return cls(central=central, specs=specs, repetitive=rep, masks=masks)
+        return cls(central=central, specs=specs, masks=masks)
 
     @classmethod
     def from_plan(cls, an: Analysis, doc: dict) -> "Operators":
         ops = doc["solution"]["operators"]
         central = {s: np.asarray(o["central"], float) for s, o in ops.items()}
         specs = {s: o["specs"] for s, o in ops.items()}
-        rep = {s for lp in doc["solution"]["loops"] if lp["kind"] == "repetitive"
-               for s in lp.get("component") or lp["states"]}
         dirs = an.partition.dirs
         masks = {}
         for s, o in ops.items():
@@ -91,11 +87,11 @@ class Operators:
             if o["directions"]:
                 m[dirs.nearest(np.asarray(o["directions"], float))] = True
             masks[s] = m
-        return cls(central=central, specs=specs, repetitive=rep, masks=masks)
+        return cls(central=central, specs=specs, masks=masks)
 
     def copy(self) -> "Operators":
         """An independent copy (a trial's replans must not leak into the next trial)."""
-        return Operators(dict(self.central), dict(self.specs), set(self.repetitive), dict(self.masks))
+        return Operators(dict(self.central), dict(self.specs), dict(self.masks))
 
     def merge(self, other: "Operators") -> None:
         """Add the operators of states this plan does not cover; keep its own.
@@ -110,7 +106,6 @@ class Operators:
                 self.specs[s] = other.specs[s]
                 if s in other.masks:
                     self.masks[s] = other.masks[s]
-        self.repetitive |= other.repetitive
 
     def override(self, other: "Operators") -> None:
         """Take the operators of ``other`` for every state it covers (a plan that escapes a
@@ -118,7 +113,6 @@ class Operators:
         self.central.update(other.central)
         self.specs.update(other.specs)
         self.masks.update(other.masks)
-        self.repetitive |= other.repetitive
 
 
 class Executor:
