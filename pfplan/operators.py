@@ -68,6 +68,53 @@ class TransitionModel:
             np.zeros(len(self.part.dirs), int)
 
 
+@dataclass
+class _Motion:
+    """The damper motion of one hypothesis under every candidate direction, and what it keeps."""
+
+    V: np.ndarray  #: (M, n) motions
+    F: np.ndarray  #: (M, n) reaction forces
+    vnorm: np.ndarray  #: (M,) |v|
+    fnorm: np.ndarray  #: (M,) |f|
+    kept_hypothesis: np.ndarray  #: (M,) index of the hypothesis of the contacts kept, -1 if none
+    by_kept: dict  #: frozenset of surfaces kept -> indices of the directions that keep them
+    _within: dict = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, hyp, D: np.ndarray, by_surfaces: dict) -> "_Motion":
+        V, F = np.zeros_like(D), np.zeros_like(D)
+        kept_h = np.full(len(D), -1)
+        by_kept: dict = {}
+        for j in range(len(D)):
+            v, f, act = damper(D[j], hyp.normals, hyp.convex)
+            V[j], F[j] = v, f
+            kept = frozenset(hyp.surfaces[k] for k in act)
+            by_kept.setdefault(kept, []).append(j)
+            if kept:
+                kept_h[j] = by_surfaces.get(kept, -1)
+        vnorm = np.array([np.linalg.norm(v) for v in V])
+        fnorm = np.array([np.linalg.norm(f) for f in F])
+        return cls(V, F, vnorm, fnorm, kept_h, {k: np.array(js) for k, js in by_kept.items()})
+
+    @property
+    def moving(self) -> np.ndarray:
+        return self.vnorm > 1e-6
+
+    @property
+    def Vhat(self) -> np.ndarray:
+        return self.V / np.where(self.vnorm > 0, self.vnorm, 1.0)[:, None]
+
+    def force_within(self, key: str, region: np.ndarray, slack: float) -> np.ndarray:
+        """(M,) whether the reaction is non-zero and within ``slack`` (rad) of ``region`` (k, n)."""
+        if key not in self._within:
+            pushing = self.fnorm > 1e-9
+            fhat = self.F[pushing] / self.fnorm[pushing][:, None]
+            ok = np.zeros(len(self.F), bool)
+            ok[pushing] = np.arccos(np.clip(np.max(fhat @ region.T, axis=1), -1.0, 1.0)) <= slack
+            self._within[key] = ok
+        return self._within[key]
+
+
 def _boundary_normals(part: Partition) -> dict[int, np.ndarray]:
     """For each SP, the outward (scaled) normals of the workspace faces it touches."""
     out: dict[int, list] = {}
@@ -83,11 +130,6 @@ def _boundary_normals(part: Partition) -> dict[int, np.ndarray]:
     return {k: np.asarray(v) for k, v in out.items()}
 
 
-def _angle_to_set(f: np.ndarray, region: np.ndarray) -> float:
-    """Angle (rad) from unit ``f`` to the nearest direction of ``region`` (k, n)."""
-    return float(np.arccos(np.clip(np.max(region @ f), -1.0, 1.0)))
-
-
 def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> TransitionModel:
     """Evaluate the rules of the module docstring for all states and directions."""
     cs = part.cs
@@ -100,21 +142,15 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
     bnormals = _boundary_normals(part)
     model = TransitionModel(part=part, cgraph=cgraph, frontiers=fr)
 
-    # damper results per contact hypothesis and direction
-    motion: dict[int, tuple[np.ndarray, np.ndarray, list]] = {}
+    by_surfaces = {frozenset(h.surfaces): i for i, h in enumerate(cs.hypotheses)}
+    motion: dict[int, _Motion] = {}
 
-    def dampers(h: int):
+    def dampers(h: int) -> "_Motion":
+        """The damper motion of hypothesis ``h`` for every candidate direction (cached)."""
         if h not in motion:
-            hyp = cs.hypotheses[h]
-            V, F, A = np.zeros_like(D), np.zeros_like(D), []
-            for j in range(M):
-                v, f, act = damper(D[j], hyp.normals, hyp.convex)
-                V[j], F[j] = v, f
-                A.append(frozenset(hyp.surfaces[k] for k in act))
-            motion[h] = (V, F, A)
+            motion[h] = _Motion.of(cs.hypotheses[h], D, by_surfaces)
         return motion[h]
 
-    by_surfaces = {frozenset(h.surfaces): i for i, h in enumerate(cs.hypotheses)}
     states = {s.name: s for s in part.states}
 
     for s in part.states:
@@ -138,7 +174,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
                 ex = np.any(D @ outward.T > out_tol, axis=1)
             else:
                 for h in s.hypotheses:
-                    V, _, _ = dampers(h)
+                    V = dampers(h).V
                     ex |= np.any(V @ outward.T > out_tol * np.linalg.norm(V, axis=1, keepdims=True), axis=1)
         model.exit[s.name] = ex
     return model
@@ -161,8 +197,7 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
             return np.zeros(M, bool)  # not contiguous
         lost = reach[1] >= -TOL  # pulling away: contact may be lost
         for h in s.hypotheses:  # or every contact of a hypothesis separates (off a convex edge)
-            _, F, _ = dampers(h)
-            lost |= np.linalg.norm(F, axis=1) <= 1e-9
+            lost |= dampers(h).fnorm <= 1e-9
         return lost
     rc = D[c.directions]
     out = np.zeros(M, bool)
@@ -171,53 +206,42 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
     label_hyps = set(part.sps[s.sp].hypotheses)
     nrm = fr.normals.get((s.sp, c.sp)) if c.sp != s.sp else None
     for h in s.hypotheses:
-        V, F, A = dampers(h)
+        dh = dampers(h)
+        reaches_c = dh.force_within(c.name, rc, slack)  # (M,) the reaction lies within slack of R_c
+        kept_in_c = np.isin(dh.kept_hypothesis, list(c_hyps))
+        if c.sp != s.sp:
+            if nrm is not None:
+                along = np.any(dh.Vhat @ nrm.T >= -TOL, axis=1)
+                out |= push & dh.moving & kept_in_c & along & reaches_c
+            continue
+        # same SP, force -> force
+        out |= ~dh.moving & (h in c_hyps) & reaches_c
+        out |= dh.moving & kept_in_c & reaches_c  # contacts kept or some broken, force within reach of R_c
+        todo = dh.moving & ~out
         hyp_surfaces = frozenset(cs.hypotheses[h].surfaces)
-        for j in range(M):
-            if out[j]:
+        for h2 in c.hypotheses:
+            if not todo.any():
+                break
+            s2 = frozenset(cs.hypotheses[h2].surfaces)
+            if h2 == h or not s2:
                 continue
-            v, f, kept = V[j], F[j], A[j]
-            moving = np.linalg.norm(v) > 1e-6
-            fnorm = np.linalg.norm(f)
-            if c.sp != s.sp:
-                if not (push[j] and moving and nrm is not None and kept):
+            if len(s2) == 1 and len(hyp_surfaces) == 1:
+                # over a convex edge, from one surface onto the other of a formation in the label
+                joint = by_surfaces.get(hyp_surfaces | s2)
+                if joint is None or joint not in label_hyps or not cs.hypotheses[joint].convex:
                     continue
-                hk = by_surfaces.get(kept)
-                if hk in c_hyps and np.any(nrm @ (v / np.linalg.norm(v)) >= -TOL) and fnorm > 1e-9 and \
-                        _angle_to_set(f / fnorm, rc) <= slack:
-                    out[j] = True
-                continue
-            # same SP, force -> force
-            if not moving:
-                out[j] = h in c_hyps and fnorm > 1e-9 and _angle_to_set(f / fnorm, rc) <= slack
-                continue
-            hk = by_surfaces.get(kept) if kept else None
-            if hk is not None and hk in c_hyps and fnorm > 1e-9 and _angle_to_set(f / fnorm, rc) <= slack:
-                out[j] = True  # contacts kept or some broken, force still within reach of R_c
-                continue
-            for h2 in c.hypotheses:
-                s2 = frozenset(cs.hypotheses[h2].surfaces)
-                if h2 == h or not s2:
-                    continue
-                if len(s2) == 1 and len(hyp_surfaces) == 1:
-                    # over a convex edge, from one surface onto the other of a formation in the label
-                    joint = by_surfaces.get(hyp_surfaces | s2)
-                    if joint is None or joint not in label_hyps or not cs.hypotheses[joint].convex:
-                        continue
-                    nq = cs.surfaces[next(iter(s2))].normal
-                    if not (nq @ v < -TOL and nq @ D[j] <= TOL):
-                        continue
-                else:
-                    if not kept < s2:  # a contact is made on top of those kept
+                nq = cs.surfaces[next(iter(s2))].normal
+                geometric = (dh.V @ nq < -TOL) & (D @ nq <= TOL)
+            else:
+                geometric = np.zeros(M, bool)
+                for kept, js in dh.by_kept.items():  # a contact is made on top of those kept
+                    if not kept < s2:
                         continue
                     made = np.stack([cs.surfaces[k].normal for k in s2 - kept])
-                    if not np.any(made @ v < -TOL):
-                        continue
-                f2 = dampers(h2)[1][j]
-                n2 = np.linalg.norm(f2)
-                if n2 > 1e-9 and _angle_to_set(f2 / n2, rc) <= slack:
-                    out[j] = True
-                    break
+                    geometric[js] = np.any(dh.V[js] @ made.T < -TOL, axis=1)
+            hit = todo & geometric & dampers(h2).force_within(c.name, rc, slack)
+            out |= hit
+            todo &= ~hit
     return out
 
 
