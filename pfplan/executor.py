@@ -18,7 +18,11 @@ controller commands. At every decision it
    of those states to another forbidden (else only their operator sets, else only the set
    of the state where it closed), together with
    what its earlier escapes forbade (the paper's "different strategy"), the new plan's
-   operators replacing the old ones, and goes on. ``loop limit`` ends the run only when no such plan exists or when
+   operators replacing the old ones, and goes on. A loop that shares a state with one
+   escaped before (re-planning did not end it) gets one command for all its states
+   instead: the most goal-ward of their commands and goal directions that jams or leaves
+   the workspace in none of them, so the part keeps moving one way through states the
+   sensors cannot tell apart. ``loop limit`` ends the run only when no such plan exists or when
    ``MAX_ESCAPES`` escapes did not end the looping; and
 4. ends with ``jam`` when a non-goal state holds while the measured pose stays still for
    ``control.jam_time``.
@@ -36,7 +40,7 @@ from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
 from pfplan.loops import ways_into, with_forbidden
 from pfplan.pipeline import Analysis, solve
-from pfplan.planner import Solution
+from pfplan.planner import Solution, goal_directions
 
 OUTCOMES = ("success", "jam", "loop limit", "timeout", "no plan", "replan failed")
 #: fractions of U by which an impossible observation's pose is moved to find a state
@@ -147,6 +151,7 @@ class Executor:
         self.outcome: str | None = None
         self._still_since: float | None = None
         self._still_q: np.ndarray | None = None
+        self._goalward: dict[str, np.ndarray] | None = None
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -229,8 +234,13 @@ class Executor:
         if len(self.escapes) >= MAX_ESCAPES:
             self.outcome = "loop limit"
             return
+        again = any(set(loop) & set(earlier) for earlier in self.escapes)
         self.escapes.append(loop)
         self.replans += 1
+        if again and self._command_alike(loop):
+            self.visits = {name: 1}
+            self._since = len(self.sequence) - 1
+            return
         # the sets of earlier escapes stay forbidden, so each escape is a new strategy; first
         # try without every way from one loop state to another, then without the loop's sets,
         # last without the set of the state where it closed
@@ -251,6 +261,40 @@ class Executor:
         self.ops.override(Operators.from_solution(self.an, sol))
         self.visits = {name: 1}
         self._since = len(self.sequence) - 1
+
+    def _command_alike(self, loop: list[str]) -> bool:
+        """A loop met again after re-planning: command its states alike (the strategy that
+        keeps the part moving one way through a region whose states the sensors cannot tell
+        apart, e.g. a rim either side of a slot within U). The direction is the one, among
+        the loop states' commands and goal directions, that is nearest the goal directions
+        of all of them (the worst cosine) and jams or leaves the workspace in none of them.
+        ``False`` when no such direction exists."""
+        part, model = self.an.partition, self.an.model
+        if self._goalward is None:
+            self._goalward = goal_directions(part, self.goals)
+        states = [s for s in loop if s not in self.goals]
+        aims = [self._goalward[s] for s in states if s in self._goalward]
+        if len(states) < 2 or not aims:
+            return False
+        candidates = [self.ops.central[s] for s in states if s in self.ops.central] + aims
+        best, score = None, -np.inf
+        for d in candidates:
+            j = int(part.dirs.nearest(d)[0])
+            if any(model.bad(s)[j] for s in states):
+                continue
+            worst = min(float(d @ a) for a in aims)
+            if worst > score + 1e-9:
+                best, score = d, worst
+        if best is None:
+            return False
+        j = int(part.dirs.nearest(best)[0])
+        for s in states:
+            self.ops.central[s] = best
+            self.ops.specs[s] = specs_for(part, part.state(s), best)
+            mask = np.zeros(len(part.dirs), bool)
+            mask[j] = True
+            self.ops.masks[s] = mask
+        return True
 
     def _replan(self, name: str) -> None:
         self.replans += 1

@@ -181,6 +181,8 @@ def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str,
     key = (((loops * (far + 1) + worst_strong) * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
     for k in np.unique(key[mask]):
         sub = mask & (key == k)
+        if np.count_nonzero(sub) < MIN_WIDTH:  # no component of it can be wide enough
+            continue
         best = max(dirs.components(sub), key=len)
         if len(best) >= MIN_WIDTH:
             out = np.zeros_like(mask)
