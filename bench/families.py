@@ -20,7 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-MODES = ("damping", "stiffness", "hybrid")
+from pfplan.spec import MODES  # noqa: E402
 
 
 def run_task(doc: dict, trials: int, seed: int) -> dict:

@@ -26,11 +26,10 @@ sys.path.insert(0, str(ROOT))
 from models.campaign import run_campaign  # noqa: E402
 from models.run import operators_for, results_table  # noqa: E402
 from pfplan.cache import analyse_cached  # noqa: E402
-from pfplan.spec import load_task  # noqa: E402
+from pfplan.spec import MODES, load_task  # noqa: E402
 from pfplan.trials import PUSH_DURATION, PUSH_WINDOW  # noqa: E402
 
 TASKS = ["tasks/block_corner_2d.yaml", "tasks/peg_hole_2d.yaml"]
-MODES = ["damping", "stiffness", "hybrid"]
 
 
 def main() -> int:

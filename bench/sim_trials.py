@@ -17,10 +17,9 @@ sys.path.insert(0, str(ROOT))
 
 from models.run import operators_for, results_table, run_trials  # noqa: E402
 from pfplan.pipeline import analyse  # noqa: E402
-from pfplan.spec import load_task  # noqa: E402
+from pfplan.spec import MODES, load_task  # noqa: E402
 
 TASKS = ["tasks/block_corner_2d.yaml", "tasks/peg_hole_2d.yaml"]
-MODES = ["damping", "stiffness", "hybrid"]
 
 
 def main() -> int:

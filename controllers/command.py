@@ -17,7 +17,11 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-MODES = ("damping", "stiffness", "hybrid", "stop")
+from pfplan.outcomes import Outcome
+from pfplan.spec import MODES as CONTROL_MODES
+
+#: the control modes and ``stop``
+MODES = (*CONTROL_MODES, "stop")
 
 _KEYS = {
     "damping": ("direction", "speed", "admittance"),
@@ -36,14 +40,14 @@ class Command:
     mode : one of :data:`MODES`.
     spec : the mode's spec dict (DESIGN.md §6), keys as in the module doc.
     state : the PF-state name the policy believes it is in (for logs and the recording).
-    outcome : when not None, the policy's verdict (e.g. ``"success"``, ``"jam"``); it ends
+    outcome : when not None, the policy's verdict (a :class:`pfplan.outcomes.Outcome`); it ends
         a trial, and the controller holds position.
     """
 
     mode: str
     spec: Mapping[str, Any] = field(default_factory=dict)
     state: str | None = None
-    outcome: str | None = None
+    outcome: Outcome | None = None
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:

@@ -14,22 +14,7 @@ import numpy as np
 
 from controllers.base import CommandController
 from controllers.command import Command
-
-
-def orthonormal_basis(vectors, n: int, tol: float = 1e-6) -> np.ndarray:
-    """Gram–Schmidt rows of ``vectors`` (shape (k, n)), in order, keeping their orientation.
-
-    Each output row has a positive dot product with its input vector (the sign matters:
-    the force along it is regulated to a positive ``F_d``); vectors dependent on the
-    previous ones are dropped. Returns shape (m, n), m ≤ k; (0, n) when there are none.
-    """
-    out: list[np.ndarray] = []
-    for v in np.asarray(vectors, float).reshape(-1, n):
-        w = v - sum((v @ b) * b for b in out) if out else v.copy()
-        norm = np.linalg.norm(w)
-        if norm > tol * max(np.linalg.norm(v), 1.0):
-            out.append(w / norm)
-    return np.array(out).reshape(-1, n)
+from pfplan.bases import orthonormal_basis
 
 
 class HybridController(CommandController):

@@ -15,6 +15,7 @@ from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from pfplan.dofs import world_axes
 from pfplan.geometry import dof_scales
 from pfplan.spec import Task
 
@@ -49,7 +50,7 @@ class ForceTorqueSensor(LeafSystem):
         self._moving = moving_geometry
         self._env = dict(environment_geometry)
         # translations only: the part never turns, so the map to the dofs is a selection
-        self._axes = None if any(task.rotational) else np.array(["xyz".index(d) for d in task.dofs])
+        self._axes = None if any(task.rotational) else world_axes(task.dofs)
         nx = plant.num_multibody_states()
         self.state_port = self.DeclareVectorInputPort("state", nx)
         self.reaction_port = self.DeclareAbstractInputPort(

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from models.meshcat_text import text_mesh
+from pfplan.dofs import translation_W
 from pfplan.geometry import pose_from_q, shape_pose
 from pfplan.spec import Task
 
@@ -43,10 +44,7 @@ def frame_camera(meshcat, task: Task) -> None:
     The camera sits a little below the centre line: with Meshcat's camera up along +z, a
     view from straight in front or from above turns the picture upside down.
     """
-    centre = np.zeros(3)
-    for d, (lo, hi) in zip(task.dofs, task.workspace):
-        if d in ("x", "y", "z"):
-            centre["xyz".index(d)] = 0.5 * (lo + hi)
+    centre = translation_W(task.dofs, [0.5 * (lo + hi) for lo, hi in task.workspace])
     D = 1.6 * scene_extent(task)
     meshcat.SetCameraPose(centre + [0.0, -0.08 * D, D], centre)
     meshcat.SetProperty("/Grid", "visible", False)
@@ -149,11 +147,7 @@ class TrialMarkers:
         task = self._task
         X_WM = pose_from_q(task.dofs, q)
         p_W = (X_WM @ shape_pose(task.moving))[:3, 3]
-        d_W = np.zeros(3)
-        if direction is not None:
-            for name, value in zip(task.dofs, direction):
-                if name in ("x", "y", "z"):
-                    d_W["xyz".index(name)] = value
+        d_W = translation_W(task.dofs, direction) if direction is not None else np.zeros(3)
         on = bool(np.linalg.norm(d_W) > 1e-9)
         if on:
             R = _rotation_x_to(d_W / np.linalg.norm(d_W))

@@ -19,10 +19,12 @@ from models.scene import Push
 from models.trial import TrialLog, run_trial
 from pfplan.errors import PfplanError, PlanFileError
 from pfplan.executor import Executor, Operators
+from pfplan.outcomes import Outcome
 from pfplan.outputs import atomic_write, guard_output
 from pfplan.pipeline import Analysis, solve
 from pfplan.plan_io import read_plan, task_digest
 from pfplan.spec import Task, load_task
+from pfplan.stillness import StillWatch
 from pfplan.trials import PUSH_DURATION, TrialDraw, draw_trial, summarise
 
 #: ``format`` of the results documents of ``simulate --json`` and ``compare --json``
@@ -46,7 +48,7 @@ class ExecutorPolicy:
             return self._cmd
         d = self.ex.decide(t, q, f)
         if d.outcome is not None:
-            if d.outcome == "success" and self.goal_time is None:
+            if d.outcome == Outcome.SUCCESS and self.goal_time is None:
                 self.goal_time = t
             self._cmd = Command.stop(state=d.state, outcome=d.outcome)
         elif d.spec is not None:
@@ -58,14 +60,14 @@ class ExecutorPolicy:
         return self._cmd
 
 
-def judge(task: Task, log: TrialLog, outcome: str | None) -> tuple[bool, str | None]:
+def judge(task: Task, log: TrialLog, outcome: Outcome | None) -> tuple[bool, Outcome | None]:
     """Success only when the executor saw a goal state and the true contacts confirm it."""
     goal = set(task.goal.contacts)
-    if outcome == "success":
+    if outcome == Outcome.SUCCESS:
         if goal <= set(log.contacts):
             return True, None
-        return False, "goal not confirmed"
-    return False, outcome or "timeout"
+        return False, Outcome.GOAL_NOT_CONFIRMED
+    return False, outcome or Outcome.TIMEOUT
 
 
 def push_of(draw: TrialDraw) -> Push | None:
@@ -332,22 +334,20 @@ def run_baseline(an: Analysis, draw: TrialDraw, tol: float = 1e-4) -> dict:
     c = task.control
     scales = an.cs.scales
 
-    still = {"t": 0.0, "q": np.asarray(draw.q0, float)}
+    still = StillWatch(tol=tol, duration=c.jam_time, since=0.0, q=np.asarray(draw.q0, float))
 
     def policy(t, q, f):
         d = (target - q) * scales
         if np.linalg.norm(d) <= tol:
-            return Command.stop(state="position", outcome="arrived")
-        if np.max(np.abs(q - still["q"])) > tol:
-            still["t"], still["q"] = t, q.copy()
-        elif t - still["t"] >= c.jam_time:  # blocked short of the target: position control is done
-            return Command.stop(state="position", outcome="stalled")
+            return Command.stop(state="position", outcome=Outcome.ARRIVED)
+        if still.update(t, q):  # blocked short of the target: position control is done
+            return Command.stop(state="position", outcome=Outcome.STALLED)
         return Command.stiffness(d, c.stiffness, min(c.lead, float(np.linalg.norm(d))), state="position")
 
     log = run_trial(task, policy, "stiffness", draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
                     ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]))
     ok = set(task.goal.contacts) <= set(log.contacts)
-    return {"trial": draw.index, "success": ok, "reason": None if ok else "goal not touched",
+    return {"trial": draw.index, "success": ok, "reason": None if ok else Outcome.GOAL_NOT_TOUCHED,
             "time": log.sim_time, "peak_force": log.peak_force, "replans": 0, "sim_time": log.sim_time,
             "wall_time": log.wall_time, "contacts": log.contacts, "offset": draw.offset.tolist()}
 

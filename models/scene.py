@@ -50,6 +50,7 @@ from pydrake.multibody.tree import (
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from pfplan.bases import hull_triangles
 from pfplan.geometry import dof_scales, part_vertices, read_obj_vertices, scale_length, shape_pose
 from models.ft_sensor import ForceTorqueSensor
 from pfplan.spec import Part, Task
@@ -140,17 +141,9 @@ class SceneHandles:
 
 
 def _write_obj(points: np.ndarray, directory: Path, name: str) -> Path:
-    from scipy.spatial import ConvexHull
-
-    hull = ConvexHull(points)
     path = directory / f"{name}.obj"
     lines = [f"v {p[0]:.9g} {p[1]:.9g} {p[2]:.9g}" for p in points]
-    centre = points[hull.vertices].mean(axis=0)
-    for simplex in hull.simplices:
-        a, b, c = points[simplex]
-        if np.dot(np.cross(b - a, c - a), a - centre) < 0:
-            simplex = simplex[[0, 2, 1]]
-        lines.append("f " + " ".join(str(i + 1) for i in simplex))
+    lines += ["f " + " ".join(str(i + 1) for i in face) for face in hull_triangles(points)]
     path.write_text("\n".join(lines) + "\n")
     return path
 

@@ -22,6 +22,7 @@ from controllers.command import Command, Policy
 from controllers.registry import CONTROLLERS
 from models.scene import build_scene, touching_parts
 from pfplan.geometry import dof_scales
+from pfplan.outcomes import Outcome
 from pfplan.spec import Task
 
 #: logging period (s)
@@ -45,7 +46,7 @@ class TrialLog:
     states: list  #: (k,) PF-state name reported by the policy (None when it reports none)
     directions: np.ndarray  #: (k, n) commanded direction (scaled; NaN for stop)
     contacts: list[str]  #: environment parts the part truly touches at the end
-    outcome: str | None  #: the policy's verdict, "stopped" (stop_fn), or None (ran the full duration)
+    outcome: Outcome | None  #: the policy's verdict, ``stopped`` (stop_fn), or None (ran the full duration)
     sim_time: float  #: simulated seconds
     wall_time: float  #: wall-clock seconds of the simulation loop
     offset_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -189,7 +190,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
             outcome = cmd.outcome
             break
         if stop_fn is not None and stop_fn(t, q, f_meas):
-            outcome = "stopped"
+            outcome = Outcome.STOPPED
             break
     wall = time.perf_counter() - wall0
     try:

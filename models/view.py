@@ -36,6 +36,7 @@ from pfplan.errors import TaskError
 from models.meshcat_text import text_mesh
 from pfplan.outputs import guard_output
 from pfplan.geometry import dof_scales
+from pfplan.naming import unique_names
 
 ROOT = "/cspace"
 CELLS = f"{ROOT}/cells"
@@ -92,13 +93,7 @@ def picture_of(task, size: float = SIZE) -> Picture:
 
 def sp_names(partition) -> list[str]:
     """One unique display name per SP, in partition order (the free SP is ``OO``)."""
-    seen: dict[str, int] = {}
-    out = []
-    for sp in partition.sps:
-        base = sp.name or "OO"
-        seen[base] = seen.get(base, 0) + 1
-        out.append(base if seen[base] == 1 else f"{base}_{seen[base]}")
-    return out
+    return unique_names(sp.name or "OO" for sp in partition.sps)
 
 
 def sp_colour(partition, k: int) -> tuple[float, float, float]:

@@ -15,8 +15,8 @@ import sys
 
 from pfplan.errors import DependencyError, PfplanError, PlanFileError
 from pfplan.outputs import atomic_write, guard_output
+from pfplan.spec import MODES
 
-MODES = ("damping", "stiffness", "hybrid")
 #: where to report internal errors
 ISSUES = "the pfplan issue tracker"
 

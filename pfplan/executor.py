@@ -35,10 +35,11 @@ import numpy as np
 from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
 from pfplan.loops import ways_into, with_forbidden
+from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis, solve
 from pfplan.planner import Solution
+from pfplan.stillness import StillWatch
 
-OUTCOMES = ("success", "jam", "loop limit", "timeout", "no plan", "replan failed")
 #: fractions of U by which an impossible observation's pose is moved to find a state
 SNAP = (0.02, 0.05)
 #: distances (m, scaled) by which a pressed impossible observation is moved back along its force
@@ -56,7 +57,7 @@ class Decision:
     state: str | None  #: the PF-state the executor believes it is in
     spec: dict | None  #: the control spec of the operator to apply (None: keep the last; stop before any)
     direction: np.ndarray | None  #: its central direction (scaled)
-    outcome: str | None = None  #: set when the run is over
+    outcome: Outcome | None = None  #: set when the run is over
 
 
 @dataclass
@@ -134,7 +135,6 @@ class Executor:
         self.goals = {s.name for s in an.partition.states if s.goal}
         c = an.task.control
         self.loop_limit = c.loop_limit
-        self.jam_time = c.jam_time
         self.state: str | None = None
         self._candidate: str | None = None
         self._seen = 0
@@ -144,9 +144,8 @@ class Executor:
         self.escapes: list[list[str]] = []  #: the loops escaped by re-planning, as met
         self._since = 0  #: index in ``sequence`` where the visit counts start
         self._forbidden: dict[str, np.ndarray] = {}  #: directions forbidden by the escapes so far
-        self.outcome: str | None = None
-        self._still_since: float | None = None
-        self._still_q: np.ndarray | None = None
+        self.outcome: Outcome | None = None
+        self._still = StillWatch(tol=0.02 * float(np.min(an.cs.U)), duration=c.jam_time)
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -165,7 +164,7 @@ class Executor:
             return Decision(None, None, None)
         if self.state in self.goals:
             if self._goal_reached(f_hat):
-                return self._end("success")
+                return self._end(Outcome.SUCCESS)
             return Decision(self.state, None, None)  # keep pushing until the reading is firm
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
@@ -208,7 +207,7 @@ class Executor:
     def _enter(self, t: float, name: str) -> None:
         self.state = name
         self._candidate, self._seen = None, 0
-        self._still_since = None
+        self._still.reset()
         self.sequence.append((t, name))
         self.visits[name] = self.visits.get(name, 0) + 1
         if name not in self.goals and self.visits[name] > self.loop_limit:
@@ -227,7 +226,7 @@ class Executor:
         """A loop met at run time: re-plan from ``name`` with its states' sets forbidden."""
         loop = self.loop_at(name)
         if len(self.escapes) >= MAX_ESCAPES:
-            self.outcome = "loop limit"
+            self.outcome = Outcome.LOOP_LIMIT
             return
         self.escapes.append(loop)
         self.replans += 1
@@ -245,7 +244,7 @@ class Executor:
             except NoPlanError:
                 continue
         if sol is None:
-            self.outcome = "loop limit"
+            self.outcome = Outcome.LOOP_LIMIT
             return
         self._forbidden = forbid
         self.ops.override(Operators.from_solution(self.an, sol))
@@ -257,7 +256,7 @@ class Executor:
         try:
             sol = solve(self.an, name)
         except NoPlanError:
-            self.outcome = "replan failed"
+            self.outcome = Outcome.REPLAN_FAILED
             return
         self.ops.merge(Operators.from_solution(self.an, sol))
 
@@ -271,14 +270,10 @@ class Executor:
     def _watch_jam(self, t: float, q_hat: np.ndarray) -> None:
         s = self.an.partition.state(self.state)
         if s.null_force:
-            self._still_since = None
-            return
-        tol = 0.02 * float(np.min(self.an.cs.U))
-        if self._still_since is None or np.max(np.abs(q_hat - self._still_q)) > tol:
-            self._still_since, self._still_q = t, np.asarray(q_hat, float).copy()
-        elif t - self._still_since >= self.jam_time:
-            self.outcome = "jam"
+            self._still.reset()
+        elif self._still.update(t, q_hat):
+            self.outcome = Outcome.JAM
 
-    def _end(self, outcome: str) -> Decision:
+    def _end(self, outcome: Outcome) -> Decision:
         self.outcome = outcome
         return Decision(self.state, None, None, outcome)

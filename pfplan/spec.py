@@ -19,11 +19,11 @@ from typing import Any
 import numpy as np
 import yaml
 
+from pfplan.dofs import ALL_DOFS, ROTATIONAL
 from pfplan.errors import TaskError
 
-ALL_DOFS = ("x", "y", "z", "rx", "ry", "rz")
-ROTATIONAL = frozenset({"rx", "ry", "rz"})
 SHAPES = ("box", "cylinder", "convex", "mesh")
+#: the control modes that execute operators (DESIGN.md §6); the plan file has a spec for each
 MODES = ("damping", "stiffness", "hybrid")
 
 

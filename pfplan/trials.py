@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pfplan.dofs import present_axes, translation_W
 from pfplan.spec import Task
 
 BIAS_FRACTION = 0.4
@@ -58,17 +59,14 @@ def draw_trial(task: Task, seed: int, index: int, push: float = 0.0, offset_scal
     U = np.asarray(task.uncertainty.position) * float(offset_scale)
     offset = rng.uniform(-U, U)
     offset[list(task.rotational)] = 0.0
-    offset_W = np.zeros(3)
-    for i, d in enumerate(task.dofs):
-        if d in ("x", "y", "z"):
-            offset_W["xyz".index(d)] = offset[i]
+    offset_W = translation_W(task.dofs, offset)
     um = task.uncertainty.force_magnitude
     b = rng.normal(size=n)
     b *= BIAS_FRACTION * um * rng.uniform() ** (1 / n) / np.linalg.norm(b)
     spread = np.asarray(task.start.spread)
     q0 = np.asarray(task.start.configuration) + rng.uniform(-spread, spread)
     push_time = float(rng.uniform(*PUSH_WINDOW))
-    axes = [i for i, d in enumerate("xyz") if d in task.dofs]
+    axes = present_axes(task.dofs)
     u = np.zeros(3)
     if axes:
         v = rng.normal(size=len(axes))

@@ -11,7 +11,6 @@ import pytest
 pytest.importorskip("pydrake")
 
 from controllers.command import Command, constant_policy  # noqa: E402
-from controllers.hybrid import orthonormal_basis  # noqa: E402
 from models.trial import run_trial  # noqa: E402
 from pfplan.spec import load_task  # noqa: E402
 
@@ -43,14 +42,6 @@ def test_command_checks_its_spec():
     with pytest.raises(ValueError, match="non-zero"):
         Command.stiffness([0, 0], 2000.0, 0.002)
     assert Command.stop().direction is None
-
-
-def test_orthonormal_basis_keeps_orientation():
-    B = orthonormal_basis([[0.0, 2.0], [1.0, 1.0], [3.0, 3.0]], 2)
-    assert B.shape == (2, 2)
-    assert np.allclose(B @ B.T, np.eye(2))
-    assert np.allclose(B[0], [0, 1]) and np.allclose(B[1], [1, 0])  # not flipped
-    assert orthonormal_basis([], 3).shape == (0, 3)
 
 
 def test_controller_refuses_other_modes(corner):

@@ -18,10 +18,9 @@ from pfplan.executor import Operators
 from pfplan.families import corner_task, family, slot_task
 from pfplan.pipeline import analyse, solve
 from pfplan.planner import plan, soundness
-from pfplan.spec import task_from_dict
+from pfplan.spec import MODES, task_from_dict
 from pfplan.trials import draw_trial
 
-MODES = ("damping", "stiffness", "hybrid")
 
 
 def _plan_or_refuse(doc):

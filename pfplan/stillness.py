@@ -1,0 +1,35 @@
+"""Stillness: how long a measured pose has stayed put (jam and stall detection)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class StillWatch:
+    """Watches a pose for having stayed within ``tol`` (per dof) of where it settled.
+
+    Mutable by design: one watch per run, fed every decision.
+
+    >>> w = StillWatch(tol=0.1, duration=1.0)
+    >>> [w.update(t, np.zeros(2)) for t in (0.0, 0.5, 1.0)]
+    [False, False, True]
+    """
+
+    tol: float  #: largest move per dof (dof units) that still counts as still
+    duration: float  #: how long still means stuck (s)
+    since: float | None = None  #: when the pose settled (None: not watching)
+    q: np.ndarray | None = None  #: where it settled
+
+    def reset(self) -> None:
+        """Forget where the pose settled (the next :meth:`update` starts watching afresh)."""
+        self.since = None
+
+    def update(self, t: float, q: np.ndarray) -> bool:
+        """Whether the pose ``q`` at time ``t`` has been still for ``duration``."""
+        if self.since is None or np.max(np.abs(q - self.q)) > self.tol:
+            self.since, self.q = t, np.asarray(q, float).copy()
+            return False
+        return t - self.since >= self.duration
