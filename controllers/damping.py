@@ -21,5 +21,5 @@ class DampingController(CommandController):
 
     def law(self, cmd: Command, q, v, f, r, dt):
         spec = cmd.spec
-        v_ref = spec["speed"] * np.asarray(spec["direction"], float) + spec["admittance"] * f
+        v_ref = spec.speed * np.asarray(spec.direction, float) + spec.admittance * f
         return self.velocity_reference(r, q, v_ref, dt)

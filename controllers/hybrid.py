@@ -25,11 +25,11 @@ class HybridController(CommandController):
     def law(self, cmd: Command, q, v, f, r, dt):
         spec = cmd.spec
         n = len(q)
-        B = orthonormal_basis(spec["force_basis"], n)
-        delta = np.asarray(spec["velocity_direction"], float)
-        v_ref = spec["speed"] * (delta - B.T @ (B @ delta))
+        B = orthonormal_basis(spec.force_basis, n)
+        delta = np.asarray(spec.velocity_direction, float)
+        v_ref = spec.speed * (delta - B.T @ (B @ delta))
         if B.shape[0]:
             # each basis vector b: the force along b is f·b; drive it to F_d
-            err = spec["force"] - B @ f
+            err = spec.force - B @ f
             v_ref = v_ref - self._force_gain * (B.T @ err)
         return self.velocity_reference(r, q, v_ref, dt)

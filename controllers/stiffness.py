@@ -23,8 +23,8 @@ class StiffnessController(CommandController):
 
     def law(self, cmd: Command, q, v, f, r, dt):
         spec = cmd.spec
-        step = self.to_dofs(self._speed * np.asarray(spec["direction"], float)) * dt
-        x_d = self.clamp_lead(r + step, q, spec["lead"])
-        ratio = spec["stiffness"] / (self._kp / self._scales ** 2)
+        step = self.to_dofs(self._speed * np.asarray(spec.direction, float)) * dt
+        x_d = self.clamp_lead(r + step, q, spec.lead)
+        ratio = spec.stiffness / (self._kp / self._scales ** 2)
         q_d = q + ratio * (x_d - q)
         return q_d, np.zeros(len(q)), x_d

@@ -22,7 +22,8 @@ from pfplan.executor import Executor, Operators
 from pfplan.outcomes import Outcome
 from pfplan.outputs import atomic_write, guard_output
 from pfplan.pipeline import Analysis, solve
-from pfplan.plan_io import read_plan, task_digest
+from pfplan.plan_io import read_plan
+from pfplan.plan_model import Plan
 from pfplan.spec import Task, load_task
 from pfplan.stillness import StillWatch
 from pfplan.trials import PUSH_DURATION, TrialDraw, draw_trial, summarise
@@ -123,106 +124,28 @@ def run_trials(an: Analysis, ops: Operators, mode: str, trials: int, seed: int, 
     return summarise(an.task, mode, seed, records)
 
 
-def _vectors(value, n: int, rows: bool = False) -> bool:
-    """Whether ``value`` is n finite numbers (``rows``: a list of such, possibly empty)."""
-    try:
-        a = np.asarray(value, float)
-    except (TypeError, ValueError):
-        return False
-    if isinstance(value, (str, bytes, dict)) or (rows and isinstance(value, list) and not value):
-        return rows and isinstance(value, list)
-    shape_ok = (a.ndim == 2 and a.shape[1] == n) if rows else a.shape == (n,)
-    return bool(shape_ok and np.all(np.isfinite(a)))
-
-
-def _positive(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value) and value > 0
-
-
-#: what each control mode's spec holds: key -> check(value, n)
-_SPEC_FIELDS = {
-    "damping": {"direction": lambda v, n: _vectors(v, n), "speed": lambda v, n: _positive(v),
-                "admittance": lambda v, n: _positive(v)},
-    "stiffness": {"direction": lambda v, n: _vectors(v, n), "stiffness": lambda v, n: _positive(v),
-                  "lead": lambda v, n: _positive(v)},
-    "hybrid": {"force_basis": lambda v, n: _vectors(v, n, rows=True), "force": lambda v, n: _positive(v),
-               "velocity_direction": lambda v, n: _vectors(v, n), "speed": lambda v, n: _positive(v)},
-}
-
-
-def _plan_problem(doc: dict, n: int) -> str | None:
-    """What makes a plan document unusable by the executor, or ``None``."""
-    sol = doc.get("solution")
-    if not isinstance(sol, dict) or not isinstance(sol.get("operators"), dict):
-        return "no solution.operators mapping"
-    for name, op in sol["operators"].items():
-        where = f"solution.operators.{name}"
-        if not isinstance(op, dict):
-            return f"{where} is not a mapping"
-        if not _vectors(op.get("central"), n):
-            return f"{where}.central: expected {n} finite numbers"
-        if "directions" in op and not _vectors(op["directions"], n, rows=True):
-            return f"{where}.directions: expected a list of directions of {n} finite numbers"
-        specs = op.get("specs")
-        if not isinstance(specs, dict):
-            return f"{where}.specs: expected a mapping of damping, stiffness and hybrid specs"
-        for mode, fields in _SPEC_FIELDS.items():
-            spec = specs.get(mode)
-            if not isinstance(spec, dict):
-                return f"{where}.specs.{mode}: missing"
-            for key, ok in fields.items():
-                if not ok(spec.get(key), n):
-                    return f"{where}.specs.{mode}.{key}: missing or malformed"
-    loops = sol.get("loops", [])
-    if not isinstance(loops, list):
-        return "solution.loops: expected a list"
-    for lp in loops:
-        if (not isinstance(lp, dict) or lp.get("kind") not in ("repetitive", "pseudo")
-                or not isinstance(lp.get("states"), list) or not all(isinstance(x, str) for x in lp["states"])
-                or not isinstance(lp.get("component") or [], list)
-                or not all(isinstance(x, str) for x in (lp.get("component") or []))):
-            return "solution.loops: expected entries with kind (repetitive or pseudo) and a list of states"
-    return None
-
-
-def _read_plan_for(task: Task, plan_path: str | None) -> dict | None:
-    """The plan file, checked against the task before any analysis (``None`` without ``--plan``)."""
-    if plan_path is None:
-        return None
-    doc = read_plan(plan_path)
-    if doc.get("task") != task.name:
-        raise PlanFileError(f"--plan: {plan_path} is a plan for task {doc.get('task')!r}, not {task.name!r}")
-    digest = task_digest(task.source)
-    if doc.get("task_sha256") and digest and doc["task_sha256"] != digest:
-        raise PlanFileError(f"--plan: {plan_path} was made from another version of {task.source}; plan again")
-    problem = _plan_problem(doc, task.n)
-    if problem:
-        raise PlanFileError(f"--plan: {plan_path}: {problem}; plan again")
-    return doc
-
-
-def _plan_resolution(task: Task, doc: dict | None) -> float | None:
+def plan_resolution(task: Task, plan: Plan | None) -> float | None:
     """The resolution a plan file was made at, when it is not the task's (``plan --resolution``),
     so that it is executed on the partition it was planned on; ``None`` for the task's own."""
-    res = doc.get("resolution") if doc else None
-    if isinstance(res, bool) or not isinstance(res, (int, float)) or not 0 < res <= 1:
+    if plan is None or abs(plan.resolution - task.planning.resolution) <= 1e-6 * task.planning.resolution:
         return None
-    return None if abs(res - task.planning.resolution) <= 1e-6 * task.planning.resolution else float(res)
+    return float(plan.resolution)
 
 
-def operators_for(an: Analysis, plan_path: str | None, doc: dict | None = None) -> Operators:
-    """The operators to execute: from a plan file (checked against the task) or planned now."""
-    if plan_path is None:
+def operators_for(an: Analysis, plan: Plan | None, plan_path: str | None = None) -> Operators:
+    """The operators to execute: those of a plan read from ``plan_path``, or planned now.
+
+    Raises
+    ------
+    PlanFileError
+        The plan has operators for states that are not PF-states of the analysis.
+    """
+    if plan is None:
         return Operators.from_solution(an, solve(an))
-    if doc is None:
-        doc = _read_plan_for(an.task, plan_path)
-    unknown = sorted(set(doc["solution"]["operators"]) - set(an.partition.names))
+    unknown = sorted(set(plan.solution.operators) - set(an.partition.names))
     if unknown:
         raise PlanFileError(f"--plan: states {unknown} of {plan_path} are not PF-states of this task")
-    try:
-        return Operators.from_plan(an, doc)
-    except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:  # a field the checks above missed
-        raise PlanFileError(f"--plan: {plan_path} is malformed ({type(exc).__name__}: {exc}); plan again") from None
+    return Operators.from_plan(an, plan)
 
 
 def results_table(results: list[dict]) -> str:
@@ -257,9 +180,9 @@ def simulate_cli(args) -> int:
         raise UsageError(f"--record-trial: expected a trial number below --trials {args.trials}, got "
                          f"{args.record_trial}")
     task = load_task(args.task)
-    plan_doc = _read_plan_for(task, args.plan)
-    an = analysis_for(args, task, _plan_resolution(task, plan_doc))
-    ops = operators_for(an, args.plan, plan_doc)
+    plan = read_plan(args.plan, task) if args.plan else None
+    an = analysis_for(args, task, plan_resolution(task, plan))
+    ops = operators_for(an, plan, args.plan)
     meshcat = None
     if args.meshcat:
         from pydrake.geometry import Meshcat, MeshcatParams
@@ -364,9 +287,9 @@ def compare_cli(args) -> int:
     if args.figure:
         guard_output(args.figure, "png", "--figure", inputs, args.force)
     task = load_task(args.task)
-    plan_doc = _read_plan_for(task, args.plan)
-    an = analysis_for(args, task, _plan_resolution(task, plan_doc))
-    ops = operators_for(an, args.plan, plan_doc)
+    plan = read_plan(args.plan, task) if args.plan else None
+    an = analysis_for(args, task, plan_resolution(task, plan))
+    ops = operators_for(an, plan, args.plan)
     results = [run_campaign(an, ops, m, args.trials, args.seed, push=args.push, quiet=args.quiet)
                for m in args.modes]
     base = [run_baseline(an, draw_trial(task, args.seed, i))

@@ -37,6 +37,7 @@ from pfplan.errors import NoPlanError
 from pfplan.loops import ways_into, with_forbidden
 from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis, solve
+from pfplan.plan_model import ControlSpecs, ModeSpec, Plan
 from pfplan.planner import Solution
 from pfplan.stillness import StillWatch
 
@@ -55,7 +56,7 @@ class Decision:
     """What to do now."""
 
     state: str | None  #: the PF-state the executor believes it is in
-    spec: dict | None  #: the control spec of the operator to apply (None: keep the last; stop before any)
+    spec: ModeSpec | None  #: the control spec of the operator to apply (None: keep the last; stop before any)
     direction: np.ndarray | None  #: its central direction (scaled)
     outcome: Outcome | None = None  #: set when the run is over
 
@@ -65,28 +66,31 @@ class Operators:
     """Central directions and specs of the operators the executor may apply."""
 
     central: dict[str, np.ndarray]
-    specs: dict[str, dict]
+    specs: dict[str, ControlSpecs]
     masks: dict[str, np.ndarray] = field(default_factory=dict)  #: the sets, over the candidate directions
 
     @classmethod
     def from_solution(cls, an: Analysis, sol: Solution) -> "Operators":
         part = an.partition
         central = {s: op.central for s, op in sol.operators.items()}
-        specs = {s: specs_for(part, part.state(s), op.central) for s, op in sol.operators.items()}
+        specs = {s: ControlSpecs.from_dict(specs_for(part, part.state(s), op.central))
+                 for s, op in sol.operators.items()}
         masks = {s: op.mask.copy() for s, op in sol.operators.items()}
         return cls(central=central, specs=specs, masks=masks)
 
     @classmethod
-    def from_plan(cls, an: Analysis, doc: dict) -> "Operators":
-        ops = doc["solution"]["operators"]
-        central = {s: np.asarray(o["central"], float) for s, o in ops.items()}
-        specs = {s: o["specs"] for s, o in ops.items()}
+    def from_plan(cls, an: Analysis, plan: Plan) -> "Operators":
+        """The operators of a plan read from a file (its sets mapped onto the candidate
+        directions of ``an``, the partition it was made on)."""
+        ops = plan.solution.operators
+        central = {s: np.asarray(o.central, float) for s, o in ops.items()}
+        specs = {s: o.specs for s, o in ops.items()}
         dirs = an.partition.dirs
         masks = {}
         for s, o in ops.items():
             m = np.zeros(len(dirs), bool)
-            if o["directions"]:
-                m[dirs.nearest(np.asarray(o["directions"], float))] = True
+            if o.directions:
+                m[dirs.nearest(np.asarray(o.directions, float))] = True
             masks[s] = m
         return cls(central=central, specs=specs, masks=masks)
 
@@ -171,7 +175,7 @@ class Executor:
         self._watch_jam(t, q_hat)
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
-        return Decision(self.state, self.ops.specs[self.state][self.mode], self.ops.central[self.state])
+        return Decision(self.state, self.ops.specs[self.state].of(self.mode), self.ops.central[self.state])
 
     def _classify(self, q_hat: np.ndarray, f_hat: np.ndarray):
         """The planner's classification, allowing for contact compliance.

@@ -18,9 +18,10 @@ from pfplan.geometry import scale_length
 from pfplan.operators import arcs_deg
 from pfplan.pipeline import Analysis
 from pfplan.planner import Solution
-
-FORMAT = "pfplan.plan/1"
-
+from pfplan.plan_model import (FORMAT, ControlSpecs, MalformedPlan, Plan, PlanFormation, PlanLoop, PlanOperator,
+                               PlanSolution, PlanState, PlanSurface, PlanUncertainty)
+from pfplan.plan_schema import plan_from_document
+from pfplan.spec import Task
 
 def _r(x) -> object:
     if isinstance(x, (list, tuple, np.ndarray)):
@@ -40,58 +41,59 @@ def task_digest(task_path: str | None) -> str | None:
     return hashlib.sha256(Path(task_path).read_bytes()).hexdigest()
 
 
-def plan_document(an: Analysis, sol: Solution, seed: int = 0) -> dict:
-    """The plan file's content as a dict."""
+def plan_of(an: Analysis, sol: Solution, seed: int = 0) -> Plan:
+    """The plan of a solution, its numbers rounded as they are written."""
     part, cs, task = an.partition, an.cs, an.task
     dirs = part.dirs
 
-    def op_doc(op, state=None):
-        doc = {"directions": _r(dirs.vectors[op.mask]), "central": _r(op.central),
-               "margin_deg": _r(np.degrees(op.margin))}
-        if task.n == 2:
-            doc["arcs_deg"] = _r(arcs_deg(dirs, op.mask))
-        if state is not None:
-            doc["specs"] = _r(specs_for(part, state, op.central))
-        return doc
+    def operator(op, state=None) -> PlanOperator:
+        specs = specs_for(part, state, op.central) if state is not None else None  # written unrounded
+        return PlanOperator(directions=tuple(map(tuple, _r(dirs.vectors[op.mask]))), central=tuple(_r(op.central)),
+                            margin_deg=_r(np.degrees(op.margin)),
+                            arcs_deg=_arcs(_r(arcs_deg(dirs, op.mask))) if task.n == 2 else None,
+                            specs=ControlSpecs.from_dict(specs) if specs is not None else None)
 
-    states = []
-    for s in part.states:
-        entry = {"name": s.name, "sp": part.sps[s.sp].name or "O", "hypotheses": part.hypothesis_names(s),
-                 "null_force": s.null_force, "goal": s.goal}
-        if not s.null_force and task.n == 2:
-            mask = np.zeros(len(dirs), bool)
-            mask[s.directions] = True
-            entry["force_arcs_deg"] = _r(arcs_deg(dirs, mask))
-        states.append(entry)
-    return {
-        "format": FORMAT,
-        "task": task.name,
-        "task_file": task.source,
-        "task_sha256": task_digest(task.source),
-        "seed": seed,
-        "dofs": list(task.dofs),
-        "scale_length": _r(scale_length(task)),
-        "uncertainty": {"position": _r(task.uncertainty.position), "force_magnitude": _r(task.uncertainty.force_magnitude),
-                        "force_angle": _r(task.uncertainty.force_angle)},
-        "resolution": _r(part.cell / cs.U)[0],
-        "surfaces": {s.letter: {"part": s.part_name, "normal": _r(s.normal), "samples": len(s.points)}
-                     for s in cs.surfaces},
-        "formations": {h.name: {"surfaces": [cs.surfaces[k].letter for k in h.surfaces],
-                                "kind": "convex" if h.convex else "concave", "point": _r(h.points[0])}
-                       for h in cs.hypotheses if len(h.surfaces) > 1},
-        "states": states,
-        "cgraph": sorted([sorted(e) for e in an.cgraph.edges()]),
-        "initial": sol.initial,
-        "solution": {
-            "states": sol.states,
-            "goals": sol.goals,
-            "transitions": [list(t) for t in sol.transitions],
-            "operators": {name: op_doc(op, part.state(name)) for name, op in sol.operators.items()},
-            "loops": [{"states": lp.states, "kind": lp.kind, "component": lp.component,
-                       **({"reason": lp.reason} if lp.reason else {})} for lp in sol.loops],
-            "common": op_doc(sol.common) if sol.common is not None else None,
-        },
-    }
+    def force_arcs(s):
+        if s.null_force or task.n != 2:
+            return None
+        mask = np.zeros(len(dirs), bool)
+        mask[s.directions] = True
+        return _arcs(_r(arcs_deg(dirs, mask)))
+
+    states = tuple(PlanState(name=s.name, sp=part.sps[s.sp].name or "O", hypotheses=tuple(part.hypothesis_names(s)),
+                             null_force=s.null_force, goal=s.goal, force_arcs_deg=force_arcs(s))
+                   for s in part.states)
+    u = task.uncertainty
+    return Plan(
+        task=task.name, task_file=task.source, task_sha256=task_digest(task.source), seed=seed, dofs=tuple(task.dofs),
+        scale_length=_r(scale_length(task)),
+        uncertainty=PlanUncertainty(position=tuple(_r(u.position)), force_magnitude=_r(u.force_magnitude),
+                                    force_angle=_r(u.force_angle)),
+        resolution=_r(part.cell / cs.U)[0],
+        surfaces=tuple(PlanSurface(letter=s.letter, part=s.part_name, normal=tuple(_r(s.normal)), samples=len(s.points))
+                       for s in cs.surfaces),
+        formations=tuple(PlanFormation(name=h.name, surfaces=tuple(cs.surfaces[k].letter for k in h.surfaces),
+                                       kind="convex" if h.convex else "concave", point=tuple(_r(h.points[0])))
+                         for h in cs.hypotheses if len(h.surfaces) > 1),
+        states=states,
+        cgraph=tuple(tuple(e) for e in sorted([sorted(e) for e in an.cgraph.edges()])),
+        initial=tuple(sol.initial),
+        solution=PlanSolution(
+            states=tuple(sol.states), goals=tuple(sol.goals), transitions=tuple(tuple(t) for t in sol.transitions),
+            operators={name: operator(op, part.state(name)) for name, op in sol.operators.items()},
+            loops=tuple(PlanLoop(states=tuple(lp.states), kind=lp.kind, component=tuple(lp.component),
+                                 reason=lp.reason) for lp in sol.loops),
+            common=operator(sol.common) if sol.common is not None else None),
+    )
+
+
+def plan_document(an: Analysis, sol: Solution, seed: int = 0) -> dict:
+    """The plan file's content as a dict."""
+    return plan_of(an, sol, seed).to_document()
+
+
+def _arcs(arcs) -> tuple:
+    return tuple(tuple(a) for a in arcs)
 
 
 def dumps(doc: dict) -> str:
@@ -112,13 +114,15 @@ def write_plan(doc: dict, path: str | Path) -> None:
     path.write_text(dumps(doc))
 
 
-def read_plan(path: str | Path) -> dict:
-    """Read a plan file.
+def read_plan(path: str | Path, task: Task) -> Plan:
+    """Read the plan file of ``task``, checking it once: its kind, that it was made from this
+    task file, and every field (:func:`pfplan.plan_schema.plan_from_document`).
 
     Raises
     ------
     PlanFileError
-        Unreadable, not JSON, or not a pfplan plan.
+        Unreadable, not JSON, not a pfplan plan, a plan of another task or another version
+        of its file, or malformed.
     """
     path = Path(path)
     try:
@@ -129,4 +133,12 @@ def read_plan(path: str | Path) -> dict:
         raise PlanFileError(f"--plan: {path} is not JSON ({exc})") from None
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise PlanFileError(f"--plan: {path} is not a pfplan plan (format {FORMAT!r} expected)")
-    return doc
+    if doc.get("task") != task.name:
+        raise PlanFileError(f"--plan: {path} is a plan for task {doc.get('task')!r}, not {task.name!r}")
+    digest = task_digest(task.source)
+    if doc.get("task_sha256") and digest and doc["task_sha256"] != digest:
+        raise PlanFileError(f"--plan: {path} was made from another version of {task.source}; plan again")
+    try:
+        return plan_from_document(doc, task.n)
+    except MalformedPlan as exc:
+        raise PlanFileError(f"--plan: {path}: {exc}; plan again") from None

@@ -33,12 +33,14 @@ def corner():
 def test_command_checks_its_spec():
     cmd = Command.damping([3.0, -4.0], 0.01, 0.002, state="aO")
     assert np.allclose(cmd.direction, [0.6, -0.8])
-    with pytest.raises(ValueError, match="missing"):
+    with pytest.raises(ValueError, match="expected a DampingSpec"):
         Command("damping", {"direction": [1, 0], "speed": 0.01})
-    with pytest.raises(ValueError, match="unknown"):
-        Command("stop", {"speed": 1.0})
+    with pytest.raises(ValueError, match="expected a HybridSpec"):
+        Command("hybrid", cmd.spec)
+    with pytest.raises(ValueError, match="expected None"):
+        Command("stop", cmd.spec)
     with pytest.raises(ValueError, match="mode"):
-        Command("position", {})
+        Command("position")
     with pytest.raises(ValueError, match="non-zero"):
         Command.stiffness([0, 0], 2000.0, 0.002)
     assert Command.stop().direction is None

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from pfplan.executor import Executor, Operators
+from pfplan.plan_model import DampingSpec, HybridSpec, StiffnessSpec
 from pfplan.pipeline import solve
 
 UP, RIGHT = np.array([0.0, 4.0]), np.array([4.0, 0.0])
@@ -19,7 +22,7 @@ def test_free_start_applies_the_operator_into_the_corner(corner):
     d = ex.decide(0.0, np.array([0.10, 0.03]), np.zeros(2))
     assert d.state == "OO" and d.outcome is None
     assert abs(np.degrees(np.arctan2(d.direction[1], d.direction[0])) % 360 - 225) < 1.0
-    assert d.spec["direction"] == list(d.direction)
+    assert d.spec.direction == tuple(d.direction)
 
 
 def test_the_corner_pressed_from_both_walls_is_success(corner):
@@ -76,7 +79,7 @@ def test_replanning_adds_operators_and_keeps_the_plans_own():
 
     peg = analysis(str(ROOT / "tasks" / "block_corner_2d.yaml"))
     ops = Operators.from_solution(peg, solve(peg, "aO"))
-    before = {s: dict(spec) for s, spec in ops.specs.items()}
+    before = dict(ops.specs)
     goals = {s.name for s in peg.partition.states if s.goal}
     scenario = None
     for s in peg.partition.names:  # a state outside the plan, whose own plan meets the plan's states
@@ -93,7 +96,9 @@ def test_replanning_adds_operators_and_keeps_the_plans_own():
     assert scenario is not None  # the scenario exists
     s, fresh, shared = scenario
     for t in shared:  # a plan made from scratch may pick other operators for them
-        fresh.specs[t] = {mode: dict(spec, direction=[0.0, 1.0]) for mode, spec in fresh.specs[t].items()}
+        old = fresh.specs[t]
+        fresh.specs[t] = replace(old, damping=replace(old.damping, direction=(0.0, 1.0)),
+                                 stiffness=replace(old.stiffness, direction=(0.0, 1.0)))
         fresh.central[t] = np.array([0.0, 1.0])
     ops.merge(fresh)
     assert all(np.allclose(ops.central[t], Operators.from_solution(peg, solve(peg, "aO")).central[t]) for t in shared)
@@ -155,12 +160,11 @@ def test_a_loop_that_goes_on_after_every_escape_ends_the_run(corner):
 
 
 def test_each_mode_gets_its_own_spec(corner):
-    for mode, keys in (("damping", {"direction", "speed", "admittance"}), ("stiffness", {"direction", "stiffness", "lead"}),
-                       ("hybrid", {"force_basis", "force", "velocity_direction", "speed"})):
+    for mode, kind in (("damping", DampingSpec), ("stiffness", StiffnessSpec), ("hybrid", HybridSpec)):
         d = _ex(corner, mode=mode).decide(0.0, np.array([0.08, 0.0005]), UP)
-        assert set(d.spec) == keys
+        assert type(d.spec) is kind
     d = _ex(corner, mode="hybrid").decide(0.0, np.array([0.08, 0.0005]), UP)
-    assert np.allclose(d.spec["force_basis"], [[0.0, 1.0]], atol=1e-6)  # aA: force along the floor normal only
+    assert np.allclose(d.spec.force_basis, [[0.0, 1.0]], atol=1e-6)  # aA: force along the floor normal only
 
 
 def test_an_observation_just_outside_the_uncertainty_is_snapped_to_the_nearest_state(corner):

@@ -163,13 +163,13 @@ def mutated_plans(draw, doc):
 
 
 def _check_plan(an, d, folder) -> None:
-    from models.run import _read_plan_for, operators_for
+    from models.run import operators_for
+    from pfplan.plan_io import read_plan
 
     p = folder / "p.json"
     p.write_text(json.dumps(d) if not isinstance(d, str) else d)
     try:
-        doc = _read_plan_for(an.task, str(p))
-        ops = operators_for(an, str(p), doc)
+        ops = operators_for(an, read_plan(str(p), an.task), str(p))
     except PlanFileError as exc:
         _one_line(exc)
         return
