@@ -29,7 +29,7 @@ def run_task(doc: dict, trials: int, seed: int) -> dict:
     from pfplan.pipeline import analyse, solve
     from pfplan.planner import soundness
     from pfplan.spec import task_from_dict
-    from models.run import run_trials
+    from models.runner import run_trials
 
     out = {"name": doc["name"], "summary": doc["summary"]}
     t0 = time.perf_counter()

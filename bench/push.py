@@ -24,7 +24,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from models.campaign import run_campaign  # noqa: E402
-from models.run import operators_for, results_table  # noqa: E402
+from models.runner import operators_for  # noqa: E402
+from pfplan.report import results_table  # noqa: E402
 from pfplan.cache import analyse_cached  # noqa: E402
 from pfplan.spec import MODES, load_task  # noqa: E402
 from pfplan.trials import PUSH_DURATION, PUSH_WINDOW  # noqa: E402

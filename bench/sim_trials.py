@@ -15,7 +15,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from models.run import operators_for, results_table, run_trials  # noqa: E402
+from models.runner import operators_for, run_trials  # noqa: E402
+from pfplan.report import results_table  # noqa: E402
 from pfplan.pipeline import analyse  # noqa: E402
 from pfplan.spec import MODES, load_task  # noqa: E402
 

@@ -1,6 +1,6 @@
 """A campaign of trials for ``simulate`` and ``compare``: disturbances, faults and the trial to record.
 
-It is :func:`models.run.run_trials` (same draws, executor, policy and judge) with what the
+It is :func:`models.runner.run_trials` (same draws, executor, policy and judge) with what the
 command line adds (issue 12):
 
 * ``push``: a force pulse of that many newtons on the part, at the time and in the
@@ -19,14 +19,14 @@ command line adds (issue 12):
 
 from __future__ import annotations
 
-from models.run import run_one
+from models.runner import run_one
 from pfplan.executor import Operators
 from pfplan.pipeline import Analysis
 from pfplan.progress import trial_bar
 from pfplan.trials import draw_trial, summarise
 
 
-#: one trial with the draw's push and faults as reasons: :func:`models.run.run_one`
+#: one trial with the draw's push and faults as reasons: :func:`models.runner.run_one`
 run_disturbed = run_one
 
 

@@ -1,4 +1,4 @@
-"""The sampled C-space coloured by SP, in Drake's Meshcat (``pfplan view``, DESIGN.md §10).
+"""The sampled C-space coloured by SP, in Drake's Meshcat (drawn for ``pfplan view``, DESIGN.md §10).
 
 What is drawn, under ``/cspace`` in the scene tree:
 
@@ -26,15 +26,12 @@ name get the suffixes ``_2``, ``_3``, ... in partition order.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
 from pfplan.errors import TaskError
 from models.meshcat_text import text_mesh
-from pfplan.outputs import guard_output
 from pfplan.geometry import dof_scales
 from pfplan.naming import unique_names
 
@@ -241,57 +238,3 @@ def _upright(n: int):
     from pydrake.math import RotationMatrix
 
     return RotationMatrix() if n == 2 else RotationMatrix.MakeXRotation(np.pi / 2)
-
-
-def _serve_forever() -> None:
-    while True:
-        time.sleep(1.0)
-
-
-def view_cli(args, wait: Callable[[], None] | None = None) -> int:
-    """``pfplan view TASK [--html out.html]``: draw the C-space; save it or serve it live.
-
-    Parameters
-    ----------
-    args : namespace with ``task`` (path of the task file) and ``html`` (path or ``None``).
-    wait : called after drawing when no ``--html`` is given, to keep the server alive;
-        the default sleeps until Ctrl-C.
-
-    Returns
-    -------
-    The exit code, 0.
-
-    Raises
-    ------
-    TaskError
-        The task file is invalid or has more than 3 dof.
-    PlanFileError
-        ``--html`` names an existing non-HTML file or a missing folder.
-    """
-    from pydrake.geometry import Meshcat, MeshcatParams
-
-    from models.recording import quiet_meshcat
-    from pfplan.cli import analysis_for
-    from pfplan.outputs import atomic_write
-    from pfplan.pipeline import check_supported
-    from pfplan.spec import load_task
-
-    out = (guard_output(args.html, "html", "--html", (args.task,), getattr(args, "force", False))
-           if args.html else None)
-    task = load_task(args.task)
-    picture_of(task)  # refuses > 3 dof before the analysis
-    check_supported(task)
-    an = analysis_for(args, task)
-    print(summary_table(an))
-    meshcat = quiet_meshcat() if out is not None else Meshcat(MeshcatParams(host="localhost", port=0))
-    show_cspace(an, meshcat)
-    if out is not None:
-        atomic_write(out, meshcat.StaticHtml())
-        print(f"page written to {out}")
-        return 0
-    print(f"Meshcat: {meshcat.web_url()}  (Ctrl-C to stop)")
-    try:
-        (wait or _serve_forever)()
-    except KeyboardInterrupt:
-        print("stopped")
-    return 0

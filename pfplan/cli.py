@@ -4,7 +4,8 @@ Exit codes: 0 ok, 2 bad input (a flag, a task or plan file, an output that may n
 written), 3 no plan, 4 a valid task the planner cannot handle yet, 130 interrupted, 141
 stdout closed by its reader (``| head``), 70 an internal error (a bug: the message and a
 request to report it; ``PFPLAN_DEBUG=1`` shows the traceback). Errors are one line on
-stderr. The Drake side is imported lazily, inside ``simulate``, ``compare`` and ``view``.
+stderr. The verbs ``simulate`` and ``compare`` are in :mod:`pfplan.cli_simulate`, ``view``
+in :mod:`pfplan.cli_view`; they import the Drake side lazily.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import argparse
 import os
 import sys
 
-from pfplan.errors import DependencyError, PfplanError, PlanFileError
+from pfplan.errors import PfplanError, PlanFileError
 from pfplan.outputs import atomic_write, guard_output
 from pfplan.spec import MODES
 
@@ -260,27 +261,21 @@ def cmd_plan(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    try:
-        from models.run import simulate_cli
-    except ImportError as exc:
-        raise DependencyError(f"simulate needs the Drake side (models/): {exc}") from None
-    return simulate_cli(args)
+    from pfplan.cli_simulate import simulate
+
+    return simulate(args)
 
 
 def cmd_compare(args) -> int:
-    try:
-        from models.run import compare_cli
-    except ImportError as exc:
-        raise DependencyError(f"compare needs the Drake side (models/): {exc}") from None
-    return compare_cli(args)
+    from pfplan.cli_simulate import compare
+
+    return compare(args)
 
 
 def cmd_view(args) -> int:
-    try:
-        from models.view import view_cli
-    except ImportError as exc:
-        raise DependencyError(f"view needs the Drake side (models/): {exc}") from None
-    return view_cli(args)
+    from pfplan.cli_view import view
+
+    return view(args)
 
 
 def _quiet_stdout() -> None:

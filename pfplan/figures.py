@@ -10,6 +10,8 @@
   top, the goal states at the bottom, every other state at its graph distance from the
   initial states, evenly spaced in its layer (so no two nodes overlap) and ordered to
   shorten the edges.
+
+``draw_comparison`` writes the bar chart of ``pfplan compare --figure``.
 """
 
 from __future__ import annotations
@@ -310,6 +312,34 @@ def draw_graphs(an: Analysis, sol: Solution | None, path: str | Path) -> None:
         axes[2].legend(handles=[Patch(color="tab:red", label="initial"), Patch(color="0.75", label="on the way"),
                                 Patch(color="tab:green", label="goal")], fontsize=7, loc="upper left",
                        frameon=False)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def draw_comparison(results: list[dict], path: str | Path) -> None:
+    """Write a PNG bar chart of success, mean time to goal and peak force per results
+    document (``pfplan compare --figure``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [r["mode"] for r in results]
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    axes[0].bar(names, [100 * r["success_rate"] for r in results], color="tab:green")
+    axes[0].set_ylabel("success (%)")
+    axes[0].set_ylim(0, 105)
+    axes[1].bar(names, [r["time_to_goal"]["mean"] or 0 for r in results], color="tab:blue")
+    axes[1].set_ylabel("mean time to goal (s)")
+    for i, r in enumerate(results):
+        if r["time_to_goal"]["mean"] is None:  # no trial reached the goal: no time to show
+            axes[1].text(i, 0, "none\nreached", ha="center", va="bottom", fontsize=8)
+    axes[2].bar(names, [r["peak_force"]["max"] or 0 for r in results], color="tab:red")
+    axes[2].set_ylabel("max peak force (N)")
+    for ax in axes:
+        ax.tick_params(axis="x", rotation=20)
+    fig.suptitle(f"{results[0]['task']}: {results[0]['trials']} trials per mode, seed {results[0]['seed']}")
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)

@@ -142,3 +142,11 @@ def read_plan(path: str | Path, task: Task) -> Plan:
         return plan_from_document(doc, task.n)
     except MalformedPlan as exc:
         raise PlanFileError(f"--plan: {path}: {exc}; plan again") from None
+
+
+def plan_resolution(task: Task, plan: Plan | None) -> float | None:
+    """The resolution a plan file was made at, when it is not the task's (``plan --resolution``),
+    so that it is executed on the partition it was planned on; ``None`` for the task's own."""
+    if plan is None or abs(plan.resolution - task.planning.resolution) <= 1e-6 * task.planning.resolution:
+        return None
+    return float(plan.resolution)

@@ -91,3 +91,17 @@ def describe_solution(an: Analysis, sol: Solution) -> str:
     else:
         out.append("common operator: none (the states need different commands)")
     return "\n".join(out)
+
+
+def results_table(results: list[dict]) -> str:
+    """One line per results document (:func:`pfplan.trials.summarise`): success, time, force, failures."""
+    rows = []
+    for r in results:
+        t, f = r["time_to_goal"], r["peak_force"]
+        rows.append([r["mode"], f"{r['successes']}/{r['trials']}", f"{100 * r['success_rate']:.0f}%",
+                     "-" if t["mean"] is None else f"{t['mean']:.2f} / {t['p95']:.2f}",
+                     "-" if f["mean"] is None else f"{f['mean']:.1f} / {f['max']:.1f}", str(r["replans"]),
+                     " ".join(f"{k}:{v}" for k, v in r["failures"].items()) or "-",
+                     "-" if r["realtime_factor"] is None else f"{r['realtime_factor']:.1f}x"])
+    return table(rows, ["mode", "success", "rate", "time to goal mean/p95 (s)", "peak force mean/max (N)",
+                        "replans", "failures", "real-time"])

@@ -26,6 +26,8 @@ import numpy as np
 from pfplan.dofs import present_axes, translation_W
 from pfplan.spec import Task
 
+#: ``format`` of the results documents of ``simulate --json`` and ``compare --json``
+RESULTS_FORMAT = "pfplan.results/1"
 BIAS_FRACTION = 0.4
 NOISE_FRACTION = 0.05
 #: a push starts at a time uniform in this window (simulated s)

@@ -93,7 +93,7 @@ def test_faults_are_failed_trials_and_the_campaign_goes_on(monkeypatch):
     trials with their reasons, the other trials run and succeed."""
     import models.trial
     from models.campaign import run_campaign
-    from models.run import operators_for
+    from models.runner import operators_for
     from pydrake.systems.analysis import Simulator
 
     an = analysis(str(PEG))

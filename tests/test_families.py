@@ -70,7 +70,7 @@ def test_a_slot_document_has_the_asked_clearance_and_chamfer():
 
 @pytest.mark.parametrize("doc", family(11, 3, 1), ids=lambda d: d["name"])
 def test_a_seeded_sample_plans_soundly_and_reaches_the_goal_in_every_mode(doc):
-    from models.run import run_one
+    from models.runner import run_one
 
     out = _plan_or_refuse(doc)
     if out is None:
@@ -84,7 +84,7 @@ def test_a_seeded_sample_plans_soundly_and_reaches_the_goal_in_every_mode(doc):
 
 @pytest.mark.slow
 def test_the_whole_family_plans_soundly_and_reaches_the_goal():
-    from models.run import run_trials
+    from models.runner import run_trials
 
     fails = []
     for doc in family(1, 26, 6):
@@ -124,7 +124,7 @@ def test_a_run_that_meets_a_repetitive_loop_replans_and_reaches_the_goal(monkeyp
     chamfers; its runs chatter there. Without the escape the run ends in ``loop limit``;
     with it the executor re-plans from the loop without its operators and gets in."""
     import pfplan.executor as executor
-    from models.run import run_one
+    from models.runner import run_one
 
     an = analysis(str(ROOT / "tasks" / "chamfer_slot_2d.yaml"))
     ops = Operators.from_solution(an, plan(an.model, goal_ward=False, avoid_loops=False))

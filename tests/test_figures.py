@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, TASKS, analysis
-from pfplan.figures import draw_graphs, layered_layout, node_size
+from pfplan.figures import draw_comparison, draw_graphs, layered_layout, node_size
 from pfplan.pipeline import solve
 
 
@@ -45,3 +45,23 @@ def test_the_figure_is_a_png_of_the_expected_size(tmp_path):
     img = imread(out)
     assert out.read_bytes()[:4] == b"\x89PNG" and img.shape[1] > 2 * img.shape[0]
     assert node_size(an.cgraph) >= 26.0 ** 2
+
+
+def test_the_comparison_chart_and_table_show_a_mode_that_never_reached_the_goal(tmp_path):
+    from matplotlib.image import imread
+
+    from pfplan.report import results_table
+    from pfplan.spec import load_task
+    from pfplan.trials import summarise
+
+    task = load_task(ROOT / "tasks" / "block_corner_2d.yaml")
+    rec = {"success": True, "reason": None, "time": 1.5, "peak_force": 4.0, "replans": 0, "sim_time": 2.0,
+           "wall_time": 1.0}
+    results = [summarise(task, "damping", 0, [rec]),
+               summarise(task, "position only", 0, [dict(rec, success=False, reason="goal not touched")])]
+    out = tmp_path / "c.png"
+    draw_comparison(results, out)
+    assert out.read_bytes()[:4] == b"\x89PNG" and imread(out).shape[1] > 2 * imread(out).shape[0]
+    lines = results_table(results).splitlines()
+    assert len(lines) == 4 and lines[2].split()[:3] == ["damping", "1/1", "100%"]
+    assert "goal not touched:1" in lines[3] and lines[3].split()[4] == "-"  # no time to goal

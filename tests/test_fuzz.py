@@ -163,7 +163,7 @@ def mutated_plans(draw, doc):
 
 
 def _check_plan(an, d, folder) -> None:
-    from models.run import operators_for
+    from models.runner import operators_for
     from pfplan.plan_io import read_plan
 
     p = folder / "p.json"

@@ -223,10 +223,10 @@ def test_meshcat_keeps_serving_until_ctrl_c_on_a_terminal(monkeypatch, capsys):
     pytest.importorskip("pydrake")
     import time
 
-    import models.run
+    import pfplan.cli_simulate
 
-    monkeypatch.setattr(models.run, "_interactive", lambda: True)
-    monkeypatch.setattr(models.run, "_wait_for_viewer", lambda meshcat, seconds=30.0: None)
+    monkeypatch.setattr(pfplan.cli_simulate, "_interactive", lambda: True)
+    monkeypatch.setattr(pfplan.cli_simulate, "_wait_for_viewer", lambda meshcat, seconds=30.0: None)
     sleeps = []
 
     def sleep(s):

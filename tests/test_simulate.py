@@ -86,7 +86,7 @@ def test_compare_refuses_an_unknown_mode(capsys):
 @pytest.mark.parametrize("task", ["block_corner_2d.yaml", "peg_hole_2d.yaml", "block_corner_3d.yaml"])
 def test_forty_trials_per_mode_reach_the_goal_at_least_95_percent(task):
     """The acceptance figure at a smaller sample (bench/sim_trials.py runs 100)."""
-    from models.run import operators_for, run_trials
+    from models.runner import operators_for, run_trials
     from pfplan.pipeline import analyse
     from pfplan.spec import load_task
 

@@ -19,6 +19,7 @@ import pytest
 pytest.importorskip("pydrake")
 
 from models import view  # noqa: E402
+from pfplan import cli_view  # noqa: E402
 from pfplan.errors import PlanFileError  # noqa: E402
 from pfplan.pipeline import analyse  # noqa: E402
 from pfplan.spec import load_task  # noqa: E402
@@ -127,7 +128,7 @@ def block():
 @pytest.fixture(scope="module")
 def page(tmp_path_factory, block):
     out = tmp_path_factory.mktemp("view") / "block.html"
-    code = view.view_cli(argparse.Namespace(task=str(BLOCK), html=str(out)),
+    code = cli_view.view(argparse.Namespace(task=str(BLOCK), html=str(out)),
                          wait=lambda: pytest.fail("--html must not wait"))
     assert code == 0
     return out.read_text()
@@ -231,15 +232,15 @@ def test_refuses_to_overwrite_a_non_html_file(tmp_path):
     victim = tmp_path / "notes.txt"
     victim.write_text("keep me")
     with pytest.raises(PlanFileError, match="refusing"):
-        view.view_cli(argparse.Namespace(task=str(BLOCK), html=str(victim)))
+        cli_view.view(argparse.Namespace(task=str(BLOCK), html=str(victim)))
     assert victim.read_text() == "keep me"
     with pytest.raises(PlanFileError, match="does not exist"):
-        view.view_cli(argparse.Namespace(task=str(BLOCK), html=str(tmp_path / "nope" / "a.html")))
+        cli_view.view(argparse.Namespace(task=str(BLOCK), html=str(tmp_path / "nope" / "a.html")))
 
 
 def test_live_view_waits_then_returns(capsys):
     waited = []
-    code = view.view_cli(argparse.Namespace(task=str(BLOCK), html=None), wait=lambda: waited.append(1))
+    code = cli_view.view(argparse.Namespace(task=str(BLOCK), html=None), wait=lambda: waited.append(1))
     assert code == 0 and waited == [1]
     assert "http://localhost:" in capsys.readouterr().out
 
