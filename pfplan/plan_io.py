@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
+from types import MappingProxyType
 
 import numpy as np
 
@@ -80,7 +81,7 @@ def plan_of(an: Analysis, sol: Solution, seed: int = 0) -> Plan:
         initial=tuple(sol.initial),
         solution=PlanSolution(
             states=tuple(sol.states), goals=tuple(sol.goals), transitions=tuple(tuple(t) for t in sol.transitions),
-            operators={name: operator(op, part.state(name)) for name, op in sol.operators.items()},
+            operators=MappingProxyType({name: operator(op, part.state(name)) for name, op in sol.operators.items()}),
             loops=tuple(PlanLoop(states=tuple(lp.states), kind=lp.kind, component=tuple(lp.component),
                                  reason=lp.reason) for lp in sol.loops),
             common=operator(sol.common) if sol.common is not None else None),

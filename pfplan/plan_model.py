@@ -175,7 +175,7 @@ class PlanSolution:
     states: tuple[str, ...]
     goals: tuple[str, ...]
     transitions: tuple[tuple[str, str], ...]
-    operators: Mapping[str, PlanOperator]  #: state name -> operator (read-only by contract)
+    operators: Mapping[str, PlanOperator]  #: state name -> operator (a read-only mapping)
     loops: tuple[PlanLoop, ...]
     common: PlanOperator | None  #: one operator for every state, when there is one
 

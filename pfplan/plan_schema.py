@@ -9,6 +9,7 @@ JSON gave them (a plan read and written again is the same bytes).
 from __future__ import annotations
 
 from dataclasses import fields
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -119,8 +120,8 @@ def _solution(doc: dict, n: int) -> PlanSolution:
     sol = doc.get("solution")
     if not isinstance(sol, dict) or not isinstance(sol.get("operators"), dict):
         raise MalformedPlan("no solution.operators mapping")
-    operators = {name: _operator(op, n, f"solution.operators.{name}", with_specs=True)
-                 for name, op in sol["operators"].items()}
+    operators = MappingProxyType({name: _operator(op, n, f"solution.operators.{name}", with_specs=True)
+                                  for name, op in sol["operators"].items()})
     loops = sol.get("loops", [])
     _need(isinstance(loops, list), "solution.loops", "expected a list")
     common = sol.get("common")

@@ -44,6 +44,10 @@ def test_a_plan_made_now_is_the_plan_read_from_its_file(corner, tmp_path):
     path.write_text(dumps(plan.to_document()))
     read = read_plan(path, an.task)
     assert read == plan
+    with pytest.raises(TypeError):  # the plan cannot be changed in place
+        read.solution.operators["OO"] = read.solution.operators["abO"]
+    with pytest.raises(AttributeError):
+        read.solution.operators["OO"].specs.damping.speed = 1.0
     # the executor gets the same operators from the file as from the solution (specs are written unrounded)
     a, b = Operators.from_solution(an, sol), Operators.from_plan(an, read)
     assert a.specs == b.specs and set(a.central) == set(b.central)
