@@ -39,10 +39,12 @@ import numpy as np
 from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
 from pfplan.loops import ways_into, with_forbidden
+from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis, solve
+from pfplan.plan_model import ControlSpecs, ModeSpec, Plan
 from pfplan.planner import Solution, goal_directions
+from pfplan.stillness import StillWatch
 
-OUTCOMES = ("success", "jam", "loop limit", "timeout", "no plan", "replan failed")
 #: fractions of U by which an impossible observation's pose is moved to find a state
 SNAP = (0.02, 0.05)
 #: distances (m, scaled) by which a pressed impossible observation is moved back along its force
@@ -58,9 +60,9 @@ class Decision:
     """What to do now."""
 
     state: str | None  #: the PF-state the executor believes it is in
-    spec: dict | None  #: the control spec of the operator to apply (None: keep the last; stop before any)
+    spec: ModeSpec | None  #: the control spec of the operator to apply (None: keep the last; stop before any)
     direction: np.ndarray | None  #: its central direction (scaled)
-    outcome: str | None = None  #: set when the run is over
+    outcome: Outcome | None = None  #: set when the run is over
 
 
 @dataclass
@@ -68,28 +70,31 @@ class Operators:
     """Central directions and specs of the operators the executor may apply."""
 
     central: dict[str, np.ndarray]
-    specs: dict[str, dict]
+    specs: dict[str, ControlSpecs]
     masks: dict[str, np.ndarray] = field(default_factory=dict)  #: the sets, over the candidate directions
 
     @classmethod
     def from_solution(cls, an: Analysis, sol: Solution) -> "Operators":
         part = an.partition
         central = {s: op.central for s, op in sol.operators.items()}
-        specs = {s: specs_for(part, part.state(s), op.central) for s, op in sol.operators.items()}
+        specs = {s: ControlSpecs.from_dict(specs_for(part, part.state(s), op.central))
+                 for s, op in sol.operators.items()}
         masks = {s: op.mask.copy() for s, op in sol.operators.items()}
         return cls(central=central, specs=specs, masks=masks)
 
     @classmethod
-    def from_plan(cls, an: Analysis, doc: dict) -> "Operators":
-        ops = doc["solution"]["operators"]
-        central = {s: np.asarray(o["central"], float) for s, o in ops.items()}
-        specs = {s: o["specs"] for s, o in ops.items()}
+    def from_plan(cls, an: Analysis, plan: Plan) -> "Operators":
+        """The operators of a plan read from a file (its sets mapped onto the candidate
+        directions of ``an``, the partition it was made on)."""
+        ops = plan.solution.operators
+        central = {s: np.asarray(o.central, float) for s, o in ops.items()}
+        specs = {s: o.specs for s, o in ops.items()}
         dirs = an.partition.dirs
         masks = {}
         for s, o in ops.items():
             m = np.zeros(len(dirs), bool)
-            if o["directions"]:
-                m[dirs.nearest(np.asarray(o["directions"], float))] = True
+            if o.directions:
+                m[dirs.nearest(np.asarray(o.directions, float))] = True
             masks[s] = m
         return cls(central=central, specs=specs, masks=masks)
 
@@ -138,7 +143,6 @@ class Executor:
         self.goals = {s.name for s in an.partition.states if s.goal}
         c = an.task.control
         self.loop_limit = c.loop_limit
-        self.jam_time = c.jam_time
         self.state: str | None = None
         self._candidate: str | None = None
         self._seen = 0
@@ -148,9 +152,8 @@ class Executor:
         self.escapes: list[list[str]] = []  #: the loops escaped by re-planning, as met
         self._since = 0  #: index in ``sequence`` where the visit counts start
         self._forbidden: dict[str, np.ndarray] = {}  #: directions forbidden by the escapes so far
-        self.outcome: str | None = None
-        self._still_since: float | None = None
-        self._still_q: np.ndarray | None = None
+        self.outcome: Outcome | None = None
+        self._still = StillWatch(tol=0.02 * float(np.min(an.cs.U)), duration=c.jam_time)
         self._goalward: dict[str, np.ndarray] | None = None
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
@@ -170,14 +173,14 @@ class Executor:
             return Decision(None, None, None)
         if self.state in self.goals:
             if self._goal_reached(f_hat):
-                return self._end("success")
+                return self._end(Outcome.SUCCESS)
             return Decision(self.state, None, None)  # keep pushing until the reading is firm
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
         self._watch_jam(t, q_hat)
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
-        return Decision(self.state, self.ops.specs[self.state][self.mode], self.ops.central[self.state])
+        return Decision(self.state, self.ops.specs[self.state].of(self.mode), self.ops.central[self.state])
 
     def _classify(self, q_hat: np.ndarray, f_hat: np.ndarray):
         """The planner's classification, allowing for contact compliance.
@@ -213,7 +216,7 @@ class Executor:
     def _enter(self, t: float, name: str) -> None:
         self.state = name
         self._candidate, self._seen = None, 0
-        self._still_since = None
+        self._still.reset()
         self.sequence.append((t, name))
         self.visits[name] = self.visits.get(name, 0) + 1
         if name not in self.goals and self.visits[name] > self.loop_limit:
@@ -232,7 +235,7 @@ class Executor:
         """A loop met at run time: re-plan from ``name`` with its states' sets forbidden."""
         loop = self.loop_at(name)
         if len(self.escapes) >= MAX_ESCAPES:
-            self.outcome = "loop limit"
+            self.outcome = Outcome.LOOP_LIMIT
             return
         again = any(set(loop) & set(earlier) for earlier in self.escapes)
         self.escapes.append(loop)
@@ -255,7 +258,7 @@ class Executor:
             except NoPlanError:
                 continue
         if sol is None:
-            self.outcome = "loop limit"
+            self.outcome = Outcome.LOOP_LIMIT
             return
         self._forbidden = forbid
         self.ops.override(Operators.from_solution(self.an, sol))
@@ -290,7 +293,7 @@ class Executor:
         j = int(part.dirs.nearest(best)[0])
         for s in states:
             self.ops.central[s] = best
-            self.ops.specs[s] = specs_for(part, part.state(s), best)
+            self.ops.specs[s] = ControlSpecs.from_dict(specs_for(part, part.state(s), best))
             mask = np.zeros(len(part.dirs), bool)
             mask[j] = True
             self.ops.masks[s] = mask
@@ -301,7 +304,7 @@ class Executor:
         try:
             sol = solve(self.an, name)
         except NoPlanError:
-            self.outcome = "replan failed"
+            self.outcome = Outcome.REPLAN_FAILED
             return
         self.ops.merge(Operators.from_solution(self.an, sol))
 
@@ -315,14 +318,10 @@ class Executor:
     def _watch_jam(self, t: float, q_hat: np.ndarray) -> None:
         s = self.an.partition.state(self.state)
         if s.null_force:
-            self._still_since = None
-            return
-        tol = 0.02 * float(np.min(self.an.cs.U))
-        if self._still_since is None or np.max(np.abs(q_hat - self._still_q)) > tol:
-            self._still_since, self._still_q = t, np.asarray(q_hat, float).copy()
-        elif t - self._still_since >= self.jam_time:
-            self.outcome = "jam"
+            self._still.reset()
+        elif self._still.update(t, q_hat):
+            self.outcome = Outcome.JAM
 
-    def _end(self, outcome: str) -> Decision:
+    def _end(self, outcome: Outcome) -> Decision:
         self.outcome = outcome
         return Decision(self.state, None, None, outcome)

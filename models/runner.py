@@ -1,0 +1,178 @@
+"""Plans executed in Drake: the executor as a controller's policy, judging, Monte Carlo trials.
+
+A trial (DESIGN.md §7) draws its errors with :func:`pfplan.trials.draw_trial`, runs the
+executor (:class:`pfplan.executor.Executor`) as the policy of a controller on the Drake
+scene, and is judged twice: the executor must recognise a goal state from sensing, and
+the simulator's true contacts must confirm it (touching every goal part). The
+position-only baseline of ``pfplan compare`` is here too. The verbs are in
+:mod:`pfplan.cli_simulate`.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from controllers.command import Command
+from models.scene import Push
+from models.trial import TrialLog, run_trial
+from pfplan.errors import PfplanError, PlanFileError
+from pfplan.executor import Executor, Operators
+from pfplan.outcomes import Outcome
+from pfplan.pipeline import Analysis, solve
+from pfplan.plan_model import Plan
+from pfplan.spec import Task
+from pfplan.stillness import StillWatch
+from pfplan.trials import PUSH_DURATION, TrialDraw, draw_trial, summarise
+
+#: the executor decides every this many controller periods (controllers.base.PERIOD each)
+DECISION_EVERY = 5
+
+
+class ExecutorPolicy:
+    """Adapter: the pure executor as a ``policy(t, q, f) -> Command`` for the controllers."""
+
+    def __init__(self, executor: Executor):
+        self.ex = executor
+        self._cmd = Command.stop()
+        self._k = 0
+        self.goal_time: float | None = None
+
+    def __call__(self, t: float, q: np.ndarray, f: np.ndarray) -> Command:
+        self._k += 1
+        if self._k % DECISION_EVERY != 1 and self._cmd.outcome is None:
+            return self._cmd
+        d = self.ex.decide(t, q, f)
+        if d.outcome is not None:
+            if d.outcome == Outcome.SUCCESS and self.goal_time is None:
+                self.goal_time = t
+            self._cmd = Command.stop(state=d.state, outcome=d.outcome)
+        elif d.spec is not None:
+            self._cmd = Command(self.ex.mode, d.spec, state=d.state)
+        elif d.state is None:  # nothing identified yet: stand still
+            self._cmd = Command.stop(state=d.state)
+        else:  # keep applying the last command (a goal state holding before success)
+            self._cmd = Command(self._cmd.mode, self._cmd.spec, state=d.state)
+        return self._cmd
+
+
+def judge(task: Task, log: TrialLog, outcome: Outcome | None) -> tuple[bool, Outcome | None]:
+    """Success only when the executor saw a goal state and the true contacts confirm it."""
+    goal = set(task.goal.contacts)
+    if outcome == Outcome.SUCCESS:
+        if goal <= set(log.contacts):
+            return True, None
+        return False, Outcome.GOAL_NOT_CONFIRMED
+    return False, outcome or Outcome.TIMEOUT
+
+
+def push_of(draw: TrialDraw) -> Push | None:
+    """The pulse of a trial's draw, or ``None`` without one."""
+    if draw.push_newtons <= 0:
+        return None
+    return Push(newtons=draw.push_newtons, start=draw.push_time, duration=PUSH_DURATION,
+                direction_W=draw.push_direction_W)
+
+
+def run_one(an: Analysis, ops: Operators, mode: str, draw: TrialDraw, meshcat=None, record=None,
+            realtime: bool = False) -> tuple[dict, TrialLog]:
+    """One trial of the plan under one control mode, with the draw's push if it has one; a
+    run that diverges is a failed trial whose reason is the fault."""
+    task = an.task
+    ex = Executor(an, ops.copy(), mode)
+    policy = ExecutorPolicy(ex)
+    log = run_trial(task, policy, mode, draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
+                    ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]),
+                    meshcat=meshcat, record=record, state_names=an.partition.names, realtime=realtime,
+                    push=push_of(draw))
+    if log.fault is not None:
+        ok, reason = False, log.fault.split(" at t = ")[0]
+    else:
+        ok, reason = judge(task, log, ex.outcome)
+    rec = {"trial": draw.index, "success": ok, "reason": reason,
+           "time": policy.goal_time if ok else log.sim_time, "peak_force": log.peak_force,
+           "replans": ex.replans, "loop_escapes": len(ex.escapes), "sim_time": log.sim_time,
+           "wall_time": log.wall_time,
+           "states": [s for _, s in ex.sequence], "contacts": log.contacts,
+           "offset": draw.offset.tolist(), "start": draw.q0.tolist()}
+    if log.fault is not None:
+        rec["fault"] = log.fault
+    if draw.push_newtons > 0:
+        rec["push"] = {"newtons": draw.push_newtons, "time": draw.push_time,
+                       "direction_W": draw.push_direction_W.tolist(), "applied": log.push_applied}
+    return rec, log
+
+
+def run_trials(an: Analysis, ops: Operators, mode: str, trials: int, seed: int, record: str | None = None,
+               meshcat=None, realtime: bool = False, progress: bool = True) -> dict:
+    """``trials`` trials of a plan; the results document of :func:`pfplan.trials.summarise`."""
+    from tqdm import tqdm
+
+    records = []
+    bar = tqdm(range(trials), desc=f"{an.task.name} {mode}", unit="trial", disable=not progress,
+               file=sys.stderr, leave=False)
+    for i in bar:
+        rec, _ = run_one(an, ops, mode, draw_trial(an.task, seed, i), meshcat=meshcat,
+                         record=record if i == 0 else None, realtime=realtime)
+        records.append(rec)
+        bar.set_postfix(ok=sum(r["success"] for r in records))
+    return summarise(an.task, mode, seed, records)
+
+
+def operators_for(an: Analysis, plan: Plan | None, plan_path: str | None = None) -> Operators:
+    """The operators to execute: those of a plan read from ``plan_path``, or planned now.
+
+    Raises
+    ------
+    PlanFileError
+        The plan has operators for states that are not PF-states of the analysis.
+    """
+    if plan is None:
+        return Operators.from_solution(an, solve(an))
+    unknown = sorted(set(plan.solution.operators) - set(an.partition.names))
+    if unknown:
+        raise PlanFileError(f"--plan: states {unknown} of {plan_path} are not PF-states of this task")
+    return Operators.from_plan(an, plan)
+
+
+# ---------------------------------------------------------------------- baseline
+
+
+def goal_configuration(an: Analysis) -> np.ndarray:
+    """A nominal configuration of the goal: the centre of the goal hypotheses' samples."""
+    goal = set(an.task.goal.contacts)
+    pts = [h.points for h in an.cs.hypotheses if h.surfaces and goal <= h.parts]
+    if not pts:
+        raise PfplanError("no sampled configuration touches all goal parts")
+    best = min(pts, key=len)  # the most specific hypothesis (a formation has few points)
+    return best.mean(axis=0)
+
+
+def run_baseline(an: Analysis, draw: TrialDraw, tol: float = 1e-4) -> dict:
+    """Position control alone: move straight to the nominal goal configuration, then stop.
+
+    It stops on arrival (within ``tol``) or when blocked for ``control.jam_time``; it
+    succeeds when the true contacts then touch every goal part.
+    """
+    task = an.task
+    target = goal_configuration(an)
+    c = task.control
+    scales = an.cs.scales
+
+    still = StillWatch(tol=tol, duration=c.jam_time, since=0.0, q=np.asarray(draw.q0, float))
+
+    def policy(t, q, f):
+        d = (target - q) * scales
+        if np.linalg.norm(d) <= tol:
+            return Command.stop(state="position", outcome=Outcome.ARRIVED)
+        if still.update(t, q):  # blocked short of the target: position control is done
+            return Command.stop(state="position", outcome=Outcome.STALLED)
+        return Command.stiffness(d, c.stiffness, min(c.lead, float(np.linalg.norm(d))), state="position")
+
+    log = run_trial(task, policy, "stiffness", draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
+                    ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]))
+    ok = set(task.goal.contacts) <= set(log.contacts)
+    return {"trial": draw.index, "success": ok, "reason": None if ok else Outcome.GOAL_NOT_TOUCHED,
+            "time": log.sim_time, "peak_force": log.peak_force, "replans": 0, "sim_time": log.sim_time,
+            "wall_time": log.wall_time, "contacts": log.contacts, "offset": draw.offset.tolist()}
