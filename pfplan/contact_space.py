@@ -9,8 +9,11 @@ The C-obstacle boundary is found by sampling with FCL, never by signed distance:
 3. at each boundary point the FCL contact normal ``n_W`` and point ``p_W`` give the
    generalized normal ``J(q)^T n_W`` (scaled, DESIGN.md §2), and the point is kept only
    if no other part is penetrated there (it lies on the boundary of the union);
-4. points of one part with the same normal form one C-surface (a basic contact; exact for
-   translational tasks, where C-surfaces are flat). C-surfaces are lettered ``a, b, c, …``
+4. each boundary point is named by the features that touch there (:mod:`pfplan.features`:
+   the support features of the two parts along the contact normal, exact for convex
+   polytopes); the points of one part with the same feature pair form one C-surface, a
+   basic contact (its normal is the first point's; under translations C-surfaces are flat
+   and the normal is the same at every point). C-surfaces are lettered ``a, b, c, …``
    in the order of the environment parts in the task file, then, within a part, by the
    lexicographic order of the mean configuration of their samples (first dof first);
 5. two C-surfaces whose samples come within a grid step meet in a contact formation
@@ -29,7 +32,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pfplan.errors import GeometryError
+from pfplan.features import MOVING, BasicContact
 from pfplan.geometry import Scene, dof_scales, part_vertices, pose_from_q
+from pfplan.oracle import ContactOracle
 from pfplan.spec import Task
 
 FREE = "free"
@@ -45,6 +50,7 @@ class Surface:
     normal: np.ndarray  #: unit generalized normal in scaled coordinates, shape (n,)
     points: np.ndarray  #: sampled configurations on it (dof units), shape (k, n)
     contact_W: np.ndarray  #: world normal of the touching faces (from the environment), shape (3,)
+    contact: BasicContact  #: the feature pair that touches on it, with its constraint and normal
 
 
 @dataclass(frozen=True)
@@ -54,13 +60,26 @@ class Hypothesis:
     name: str  #: ``free``, a surface letter, or the sorted letters of a formation
     surfaces: tuple[int, ...]  #: indices into :attr:`ContactSpace.surfaces` (empty for free)
     points: np.ndarray  #: sampled configurations of C_h (dof units), shape (k, n); empty for free
-    normals: np.ndarray  #: generalized normals of its basic contacts (scaled, unit), shape (m, n)
+    normals: np.ndarray  #: generalized normals sampled on its surfaces (scaled, unit), shape (m, n)
     convex: bool = False  #: formations: the free space near it is the union of half-spaces
     parts: frozenset = frozenset()  #: names of the environment parts it touches
+    contacts: tuple[BasicContact, ...] = ()  #: its basic contacts, one per surface
+    rotates: bool = False  #: the task has rotational dofs (normals vary along C-surfaces)
 
     @property
     def is_free(self) -> bool:
         return not self.surfaces
+
+    def normals_at(self, q: np.ndarray) -> np.ndarray:
+        """Generalized normals ``J(q)^T n_W`` of its basic contacts at configuration ``q`` (dof units).
+
+        Returns (m, n) unit vectors in scaled coordinates, one per surface. With translations
+        only, ``J`` and ``n_W`` are constant along each C-surface, so the normals sampled on
+        the surfaces (:attr:`normals`) are the value at every ``q`` and are returned as such.
+        """
+        if not self.rotates or not self.contacts:
+            return self.normals
+        return np.stack([c.normal_at(q) for c in self.contacts])
 
 
 @dataclass(frozen=True)
@@ -74,13 +93,9 @@ class ContactSpace:
     surfaces: tuple[Surface, ...]
     hypotheses: tuple[Hypothesis, ...]  #: free first, then surfaces, then formations
     step: np.ndarray  #: sampling grid step (dof units), shape (n,)
+    trees: tuple = field(repr=False, compare=False)  #: per hypothesis: k-d tree of ``points / U`` (None: free)
+    oracle: ContactOracle | None = field(default=None, repr=False, compare=False)  #: for free-space queries
     fcl_queries: int = 0
-    _trees: list = field(default_factory=list, repr=False, compare=False)
-    _scene: Scene | None = field(default=None, repr=False, compare=False)
-
-    def __post_init__(self):
-        for h in self.hypotheses:
-            self._trees.append(None if h.is_free else cKDTree(h.points / self.U))
 
     def index(self, name: str) -> int:
         """Index of the hypothesis called ``name``."""
@@ -92,7 +107,7 @@ class ContactSpace:
         A value <= 1 means the uncertainty box of ``q_hat`` meets C_h; values beyond
         ``bound`` are returned as ``inf`` (the query is much faster with a bound).
         """
-        tree = self._trees[h]
+        tree = self.trees[h]
         q_hat = np.atleast_2d(q_hat)
         if tree is None:
             return np.zeros(len(q_hat))
@@ -109,15 +124,14 @@ class ContactSpace:
         ----------
         q_hat : (k, n) array of measured configurations (dof units).
         free_mask : (k,) bool array, optional
-            Whether each ``q_hat`` is collision-free; computed with FCL when omitted.
+            Whether each ``q_hat`` is collision-free; asked of the oracle when omitted.
         """
         q_hat = np.atleast_2d(np.asarray(q_hat, dtype=float))
         out = np.zeros(len(q_hat), dtype=np.int64)
         for j in range(1, len(self.hypotheses)):
             out |= (self.box_distance(q_hat, j) <= 1.0).astype(np.int64) << j
         if free_mask is None:
-            free_mask = np.array([not self._scene.colliding(q) for q in q_hat]) if self._scene else np.zeros(
-                len(q_hat), bool)
+            free_mask = ~self.oracle.colliding_many(q_hat) if self.oracle else np.zeros(len(q_hat), bool)
         out |= ((out != 0) | free_mask).astype(np.int64)  # bit 0: free
         return out
 
@@ -129,7 +143,7 @@ class ContactSpace:
 # --------------------------------------------------------------------------- sampling
 
 
-def _reach_box(task: Task, scene: Scene, part: int, domain: np.ndarray) -> np.ndarray | None:
+def _reach_box(task: Task, part: int, domain: np.ndarray) -> np.ndarray | None:
     """Configurations (n, 2) outside which the moving part cannot touch environment part ``part``."""
     env = part_vertices(task.environment[part])
     env_lo, env_hi = env.min(axis=0), env.max(axis=0)
@@ -150,7 +164,13 @@ def _reach_box(task: Task, scene: Scene, part: int, domain: np.ndarray) -> np.nd
 
 
 def _jacobian(task: Task, q: np.ndarray, p_W: np.ndarray, eps: float = 1e-7) -> np.ndarray:
-    """``J = dp_W/dq`` (3, n) of a point fixed in the moving frame, by central differences."""
+    """``J = dp_W/dq`` (3, n) of a point fixed in the moving frame, by central differences.
+
+    :func:`pfplan.geometry.point_jacobian` is the exact one (the basic contacts use it).
+    The sampled surface normals still come from this one because the shipped plan files
+    carry its rounding: the hybrid specs' force bases are written unrounded, and the
+    chamfer task's differ by up to 1e-12 with the exact Jacobian.
+    """
     X = pose_from_q(task.dofs, q)
     p_M = X[:3, :3].T @ (p_W - X[:3, 3])
     J = np.zeros((3, len(q)))
@@ -169,17 +189,18 @@ def generalized_normal(task: Task, q: np.ndarray, p_W: np.ndarray, n_W: np.ndarr
     return g / norm if norm > 1e-12 else g
 
 
-def _bisect(scene: Scene, part: int, q_free: np.ndarray, q_in: np.ndarray, iters: int) -> tuple:
+def _bisect(oracle: ContactOracle, part: int, q_free: np.ndarray, q_in: np.ndarray, iters: int) -> tuple:
     for _ in range(iters):
         mid = 0.5 * (q_free + q_in)
-        if scene.colliding(mid, part):
+        if oracle.colliding_many(mid[None], part)[0]:
             q_in = mid
         else:
             q_free = mid
     return q_free, q_in
 
 
-def build_contact_space(task: Task, resolution: float | None = None, scene: Scene | None = None) -> ContactSpace:
+def build_contact_space(task: Task, resolution: float | None = None,
+                        oracle: ContactOracle | None = None) -> ContactSpace:
     """Sample the C-obstacle boundary of a task and identify its surfaces and formations.
 
     Parameters
@@ -189,13 +210,14 @@ def build_contact_space(task: Task, resolution: float | None = None, scene: Scen
         Grid cell of measured configurations as a fraction of U (default: the task's
         ``planning.resolution``); the sampling grid's step is ``planning.surface_step``
         of it (default a half).
+    oracle : the collision queries (default: the task's FCL :class:`~pfplan.geometry.Scene`).
 
     Raises
     ------
     GeometryError
         No C-surface lies within reach of the workspace.
     """
-    scene = scene or Scene.from_task(task)
+    oracle = oracle or Scene.from_task(task)
     res = resolution if resolution is not None else task.planning.resolution
     n = task.n
     U = np.asarray(task.uncertainty.position)
@@ -205,15 +227,15 @@ def build_contact_space(task: Task, resolution: float | None = None, scene: Scen
     step = task.planning.surface_step * res * U
     iters = int(np.ceil(np.log2(np.max(step / (1e-4 * res * U)))))
 
-    samples: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []  # part, q, g (scaled), n_W
+    samples: list[tuple] = []  # part, q, g (scaled), n_W, (moving, environment) features
     for part in range(len(task.environment)):
-        box = _reach_box(task, scene, part, domain)
+        box = _reach_box(task, part, domain)
         if box is None:
             continue
         axes = [np.arange(lo - step[i], hi + 2 * step[i], step[i]) for i, (lo, hi) in enumerate(box)]
         grids = np.meshgrid(*axes, indexing="ij")
         pts = np.stack([g.ravel() for g in grids], axis=1)
-        inside = np.array([scene.colliding(q, part) for q in pts]).reshape(grids[0].shape)
+        inside = oracle.colliding_many(pts, part).reshape(grids[0].shape)
         flat = np.arange(inside.size).reshape(inside.shape)
         for ax in range(n):
             a = np.moveaxis(inside, ax, 0)
@@ -222,35 +244,39 @@ def build_contact_space(task: Task, resolution: float | None = None, scene: Scen
             for j0, j1 in zip(f[:-1][change], f[1:][change]):
                 q0, q1 = pts[j0], pts[j1]
                 q_free, q_in = (q0, q1) if not inside.flat[j0] else (q1, q0)
-                q_free, q_in = _bisect(scene, part, q_free.copy(), q_in.copy(), iters)
+                q_free, q_in = _bisect(oracle, part, q_free.copy(), q_in.copy(), iters)
                 if np.any(q_free < domain[:, 0]) or np.any(q_free > domain[:, 1]):
                     continue
                 # the point must lie on the boundary of the union: no other part penetrated
-                if any(scene.colliding(q_free, other) for other in range(len(task.environment)) if other != part):
+                if any(oracle.colliding_many(q_free[None], other)[0] for other in range(len(task.environment))
+                       if other != part):
                     continue
                 probe = q_free + 4.0 * (q_in - q_free)
-                contacts = scene.contacts(probe, part)
-                if not contacts:
+                contacts = oracle.contacts(probe, part)
+                # one basic contact: every contact point named by the same, identified, feature pair
+                pairs = {c.features for c in contacts}
+                if len(pairs) != 1 or None in pairs:
                     continue
-                n_W = np.mean([c[1] for c in contacts], axis=0)
+                n_W = np.mean([c.n_W for c in contacts], axis=0)
                 if np.linalg.norm(n_W) < 1e-9:
                     continue
-                p_W = np.mean([c[0] for c in contacts], axis=0)
+                p_W = np.mean([c.p_W for c in contacts], axis=0)
                 n_W /= np.linalg.norm(n_W)
                 g = generalized_normal(task, q_free, p_W, n_W, scales)
-                samples.append((part, q_free, g, n_W))
+                samples.append((part, q_free, g, n_W, pairs.pop()))
 
     if not samples:
         raise GeometryError("no C-surface within reach of the workspace: the moving part never touches the "
                             "environment there; widen workspace or move the parts")
-    surfaces = _cluster_surfaces(task, samples, step)
-    formations = _formations(task, scene, surfaces, step, scales)
+    surfaces = _cluster_surfaces(task, oracle, samples, scales)
+    formations = _formations(task, oracle, surfaces, step, scales)
+    rotates = any(task.rotational)
     hyps = [Hypothesis(name=FREE, surfaces=(), points=np.zeros((0, n)), normals=np.zeros((0, n)))]
     for i, s in enumerate(surfaces):
         extra = [f[1] for f in formations if i in f[0]]
         pts = np.vstack([_densify(s.points, step)] + extra) if extra else _densify(s.points, step)
         hyps.append(Hypothesis(name=s.letter, surfaces=(i,), points=pts, normals=s.normal[None, :],
-                               parts=frozenset({s.part_name})))
+                               parts=frozenset({s.part_name}), contacts=(s.contact,), rotates=rotates))
     for members, pts, convex in formations:
         name = "".join(sorted(surfaces[i].letter for i in members))
         # a formation's set is closed: it holds the vertices where it meets a third surface
@@ -258,34 +284,41 @@ def build_contact_space(task: Task, resolution: float | None = None, scene: Scen
         pts = np.vstack([pts] + ends) if ends else pts
         hyps.append(Hypothesis(name=name, surfaces=tuple(members), points=pts,
                                normals=np.stack([surfaces[i].normal for i in members]), convex=convex,
-                               parts=frozenset(surfaces[i].part_name for i in members)))
+                               parts=frozenset(surfaces[i].part_name for i in members),
+                               contacts=tuple(surfaces[i].contact for i in members), rotates=rotates))
+    trees = tuple(None if h.is_free else cKDTree(h.points / U) for h in hyps)
     return ContactSpace(dofs=task.dofs, scales=scales, U=U, domain=domain, surfaces=tuple(surfaces),
-                        hypotheses=tuple(hyps), step=step, fcl_queries=scene.queries, _scene=scene)
+                        hypotheses=tuple(hyps), step=step, trees=trees, oracle=oracle, fcl_queries=oracle.queries)
 
 
-def _cluster_surfaces(task: Task, samples, step, angle_tol: float = 0.02) -> list[Surface]:
-    """Group boundary samples into C-surfaces by part and generalized normal."""
-    groups: list[dict] = []
-    for part, q, g, n_W in samples:
-        for grp in groups:
-            if grp["part"] == part and np.dot(grp["g"], g) > np.cos(angle_tol):
-                grp["q"].append(q)
-                grp["n_W"].append(n_W)
-                break
-        else:
-            groups.append({"part": part, "g": g, "q": [q], "n_W": [n_W]})
+def _cluster_surfaces(task: Task, oracle: ContactOracle, samples, scales) -> list[Surface]:
+    """Group boundary samples into C-surfaces by part and touching feature pair."""
+    groups: dict[tuple, dict] = {}
+    for part, q, g, n_W, pair in samples:
+        grp = groups.setdefault((part, pair), {"part": part, "pair": pair, "g": g, "q": [], "n_W": []})
+        grp["q"].append(q)
+        grp["n_W"].append(n_W)
     # samples at C-obstacle edges can carry a stray normal: keep groups that form a surface
-    groups = [grp for grp in groups if len(grp["q"]) >= 3]
-    groups.sort(key=lambda grp: (grp["part"], *np.mean(grp["q"], axis=0)))
+    kept = []
+    for grp in groups.values():
+        if len(grp["q"]) < 3:
+            continue
+        try:
+            grp["contact"] = BasicContact.from_features(task.dofs, scales, oracle.polytope(MOVING),
+                                                        oracle.polytope(part=grp["part"]), grp["pair"], grp["q"][0])
+        except ValueError:  # lower-dimensional features (vertex-vertex, ...): where surfaces meet
+            continue
+        kept.append(grp)
+    kept.sort(key=lambda grp: (grp["part"], *np.mean(grp["q"], axis=0)))
     out = []
     letters = string.ascii_lowercase
-    if len(groups) > len(letters):
-        raise GeometryError(f"{len(groups)} C-surfaces found; at most {len(letters)} are supported")
-    for i, grp in enumerate(groups):
+    if len(kept) > len(letters):
+        raise GeometryError(f"{len(kept)} C-surfaces found; at most {len(letters)} are supported")
+    for i, grp in enumerate(kept):
         pts = np.asarray(grp["q"])
         # the normal of the group's first sample: on a flat C-surface every sample has it
         out.append(Surface(letter=letters[i], part=grp["part"], part_name=task.environment[grp["part"]].name,
-                           normal=grp["g"], points=pts, contact_W=np.mean(grp["n_W"], axis=0)))
+                           normal=grp["g"], points=pts, contact_W=np.mean(grp["n_W"], axis=0), contact=grp["contact"]))
     return out
 
 
@@ -303,7 +336,7 @@ def _densify(points: np.ndarray, step: np.ndarray, k: int = 8) -> np.ndarray:
     return np.vstack([points, mids])
 
 
-def _formations(task: Task, scene: Scene, surfaces: list[Surface], step, scales):
+def _formations(task: Task, oracle: ContactOracle, surfaces: list[Surface], step, scales):
     """Pairs of C-surfaces that meet: (members, points (k, n), convex)."""
     out = []
     for i, j in combinations(range(len(surfaces)), 2):
@@ -334,7 +367,7 @@ def _formations(task: Task, scene: Scene, surfaces: list[Surface], step, scales)
         tj = cKDTree(sj.points / step)
 
         def touches_both(p):
-            if np.max(scene.penetration(p)) > tol:
+            if np.max(oracle.penetration_many(p[None])) > tol:
                 return False
             return ti.query(p / step, p=np.inf)[0] <= 1.5 and tj.query(p / step, p=np.inf)[0] <= 1.5
 
@@ -346,14 +379,14 @@ def _formations(task: Task, scene: Scene, surfaces: list[Surface], step, scales)
         t /= np.linalg.norm(t)
         eps = float(np.min(step))
         v = pts[len(pts) // 2]
-        convex = not scene.colliding(v + eps * t)
+        convex = not oracle.colliding_many((v + eps * t)[None])[0]
         out.append(((i, j), pts, convex))
     if task.n >= 3:
-        out += _vertices(scene, surfaces, out, step, scales)
+        out += _vertices(oracle, surfaces, out, step, scales)
     return out
 
 
-def _vertices(scene: Scene, surfaces: list[Surface], pairs, step, scales):
+def _vertices(oracle: ContactOracle, surfaces: list[Surface], pairs, step, scales):
     """Three C-surfaces meeting at a point (3 dof): where each two of them meet already.
 
     The point solves the three (flat) surfaces' equations; it must touch without
@@ -372,7 +405,7 @@ def _vertices(scene: Scene, surfaces: list[Surface], pairs, step, scales):
         c = np.array([np.median(surfaces[m].points * scales @ surfaces[m].normal) for m in (i, j, k)])
         p = np.linalg.solve(N, c) / scales
         trees = [cKDTree(surfaces[m].points / step) for m in (i, j, k)]
-        if np.max(scene.penetration(p)) > tol or any(t.query(p / step, p=np.inf)[0] > 1.5 for t in trees):
+        if np.max(oracle.penetration_many(p[None])) > tol or any(t.query(p / step, p=np.inf)[0] > 1.5 for t in trees):
             continue
         convex = any(edges[e][1] for e in ((i, j), (i, k), (j, k)))
         out.append(((i, j, k), p[None, :], convex))

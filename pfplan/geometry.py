@@ -48,6 +48,39 @@ def pose_from_q(dofs: tuple[str, ...], q: np.ndarray) -> np.ndarray:
     return X
 
 
+def point_jacobian(dofs: tuple[str, ...], q: np.ndarray, p_W: np.ndarray) -> np.ndarray:
+    """``J = dp_W/dq`` (3, n) of a point fixed in the moving frame, analytic.
+
+    A translational dof moves the point along its world axis. A rotational dof turns it
+    about its world axis through the frame's origin ``p_WM``, so its column is
+    ``axis_W x (p_W - p_WM)``; with ``R_WM = Rz Ry Rx`` (:func:`pose_from_q`) the axes are
+    ``Rz Ry e_x`` for ``rx``, ``Rz e_y`` for ``ry`` and ``e_z`` for ``rz``.
+
+    Parameters
+    ----------
+    dofs : the task's dof names, in order.
+    q : (n,) configuration (dof units: m, rad).
+    p_W : (3,) the point in the world frame at ``q`` (m).
+
+    Returns
+    -------
+    (3, n) array, m per dof unit (1 for translations, m/rad for rotations).
+
+    >>> J = point_jacobian(("x", "rz"), np.array([0.1, 0.0]), np.array([0.1, 0.2, 0.0]))
+    >>> J.round(12).tolist()
+    [[1.0, -0.2], [0.0, 0.0], [0.0, 0.0]]
+    """
+    c = full_configuration(dofs, q)
+    lever = np.asarray(p_W, dtype=float) - c[:3]
+    eye = np.eye(3)
+    Rz = rot_rpy(0.0, 0.0, c[5])
+    axes = {"rx": Rz @ rot_rpy(0.0, c[4], 0.0) @ eye[0], "ry": Rz @ eye[1], "rz": eye[2]}
+    J = np.zeros((3, len(dofs)))
+    for i, d in enumerate(dofs):
+        J[:, i] = np.cross(axes[d], lever) if d in axes else eye["xyz".index(d)]
+    return J
+
+
 def shape_pose(part: Part) -> np.ndarray:
     """The 4x4 pose of a part's shape in the part frame (``position``, ``rpy``)."""
     X = np.eye(4)
@@ -131,7 +164,7 @@ def convex_from_points(points: np.ndarray):
 
 @dataclass
 class Scene:
-    """The task's parts as FCL collision objects, ready for configuration queries.
+    """The task's parts as FCL collision objects: the FCL :class:`~pfplan.oracle.ContactOracle`.
 
     The moving object's transform is set per query; environment objects are fixed,
     optionally shifted by ``offset_W`` (a world translation, for perturbed trials).
@@ -141,6 +174,7 @@ class Scene:
     moving: fcl.CollisionObject
     environment: list[fcl.CollisionObject]
     X_MS: np.ndarray  # moving shape in the moving part frame
+    polytopes: dict  #: part index (``features.MOVING`` for the moving part) -> its ``Polytope``
     queries: int = 0
 
     def __post_init__(self):
@@ -152,6 +186,8 @@ class Scene:
 
     @classmethod
     def from_task(cls, task: Task, offset_W: np.ndarray | None = None) -> "Scene":
+        from pfplan.features import MOVING, Polytope
+
         try:
             moving = fcl.CollisionObject(_fcl_geometry(task.moving), fcl.Transform())
             env = []
@@ -160,12 +196,15 @@ class Scene:
                 if offset_W is not None:
                     X[:3, 3] += offset_W
                 env.append(fcl.CollisionObject(_fcl_geometry(part), fcl.Transform(X[:3, :3], X[:3, 3])))
+            shift = np.zeros(3) if offset_W is None else np.asarray(offset_W, dtype=float)
+            polytopes = {MOVING: Polytope.from_points(part_vertices(task.moving))}
+            polytopes.update({i: Polytope.from_points(part_vertices(p) + shift) for i, p in enumerate(task.environment)})
         except GeometryError:
             raise
         except Exception as exc:  # qhull or FCL refusing a degenerate shape
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise GeometryError(f"cannot build the parts' geometry: {first}") from None
-        return cls(task=task, moving=moving, environment=env, X_MS=shape_pose(task.moving))
+        return cls(task=task, moving=moving, environment=env, X_MS=shape_pose(task.moving), polytopes=polytopes)
 
     def _place(self, q: np.ndarray) -> None:
         if self._axes is not None:  # translations only: the rotation never changes
@@ -176,51 +215,68 @@ class Scene:
         X = pose_from_q(self.task.dofs, q) @ self.X_MS
         self.moving.setTransform(fcl.Transform(X[:3, :3], X[:3, 3]))
 
-    def penetration(self, q: np.ndarray) -> np.ndarray:
-        """Penetration depth (m) of the moving part into each environment part at ``q``; 0 if apart."""
-        self._place(q)
-        out = np.zeros(len(self.environment))
-        for i, obj in enumerate(self.environment):
-            req = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
-            res = fcl.CollisionResult()
+    def _colliding(self, part: int | None) -> bool:
+        for obj in self.environment if part is None else [self.environment[part]]:
             self.queries += 1
-            if fcl.collide(self.moving, obj, req, res):
-                out[i] = max((c.penetration_depth for c in res.contacts), default=0.0)
-        return out
-
-    def colliding(self, q: np.ndarray, part: int | None = None, depth: float | None = None) -> bool:
-        """Whether the moving part overlaps any (or one) environment part at ``q``.
-
-        With ``depth`` it must penetrate deeper than that (m), so touching is not colliding;
-        without it a plain yes/no ``collide`` is used (the fast path for sampling).
-        """
-        self._place(q)
-        objs = self.environment if part is None else [self.environment[part]]
-        for obj in objs:
-            self.queries += 1
-            if depth is None:
-                if fcl.collide(self.moving, obj, self._bool_request, fcl.CollisionResult()):
-                    return True
-                continue
-            req = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
-            res = fcl.CollisionResult()
-            if fcl.collide(self.moving, obj, req, res):
-                if max((c.penetration_depth for c in res.contacts), default=depth + 1) > depth:
-                    return True
+            if fcl.collide(self.moving, obj, self._bool_request, fcl.CollisionResult()):
+                return True
         return False
 
-    def contacts(self, q: np.ndarray, part: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
-        """FCL contacts with one environment part: ``(p_W, n_W, depth)``, ``n_W`` from the part onto M.
+    def colliding_many(self, Q: np.ndarray, part: int | None = None) -> np.ndarray:
+        """(k,) bool: whether the moving part overlaps any (or one) environment part at each ``Q[i]``.
+
+        A plain yes/no ``collide``, stopping at the first part hit (the fast path for sampling).
+        """
+        out = np.empty(len(Q), dtype=bool)
+        for k, q in enumerate(Q):
+            self._place(q)
+            out[k] = self._colliding(part)
+        return out
+
+    def penetration_many(self, Q: np.ndarray) -> np.ndarray:
+        """(k, parts) penetration depth (m) of the moving part into each environment part; 0 if apart."""
+        out = np.zeros((len(Q), len(self.environment)))
+        for k, q in enumerate(Q):
+            self._place(q)
+            for i, obj in enumerate(self.environment):
+                req = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
+                res = fcl.CollisionResult()
+                self.queries += 1
+                if fcl.collide(self.moving, obj, req, res):
+                    out[k, i] = max((c.penetration_depth for c in res.contacts), default=0.0)
+        return out
+
+    def contacts(self, q: np.ndarray, part: int | None = None) -> list:
+        """FCL contacts (:class:`~pfplan.oracle.Contact`) with every (or one) environment part at ``q``.
 
         FCL's normal points from the first object (moving) to the second; it is flipped here
-        so that it points out of the environment, onto the moving part (DESIGN.md §2).
+        so that it points out of the environment, onto the moving part (DESIGN.md §2). The
+        features are the support features along the normal (:func:`pfplan.features.contact_features`).
         """
+        from pfplan.features import MOVING, contact_features
+        from pfplan.oracle import Contact
+
         self._place(q)
-        req = fcl.CollisionRequest(num_max_contacts=8, enable_contact=True)
-        res = fcl.CollisionResult()
-        self.queries += 1
-        fcl.collide(self.moving, self.environment[part], req, res)
-        return [(np.array(c.pos), -np.array(c.normal), float(c.penetration_depth)) for c in res.contacts]
+        R_WM = pose_from_q(self.task.dofs, q)[:3, :3]
+        out = []
+        for i in range(len(self.environment)) if part is None else [part]:
+            req = fcl.CollisionRequest(num_max_contacts=8, enable_contact=True)
+            res = fcl.CollisionResult()
+            self.queries += 1
+            fcl.collide(self.moving, self.environment[i], req, res)
+            pairs: dict[bytes, tuple | None] = {}
+            for c in res.contacts:
+                n_W = -np.array(c.normal)
+                key = n_W.tobytes()
+                if key not in pairs:
+                    pairs[key] = contact_features(self.polytopes[MOVING], self.polytopes[i], i, R_WM, n_W)
+                out.append(Contact(p_W=np.array(c.pos), n_W=n_W, depth=float(c.penetration_depth), part=i,
+                                   features=pairs[key]))
+        return out
+
+    def polytope(self, part: int):
+        """The :class:`~pfplan.features.Polytope` of a part (``features.MOVING``: the moving part, frame M)."""
+        return self.polytopes[part]
 
 
 def check_start(task: Task, scene: Scene | None = None) -> None:
@@ -232,7 +288,7 @@ def check_start(task: Task, scene: Scene | None = None) -> None:
         Naming the part the start penetrates and by how much.
     """
     scene = scene or Scene.from_task(task)
-    depth = scene.penetration(np.asarray(task.start.configuration))
+    depth = scene.penetration_many(np.asarray(task.start.configuration, dtype=float)[None])[0]
     if np.any(depth > 1e-6):
         i = int(np.argmax(depth))
         raise GeometryError(

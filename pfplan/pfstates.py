@@ -18,7 +18,7 @@ A name met twice gets a suffix ``_2``, ``_3``, … in grid order.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
@@ -70,6 +70,14 @@ class Partition:
     force_labels: dict[int, np.ndarray]  #: per SP: (M,) force-label bit mask of each direction
     null_of: dict[int, int]  #: SP index -> its null state's index
     angles: np.ndarray  #: (H, M) angle of each candidate direction to each hypothesis's cone
+    #: (SPs, M) index of the force state holding each direction, -1 for none (from ``states``)
+    force_table: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self):
+        self.force_table = -np.ones((len(self.sps), len(self.dirs)), dtype=int)
+        for s in self.states:
+            if not s.null_force:
+                self.force_table[s.sp, s.directions] = s.index
 
     @property
     def names(self) -> list[str]:
@@ -136,16 +144,6 @@ class Partition:
                     return None
         return v
 
-    def _force_table(self) -> np.ndarray:
-        """(SPs, directions) index of the force state holding each direction, -1 for none."""
-        if getattr(self, "_table", None) is None:
-            table = -np.ones((len(self.sps), len(self.dirs)), dtype=int)
-            for s in self.states:
-                if not s.null_force:
-                    table[s.sp, s.directions] = s.index
-            self._table = table
-        return self._table
-
     def classify(self, q_hat: np.ndarray, f_hat: np.ndarray, exact: bool = False) -> PFState | None:
         """The PF-state of an observation: measured configuration and generalized force.
 
@@ -179,7 +177,7 @@ class Partition:
         if mag <= self.task.uncertainty.force_magnitude:
             return self.states[self.null_of[sp]]
         j = int(self.dirs.nearest(f_hat / mag)[0])
-        k = int(self._force_table()[sp, j])
+        k = int(self.force_table[sp, j])
         return self.states[k] if k >= 0 else None
 
 
@@ -229,7 +227,7 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
     comp, ncomp = ndimage.label(nocontact)
     for c in range(1, ncomp + 1):
         first = np.argwhere(comp == c)[0]
-        if not cs._scene.colliding(origin + first * cell):
+        if not cs.oracle.colliding_many((origin + first * cell)[None])[0]:
             label[comp == c] = 1
     sp_grid = -np.ones(shape, dtype=int)
     sps: list[SP] = []

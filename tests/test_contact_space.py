@@ -31,21 +31,31 @@ def test_surfaces_whose_planes_cross_beyond_their_samples_form_no_formation():
     """Two surfaces whose sample sets come within the search radius, but whose planes cross
     where neither reaches (across a narrow slot), do not form a formation."""
     from pfplan.contact_space import Surface, _formations
+    from pfplan.features import MOVING, BasicContact
     from pfplan.geometry import Scene
 
     task = _narrow_slot(0.000275)
     scene = Scene.from_task(task)
     step = np.array([0.000125, 0.000125])
     scales = np.ones(2)
-    rim_top = Surface("a", 0, "rim", np.array([0.0, 1.0]), np.c_[np.linspace(-0.004, -0.00015, 31), np.zeros(31)],
-                      np.array([0.0, 1.0, 0.0]))
+
+    def contact(part, n_W, q):
+        mov, env = scene.polytope(MOVING), scene.polytope(part)
+        pair = (mov.support(-n_W, MOVING), env.support(n_W, part))
+        return BasicContact.from_features(task.dofs, scales, mov, env, pair, q)
+
+    rim_pts = np.c_[np.linspace(-0.004, -0.00015, 31), np.zeros(31)]
+    rim_top = Surface("a", 0, "rim", np.array([0.0, 1.0]), rim_pts, np.array([0.0, 1.0, 0.0]),
+                      contact(0, np.array([0.0, 1.0, 0.0]), rim_pts[0]))
     x_c = 0.0001375  # the shoulder's face: the peg touches it here, and not the rim
-    shoulder = Surface("c", 1, "shoulder", np.array([-1.0, 0.0]), np.c_[np.full(20, x_c), np.arange(20) * 0.000125],
-                       np.array([-1.0, 0.0, 0.0]))
-    assert np.max(scene.penetration(np.array([x_c, 0.0]))) < 1e-9  # the crossing point is free
+    sh_pts = np.c_[np.full(20, x_c), np.arange(20) * 0.000125]
+    shoulder = Surface("c", 1, "shoulder", np.array([-1.0, 0.0]), sh_pts, np.array([-1.0, 0.0, 0.0]),
+                       contact(1, np.array([-1.0, 0.0, 0.0]), sh_pts[0]))
+    assert np.max(scene.penetration_many(np.array([[x_c, 0.0]]))) < 1e-9  # the crossing point is free
     assert _formations(task, scene, [rim_top, shoulder], step, scales) == []
     # the same surfaces, sampled up to their crossing, do form one
-    rim_top = Surface("a", 0, "rim", rim_top.normal, np.r_[rim_top.points, [[x_c, 0.0]]], rim_top.contact_W)
+    rim_top = Surface("a", 0, "rim", rim_top.normal, np.r_[rim_top.points, [[x_c, 0.0]]], rim_top.contact_W,
+                      rim_top.contact)
     assert [f[0] for f in _formations(task, scene, [rim_top, shoulder], step, scales)] == [(0, 1)]
 
 
@@ -60,3 +70,24 @@ def test_three_surfaces_meet_at_the_vertex_of_a_3d_corner():
         assert np.min(np.max(np.abs(forms[edge].points), axis=1)) < 1e-6
     goals = [s for s in an.partition.states if s.goal]
     assert [an.partition.hypothesis_names(s) for s in goals] == [["abc"]]
+
+
+def test_normals_at_a_configuration_are_the_sampled_ones_and_those_of_the_feature_pairs(shipped):
+    """Translational tasks: a hypothesis's normals at any of its configurations are the constant
+    sampled ones, and the analytic normal ``J^T n_W`` of each surface's feature pair gives them too."""
+    cs = shipped.cs
+    rng = np.random.default_rng(0)
+    for h in cs.hypotheses[1:]:
+        assert len(h.contacts) == len(h.surfaces) == len(h.normals)
+        for q in h.points[rng.choice(len(h.points), size=min(5, len(h.points)), replace=False)]:
+            assert np.array_equal(h.normals_at(q), np.stack([cs.surfaces[k].normal for k in h.surfaces]))
+            for contact, normal in zip(h.contacts, h.normals):
+                assert np.allclose(contact.normal_at(q), normal, atol=1e-9)
+
+
+def test_each_surface_sample_lies_on_the_constraint_of_its_feature_pair(shipped):
+    cs = shipped.cs
+    for s in cs.surfaces:
+        g = np.array([s.contact.g(q) for q in s.points])
+        assert np.all(g >= -1e-12) and np.all(g <= 1e-3 * float(np.max(cs.step))), s.letter
+        assert s.contact.env.part == s.part

@@ -1,0 +1,202 @@
+"""Polytope features and basic contacts (DESIGN.md §3): what touches what, and its constraint.
+
+A part's shape is used as a convex polytope (boxes and convex parts exactly; a mesh by its
+convex hull; a cylinder by the 32-sided prism of :func:`pfplan.geometry.part_vertices`).
+A *feature* is one of its vertices, edges or faces, named by part and index.
+
+For two convex bodies in contact with normal ``n_W`` (out of the environment part, onto
+the moving part), the touching features are the *support features*: the environment's
+feature farthest along ``n_W`` and the moving part's farthest along ``-n_W``. That is
+exact and does not depend on where FCL puts its contact points, so a contact is named by
+this pair. A :class:`BasicContact` is such a pair with one side a face (vertex-face,
+face-vertex, edge-face, face-face) or two edges (3-D); its constraint ``g(q) >= 0`` and
+its generalized normal ``n(q) = J(q)^T n_W`` follow DESIGN.md §2-§3.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pfplan.geometry import point_jacobian, pose_from_q
+
+#: the part index of the moving part in a :class:`Feature` (environment parts count from 0)
+MOVING = -1
+
+
+@dataclass(frozen=True, order=True)
+class Feature:
+    """A vertex, edge or face of one part's polytope."""
+
+    part: int  #: environment part index, or :data:`MOVING`
+    kind: str  #: "vertex", "edge" or "face"
+    index: int  #: index among the polytope's features of that kind
+
+
+@dataclass(frozen=True)
+class Polytope:
+    """A convex polytope in its part's frame: vertices, edges, and faces with outward normals."""
+
+    vertices: np.ndarray  #: (k, 3) corner points (m)
+    edges: tuple[tuple[int, int], ...]  #: vertex index pairs
+    faces: tuple[tuple[int, ...], ...]  #: vertex indices of each face
+    normals: np.ndarray  #: (f, 3) outward unit normal of each face
+    diameter: float  #: largest distance between two vertices (m)
+
+    @classmethod
+    def from_points(cls, points: np.ndarray) -> "Polytope":
+        """The convex hull of ``points`` (k, 3), with coplanar hull facets merged into faces."""
+        from scipy.spatial import ConvexHull
+
+        pts = np.asarray(points, dtype=float)
+        hull = ConvexHull(pts)
+        used = np.unique(hull.simplices)
+        pts = pts[used]
+        diameter = float(np.max(np.linalg.norm(pts[:, None] - pts[None], axis=2)))
+        tol = 1e-9 * max(diameter, 1e-12)
+        faces, normals = [], []
+        for eq in hull.equations:
+            if any(abs(eq[:3] @ m - 1.0) < 1e-9 for m in normals):
+                continue
+            ids = tuple(int(i) for i in np.flatnonzero(np.abs(pts @ eq[:3] + eq[3]) <= tol))
+            faces.append(ids)
+            normals.append(eq[:3] / np.linalg.norm(eq[:3]))
+        edges = sorted({(a, b) for a in range(len(pts)) for b in range(a + 1, len(pts))
+                        if sum(a in f and b in f for f in faces) >= 2})
+        return cls(vertices=pts, edges=tuple(edges), faces=tuple(faces), normals=np.asarray(normals),
+                   diameter=diameter)
+
+    def support(self, direction: np.ndarray, part: int, angle_tol: float = 1e-6) -> Feature | None:
+        """The feature farthest along ``direction`` (part frame), or ``None`` if none fits.
+
+        Vertices within ``angle_tol * diameter`` of the farthest one form the feature: one
+        vertex, the two ends of an edge, or all the vertices of a face.
+
+        >>> box = Polytope.from_points(np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)]))
+        >>> box.support(np.array([0.0, 1.0, 0.0]), part=0).kind
+        'face'
+        >>> box.support(np.array([1.0, 1.0, 0.0]), part=0).kind
+        'edge'
+        """
+        h = self.vertices @ np.asarray(direction, dtype=float)
+        top = set(np.flatnonzero(h >= h.max() - angle_tol * self.diameter).tolist())
+        if len(top) == 1:
+            return Feature(part, "vertex", top.pop())
+        for i, e in enumerate(self.edges):
+            if top == set(e):
+                return Feature(part, "edge", i)
+        for i, f in enumerate(self.faces):
+            if top == set(f):
+                return Feature(part, "face", i)
+        return None
+
+    def point(self, feature: Feature) -> np.ndarray:
+        """A point of a feature (its first vertex), part frame (m)."""
+        if feature.kind == "vertex":
+            return self.vertices[feature.index]
+        ids = self.edges[feature.index] if feature.kind == "edge" else self.faces[feature.index]
+        return self.vertices[ids[0]]
+
+    def edge_direction(self, index: int) -> np.ndarray:
+        """Unit direction of an edge, part frame."""
+        a, b = self.edges[index]
+        d = self.vertices[b] - self.vertices[a]
+        return d / np.linalg.norm(d)
+
+
+def contact_features(moving: Polytope, env: Polytope, part: int, R_WM: np.ndarray, n_W: np.ndarray,
+                     angle_tol: float = 1e-6) -> tuple[Feature, Feature] | None:
+    """The (moving, environment) support features of a contact with normal ``n_W``.
+
+    ``R_WM`` is the moving polytope's orientation in the world; the environment polytope is
+    in world orientation. ``None`` when a side has no feature within the tolerance.
+    """
+    f_env = env.support(n_W, part, angle_tol)
+    f_mov = moving.support(R_WM.T @ -np.asarray(n_W), MOVING, angle_tol)
+    if f_env is None or f_mov is None:
+        return None
+    return f_mov, f_env
+
+
+@dataclass(frozen=True)
+class BasicContact:
+    """A basic contact: a pair of features that can touch, with its constraint and normal.
+
+    Built by :meth:`from_features`; the geometry is kept in the parts' frames (moving part
+    frame M, world W for the environment), so ``g`` and ``n`` can be evaluated at any ``q``.
+    """
+
+    moving: Feature
+    env: Feature
+    dofs: tuple[str, ...]
+    scales: np.ndarray  #: (n,) dof units -> scaled coordinates (DESIGN.md §2)
+    kind: str  #: "face-env" (the face is the environment's), "face-moving", or "edge-edge"
+    p_M: np.ndarray  #: (3,) the moving feature's point, frame M (m)
+    p_E: np.ndarray  #: (3,) the environment feature's point, frame W (m)
+    axis_M: np.ndarray  #: (3,) face-moving: the face's outward normal; edge-edge: the edge; frame M
+    axis_E: np.ndarray  #: (3,) face-env: the face's outward normal; edge-edge: the edge; frame W
+    sign: float = 1.0  #: edge-edge: orientation of ``axis_M x axis_E`` out of the environment
+
+    @classmethod
+    def from_features(cls, dofs: tuple[str, ...], scales: np.ndarray, moving: Polytope, env: Polytope,
+                      pair: tuple[Feature, Feature], q: np.ndarray) -> "BasicContact":
+        """The basic contact of a feature pair met at configuration ``q`` (which orients edge-edge).
+
+        Raises
+        ------
+        ValueError
+            Neither feature is a face, and they are not two edges that cross.
+        """
+        f_mov, f_env = pair
+        p_M, p_E = moving.point(f_mov), env.point(f_env)
+        z = np.zeros(3)
+        if f_env.kind == "face":
+            return cls(f_mov, f_env, dofs, scales, "face-env", p_M, p_E, z, env.normals[f_env.index])
+        if f_mov.kind == "face":
+            return cls(f_mov, f_env, dofs, scales, "face-moving", p_M, p_E, moving.normals[f_mov.index], z)
+        if f_mov.kind == f_env.kind == "edge":
+            e_M, e_E = moving.edge_direction(f_mov.index), env.edge_direction(f_env.index)
+            R = pose_from_q(dofs, q)[:3, :3]
+            n = np.cross(R @ e_M, e_E)
+            if np.linalg.norm(n) > 1e-9:  # oriented so that the moving part lies on the positive side
+                sign = 1.0 if n @ (R @ (moving.vertices.mean(axis=0) - p_M)) > 0 else -1.0
+                return cls(f_mov, f_env, dofs, scales, "edge-edge", p_M, p_E, e_M, e_E, sign)
+        raise ValueError(f"features {f_mov} and {f_env} do not make a basic contact (no face, not two edges "
+                         "that cross)")
+
+    def _frame(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World contact normal ``n_W`` (out of the environment), contact point, moving point."""
+        X = pose_from_q(self.dofs, q)
+        R, t = X[:3, :3], X[:3, 3]
+        p_mov = R @ self.p_M + t
+        if self.kind == "face-env":
+            return self.axis_E, p_mov, p_mov
+        if self.kind == "face-moving":
+            return -(R @ self.axis_M), self.p_E, p_mov
+        n = np.cross(R @ self.axis_M, self.axis_E) * self.sign
+        return n / np.linalg.norm(n), p_mov, p_mov
+
+    def g(self, q: np.ndarray) -> float:
+        """The constraint ``n_W . (p_moving - p_env)`` (m): 0 on the C-surface, > 0 apart.
+
+        >>> from pfplan.features import Feature as F
+        >>> c = BasicContact(F(-1, "vertex", 0), F(0, "face", 0), ("x", "y"), np.ones(2), "face-env", np.zeros(3),
+        ...                  np.zeros(3), np.zeros(3), np.array([0.0, 1.0, 0.0]))
+        >>> c.g(np.array([0.3, 0.2]))
+        0.2
+        """
+        n_W, _, p_mov = self._frame(q)
+        return float(n_W @ (p_mov - self.p_E))
+
+    def normal_at(self, q: np.ndarray) -> np.ndarray:
+        """Unit generalized normal ``J(q)^T n_W`` in scaled coordinates (DESIGN.md §2), shape (n,).
+
+        ``J`` is taken at the contact point (the moving vertex, or the environment's vertex
+        for a face of the moving part); on the C-surface of a vertex-face or face-vertex
+        contact this is the direction of the gradient of :meth:`g`.
+        """
+        n_W, p_contact, _ = self._frame(q)
+        v = point_jacobian(self.dofs, q, p_contact).T @ n_W / self.scales
+        norm = np.linalg.norm(v)
+        return v / norm if norm > 1e-12 else v
