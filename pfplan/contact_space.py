@@ -135,6 +135,18 @@ class ContactSpace:
         out |= ((out != 0) | free_mask).astype(np.int64)  # bit 0: free
         return out
 
+    def normals_near(self, h: int, q_hat: np.ndarray) -> np.ndarray:
+        """(m, n) generalized normals of hypothesis ``h`` at its sample nearest ``q_hat`` (dof units).
+
+        DESIGN.md §3: a hypothesis's normal cone is taken near the measured configuration.
+        With translations only the normals are the same everywhere on C_h and no search is made.
+        """
+        hyp = self.hypotheses[h]
+        if not hyp.rotates or hyp.is_free:
+            return hyp.normals
+        _, k = self.trees[h].query(np.asarray(q_hat, dtype=float) / self.U, p=np.inf)
+        return hyp.normals_at(hyp.points[k])
+
     def hypotheses_of(self, mask: int) -> list[int]:
         """Indices of the hypotheses in a label bit mask."""
         return [j for j in range(len(self.hypotheses)) if mask >> j & 1]

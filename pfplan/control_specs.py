@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pfplan.operators import sp_configuration
 from pfplan.pfstates import Partition, PFState
 
 
@@ -19,16 +20,22 @@ def force_basis(part: Partition, s: PFState) -> np.ndarray:
     is only possible (``abA``: on the floor ``a``, maybe at the edge ``ab``) does not get
     force control along its other normal, which would push away from the one surface the
     part surely touches. Vectors keep the orientation of their normals (Gram-Schmidt in
-    surface order), so pushing along ``-b`` presses the part onto the surfaces.
+    surface order), so pushing along ``-b`` presses the part onto the surfaces. The normals
+    are those of the state's hypotheses at a configuration of its SP.
     """
     if s.null_force:
         return np.zeros((0, part.task.n))
     cs = part.cs
+    q_hat = sp_configuration(part, s.sp)
+    normal: dict[int, np.ndarray] = {}  # surface -> its normal
+    for h in s.hypotheses:
+        for k, nrm in zip(cs.hypotheses[h].surfaces, cs.normals_near(h, q_hat)):
+            normal.setdefault(k, nrm)
     singles = {k for h in s.hypotheses if len(cs.hypotheses[h].surfaces) == 1 for k in cs.hypotheses[h].surfaces}
-    surf = sorted(singles or {k for h in s.hypotheses for k in cs.hypotheses[h].surfaces})
+    surf = sorted(singles or set(normal))
     basis: list[np.ndarray] = []
     for k in surf:
-        v = cs.surfaces[k].normal.astype(float).copy()
+        v = normal[k].astype(float).copy()
         for b in basis:
             v -= (v @ b) * b
         if np.linalg.norm(v) > 1e-6:

@@ -83,6 +83,15 @@ def _boundary_normals(part: Partition) -> dict[int, np.ndarray]:
     return {k: np.asarray(v) for k, v in out.items()}
 
 
+def sp_configuration(part: Partition, sp: int) -> np.ndarray:
+    """A measured configuration inside SP ``sp`` (dof units): the centre of its first grid cell.
+
+    The hypotheses of a state take their normals there (:meth:`ContactSpace.normals_near`).
+    """
+    k = int(np.argmax(part.sp_grid.ravel() == sp))
+    return part.origin + np.array(np.unravel_index(k, part.sp_grid.shape)) * part.cell
+
+
 def _angle_to_set(f: np.ndarray, region: np.ndarray) -> float:
     """Angle (rad) from unit ``f`` to the nearest direction of ``region`` (k, n)."""
     return float(np.arccos(np.clip(np.max(region @ f), -1.0, 1.0)))
@@ -100,31 +109,40 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
     bnormals = _boundary_normals(part)
     model = TransitionModel(part=part, cgraph=cgraph, frontiers=fr)
 
-    # damper results per contact hypothesis and direction
-    motion: dict[int, tuple[np.ndarray, np.ndarray, list]] = {}
+    # damper results per contact hypothesis, its normals (at a configuration of the state) and direction
+    motion: dict[tuple[int, bytes], tuple[np.ndarray, np.ndarray, list]] = {}
 
-    def dampers(h: int):
-        if h not in motion:
+    def dampers(h: int, normals: np.ndarray):
+        key = (h, normals.tobytes())
+        if key not in motion:
             hyp = cs.hypotheses[h]
             V, F, A = np.zeros_like(D), np.zeros_like(D), []
             for j in range(M):
-                v, f, act = damper(D[j], hyp.normals, hyp.convex)
+                v, f, act = damper(D[j], normals, hyp.convex)
                 V[j], F[j] = v, f
                 A.append(frozenset(hyp.surfaces[k] for k in act))
-            motion[h] = (V, F, A)
-        return motion[h]
+            motion[key] = (V, F, A)
+        return motion[key]
 
     by_surfaces = {frozenset(h.surfaces): i for i, h in enumerate(cs.hypotheses)}
     states = {s.name: s for s in part.states}
 
     for s in part.states:
+        q_s = sp_configuration(part, s.sp)
+
+        def normals(h: int, q_s=q_s) -> np.ndarray:
+            return cs.normals_near(h, q_s)
+
+        def at(h: int) -> tuple:
+            return dampers(h, normals(h))
+
         succ: dict[str, np.ndarray] = {}
         # per direction delta: the least and the largest delta . d over the force region of s
         dots = D @ D[s.directions].T if not s.null_force else None
         reach = (dots.min(axis=1), dots.max(axis=1)) if dots is not None else None
         for cname in cgraph.neighbors(s.name):
             c = states[cname]
-            succ[cname] = _rule(part, model, s, c, reach, D, dampers, by_surfaces, slack)
+            succ[cname] = _rule(part, model, s, c, reach, D, at, normals, by_surfaces, slack)
         model.successors[s.name] = succ
         if s.null_force:
             model.jam[s.name] = np.zeros(M, bool)
@@ -138,14 +156,16 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
                 ex = np.any(D @ outward.T > out_tol, axis=1)
             else:
                 for h in s.hypotheses:
-                    V, _, _ = dampers(h)
+                    V, _, _ = at(h)
                     ex |= np.any(V @ outward.T > out_tol * np.linalg.norm(V, axis=1, keepdims=True), axis=1)
         model.exit[s.name] = ex
     return model
 
 
-def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach, D, dampers, by_surfaces,
-          slack) -> np.ndarray:
+def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach, D, dampers, normals,
+          by_surfaces, slack) -> np.ndarray:
+    """Directions of ``D`` that may take ``s`` to ``c``; ``dampers(h)`` and ``normals(h)`` give the
+    damper results and the normals of hypothesis ``h`` at a configuration of ``s``."""
     M = len(D)
     fr = model.frontiers
     cs = part.cs
@@ -204,13 +224,13 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
                     joint = by_surfaces.get(hyp_surfaces | s2)
                     if joint is None or joint not in label_hyps or not cs.hypotheses[joint].convex:
                         continue
-                    nq = cs.surfaces[next(iter(s2))].normal
+                    nq = normals(h2)[0]
                     if not (nq @ v < -TOL and nq @ D[j] <= TOL):
                         continue
                 else:
                     if not kept < s2:  # a contact is made on top of those kept
                         continue
-                    made = np.stack([cs.surfaces[k].normal for k in s2 - kept])
+                    made = normals(h2)[[i for i, k in enumerate(cs.hypotheses[h2].surfaces) if k not in kept]]
                     if not np.any(made @ v < -TOL):
                         continue
                 f2 = dampers(h2)[1][j]

@@ -91,3 +91,18 @@ def test_each_surface_sample_lies_on_the_constraint_of_its_feature_pair(shipped)
         g = np.array([s.contact.g(q) for q in s.points])
         assert np.all(g >= -1e-12) and np.all(g <= 1e-3 * float(np.max(cs.step))), s.letter
         assert s.contact.env.part == s.part
+
+
+def test_the_normals_a_state_uses_are_the_sampled_ones_on_the_shipped_tasks(shipped):
+    """What the operators and control specs take, each state's hypotheses' normals near its SP,
+    is on translational tasks the one normal per surface that was sampled."""
+    from pfplan.operators import sp_configuration
+
+    part, cs = shipped.partition, shipped.cs
+    for s in part.states:
+        q_hat = sp_configuration(part, s.sp)
+        assert part.sp_of(q_hat) == s.sp
+        for h in s.hypotheses:
+            surfaces = cs.hypotheses[h].surfaces
+            expected = np.stack([cs.surfaces[k].normal for k in surfaces]) if surfaces else np.zeros((0, cs.U.size))
+            assert np.array_equal(cs.normals_near(h, q_hat), expected)
