@@ -1,6 +1,7 @@
 """Contact space (DESIGN.md §3): C-surfaces, contact formations and generalized normals.
 
-The C-obstacle boundary is found by sampling with FCL, never by signed distance:
+The C-obstacle boundary is found by sampling with the contact oracle (:mod:`pfplan.oracle`;
+FCL for a task), never by signed distance:
 
 1. a grid of true configurations (spacing ``g``) covering the measured-configuration
    domain widened by the position uncertainty is classified colliding/free, part by part,
@@ -17,22 +18,20 @@ The C-obstacle boundary is found by sampling with FCL, never by signed distance:
    in the order of the environment parts in the task file, then, within a part, by the
    lexicographic order of the mean configuration of their samples (first dof first);
 5. two C-surfaces whose samples come within a grid step meet in a contact formation
-   (an edge or vertex of the C-obstacle); its points are the samples projected onto both
-   surfaces; in 3 dof, three surfaces that meet pairwise may also meet at a vertex. A formation is *concave* when the free space near it is the intersection of
-   the surfaces' free half-spaces (a corner the part can sit in), *convex* otherwise.
+   (:mod:`pfplan.formations`: an edge or vertex of the C-obstacle, concave or convex).
 """
 
 from __future__ import annotations
 
 import string
 from dataclasses import dataclass, field
-from itertools import combinations
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from pfplan.errors import GeometryError
 from pfplan.features import MOVING, BasicContact
+from pfplan.formations import find_formations
 from pfplan.geometry import Scene, dof_scales, part_vertices, pose_from_q
 from pfplan.oracle import ContactOracle
 from pfplan.spec import Task
@@ -281,7 +280,7 @@ def build_contact_space(task: Task, resolution: float | None = None,
         raise GeometryError("no C-surface within reach of the workspace: the moving part never touches the "
                             "environment there; widen workspace or move the parts")
     surfaces = _cluster_surfaces(task, oracle, samples, scales)
-    formations = _formations(task, oracle, surfaces, step, scales)
+    formations = find_formations(task, oracle, surfaces, step, scales)
     rotates = any(task.rotational)
     hyps = [Hypothesis(name=FREE, surfaces=(), points=np.zeros((0, n)), normals=np.zeros((0, n)))]
     for i, s in enumerate(surfaces):
@@ -346,79 +345,3 @@ def _densify(points: np.ndarray, step: np.ndarray, k: int = 8) -> np.ndarray:
     a, b = points[pairs[:, 0]], points[pairs[:, 1]]
     mids = (a[None] + t * (b - a)[None]).reshape(-1, points.shape[1])
     return np.vstack([points, mids])
-
-
-def _formations(task: Task, oracle: ContactOracle, surfaces: list[Surface], step, scales):
-    """Pairs of C-surfaces that meet: (members, points (k, n), convex)."""
-    out = []
-    for i, j in combinations(range(len(surfaces)), 2):
-        si, sj = surfaces[i], surfaces[j]
-        if abs(np.dot(si.normal, sj.normal)) > 1 - 1e-6:
-            continue  # parallel surfaces do not meet in a formation
-        ti = cKDTree(si.points / step)
-        near = ti.query_ball_point(sj.points / step, r=2.5)
-        cand = [sj.points[k] for k, lst in enumerate(near) if lst]
-        if not cand:
-            continue
-        # project onto both (locally flat) surfaces in scaled coordinates
-        N = np.stack([si.normal, sj.normal])
-        ci = np.median(si.points * scales @ si.normal)
-        cj = np.median(sj.points * scales @ sj.normal)
-        pts = []
-        for q in cand:
-            x = q * scales
-            # minimal-norm correction with N x = c
-            r = np.array([ci - si.normal @ x, cj - sj.normal @ x])
-            x = x + N.T @ np.linalg.solve(N @ N.T, r)
-            pts.append(x / scales)
-        pts = np.unique(np.round(np.asarray(pts) / (1e-6 * step), 0), axis=0) * (1e-6 * step)
-        # keep only points on the C-obstacle boundary (touching, not penetrating) that lie on
-        # both sampled surfaces: within 1.5 grid steps of each (two surfaces whose planes cross
-        # where neither reaches, e.g. across a narrow slot, do not form a formation)
-        tol = 1e-3 * float(np.min(step))
-        tj = cKDTree(sj.points / step)
-
-        def touches_both(p):
-            if np.max(oracle.penetration_many(p[None])) > tol:
-                return False
-            return ti.query(p / step, p=np.inf)[0] <= 1.5 and tj.query(p / step, p=np.inf)[0] <= 1.5
-
-        pts = np.asarray([p for p in pts if touches_both(p)]).reshape(-1, len(scales))
-        if len(pts) == 0:
-            continue
-        # convex or concave: a point on the free side of i only
-        t = (si.normal - sj.normal) / scales
-        t /= np.linalg.norm(t)
-        eps = float(np.min(step))
-        v = pts[len(pts) // 2]
-        convex = not oracle.colliding_many((v + eps * t)[None])[0]
-        out.append(((i, j), pts, convex))
-    if task.n >= 3:
-        out += _vertices(oracle, surfaces, out, step, scales)
-    return out
-
-
-def _vertices(oracle: ContactOracle, surfaces: list[Surface], pairs, step, scales):
-    """Three C-surfaces meeting at a point (3 dof): where each two of them meet already.
-
-    The point solves the three (flat) surfaces' equations; it must touch without
-    penetrating and lie on all three sampled surfaces. It is concave when all three edges
-    are, convex otherwise (an approximation: mixed vertices are treated as convex).
-    """
-    edges = {members: (pts, convex) for members, pts, convex in pairs}
-    out = []
-    tol = 1e-3 * float(np.min(step))
-    for i, j, k in combinations(range(len(surfaces)), 3):
-        if not all(e in edges for e in ((i, j), (i, k), (j, k))):
-            continue
-        N = np.stack([surfaces[m].normal for m in (i, j, k)])
-        if abs(np.linalg.det(N)) < 1e-6:
-            continue
-        c = np.array([np.median(surfaces[m].points * scales @ surfaces[m].normal) for m in (i, j, k)])
-        p = np.linalg.solve(N, c) / scales
-        trees = [cKDTree(surfaces[m].points / step) for m in (i, j, k)]
-        if np.max(oracle.penetration_many(p[None])) > tol or any(t.query(p / step, p=np.inf)[0] > 1.5 for t in trees):
-            continue
-        convex = any(edges[e][1] for e in ((i, j), (i, k), (j, k)))
-        out.append(((i, j, k), p[None, :], convex))
-    return out

@@ -32,13 +32,18 @@ def test_concave_damper_motion_is_feasible_and_force_is_in_the_cone(a, b, c):
 
 @settings(max_examples=300, deadline=None, derandomize=True)
 @given(a=angle, b=angle, d=angle)
-def test_angle_to_cone_is_zero_inside_and_positive_outside(a, b, d):
+def test_angle_to_cone_is_the_angle_to_its_nearest_ray(a, b, d):
+    """Against brute force: the least angle to the rays of the cone, at most 90 degrees."""
     N = np.stack([_unit(a), _unit(b)])
     x = _unit(d)
     ang = float(angle_to_cone(x[None], N)[0])
     inside = np.allclose(project_cone(x, N), x, atol=1e-9)
-    assert ang >= 0
     assert (ang <= 1e-6) == inside or abs(ang) < 1e-4
+    span = (b - a + np.pi) % (2 * np.pi) - np.pi  # the cone is the shorter arc from a to b
+    if abs(abs(span) - np.pi) > 1e-6:
+        rays = np.stack([_unit(a + s * span) for s in np.linspace(0, 1, 4001)])
+        nearest = float(np.min(np.arccos(np.clip(rays @ x, -1, 1))))
+        assert abs(ang - min(nearest, np.pi / 2)) < 1e-3
 
 
 @settings(max_examples=200, deadline=None, derandomize=True)

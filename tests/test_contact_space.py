@@ -30,7 +30,8 @@ def test_peg_hole_surfaces_and_formations():
 def test_surfaces_whose_planes_cross_beyond_their_samples_form_no_formation():
     """Two surfaces whose sample sets come within the search radius, but whose planes cross
     where neither reaches (across a narrow slot), do not form a formation."""
-    from pfplan.contact_space import Surface, _formations
+    from pfplan.contact_space import Surface
+    from pfplan.formations import find_formations
     from pfplan.features import MOVING, BasicContact
     from pfplan.geometry import Scene
 
@@ -52,11 +53,11 @@ def test_surfaces_whose_planes_cross_beyond_their_samples_form_no_formation():
     shoulder = Surface("c", 1, "shoulder", np.array([-1.0, 0.0]), sh_pts, np.array([-1.0, 0.0, 0.0]),
                        contact(1, np.array([-1.0, 0.0, 0.0]), sh_pts[0]))
     assert np.max(scene.penetration_many(np.array([[x_c, 0.0]]))) < 1e-9  # the crossing point is free
-    assert _formations(task, scene, [rim_top, shoulder], step, scales) == []
+    assert find_formations(task, scene, [rim_top, shoulder], step, scales) == []
     # the same surfaces, sampled up to their crossing, do form one
     rim_top = Surface("a", 0, "rim", rim_top.normal, np.r_[rim_top.points, [[x_c, 0.0]]], rim_top.contact_W,
                       rim_top.contact)
-    assert [f[0] for f in _formations(task, scene, [rim_top, shoulder], step, scales)] == [(0, 1)]
+    assert [f[0] for f in find_formations(task, scene, [rim_top, shoulder], step, scales)] == [(0, 1)]
 
 
 def test_three_surfaces_meet_at_the_vertex_of_a_3d_corner():
