@@ -93,3 +93,38 @@ def test_a_basic_contact_normal_is_the_gradient_of_its_constraint_under_rotation
             grad = np.array([(contact.g(q + eps * e) - contact.g(q - eps * e)) / (2 * eps) for e in np.eye(3)])
             grad = grad / scales
             assert np.allclose(contact.normal_at(q), grad / np.linalg.norm(grad), atol=1e-6)
+
+
+def test_a_rotating_block_on_a_floor_has_one_curved_surface_per_touching_edge():
+    """Dofs x, y, rz against the analytic fake: C-surfaces keyed by feature pair, not normal.
+
+    Turned one way the block stands on one bottom edge, turned the other way on the other;
+    each edge on the floor is one C-surface whose generalized normal varies along it."""
+    from pfplan.contact_space import build_contact_space
+    from pfplan.spec import task_from_dict
+
+    task = task_from_dict({
+        "name": "block-on-floor-rz", "dofs": ["x", "y", "rz"],
+        "moving": {"name": "block", "shape": "box", "size": [0.04, 0.04, 0.04], "position": [0.02, 0.02, 0.0]},
+        "environment": [{"name": "floor", "shape": "box", "size": [0.3, 0.05, 0.1], "position": [0.1, -0.025, 0.0]}],
+        "workspace": {"x": [0.0, 0.02], "y": [0.0, 0.006], "rz": [-0.1, 0.1]},
+        "start": {"configuration": [0.01, 0.005, 0.0]}, "goal": {"contacts": ["floor"]},
+        "uncertainty": {"position": [0.002, 0.002, 0.02], "force_magnitude": 0.5, "force_angle": 0.17},
+        "planning": {"resolution": 1.0, "surface_step": 1.0},
+    })
+    cube = Scene.from_task(task).polytope(MOVING)
+    fake = HalfSpaceOracle(task.dofs, cube, np.array([[0.0, 1.0, 0.0]]), np.zeros(1))
+    cs = build_contact_space(task, oracle=fake)
+    assert len(cs.surfaces) == 2
+    edges = {tuple(np.round(cube.vertices[list(cube.edges[s.contact.moving.index])][0, :2], 6)) for s in cs.surfaces}
+    assert edges == {(0.0, 0.0), (0.04, 0.0)} and all(s.contact.env == Feature(0, "face", 0) for s in cs.surfaces)
+    L = cs.scales[2]  # the block's bounding radius about its frame's origin
+    for s in cs.surfaces:
+        assert np.all(np.abs([s.contact.g(q) for q in s.points]) < 1e-3 * float(np.max(cs.step)))
+        h = cs.index(s.letter)
+        p_M = cube.vertices[cube.edges[s.contact.moving.index][0]]
+        for q in s.points[::5]:
+            # J^T n_W with n_W = +y: (0, 1, lever arm along x), the rz entry scaled by 1/L
+            lever_x = np.cos(q[2]) * p_M[0] - np.sin(q[2]) * p_M[1]
+            expected = np.array([0.0, 1.0, lever_x / L])
+            assert np.allclose(cs.normals_near(h, q)[0], expected / np.linalg.norm(expected), atol=1e-9)
