@@ -174,8 +174,12 @@ class BasicContact:
             return self.axis_E, p_mov, p_mov
         if self.kind == "face-moving":
             return -(R @ self.axis_M), self.p_E, p_mov
-        n = np.cross(R @ self.axis_M, self.axis_E) * self.sign
-        return n / np.linalg.norm(n), p_mov, p_mov
+        d_M = R @ self.axis_M
+        n = np.cross(d_M, self.axis_E) * self.sign
+        # the contact point: the moving edge's line at its closest to the environment edge's line
+        w, b = p_mov - self.p_E, d_M @ self.axis_E
+        s = (b * (self.axis_E @ w) - d_M @ w) / (1.0 - b * b)
+        return n / np.linalg.norm(n), p_mov + s * d_M, p_mov
 
     def g(self, q: np.ndarray) -> float:
         """The constraint ``n_W . (p_moving - p_env)`` (m): 0 on the C-surface, > 0 apart.
@@ -192,9 +196,9 @@ class BasicContact:
     def normal_at(self, q: np.ndarray) -> np.ndarray:
         """Unit generalized normal ``J(q)^T n_W`` in scaled coordinates (DESIGN.md §2), shape (n,).
 
-        ``J`` is taken at the contact point (the moving vertex, or the environment's vertex
-        for a face of the moving part); on the C-surface of a vertex-face or face-vertex
-        contact this is the direction of the gradient of :meth:`g`.
+        ``J`` is taken at the contact point (the moving vertex, the environment's vertex for
+        a face of the moving part, the closest point of two edges); this is the direction of
+        the gradient of :meth:`g`.
         """
         n_W, p_contact, _ = self._frame(q)
         v = point_jacobian(self.dofs, q, p_contact).T @ n_W / self.scales

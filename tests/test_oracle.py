@@ -75,7 +75,7 @@ def test_the_fake_gives_exact_depths_under_rotation():
 
 
 def test_a_basic_contact_normal_is_the_gradient_of_its_constraint_under_rotation():
-    """``n(q) = J^T n_W`` (scaled) points along ``grad g`` for vertex-face and face-vertex contacts."""
+    """``n(q) = J^T n_W`` (scaled) points along ``grad g`` for vertex-face, face-vertex and edge-edge."""
     task = load_task(ROOT / "tasks" / "block_corner_2d.yaml")
     scene = Scene.from_task(task)
     mov, env = scene.polytope(MOVING), scene.polytope(0)
@@ -85,13 +85,20 @@ def test_a_basic_contact_normal_is_the_gradient_of_its_constraint_under_rotation
                                              np.zeros(3))
     face_vertex = BasicContact.from_features(dofs, scales, mov, env, (mov.support(np.array([0, -1.0, 0]), MOVING),
                                                                       Feature(0, "vertex", 3)), np.zeros(3))
+    dofs6, scales6 = ("x", "y", "z", "rx", "ry", "rz"), np.array([1, 1, 1, 0.03, 0.03, 0.03])
+    q0 = np.array([0.0, 0.0, 0.0, 0.2, -0.3, 0.4])  # turned, so that edges cross
+    e_mov = mov.support(np.array([1.0, 1.0, 0.0]), MOVING)
+    e_env = env.support(np.array([0.0, 1.0, 1.0]), 0)
+    edge_edge = BasicContact.from_features(dofs6, scales6, mov, env, (e_mov, e_env), q0)
+    assert edge_edge.kind == "edge-edge"
     rng = np.random.default_rng(5)
-    for contact in (vertex_face, face_vertex):
+    for contact, moves, turns in ((vertex_face, 2, 1), (face_vertex, 2, 1), (edge_edge, 3, 3)):
+        n = moves + turns
         for _ in range(10):
-            q = np.array([rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(-1, 1)])
+            q = np.r_[rng.uniform(-0.05, 0.05, moves), rng.uniform(-1, 1, turns)]
             eps = 1e-7
-            grad = np.array([(contact.g(q + eps * e) - contact.g(q - eps * e)) / (2 * eps) for e in np.eye(3)])
-            grad = grad / scales
+            grad = np.array([(contact.g(q + eps * e) - contact.g(q - eps * e)) / (2 * eps) for e in np.eye(n)])
+            grad = grad / contact.scales
             assert np.allclose(contact.normal_at(q), grad / np.linalg.norm(grad), atol=1e-6)
 
 
