@@ -81,12 +81,12 @@ class _Motion:
     _within: dict = field(default_factory=dict)
 
     @classmethod
-    def of(cls, hyp, D: np.ndarray, by_surfaces: dict) -> "_Motion":
+    def of(cls, hyp, normals: np.ndarray, D: np.ndarray, by_surfaces: dict) -> "_Motion":
         V, F = np.zeros_like(D), np.zeros_like(D)
         kept_h = np.full(len(D), -1)
         by_kept: dict = {}
         for j in range(len(D)):
-            v, f, act = damper(D[j], hyp.normals, hyp.convex)
+            v, f, act = damper(D[j], normals, hyp.convex)
             V[j], F[j] = v, f
             kept = frozenset(hyp.surfaces[k] for k in act)
             by_kept.setdefault(kept, []).append(j)
@@ -130,6 +130,15 @@ def _boundary_normals(part: Partition) -> dict[int, np.ndarray]:
     return {k: np.asarray(v) for k, v in out.items()}
 
 
+def sp_configuration(part: Partition, sp: int) -> np.ndarray:
+    """A measured configuration inside SP ``sp`` (dof units): the centre of its first grid cell.
+
+    The hypotheses of a state take their normals there (:meth:`ContactSpace.normals_near`).
+    """
+    k = int(np.argmax(part.sp_grid.ravel() == sp))
+    return part.origin + np.array(np.unravel_index(k, part.sp_grid.shape)) * part.cell
+
+
 def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> TransitionModel:
     """Evaluate the rules of the module docstring for all states and directions."""
     cs = part.cs
@@ -143,24 +152,33 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
     model = TransitionModel(part=part, cgraph=cgraph, frontiers=fr)
 
     by_surfaces = {frozenset(h.surfaces): i for i, h in enumerate(cs.hypotheses)}
-    motion: dict[int, _Motion] = {}
+    # damper motions per contact hypothesis and its normals (at a configuration of the state)
+    motion: dict[tuple[int, bytes], _Motion] = {}
 
-    def dampers(h: int) -> "_Motion":
-        """The damper motion of hypothesis ``h`` for every candidate direction (cached)."""
-        if h not in motion:
-            motion[h] = _Motion.of(cs.hypotheses[h], D, by_surfaces)
-        return motion[h]
+    def dampers(h: int, normals: np.ndarray) -> "_Motion":
+        key = (h, normals.tobytes())
+        if key not in motion:
+            motion[key] = _Motion.of(cs.hypotheses[h], normals, D, by_surfaces)
+        return motion[key]
 
     states = {s.name: s for s in part.states}
 
     for s in part.states:
+        q_s = sp_configuration(part, s.sp)
+
+        def normals(h: int, q_s=q_s) -> np.ndarray:
+            return cs.normals_near(h, q_s)
+
+        def at(h: int) -> _Motion:
+            return dampers(h, normals(h))
+
         succ: dict[str, np.ndarray] = {}
         # per direction delta: the least and the largest delta . d over the force region of s
         dots = D @ D[s.directions].T if not s.null_force else None
         reach = (dots.min(axis=1), dots.max(axis=1)) if dots is not None else None
         for cname in cgraph.neighbors(s.name):
             c = states[cname]
-            succ[cname] = _rule(part, model, s, c, reach, D, dampers, by_surfaces, slack)
+            succ[cname] = _rule(part, model, s, c, reach, D, at, normals, by_surfaces, slack)
         model.successors[s.name] = succ
         if s.null_force:
             model.jam[s.name] = np.zeros(M, bool)
@@ -174,14 +192,16 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
                 ex = np.any(D @ outward.T > out_tol, axis=1)
             else:
                 for h in s.hypotheses:
-                    V = dampers(h).V
+                    V = at(h).V
                     ex |= np.any(V @ outward.T > out_tol * np.linalg.norm(V, axis=1, keepdims=True), axis=1)
         model.exit[s.name] = ex
     return model
 
 
-def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach, D, dampers, by_surfaces,
-          slack) -> np.ndarray:
+def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach, D, dampers, normals,
+          by_surfaces, slack) -> np.ndarray:
+    """Directions of ``D`` that may take ``s`` to ``c``; ``dampers(h)`` and ``normals(h)`` give the
+    damper motions and the normals of hypothesis ``h`` at a configuration of ``s``."""
     M = len(D)
     fr = model.frontiers
     cs = part.cs
@@ -230,14 +250,14 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
                 joint = by_surfaces.get(hyp_surfaces | s2)
                 if joint is None or joint not in label_hyps or not cs.hypotheses[joint].convex:
                     continue
-                nq = cs.surfaces[next(iter(s2))].normal
+                nq = normals(h2)[0]
                 geometric = (dh.V @ nq < -TOL) & (D @ nq <= TOL)
             else:
                 geometric = np.zeros(M, bool)
                 for kept, js in dh.by_kept.items():  # a contact is made on top of those kept
                     if not kept < s2:
                         continue
-                    made = np.stack([cs.surfaces[k].normal for k in s2 - kept])
+                    made = normals(h2)[[i for i, k in enumerate(cs.hypotheses[h2].surfaces) if k not in kept]]
                     geometric[js] = np.any(dh.V[js] @ made.T < -TOL, axis=1)
             hit = todo & geometric & dampers(h2).force_within(c.name, rc, slack)
             out |= hit
