@@ -20,9 +20,9 @@ controller commands. At every decision it
    what its earlier escapes forbade (the paper's "different strategy"), the new plan's
    operators replacing the old ones, and goes on. A loop that shares a state with one
    escaped before (re-planning did not end it) gets one command for all its states
-   instead: the most goal-ward of their commands and goal directions that jams or leaves
-   the workspace in none of them, so the part keeps moving one way through states the
-   sensors cannot tell apart. ``loop limit`` ends the run only when no such plan exists or when
+   instead: the command under which the run first entered one of them (else the most
+   goal-ward of their commands), one that jams or leaves the workspace in none of them,
+   so the part keeps moving one way through states the sensors cannot tell apart. ``loop limit`` ends the run only when no such plan exists or when
    ``MAX_ESCAPES`` escapes did not end the looping; and
 4. ends with ``jam`` when a non-goal state holds while the measured pose stays still for
    ``control.jam_time``.
@@ -148,6 +148,7 @@ class Executor:
         self._seen = 0
         self.visits: dict[str, int] = {}  #: entries per state since the last loop escape
         self.sequence: list[tuple[float, str]] = []  #: (time, state) at each switch
+        self._came_with: list[np.ndarray | None] = []  #: per switch, the command it was made under
         self.replans = 0
         self.escapes: list[list[str]] = []  #: the loops escaped by re-planning, as met
         self._since = 0  #: index in ``sequence`` where the visit counts start
@@ -217,6 +218,8 @@ class Executor:
         self.state = name
         self._candidate, self._seen = None, 0
         self._still.reset()
+        before = self.sequence[-1][1] if self.sequence else None
+        self._came_with.append(self.ops.central.get(before) if before is not None else None)
         self.sequence.append((t, name))
         self.visits[name] = self.visits.get(name, 0) + 1
         if name not in self.goals and self.visits[name] > self.loop_limit:
@@ -268,9 +271,10 @@ class Executor:
     def _command_alike(self, loop: list[str]) -> bool:
         """A loop met again after re-planning: command its states alike (the strategy that
         keeps the part moving one way through a region whose states the sensors cannot tell
-        apart, e.g. a rim either side of a slot within U). The direction is the one, among
-        the loop states' commands and goal directions, that is nearest the goal directions
-        of all of them (the worst cosine) and jams or leaves the workspace in none of them.
+        apart, e.g. a rim either side of a slot within U). The direction is the command under
+        which the run first entered a state of the loop (the part keeps its way), else the one among
+        the loop states' commands and goal directions nearest the goal directions of all of
+        them (the worst cosine); it must jam or leave the workspace in none of them.
         ``False`` when no such direction exists."""
         part, model = self.an.partition, self.an.model
         if self._goalward is None:
@@ -279,8 +283,12 @@ class Executor:
         aims = [self._goalward[s] for s in states if s in self._goalward]
         if len(states) < 2 or not aims:
             return False
+        entry = self._entry_command(set(loop))
         candidates = [self.ops.central[s] for s in states if s in self.ops.central] + aims
         best, score = None, -np.inf
+        if entry is not None and not any(model.bad(s)[int(part.dirs.nearest(entry)[0])] for s in states):
+            candidates = []
+            best = entry
         for d in candidates:
             j = int(part.dirs.nearest(d)[0])
             if any(model.bad(s)[j] for s in states):
@@ -298,6 +306,12 @@ class Executor:
             mask[j] = True
             self.ops.masks[s] = mask
         return True
+
+    def _entry_command(self, loop: set[str]) -> np.ndarray | None:
+        """The command under which the run first entered a state of ``loop``: the way the part
+        was moving when it came into the loop's region, before any looping there."""
+        first = next(k for k, (_, s) in enumerate(self.sequence) if s in loop)
+        return self._came_with[first]
 
     def _replan(self, name: str) -> None:
         self.replans += 1
