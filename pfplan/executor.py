@@ -4,10 +4,10 @@ Pure: it takes measurements and returns decisions; ``models/`` turns decisions i
 controller commands. At every decision it
 
 1. classifies the measured configuration and generalized force with the planner's own
-   :meth:`Partition.classify` (a new state must be seen ``confirm`` times in a row, so a
-   single noisy sample does not switch the operator; an observation the partition calls
-   impossible is moved by at most 5% of U to the nearest state, or, pressed, back along its
-   force by at most 0.8 mm: contact compliance);
+   state space (:meth:`pfplan.state_space.StateSpace.classify`; a new state must be seen
+   ``confirm`` times in a row, so a single noisy sample does not switch the operator; an
+   observation it calls impossible is moved by at most 5% of U to the nearest state, or,
+   pressed, back along its force by at most 0.8 mm: contact compliance);
 2. in a goal state ends with ``success`` on a firm reading (``GOAL_FORCE`` times U_M;
    until then the last command goes on); in a SOLGraph state applies the central
    direction of that state's operator set; in a state outside SOLGraph replans from it
@@ -131,7 +131,7 @@ class Executor:
         self.ops = ops
         self.mode = mode
         self.confirm = confirm
-        self.goals = {s.name for s in an.partition.states if s.goal}
+        self.goals = an.space.goal_states()
         c = an.task.control
         self.loop_limit = c.loop_limit
         self.jam_time = c.jam_time
@@ -183,8 +183,8 @@ class Executor:
         reaction force by up to ``COMPLIANCE`` (a vertex pressed on a face sinks into it:
         about 0.5 mm under 5 N in the simulated contact, far more than U on a tight slot).
         """
-        part = self.an.partition
-        s = part.classify(q_hat, f_hat)
+        space = self.an.space
+        s = space.classify(q_hat, f_hat)
         if s is not None:
             return s
         U = self.an.cs.U
@@ -193,14 +193,14 @@ class Executor:
                 for sign in (-1.0, 1.0):
                     dq = np.zeros(len(U))
                     dq[i] = sign * frac * U[i]
-                    s = part.classify(q_hat + dq, f_hat)
+                    s = space.classify(q_hat + dq, f_hat)
                     if s is not None:
                         return s
         mag = float(np.linalg.norm(f_hat))
         if mag > self.an.task.uncertainty.force_magnitude:
             out = f_hat / mag / self.an.cs.scales  # the reaction's direction, in dof units
             for depth in COMPLIANCE:
-                s = part.classify(q_hat + depth * out, f_hat)
+                s = space.classify(q_hat + depth * out, f_hat)
                 if s is not None:
                     return s
         return None
@@ -235,7 +235,7 @@ class Executor:
         # try without every way from one loop state to another, then without the loop's sets,
         # last without the set of the state where it closed
         sets = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in loop if s in self.ops.masks})
-        ways_back = with_forbidden(sets, {s: ways_into(self.an.model, s, loop) for s in loop})
+        ways_back = with_forbidden(sets, {s: ways_into(self.an.space, s, loop) for s in loop})
         here = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in (name,) if s in self.ops.masks})
         sol = None
         for forbid in (ways_back, sets, here):
@@ -269,7 +269,7 @@ class Executor:
         return float(np.linalg.norm(f_hat)) >= GOAL_FORCE * self.an.task.uncertainty.force_magnitude
 
     def _watch_jam(self, t: float, q_hat: np.ndarray) -> None:
-        s = self.an.partition.state(self.state)
+        s = self.an.space.state(self.state)
         if s.null_force:
             self._still_since = None
             return

@@ -260,11 +260,9 @@ def draw_graphs(an: Analysis, sol: Solution | None, path: str | Path) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Patch
 
-    from pfplan.planner import initial_states
-
     part = an.partition
     goal = {s.name for s in part.states if s.goal}
-    initial = list(sol.initial) if sol is not None else initial_states(an.model)
+    initial = list(sol.initial) if sol is not None else an.space.initial_states()
     cpos = layered_layout(an.cgraph, initial, goal)
     graphs = [cpos]
     if sol is not None:

@@ -16,8 +16,6 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
-from pfplan.cones import damper
-
 #: two central directions closer than this (cosine) agree: a loop through them is pseudo
 PSEUDO_COS = -1e-9
 
@@ -32,32 +30,23 @@ class Loop:
     reason: str | None = None  #: for a repetitive loop the planner could not avoid: why
 
 
-def noise_edges(model, states, central: dict[str, np.ndarray]) -> list[tuple[str, str]]:
+def noise_edges(space, states, central: dict[str, np.ndarray]) -> list[tuple[str, str]]:
     """Frontiers measurement noise alone can cross, among ``states``: both ways between a
-    force state where the part comes to rest under its command (the damper motion of one of
-    its hypotheses is zero: pressed into a concave formation) and each CGraph-contiguous
-    force state of another SP. Elsewhere the part moves, so noise does not keep it at a
-    frontier; a null state moves freely."""
-    part = model.part
-    cs = part.cs
+    force state where the part comes to rest under its command
+    (:meth:`~pfplan.state_space.StateSpace.comes_to_rest`: pressed into a concave formation)
+    and each of its CGraph neighbours that is a force state of another SP. Elsewhere the
+    part moves, so noise does not keep it at a frontier; a null state moves freely."""
     inside = set(states)
     out = set()
-    for a in sorted(inside, key=lambda n: part.state(n).index):
-        sa = part.state(a)
-        if sa.null_force or sa.goal or a not in central:
+    for a in sorted(inside, key=lambda n: space.state(n).index):
+        sa = space.state(a)
+        if sa.null_force or sa.goal or a not in central or not space.comes_to_rest(a, central[a]):
             continue
-        rest = False
-        for h in sa.hypotheses:
-            hyp = cs.hypotheses[h]
-            v, _, _ = damper(central[a], hyp.normals, hyp.convex)
-            rest |= bool(np.linalg.norm(v) < 1e-6)
-        if not rest:
-            continue
-        for b in model.successors[a]:
-            sb = part.state(b)
+        for b in space.neighbours(a):
+            sb = space.state(b)
             if b in inside and sb.sp != sa.sp and not sb.null_force:
                 out |= {(a, b), (b, a)}
-    return sorted(out, key=lambda e: (part.state(e[0]).index, part.state(e[1]).index))
+    return sorted(out, key=lambda e: (space.state(e[0]).index, space.state(e[1]).index))
 
 
 def find_loops(transitions, central: dict[str, np.ndarray], order: dict[str, int],
@@ -141,10 +130,11 @@ def _path(g: nx.DiGraph, a: str, b: str, order: dict[str, int]) -> list[str]:
     return path[::-1]
 
 
-def ways_into(model, state: str, targets) -> np.ndarray:
-    """(M,) bool: the directions that may lead from ``state`` to any of ``targets``."""
-    out = np.zeros(len(model.part.dirs), bool)
-    for c, m in model.successors[state].items():
+def ways_into(space, state: str, targets) -> np.ndarray:
+    """(M,) bool: the directions that may lead from ``state`` to any of ``targets`` (``space``
+    a :class:`~pfplan.state_space.StateSpace`)."""
+    out = np.zeros(len(space.dirs), bool)
+    for c, m in space.successors(state).items():
         if c in targets and c != state:
             out |= m
     return out

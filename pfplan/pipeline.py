@@ -11,16 +11,17 @@ from typing import Callable
 
 import networkx as nx
 
-from pfplan.cgraph import Frontiers, build_cgraph, frontiers
-from pfplan.contact_space import ContactSpace, build_contact_space
 import numpy as np
 
+from pfplan.cgraph import Frontiers, build_cgraph, frontiers
+from pfplan.contact_space import ContactSpace, build_contact_space
 from pfplan.errors import UnknownStateError, UnsupportedTaskError
 from pfplan.geometry import Scene, check_start
 from pfplan.operators import TransitionModel, build_transitions
 from pfplan.pfstates import Partition, build_partition
 from pfplan.planner import Solution, plan
 from pfplan.spec import Task
+from pfplan.state_space import DenseStateSpace, StateSpace
 
 
 @dataclass
@@ -33,6 +34,7 @@ class Analysis:
     frontiers: Frontiers
     cgraph: nx.Graph
     model: TransitionModel
+    space: StateSpace  #: what the planner and the executor see of the states above
     timings: dict[str, float] = field(default_factory=dict)  #: seconds per stage
 
 
@@ -100,7 +102,8 @@ def analyse(task: Task, resolution: float | None = None, *,
     t4 = time.perf_counter()
     stage("done")
     t.update(contact_space=t1 - t0, partition=t2 - t1, cgraph=t3 - t2, operators=t4 - t3)
-    return Analysis(task=task, cs=cs, partition=part, frontiers=fr, cgraph=cg, model=model, timings=t)
+    return Analysis(task=task, cs=cs, partition=part, frontiers=fr, cgraph=cg, model=model,
+                    space=DenseStateSpace(part, cg, fr, model), timings=t)
 
 
 def solve(an: Analysis, from_state: str | None = None, forbid: dict | None = None) -> Solution:
@@ -118,11 +121,11 @@ def solve(an: Analysis, from_state: str | None = None, forbid: dict | None = Non
     """
     initial = None
     if from_state is not None:
-        names = an.partition.names
+        names = [s.name for s in an.space.states]
         if from_state not in names:
             raise UnknownStateError(f"--from: unknown PF-state {from_state!r}; states: {' '.join(names)}")
         initial = [from_state]
     t0 = time.perf_counter()
-    sol = plan(an.model, initial, forbid=forbid)
+    sol = plan(an.space, initial, forbid=forbid)
     an.timings["plan"] = time.perf_counter() - t0
     return sol

@@ -33,7 +33,8 @@ import numpy as np
 
 from pfplan.errors import NoPlanError
 from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
-from pfplan.operators import TransitionModel, central_direction
+from pfplan.operators import central_direction
+from pfplan.state_space import StateSpace
 
 #: narrowest operator set (in candidate directions) the successor-count criterion may pick
 MIN_WIDTH = 4
@@ -70,53 +71,33 @@ class Solution:
 
 
 class _Forbidding:
-    """The transition model with some directions forbidden in some states (read-only view).
+    """A state space with some directions forbidden in some states (a read-only view).
 
     A forbidden direction counts as failing (``bad``), so the planner neither chooses it
-    nor counts the transitions only it makes.
+    nor counts the transitions only it makes; everything else is the space's own.
     """
 
-    def __init__(self, model: TransitionModel, forbid: dict[str, np.ndarray]):
-        self._model = model
+    def __init__(self, space: StateSpace, forbid: dict[str, np.ndarray]):
+        self._space = space
         self.forbid = forbid
-        self.part = model.part
-        self.successors = model.successors
+
+    def __getattr__(self, attr: str):
+        return getattr(self._space, attr)
 
     def bad(self, name: str) -> np.ndarray:
         f = self.forbid.get(name)
-        return self._model.bad(name) if f is None else self._model.bad(name) | f
-
-    def successor_set(self, name: str, mask: np.ndarray) -> set[str]:
-        return self._model.successor_set(name, mask)
-
-    def successor_count(self, name: str) -> np.ndarray:
-        return self._model.successor_count(name)
+        return self._space.bad(name) if f is None else self._space.bad(name) | f
 
 
-def initial_states(model: TransitionModel) -> list[str]:
-    """Null states whose SP meets the start region widened by U (DESIGN.md §5.1)."""
-    part = model.part
-    task = part.task
-    c = np.asarray(task.start.configuration)
-    half = np.asarray(task.start.spread) + part.cs.U
-    lo = np.floor((c - half - part.origin) / part.cell).astype(int)
-    hi = np.ceil((c + half - part.origin) / part.cell).astype(int)
-    shape = np.array(part.sp_grid.shape)
-    lo, hi = np.clip(lo, 0, shape - 1), np.clip(hi, 0, shape - 1)
-    win = part.sp_grid[tuple(slice(a, b + 1) for a, b in zip(lo, hi))]
-    sps = sorted(set(win[win >= 0].tolist()))
-    return [part.states[part.null_of[sp]].name for sp in sps]
-
-
-def _progress(model: TransitionModel, name: str, strong: dict[str, float] | None) -> np.ndarray:
+def _progress(space: StateSpace, name: str, strong: dict[str, float] | None) -> np.ndarray:
     """Directions that neither fail nor may lead away from the goal: every possible
     successor needs fewer worst-case steps than ``name`` (all directions that do not fail
     when ``name`` has no such guarantee, ``strong[name]`` infinite)."""
-    ok = ~model.bad(name)
+    ok = ~space.bad(name)
     if strong is None or not np.isfinite(strong.get(name, np.inf)):
         return ok
     v = strong[name]
-    for c, m in model.successors[name].items():
+    for c, m in space.successors(name).items():
         if not strong.get(c, np.inf) < v:
             ok = ok & ~m
     return ok
@@ -127,19 +108,18 @@ def _progress(model: TransitionModel, name: str, strong: dict[str, float] | None
 AWAY_COST = (0.5, 1.5)
 
 
-def _feasible_graph(model: TransitionModel, goals: set[str], dead: set[str],
+def _feasible_graph(space: StateSpace, goals: set[str], dead: set[str],
                     strong: dict[str, float] | None = None,
                     goalward: dict[str, np.ndarray] | None = None) -> nx.DiGraph:
     g = nx.DiGraph()
-    part = model.part
-    for s in part.states:
+    for s in space.states:
         g.add_node(s.name, force=not s.null_force)
-    for s in part.states:
+    for s in space.states:
         if s.name in goals or s.name in dead:
             continue
-        ok = _progress(model, s.name, strong)
-        band = _goal_band(model, s.name, strong, goalward)
-        for c, m in model.successors[s.name].items():
+        ok = _progress(space, s.name, strong)
+        band = _goal_band(space, s.name, strong, goalward)
+        for c, m in space.successors(s.name).items():
             if c not in dead and np.any(m & ok):
                 # entering a force state costs a little more: fewest states, then fewest force states
                 w = 1.0 + (1e-3 if g.nodes[c]["force"] else 0.0)
@@ -149,7 +129,7 @@ def _feasible_graph(model: TransitionModel, goals: set[str], dead: set[str],
     return g
 
 
-def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str, int],
+def _choose(space: StateSpace, name: str, mask: np.ndarray, togo: dict[str, int],
             avoid: set[str] = frozenset(), strong: dict[str, float] | None = None,
             goalward: dict[str, np.ndarray] | None = None) -> np.ndarray:
     """Operator choice: no loops, best worst-case progress, fewest successors, widest range.
@@ -164,19 +144,19 @@ def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str,
     ``goalward`` (:func:`goal_directions`) come before the largest ``togo``, and those within
     90 degrees before the rest.
     """
-    dirs = model.part.dirs
-    succ = model.successors[name]
+    dirs = space.dirs
+    succ = space.successors(name)
     names = sorted(succ)
-    far = len(model.part.states) + 1
+    far = len(space.states) + 1
     worst = np.zeros(len(mask), int)
     worst_strong = np.zeros(len(mask), int)
     for c in names:
         worst = np.maximum(worst, np.where(succ[c], togo.get(c, far), 0))
         v = strong.get(c, np.inf) if strong is not None else 0
         worst_strong = np.maximum(worst_strong, np.where(succ[c], int(min(v, far)), 0))
-    count = model.successor_count(name)
+    count = space.successor_count(name)
     loops = np.sum([succ[c] for c in names if c in avoid], axis=0) if any(c in avoid for c in names) else 0
-    band = _goal_band(model, name, strong, goalward)
+    band = _goal_band(space, name, strong, goalward)
     bucket = 0 if band is None else band
     key = (((loops * (far + 1) + worst_strong) * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
     for k in np.unique(key[mask]):
@@ -191,7 +171,7 @@ def _choose(model: TransitionModel, name: str, mask: np.ndarray, togo: dict[str,
     return out
 
 
-def _goal_band(model, name: str, strong: dict[str, float] | None,
+def _goal_band(space, name: str, strong: dict[str, float] | None,
                goalward: dict[str, np.ndarray] | None) -> np.ndarray | None:
     """(M,) 0, 1 or 2 per direction: within 45 degrees of the goal direction of ``name``,
     within 90, or farther; ``None`` where the rule does not apply (progress guaranteed by
@@ -201,23 +181,20 @@ def _goal_band(model, name: str, strong: dict[str, float] | None,
         return None
     if strong is not None and np.isfinite(strong.get(name, np.inf)):
         return None
-    cos = model.part.dirs.vectors @ goalward[name]
+    cos = space.dirs.vectors @ goalward[name]
     return np.where(cos >= np.cos(np.pi / 4) - 1e-9, 0, np.where(cos >= -1e-9, 1, 2))
 
 
-def goal_directions(part, goals: set[str]) -> dict[str, np.ndarray]:
-    """For each state, the unit direction (scaled) from the centre of its SP's cells to the
-    nearest centre of a goal state's SP; states of a goal SP get none."""
-    grid = part.sp_grid.ravel()
-    X = part.centres() * part.cs.scales
-    centre = {}
-    for sp in np.unique(grid[grid >= 0]):
-        centre[int(sp)] = X[grid == sp].mean(axis=0)
-    targets = np.array([centre[part.state(gname).sp] for gname in sorted(goals) if part.state(gname).sp in centre])
+def goal_directions(space: StateSpace, goals: set[str]) -> dict[str, np.ndarray]:
+    """For each state, the unit direction (scaled) from the centre of its SP to the nearest
+    centre of a goal state's SP (:meth:`StateSpace.sp_centres`); states of a goal SP get none."""
+    centre = space.sp_centres()
+    targets = np.array([centre[space.state(gname).sp] for gname in sorted(goals)
+                        if space.state(gname).sp in centre])
     out = {}
     if not len(targets):
         return out
-    for s in part.states:
+    for s in space.states:
         if s.sp not in centre:
             continue
         d = targets - centre[s.sp]
@@ -228,25 +205,25 @@ def goal_directions(part, goals: set[str]) -> dict[str, np.ndarray]:
     return out
 
 
-def _strong_steps(model: TransitionModel, goals: set[str], dead: set[str]) -> dict[str, float]:
+def _strong_steps(space: StateSpace, goals: set[str], dead: set[str]) -> dict[str, float]:
     """Worst-case transitions to a goal from each state, choosing the best direction there.
 
     AND-OR value iteration: ``V(goal) = 0``, ``V(s) = 1 + min over non-failing directions of
     the max of V over that direction's possible successors``; ``inf`` where no direction
     guarantees progress (only loops can then reach the goal).
     """
-    names = [s.name for s in model.part.states]
+    names = [s.name for s in space.states]
     V = {n: (0.0 if n in goals else np.inf) for n in names}
     for _ in range(len(names)):
         changed = False
         for s in names:
-            if s in goals or s in dead or not model.successors[s]:
+            if s in goals or s in dead or not space.successors(s):
                 continue
-            cs = sorted(model.successors[s])
-            S = np.stack([model.successors[s][c] for c in cs])
+            cs = sorted(space.successors(s))
+            S = np.stack([space.successors(s)[c] for c in cs])
             vals = np.array([np.inf if c in dead else V[c] for c in cs])[:, None]
             worst = np.max(np.where(S, vals, -np.inf), axis=0)
-            worst[~S.any(axis=0) | model.bad(s)] = np.inf
+            worst[~S.any(axis=0) | space.bad(s)] = np.inf
             best = 1.0 + float(worst.min())
             if best < V[s]:
                 V[s], changed = best, True
@@ -255,18 +232,18 @@ def _strong_steps(model: TransitionModel, goals: set[str], dead: set[str]) -> di
     return V
 
 
-def _step_mask(model: TransitionModel, s: str, c: str, strong: dict[str, float] | None = None) -> np.ndarray:
-    return model.successors[s][c] & _progress(model, s, strong)
+def _step_mask(space: StateSpace, s: str, c: str, strong: dict[str, float] | None = None) -> np.ndarray:
+    return space.successors(s)[c] & _progress(space, s, strong)
 
 
-def plan(model: TransitionModel, initial: list[str] | None = None,
+def plan(space: StateSpace, initial: list[str] | None = None,
          forbid: dict[str, np.ndarray] | None = None, avoid_loops: bool = True,
          goal_ward: bool = True) -> Solution:
     """Plan from the initial states to the goal; return the complete solution graph.
 
     Parameters
     ----------
-    model : the task's transition model.
+    space : the task's PF-states (:class:`~pfplan.state_space.StateSpace`).
     initial : the states to plan from (default: the task's initial states).
     forbid : directions (``(M,)`` bool masks) no operator of a state may hold, e.g. the
         operators of a loop met at run time.
@@ -280,16 +257,16 @@ def plan(model: TransitionModel, initial: list[str] | None = None,
         When some initial state (or a branch that cannot be avoided) has no way to a goal.
     """
     forbid = dict(forbid or {})
-    goals = {s.name for s in model.part.states if s.goal}
-    goalward = goal_directions(model.part, goals) if goal_ward else None  # once: each re-plan uses it
-    sol = _plan_once(_Forbidding(model, forbid), initial, goalward)
+    goals = space.goal_states()
+    goalward = goal_directions(space, goals) if goal_ward else None  # once: each re-plan uses it
+    sol = _plan_once(_Forbidding(space, forbid), initial, goalward)
     if not avoid_loops:
         return sol
     tried, budget = set(), MAX_REPAIRS
     while budget > 0 and _badness(sol) > (0, 0):
         better = None
         for lp in (lp for lp in sol.loops if lp.kind == "repetitive"):
-            for x, mask in _repairs(model, sol, lp):
+            for x, mask in _repairs(space, sol, lp):
                 key = (x, mask.tobytes())
                 if key in tried or budget <= 0:
                     continue
@@ -297,7 +274,7 @@ def plan(model: TransitionModel, initial: list[str] | None = None,
                 budget -= 1
                 trial = with_forbidden(forbid, {x: mask})
                 try:
-                    new = _plan_once(_Forbidding(model, trial), initial, goalward)
+                    new = _plan_once(_Forbidding(space, trial), initial, goalward)
                 except NoPlanError:
                     continue
                 if _badness(new) < _badness(sol):
@@ -321,7 +298,7 @@ def _badness(sol: Solution) -> tuple[int, int]:
     return len(rep), sum(len(lp.component) for lp in rep)
 
 
-def _repairs(model: TransitionModel, sol: Solution, lp: Loop):
+def _repairs(space: StateSpace, sol: Solution, lp: Loop):
     """Candidate forbids that may break repetitive loop ``lp``, as ``(state, mask)``: for the
     two states of its witness that command opposite motions, then the rest of its component
     in state order, the directions leading back into the component, then the set the plan
@@ -331,7 +308,7 @@ def _repairs(model: TransitionModel, sol: Solution, lp: Loop):
     for x in order:
         if x not in sol.operators:
             continue
-        back = ways_into(model, x, comp)
+        back = ways_into(space, x, comp)
         if back.any():
             yield x, back
         yield x, sol.operators[x].mask.copy()
@@ -344,16 +321,15 @@ def _far_index(sol: Solution, lp: Loop) -> int:
     return int(np.argmin(dots))
 
 
-def _plan_once(model: "_Forbidding", initial: list[str] | None = None,
+def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
                goalward: dict[str, np.ndarray] | None = None) -> Solution:
     """One pass of the paper's procedure (module docstring, items 1-4 and 6); ``goalward``
     from :func:`goal_directions` (``None``: the earlier rule)."""
-    part = model.part
-    goals = {s.name for s in part.states if s.goal}
+    goals = space.goal_states()
     if not goals:
-        raise NoPlanError(f"no PF-state is a goal: no state's hypotheses all touch {', '.join(part.task.goal.contacts)}"
+        raise NoPlanError(f"no PF-state is a goal: no state's hypotheses all touch {', '.join(space.task.goal.contacts)}"
                           " (is the goal reachable inside the workspace?)")
-    initial = list(initial) if initial is not None else initial_states(model)
+    initial = list(initial) if initial is not None else space.initial_states()
     if not initial:
         raise NoPlanError("the start region lies outside every SP (inside an obstacle or outside the workspace)")
     ops: dict[str, np.ndarray] = {}
@@ -366,17 +342,17 @@ def _plan_once(model: "_Forbidding", initial: list[str] | None = None,
     while queue:
         s0 = queue.pop(0)
         if s0 in dead:  # reached again by a state planned after it was cut off: cut it there too
-            _cut(model, ops, parents, s0)
+            _cut(space, ops, parents, s0)
             continue
         if s0 in ops or s0 in goals:
             continue
         if graphs_for != dead:  # they change only when a branch is cut off
-            strong = _strong_steps(model, goals, dead)
-            g = _feasible_graph(model, goals, dead, strong, goalward)
+            strong = _strong_steps(space, goals, dead)
+            g = _feasible_graph(space, goals, dead, strong, goalward)
             togo = _steps_to_goal(g, goals)
             graphs_for = set(dead)
         # avoid closing a loop: first try without the solved states that can reach s0
-        ancestors = _ancestors(model, ops, s0)
+        ancestors = _ancestors(space, ops, s0)
         free_g = g.subgraph([v for v in g if v not in ancestors])
         path = _shortest_to(free_g, s0, {k: v for k, v in depth.items() if k not in ancestors})
         if path is None:
@@ -386,21 +362,21 @@ def _plan_once(model: "_Forbidding", initial: list[str] | None = None,
                 raise NoPlanError(f"no plan from initial state {s0}: every operator jams, leaves the workspace, or "
                                   f"leads to states that cannot reach a goal state ({', '.join(sorted(goals))})")
             dead.add(s0)
-            _cut(model, ops, parents, s0)
+            _cut(space, ops, parents, s0)
             continue
         # operators, filtered as they are chosen: a step keeps to the directions it shares
         # with the run of steps before it when there are any (one command for several steps)
         masks, current = [], None
         for a, b in zip(path[:-1], path[1:]):
-            step = _step_mask(model, a, b, strong)
+            step = _step_mask(space, a, b, strong)
             if current is not None and (step & current).any():
-                current = _choose(model, a, step & current, togo, ancestors, strong, goalward)
+                current = _choose(space, a, step & current, togo, ancestors, strong, goalward)
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
                         break
                     masks[k] = masks[k] & current
             else:
-                current = _choose(model, a, step, togo, ancestors, strong, goalward)
+                current = _choose(space, a, step, togo, ancestors, strong, goalward)
             masks.append(current)
         # a run's sets are its intersection, joined to the set of the solved state reached
         nxt = ops.get(path[-1])
@@ -414,20 +390,20 @@ def _plan_once(model: "_Forbidding", initial: list[str] | None = None,
             ops[a] = m
         # branching
         for a in path[:-1]:
-            for c in sorted(model.successor_set(a, ops[a])):
+            for c in sorted(space.successor_set(a, ops[a])):
                 parents.setdefault(c, set()).add(a)
                 if c not in ops and c not in goals:
                     queue.append(c)
         # a cut may have removed states reached only through a dead branch: re-branch all
         for a in list(ops):
-            for c in sorted(model.successor_set(a, ops[a])):
+            for c in sorted(space.successor_set(a, ops[a])):
                 parents.setdefault(c, set()).add(a)
                 if c not in ops and c not in goals and c not in dead and c not in queue:
                     queue.append(c)
-    return _assemble(model, initial, ops, goals)
+    return _assemble(space, initial, ops, goals)
 
 
-def _cut(model, ops: dict[str, np.ndarray], parents: dict[str, set[str]], s0: str) -> None:
+def _cut(space, ops: dict[str, np.ndarray], parents: dict[str, set[str]], s0: str) -> None:
     """Remove from the solved states' sets the directions that may lead to dead ``s0``.
 
     Raises
@@ -438,7 +414,7 @@ def _cut(model, ops: dict[str, np.ndarray], parents: dict[str, set[str]], s0: st
     for p in sorted(parents.get(s0, ())):
         if p not in ops:
             continue
-        keep = ops[p] & ~model.successors[p].get(s0, np.zeros_like(ops[p]))
+        keep = ops[p] & ~space.successors(p).get(s0, np.zeros_like(ops[p]))
         if not keep.any():
             raise NoPlanError(f"no plan: from {p} every operator may lead to {s0}, from which no operator "
                               f"reaches a goal state")
@@ -455,11 +431,11 @@ def _steps_to_goal(g: nx.DiGraph, goals: set[str]) -> dict[str, int]:
     return out
 
 
-def _ancestors(model: TransitionModel, ops: dict[str, np.ndarray], s0: str) -> set[str]:
+def _ancestors(space: StateSpace, ops: dict[str, np.ndarray], s0: str) -> set[str]:
     """Solved states from which ``s0`` can be reached under their operators."""
     g = nx.DiGraph()
     for a, m in ops.items():
-        for c in model.successor_set(a, m):
+        for c in space.successor_set(a, m):
             g.add_edge(a, c)
     return nx.ancestors(g, s0) if s0 in g else set()
 
@@ -477,9 +453,8 @@ def _shortest_to(g: nx.DiGraph, s0: str, depth: dict[str, int]) -> list[str] | N
     return paths[best]
 
 
-def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndarray], goals: set[str]) -> Solution:
-    part = model.part
-    dirs = part.dirs
+def _assemble(space: StateSpace, initial: list[str], ops: dict[str, np.ndarray], goals: set[str]) -> Solution:
+    dirs = space.dirs
     reached: list[str] = []
     stack = [s for s in initial]
     seen = set()
@@ -492,7 +467,7 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
         reached.append(s)
         if s in goals:
             continue
-        for c in sorted(model.successor_set(s, ops[s])):
+        for c in sorted(space.successor_set(s, ops[s])):
             transitions.append((s, c))
             stack.append(c)
     operators = {}
@@ -501,9 +476,9 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
             continue
         central, margin = central_direction(dirs, ops[s])
         operators[s] = Operator(mask=ops[s], central=central, margin=margin)
-    order = {s.name: s.index for s in part.states}
+    order = {s.name: s.index for s in space.states}
     central = {s: op.central for s, op in operators.items()}
-    loops = plan_loops(transitions, central, order, noise_edges(model, reached, central))
+    loops = plan_loops(transitions, central, order, noise_edges(space, reached, central))
     common_mask = np.all([operators[s].mask for s in operators], axis=0) if operators else None
     common = None
     if common_mask is not None and common_mask.any():
@@ -513,10 +488,10 @@ def _assemble(model: TransitionModel, initial: list[str], ops: dict[str, np.ndar
                     operators=operators, loops=loops, common=common, goals=sorted(g for g in goals if g in reached))
 
 
-def soundness(model: TransitionModel, sol: Solution) -> list[str]:
+def soundness(space: StateSpace, sol: Solution) -> list[str]:
     """Problems with a solution (DESIGN.md §5, 'Soundness'); an empty list when it is sound."""
     problems = []
-    goals = {s.name for s in model.part.states if s.goal}
+    goals = space.goal_states()
     states = set(sol.states)
     g = sol.graph()
     for s in sol.states:
@@ -526,9 +501,9 @@ def soundness(model: TransitionModel, sol: Solution) -> list[str]:
         if op is None or not op.mask.any():
             problems.append(f"{s}: no operator")
             continue
-        if np.any(op.mask & model.bad(s)):
+        if np.any(op.mask & space.bad(s)):
             problems.append(f"{s}: its operator may jam or leave the workspace")
-        extra = model.successor_set(s, op.mask) - states
+        extra = space.successor_set(s, op.mask) - states
         if extra:
             problems.append(f"{s}: successors outside SOLGraph: {sorted(extra)}")
         if not any(nx.has_path(g, s, t) for t in goals & states):

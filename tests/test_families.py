@@ -33,7 +33,7 @@ def _plan_or_refuse(doc):
         msg = str(exc)
         assert msg and "\n" not in msg
         return None
-    assert soundness(an.model, sol) == []
+    assert soundness(an.space, sol) == []
     return an, sol
 
 
@@ -128,7 +128,7 @@ def test_a_run_that_meets_a_repetitive_loop_replans_and_reaches_the_goal(monkeyp
     from models.run import run_one
 
     an = analysis(str(ROOT / "tasks" / "chamfer_slot_2d.yaml"))
-    ops = Operators.from_solution(an, plan(an.model, goal_ward=False, avoid_loops=False))
+    ops = Operators.from_solution(an, plan(an.space, goal_ward=False, avoid_loops=False))
     draw = draw_trial(an.task, 1, 0)
     monkeypatch.setattr(executor, "MAX_ESCAPES", 0)
     stuck, _ = run_one(an, ops, "damping", draw)

@@ -70,9 +70,9 @@ def test_a_part_at_rest_by_a_frontier_links_the_states_on_both_sides(corner):
     noise alone can then cross: the two force states are linked both ways. Commanded away
     from the wall the part moves on, and nothing is linked."""
     into, away = _unit(225.0), _unit(0.0)
-    edges = noise_edges(corner.model, ["aA", "abA", "abAB"], {"aA": into, "abA": into})
+    edges = noise_edges(corner.space, ["aA", "abA", "abAB"], {"aA": into, "abA": into})
     assert ("abA", "aA") in edges and ("aA", "abA") in edges
-    assert noise_edges(corner.model, ["aA", "abA", "abAB"], {"aA": into, "abA": away}) == []
+    assert noise_edges(corner.space, ["aA", "abA", "abAB"], {"aA": into, "abA": away}) == []
 
 
 def test_loop_findings_do_not_enumerate_cycles():
@@ -93,7 +93,7 @@ def test_the_loops_of_a_shipped_plan_are_its_strongly_connected_states(shipped):
     sol = solve(shipped)
     g = sol.graph()
     plain = {frozenset(c) for c in nx.strongly_connected_components(g) if len(c) > 1}
-    g.add_edges_from(noise_edges(shipped.model, sol.states, {s: op.central for s, op in sol.operators.items()}))
+    g.add_edges_from(noise_edges(shipped.space, sol.states, {s: op.central for s, op in sol.operators.items()}))
     noisy = {frozenset(c) for c in nx.strongly_connected_components(g) if len(c) > 1}
     for lp in sol.loops:  # repetitive: with the noise links; pseudo: of the transitions alone
         assert frozenset(lp.component) in (noisy if lp.kind == "repetitive" else plain)

@@ -37,22 +37,22 @@ def test_the_common_operator_points_into_the_corner_u_phi_from_both_walls(corner
 
 def test_every_shipped_task_has_a_sound_plan_from_its_start(shipped):
     sol = solve(shipped)
-    assert soundness(shipped.model, sol) == []
+    assert soundness(shipped.space, sol) == []
     assert sol.goals
     for name, op in sol.operators.items():
         assert op.mask.any()
-        assert not np.any(op.mask & shipped.model.bad(name))
+        assert not np.any(op.mask & shipped.space.bad(name))
 
 
 def test_soundness_catches_a_broken_plan(corner):
     """The checker is not vacuous: drop an operator or add a jamming direction and it says so."""
     sol = solve(corner, "aO")
     del sol.operators["aA"]
-    assert any("aA: no operator" in p for p in soundness(corner.model, sol))
+    assert any("aA: no operator" in p for p in soundness(corner.space, sol))
     sol = solve(corner, "aO")
     jam = corner.model.jam["abA"]
     sol.operators["abA"].mask = sol.operators["abA"].mask | jam
-    assert any("abA" in p for p in soundness(corner.model, sol))
+    assert any("abA" in p for p in soundness(corner.space, sol))
 
 
 def test_the_same_task_and_seed_give_a_byte_identical_plan_file(tmp_path):
@@ -80,7 +80,7 @@ def test_the_chamfered_slot_plan_has_no_opposite_commands_above_the_slot():
     over the chamfers commanded opposite motions (abeO 355 deg, befO 184 deg here), a
     repetitive loop the runs chattered in; goal-ward commands remove it."""
     an = analysis(str(ROOT / "tasks" / "chamfer_slot_2d.yaml"))
-    old = plan(an.model, goal_ward=False, avoid_loops=False)
+    old = plan(an.space, goal_ward=False, avoid_loops=False)
     free = [s.name for s in an.partition.states if s.null_force and "free" in an.partition.hypothesis_names(s)]
 
     def opposite_loop(sol):
@@ -90,10 +90,10 @@ def test_the_chamfered_slot_plan_has_no_opposite_commands_above_the_slot():
 
     assert opposite_loop(old)  # the case is reproduced
     new = solve(an)
-    assert soundness(an.model, new) == []
+    assert soundness(an.space, new) == []
     assert not opposite_loop(new)
     goals = {s.name for s in an.partition.states if s.goal}
-    above = goal_directions(an.partition, goals)  # the states outside the goal's SPs
+    above = goal_directions(an.space, goals)  # the states outside the goal's SPs
     for s in free:  # every free-space state over the slot commands within 90 degrees of down
         if s in new.operators and s in above:
             assert new.operators[s].central[1] < 0, s
@@ -106,9 +106,9 @@ def test_where_progress_is_guaranteed_every_transition_gets_closer_to_the_goal()
 
     an = analysis(str(ROOT / "tasks" / "block_corner_3d.yaml"))
     goals = {s.name for s in an.partition.states if s.goal}
-    V = _strong_steps(an.model, goals, set())
+    V = _strong_steps(an.space, goals, set())
     assert all(np.isfinite(v) for v in V.values())
     sol = solve(an)
-    assert sol.loops == [] and soundness(an.model, sol) == []
+    assert sol.loops == [] and soundness(an.space, sol) == []
     for a, b in sol.transitions:
         assert V[b] < V[a], (a, b)

@@ -39,7 +39,7 @@ def test_any_corner_has_the_papers_partition_a_sound_plan_and_the_corner_operato
     assert set(part.names) == PAPER_STATES
     assert {tuple(sorted(e)) for e in an.cgraph.edges()} == {tuple(sorted(e)) for e in PAPER_EDGES}
     sol = solve(an)
-    assert soundness(an.model, sol) == []
+    assert soundness(an.space, sol) == []
     g = sol.graph()
     assert all(nx.has_path(g, s, "abAB") for s in sol.states)
     # from aO the common operator is the cone into the corner, U_phi away from both walls
