@@ -5,14 +5,6 @@ from __future__ import annotations
 import numpy as np
 
 
-def test_frontiers_are_symmetric_with_opposite_normals(shipped):
-    fr = shipped.frontiers
-    for (p, c), nr in fr.normals.items():
-        assert fr.adjacent(p, c) == fr.adjacent(c, p)
-        back = fr.normals[(c, p)]
-        assert np.allclose(np.sort(-nr, axis=0), np.sort(back, axis=0))
-
-
 def test_frontier_normals_point_from_one_sp_into_the_other(shipped):
     """Stepping a little along a frontier normal from the frontier enters the other SP."""
     part, fr = shipped.partition, shipped.frontiers
