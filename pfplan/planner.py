@@ -22,6 +22,10 @@
    (fewer states in them), within ``MAX_REPAIRS`` re-plans; those it cannot avoid are
    reported with the reason.
 6. **Common operator**: the intersection of all sets, when it is not empty.
+
+The planner sees a task's PF-states only through :class:`~pfplan.state_space.StateSpace`
+(states, successors and failing directions, initial and goal states, SP centres), so the
+dense grid and the on-demand method of DESIGN.md §11 plan alike.
 """
 
 from __future__ import annotations

@@ -168,7 +168,7 @@ def test_an_observation_just_outside_the_uncertainty_is_snapped_to_the_nearest_s
     U = corner.cs.U
     q = np.array([0.5 * U[0], -1.01 * U[1]])  # the corner, pressed, with the floor 1% beyond U
     f = np.array([3.0, 3.0])
-    assert corner.partition.classify(q, f) is None
+    assert corner.space.classify(q, f) is None
     ex = _ex(corner)
     for k in range(3):
         d = ex.decide(0.01 * k, q, f)
@@ -181,7 +181,7 @@ def test_a_pressed_pose_sunk_past_the_uncertainty_is_read_back_along_its_force(c
     back along the measured reaction force, not as impossible (or along any other way)."""
     U = corner.cs.U
     q = np.array([0.08, -U[1] - 4e-4])  # on the floor, sunk 0.4 mm past the box's reach
-    assert corner.partition.classify(q, UP) is None
+    assert corner.space.classify(q, UP) is None
     ex = _ex(corner)
     for k in range(3):
         d = ex.decide(0.01 * k, q, UP)
