@@ -276,35 +276,32 @@ class Executor:
         the loop states' commands and goal directions nearest the goal directions of all of
         them (the worst cosine); it must jam or leave the workspace in none of them.
         ``False`` when no such direction exists."""
-        part, model = self.an.partition, self.an.model
+        space, part = self.an.space, self.an.partition
         if self._goalward is None:
-            self._goalward = goal_directions(part, self.goals)
+            self._goalward = goal_directions(space, self.goals)
         states = [s for s in loop if s not in self.goals]
         aims = [self._goalward[s] for s in states if s in self._goalward]
         if len(states) < 2 or not aims:
             return False
-        entry = self._entry_command(set(loop))
-        candidates = [self.ops.central[s] for s in states if s in self.ops.central] + aims
-        best, score = None, -np.inf
-        if entry is not None and not any(model.bad(s)[int(part.dirs.nearest(entry)[0])] for s in states):
-            candidates = []
-            best = entry
-        for d in candidates:
+
+        def safe(d: np.ndarray) -> bool:
             j = int(part.dirs.nearest(d)[0])
-            if any(model.bad(s)[j] for s in states):
-                continue
-            worst = min(float(d @ a) for a in aims)
-            if worst > score + 1e-9:
-                best, score = d, worst
-        if best is None:
-            return False
-        j = int(part.dirs.nearest(best)[0])
+            return not any(space.bad(s)[j] for s in states)
+
+        entry = self._entry_command(set(loop))
+        if entry is not None and safe(entry):
+            best = entry
+        else:
+            candidates = [d for d in [self.ops.central[s] for s in states if s in self.ops.central] + aims if safe(d)]
+            if not candidates:
+                return False
+            best = max(candidates, key=lambda d: min(float(d @ a) for a in aims))
+        mask = np.zeros(len(part.dirs), bool)
+        mask[int(part.dirs.nearest(best)[0])] = True
         for s in states:
             self.ops.central[s] = best
             self.ops.specs[s] = ControlSpecs.from_dict(specs_for(part, part.state(s), best))
-            mask = np.zeros(len(part.dirs), bool)
-            mask[j] = True
-            self.ops.masks[s] = mask
+            self.ops.masks[s] = mask.copy()
         return True
 
     def _entry_command(self, loop: set[str]) -> np.ndarray | None:

@@ -55,12 +55,15 @@ class DamperWorld:
         f_hat = self.reaction / mag * self.force if mag > 1e-9 else np.zeros(len(self.q))
         return self.q + self.offset, f_hat
 
+    def _colliding(self, q: np.ndarray, part: int | None = None) -> bool:
+        return bool(self.scene.colliding_many(np.atleast_2d(q), part=part)[0])
+
     def _lifted(self, q: np.ndarray, contacts) -> np.ndarray:
         return q + LIFT * self.normals[sorted(contacts)].sum(axis=0) if contacts else q
 
     def _supported(self, q: np.ndarray, k: int) -> bool:
         """Whether surface ``k`` is under the part at ``q`` (pushed into it, the part meets its body)."""
-        return self.scene.colliding(q - 2 * LIFT * self.normals[k], part=self.parts[k])
+        return self._colliding(q - 2 * LIFT * self.normals[k], part=self.parts[k])
 
     def touching(self, q: np.ndarray) -> frozenset:
         """The surfaces within ``TOUCH`` of ``q`` that are there (not only their planes)."""
@@ -79,9 +82,9 @@ class DamperWorld:
             if np.linalg.norm(v) <= 1e-9:
                 break
             start, end = self.q, self.q + length * v
-            hit = self.scene.colliding(self._lifted(end, kept))
+            hit = self._colliding(self._lifted(end, kept))
             if hit:
-                end = start + self._last(lambda x: not self.scene.colliding(self._lifted(x, kept)), start, end)
+                end = start + self._last(lambda x: not self._colliding(self._lifted(x, kept)), start, end)
             if not all(self._supported(end, k) for k in kept):
                 end = start + self._last(lambda x: all(self._supported(x, k) for k in kept), start, end)
                 hit = False
@@ -120,7 +123,7 @@ def start_in(an, s, delta: np.ndarray, rng: np.random.Generator, tries: int = 20
         e = (2 * rng.random(an.task.n) - 1) * cs.U
         if s.null_force:
             w = DamperWorld(an, cells[rng.integers(len(cells))] - e, (), e, scene)
-            if w.touching(w.q) or w.scene.colliding(w.q):
+            if w.touching(w.q) or w._colliding(w.q):
                 continue
         else:
             hyp = cs.hypotheses[contacts[rng.integers(len(contacts))]]

@@ -23,9 +23,9 @@ def test_a_plan_read_back_drives_the_executor_with_its_own_directions_to_the_goa
     doc = plan_document(an, solve(an))
     path = tmp_path / "plan.json"
     write_plan(doc, path)
-    back = read_plan(path)
-    assert back == json.loads(dumps(doc))
-    planned = back["solution"]["operators"]
+    back = read_plan(path, an.task)
+    assert back.to_document() == json.loads(dumps(doc))
+    planned = back.solution.operators
     ex = Executor(an, Operators.from_plan(an, back), "damping")
     rng = np.random.default_rng(seed)
     world = DamperWorld(an, np.asarray(an.task.start.configuration), (), (2 * rng.random(an.task.n) - 1) * an.cs.U)
@@ -35,8 +35,8 @@ def test_a_plan_read_back_drives_the_executor_with_its_own_directions_to_the_goa
         if d.outcome is not None:
             break
         if d.direction is not None:  # a SOLGraph state: its direction and spec, as the file says
-            assert np.array_equal(d.direction, planned[d.state]["central"])
-            assert d.spec == planned[d.state]["specs"]["damping"]
+            assert np.array_equal(d.direction, planned[d.state].central)
+            assert d.spec == planned[d.state].specs.damping
             delta = d.direction
             commanded.add(d.state)
         if delta is not None:
@@ -45,5 +45,5 @@ def test_a_plan_read_back_drives_the_executor_with_its_own_directions_to_the_goa
     assert d.outcome == "success", (d.outcome, ex.sequence)
     assert ex.replans == 0 and len(commanded) >= 2
     entered = [s for _, s in ex.sequence]
-    assert set(entered) <= set(back["solution"]["states"]) and entered[-1] in back["solution"]["states"]
+    assert set(entered) <= set(back.solution.states) and entered[-1] in back.solution.states
     assert an.space.state(entered[-1]).goal
