@@ -17,7 +17,9 @@ def orthonormal_basis(vectors, n: int, tol: float = 1e-6) -> np.ndarray:
     """
     out: list[np.ndarray] = []
     for v in np.asarray(vectors, float).reshape(-1, n):
-        w = v - sum((v @ b) * b for b in out) if out else v.copy()
+        w = v.copy()
+        for b in out:  # modified Gram-Schmidt: one projection at a time
+            w -= (w @ b) * b
         norm = np.linalg.norm(w)
         if norm > tol * max(np.linalg.norm(v), 1.0):
             out.append(w / norm)

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from pfplan.dofs import world_axis
 from pfplan.errors import GeometryError
 from pfplan.features import MOVING, BasicContact
 from pfplan.formations import find_formations
@@ -167,7 +168,7 @@ def _reach_box(task: Task, part: int, domain: np.ndarray) -> np.ndarray | None:
         lo, hi = env_lo - r, env_hi + r
     for i, d in enumerate(task.dofs):
         if d in ("x", "y", "z"):
-            k = "xyz".index(d)
+            k = world_axis(d)
             box[i, 0], box[i, 1] = max(box[i, 0], lo[k]), min(box[i, 1], hi[k])
     if np.any(box[:, 0] > box[:, 1]):
         return None

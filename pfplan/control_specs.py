@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pfplan.operators import sp_configuration
+from pfplan.bases import orthonormal_basis
+
 from pfplan.pfstates import Partition, PFState
 
 
@@ -26,21 +27,14 @@ def force_basis(part: Partition, s: PFState) -> np.ndarray:
     if s.null_force:
         return np.zeros((0, part.task.n))
     cs = part.cs
-    q_hat = sp_configuration(part, s.sp)
+    q_hat = part.sp_configuration(s.sp)
     normal: dict[int, np.ndarray] = {}  # surface -> its normal
     for h in s.hypotheses:
         for k, nrm in zip(cs.hypotheses[h].surfaces, cs.normals_near(h, q_hat)):
             normal.setdefault(k, nrm)
     singles = {k for h in s.hypotheses if len(cs.hypotheses[h].surfaces) == 1 for k in cs.hypotheses[h].surfaces}
     surf = sorted(singles or set(normal))
-    basis: list[np.ndarray] = []
-    for k in surf:
-        v = normal[k].astype(float).copy()
-        for b in basis:
-            v -= (v @ b) * b
-        if np.linalg.norm(v) > 1e-6:
-            basis.append(v / np.linalg.norm(v))
-    return np.asarray(basis).reshape(-1, part.task.n)
+    return orthonormal_basis([normal[k] for k in surf], part.task.n)
 
 
 def specs_for(part: Partition, s: PFState, central: np.ndarray) -> dict:

@@ -18,6 +18,8 @@ from pathlib import Path
 import fcl
 import numpy as np
 
+from pfplan.bases import hull_triangles
+from pfplan.dofs import world_axes, world_axis
 from pfplan.errors import GeometryError
 from pfplan.spec import ALL_DOFS, Part, Task
 
@@ -77,7 +79,7 @@ def point_jacobian(dofs: tuple[str, ...], q: np.ndarray, p_W: np.ndarray) -> np.
     axes = {"rx": Rz @ rot_rpy(0.0, c[4], 0.0) @ eye[0], "ry": Rz @ eye[1], "rz": eye[2]}
     J = np.zeros((3, len(dofs)))
     for i, d in enumerate(dofs):
-        J[:, i] = np.cross(axes[d], lever) if d in axes else eye["xyz".index(d)]
+        J[:, i] = np.cross(axes[d], lever) if d in axes else eye[world_axis(d)]
     return J
 
 
@@ -150,16 +152,9 @@ def _fcl_geometry(part: Part):
 
 def convex_from_points(points: np.ndarray):
     """An ``fcl.Convex`` hull of points (faces from scipy's Qhull, outward-wound)."""
-    from scipy.spatial import ConvexHull
-
-    hull = ConvexHull(points)
-    faces = []
-    for simplex, eq in zip(hull.simplices, hull.equations):
-        a, b, c = points[simplex]
-        if np.dot(np.cross(b - a, c - a), eq[:3]) < 0:
-            simplex = simplex[[0, 2, 1]]
-        faces.append([3, *simplex])
-    return fcl.Convex(points.astype(float), len(faces), np.concatenate(faces).astype(np.int32))
+    tris = hull_triangles(points)
+    faces = np.column_stack([np.full(len(tris), 3), tris]).ravel()
+    return fcl.Convex(points.astype(float), len(tris), faces.astype(np.int32))
 
 
 @dataclass
@@ -181,7 +176,7 @@ class Scene:
         self._bool_request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
         self._axes = None
         if not any(self.task.rotational):
-            self._axes = np.array(["xyz".index(d) for d in self.task.dofs])
+            self._axes = world_axes(self.task.dofs)
             self.moving.setRotation(self.X_MS[:3, :3])
 
     @classmethod

@@ -20,6 +20,7 @@ import tempfile
 from pathlib import Path
 
 from pfplan.errors import PlanFileError
+from pfplan.trials import RESULTS_FORMAT
 
 #: kind -> what it is called in messages
 KINDS = {"plan": "pfplan plan file", "results": "pfplan results file", "png": "PNG image",
@@ -32,7 +33,7 @@ RESULTS_KEYS = frozenset({"task", "mode", "trials", "successes", "runs"})
 
 def _is_results(doc) -> bool:
     if isinstance(doc, dict):
-        return doc.get("format") == "pfplan.results/1" or RESULTS_KEYS <= set(doc)
+        return doc.get("format") == RESULTS_FORMAT or RESULTS_KEYS <= set(doc)
     if isinstance(doc, list):
         return bool(doc) and all(_is_results(d) and isinstance(d, dict) for d in doc)
     return False

@@ -27,6 +27,7 @@ from pfplan.arrays import getvector
 from pfplan.cones import angle_to_cone
 from pfplan.contact_space import ContactSpace
 from pfplan.directions import Directions, candidate_directions
+from pfplan.naming import unique_names
 from pfplan.spec import Task
 
 
@@ -82,6 +83,14 @@ class Partition:
     @property
     def names(self) -> list[str]:
         return [s.name for s in self.states]
+
+    def sp_configuration(self, sp: int) -> np.ndarray:
+        """A measured configuration inside SP ``sp`` (dof units): the centre of its first grid cell.
+
+        The hypotheses of a state take their normals there (:meth:`ContactSpace.normals_near`).
+        """
+        k = int(np.argmax(self.sp_grid.ravel() == sp))
+        return self.origin + np.array(np.unravel_index(k, self.sp_grid.shape)) * self.cell
 
     def state(self, name: str) -> PFState:
         """The state called ``name``.
@@ -285,11 +294,6 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
 
 
 def _unique_names(states: list[PFState]) -> list[PFState]:
-    seen: dict[str, int] = {}
-    out = []
-    for s in states:
-        seen[s.name] = seen.get(s.name, 0) + 1
-        name = s.name if seen[s.name] == 1 else f"{s.name}_{seen[s.name]}"
-        out.append(PFState(index=s.index, name=name, sp=s.sp, null_force=s.null_force, hypotheses=s.hypotheses,
-                           directions=s.directions, goal=s.goal))
-    return out
+    return [PFState(index=s.index, name=name, sp=s.sp, null_force=s.null_force, hypotheses=s.hypotheses,
+                    directions=s.directions, goal=s.goal)
+            for s, name in zip(states, unique_names([s.name for s in states]))]

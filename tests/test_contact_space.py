@@ -97,11 +97,10 @@ def test_each_surface_sample_lies_on_the_constraint_of_its_feature_pair(shipped)
 def test_the_normals_a_state_uses_are_the_sampled_ones_on_the_shipped_tasks(shipped):
     """What the operators and control specs take, each state's hypotheses' normals near its SP,
     is on translational tasks the one normal per surface that was sampled."""
-    from pfplan.operators import sp_configuration
 
     part, cs = shipped.partition, shipped.cs
     for s in part.states:
-        q_hat = sp_configuration(part, s.sp)
+        q_hat = part.sp_configuration(s.sp)
         assert part.sp_of(q_hat) == s.sp
         for h in s.hypotheses:
             surfaces = cs.hypotheses[h].surfaces

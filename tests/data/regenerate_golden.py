@@ -12,14 +12,14 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
+
+from pfplan.spec import MODES
 
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN = ROOT / "tests" / "data" / "golden"
 PLAN_TASKS = ("block_corner_2d", "peg_hole_2d", "chamfer_slot_2d", "block_corner_3d")
 TRIAL_TASKS = ("peg_hole_2d", "chamfer_slot_2d")
-MODES = ("damping", "stiffness", "hybrid")
 TRIALS, SEED = 2, 3
 WALL_CLOCK = ("realtime_factor", "wall_time")
 
