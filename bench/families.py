@@ -42,7 +42,7 @@ def run_task(doc: dict, trials: int, seed: int) -> dict:
     out["plan_time"] = time.perf_counter() - t0
     out["states"] = len(an.partition.states)
     out["solgraph"] = len(sol.states)
-    out["problems"] = soundness(an.model, sol)
+    out["problems"] = soundness(an.space, sol)
     out["unavoidable_loops"] = sum(lp.kind == "repetitive" for lp in sol.loops)
     ops = Operators.from_solution(an, sol)
     out["modes"] = {}

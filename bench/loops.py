@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/loops.py [--skip-task]
 
-Part 1 times :func:`pfplan.planner.find_loops` (strongly connected components) on graphs of
+Part 1 times :func:`pfplan.loops.find_loops` (strongly connected components) on graphs of
 interlocking cycles (a ring with random chords) and on lattices with exponentially many
 paths, and, as the baseline in the same run, the simple-cycle enumeration the planner used
 before (kept here verbatim, capped at 200 cycles as it was), stopped after 10 s. Part 2 plans a
@@ -59,7 +59,7 @@ def old_simple_cycles(edges, order, limit, deadline):
 
 def _row(label, edges, central, order):
     """Time both methods on one graph; a table row."""
-    from pfplan.planner import find_loops
+    from pfplan.loops import find_loops
 
     t0 = time.perf_counter()
     found = find_loops(edges, central, order)
@@ -148,7 +148,7 @@ def main(argv=None) -> int:
     rep = [lp for lp in sol.loops if lp.kind == "repetitive"]
     print(f"cube-pocket-3d: {len(an.partition.states)} PF-states, {an.cgraph.number_of_edges()} CGraph edges, "
           f"SOLGraph {len(sol.states)} states / {len(sol.transitions)} transitions, {len(sol.loops)} loop findings "
-          f"({len(rep)} repetitive), sound: {soundness(an.model, sol) == []}; "
+          f"({len(rep)} repetitive), sound: {soundness(an.space, sol) == []}; "
           + ", ".join(f"{k} {v:.1f} s" for k, v in an.timings.items()) + f"; total {total:.1f} s")
     return 0
 

@@ -53,6 +53,7 @@ class TransitionModel:
     successors: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  #: s -> c -> (M,) bool
     jam: dict[str, np.ndarray] = field(default_factory=dict)  #: s -> (M,) bool
     exit: dict[str, np.ndarray] = field(default_factory=dict)  #: s -> (M,) bool
+    _stacked: dict = field(default_factory=dict, repr=False, compare=False)
 
     def bad(self, name: str) -> np.ndarray:
         """Directions that jam in ``name`` or leave the workspace from it."""
@@ -60,7 +61,11 @@ class TransitionModel:
 
     def successor_set(self, name: str, mask: np.ndarray) -> set[str]:
         """Possible successors of ``name`` under any direction of ``mask``."""
-        return {c for c, m in self.successors[name].items() if np.any(m & mask)}
+        if name not in self._stacked:  # the successor masks of a state as one (K, M) array
+            succ = self.successors[name]
+            self._stacked[name] = (list(succ), np.array(list(succ.values()), bool).reshape(len(succ), -1))
+        names, masks = self._stacked[name]
+        return {names[k] for k in np.flatnonzero((masks & mask).any(axis=1))}
 
     def successor_count(self, name: str) -> np.ndarray:
         """(M,) number of possible successors of each direction."""
@@ -130,15 +135,6 @@ def _boundary_normals(part: Partition) -> dict[int, np.ndarray]:
     return {k: np.asarray(v) for k, v in out.items()}
 
 
-def sp_configuration(part: Partition, sp: int) -> np.ndarray:
-    """A measured configuration inside SP ``sp`` (dof units): the centre of its first grid cell.
-
-    The hypotheses of a state take their normals there (:meth:`ContactSpace.normals_near`).
-    """
-    k = int(np.argmax(part.sp_grid.ravel() == sp))
-    return part.origin + np.array(np.unravel_index(k, part.sp_grid.shape)) * part.cell
-
-
 def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> TransitionModel:
     """Evaluate the rules of the module docstring for all states and directions."""
     cs = part.cs
@@ -164,7 +160,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
     states = {s.name: s for s in part.states}
 
     for s in part.states:
-        q_s = sp_configuration(part, s.sp)
+        q_s = part.sp_configuration(s.sp)
 
         def normals(h: int, q_s=q_s) -> np.ndarray:
             return cs.normals_near(h, q_s)

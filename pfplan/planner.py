@@ -37,7 +37,6 @@ import numpy as np
 
 from pfplan.errors import NoPlanError
 from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
-from pfplan.operators import central_direction
 from pfplan.state_space import StateSpace
 
 #: narrowest operator set (in candidate directions) the successor-count criterion may pick
@@ -460,7 +459,6 @@ def _shortest_to(g: nx.DiGraph, s0: str, depth: dict[str, int]) -> list[str] | N
 
 
 def _assemble(space: StateSpace, initial: list[str], ops: dict[str, np.ndarray], goals: set[str]) -> Solution:
-    dirs = space.dirs
     reached: list[str] = []
     stack = [s for s in initial]
     seen = set()
@@ -480,7 +478,7 @@ def _assemble(space: StateSpace, initial: list[str], ops: dict[str, np.ndarray],
     for s in reached:
         if s in goals:
             continue
-        central, margin = central_direction(dirs, ops[s])
+        central, margin = space.central_direction(ops[s])
         operators[s] = Operator(mask=ops[s], central=central, margin=margin)
     order = {s.name: s.index for s in space.states}
     central = {s: op.central for s, op in operators.items()}
@@ -488,7 +486,7 @@ def _assemble(space: StateSpace, initial: list[str], ops: dict[str, np.ndarray],
     common_mask = np.all([operators[s].mask for s in operators], axis=0) if operators else None
     common = None
     if common_mask is not None and common_mask.any():
-        c, m = central_direction(dirs, common_mask)
+        c, m = space.central_direction(common_mask)
         common = Operator(mask=common_mask, central=c, margin=m)
     return Solution(initial=list(initial), states=sorted(reached, key=order.get), transitions=sorted(transitions),
                     operators=operators, loops=loops, common=common, goals=sorted(g for g in goals if g in reached))

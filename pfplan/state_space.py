@@ -28,7 +28,7 @@ import numpy as np
 from pfplan.cgraph import Frontiers
 from pfplan.cones import damper
 from pfplan.directions import Directions
-from pfplan.operators import TransitionModel
+from pfplan.operators import TransitionModel, central_direction
 from pfplan.pfstates import Partition, PFState
 from pfplan.spec import Task
 
@@ -75,6 +75,9 @@ class StateSpace(Protocol):
     def successor_count(self, name: str) -> np.ndarray:
         """(M,) the number of possible successors of each direction."""
 
+    def central_direction(self, mask: np.ndarray) -> tuple[np.ndarray, float]:
+        """The direction of ``mask`` (M,) farthest from its boundary, and that angle (rad)."""
+
     def comes_to_rest(self, name: str, direction: np.ndarray) -> bool:
         """Whether commanding ``direction`` (unit, scaled) in force state ``name`` may stop the
         part: the damper motion of one of its hypotheses is zero (pressed into a concave formation)."""
@@ -109,6 +112,7 @@ class DenseStateSpace:
         self.dirs = part.dirs
         self._by_name = {s.name: s for s in part.states}
         self._centres: dict[int, np.ndarray] | None = None
+        self._central: dict[bytes, tuple[np.ndarray, float]] = {}
 
     @property
     def states(self) -> Sequence[PFState]:
@@ -143,14 +147,21 @@ class DenseStateSpace:
     def successor_set(self, name: str, mask: np.ndarray) -> set[str]:
         return self.model.successor_set(name, mask)
 
+    def central_direction(self, mask: np.ndarray) -> tuple[np.ndarray, float]:
+        key = mask.tobytes()  # re-plans meet the same sets again: computed once each
+        if key not in self._central:
+            self._central[key] = central_direction(self.dirs, mask)
+        return self._central[key]
+
     def successor_count(self, name: str) -> np.ndarray:
         return self.model.successor_count(name)
 
     def comes_to_rest(self, name: str, direction: np.ndarray) -> bool:
-        hyps = self.part.cs.hypotheses
+        cs, s = self.part.cs, self.state(name)
+        q_s = self.part.sp_configuration(s.sp)
         rest = False
-        for h in self.state(name).hypotheses:
-            v, _, _ = damper(direction, hyps[h].normals, hyps[h].convex)
+        for h in s.hypotheses:
+            v, _, _ = damper(direction, cs.normals_near(h, q_s), cs.hypotheses[h].convex)
             rest |= bool(np.linalg.norm(v) < 1e-6)
         return rest
 

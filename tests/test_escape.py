@@ -37,6 +37,6 @@ def test_a_loop_met_again_is_commanded_alike(rim_task):
     a, b = ex.ops.central["deE"], ex.ops.central["bdeE"]
     assert np.allclose(a, b)
     j = int(an.partition.dirs.nearest(a)[0])
-    assert not an.model.bad("deE")[j] and not an.model.bad("bdeE")[j]
+    assert not an.space.bad("deE")[j] and not an.space.bad("bdeE")[j]
     # the shared command slides the peg towards the slot (left), pressing on the rim
     assert a[0] < 0 and a[1] < 0
