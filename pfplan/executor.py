@@ -42,7 +42,8 @@ from pfplan.loops import ways_into, with_forbidden
 from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis, solve
 from pfplan.plan_model import ControlSpecs, ModeSpec, Plan
-from pfplan.planner import Solution, goal_directions
+from pfplan.goal_distance import goal_directions
+from pfplan.planner import Solution
 from pfplan.stillness import StillWatch
 
 #: fractions of U by which an impossible observation's pose is moved to find a state

@@ -3,7 +3,7 @@
 1. **Sequence**: a shortest path of contiguous states from an initial state to a goal (or
    to a state already solved), over the transitions some non-failing direction can make;
    fewest states first, then fewest force states. Where a state has a guaranteed way to the
-   goal (finite worst-case steps, :func:`_strong_steps`), only directions whose every
+   goal (finite worst-case steps, :func:`pfplan.goal_distance.strong_steps`), only directions whose every
    possible successor is closer in that sense count, so such parts of a plan cannot loop.
 2. **Operators**: for each step the directions that may produce it and neither jam nor
    leave the workspace; of those, the best ranked by :func:`_choose` (no loop closed,
@@ -37,6 +37,8 @@ import numpy as np
 
 from pfplan.errors import NoPlanError
 from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
+from pfplan.goal_distance import (feasible_graph, goal_band, goal_directions, progress, shortest_to,
+                                  steps_to_goal, strong_steps)
 from pfplan.state_space import StateSpace
 
 #: narrowest operator set (in candidate directions) the successor-count criterion may pick
@@ -92,46 +94,6 @@ class _Forbidding:
         return self._space.bad(name) if f is None else self._space.bad(name) | f
 
 
-def _progress(space: StateSpace, name: str, strong: dict[str, float] | None) -> np.ndarray:
-    """Directions that neither fail nor may lead away from the goal: every possible
-    successor needs fewer worst-case steps than ``name`` (all directions that do not fail
-    when ``name`` has no such guarantee, ``strong[name]`` infinite)."""
-    ok = ~space.bad(name)
-    if strong is None or not np.isfinite(strong.get(name, np.inf)):
-        return ok
-    v = strong[name]
-    for c, m in space.successors(name).items():
-        if not strong.get(c, np.inf) < v:
-            ok = ok & ~m
-    return ok
-
-
-#: extra cost of a transition, where progress is not guaranteed, that only directions more
-#: than 45 (first) or 90 degrees (second) from the goal direction can make
-AWAY_COST = (0.5, 1.5)
-
-
-def _feasible_graph(space: StateSpace, goals: set[str], dead: set[str],
-                    strong: dict[str, float] | None = None,
-                    goalward: dict[str, np.ndarray] | None = None) -> nx.DiGraph:
-    g = nx.DiGraph()
-    for s in space.states:
-        g.add_node(s.name, force=not s.null_force)
-    for s in space.states:
-        if s.name in goals or s.name in dead:
-            continue
-        ok = _progress(space, s.name, strong)
-        band = _goal_band(space, s.name, strong, goalward)
-        for c, m in space.successors(s.name).items():
-            if c not in dead and np.any(m & ok):
-                # entering a force state costs a little more: fewest states, then fewest force states
-                w = 1.0 + (1e-3 if g.nodes[c]["force"] else 0.0)
-                if band is not None:  # the best band among the directions making it
-                    w += (0.0, *AWAY_COST)[int(band[m & ok].min())]
-                g.add_edge(s.name, c, weight=w)
-    return g
-
-
 def _choose(space: StateSpace, name: str, mask: np.ndarray, togo: dict[str, int],
             avoid: set[str] = frozenset(), strong: dict[str, float] | None = None,
             goalward: dict[str, np.ndarray] | None = None) -> np.ndarray:
@@ -140,7 +102,7 @@ def _choose(space: StateSpace, name: str, mask: np.ndarray, togo: dict[str, int]
     Directions are ranked by how many of their possible successors are in ``avoid`` (the
     solved states that lead here, so a successor among them closes a loop), then by the
     largest ``strong`` value of their successors (the worst-case number of transitions to
-    a goal under the best directions, :func:`_strong_steps`), then by the largest ``togo``
+    a goal under the best directions, :func:`strong_steps`), then by the largest ``togo``
     (steps to a goal over the feasible transitions, the optimistic count), then by how
     many successors they may produce; sets narrower than ``MIN_WIDTH`` directions are
     skipped. Where ``strong`` gives no guarantee, directions within 45 degrees of
@@ -159,7 +121,7 @@ def _choose(space: StateSpace, name: str, mask: np.ndarray, togo: dict[str, int]
         worst_strong = np.maximum(worst_strong, np.where(succ[c], int(min(v, far)), 0))
     count = space.successor_count(name)
     loops = np.sum([succ[c] for c in names if c in avoid], axis=0) if any(c in avoid for c in names) else 0
-    band = _goal_band(space, name, strong, goalward)
+    band = goal_band(space, name, strong, goalward)
     bucket = 0 if band is None else band
     key = (((loops * (far + 1) + worst_strong) * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
     for k in np.unique(key[mask]):
@@ -176,69 +138,8 @@ def _choose(space: StateSpace, name: str, mask: np.ndarray, togo: dict[str, int]
     return out
 
 
-def _goal_band(space, name: str, strong: dict[str, float] | None,
-               goalward: dict[str, np.ndarray] | None) -> np.ndarray | None:
-    """(M,) 0, 1 or 2 per direction: within 45 degrees of the goal direction of ``name``,
-    within 90, or farther; ``None`` where the rule does not apply (progress guaranteed by
-    ``strong``, or no goal direction). Commanding towards the goal avoids opposite commands
-    in neighbouring states, the source of repetitive loops."""
-    if goalward is None or name not in goalward:
-        return None
-    if strong is not None and np.isfinite(strong.get(name, np.inf)):
-        return None
-    cos = space.dirs.vectors @ goalward[name]
-    return np.where(cos >= np.cos(np.pi / 4) - 1e-9, 0, np.where(cos >= -1e-9, 1, 2))
-
-
-def goal_directions(space: StateSpace, goals: set[str]) -> dict[str, np.ndarray]:
-    """For each state, the unit direction (scaled) from the centre of its SP to the nearest
-    centre of a goal state's SP (:meth:`StateSpace.sp_centres`); states of a goal SP get none."""
-    centre = space.sp_centres()
-    targets = np.array([centre[space.state(gname).sp] for gname in sorted(goals)
-                        if space.state(gname).sp in centre])
-    out = {}
-    if not len(targets):
-        return out
-    for s in space.states:
-        if s.sp not in centre:
-            continue
-        d = targets - centre[s.sp]
-        dist = np.linalg.norm(d, axis=1)
-        k = int(np.argmin(dist))
-        if dist[k] > 1e-12:
-            out[s.name] = d[k] / dist[k]
-    return out
-
-
-def _strong_steps(space: StateSpace, goals: set[str], dead: set[str]) -> dict[str, float]:
-    """Worst-case transitions to a goal from each state, choosing the best direction there.
-
-    AND-OR value iteration: ``V(goal) = 0``, ``V(s) = 1 + min over non-failing directions of
-    the max of V over that direction's possible successors``; ``inf`` where no direction
-    guarantees progress (only loops can then reach the goal).
-    """
-    names = [s.name for s in space.states]
-    V = {n: (0.0 if n in goals else np.inf) for n in names}
-    for _ in range(len(names)):
-        changed = False
-        for s in names:
-            if s in goals or s in dead or not space.successors(s):
-                continue
-            cs = sorted(space.successors(s))
-            S = np.stack([space.successors(s)[c] for c in cs])
-            vals = np.array([np.inf if c in dead else V[c] for c in cs])[:, None]
-            worst = np.max(np.where(S, vals, -np.inf), axis=0)
-            worst[~S.any(axis=0) | space.bad(s)] = np.inf
-            best = 1.0 + float(worst.min())
-            if best < V[s]:
-                V[s], changed = best, True
-        if not changed:
-            break
-    return V
-
-
 def _step_mask(space: StateSpace, s: str, c: str, strong: dict[str, float] | None = None) -> np.ndarray:
-    return space.successors(s)[c] & _progress(space, s, strong)
+    return space.successors(s)[c] & progress(space, s, strong)
 
 
 def plan(space: StateSpace, initial: list[str] | None = None,
@@ -352,16 +253,16 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
         if s0 in ops or s0 in goals:
             continue
         if graphs_for != dead:  # they change only when a branch is cut off
-            strong = _strong_steps(space, goals, dead)
-            g = _feasible_graph(space, goals, dead, strong, goalward)
-            togo = _steps_to_goal(g, goals)
+            strong = strong_steps(space, goals, dead)
+            g = feasible_graph(space, goals, dead, strong, goalward)
+            togo = steps_to_goal(g, goals)
             graphs_for = set(dead)
         # avoid closing a loop: first try without the solved states that can reach s0
         ancestors = _ancestors(space, ops, s0)
         free_g = g.subgraph([v for v in g if v not in ancestors])
-        path = _shortest_to(free_g, s0, {k: v for k, v in depth.items() if k not in ancestors})
+        path = shortest_to(free_g, s0, {k: v for k, v in depth.items() if k not in ancestors})
         if path is None:
-            path = _shortest_to(g, s0, depth)
+            path = shortest_to(g, s0, depth)
         if path is None:
             if s0 in initial:
                 raise NoPlanError(f"no plan from initial state {s0}: every operator jams, leaves the workspace, or "
@@ -426,16 +327,6 @@ def _cut(space, ops: dict[str, np.ndarray], parents: dict[str, set[str]], s0: st
         ops[p] = keep
 
 
-def _steps_to_goal(g: nx.DiGraph, goals: set[str]) -> dict[str, int]:
-    """Fewest transitions from each state to any goal state."""
-    rev = g.reverse(copy=False)
-    out: dict[str, int] = {}
-    for gname in goals:
-        for k, d in nx.single_source_shortest_path_length(rev, gname).items():
-            out[k] = min(out.get(k, d), d)
-    return out
-
-
 def _ancestors(space: StateSpace, ops: dict[str, np.ndarray], s0: str) -> set[str]:
     """Solved states from which ``s0`` can be reached under their operators."""
     g = nx.DiGraph()
@@ -443,19 +334,6 @@ def _ancestors(space: StateSpace, ops: dict[str, np.ndarray], s0: str) -> set[st
         for c in space.successor_set(a, m):
             g.add_edge(a, c)
     return nx.ancestors(g, s0) if s0 in g else set()
-
-
-def _shortest_to(g: nx.DiGraph, s0: str, depth: dict[str, int]) -> list[str] | None:
-    """Shortest path to a goal, or to a solved state counting its own way to the goal."""
-    try:
-        dist, paths = nx.single_source_dijkstra(g, s0, weight="weight")
-    except nx.NodeNotFound:
-        return None
-    reach = [t for t in depth if t in dist and t != s0]
-    if not reach:
-        return None
-    best = min(reach, key=lambda t: (dist[t] + depth[t], t))
-    return paths[best]
 
 
 def _assemble(space: StateSpace, initial: list[str], ops: dict[str, np.ndarray], goals: set[str]) -> Solution:

@@ -7,7 +7,8 @@ import numpy as np
 from conftest import ROOT, analysis
 from pfplan.pipeline import solve
 from pfplan.plan_io import dumps, plan_document
-from pfplan.planner import goal_directions, plan, soundness
+from pfplan.goal_distance import goal_directions
+from pfplan.planner import plan, soundness
 
 FIG11_STATES = {"aO", "aA", "abO", "abA", "abB", "abAB"}
 FIG11_TRANSITIONS = {("aO", "aA"), ("aO", "abO"), ("aA", "abA"), ("abO", "abA"), ("abO", "abB"), ("abO", "abAB"),
@@ -102,11 +103,11 @@ def test_the_chamfered_slot_plan_has_no_opposite_commands_above_the_slot():
 def test_where_progress_is_guaranteed_every_transition_gets_closer_to_the_goal():
     """The 3-D corner has a guaranteed (acyclic) way to the goal from every state: the plan
     must keep to it, so no loop, and each transition lowers the worst-case steps to go."""
-    from pfplan.planner import _strong_steps
+    from pfplan.goal_distance import strong_steps
 
     an = analysis(str(ROOT / "tasks" / "block_corner_3d.yaml"))
     goals = {s.name for s in an.partition.states if s.goal}
-    V = _strong_steps(an.space, goals, set())
+    V = strong_steps(an.space, goals, set())
     assert all(np.isfinite(v) for v in V.values())
     sol = solve(an)
     assert sol.loops == [] and soundness(an.space, sol) == []

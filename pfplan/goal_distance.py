@@ -1,0 +1,139 @@
+"""How far each PF-state is from the goal, and which way the goal lies (DESIGN.md §5).
+
+The planner's measures of progress: the worst-case number of transitions to a goal under
+the best directions (:func:`strong_steps`, an AND-OR value iteration), the graph of
+transitions some non-failing direction can make with its costs (:func:`feasible_graph`),
+shortest paths over it, and the direction from a state's SP towards the nearest goal SP
+(:func:`goal_directions`) with the bands of directions near it (:func:`goal_band`).
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+
+from pfplan.state_space import StateSpace
+
+
+def progress(space: StateSpace, name: str, strong: dict[str, float] | None) -> np.ndarray:
+    """Directions that neither fail nor may lead away from the goal: every possible
+    successor needs fewer worst-case steps than ``name`` (all directions that do not fail
+    when ``name`` has no such guarantee, ``strong[name]`` infinite)."""
+    ok = ~space.bad(name)
+    if strong is None or not np.isfinite(strong.get(name, np.inf)):
+        return ok
+    v = strong[name]
+    for c, m in space.successors(name).items():
+        if not strong.get(c, np.inf) < v:
+            ok = ok & ~m
+    return ok
+
+
+#: extra cost of a transition, where progress is not guaranteed, that only directions more
+#: than 45 (first) or 90 degrees (second) from the goal direction can make
+AWAY_COST = (0.5, 1.5)
+
+
+def feasible_graph(space: StateSpace, goals: set[str], dead: set[str],
+                    strong: dict[str, float] | None = None,
+                    goalward: dict[str, np.ndarray] | None = None) -> nx.DiGraph:
+    g = nx.DiGraph()
+    for s in space.states:
+        g.add_node(s.name, force=not s.null_force)
+    for s in space.states:
+        if s.name in goals or s.name in dead:
+            continue
+        ok = progress(space, s.name, strong)
+        band = goal_band(space, s.name, strong, goalward)
+        for c, m in space.successors(s.name).items():
+            if c not in dead and np.any(m & ok):
+                # entering a force state costs a little more: fewest states, then fewest force states
+                w = 1.0 + (1e-3 if g.nodes[c]["force"] else 0.0)
+                if band is not None:  # the best band among the directions making it
+                    w += (0.0, *AWAY_COST)[int(band[m & ok].min())]
+                g.add_edge(s.name, c, weight=w)
+    return g
+
+
+def goal_band(space, name: str, strong: dict[str, float] | None,
+               goalward: dict[str, np.ndarray] | None) -> np.ndarray | None:
+    """(M,) 0, 1 or 2 per direction: within 45 degrees of the goal direction of ``name``,
+    within 90, or farther; ``None`` where the rule does not apply (progress guaranteed by
+    ``strong``, or no goal direction). Commanding towards the goal avoids opposite commands
+    in neighbouring states, the source of repetitive loops."""
+    if goalward is None or name not in goalward:
+        return None
+    if strong is not None and np.isfinite(strong.get(name, np.inf)):
+        return None
+    cos = space.dirs.vectors @ goalward[name]
+    return np.where(cos >= np.cos(np.pi / 4) - 1e-9, 0, np.where(cos >= -1e-9, 1, 2))
+
+
+def goal_directions(space: StateSpace, goals: set[str]) -> dict[str, np.ndarray]:
+    """For each state, the unit direction (scaled) from the centre of its SP to the nearest
+    centre of a goal state's SP (:meth:`StateSpace.sp_centres`); states of a goal SP get none."""
+    centre = space.sp_centres()
+    targets = np.array([centre[space.state(gname).sp] for gname in sorted(goals)
+                        if space.state(gname).sp in centre])
+    out = {}
+    if not len(targets):
+        return out
+    for s in space.states:
+        if s.sp not in centre:
+            continue
+        d = targets - centre[s.sp]
+        dist = np.linalg.norm(d, axis=1)
+        k = int(np.argmin(dist))
+        if dist[k] > 1e-12:
+            out[s.name] = d[k] / dist[k]
+    return out
+
+
+def strong_steps(space: StateSpace, goals: set[str], dead: set[str]) -> dict[str, float]:
+    """Worst-case transitions to a goal from each state, choosing the best direction there.
+
+    AND-OR value iteration: ``V(goal) = 0``, ``V(s) = 1 + min over non-failing directions of
+    the max of V over that direction's possible successors``; ``inf`` where no direction
+    guarantees progress (only loops can then reach the goal).
+    """
+    names = [s.name for s in space.states]
+    V = {n: (0.0 if n in goals else np.inf) for n in names}
+    for _ in range(len(names)):
+        changed = False
+        for s in names:
+            if s in goals or s in dead or not space.successors(s):
+                continue
+            cs = sorted(space.successors(s))
+            S = np.stack([space.successors(s)[c] for c in cs])
+            vals = np.array([np.inf if c in dead else V[c] for c in cs])[:, None]
+            worst = np.max(np.where(S, vals, -np.inf), axis=0)
+            worst[~S.any(axis=0) | space.bad(s)] = np.inf
+            best = 1.0 + float(worst.min())
+            if best < V[s]:
+                V[s], changed = best, True
+        if not changed:
+            break
+    return V
+
+
+def steps_to_goal(g: nx.DiGraph, goals: set[str]) -> dict[str, int]:
+    """Fewest transitions from each state to any goal state."""
+    rev = g.reverse(copy=False)
+    out: dict[str, int] = {}
+    for gname in goals:
+        for k, d in nx.single_source_shortest_path_length(rev, gname).items():
+            out[k] = min(out.get(k, d), d)
+    return out
+
+
+def shortest_to(g: nx.DiGraph, s0: str, depth: dict[str, int]) -> list[str] | None:
+    """Shortest path to a goal, or to a solved state counting its own way to the goal."""
+    try:
+        dist, paths = nx.single_source_dijkstra(g, s0, weight="weight")
+    except nx.NodeNotFound:
+        return None
+    reach = [t for t in depth if t in dist and t != s0]
+    if not reach:
+        return None
+    best = min(reach, key=lambda t: (dist[t] + depth[t], t))
+    return paths[best]
