@@ -4,7 +4,7 @@ A trial (DESIGN.md §7) draws its errors with :func:`pfplan.trials.draw_trial`, 
 executor (:class:`pfplan.executor.Executor`) as the policy of a controller on the Drake
 scene, and is judged twice: the executor must recognise a goal state from sensing, and
 the simulator's true contacts must confirm it (touching every goal part). The
-position-only baseline of ``pfplan compare`` is here too. The verbs are in
+baselines of ``pfplan compare`` are in :mod:`models.baselines`. The verbs are in
 :mod:`pfplan.cli_simulate`.
 """
 
@@ -15,15 +15,15 @@ import sys
 import numpy as np
 
 from controllers.command import Command
+from models.baselines import goal_configuration, run_position  # noqa: F401 (re-exported)
 from models.scene import Push
 from models.trial import TrialLog, run_trial
-from pfplan.errors import PfplanError, PlanFileError
+from pfplan.errors import PlanFileError
 from pfplan.executor import Executor, Operators
 from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis, solve
 from pfplan.plan_model import Plan
 from pfplan.spec import Task
-from pfplan.stillness import StillWatch
 from pfplan.trials import PUSH_DURATION, TrialDraw, draw_trial, summarise
 
 #: the executor decides every this many controller periods (controllers.base.PERIOD each)
@@ -136,43 +136,7 @@ def operators_for(an: Analysis, plan: Plan | None, plan_path: str | None = None)
     return Operators.from_plan(an, plan)
 
 
-# ---------------------------------------------------------------------- baseline
+# ---------------------------------------------------------------------- baselines
 
-
-def goal_configuration(an: Analysis) -> np.ndarray:
-    """A nominal configuration of the goal: the centre of the goal hypotheses' samples."""
-    goal = set(an.task.goal.contacts)
-    pts = [h.points for h in an.cs.hypotheses if h.surfaces and goal <= h.parts]
-    if not pts:
-        raise PfplanError("no sampled configuration touches all goal parts")
-    best = min(pts, key=len)  # the most specific hypothesis (a formation has few points)
-    return best.mean(axis=0)
-
-
-def run_baseline(an: Analysis, draw: TrialDraw, tol: float = 1e-4) -> dict:
-    """Position control alone: move straight to the nominal goal configuration, then stop.
-
-    It stops on arrival (within ``tol``) or when blocked for ``control.jam_time``; it
-    succeeds when the true contacts then touch every goal part.
-    """
-    task = an.task
-    target = goal_configuration(an)
-    c = task.control
-    scales = an.cs.scales
-
-    still = StillWatch(tol=tol, duration=c.jam_time, since=0.0, q=np.asarray(draw.q0, float))
-
-    def policy(t, q, f):
-        d = (target - q) * scales
-        if np.linalg.norm(d) <= tol:
-            return Command.stop(state="position", outcome=Outcome.ARRIVED)
-        if still.update(t, q):  # blocked short of the target: position control is done
-            return Command.stop(state="position", outcome=Outcome.STALLED)
-        return Command.stiffness(d, c.stiffness, min(c.lead, float(np.linalg.norm(d))), state="position")
-
-    log = run_trial(task, policy, "stiffness", draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
-                    ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]))
-    ok = set(task.goal.contacts) <= set(log.contacts)
-    return {"trial": draw.index, "success": ok, "reason": None if ok else Outcome.GOAL_NOT_TOUCHED,
-            "time": log.sim_time, "peak_force": log.peak_force, "replans": 0, "sim_time": log.sim_time,
-            "wall_time": log.wall_time, "contacts": log.contacts, "offset": draw.offset.tolist()}
+#: the position-only baseline (now in :mod:`models.baselines`, with the spiral search)
+run_baseline = run_position

@@ -17,6 +17,7 @@ import sys
 from pfplan.errors import PfplanError, PlanFileError
 from pfplan.outputs import atomic_write, guard_output
 from pfplan.spec import MODES
+from pfplan.trials import BASELINES
 
 #: where to report internal errors
 ISSUES = "the pfplan issue tracker"
@@ -80,6 +81,48 @@ def _modes(text: str) -> list[str]:
         raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(MODES)} (each once), "
                                          f"got {text!r}")
     return modes
+
+
+def _compare_modes(text: str) -> list[str]:
+    allowed = (*MODES, *BASELINES)
+    modes = [m.strip() for m in text.split(",") if m.strip()]
+    bad = [m for m in modes if m not in allowed]
+    if bad or not modes or len(set(modes)) != len(modes):
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(allowed)} (each once), "
+                                         f"got {text!r}")
+    return modes
+
+
+#: what ``compare --sweep`` varies, and the values each takes
+SWEEPS = {"position": "factors > 0 of the position uncertainty", "friction": "friction coefficients >= 0"}
+
+
+def _sweep(text: str) -> tuple[str, list[float]]:
+    import math
+
+    variable, sep, values = text.partition("=")
+    variable = variable.strip()
+    want = "; ".join(f"{k}=V1,V2,... ({v})" for k, v in SWEEPS.items())
+    if not sep or variable not in SWEEPS:
+        raise argparse.ArgumentTypeError(f"expected {want}, got {text!r}")
+    out = []
+    for v in values.split(","):
+        try:
+            x = float(v)
+        except ValueError:
+            x = math.nan
+        if not math.isfinite(x) or (x <= 0 if variable == "position" else x < 0) or x in out:
+            raise argparse.ArgumentTypeError(f"expected {variable}=V1,V2,... with distinct {SWEEPS[variable]}, "
+                                             f"got {text!r}")
+        out.append(x)
+    return variable, out
+
+
+def _all_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 def _record_trial(text: str):
@@ -151,19 +194,31 @@ def _parser() -> argparse.ArgumentParser:
                    help="the trial --record replays: a trial number, or 'first-failure' (trial 0 when none fails)")
     common(s)
 
-    cm = verb("compare", "success, time and force per control mode, and a position-only baseline, on the same draws")
+    cm = verb("compare", "success with Wilson intervals, paired tests, time and force per control mode and baseline, "
+                         "on the same draws")
     task_arg(cm)
     cm.add_argument("--plan", metavar="PLAN.json", help="plan file from `pfplan plan -o` (default: plan the task now)")
-    cm.add_argument("--modes", type=_modes, default=list(MODES), metavar="M1,M2",
-                    help=f"comma-separated control modes, from {', '.join(MODES)} (default: all three)")
+    allowed = ", ".join((*MODES, *BASELINES))
+    cm.add_argument("--modes", type=_compare_modes, default=[*MODES, *BASELINES], metavar="M1,M2",
+                    help=f"comma-separated control modes and baselines, from {allowed} (default: all five)")
     cm.add_argument("--trials", type=_int_at_least(1), default=10, metavar="N", help="trials per mode (>= 1)")
     cm.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S",
-                    help="seed of the draws; every mode and the baseline see the same draws")
+                    help="seed of the draws; trial k of every mode and baseline sees the same draw "
+                         "(numpy default_rng([S, k]))")
     cm.add_argument("--push", type=_number(0.0), default=0.0, metavar="NEWTONS",
-                    help="a force pulse per trial of every mode, as for simulate (0: none); the position-only "
-                         "baseline is not pushed")
-    cm.add_argument("--json", metavar="RESULTS.json", help="write the results (a list, one document per mode) here")
-    cm.add_argument("--figure", metavar="FIG.png", help="write a PNG bar chart of success, time and force")
+                    help="a force pulse per trial of every mode and baseline, as for simulate (0: none)")
+    cm.add_argument("--sweep", type=_sweep, metavar="VAR=V1,V2",
+                    help="plan and run afresh at each value: position=0.5,1,2 multiplies the position uncertainty "
+                         "(and the drawn offsets); friction=0,0.2 sets the friction coefficient")
+    cm.add_argument("--jobs", type=_int_at_least(1), default=_all_cores(), metavar="N",
+                    help="worker processes for the trials (results do not depend on it)")
+    cm.add_argument("--scheduler", metavar="ADDRESS",
+                    help="run the trials on the Dask distributed cluster at ADDRESS (tcp://host:8786; "
+                         "pip install 'pfplan[dask]'); --jobs is then ignored")
+    cm.add_argument("--json", metavar="RESULTS.json",
+                    help="write {task, seed, trials, rows, pairs} here (a row per mode and sweep point)")
+    cm.add_argument("--figure", metavar="FIG.png",
+                    help="write a PNG of the success rates with 95%% intervals (against the sweep variable)")
     common(cm)
 
     v = verb("view", "the sampled C-space coloured by SP, in Meshcat (served live until Ctrl-C, or saved)")

@@ -19,7 +19,7 @@ from pfplan.outputs import atomic_write, guard_output
 from pfplan.plan_io import plan_resolution, read_plan
 from pfplan.report import results_table
 from pfplan.spec import load_task
-from pfplan.trials import RESULTS_FORMAT, draw_trial, summarise
+from pfplan.trials import RESULTS_FORMAT
 
 
 def _drake(verb: str):
@@ -94,28 +94,55 @@ def simulate(args) -> int:
 
 
 def compare(args) -> int:
-    """``pfplan compare``: every mode and the position-only baseline on the same draws."""
-    from pfplan.progress import trial_bar
+    """``pfplan compare``: every mode and baseline on the same draws, intervals and paired tests."""
+    runner, _ = _drake("compare")
+    import models.comparison as comparison
+    from pfplan.progress import enabled
+    from pfplan.report import comparison_table
 
-    runner, campaign = _drake("compare")
     inputs = (args.task, args.plan)
+    if args.sweep is not None and args.plan:
+        raise UsageError(f"--sweep: each sweep point is planned afresh, so --plan {args.plan} cannot be used with it; "
+                         "drop one of them")
     if args.json:
         guard_output(args.json, "results", "--json", inputs, args.force)
     if args.figure:
         guard_output(args.figure, "png", "--figure", inputs, args.force)
-    task, an, ops = _task_and_operators(args, runner)
-    results = [campaign.run_campaign(an, ops, m, args.trials, args.seed, push=args.push, quiet=args.quiet)
-               for m in args.modes]
-    base = [runner.run_baseline(an, draw_trial(task, args.seed, i))
-            for i in trial_bar(range(args.trials), "position only", args.quiet)]
-    results.append(summarise(task, "position only", args.seed, base))
-    print(results_table(results))
+        if args.json and Path(args.json).resolve() == Path(args.figure).resolve():
+            raise UsageError(f"--figure: {args.figure} is also the --json file; give two names")
+    task = load_task(args.task)
+    plan = read_plan(args.plan, task) if args.plan else None
+    # a sweep analyses each point afresh (the task as written included), else the cached analysis
+    an = analysis_for(args, task, plan_resolution(task, plan)) if args.sweep is None else None
+
+    def operators(point_an):
+        return runner.operators_for(point_an, plan if point_an is an else None, args.plan)
+
+    points = 1 if args.sweep is None else len(args.sweep[1])
+    bar = None
+    if enabled(args.quiet):
+        from tqdm import tqdm
+
+        bar = tqdm(total=points * len(args.modes) * args.trials, desc=f"{task.name} compare", unit="trial",
+                   file=sys.stderr, leave=False)
+    try:
+        doc = comparison.run_comparison(task, operators, args.modes, args.trials, args.seed, push=args.push,
+                                        an=an, sweep=args.sweep, analyse=lambda t: analysis_for(args, t),
+                                        jobs=args.jobs, scheduler=args.scheduler,
+                                        on_trial=bar.update if bar is not None else None)
+    finally:
+        if bar is not None:
+            bar.close()
+    print(comparison_table(doc))
+    for miss in doc["no_plan"]:
+        print(f"no plan at {miss['sweep']}: {miss['reason']}")
     if args.json:
-        _write_results(args.json, results)
+        atomic_write(args.json, json.dumps(doc, indent=1) + "\n")
+        print(f"results written to {args.json}")
     if args.figure:
         from pfplan.figures import draw_comparison
 
-        draw_comparison(results, args.figure)
+        draw_comparison(doc, args.figure)
         print(f"figure written to {args.figure}")
     return 0
 

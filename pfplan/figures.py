@@ -11,7 +11,7 @@
   initial states, evenly spaced in its layer (so no two nodes overlap) and ordered to
   shorten the edges.
 
-``draw_comparison`` writes the bar chart of ``pfplan compare --figure``.
+``draw_comparison`` writes the chart of ``pfplan compare --figure`` (success rates with intervals).
 """
 
 from __future__ import annotations
@@ -317,29 +317,56 @@ def draw_graphs(an: Analysis, sol: Solution | None, path: str | Path) -> None:
     plt.close(fig)
 
 
-def draw_comparison(results: list[dict], path: str | Path) -> None:
-    """Write a PNG bar chart of success, mean time to goal and peak force per results
-    document (``pfplan compare --figure``)."""
+def draw_comparison(doc: dict, path: str | Path) -> None:
+    """Write the PNG of ``pfplan compare --figure``: each mode's success rate with its 95 %
+    Wilson interval, and its mean time to goal (p95 as a tick); against the sweep variable
+    when the document sweeps one (:func:`models.comparison.run_comparison`)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    names = [r["mode"] for r in results]
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
-    axes[0].bar(names, [100 * r["success_rate"] for r in results], color="tab:green")
-    axes[0].set_ylabel("success (%)")
+    modes = list(dict.fromkeys(r["mode"] for r in doc["rows"]))
+    colours = {m: PALETTE[k % len(PALETTE)] for k, m in enumerate(modes)}
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+    sweep = doc.get("sweep")
+    if sweep is None:
+        xs = np.arange(len(modes))
+        for x, r in zip(xs, doc["rows"]):
+            lo, hi = r["ci"]
+            rate = r["success_rate"]
+            axes[0].bar(x, 100 * rate, color=colours[r["mode"]], alpha=0.8)
+            axes[0].errorbar(x, 100 * rate, yerr=[[100 * (rate - lo)], [100 * (hi - rate)]], color="k", capsize=5)
+            t = r["time_to_goal"]
+            if t["mean"] is None:
+                axes[1].text(x, 0, "none\nreached", ha="center", va="bottom", fontsize=8)
+            else:
+                axes[1].bar(x, t["mean"], color=colours[r["mode"]], alpha=0.8)
+                axes[1].plot([x - 0.3, x + 0.3], [t["p95"]] * 2, color="k")
+        for ax in axes:
+            ax.set_xticks(xs, modes, rotation=15)
+    else:
+        values = sweep["values"]
+        pos = {v: k for k, v in enumerate(values)}
+        width = 0.8 / max(len(modes), 1)
+        for k, m in enumerate(modes):
+            rows = [r for r in doc["rows"] if r["mode"] == m]
+            x = np.array([pos[r["sweep"][sweep["variable"]]] for r in rows]) + (k - (len(modes) - 1) / 2) * width
+            rate = np.array([r["success_rate"] for r in rows])
+            lo, hi = np.array([r["ci"] for r in rows]).T
+            axes[0].errorbar(x, 100 * rate, yerr=[100 * (rate - lo), 100 * (hi - rate)], fmt="o-", capsize=4,
+                             color=colours[m], label=m)
+            tm = [np.nan if r["time_to_goal"]["mean"] is None else r["time_to_goal"]["mean"] for r in rows]
+            axes[1].plot(x, tm, "o-", color=colours[m], label=m)
+        for ax in axes:
+            ax.set_xticks(range(len(values)), [f"{v:g}" for v in values])
+            label = "position uncertainty factor (× U)" if sweep["variable"] == "position" else "friction coefficient"
+            ax.set_xlabel(label)
+        axes[0].legend(fontsize=8, loc="lower left")
+    axes[0].set_ylabel("success (%), 95% Wilson interval")
     axes[0].set_ylim(0, 105)
-    axes[1].bar(names, [r["time_to_goal"]["mean"] or 0 for r in results], color="tab:blue")
-    axes[1].set_ylabel("mean time to goal (s)")
-    for i, r in enumerate(results):
-        if r["time_to_goal"]["mean"] is None:  # no trial reached the goal: no time to show
-            axes[1].text(i, 0, "none\nreached", ha="center", va="bottom", fontsize=8)
-    axes[2].bar(names, [r["peak_force"]["max"] or 0 for r in results], color="tab:red")
-    axes[2].set_ylabel("max peak force (N)")
-    for ax in axes:
-        ax.tick_params(axis="x", rotation=20)
-    fig.suptitle(f"{results[0]['task']}: {results[0]['trials']} trials per mode, seed {results[0]['seed']}")
+    axes[1].set_ylabel("time to goal (s): mean" + (", p95 tick" if sweep is None else ""))
+    fig.suptitle(f"{doc['task']}: {doc['trials']} paired trials per mode, seed {doc['seed']}")
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)

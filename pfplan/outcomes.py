@@ -22,4 +22,5 @@ class Outcome(StrEnum):
     GOAL_NOT_TOUCHED = "goal not touched"  #: position-only baseline: the goal parts are not all touched
     ARRIVED = "arrived"  #: position-only baseline: at the nominal goal configuration
     STALLED = "stalled"  #: position-only baseline: blocked short of it
+    SEARCH_FAILED = "search failed"  #: spiral baseline: the search reached its radius without finding the hole
     STOPPED = "stopped"  #: a trial ended by its ``stop_fn`` (tests and benchmarks)

@@ -26,13 +26,15 @@ KINDS = {"plan": "pfplan plan file", "results": "pfplan results file", "png": "P
          "html": "Meshcat HTML page"}
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-#: the results documents written by ``simulate --json`` (a dict) and ``compare --json`` (a list of them)
+#: the results documents written by ``simulate --json`` (a dict; a list of them from an earlier ``compare``)
 RESULTS_KEYS = frozenset({"task", "mode", "trials", "successes", "runs"})
+#: the ``format`` of results documents: ``simulate --json`` and ``compare --json``
+RESULTS_FORMATS = ("pfplan.results/1", "pfplan.compare/1")
 
 
 def _is_results(doc) -> bool:
     if isinstance(doc, dict):
-        return doc.get("format") == "pfplan.results/1" or RESULTS_KEYS <= set(doc)
+        return doc.get("format") in RESULTS_FORMATS or RESULTS_KEYS <= set(doc)
     if isinstance(doc, list):
         return bool(doc) and all(_is_results(d) and isinstance(d, dict) for d in doc)
     return False

@@ -105,3 +105,33 @@ def results_table(results: list[dict]) -> str:
                      "-" if r["realtime_factor"] is None else f"{r['realtime_factor']:.1f}x"])
     return table(rows, ["mode", "success", "rate", "time to goal mean/p95 (s)", "peak force mean/max (N)",
                         "replans", "failures", "real-time"])
+
+
+def _sweep_text(point: dict | None) -> str:
+    return "-" if not point else " ".join(f"{k}={v:g}" for k, v in point.items())
+
+
+def comparison_table(doc: dict) -> str:
+    """The rows and paired tests of a ``compare`` document (:func:`models.comparison.run_comparison`)."""
+    sweeping = doc.get("sweep") is not None
+    rows = []
+    for r in doc["rows"]:
+        t, f = r["time_to_goal"], r["peak_force"]
+        lo, hi = r["ci"]
+        rows.append(([_sweep_text(r["sweep"])] if sweeping else [])
+                    + [r["mode"], f"{r['successes']}/{r['trials']}", f"{100 * r['success_rate']:.0f}%",
+                       f"[{100 * lo:.0f}%, {100 * hi:.0f}%]",
+                       "-" if t["mean"] is None else f"{t['mean']:.2f} / {t['p95']:.2f}",
+                       "-" if f["mean"] is None else f"{f['mean']:.1f} / {f['max']:.1f}", str(r["replans"]),
+                       " ".join(f"{k}:{v}" for k, v in r["failures"].items()) or "-"])
+    head = ((["sweep"] if sweeping else []) + ["mode", "success", "rate", "95% CI (Wilson)",
+                                               "time to goal mean/p95 (s)", "peak force mean/max (N)", "replans",
+                                               "failures"])
+    out = [f"{doc['task']}: {doc['trials']} paired trials per mode, seed {doc['seed']}", table(rows, head)]
+    if doc["pairs"]:
+        prs = [([_sweep_text(p["sweep"])] if sweeping else [])
+               + [f"{p['a']} vs {p['b']}", str(p["only_a"]), str(p["only_b"]), f"{p['p_value']:.3g}"]
+               for p in doc["pairs"]]
+        out += ["McNemar's exact test on the paired outcomes (only a / only b: trials only that one succeeded):",
+                table(prs, (["sweep"] if sweeping else []) + ["a vs b", "only a", "only b", "p-value"])]
+    return "\n".join(out)

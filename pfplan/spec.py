@@ -21,6 +21,7 @@ import yaml
 
 from pfplan.dofs import ALL_DOFS, ROTATIONAL
 from pfplan.errors import TaskError
+from pfplan.spiral import Spiral, parse_spiral
 
 SHAPES = ("box", "cylinder", "convex", "mesh")
 #: the control modes that execute operators (DESIGN.md §6); the plan file has a spec for each
@@ -86,6 +87,7 @@ class Control:
     timeout: float = 12.0  #: executor: simulated seconds before a trial times out
     loop_limit: int = 6  #: executor: visits of a repetitive loop before giving up
     jam_time: float = 1.0  #: executor: seconds without progress in a non-goal state = jam
+    spiral: Spiral = field(default_factory=Spiral)  #: the spiral-search baseline (pfplan.spiral)
 
 
 @dataclass(frozen=True)
@@ -353,7 +355,9 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
         c = _mapping(d["control"], "control", fields)
         values = {}
         for k, v in c.items():
-            if k == "loop_limit":
+            if k == "spiral":
+                values[k] = parse_spiral(v, len(dofs))
+            elif k == "loop_limit":
                 if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                     raise _fail("control.loop_limit", v, "expected a positive integer")
                 values[k] = v

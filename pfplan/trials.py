@@ -26,6 +26,8 @@ import numpy as np
 from pfplan.dofs import present_axes, translation_W
 from pfplan.spec import Task
 
+#: the modes ``pfplan compare`` runs besides the planner's (spec.MODES): what a user without pfplan does
+BASELINES = ("position", "spiral")
 #: ``format`` of the results documents of ``simulate --json`` and ``compare --json``
 RESULTS_FORMAT = "pfplan.results/1"
 BIAS_FRACTION = 0.4

@@ -50,18 +50,42 @@ def test_the_figure_is_a_png_of_the_expected_size(tmp_path):
 def test_the_comparison_chart_and_table_show_a_mode_that_never_reached_the_goal(tmp_path):
     from matplotlib.image import imread
 
-    from pfplan.report import results_table
+    from pfplan.report import comparison_table, results_table
     from pfplan.spec import load_task
+    from pfplan.stats import pairs, row
     from pfplan.trials import summarise
 
     task = load_task(ROOT / "tasks" / "block_corner_2d.yaml")
-    rec = {"success": True, "reason": None, "time": 1.5, "peak_force": 4.0, "replans": 0, "sim_time": 2.0,
-           "wall_time": 1.0}
+    rec = {"trial": 0, "success": True, "reason": None, "time": 1.5, "peak_force": 4.0, "replans": 0,
+           "sim_time": 2.0, "wall_time": 1.0}
     results = [summarise(task, "damping", 0, [rec]),
-               summarise(task, "position only", 0, [dict(rec, success=False, reason="goal not touched")])]
+               summarise(task, "position", 0, [dict(rec, success=False, reason="goal not touched")])]
+    doc = {"task": task.name, "seed": 0, "trials": 1, "sweep": None, "rows": [row(s) for s in results],
+           "pairs": pairs(results)}
     out = tmp_path / "c.png"
-    draw_comparison(results, out)
+    draw_comparison(doc, out)
     assert out.read_bytes()[:4] == b"\x89PNG" and imread(out).shape[1] > 2 * imread(out).shape[0]
     lines = results_table(results).splitlines()
     assert len(lines) == 4 and lines[2].split()[:3] == ["damping", "1/1", "100%"]
-    assert "goal not touched:1" in lines[3] and lines[3].split()[4] == "-"  # no time to goal
+    assert "goal not touched:1" in lines[3] and lines[3].split()[3] == "-"  # no time to goal
+    text = comparison_table(doc).splitlines()
+    assert text[3].split()[:5] == ["damping", "1/1", "100%", "[21%,", "100%]"]
+    assert text[4].split()[:5] == ["position", "0/1", "0%", "[0%,", "79%]"] and "goal not touched:1" in text[4]
+    assert text[-1].split() == ["damping", "vs", "position", "1", "0", "1"]
+
+
+def test_the_sweep_chart_is_drawn_against_the_sweep_variable(tmp_path):
+    from pfplan.spec import load_task
+    from pfplan.stats import row
+    from pfplan.trials import summarise
+
+    task = load_task(ROOT / "tasks" / "block_corner_2d.yaml")
+    rec = {"trial": 0, "success": True, "reason": None, "time": 1.5, "peak_force": 4.0, "replans": 0,
+           "sim_time": 2.0, "wall_time": 1.0}
+    rows = [row(summarise(task, m, 0, [dict(rec, success=k > 0)]), {"position": k})
+            for k in (0.5, 1.0, 2.0) for m in ("damping", "spiral")]
+    doc = {"task": task.name, "seed": 0, "trials": 1, "sweep": {"variable": "position", "values": [0.5, 1.0, 2.0]},
+           "rows": rows, "pairs": []}
+    out = tmp_path / "s.png"
+    draw_comparison(doc, out)
+    assert out.read_bytes()[:4] == b"\x89PNG"

@@ -62,17 +62,18 @@ def test_simulate_refuses_a_plan_of_another_task(tmp_path, capsys):
     assert "is a plan for task 'peg-hole-2d', not 'block-corner-2d'" in err and len(err.strip().splitlines()) == 1
 
 
-def test_compare_runs_every_mode_and_the_position_only_baseline(tmp_path, capsys):
+def test_compare_runs_a_mode_and_the_baselines_on_the_same_draws(tmp_path, capsys):
     out, fig = tmp_path / "cmp.json", tmp_path / "cmp.png"
-    code = main(["compare", str(ROOT / "tasks" / "peg_hole_2d.yaml"), "--modes", "damping", "--trials", "2",
-                 "--json", str(out), "--figure", str(fig)])
+    code = main(["compare", str(ROOT / "tasks" / "peg_hole_2d.yaml"), "--modes", "damping,position", "--trials", "2",
+                 "--json", str(out), "--figure", str(fig), "--jobs", "1"])
     assert code == 0
     res = json.loads(out.read_text())
-    assert [r["mode"] for r in res] == ["damping", "position only"]
-    assert res[0]["successes"] == 2
-    assert all(r["trials"] == 2 for r in res)
+    assert [r["mode"] for r in res["rows"]] == ["damping", "position"]
+    assert res["rows"][0]["successes"] == 2
+    assert all(r["trials"] == 2 for r in res["rows"])
+    assert [(p["a"], p["b"]) for p in res["pairs"]] == [("damping", "position")]
     assert fig.read_bytes()[:4] == b"\x89PNG"
-    assert "position only" in capsys.readouterr().out
+    assert "position" in capsys.readouterr().out
 
 
 def test_compare_refuses_an_unknown_mode(capsys):

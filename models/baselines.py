@@ -1,0 +1,209 @@
+"""What a user without pfplan does: the ``position`` and ``spiral`` baselines of ``pfplan compare``.
+
+* ``position`` (:func:`run_position`): position control alone, straight to the nominal goal
+  configuration, no force feedback; it stops on arrival or when blocked.
+* ``spiral`` (:func:`run_spiral`): guarded descent along the insertion, an Archimedean spiral
+  search in the plane normal to it under a pressing force, then the insertion (the
+  industrial practice; the phases and ``control.spiral`` in :mod:`pfplan.spiral`). It runs
+  on the hybrid force/velocity controller.
+
+Both run on the trial's draw (offset, sensor error, start, push) like the planner's modes,
+and succeed when the simulator's true contacts at the end touch every goal part: there is
+no executor to recognise the goal, so ``goal not confirmed`` cannot happen to them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from controllers.command import Command
+from models.trial import TrialLog, run_trial
+from pfplan.errors import PfplanError
+from pfplan.outcomes import Outcome
+from pfplan.pipeline import Analysis
+from pfplan.spiral import plane_basis, spiral_offset, spiral_step
+from pfplan.stillness import StillWatch
+from pfplan.trials import BASELINES, PUSH_DURATION, TrialDraw
+
+
+def goal_configuration(an: Analysis) -> np.ndarray:
+    """A nominal configuration of the goal: the centre of the goal hypotheses' samples."""
+    goal = set(an.task.goal.contacts)
+    pts = [h.points for h in an.cs.hypotheses if h.surfaces and goal <= h.parts]
+    if not pts:
+        raise PfplanError("no sampled configuration touches all goal parts")
+    best = min(pts, key=len)  # the most specific hypothesis (a formation has few points)
+    return best.mean(axis=0)
+
+
+def insertion_direction(an: Analysis) -> np.ndarray:
+    """The unit insertion direction (scaled): ``control.spiral.direction``, else minus the mean
+    outward normal of the C-surfaces of the goal's parts."""
+    given = an.task.control.spiral.direction
+    if given is not None:
+        e = np.asarray(given, float)
+    else:
+        normals = [s.normal for s in an.cs.surfaces if s.part_name in set(an.task.goal.contacts)]
+        if not normals:
+            raise PfplanError("no C-surface of a goal part: give control.spiral.direction")
+        e = -np.mean(np.asarray(normals, float), axis=0)
+    if np.linalg.norm(e) < 1e-9:
+        raise PfplanError("the goal parts' normals cancel out: give control.spiral.direction")
+    return e / np.linalg.norm(e)
+
+
+def _push(draw: TrialDraw):
+    from models.scene import Push
+
+    if draw.push_newtons <= 0:
+        return None
+    return Push(newtons=draw.push_newtons, start=draw.push_time, duration=PUSH_DURATION,
+                direction_W=draw.push_direction_W)
+
+
+def _simulate(an: Analysis, policy, mode: str, draw: TrialDraw) -> TrialLog:
+    return run_trial(an.task, policy, mode, draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
+                     ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]), push=_push(draw))
+
+
+def _record(an: Analysis, draw: TrialDraw, log: TrialLog, outcome) -> dict:
+    ok = log.fault is None and set(an.task.goal.contacts) <= set(log.contacts)
+    if ok:
+        reason = None
+    elif log.fault is not None:
+        reason = log.fault.split(" at t = ")[0]
+    elif outcome in (None, Outcome.ARRIVED):
+        reason = Outcome.TIMEOUT if outcome is None else Outcome.GOAL_NOT_TOUCHED
+    else:
+        reason = outcome
+    rec = {"trial": draw.index, "success": ok, "reason": reason, "time": log.sim_time,
+           "peak_force": log.peak_force, "replans": 0, "sim_time": log.sim_time, "wall_time": log.wall_time,
+           "contacts": log.contacts, "offset": draw.offset.tolist(), "start": draw.q0.tolist(),
+           "outcome": None if outcome is None else str(outcome)}
+    if log.fault is not None:
+        rec["fault"] = log.fault
+    return rec
+
+
+def run_position(an: Analysis, draw: TrialDraw, tol: float = 1e-4) -> dict:
+    """Position control alone: move straight to the nominal goal configuration, then stop.
+
+    It stops on arrival (within ``tol``) or when blocked for ``control.jam_time``; it
+    succeeds when the true contacts then touch every goal part (else ``goal not touched``).
+    """
+    c = an.task.control
+    target = goal_configuration(an)
+    scales = an.cs.scales
+    still = StillWatch(tol=tol, duration=c.jam_time, since=0.0, q=np.asarray(draw.q0, float))
+
+    def policy(t, q, f):
+        d = (target - q) * scales
+        if np.linalg.norm(d) <= tol:
+            return Command.stop(state="position", outcome=Outcome.ARRIVED)
+        if still.update(t, q):  # blocked short of the target: position control is done
+            return Command.stop(state="position", outcome=Outcome.STALLED)
+        return Command.stiffness(d, c.stiffness, min(c.lead, float(np.linalg.norm(d))), state="position")
+
+    log = _simulate(an, policy, "stiffness", draw)
+    rec = _record(an, draw, log, log.outcome)
+    if not rec["success"] and rec["reason"] in (Outcome.STALLED, Outcome.TIMEOUT):
+        rec["reason"] = Outcome.GOAL_NOT_TOUCHED
+    return rec
+
+
+class SpiralPolicy:
+    """The spiral search as a ``policy(t, q, f) -> Command`` on the hybrid controller (scaled units).
+
+    Phases: ``approach``, ``descend``, ``search``, ``insert`` (:mod:`pfplan.spiral`). Mutable:
+    one policy per trial.
+    """
+
+    GAIN = 20.0  #: 1/s, lateral tracking of the spiral path and of the approach point
+    TOL = 1e-4  #: m, arrival at the approach point
+
+    def __init__(self, an: Analysis, q0: np.ndarray):
+        task = an.task
+        self.c, self.p = task.control, task.control.spiral
+        self.scales = np.asarray(an.cs.scales, float)
+        self.e = insertion_direction(an)
+        self.basis = plane_basis(self.e)
+        goal = goal_configuration(an) * self.scales
+        U = np.asarray(task.uncertainty.position, float) * self.scales
+        self.goal_depth = float(goal @ self.e)
+        self.depth_tol = 2.0 * float(np.abs(U) @ np.abs(self.e))
+        self.max_radius = self.p.radius * float(np.linalg.norm(self.basis @ np.abs(U)))
+        q0s = np.asarray(q0, float) * self.scales
+        self.approach = goal + self.e * float((q0s - goal) @ self.e)
+        self.phase = "approach"
+        self.theta = 0.0
+        self.centre = None
+        self.contact_depth = 0.0
+        self.t_last = None
+        self.still = StillWatch(tol=self.TOL, duration=self.c.jam_time)
+
+    def _velocity(self, v: np.ndarray, force: bool) -> Command:
+        speed = float(np.linalg.norm(v))
+        direction = v / speed if speed > 1e-12 else self.basis[0]
+        normal = [(-self.e).tolist()] if force else []
+        return Command.hybrid(normal, self.p.force if force else 0.0, direction, speed, state=self.phase)
+
+    def _lateral(self, v: np.ndarray) -> np.ndarray:
+        return self.basis.T @ (self.basis @ v)
+
+    def __call__(self, t: float, q: np.ndarray, f: np.ndarray) -> Command:
+        dt = 0.0 if self.t_last is None else t - self.t_last
+        self.t_last = t
+        qs = np.asarray(q, float) * self.scales
+        f = np.asarray(f, float)
+        push = float(f @ -self.e)  # the force against the insertion
+        depth = float(qs @ self.e)
+        at_goal_depth = depth >= self.goal_depth - self.depth_tol
+        if self.phase == "approach":
+            err = self.approach - qs
+            if np.linalg.norm(err) <= self.TOL or np.linalg.norm(f) >= self.p.contact_force:
+                self.phase = "descend"
+            else:
+                v = err / np.linalg.norm(err) * min(self.c.speed, self.GAIN * float(np.linalg.norm(err)))
+                return self._velocity(v, force=False)
+        if self.phase in ("descend", "insert"):
+            if push >= self.p.contact_force:
+                if at_goal_depth:
+                    return Command.stop(state=self.phase, outcome=Outcome.ARRIVED)
+                self.phase, self.contact_depth = "search", depth
+                if self.centre is None:
+                    self.centre = self._lateral(qs)
+            else:
+                comply = self.c.admittance * self._lateral(f) if self.phase == "insert" else 0.0
+                if self.phase == "insert" and self.still.update(t, qs):
+                    return Command.stop(state=self.phase, outcome=Outcome.STALLED)
+                return self._velocity(self.p.descent_speed * self.e + comply, force=False)
+        # search: press along the insertion, follow the spiral across it
+        if depth - self.contact_depth >= self.p.drop or np.linalg.norm(self._lateral(f)) >= self.p.lateral_force:
+            self.phase = "insert"
+            self.still.reset()
+            return self._velocity(self.p.descent_speed * self.e, force=False)
+        before = spiral_offset(self.theta, self.p.pitch, self.basis)
+        self.theta = spiral_step(self.theta, self.p.pitch, self.p.speed, dt)
+        if self.p.pitch * self.theta / (2 * np.pi) > self.max_radius:
+            return Command.stop(state=self.phase, outcome=Outcome.SEARCH_FAILED)
+        target = self.centre + spiral_offset(self.theta, self.p.pitch, self.basis)
+        feed = (target - self.centre - before) / dt if dt > 0 else 0.0
+        return self._velocity(feed + self.GAIN * self._lateral(target - qs), force=True)
+
+
+def run_spiral(an: Analysis, draw: TrialDraw) -> dict:
+    """One trial of the spiral-search baseline (:class:`SpiralPolicy`) on the hybrid controller."""
+    policy = SpiralPolicy(an, draw.q0)
+    log = _simulate(an, policy, "hybrid", draw)
+    rec = _record(an, draw, log, log.outcome)
+    rec["phase"] = policy.phase
+    return rec
+
+
+def run_baseline_trial(an: Analysis, mode: str, draw: TrialDraw) -> dict:
+    """One trial of the baseline ``mode`` (one of :data:`BASELINES`)."""
+    if mode == "position":
+        return run_position(an, draw)
+    if mode == "spiral":
+        return run_spiral(an, draw)
+    raise ValueError(f"mode: expected one of {', '.join(BASELINES)}, got {mode!r}")

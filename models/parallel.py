@@ -1,0 +1,188 @@
+"""Trials of a comparison in worker processes or on a Dask cluster, with the same results as in one process.
+
+A trial depends only on what it is given: the analysis and operators, the mode, and its draw
+(:func:`pfplan.trials.draw_trial` seeds it by its index, ``default_rng([seed, index])``), so
+where it runs changes nothing but its wall time. :class:`TrialPool` runs a list of
+``(mode, index)`` trials
+
+* in this process (``jobs=1``);
+* in ``jobs`` worker processes (:class:`concurrent.futures.ProcessPoolExecutor`): the
+  campaign (analysis, operators, seed, push) is pickled once to a temporary file that each
+  worker reads once;
+* on a Dask distributed cluster (``scheduler`` = its address, ``tcp://host:8786``): the
+  campaign is scattered to every worker once, and each trial is a task. The workers must
+  import ``pfplan``, ``models`` and ``controllers`` (the same code: install pfplan there).
+
+Records come back in the order the trials were given.
+"""
+
+from __future__ import annotations
+
+import functools
+import io
+import os
+import pickle
+import tempfile
+from dataclasses import dataclass
+
+from pfplan.errors import DependencyError, UsageError
+from pfplan.executor import Operators
+from pfplan.pipeline import Analysis
+from pfplan.spec import MODES
+from pfplan.trials import draw_trial
+
+
+#: the failure reason of a planner mode's trials where the task (a sweep point) has no plan
+NO_PLAN = "no plan"
+
+
+@dataclass(frozen=True)
+class Campaign:
+    """What every trial of one comparison point shares.
+
+    Pickled without the analysis's FCL scene (FCL objects do not pickle); unpickling
+    rebuilds it from the task, as the analysis cache does.
+    """
+
+    an: Analysis
+    ops: Operators | None  #: None: no plan (the planner's modes then fail with ``no plan``)
+    seed: int
+    push: float = 0.0
+
+    def __reduce__(self):
+        buf = io.BytesIO()
+        _Pickler(buf, self.an.task).dump((self.an, self.ops, self.seed, self.push))
+        return (_campaign_from_bytes, (self.an.task, buf.getvalue()))
+
+
+class _Pickler(pickle.Pickler):
+    def __init__(self, file, task):
+        super().__init__(file, protocol=pickle.HIGHEST_PROTOCOL)
+        self._task = task
+
+    def persistent_id(self, obj):
+        from pfplan.geometry import Scene
+
+        if obj is self._task:
+            return "task"
+        return "scene" if isinstance(obj, Scene) else None
+
+
+class _Unpickler(pickle.Unpickler):
+    def __init__(self, file, task):
+        super().__init__(file)
+        self._task, self._scene = task, None
+
+    def persistent_load(self, pid):
+        if pid == "task":
+            return self._task
+        if pid == "scene":
+            from pfplan.geometry import Scene
+
+            if self._scene is None:
+                self._scene = Scene.from_task(self._task)
+            return self._scene
+        raise pickle.UnpicklingError(f"unknown persistent id {pid!r}")
+
+
+def _campaign_from_bytes(task, data: bytes) -> Campaign:
+    return Campaign(*_Unpickler(io.BytesIO(data), task).load())
+
+
+def run_trial_of(campaign: Campaign, mode: str, index: int) -> dict:
+    """One trial ``index`` of ``mode`` (a planner mode or a baseline): its record."""
+    from models.baselines import run_baseline_trial
+    from models.runner import run_one
+
+    draw = draw_trial(campaign.an.task, campaign.seed, index, campaign.push)
+    if mode in MODES and campaign.ops is None:
+        return {"trial": index, "success": False, "reason": NO_PLAN, "time": 0.0, "peak_force": 0.0, "replans": 0,
+                "sim_time": 0.0, "wall_time": 0.0}
+    if mode in MODES:
+        rec, _ = run_one(campaign.an, campaign.ops, mode, draw)
+        return rec
+    return run_baseline_trial(campaign.an, mode, draw)
+
+
+@functools.lru_cache(maxsize=4)
+def _load(path: str) -> Campaign:
+    with open(path, "rb") as f:
+        return pickle.load(f)
+
+
+def _run_from_file(path: str, mode: str, index: int) -> dict:
+    return run_trial_of(_load(path), mode, index)
+
+
+class TrialPool:
+    """Where trials run: here, in ``jobs`` processes, or on the Dask cluster at ``scheduler``.
+
+    Use as a context manager; :meth:`run` may be called several times (one per sweep point).
+
+    Raises
+    ------
+    DependencyError
+        ``scheduler`` given without the ``distributed`` package (``pip install 'pfplan[dask]'``).
+    UsageError
+        The scheduler cannot be reached.
+    """
+
+    def __init__(self, jobs: int = 1, scheduler: str | None = None):
+        self.jobs, self.scheduler = int(jobs), scheduler
+        self._pool = self._client = None
+        self._files: list[str] = []
+
+    def __enter__(self) -> "TrialPool":
+        if self.scheduler is not None:
+            try:
+                from distributed import Client
+            except ImportError:
+                raise DependencyError("--scheduler needs Dask distributed: pip install 'pfplan[dask]'") from None
+            try:
+                self._client = Client(self.scheduler, timeout="10s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise UsageError(f"--scheduler: cannot reach a Dask scheduler at {self.scheduler!r} ({exc})") from None
+        elif self.jobs > 1:
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(self.jobs)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+        if self._client is not None:
+            self._client.close()
+        for path in self._files:
+            try:
+                os.unlink(path)
+            except OSError:
+                pass
+
+    def run(self, campaign: Campaign, trials: list[tuple[str, int]], on_done=None) -> list[dict]:
+        """The records of ``trials`` (``(mode, index)`` pairs), in that order; ``on_done()`` after each."""
+        tick = on_done or (lambda: None)
+        if self._client is not None:
+            shared = self._client.scatter(campaign, broadcast=True)
+            futures = [self._client.submit(run_trial_of, shared, m, i, pure=False) for m, i in trials]
+            from distributed import as_completed
+
+            for _ in as_completed(futures):
+                tick()
+            return self._client.gather(futures)
+        if self._pool is not None:
+            fd, path = tempfile.mkstemp(prefix="pfplan-campaign-", suffix=".pickle")
+            self._files.append(path)
+            with os.fdopen(fd, "wb") as f:
+                pickle.dump(campaign, f, protocol=pickle.HIGHEST_PROTOCOL)
+            futures = [self._pool.submit(_run_from_file, path, m, i) for m, i in trials]
+            out = []
+            for fut in futures:
+                out.append(fut.result())
+                tick()
+            return out
+        out = []
+        for m, i in trials:
+            out.append(run_trial_of(campaign, m, i))
+            tick()
+        return out
