@@ -8,7 +8,9 @@ paired, and :func:`pfplan.stats.pairs` applies McNemar's exact test to them.
 A **sweep** varies the task and plans afresh at each point:
 
 * ``position=k1,k2,…``: the position uncertainty multiplied by each factor (the planner's
-  ``U`` and the trials' drawn offsets alike);
+  ``U`` and the trials' drawn offsets alike); the planner's grid cell stays the same in
+  metres (``planning.resolution`` divided by the factor, at most 1), else a larger ``U``
+  would coarsen the grid past a small clearance;
 * ``friction=μ1,μ2,…``: the friction coefficient set to each value (in the planner's cones
   and jam test, and in the simulated contact).
 
@@ -41,9 +43,12 @@ def swept_task(task: Task, variable: str, value: float) -> Task:
     The result has no ``source``, so the analysis cache (keyed by the file) is not used for it.
     """
     if variable == "position":
-        u = task.uncertainty
+        u, planning = task.uncertainty, task.planning
         scaled = tuple(float(x) * value for x in u.position)
-        return dataclasses.replace(task, uncertainty=dataclasses.replace(u, position=scaled), source=None)
+        # the grid cell is a fraction of U: keep it in metres, so a larger U loses no small contact
+        cell = dataclasses.replace(planning, resolution=min(1.0, planning.resolution / value))
+        return dataclasses.replace(task, uncertainty=dataclasses.replace(u, position=scaled), planning=cell,
+                                   source=None)
     if variable == "friction":
         return dataclasses.replace(task, friction=float(value), source=None)
     raise ValueError(f"sweep variable: expected one of {', '.join(SWEEP_VARIABLES)}, got {variable!r}")

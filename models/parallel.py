@@ -25,7 +25,7 @@ import pickle
 import tempfile
 from dataclasses import dataclass
 
-from pfplan.errors import DependencyError, UsageError
+from pfplan.errors import DependencyError, PfplanError, UsageError
 from pfplan.executor import Operators
 from pfplan.pipeline import Analysis
 from pfplan.spec import MODES
@@ -101,7 +101,11 @@ def run_trial_of(campaign: Campaign, mode: str, index: int) -> dict:
     if mode in MODES:
         rec, _ = run_one(campaign.an, campaign.ops, mode, draw)
         return rec
-    return run_baseline_trial(campaign.an, mode, draw)
+    try:
+        return run_baseline_trial(campaign.an, mode, draw)
+    except PfplanError as exc:  # e.g. no sampled goal configuration to aim at: the trial fails, the campaign goes on
+        return {"trial": index, "success": False, "reason": f"no baseline target ({exc})", "time": 0.0,
+                "peak_force": 0.0, "replans": 0, "sim_time": 0.0, "wall_time": 0.0}
 
 
 @functools.lru_cache(maxsize=4)

@@ -38,7 +38,7 @@ class Spiral:
 
     direction: tuple[float, ...] | None = None  #: insertion direction (scaled dofs); None: from the goal's normals
     descent_speed: float = 0.01  #: speed of the guarded moves (m/s)
-    contact_force: float = 2.0  #: force against the insertion that ends a guarded move (N)
+    contact_force: float = 1.0  #: force against the insertion that ends a guarded move (N; 2·U_M of the shipped tasks)
     force: float = 2.0  #: force pressed along the insertion while searching and inserting (N)
     pitch: float = 0.0004  #: radial growth of the spiral per turn (m)
     speed: float = 0.01  #: speed along the spiral (m/s)
