@@ -130,7 +130,8 @@ class SpiralPolicy:
         goal = goal_configuration(an) * self.scales
         U = np.asarray(task.uncertainty.position, float) * self.scales
         self.goal_depth = float(goal @ self.e)
-        self.depth_tol = 2.0 * float(np.abs(U) @ np.abs(self.e))
+        # a true contact at the goal depth reads within U (along e) of the nominal one, plus compliance
+        self.depth_tol = float(np.abs(U) @ np.abs(self.e)) + self.p.drop
         self.max_radius = self.p.radius * float(np.linalg.norm(self.basis @ np.abs(U)))
         q0s = np.asarray(q0, float) * self.scales
         self.approach = goal + self.e * float((q0s - goal) @ self.e)

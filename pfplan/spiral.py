@@ -6,7 +6,7 @@ The industrial way to insert a peg whose hole is known only to ``±U`` (``pfplan
 1. **approach** the point on the insertion axis through the nominal goal, at the start's
    height along the insertion (position-controlled, stopping early on a contact force);
 2. **guarded descent** along the insertion direction ``e`` at ``descent_speed`` until the
-   force against it reaches ``contact_force``; a contact within ``2·U·|e|`` of the nominal
+   force against it reaches ``contact_force``; a contact within ``U·|e| + drop`` of the nominal
    goal depth is the goal already;
 3. **spiral search** in the plane normal to ``e``, pressing along ``e`` with ``force``
    (hybrid force/velocity control): an Archimedean spiral ``r = pitch·θ/2π`` around the
@@ -16,7 +16,7 @@ The industrial way to insert a peg whose hole is known only to ``±U`` (``pfplan
    The hole is found when the part advances ``drop`` along ``e`` past the contact, or when
    the force across ``e`` reaches ``lateral_force`` (the part caught on the hole's edge);
 4. **insertion**: pressing along ``e`` with ``force``, compliant across it, until the part
-   rests within ``2·U·|e|`` of the goal depth with ``contact_force`` against it.
+   rests within ``U·|e| + drop`` of the goal depth with ``contact_force`` against it.
 
 The insertion direction is ``direction`` when given (scaled dof coordinates), else minus the
 mean outward normal of the C-surfaces of the goal's parts.
