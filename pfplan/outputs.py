@@ -20,20 +20,22 @@ import tempfile
 from pathlib import Path
 
 from pfplan.errors import PlanFileError
-from pfplan.trials import RESULTS_FORMAT
+from pfplan.trials import COMPARE_FORMAT, RESULTS_FORMAT
 
 #: kind -> what it is called in messages
 KINDS = {"plan": "pfplan plan file", "results": "pfplan results file", "png": "PNG image",
          "html": "Meshcat HTML page"}
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-#: the results documents written by ``simulate --json`` (a dict) and ``compare --json`` (a list of them)
+#: the results documents written by ``simulate --json`` (a dict; a list of them from an earlier ``compare``)
 RESULTS_KEYS = frozenset({"task", "mode", "trials", "successes", "runs"})
+#: the ``format`` of results documents: ``simulate --json`` and ``compare --json``
+RESULTS_FORMATS = (RESULTS_FORMAT, COMPARE_FORMAT)
 
 
 def _is_results(doc) -> bool:
     if isinstance(doc, dict):
-        return doc.get("format") == RESULTS_FORMAT or RESULTS_KEYS <= set(doc)
+        return doc.get("format") in RESULTS_FORMATS or RESULTS_KEYS <= set(doc)
     if isinstance(doc, list):
         return bool(doc) and all(_is_results(d) and isinstance(d, dict) for d in doc)
     return False

@@ -26,8 +26,12 @@ import numpy as np
 from pfplan.dofs import present_axes, translation_W
 from pfplan.spec import Task
 
+#: the modes ``pfplan compare`` runs besides the planner's (spec.MODES): what a user without pfplan does
+BASELINES = ("position", "spiral")
 #: ``format`` of the results documents of ``simulate --json`` and ``compare --json``
 RESULTS_FORMAT = "pfplan.results/1"
+#: the ``format`` of a ``compare --json`` document
+COMPARE_FORMAT = "pfplan.compare/1"
 BIAS_FRACTION = 0.4
 NOISE_FRACTION = 0.05
 #: a push starts at a time uniform in this window (simulated s)
