@@ -19,12 +19,12 @@ Records come back in the order the trials were given.
 from __future__ import annotations
 
 import functools
-import io
 import os
 import pickle
 import tempfile
 from dataclasses import dataclass
 
+from pfplan.cache import pickle_without_scene, unpickle_with_scene
 from pfplan.errors import DependencyError, PfplanError, UsageError
 from pfplan.executor import Operators
 from pfplan.pipeline import Analysis
@@ -50,43 +50,12 @@ class Campaign:
     push: float = 0.0
 
     def __reduce__(self):
-        buf = io.BytesIO()
-        _Pickler(buf, self.an.task).dump((self.an, self.ops, self.seed, self.push))
-        return (_campaign_from_bytes, (self.an.task, buf.getvalue()))
-
-
-class _Pickler(pickle.Pickler):
-    def __init__(self, file, task):
-        super().__init__(file, protocol=pickle.HIGHEST_PROTOCOL)
-        self._task = task
-
-    def persistent_id(self, obj):
-        from pfplan.geometry import Scene
-
-        if obj is self._task:
-            return "task"
-        return "scene" if isinstance(obj, Scene) else None
-
-
-class _Unpickler(pickle.Unpickler):
-    def __init__(self, file, task):
-        super().__init__(file)
-        self._task, self._scene = task, None
-
-    def persistent_load(self, pid):
-        if pid == "task":
-            return self._task
-        if pid == "scene":
-            from pfplan.geometry import Scene
-
-            if self._scene is None:
-                self._scene = Scene.from_task(self._task)
-            return self._scene
-        raise pickle.UnpicklingError(f"unknown persistent id {pid!r}")
+        data = pickle_without_scene((self.an, self.ops, self.seed, self.push), self.an.task)
+        return (_campaign_from_bytes, (self.an.task, data))
 
 
 def _campaign_from_bytes(task, data: bytes) -> Campaign:
-    return Campaign(*_Unpickler(io.BytesIO(data), task).load())
+    return Campaign(*unpickle_with_scene(data, task))
 
 
 def run_trial_of(campaign: Campaign, mode: str, index: int) -> dict:

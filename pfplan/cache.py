@@ -125,11 +125,22 @@ class _Unpickler(pickle.Unpickler):
         raise pickle.UnpicklingError(f"unknown persistent id {pid!r}")
 
 
+def pickle_without_scene(obj, task: Task) -> bytes:
+    """``obj`` (an analysis, or a tuple holding one) pickled with ``task`` and the FCL scene
+    left out: FCL objects do not pickle; :func:`unpickle_with_scene` rebuilds the scene."""
+    buf = io.BytesIO()
+    _Pickler(buf, task).dump(obj)
+    return buf.getvalue()
+
+
+def unpickle_with_scene(data: bytes, task: Task):
+    """The object of :func:`pickle_without_scene`, ``task`` put back and the scene rebuilt from it."""
+    return _Unpickler(io.BytesIO(data), task).load()
+
+
 def dumps(an, task: Task, key: str) -> bytes:
     """An entry's bytes: header line, then the pickled analysis (``task`` left out)."""
-    buf = io.BytesIO()
-    _Pickler(buf, task).dump(an)
-    payload = buf.getvalue()
+    payload = pickle_without_scene(an, task)
     header = b" ".join([FORMAT, key.encode(), hashlib.sha256(payload).hexdigest().encode()]) + b"\n"
     return header + payload
 
@@ -151,7 +162,7 @@ def loads(data: bytes, task: Task, key: str):
     if hashlib.sha256(payload).hexdigest().encode() != parts[2]:
         raise ValueError("checksum mismatch (truncated or corrupt)")
     try:
-        an = _Unpickler(io.BytesIO(payload), task).load()
+        an = unpickle_with_scene(payload, task)
     except Exception as exc:  # any unpickling failure means: rebuild
         raise ValueError(f"cannot unpickle ({type(exc).__name__})") from None
     from pfplan.pipeline import Analysis
