@@ -74,16 +74,8 @@ def _number(low: float, high: float | None = None, low_open: bool = False):
     return parse
 
 
-def _modes(text: str) -> list[str]:
-    modes = [m.strip() for m in text.split(",") if m.strip()]
-    bad = [m for m in modes if m not in MODES]
-    if bad or not modes or len(set(modes)) != len(modes):
-        raise argparse.ArgumentTypeError(f"expected a comma-separated list of {', '.join(MODES)} (each once), "
-                                         f"got {text!r}")
-    return modes
-
-
 def _compare_modes(text: str) -> list[str]:
+    """``compare --modes``: a comma-separated list of control modes and baselines, each once."""
     allowed = (*MODES, *BASELINES)
     modes = [m.strip() for m in text.split(",") if m.strip()]
     bad = [m for m in modes if m not in allowed]

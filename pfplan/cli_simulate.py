@@ -49,16 +49,23 @@ def _write_results(path: str, results: dict | list[dict]) -> None:
     print(f"results written to {path}")
 
 
+def _guard_outputs(args, flag: str, kind: str) -> None:
+    """Check ``--json`` and the other output ``--<flag>`` (of ``kind``) before any work,
+    and that they are two files."""
+    inputs = (args.task, args.plan)
+    other = getattr(args, flag)
+    if args.json:
+        guard_output(args.json, "results", "--json", inputs, args.force)
+    if other:
+        guard_output(other, kind, f"--{flag}", inputs, args.force)
+        if args.json and Path(args.json).resolve() == Path(other).resolve():
+            raise UsageError(f"--{flag}: {other} is also the --json file; give two names")
+
+
 def simulate(args) -> int:
     """``pfplan simulate``: cheap checks first (flags, outputs, task, plan file), then the work."""
     runner, campaign = _drake("simulate")
-    inputs = (args.task, args.plan)
-    if args.json:
-        guard_output(args.json, "results", "--json", inputs, args.force)
-    if args.record:
-        guard_output(args.record, "html", "--record", inputs, args.force)
-        if args.json and Path(args.json).resolve() == Path(args.record).resolve():
-            raise UsageError(f"--record: {args.record} is also the --json file; give two names")
+    _guard_outputs(args, "record", "html")
     if isinstance(args.record_trial, int) and args.record_trial >= args.trials:
         raise UsageError(f"--record-trial: expected a trial number below --trials {args.trials}, got "
                          f"{args.record_trial}")
@@ -100,16 +107,10 @@ def compare(args) -> int:
     from pfplan.progress import enabled
     from pfplan.report import comparison_table
 
-    inputs = (args.task, args.plan)
     if args.sweep is not None and args.plan:
         raise UsageError(f"--sweep: each sweep point is planned afresh, so --plan {args.plan} cannot be used with it; "
                          "drop one of them")
-    if args.json:
-        guard_output(args.json, "results", "--json", inputs, args.force)
-    if args.figure:
-        guard_output(args.figure, "png", "--figure", inputs, args.force)
-        if args.json and Path(args.json).resolve() == Path(args.figure).resolve():
-            raise UsageError(f"--figure: {args.figure} is also the --json file; give two names")
+    _guard_outputs(args, "figure", "png")
     task = load_task(args.task)
     plan = read_plan(args.plan, task) if args.plan else None
     # a sweep analyses each point afresh (the task as written included), else the cached analysis
