@@ -245,8 +245,7 @@ class Executor:
         self.escapes.append(loop)
         self.replans += 1
         if again and self._command_alike(loop):
-            self.visits = {name: 1}
-            self._since = len(self.sequence) - 1
+            self._count_visits_from(name)
             return
         # the sets of earlier escapes stay forbidden, so each escape is a new strategy; first
         # try without every way from one loop state to another, then without the loop's sets,
@@ -266,6 +265,10 @@ class Executor:
             return
         self._forbidden = forbid
         self.ops.override(Operators.from_solution(self.an, sol))
+        self._count_visits_from(name)
+
+    def _count_visits_from(self, name: str) -> None:
+        """After an escape: count loop visits afresh from this entry of ``name``."""
         self.visits = {name: 1}
         self._since = len(self.sequence) - 1
 
@@ -298,7 +301,7 @@ class Executor:
                 return False
             best = max(candidates, key=lambda d: min(float(d @ a) for a in aims))
         mask = np.zeros(len(part.dirs), bool)
-        mask[int(part.dirs.nearest(best)[0])] = True
+        mask[part.dirs.nearest(best)] = True
         for s in states:
             self.ops.central[s] = best
             self.ops.specs[s] = ControlSpecs.from_dict(specs_for(part, part.state(s), best))

@@ -101,13 +101,10 @@ class _Motion:
         fnorm = np.array([np.linalg.norm(f) for f in F])
         return cls(V, F, vnorm, fnorm, kept_h, {k: np.array(js) for k, js in by_kept.items()})
 
-    @property
-    def moving(self) -> np.ndarray:
-        return self.vnorm > 1e-6
-
-    @property
-    def Vhat(self) -> np.ndarray:
-        return self.V / np.where(self.vnorm > 0, self.vnorm, 1.0)[:, None]
+    def __post_init__(self):
+        # asked for every (state, neighbour) pair: computed once per motion table
+        self.moving = self.vnorm > 1e-6  #: (M,) the part moves
+        self.Vhat = self.V / np.where(self.vnorm > 0, self.vnorm, 1.0)[:, None]  #: (M, n) unit motions
 
     def force_within(self, key: str, region: np.ndarray, slack: float) -> np.ndarray:
         """(M,) whether the reaction is non-zero and within ``slack`` (rad) of ``region`` (k, n)."""
