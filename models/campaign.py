@@ -26,10 +26,6 @@ from pfplan.progress import trial_bar
 from pfplan.trials import draw_trial, summarise
 
 
-#: one trial with the draw's push and faults as reasons: :func:`models.runner.run_one`
-run_disturbed = run_one
-
-
 def run_campaign(an: Analysis, ops: Operators, mode: str, trials: int, seed: int, push: float = 0.0,
                  record: str | None = None, record_trial: int | str = 0, meshcat=None, realtime: bool = False,
                  quiet: bool = False, offset_scale: float = 1.0) -> dict:
@@ -42,13 +38,13 @@ def run_campaign(an: Analysis, ops: Operators, mode: str, trials: int, seed: int
     records = []
     for i in trial_bar(range(trials), f"{an.task.name} {mode}", quiet):
         rec_path = record if record is not None and record_trial == i else None
-        rec, _ = run_disturbed(an, ops, mode, draw_trial(an.task, seed, i, push, offset_scale), meshcat=meshcat,
+        rec, _ = run_one(an, ops, mode, draw_trial(an.task, seed, i, push, offset_scale), meshcat=meshcat,
                                record=rec_path, realtime=realtime)
         records.append(rec)
     recorded = record_trial if isinstance(record_trial, int) else None
     if record is not None and record_trial == "first-failure":
         recorded = next((r["trial"] for r in records if not r["success"]), 0)
-        run_disturbed(an, ops, mode, draw_trial(an.task, seed, recorded, push, offset_scale), record=record)
+        run_one(an, ops, mode, draw_trial(an.task, seed, recorded, push, offset_scale), record=record)
     doc = summarise(an.task, mode, seed, records)
     if push > 0:
         pushed = [r for r in records if r["push"]["applied"]]

@@ -15,7 +15,6 @@ import sys
 import numpy as np
 
 from controllers.command import Command
-from models.baselines import goal_configuration, run_position  # noqa: F401 (re-exported)
 from models.scene import Push
 from models.trial import TrialLog, run_trial
 from pfplan.errors import PlanFileError
@@ -135,8 +134,3 @@ def operators_for(an: Analysis, plan: Plan | None, plan_path: str | None = None)
         raise PlanFileError(f"--plan: states {unknown} of {plan_path} are not PF-states of this task")
     return Operators.from_plan(an, plan)
 
-
-# ---------------------------------------------------------------------- baselines
-
-#: the position-only baseline (now in :mod:`models.baselines`, with the spiral search)
-run_baseline = run_position

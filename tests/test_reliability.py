@@ -201,7 +201,7 @@ def test_record_the_first_failure(tmp_path, capsys, monkeypatch):
     pytest.importorskip("pydrake")
     import models.campaign
 
-    real = models.campaign.run_disturbed
+    real = models.campaign.run_one
     recorded = []
 
     def fail_trial_one(an, ops, mode, draw, meshcat=None, record=None, realtime=False):
@@ -212,7 +212,7 @@ def test_record_the_first_failure(tmp_path, capsys, monkeypatch):
             recorded.append(draw.index)
         return rec, log
 
-    monkeypatch.setattr(models.campaign, "run_disturbed", fail_trial_one)
+    monkeypatch.setattr(models.campaign, "run_one", fail_trial_one)
     html = tmp_path / "r.html"
     assert main(["simulate", PEG, "--trials", "3", "--record", str(html), "--record-trial", "first-failure",
                  "--quiet"]) == 0
