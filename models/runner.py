@@ -81,7 +81,7 @@ def run_one(an: Analysis, ops: Operators, mode: str, draw: TrialDraw, meshcat=No
     task = an.task
     ex = Executor(an, ops.copy(), mode)
     policy = ExecutorPolicy(ex)
-    log = run_trial(task, policy, mode, draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
+    log = run_trial(task, policy, mode, draw.q0, offset_W=draw.offset_W, X_WE=draw.X_WE, ft_bias=draw.ft_bias,
                     ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]),
                     meshcat=meshcat, record=record, state_names=an.partition.names, realtime=realtime,
                     push=push_of(draw))

@@ -9,7 +9,8 @@ holding only the task's dofs. The revolute order rz, ry, rx makes the chain's ro
 :func:`pfplan.geometry.pose_from_q`, so the joint positions *are* the task configuration
 ``q``. The moving part is welded to the hand (``X_HM = I``); the weld's reaction wrench is
 the F/T sensor. Environment parts are welded to the world at :func:`shape_pose`, shifted
-by the trial's true offset ``offset_W`` (which the robot does not know).
+by the trial's true offset ``offset_W``, or displaced by its true pose ``X_WE`` when the
+offset turns it too (which the robot does not know).
 
 Each actuator runs the plant's implicit PD (``PdControllerGains``), fed through the
 diagram input ``desired_state`` = ``[q_d, v_d]``; see :mod:`controllers` for how the three
@@ -95,13 +96,40 @@ def servo_gains(task: Task, mode: str = "damping") -> ServoGains:
     Velocity-type modes (damping, hybrid, and ``stop``) use a stiff position servo that
     tracks an integrated velocity reference (1e4 N/m, critically damped on the hand
     mass). The stiffness mode uses the task's impedance ``K = task.control.stiffness``,
-    critically damped. Rotational gains are the translational ones times ``L**2``, so the
-    loops behave alike in scaled coordinates.
+    critically damped. Gains are chosen in scaled coordinates (DESIGN.md §2) and mapped to
+    dof units: a rotational dof's ``kp`` is the translational one times ``L**2`` (the same
+    stiffness in N/m of arc), and its ``kd`` critically damps the hand's and part's rotational
+    inertia seen in scaled coordinates (:func:`scaled_inertia`), times ``L**2``.
     """
     k = float(task.control.stiffness) if mode == "stiffness" else 1e4
-    d = 2.0 * np.sqrt(k * (HAND_MASS + PART_MASS))
     s2 = dof_scales(task) ** 2
+    d = 2.0 * np.sqrt(k * scaled_inertia(task))
     return ServoGains(kp=k * s2, kd=d * s2)
+
+
+def scaled_inertia(task: Task, part_only: bool = False) -> np.ndarray:
+    """Inertia each actuator drives, per dof in scaled coordinates (kg), shape (n,).
+
+    A translation moves the hand and the part (``HAND_MASS + PART_MASS``); a rotation turns
+    them about the part frame's origin (solid spheres of radius ``max(L, 1 mm)``, moment
+    ``0.4 m r²``), which in scaled coordinates (angle times ``L``, torque over ``L``) is the
+    moment over ``L²``. ``part_only``: the part's share, the inertial load the F/T sensor reads.
+    """
+    L = scale_length(task)
+    r = max(L, 1e-3)
+    mass = PART_MASS if part_only else HAND_MASS + PART_MASS
+    return np.array([0.4 * mass * r * r / (L * L) if rot else mass for rot in task.rotational])
+
+
+def admittance_loop_gain(task: Task, admittance: float, mode: str = "damping") -> np.ndarray:
+    """The F/T-inertia loop gain ``A·Kd·m_part/M`` of a velocity-servo mode, per dof (n,).
+
+    The F/T reading carries the part's inertial load, so an admittance law ``v = A·f̂``
+    feeds the servo's acceleration back into its own reference (shared/DEPENDENCIES.md);
+    above 1 it diverges. All in scaled coordinates, so the same bound holds for rotations.
+    """
+    kd = servo_gains(task, mode).kd / dof_scales(task) ** 2
+    return float(admittance) * kd * scaled_inertia(task, part_only=True) / scaled_inertia(task)
 
 
 @dataclass
@@ -119,6 +147,7 @@ class SceneHandles:
     sensor: "ForceTorqueSensor"
     visualizer: object | None = None  #: MeshcatVisualizer when a meshcat was given
     offset_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    X_WE: np.ndarray = field(default_factory=lambda: np.eye(4))  #: (4, 4) the environment's true pose
     perm: np.ndarray | None = None  #: plant position index of each task dof
 
     def plant_context(self, root_context):
@@ -233,13 +262,16 @@ def _push_source(plant: MultibodyPlant, body, push: Push):
 
 def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mode: str = "damping",
                 gains: ServoGains | None = None, hydroelastic_modulus: float = HYDROELASTIC_MODULUS,
-                discrete_contact_approximation: str = "lagged", push: Push | None = None) -> SceneHandles:
+                discrete_contact_approximation: str = "lagged", push: Push | None = None,
+                X_WE: np.ndarray | None = None) -> SceneHandles:
     """Build the Drake diagram of a task.
 
     Parameters
     ----------
     task : the validated task.
     offset_W : shape (3,), the true environment offset (m, world frame) of this trial.
+    X_WE : shape (4, 4), the environment's true pose (a rotation too,
+        :func:`pfplan.trials.environment_pose`); it replaces ``offset_W`` when given.
     meshcat : a ``pydrake.geometry.Meshcat``; adds a ``MeshcatVisualizer`` when given.
     mode : control mode, which chooses the actuators' PD gains (:func:`servo_gains`).
     gains : explicit PD gains instead.
@@ -254,7 +286,11 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
         ``configuration`` (n), ``velocity`` (n), ``state`` (2n), ``generalized_force`` (n,
         scaled), ``true_generalized_force`` (n, scaled) and ``contact_results``.
     """
-    offset_W = np.asarray(offset_W, float).reshape(3)
+    if X_WE is None:
+        X_WE = np.eye(4)
+        X_WE[:3, 3] = np.asarray(offset_W, float).reshape(3)
+    X_WE = np.asarray(X_WE, float).reshape(4, 4)
+    offset_W = X_WE[:3, 3].copy()
     builder = DiagramBuilder()
     config = MultibodyPlantConfig(time_step=TIME_STEP, discrete_contact_approximation=discrete_contact_approximation,
                                   contact_model=CONTACT_MODEL)
@@ -280,15 +316,13 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
 
     env_geometry = {}
     for part in task.environment:
-        X = shape_pose(part)
-        X[:3, 3] += offset_W
-        X_WE = RigidTransform(X)
+        X_WS = RigidTransform(X_WE @ shape_pose(part))  # S: the part's shape frame
         props = ProximityProperties()
         AddRigidHydroelasticProperties(_resolution_hint(part), props)
         AddContactMaterial(DISSIPATION, 1e5, friction, props)
         shape = drake_shape(part, workdir)
-        gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WE, shape, part.name, props)
-        plant.RegisterVisualGeometry(plant.world_body(), X_WE, shape, part.name, np.array([0.55, 0.6, 0.65, 0.6]))
+        gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WS, shape, part.name, props)
+        plant.RegisterVisualGeometry(plant.world_body(), X_WS, shape, part.name, np.array([0.55, 0.6, 0.65, 0.6]))
         env_geometry[gid] = part.name
 
     gains = gains or servo_gains(task, mode)
@@ -347,7 +381,7 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     return SceneHandles(task=task, diagram=diagram, plant=plant, scene_graph=scene_graph, gains=gains,
                         joint_names=tuple(j.name() for j in joints), moving_geometry=moving_geometry,
                         environment_geometry=env_geometry, sensor=sensor, visualizer=visualizer,
-                        offset_W=offset_W, perm=perm)
+                        offset_W=offset_W, X_WE=X_WE, perm=perm)
 
 
 def touching_parts(scene: SceneHandles, root_context, min_force: float = 1e-3) -> list[str]:

@@ -2,7 +2,8 @@
 
 The measured configuration is the hand's joint position ``q``; the environment is shifted
 by the trial's true offset ``offset_W`` (so the true relative configuration is
-``q − offset``). The F/T reading the policy sees carries a constant bias and Gaussian
+``q − offset``), or displaced by its true pose ``X_WE`` when the offset has rotations
+(the true configuration is then :func:`pfplan.trials.true_configuration`). The F/T reading the policy sees carries a constant bias and Gaussian
 noise. Logs are taken every :data:`LOG_PERIOD`.
 """
 
@@ -50,6 +51,7 @@ class TrialLog:
     sim_time: float  #: simulated seconds
     wall_time: float  #: wall-clock seconds of the simulation loop
     offset_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    X_WE: np.ndarray = field(default_factory=lambda: np.eye(4))  #: (4, 4) the environment's true pose
     fault: str | None = None  #: why the simulation was cut short (diverged, solver failure, left the workspace)
     push_applied: bool = False  #: whether a push was given and its pulse began before the run ended
 
@@ -68,7 +70,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
               ft_noise_std: float = 0.0, rng: np.random.Generator | None = None, duration: float | None = None,
               meshcat=None, record: str | Path | None = None,
               stop_fn: Callable[[float, np.ndarray, np.ndarray], bool] | None = None,
-              state_names=(), realtime: bool = False, push=None) -> TrialLog:
+              state_names=(), realtime: bool = False, push=None, X_WE: np.ndarray | None = None) -> TrialLog:
     """Simulate one trial.
 
     Parameters
@@ -89,6 +91,8 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     state_names : PF-state names for the recording's markers (created before the run).
     realtime : pace the simulation to wall-clock time (for a live Meshcat view).
     push : a :class:`models.scene.Push` pulse on the part (default none).
+    X_WE : shape (4, 4), the environment's true pose (:func:`pfplan.trials.environment_pose`),
+        when the offset turns it; replaces ``offset_W``.
 
     A run that diverges is cut short and reported in :attr:`TrialLog.fault`, never raised:
     a non-finite pose or force (``diverged``), the simulator failing (``solver failure``),
@@ -110,7 +114,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
 
         meshcat = quiet_meshcat()
 
-    scene = build_scene(task, offset_W=offset_W, meshcat=meshcat, mode=mode, push=push)
+    scene = build_scene(task, offset_W=offset_W, meshcat=meshcat, mode=mode, push=push, X_WE=X_WE)
     sensor = ForceSensorModel(bias=np.zeros(n) if ft_bias is None else np.asarray(ft_bias, float),
                               std=float(ft_noise_std), rng=rng)
     ctrl_cls = CONTROLLERS[mode]
@@ -208,5 +212,5 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     return TrialLog(mode=mode, t=np.asarray(t_log), q=np.asarray(q_log).reshape(-1, n),
                     f_meas=np.asarray(fm_log).reshape(-1, n), f_true=np.asarray(ft_log).reshape(-1, n),
                     states=st_log, directions=np.asarray(d_log).reshape(-1, n), contacts=contacts,
-                    outcome=outcome, sim_time=t, wall_time=wall, offset_W=np.asarray(offset_W, float), fault=fault,
+                    outcome=outcome, sim_time=t, wall_time=wall, offset_W=scene.offset_W, X_WE=scene.X_WE, fault=fault,
                     push_applied=bool(push is not None and push.newtons > 0 and push.start < t))

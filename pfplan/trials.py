@@ -4,9 +4,18 @@ Pure: the draws come from ``numpy.random.default_rng([seed, index])``, so a tria
 reproducible on its own and the same seed gives the same set of trials.
 
 A trial draws
-* the true environment offset, uniform inside ``±U`` per translational dof (the measured
-  pose is then off by it; rotational offsets are not drawn), or ``±k·U`` to test readings
-  beyond the declared bounds (``simulate --offset-scale k``);
+* the true environment offset, uniform inside ``±U`` per dof, rotational dofs included, or
+  ``±k·U`` to test readings beyond the declared bounds (``simulate --offset-scale k``). The
+  environment is displaced rigidly by it (:func:`environment_pose`): turned by the rotational
+  offsets about the centre ``c`` of the translational workspace (:func:`rotation_centre`),
+  then shifted by the translational ones. The measured configuration is the hand's; the true
+  configuration is the part's pose relative to the displaced environment
+  (:func:`true_configuration`), so ``q̂ − q_true`` equals the drawn offset exactly for the
+  rotations, and for the translations where the part frame's origin sits at ``c`` (shifted);
+  elsewhere the translational error differs from it by at most ``|φ|·r`` (``φ`` the rotation
+  offset, ``r`` the distance of the part frame's origin from ``c``). The workspace centre makes
+  ``r`` smallest in the worst case over the configurations the planner partitions;
+  translational-only tasks draw exactly as before;
 * an F/T bias, uniform in a ball of radius ``BIAS_FRACTION * U_M``, and white noise of
   standard deviation ``NOISE_FRACTION * U_M`` per component and sample, so that a zero
   force still reads below ``U_M`` and a contact force of the commanded size (``s/A``) is
@@ -24,7 +33,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pfplan.dofs import present_axes, translation_W
-from pfplan.spec import Task
+from pfplan.geometry import full_configuration, pose_from_q, rot_rpy
+from pfplan.spec import ALL_DOFS, Task
 
 #: the modes ``pfplan compare`` runs besides the planner's (spec.MODES): what a user without pfplan does
 BASELINES = ("position", "spiral")
@@ -44,13 +54,16 @@ PUSH_DURATION = 0.05
 class TrialDraw:
     index: int
     q0: np.ndarray  #: (n,) start configuration (dof units)
-    offset: np.ndarray  #: (n,) true environment offset in dof units (0 for rotations)
-    offset_W: np.ndarray  #: (3,) the same, as a world translation (m)
+    offset: np.ndarray  #: (n,) true environment offset in dof units (m, rad)
+    offset_W: np.ndarray  #: (3,) its translational part, as a world translation (m)
     ft_bias: np.ndarray  #: (n,) F/T bias (scaled N)
     ft_noise_std: float  #: F/T noise standard deviation (N)
     push_newtons: float = 0.0  #: magnitude of the push pulse (N); 0: no push
     push_time: float = 0.0  #: when the push starts (simulated s)
     push_direction_W: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: (3,) unit, world frame
+    #: (4, 4) the environment's true pose (:func:`environment_pose`) when the task has a
+    #: rotational dof; None: the translation ``offset_W`` alone
+    X_WE: np.ndarray | None = None
 
 
 def draw_trial(task: Task, seed: int, index: int, push: float = 0.0, offset_scale: float = 1.0) -> TrialDraw:
@@ -64,7 +77,6 @@ def draw_trial(task: Task, seed: int, index: int, push: float = 0.0, offset_scal
     n = task.n
     U = np.asarray(task.uncertainty.position) * float(offset_scale)
     offset = rng.uniform(-U, U)
-    offset[list(task.rotational)] = 0.0
     offset_W = translation_W(task.dofs, offset)
     um = task.uncertainty.force_magnitude
     b = rng.normal(size=n)
@@ -79,7 +91,64 @@ def draw_trial(task: Task, seed: int, index: int, push: float = 0.0, offset_scal
         u[axes] = v / np.linalg.norm(v)
     return TrialDraw(index=index, q0=q0, offset=offset, offset_W=offset_W, ft_bias=b,
                      ft_noise_std=NOISE_FRACTION * um, push_newtons=float(push), push_time=push_time,
-                     push_direction_W=u)
+                     push_direction_W=u,
+                     X_WE=environment_pose(task, offset) if any(task.rotational) else None)
+
+
+def rotation_centre(task: Task) -> np.ndarray:
+    """The point (world, m; shape (3,)) the environment turns about in a trial: the centre of the
+    task's translational workspace (0 along the axes with no translational dof)."""
+    centre = np.array([0.5 * (lo + hi) for lo, hi in task.workspace])
+    return translation_W(task.dofs, centre)
+
+
+def environment_pose(task: Task, offset) -> np.ndarray:
+    """The true pose ``X_WE`` (4, 4) of the environment displaced by a dof ``offset`` (n,).
+
+    The environment turns by the offset's rotations (roll-pitch-yaw, as a configuration,
+    DESIGN.md §2) about :func:`rotation_centre` ``c``, then shifts by its translations ``t``:
+    ``X_WE = [R, t + c − R c]``. With no rotational dof it is the translation ``t`` alone.
+
+    >>> from pfplan.spec import task_from_dict
+    >>> task = task_from_dict({"name": "t", "dofs": ["x", "y"],
+    ...     "moving": {"name": "m", "shape": "box", "size": [0.01, 0.01, 0.01]},
+    ...     "environment": [{"name": "e", "shape": "box", "size": [0.1, 0.01, 0.01], "position": [0, -0.01, 0]}],
+    ...     "start": {"configuration": [0.0, 0.01]}, "goal": {"contacts": ["e"]},
+    ...     "uncertainty": {"position": [0.001, 0.001], "force_magnitude": 0.5, "force_angle": 0.1}})
+    >>> environment_pose(task, [0.001, -0.002])[:3, 3].tolist()
+    [0.001, -0.002, 0.0]
+    """
+    offset = np.asarray(offset, dtype=float).reshape(task.n)
+    X = np.eye(4)
+    X[:3, 3] = translation_W(task.dofs, offset)
+    if not any(task.rotational):
+        return X
+    c = rotation_centre(task)
+    R = rot_rpy(*full_configuration(task.dofs, offset)[3:])
+    X[:3, :3] = R
+    X[:3, 3] += c - R @ c
+    return X
+
+
+def configuration_of_pose(dofs: tuple[str, ...], X: np.ndarray) -> np.ndarray:
+    """The configuration ``q`` (n,) of a pose ``X`` (4, 4) whose rotation the task's dofs can make.
+
+    The inverse of :func:`pfplan.geometry.pose_from_q` (roll-pitch-yaw ``Rz Ry Rx``, away from
+    ``ry = ±90°``); components outside the task's dofs are dropped.
+    """
+    R = np.asarray(X, float)[:3, :3]
+    ry = float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)))
+    rx = float(np.arctan2(R[2, 1], R[2, 2]))
+    rz = float(np.arctan2(R[1, 0], R[0, 0]))
+    full = dict(zip(ALL_DOFS, [*np.asarray(X, float)[:3, 3], rx, ry, rz]))
+    return np.array([full[d] for d in dofs])
+
+
+def true_configuration(task: Task, q_measured, X_WE: np.ndarray) -> np.ndarray:
+    """The part's true configuration (n,) relative to an environment at ``X_WE``, when the hand
+    measures ``q_measured``: the configuration of ``X_WE⁻¹ X_WM(q̂)``."""
+    X_WM = pose_from_q(task.dofs, np.asarray(q_measured, float))
+    return configuration_of_pose(task.dofs, np.linalg.solve(np.asarray(X_WE, float), X_WM))
 
 
 def summarise(task: Task, mode: str, seed: int, records: list[dict]) -> dict:
