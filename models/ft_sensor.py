@@ -9,15 +9,30 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from pfplan.dofs import world_axes
-from pfplan.geometry import dof_scales
+from pfplan.geometry import dof_scales, full_configuration, pose_from_q, rot_rpy
 from pfplan.spec import Task
+
+
+def dof_axes_W(dofs: tuple[str, ...], q: np.ndarray) -> np.ndarray:
+    """The world axis (n, 3) of each dof's joint at ``q``: translations along ``e_x, e_y, e_z``;
+    with ``R_WM = Rz Ry Rx`` the rotations turn about ``e_z`` (rz), ``Rz e_y`` (ry) and
+    ``Rz Ry e_x = R_WM e_x`` (rx), the columns of ``pfplan.geometry.point_jacobian``'s rotations.
+
+    >>> dof_axes_W(("x", "rz", "ry"), np.array([0.1, np.pi / 2, 0.0])).round(12).tolist()
+    [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]]
+    """
+    c = full_configuration(dofs, q)
+    eye = np.eye(3)
+    by_name = {"x": eye[0], "y": eye[1], "z": eye[2], "rz": eye[2],
+               "ry": np.array([-np.sin(c[5]), np.cos(c[5]), 0.0])}
+    if "rx" in dofs:
+        by_name["rx"] = rot_rpy(*c[3:])[:, 0]
+    return np.array([by_name[d] for d in dofs])
 
 
 class ForceTorqueSensor(LeafSystem):
@@ -33,8 +48,11 @@ class ForceTorqueSensor(LeafSystem):
     - ``true_generalized_force``: the sum of the contact wrenches on the part from the
       plant's contact results (the truth, for logs and tests).
 
-    Both map a wrench on M about M's origin, expressed in W, through the plant's spatial
-    velocity Jacobian of M: ``Q = J_V_WM(q)ᵀ F_M_W``, i.e. the rpy Jacobian of DESIGN §2.
+    Both map a wrench on M about M's origin, expressed in W, to the dofs through the rpy
+    Jacobian of DESIGN §2 (the spatial velocity Jacobian ``J_V_WM(q)`` of the hand chain, whose
+    joint rates are the rpy rates): a translation takes the force along its world axis, a
+    rotation the torque about its joint's world axis (:func:`dof_axes_W`). Computed from the
+    state input alone, with no plant context of its own.
     """
 
     def __init__(self, plant: MultibodyPlant, weld_index, part_body, task: Task, moving_geometry,
@@ -42,7 +60,8 @@ class ForceTorqueSensor(LeafSystem):
         super().__init__()
         self._perm = np.asarray(perm)
         self._plant = plant
-        self._ctx = plant.CreateDefaultContext()
+        self._dofs = tuple(task.dofs)
+        self._rotational = np.array(task.rotational)
         self._weld = weld_index
         self._body = part_body
         self._scale = dof_scales(task)
@@ -59,27 +78,25 @@ class ForceTorqueSensor(LeafSystem):
         self.DeclareVectorOutputPort("generalized_force", self._n, self._calc_measured)
         self.DeclareVectorOutputPort("true_generalized_force", self._n, self._calc_true)
 
+    def _q(self, context) -> np.ndarray:
+        """The configuration (n,) in task dof order, from the plant state input."""
+        return self.state_port.Eval(context)[:self._n][self._perm]
+
     def _map(self, context, tau_W: np.ndarray, f_W: np.ndarray) -> np.ndarray:
         if self._axes is not None:
             return f_W[self._axes] / self._scale
-        self._X_WM(context)  # sets the internal context's state
-        J = self._plant.CalcJacobianSpatialVelocity(
-            self._ctx, JacobianWrtVariable.kV, self._body.body_frame(), np.zeros(3),
-            self._plant.world_frame(), self._plant.world_frame())
-        return (J.T @ np.concatenate([tau_W, f_W]))[self._perm] / self._scale
+        axes = dof_axes_W(self._dofs, self._q(context))
+        return np.where(self._rotational, axes @ tau_W, axes @ f_W) / self._scale
 
-    def _X_WM(self, context) -> RigidTransform:
-        x = self.state_port.Eval(context)
-        if not np.array_equal(x, self._plant.GetPositionsAndVelocities(self._ctx)):
-            self._plant.SetPositionsAndVelocities(self._ctx, x)
-        return self._plant.EvalBodyPoseInWorld(self._ctx, self._body)
+    def _X_WM(self, context) -> np.ndarray:
+        return pose_from_q(self._dofs, self._q(context))
 
     def _calc_measured(self, context, output: BasicVector) -> None:
         F_M_M = self.reaction_port.Eval(context)[int(self._weld)]
         if self._axes is not None:  # M is parallel to W
             output.SetFromVector(-F_M_M.translational()[self._axes] / self._scale)
             return
-        R_WM = self._X_WM(context).rotation()
+        R_WM = self._X_WM(context)[:3, :3]
         tau_W = -(R_WM @ F_M_M.rotational())
         f_W = -(R_WM @ F_M_M.translational())
         output.SetFromVector(self._map(context, tau_W, f_W))
@@ -87,7 +104,7 @@ class ForceTorqueSensor(LeafSystem):
     def contact_wrench(self, context) -> tuple[np.ndarray, np.ndarray, dict]:
         """Total contact wrench on the part about M's origin in W, and force magnitude per part name."""
         results: ContactResults = self.contact_port.Eval(context)
-        p_WMo = self._X_WM(context).translation()
+        p_WMo = self._X_WM(context)[:3, 3]
         inspector = None
         tau = np.zeros(3)
         force = np.zeros(3)

@@ -122,6 +122,38 @@ def test_drake_environment_sits_where_the_true_configuration_says(fixture):
 # ----------------------------------------------------------------------------- the F/T sensor
 
 
+def test_sensor_axes_are_the_hand_chains_jacobian():
+    """The sensor's wrench → dof map (:func:`models.ft_sensor.dof_axes_W`) is Drake's spatial
+    velocity Jacobian of the part on the six-joint chain, at random poses."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from models.ft_sensor import dof_axes_W
+    from pfplan.spec import task_from_dict
+
+    dofs = ["z", "rx", "x", "rz", "y", "ry"]  # an order unlike the chain's
+    task = task_from_dict({
+        "name": "six", "dofs": dofs,
+        "moving": {"name": "peg", "shape": "box", "size": [0.01, 0.01, 0.03], "position": [0.0, 0.0, 0.015]},
+        "environment": [{"name": "base", "shape": "box", "size": [0.2, 0.2, 0.02], "position": [0, 0, -0.05]}],
+        "start": {"configuration": [0.0] * 6}, "goal": {"contacts": ["base"]},
+        "uncertainty": {"position": [0.001] * 6, "force_magnitude": 0.5, "force_angle": 0.17}})
+    scene = build_scene(task)
+    ctx = scene.diagram.CreateDefaultContext()
+    pc = scene.plant_context(ctx)
+    rng = np.random.default_rng(4)
+    rot = np.array(task.rotational)
+    for _ in range(5):
+        q = np.where(rot, rng.uniform(-1.2, 1.2, 6), rng.uniform(-0.05, 0.05, 6))
+        scene.set_configuration(ctx, q)
+        J = scene.plant.CalcJacobianSpatialVelocity(pc, JacobianWrtVariable.kV,
+                                                    scene.plant.GetBodyByName("peg").body_frame(), np.zeros(3),
+                                                    scene.plant.world_frame(), scene.plant.world_frame())
+        tau_W, f_W = rng.normal(size=3), rng.normal(size=3)
+        drake = (J.T @ np.concatenate([tau_W, f_W]))[scene.perm]
+        axes = dof_axes_W(task.dofs, q)
+        assert np.allclose(np.where(rot, axes @ tau_W, axes @ f_W), drake, atol=1e-12)
+
+
 def test_ft_sensor_reports_the_generalized_force_with_its_torque(fixture):
     """A tilted peg held by a fixed setpoint 0.5 mm below a flat top: one corner bears on it. The
     reading is Jᵀn·|f| of the corner (DESIGN.md §2, scaled), the torque's lever within the contact
