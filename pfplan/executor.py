@@ -155,7 +155,9 @@ class Executor:
         self._since = 0  #: index in ``sequence`` where the visit counts start
         self._forbidden: dict[str, np.ndarray] = {}  #: directions forbidden by the escapes so far
         self.outcome: Outcome | None = None
-        self._still = StillWatch(tol=0.02 * float(np.min(an.cs.U)), duration=c.jam_time)
+        # stillness in scaled coordinates, so a turn counts as its arc (DESIGN.md §2)
+        self._still = StillWatch(tol=0.02 * float(np.min(an.cs.U * an.cs.scales)), duration=c.jam_time,
+                                 scales=an.cs.scales)
         self._goalward: dict[str, np.ndarray] | None = None
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:

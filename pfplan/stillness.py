@@ -16,12 +16,16 @@ class StillWatch:
     >>> w = StillWatch(tol=0.1, duration=1.0)
     >>> [w.update(t, np.zeros(2)) for t in (0.0, 0.5, 1.0)]
     [False, False, True]
+    >>> w = StillWatch(tol=0.001, duration=1.0, scales=np.array([1.0, 0.02]))  # a turn of 0.04 rad is 0.8 mm
+    >>> [w.update(t, np.array([0.0, 0.04 * t])) for t in (0.0, 0.5, 1.0)]
+    [False, False, True]
     """
 
-    tol: float  #: largest move per dof (dof units) that still counts as still
+    tol: float  #: largest move per dof that still counts as still (m, scaled: dof units times ``scales``)
     duration: float  #: how long still means stuck (s)
     since: float | None = None  #: when the pose settled (None: not watching)
     q: np.ndarray | None = None  #: where it settled
+    scales: np.ndarray | None = None  #: (n,) dof units → scaled coordinates (DESIGN.md §2); None: all 1
 
     def reset(self) -> None:
         """Forget where the pose settled (the next :meth:`update` starts watching afresh)."""
@@ -29,7 +33,8 @@ class StillWatch:
 
     def update(self, t: float, q: np.ndarray) -> bool:
         """Whether the pose ``q`` at time ``t`` has been still for ``duration``."""
-        if self.since is None or np.max(np.abs(q - self.q)) > self.tol:
+        scales = 1.0 if self.scales is None else self.scales
+        if self.since is None or np.max(np.abs(q - self.q) * scales) > self.tol:
             self.since, self.q = t, np.asarray(q, float).copy()
             return False
         return t - self.since >= self.duration
