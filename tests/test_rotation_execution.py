@@ -119,6 +119,22 @@ def test_drake_environment_sits_where_the_true_configuration_says(fixture):
     assert abs(np.max(Scene.from_task(task).penetration_many(q_hat[None])[0]) - depth["right"]) > 2e-5
 
 
+def test_a_peg_pressed_on_a_turned_block_lies_flat_on_it(fixture):
+    """The damper turns the peg flat on the block's top; the block is turned by the trial's offset,
+    so the measured turn ends at the offset's and the true one at zero."""
+    _, task = fixture
+    c = task.control
+    offset = np.array([0.0003, -0.0002, 0.0175])
+    X_WE = environment_pose(task, offset)
+    q0 = _tilted(0.1, 0.0015)
+    log = run_trial(task, constant_policy(Command.damping(DOWN, c.speed, c.admittance)), "damping", q0,
+                    X_WE=X_WE, duration=2.0)
+    assert log.fault is None and np.allclose(log.X_WE, X_WE)
+    assert log.q[-1, 2] == pytest.approx(offset[2], abs=0.003)
+    assert true_configuration(task, log.q[-1], X_WE)[2] == pytest.approx(0.0, abs=0.003)
+    assert log.contacts == ["right"]
+
+
 # ----------------------------------------------------------------------------- the F/T sensor
 
 
