@@ -6,8 +6,9 @@ jams in ``s`` or leaves the workspace. Both are failures outside goal states and
 excluded from every transition operator set ``TS``.
 
 The rules (``R_s`` the force directions of ``s``, ``n_sc`` the frontier normals from the SP
-of ``s`` into that of ``c``, ``v_h`` the damper motion of hypothesis ``h``,
-:func:`pfplan.cones.damper`):
+of ``s`` into that of ``c``, ``v_h`` the damper motion of hypothesis ``h`` with the task's
+friction, :func:`pfplan.friction.friction_damper`, which is :func:`pfplan.cones.damper` at
+``mu = 0``):
 
 ==========================  =========================================================
 null -> null, other SP      ``delta . n_sc >= 0`` for some frontier normal
@@ -20,7 +21,11 @@ force -> force, other SP    ``delta . d <= 0`` for some ``d`` in ``R_s``, and fo
 force -> force, same SP     the damper motion of some ``h`` of ``s`` keeps, breaks or makes
                             contacts so that the resulting hypothesis is one of ``c`` and
                             its force lies within ``U_phi`` of ``R_c`` (paper case B2)
-jam in force state ``s``    ``-delta`` in ``R_s`` (widened by ``atan(mu)`` with friction)
+jam in force state ``s``    the damper with friction sticks: ``-delta`` in the friction cone of a
+                            possible reaction of ``s`` (within ``atan(mu)`` of ``R_s``: one contact
+                            of normal ``d`` in ``R_s``); or, with ``mu > 0``, the damper of some ``h``
+                            of ``s`` sticks and its reaction lies within ``U_phi`` of no force
+                            region, of ``s`` or of a neighbour in its SP, that holds ``h``
 leaving the workspace       the SP of ``s`` touches the workspace boundary and the motion
                             (``delta``, or ``v_h`` in a force state) points out of it by more
                             than ``EXIT_TOLERANCE_DEG``
@@ -34,7 +39,7 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
-from pfplan.cones import damper
+from pfplan.friction import friction_damper
 from pfplan.cgraph import Frontiers
 from pfplan.pfstates import Partition, PFState
 
@@ -86,12 +91,12 @@ class _Motion:
     _within: dict = field(default_factory=dict)
 
     @classmethod
-    def of(cls, hyp, normals: np.ndarray, D: np.ndarray, by_surfaces: dict) -> "_Motion":
+    def of(cls, hyp, normals: np.ndarray, D: np.ndarray, by_surfaces: dict, mu: float = 0.0) -> "_Motion":
         V, F = np.zeros_like(D), np.zeros_like(D)
         kept_h = np.full(len(D), -1)
         by_kept: dict = {}
         for j in range(len(D)):
-            v, f, act = damper(D[j], normals, hyp.convex)
+            v, f, act = friction_damper(D[j], normals, mu, convex=hyp.convex)
             V[j], F[j] = v, f
             kept = frozenset(hyp.surfaces[k] for k in act)
             by_kept.setdefault(kept, []).append(j)
@@ -151,7 +156,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
     def dampers(h: int, normals: np.ndarray) -> "_Motion":
         key = (h, normals.tobytes())
         if key not in motion:
-            motion[key] = _Motion.of(cs.hypotheses[h], normals, D, by_surfaces)
+            motion[key] = _Motion.of(cs.hypotheses[h], normals, D, by_surfaces, task.friction)
         return motion[key]
 
     states = {s.name: s for s in part.states}
@@ -175,8 +180,8 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
         model.successors[s.name] = succ
         if s.null_force:
             model.jam[s.name] = np.zeros(M, bool)
-        else:  # -delta in R_s: max over d of (-delta . d) = -min(delta . d)
-            model.jam[s.name] = -reach[0] >= np.cos(mu_angle + 0.5 * part.dirs.spacing) - TOL
+        else:
+            model.jam[s.name] = _jam(part, cgraph, states, s, reach, at, slack, mu_angle)
         ex = np.zeros(M, bool)
         out_tol = np.sin(np.radians(EXIT_TOLERANCE_DEG))
         outward = bnormals.get(s.sp)
@@ -189,6 +194,34 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
                     ex |= np.any(V @ outward.T > out_tol * np.linalg.norm(V, axis=1, keepdims=True), axis=1)
         model.exit[s.name] = ex
     return model
+
+
+def _jam(part: Partition, cgraph: nx.Graph, states: dict, s: PFState, reach, dampers, slack: float,
+         mu_angle: float) -> np.ndarray:
+    """(M,) directions under which the part may stop in force state ``s`` (the module docstring).
+
+    The reactions of ``s`` are the directions ``d`` of ``R_s``; the damper with friction of one
+    contact of normal ``d`` sticks when ``-delta`` lies within ``atan(mu)`` of it, so over ``R_s``
+    when ``max_d (-delta . d) = -min_d (delta . d) >= cos(atan(mu))`` (half the direction spacing
+    added, as the region is sampled). Without friction this is the paper's ``-delta in R_s``.
+    With friction the damper of each hypothesis is asked too (its exact cone may reach past
+    the widening): where it sticks with a reaction no force region holding ``h`` can read
+    (of ``s``, or of a CGraph neighbour in the SP, whose transition rule takes the stop as a
+    move to that state), the part stops in ``s`` unexplained: a jam as well.
+    """
+    jam = -reach[0] >= np.cos(mu_angle + 0.5 * part.dirs.spacing) - TOL
+    if mu_angle == 0.0:
+        return jam
+    near = [s] + [states[c] for c in cgraph.neighbors(s.name) if states[c].sp == s.sp and not states[c].null_force]
+    D = part.dirs.vectors
+    for h in s.hypotheses:
+        dh = dampers(h)
+        read = np.zeros(len(D), bool)
+        for c in near:
+            if h in c.hypotheses:
+                read |= dh.force_within(c.name, D[c.directions], slack)
+        jam |= ~dh.moving & ~read
+    return jam
 
 
 def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach, D, dampers, normals,

@@ -26,7 +26,7 @@ import networkx as nx
 import numpy as np
 
 from pfplan.cgraph import Frontiers
-from pfplan.cones import damper
+from pfplan.friction import friction_damper
 from pfplan.directions import Directions
 from pfplan.operators import TransitionModel, central_direction
 from pfplan.pfstates import Partition, PFState
@@ -80,7 +80,8 @@ class StateSpace(Protocol):
 
     def comes_to_rest(self, name: str, direction: np.ndarray) -> bool:
         """Whether commanding ``direction`` (unit, scaled) in force state ``name`` may stop the
-        part: the damper motion of one of its hypotheses is zero (pressed into a concave formation)."""
+        part: the damper motion (with the task's friction) of one of its hypotheses is zero (pressed
+        into a concave formation, or inside the friction cone)."""
 
     def initial_states(self) -> list[str]:
         """The null states whose SP meets the start region widened by U (DESIGN.md §5.1)."""
@@ -161,7 +162,8 @@ class DenseStateSpace:
         q_s = self.part.sp_configuration(s.sp)
         rest = False
         for h in s.hypotheses:
-            v, _, _ = damper(direction, cs.normals_near(h, q_s), cs.hypotheses[h].convex)
+            v, _, _ = friction_damper(direction, cs.normals_near(h, q_s), self.task.friction,
+                                      convex=cs.hypotheses[h].convex)
             rest |= bool(np.linalg.norm(v) < 1e-6)
         return rest
 

@@ -1,0 +1,279 @@
+"""The generalized damper with Coulomb friction (DESIGN.md §4): stick, or slide on the cone.
+
+Scaled coordinates throughout (DESIGN.md §2). Under damping control the part moves at
+``v = delta + f`` (speed and admittance 1): the controller pushes with ``delta - v`` and the
+contacts answer with the generalized reaction ``f``; quasi-statically the two balance.
+
+**Contacts.** Contact ``k`` at world point ``p_k`` with world normal ``n_k`` (out of the
+environment) and world tangents ``t_ki`` carries the world force ``c_k = a_k n_k + sum_i b_ki t_ki``
+with Coulomb's law ``|b_k| <= mu a_k``. Its generalized images (:func:`contact_generators`)
+are ``N_k = S^-1 J_k^T n_k / nu_k`` (unit) and ``T_ki = S^-1 J_k^T t_ki / nu_k``, with
+``nu_k = |S^-1 J_k^T n_k|`` and ``S`` the dof scales, so the contact's generalized force is
+``lam_k N_k + T_k beta_k`` (``lam_k = nu_k a_k``, ``beta_k = nu_k b_k``, still
+``|beta_k| <= mu lam_k``) and, by duality, ``N_k . v`` and ``T_k^T v`` are the normal and the
+slip velocities of the contact point over ``nu_k``. The *friction cone* of a hypothesis is
+``FC = sum_k {lam N_k + T_k beta : |beta| <= mu lam}``.
+
+**The law.** For each contact: ``N_k . v >= 0``, ``lam_k >= 0``, ``lam_k (N_k . v) = 0``; when
+its slip ``u_k = T_k^T v`` is non-zero, ``beta_k = -mu lam_k u_k / |u_k|`` (on the cone's
+boundary, opposing the slip), else ``|beta_k| <= mu lam_k``.
+
+* **Stick** (``v = 0``, jamming or wedging) when ``-delta`` lies in ``FC``: then ``f = -delta``.
+* **Slide** otherwise. For one contact of tangent ``T`` (one tangent, a planar contact), the
+  contact kept and slipping with sign ``s = sign(T . v)``:
+  ``v = delta + lam (N - mu s T)``; ``N . v = 0`` gives ``lam = -N.delta / (1 - mu s N.T)``, and the
+  solution holds when ``lam >= 0`` and ``s T . v > 0``. With translations only ``N . T = 0`` and
+  ``|T| = 1``: ``lam = -N.delta`` as without friction, the motion keeps the frictionless
+  direction ``delta_t = delta + lam N`` and its length drops by ``mu lam``:
+  ``v = delta_t (1 - mu lam / |delta_t|)``, sliding exactly when ``|delta_t| > mu lam``, i.e. when
+  ``-delta`` is more than ``atan(mu)`` from ``N``.
+
+**Two models of the cone.**
+
+* *Widened* (``tangents=None``): only the generalized normals are known, and the tangents of
+  contact ``k`` are taken as all of ``N_k``'s orthogonal complement, ``T_k T_k^T = I - N_k N_k^T``:
+  the cone of half-angle ``atan(mu)`` about ``N_k``. It is exact for translational dofs (the
+  contact point moves with the part, ``J = I``; a contact of a planar task, whose z tangent
+  maps to zero, included). Every kept contact then slips with the part's own velocity, so a
+  kept contact sticks only when the part stops, and the sliding solution is the frictionless
+  one shortened: with ``lam`` the frictionless normal forces, ``Lam = sum_k lam_k`` and
+  ``v_0 = delta + sum_k lam_k N_k`` the frictionless motion, ``v = v_0 (1 - mu Lam / |v_0|)`` and
+  ``f_k = lam_k (N_k - mu v_0 / |v_0|)``, which satisfies the law above contact by contact
+  (``v_0`` is tangent to the kept contacts, the others keep ``N . v >= 0`` when ``v_0`` is scaled
+  down). When ``|v_0| <= mu Lam``, ``-delta = sum_k lam_k (N_k - v_0 / Lam)`` lies in ``FC``.
+* *Exact* (``tangents`` given, one generalized tangent per contact: planar contacts with a
+  rotational dof, where ``N . T != 0`` and ``|T| != 1``): stick when ``-delta`` is a non-negative
+  combination of the generators ``N_k +- mu T_k``; otherwise every mode of the contacts
+  (separate, stick, slide forward, slide back) is solved as a linear system and checked
+  against the law, and of the consistent motions the one with the least reaction is taken
+  (Gauss's least constraint; without friction it is the frictionless damper's). When no
+  mode is consistent (a Painlevé-like case) the part is taken to stick.
+
+A convex formation (the free side a union of half-spaces) is left when ``delta`` points to
+the free side of any of its contacts, and otherwise slides on the contact it points least
+into, as :func:`pfplan.cones.damper` does, now with that contact's friction.
+
+With ``mu = 0`` every function here is :func:`pfplan.cones.damper`'s answer, bit for bit.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from scipy.optimize import nnls
+
+from pfplan.cones import damper
+from pfplan.geometry import point_jacobian
+
+#: the reaction is taken to lie in the friction cone when NNLS leaves a residual below this
+STICK_TOL = 1e-9
+#: below this |v| (scaled, per unit command) the part is taken not to move
+REST_TOL = 1e-9
+
+
+def contact_generators(dofs: tuple[str, ...], scales: np.ndarray, q: np.ndarray, p_W: np.ndarray,
+                       n_W: np.ndarray, t_W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Generalized unit normal ``N`` and tangent ``T`` (scaled, (n,) each) of a world contact.
+
+    Parameters
+    ----------
+    dofs, scales : the task's dof names and their factors to scaled coordinates (DESIGN.md §2).
+    q : (n,) configuration, dof units.
+    p_W : (3,) contact point, world frame (m).
+    n_W : (3,) unit normal out of the environment, onto the moving part.
+    t_W : (3,) unit tangent, orthogonal to ``n_W``.
+
+    Returns
+    -------
+    ``N = S^-1 J^T n_W / nu`` and ``T = S^-1 J^T t_W / nu``, ``nu = |S^-1 J^T n_W|`` (module docstring).
+
+    >>> N, T = contact_generators(("x", "y", "rz"), np.array([1.0, 1.0, 0.5]), np.zeros(3),
+    ...                           np.array([0.5, 0.0, 0.0]), np.array([-1.0, 0, 0]), np.array([0, 1.0, 0]))
+    >>> N.round(6).tolist(), T.round(6).tolist()
+    ([-1.0, 0.0, 0.0], [0.0, 1.0, 1.0])
+    """
+    J = point_jacobian(dofs, q, p_W)
+    n_gen = J.T @ np.asarray(n_W, float) / scales
+    nu = float(np.linalg.norm(n_gen))
+    if nu <= 1e-12:
+        raise ValueError("the contact normal does not act on the task's dofs")
+    return n_gen / nu, J.T @ np.asarray(t_W, float) / scales / nu
+
+
+def widened_tangents(normal: np.ndarray) -> np.ndarray:
+    """(n-1, n) orthonormal basis of the complement of a unit ``normal`` (the widened model)."""
+    n = len(normal)
+    _, _, vt = np.linalg.svd(np.asarray(normal, float).reshape(1, n))
+    return vt[1:]
+
+
+def _cone_generators(normals: np.ndarray, mu: float, tangents) -> np.ndarray:
+    """Rays of the friction cone: ``N +- mu T`` (exact, and widened in 2 dof), or for the widened
+    cone in n >= 3 dof ``N + mu u`` for ``u`` on a polygon (n = 3, 32 sides) or the +-axes and
+    +-diagonals of the complement: an inner approximation of the round cone."""
+    rays = []
+    for k, N in enumerate(normals):
+        if tangents is not None:
+            T = np.atleast_2d(tangents[k])
+        else:
+            B = widened_tangents(N)
+            if len(B) == 1:
+                T = B
+            elif len(B) == 2:
+                a = np.linspace(0.0, np.pi, 16, endpoint=False)
+                T = np.cos(a)[:, None] * B[0] + np.sin(a)[:, None] * B[1]
+            else:
+                T = np.vstack([B] + [(B[i] + s * B[j]) / np.sqrt(2) for i in range(len(B))
+                                     for j in range(i + 1, len(B)) for s in (1.0, -1.0)])
+        rays.extend([N + mu * T, N - mu * T])
+    return np.vstack(rays)
+
+
+def in_friction_cone(force: np.ndarray, normals: np.ndarray, mu: float, tangents=None) -> bool:
+    """Whether ``force`` (n,) lies in the friction cone of the contacts (module docstring).
+
+    One widened contact is decided exactly, by the angle to its normal; otherwise by NNLS on
+    the cone's rays (:func:`_cone_generators`).
+
+    >>> bool(in_friction_cone(np.array([0.2, 1.0]), np.array([[0.0, 1.0]]), 0.3))
+    True
+    >>> bool(in_friction_cone(np.array([0.4, 1.0]), np.array([[0.0, 1.0]]), 0.3))
+    False
+    """
+    force = np.asarray(force, float)
+    size = float(np.linalg.norm(force))
+    if size <= STICK_TOL:
+        return True
+    if len(normals) == 0:
+        return False
+    if tangents is None and len(normals) == 1:
+        along = float(normals[0] @ force)
+        return along > 0 and np.sqrt(max(0.0, size ** 2 - along ** 2)) <= mu * along + STICK_TOL * size
+    rays = _cone_generators(normals, mu, tangents)
+    _, res = nnls(rays.T, force / size)
+    return res <= 1e-7
+
+
+def sticks(delta: np.ndarray, normals: np.ndarray, mu: float, tangents=None, convex: bool = False) -> bool:
+    """Whether the commanded ``delta`` leaves the part at rest: :func:`friction_damper` gives ``v = 0``."""
+    v, _, _ = friction_damper(delta, normals, mu, tangents, convex)
+    return bool(np.linalg.norm(v) <= REST_TOL)
+
+
+def friction_damper(delta: np.ndarray, normals: np.ndarray, mu: float, tangents=None, convex: bool = False,
+                    tol: float = 1e-9):
+    """Generalized damper with Coulomb friction: motion and reaction for a commanded direction.
+
+    Parameters
+    ----------
+    delta : (n,) commanded direction, scaled coordinates.
+    normals : (m, n) unit generalized normals of the contacts.
+    mu : Coulomb coefficient, >= 0.
+    tangents : ``None`` for the widened cone, or (m, n) one generalized tangent per contact
+        (:func:`contact_generators`) for the exact cone of planar contacts.
+    convex : the contacts form a convex formation (free side a union of half-spaces).
+
+    Returns
+    -------
+    v : (n,) the motion (zero when the part sticks).
+    f : (n,) the reaction, ``v - delta``.
+    active : tuple of the contacts kept (``N_k . v = 0`` and in touch), as :func:`pfplan.cones.damper`.
+
+    >>> v, f, _ = friction_damper(np.array([np.sin(0.2), -np.cos(0.2)]), np.array([[0.0, 1.0]]), 0.3)
+    >>> bool(np.allclose(v, 0.0))  # 11.5 deg off the normal, inside atan(0.3) = 16.7 deg: sticks
+    True
+    >>> v, f, _ = friction_damper(np.array([np.sin(0.5), -np.cos(0.5)]), np.array([[0.0, 1.0]]), 0.3)
+    >>> round(float(v[0]), 9) == round(float(np.sin(0.5) - 0.3 * np.cos(0.5)), 9), round(float(v[1]), 12)
+    (True, 0.0)
+    """
+    delta = np.asarray(delta, dtype=float)
+    normals = np.asarray(normals, dtype=float).reshape(-1, len(delta))
+    if mu == 0.0 or len(normals) == 0:
+        return damper(delta, normals, convex, tol)
+    if convex and len(normals) > 1:
+        if np.any(normals @ delta >= -tol):
+            return delta.copy(), np.zeros_like(delta), ()
+        k = int(np.argmax(normals @ delta))  # the surface it slides on, off the other
+        v, f, act = friction_damper(delta, normals[[k]], mu, None if tangents is None else tangents[[k]])
+        return v, f, tuple(k for _ in act)
+    if tangents is None:
+        return _widened(delta, normals, mu, tol)
+    return _exact(delta, normals, np.asarray(tangents, float).reshape(normals.shape), mu, tol)
+
+
+def _widened(delta: np.ndarray, normals: np.ndarray, mu: float, tol: float):
+    if len(normals) == 1:
+        g = normals[0]
+        lam = np.array([max(0.0, -float(delta @ g)) / float(g @ g)])
+    else:
+        lam, _ = nnls(normals.T, -delta)
+    f0 = normals.T @ lam
+    if np.linalg.norm(f0) <= tol:  # no contact pushed: the part leaves them
+        return delta.copy(), np.zeros_like(delta), ()
+    v0 = delta + f0
+    active = tuple(int(k) for k in np.flatnonzero(np.abs(normals @ v0) <= 1e-7))
+    speed, total = float(np.linalg.norm(v0)), float(lam.sum())
+    if speed <= mu * total + tol or in_friction_cone(-delta, normals, mu):
+        return np.zeros_like(delta), -delta, tuple(range(len(normals)))
+    v = v0 * (1.0 - mu * total / speed)
+    return v, v - delta, active
+
+
+def _exact(delta: np.ndarray, normals: np.ndarray, tangents: np.ndarray, mu: float, tol: float):
+    m = len(normals)
+    if np.all(normals @ delta >= -tol):  # no contact pushed
+        return delta.copy(), np.zeros_like(delta), ()
+    if in_friction_cone(-delta, normals, mu, tangents):
+        return np.zeros_like(delta), -delta, tuple(range(m))
+    best = None
+    for modes in itertools.product(("separate", "stick", "forward", "back"), repeat=m):
+        sol = _solve_mode(delta, normals, tangents, mu, modes, tol)
+        if sol is not None and (best is None or np.linalg.norm(sol[1]) < np.linalg.norm(best[1]) - 1e-12):
+            best = sol
+    if best is None:  # no consistent sliding mode: taken to stick
+        return np.zeros_like(delta), -delta, tuple(range(m))
+    return best
+
+
+def _solve_mode(delta, normals, tangents, mu, modes, tol):
+    """The motion of one contact mode, or ``None`` when it breaks the law (module docstring)."""
+    cols, rows, kinds = [], [], []
+    for k, mode in enumerate(modes):
+        N, T = normals[k], tangents[k]
+        if mode == "separate":
+            continue
+        rows.append(N)
+        if mode == "stick":
+            cols += [N, T]
+            rows.append(T)
+            kinds += [("lam", k), ("beta", k)]
+        else:
+            s = 1.0 if mode == "forward" else -1.0
+            cols.append(N - mu * s * T)
+            kinds.append(("slide", k, s))
+    if not cols:
+        v = delta.copy()
+        return (v, np.zeros_like(v), ()) if np.all(normals @ v >= -tol) else None
+    G, C = np.array(cols).T, np.array(rows)
+    x, *_ = np.linalg.lstsq(C @ G, -C @ delta, rcond=None)
+    v = delta + G @ x
+    if np.linalg.norm(C @ v) > 1e-9 or np.linalg.norm(v) <= REST_TOL:
+        return None
+    lam = {}
+    for kind, xi in zip(kinds, x):
+        if kind[0] in ("lam", "slide"):
+            lam[kind[1]] = xi
+    for kind, xi in zip(kinds, x):
+        k = kind[1]
+        if lam[k] < -tol:
+            return None
+        if kind[0] == "beta" and abs(xi) > mu * lam[k] + tol:
+            return None
+        if kind[0] == "slide" and kind[2] * float(tangents[k] @ v) <= tol:
+            return None
+    for k, mode in enumerate(modes):
+        if mode == "separate" and float(normals[k] @ v) < -tol:
+            return None
+    active = tuple(k for k, mode in enumerate(modes) if mode != "separate")
+    return v, v - delta, active
