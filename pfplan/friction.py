@@ -49,6 +49,13 @@ boundary, opposing the slip), else ``|beta_k| <= mu lam_k``.
   (Gauss's least constraint; without friction it is the frictionless damper's). When no
   mode is consistent (a Painlevé-like case) the part is taken to stick.
 
+A command that pushes into no contact (``N_k . delta >= 0`` for all ``k``) moves the part
+freely, ``v = delta``, even where ``-delta`` lies in ``FC``: the rigid contacts could hold it only
+with internal forces (a wedge's preload), which nothing here supplies. Otherwise ``FC`` is
+the sum of all the contacts' cones, internal forces included: where two cones face each
+other (two contacts whose segment lies inside both, Whitney's wedging) it may hold every
+push, and the damper takes that as sticking, as the conservative reading for jamming.
+
 A convex formation (the free side a union of half-spaces) is left when ``delta`` points to
 the free side of any of its contacts, and otherwise slides on the contact it points least
 into, as :func:`pfplan.cones.damper` does, now with that contact's friction.

@@ -25,7 +25,7 @@ jam in force state ``s``    the damper with friction sticks: ``-delta`` in the f
                             possible reaction of ``s`` (within ``atan(mu)`` of ``R_s``: one contact
                             of normal ``d`` in ``R_s``); or, with ``mu > 0``, the damper of some ``h``
                             of ``s`` sticks and its reaction lies within ``U_phi`` of no force
-                            region, of ``s`` or of a neighbour in its SP, that holds ``h``
+                            region of the SP that holds ``h``
 leaving the workspace       the SP of ``s`` touches the workspace boundary and the motion
                             (``delta``, or ``v_h`` in a force state) points out of it by more
                             than ``EXIT_TOLERANCE_DEG``
@@ -181,7 +181,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
         if s.null_force:
             model.jam[s.name] = np.zeros(M, bool)
         else:
-            model.jam[s.name] = _jam(part, cgraph, states, s, reach, at, slack, mu_angle)
+            model.jam[s.name] = _jam(part, states, s, reach, at, slack, mu_angle)
         ex = np.zeros(M, bool)
         out_tol = np.sin(np.radians(EXIT_TOLERANCE_DEG))
         outward = bnormals.get(s.sp)
@@ -196,7 +196,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
     return model
 
 
-def _jam(part: Partition, cgraph: nx.Graph, states: dict, s: PFState, reach, dampers, slack: float,
+def _jam(part: Partition, states: dict, s: PFState, reach, dampers, slack: float,
          mu_angle: float) -> np.ndarray:
     """(M,) directions under which the part may stop in force state ``s`` (the module docstring).
 
@@ -204,20 +204,23 @@ def _jam(part: Partition, cgraph: nx.Graph, states: dict, s: PFState, reach, dam
     contact of normal ``d`` sticks when ``-delta`` lies within ``atan(mu)`` of it, so over ``R_s``
     when ``max_d (-delta . d) = -min_d (delta . d) >= cos(atan(mu))`` (half the direction spacing
     added, as the region is sampled). Without friction this is the paper's ``-delta in R_s``.
-    With friction the damper of each hypothesis is asked too (its exact cone may reach past
-    the widening): where it sticks with a reaction no force region holding ``h`` can read
-    (of ``s``, or of a CGraph neighbour in the SP, whose transition rule takes the stop as a
-    move to that state), the part stops in ``s`` unexplained: a jam as well.
+    With friction the damper of each hypothesis ``h`` is asked too, as its cone may reach past
+    the widening of the force regions (an exact cone, or the sum of several contacts' cones):
+    where it sticks with a reaction that no force state of the SP holding ``h`` reads (within
+    ``U_phi`` and half the spacing), the part stops in ``s`` and no state explains it: a jam
+    as well. A reaction read in another state holding ``h`` is that state's business (the
+    same-SP transition rule, or the force jumps that ``tests/test_operators.py`` lists), as
+    without friction, so the jam set tends to the frictionless one as ``mu`` goes to 0.
     """
     jam = -reach[0] >= np.cos(mu_angle + 0.5 * part.dirs.spacing) - TOL
     if mu_angle == 0.0:
         return jam
-    near = [s] + [states[c] for c in cgraph.neighbors(s.name) if states[c].sp == s.sp and not states[c].null_force]
+    same_sp = [c for c in states.values() if c.sp == s.sp and not c.null_force]
     D = part.dirs.vectors
     for h in s.hypotheses:
         dh = dampers(h)
         read = np.zeros(len(D), bool)
-        for c in near:
+        for c in same_sp:
             if h in c.hypotheses:
                 read |= dh.force_within(c.name, D[c.directions], slack)
         jam |= ~dh.moving & ~read
