@@ -42,7 +42,7 @@ boundary, opposing the slip), else ``|beta_k| <= mu lam_k``.
   (``v_0`` is tangent to the kept contacts, the others keep ``N . v >= 0`` when ``v_0`` is scaled
   down). When ``|v_0| <= mu Lam``, ``-delta = sum_k lam_k (N_k - v_0 / Lam)`` lies in ``FC``.
 * *Exact* (``tangents`` given, one generalized tangent per contact: planar contacts with a
-  rotational dof, where ``N . T != 0`` and ``|T| != 1``): stick when ``-delta`` is a non-negative
+  rotational dof, where ``N . T != 0`` and ``|T| != 1``, but ``T`` not along ``N``): stick when ``-delta`` is a non-negative
   combination of the generators ``N_k +- mu T_k``; otherwise every mode of the contacts
   (separate, stick, slide forward, slide back) is solved as a linear system and checked
   against the law, and of the consistent motions the one with the least reaction is taken

@@ -21,11 +21,10 @@ force -> force, other SP    ``delta . d <= 0`` for some ``d`` in ``R_s``, and fo
 force -> force, same SP     the damper motion of some ``h`` of ``s`` keeps, breaks or makes
                             contacts so that the resulting hypothesis is one of ``c`` and
                             its force lies within ``U_phi`` of ``R_c`` (paper case B2)
-jam in force state ``s``    the damper with friction sticks: ``-delta`` in the friction cone of a
-                            possible reaction of ``s`` (within ``atan(mu)`` of ``R_s``: one contact
-                            of normal ``d`` in ``R_s``); or, with ``mu > 0``, the damper of some ``h``
-                            of ``s`` sticks and its reaction lies within ``U_phi`` of no force
-                            region of the SP that holds ``h``
+jam in force state ``s``    the damper with friction may stop the part with a reaction ``s`` reads:
+                            ``-delta`` in ``R_s``, the friction-widened cones widened by ``U_phi``;
+                            or, with ``mu > 0``, the damper of some ``h`` of ``s`` sticks and its
+                            reaction lies within ``U_phi`` of no force region of the SP holding ``h``
 leaving the workspace       the SP of ``s`` touches the workspace boundary and the motion
                             (``delta``, or ``v_h`` in a force state) points out of it by more
                             than ``EXIT_TOLERANCE_DEG``
@@ -145,7 +144,6 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
     task = part.task
     u_phi = task.uncertainty.force_angle
     slack = u_phi + 0.5 * part.dirs.spacing
-    mu_angle = float(np.arctan(task.friction))
     bnormals = _boundary_normals(part)
     model = TransitionModel(part=part, cgraph=cgraph, frontiers=fr)
 
@@ -181,7 +179,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
         if s.null_force:
             model.jam[s.name] = np.zeros(M, bool)
         else:
-            model.jam[s.name] = _jam(part, states, s, reach, at, slack, mu_angle)
+            model.jam[s.name] = _jam(part, states, s, reach, at, slack, task.friction)
         ex = np.zeros(M, bool)
         out_tol = np.sin(np.radians(EXIT_TOLERANCE_DEG))
         outward = bnormals.get(s.sp)
@@ -197,13 +195,19 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
 
 
 def _jam(part: Partition, states: dict, s: PFState, reach, dampers, slack: float,
-         mu_angle: float) -> np.ndarray:
+         mu: float) -> np.ndarray:
     """(M,) directions under which the part may stop in force state ``s`` (the module docstring).
 
-    The reactions of ``s`` are the directions ``d`` of ``R_s``; the damper with friction of one
-    contact of normal ``d`` sticks when ``-delta`` lies within ``atan(mu)`` of it, so over ``R_s``
-    when ``max_d (-delta . d) = -min_d (delta . d) >= cos(atan(mu))`` (half the direction spacing
-    added, as the region is sampled). Without friction this is the paper's ``-delta in R_s``.
+    Stopped, the part shows the reaction ``-delta``; it stops in ``s`` when that reaction is
+    one ``s`` reads, ``-delta`` within half the direction spacing of ``R_s`` (the region is
+    sampled): ``max_d (-delta . d) = -min_d (delta . d) >= cos(spacing / 2)``. ``R_s`` holds
+    the reactions within ``U_phi`` of the friction-widened cones of its hypotheses
+    (:mod:`pfplan.pfstates`), so this is the friction damper's stick test taken over the
+    possible normals of ``s`` as the paper takes them (any direction within ``U_phi`` of a
+    hypothesis's cone): for a contact of normal ``n'`` the damper with friction sticks when
+    ``-delta`` lies within ``atan(mu)`` of ``n'``. Without friction it is the paper's
+    ``-delta in R_s``. (The friction angle is not added a second time: ``R_s`` has it.)
+
     With friction the damper of each hypothesis ``h`` is asked too, as its cone may reach past
     the widening of the force regions (an exact cone, or the sum of several contacts' cones):
     where it sticks with a reaction that no force state of the SP holding ``h`` reads (within
@@ -212,8 +216,8 @@ def _jam(part: Partition, states: dict, s: PFState, reach, dampers, slack: float
     same-SP transition rule, or the force jumps that ``tests/test_operators.py`` lists), as
     without friction, so the jam set tends to the frictionless one as ``mu`` goes to 0.
     """
-    jam = -reach[0] >= np.cos(mu_angle + 0.5 * part.dirs.spacing) - TOL
-    if mu_angle == 0.0:
+    jam = -reach[0] >= np.cos(0.5 * part.dirs.spacing) - TOL
+    if mu == 0.0:
         return jam
     same_sp = [c for c in states.values() if c.sp == s.sp and not c.null_force]
     D = part.dirs.vectors
