@@ -2,7 +2,8 @@
 
 All vectors are in scaled coordinates (DESIGN.md §2). A hypothesis's normal cone is
 ``N_h = cone(normals)``; with friction ``mu`` it is widened by the friction angle
-``atan(mu)`` (exact for one contact, a conservative widening for several).
+``atan(mu)`` (exact for one contact, a conservative widening for several). The damper here
+is frictionless; :mod:`pfplan.friction` adds Coulomb friction and is this one at ``mu = 0``.
 """
 
 from __future__ import annotations

@@ -54,6 +54,23 @@ the four Coulomb bounds and ``tau >= 0``, ``tau >= -X`` are linear in ``tau``:
   friction cones, as the angle it makes with ``n2`` is ``atan(l/d)``). With ``l ~ cD/theta`` and
   ``d ~ D`` that is ``theta > c/mu``: wedging is impossible when ``theta_0 < c/mu``.
 
+**Exact in theta.** The held set is the cone of the four rays ``g_k+- = N_k +- mu T_k``; cut by
+``F_z = 1`` it is the segment between the images of the rays whose friction points up,
+``P1`` of ``g1+ = (-1, mu, r sin th + mu r cos th)`` and ``P2`` of
+``g2+ = (cos th - mu sin th, sin th + mu cos th, -l - mu r)`` (in ``-w`` coordinates, a ray
+``g`` maps to ``X = -g_x/g_y``, ``Y = -g_m/(r g_y)``), plus the directions of the combinations
+of each contact's two rays with no ``F_z``: ``N1`` gives ``(1, -sin th)``, and
+``cos th N2 - sin th T2 = (1, 0, r sin th - l cos th)`` gives ``(-1, (l cos th - r sin th)/r)``:
+
+    P1 = (1/mu, -cos th - sin th/mu),
+    P2 = (-(cos th - mu sin th)/(sin th + mu cos th), (l + mu r)/(r (sin th + mu cos th))),
+
+and the peg is held iff ``Y`` lies above the line of slope ``-sin th`` through ``P1``, the line
+``P1 P2``, and the line of slope ``-(l cos th - r sin th)/r`` through ``P2``. At ``theta -> 0``
+these are the three lines above (``P1 -> (1/mu, -1)``, ``P2 -> (-1/mu, 1 + 2 lambda)``). The
+first test compares the planner with these exact lines; another, at a tilt of 0.1 degree,
+with Whitney's small-angle lines themselves.
+
 The derivation takes the tilt within the friction angle, ``tan theta < mu`` (else contact 2's
 friction pointing down still pushes the peg in, and the region gains a corner), as the
 cases tested do. Whitney's ``lambda < 1`` statement counts the forces that load a contact:
