@@ -3,7 +3,8 @@
 Two PF-states are contiguous when their common frontier in PF-space has dimension 2n-1:
 
 * same SP: the null state with each force state; two force states whose direction
-  regions are neighbours on the sphere of directions;
+  regions share a boundary on the sphere of directions (``Partition.force_contiguous``,
+  from :mod:`pfplan.force_regions`: an arc in 3 dof, a common end in 2 dof);
 * SPs sharing a frontier of dimension n-1 (on the grid: at least ``MIN_FACES`` shared cell
   faces, so SPs meeting at a corner point are not contiguous): null with null, and force
   with force when their direction regions share directions (a non-empty interior).
@@ -114,7 +115,6 @@ def build_cgraph(part: Partition, fr: Frontiers | None = None) -> nx.Graph:
     g = nx.Graph()
     for s in part.states:
         g.add_node(s.name, state=s)
-    e = part.dirs.edges
     member = {s.index: np.isin(np.arange(len(part.dirs)), s.directions) for s in part.states}
     states = part.states
     for i, s in enumerate(states):
@@ -123,8 +123,7 @@ def build_cgraph(part: Partition, fr: Frontiers | None = None) -> nx.Graph:
                 if s.null_force or t.null_force:
                     ok = s.null_force != t.null_force
                 else:
-                    ms, mt = member[s.index], member[t.index]
-                    ok = bool(np.any((ms[e[:, 0]] & mt[e[:, 1]]) | (mt[e[:, 0]] & ms[e[:, 1]])))
+                    ok = (s.index, t.index) in part.force_contiguous
             elif fr.adjacent(s.sp, t.sp):
                 if s.null_force and t.null_force:
                     ok = True

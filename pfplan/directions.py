@@ -42,6 +42,25 @@ class Directions:
         """2 dof only: the polar angle of each direction, in degrees [0, 360)."""
         return np.degrees(np.arctan2(self.vectors[:, 1], self.vectors[:, 0])) % 360.0
 
+    def extended(self, extra: np.ndarray) -> Directions:
+        """These directions followed by ``extra`` (k, n) unit vectors and their negations.
+
+        The existing directions keep their indices and neighbours; each new one is joined
+        to its ``2n`` nearest directions. The set stays antipodally symmetric.
+        """
+        extra = np.asarray(extra, dtype=float).reshape(-1, self.n)
+        if len(extra) == 0:
+            return self
+        extra = extra / np.linalg.norm(extra, axis=1, keepdims=True)
+        m, k = len(self.vectors), len(extra)
+        vec = np.vstack([self.vectors, extra, -extra])
+        new = np.arange(m, m + 2 * k)
+        _, nb = cKDTree(vec).query(vec[new], k=2 * self.n + 1)
+        pairs = np.stack([np.repeat(new, 2 * self.n), nb[:, 1:].ravel()], axis=1)
+        edges = np.unique(np.vstack([self.edges, np.sort(pairs, axis=1)]), axis=0)
+        antipode = np.r_[self.antipode, np.arange(m + k, m + 2 * k), np.arange(m, m + k)]
+        return Directions(vectors=vec, edges=edges, spacing=self.spacing, antipode=antipode)
+
     def components(self, mask: np.ndarray) -> list[np.ndarray]:
         """Connected components (index arrays) of the directions where ``mask`` holds."""
         from scipy.sparse import coo_matrix

@@ -27,6 +27,7 @@ from pfplan.arrays import getvector
 from pfplan.cones import angle_to_cone
 from pfplan.contact_space import ContactSpace
 from pfplan.directions import Directions, candidate_directions
+from pfplan.force_regions import force_regions, witness_directions
 from pfplan.naming import unique_names
 from pfplan.spec import Task
 
@@ -71,6 +72,9 @@ class Partition:
     force_labels: dict[int, np.ndarray]  #: per SP: (M,) force-label bit mask of each direction
     null_of: dict[int, int]  #: SP index -> its null state's index
     angles: np.ndarray  #: (H, M) angle of each candidate direction to each hypothesis's cone
+    #: pairs (i < j) of force states of one SP whose direction regions share a boundary
+    #: (:attr:`pfplan.force_regions.ForceRegions.contiguous`)
+    force_contiguous: frozenset = frozenset()
     #: (SPs, M) index of the force state holding each direction, -1 for none (from ``states``)
     force_table: np.ndarray = field(init=False, repr=False)
 
@@ -261,36 +265,40 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
     sp_grid = np.where(sp_grid >= 0, remap[np.maximum(sp_grid, 0)], -1)
 
     mu_angle = np.arctan(task.friction)
+    u_phi = task.uncertainty.force_angle
+    # the cone of each contact hypothesis of each SP (the same for every SP with translations only)
+    generators = {sp.index: {h: cs.hypotheses[h].normals for h in sp.hypotheses if h != 0} for sp in sps}
+    dirs = dirs.extended(witness_directions(list(generators.values()), u_phi, mu_angle))
     H = len(cs.hypotheses)
     angles = np.full((H, len(dirs)), np.pi)
+    memo = {}
     for h in range(1, H):
-        angles[h] = np.maximum(0.0, angle_to_cone(dirs.vectors, cs.hypotheses[h].normals) - mu_angle)
-    u_phi = task.uncertainty.force_angle
+        g = cs.hypotheses[h].normals
+        angles[h] = np.maximum(0.0, angle_to_cone(dirs.vectors, g) - mu_angle)
+        memo[(g.shape, g.tobytes())] = angles[h] <= u_phi
     goal_parts = set(task.goal.contacts)
 
     states: list[PFState] = []
     force_labels: dict[int, np.ndarray] = {}
     null_of: dict[int, int] = {}
+    contiguous = set()
     for sp in sps:
         null_of[sp.index] = len(states)
         states.append(PFState(index=len(states), name=(sp.name or "O") + "O", sp=sp.index, null_force=True,
                               hypotheses=sp.hypotheses, directions=np.zeros(0, int), goal=False))
-        contact = [h for h in sp.hypotheses if h != 0]
-        fl = np.zeros(len(dirs), dtype=np.int64)
-        for h in contact:
-            fl |= (angles[h] <= u_phi).astype(np.int64) << h
-        force_labels[sp.index] = fl
-        for value in np.unique(fl):
-            if value == 0:
-                continue
-            for comp_idx in dirs.components(fl == value):
-                hyps = tuple(cs.hypotheses_of(int(value)))
-                goal = all(goal_parts <= cs.hypotheses[h].parts for h in hyps)
-                states.append(PFState(index=len(states), name=(sp.name or "O") + _force_name(cs, hyps), sp=sp.index,
-                                      null_force=False, hypotheses=hyps, directions=comp_idx, goal=goal))
+        regions = force_regions(generators[sp.index], u_phi, mu_angle, dirs, memo=memo)
+        force_labels[sp.index] = regions.labels
+        first = len(states)
+        for value, comp_idx in regions.regions:
+            hyps = tuple(cs.hypotheses_of(int(value)))
+            goal = all(goal_parts <= cs.hypotheses[h].parts for h in hyps)
+            states.append(PFState(index=len(states), name=(sp.name or "O") + _force_name(cs, hyps), sp=sp.index,
+                                  null_force=False, hypotheses=hyps, directions=comp_idx, goal=goal))
+        contiguous |= {(first + i, first + j) for i, j in regions.contiguous}
     states = _unique_names(states)
     return Partition(task=task, cs=cs, dirs=dirs, origin=origin, cell=cell, sp_grid=sp_grid, label_grid=label,
-                     sps=sps, states=states, force_labels=force_labels, null_of=null_of, angles=angles)
+                     sps=sps, states=states, force_labels=force_labels, null_of=null_of, angles=angles,
+                     force_contiguous=frozenset(contiguous))
 
 
 def _unique_names(states: list[PFState]) -> list[PFState]:
