@@ -50,9 +50,6 @@ class Arrangement:
     witness: np.ndarray  #: (2A, 3) a direction inside the face of each half-edge
     clearance: np.ndarray  #: (2A,) the witness's angular distance from its arc
 
-    def twin(self, half_edge: np.ndarray) -> np.ndarray:
-        return np.asarray(half_edge) ^ 1
-
     def face_witnesses(self) -> np.ndarray:
         """(faces, 3): for each face, the witness of its half-edges that is farthest from any circle."""
         best = np.full(self.faces, -1)
@@ -337,6 +334,8 @@ def locate(arr: Arrangement, points: np.ndarray) -> np.ndarray:
         e = 2 * arc + (rate > 0)
         out[todo[take]] = arr.face[e[take]]
         todo = todo[~take]
+    if len(todo):  # no clean crossing found (cannot happen: the great circle meets its target's circle)
+        out[todo] = arr.face[np.argmax(p[todo] @ arr.witness.T, axis=1)]
     return out
 
 

@@ -6,9 +6,12 @@ The dense method (exact up to the grid resolution, for up to 3 dof):
   cell centre gets its SP label ``P(q_hat)`` exactly from the sampled C-surfaces
   (:meth:`ContactSpace.labels`);
 * an SP is a face-connected component of cells with one and the same non-empty label;
-* each SP has one null-force state and one force state per connected region of the
-  candidate directions with one and the same non-empty force label
-  ``F(f) = {h in label, h != free : angle(f, N_h) <= U_phi}``.
+* each SP has one null-force state and one force state per connected region of force
+  directions with one and the same non-empty force label
+  ``F(f) = {h in label, h != free : angle(f, N_h) <= U_phi}``; the regions come from
+  :func:`pfplan.force_regions.force_regions` (in 3 dof exact, from the cones' geometry,
+  with a witness direction of every region added to the candidate directions; in 2 dof
+  runs of the dense ring), and a force state's directions are the candidates inside it.
 
 Names follow the paper: lower-case letters of the C-surfaces in the SP label, then ``O``
 (null force) or the upper-case letters of the single-surface hypotheses of the force
@@ -226,7 +229,9 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
     resolution : float, optional
         Grid cell as a fraction of U (default ``task.planning.resolution``).
     dirs : Directions, optional
-        Candidate directions (default from ``task.planning.directions``).
+        Candidate directions (default from ``task.planning.directions``); in 3 dof the
+        partition's set is these followed by the witness directions of the force regions
+        (:func:`pfplan.force_regions.witness_directions`) and their negations.
     """
     res = resolution if resolution is not None else task.planning.resolution
     dirs = dirs or candidate_directions(task.n, task.planning.directions)
