@@ -95,11 +95,12 @@ def _frames(c: np.ndarray) -> np.ndarray:
     return np.stack([e1, e2], axis=1)
 
 
-def _intersections(c: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pairwise intersection points (P, 3) of the circles and the pair (P, 2) each comes from."""
+def _intersections(c: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pairwise intersection points (P, 3) of the circles, the pair (P, 2) each comes from, and
+    whether the pair only touches there (P,)."""
     i, j = np.triu_indices(len(c), 1)
     if len(i) == 0:
-        return np.zeros((0, 3)), np.zeros((0, 2), int)
+        return np.zeros((0, 3)), np.zeros((0, 2), int), np.zeros(0, bool)
     k = np.sum(c[i] * c[j], axis=1)
     h1, h2 = np.cos(r[i]), np.cos(r[j])
     den = 1.0 - k**2
@@ -112,19 +113,28 @@ def _intersections(c: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray
     t = np.sqrt(np.maximum(t2, 0.0))
     axis = np.cross(c[i], c[j]) / np.sqrt(den)[:, None]
     base = a[:, None] * c[i] + b[:, None] * c[j]
-    pts, pairs = [], []
+    touch = t2 <= 1e-12  # tangent circles: one point, where they touch without crossing
+    t = np.where(touch, 0.0, t)
+    pts, pairs, touching = [], [], []
     for sign in (1.0, -1.0):
-        use = ok if sign > 0 else ok & (t2 > 1e-12)  # a tangency gives one point
+        use = ok if sign > 0 else ok & ~touch
         p = base[use] + sign * t[use, None] * axis[use]
         pts.append(p / np.linalg.norm(p, axis=1, keepdims=True))
         pairs.append(np.stack([i[use], j[use]], axis=1))
-    return np.vstack(pts), np.vstack(pairs)
+        touching.append(touch[use])
+    return np.vstack(pts), np.vstack(pairs), np.concatenate(touching)
 
 
-def _merge_points(p: np.ndarray) -> np.ndarray:
-    """Representatives (V, 3) of the points merged within TOL (first of each group, input order)."""
+def _vertices(p: np.ndarray, pairs: np.ndarray, touch: np.ndarray, circles: int):
+    """Merge intersection points within TOL.
+
+    Returns the vertices (V, 3), which circles pass through each (V, C) bool, and the
+    set of ``(vertex, i, j)`` where circles ``i < j`` touch without crossing. A vertex is
+    on the circles whose intersections were merged into it (three circles through one
+    point give one vertex on all three), so incidence and merging agree.
+    """
     if len(p) == 0:
-        return p
+        return p, np.zeros((0, circles), bool), set()
     parent = np.arange(len(p))
 
     def root(x):
@@ -133,17 +143,17 @@ def _merge_points(p: np.ndarray) -> np.ndarray:
             x = parent[x]
         return x
 
-    for a, b in sorted(cKDTree(p).query_pairs(10 * TOL)):
+    for a, b in sorted(cKDTree(p).query_pairs(TOL)):
         ra, rb = root(a), root(b)
         if ra != rb:
             parent[max(ra, rb)] = min(ra, rb)
     roots = np.array([root(x) for x in range(len(p))])
-    return p[np.unique(roots)]
-
-
-def _incidence(v: np.ndarray, c: np.ndarray, r: np.ndarray) -> np.ndarray:
-    """(V, C) bool: vertex on circle."""
-    return np.abs(np.arccos(np.clip(v @ c.T, -1, 1)) - r[None, :]) <= 100 * TOL
+    keep, group = np.unique(roots, return_inverse=True)
+    inc = np.zeros((len(keep), circles), bool)
+    inc[group, pairs[:, 0]] = True
+    inc[group, pairs[:, 1]] = True
+    touching = {(int(group[k]), int(pairs[k, 0]), int(pairs[k, 1])) for k in np.flatnonzero(touch)}
+    return p[keep], inc, touching
 
 
 def _components(inc: np.ndarray) -> np.ndarray:
@@ -175,9 +185,7 @@ def build_arrangement(centres: np.ndarray, radii: np.ndarray) -> Arrangement:
     if len(c) == 0:
         raise ValueError("arrangement: no circle")
     base = len(c)
-    pts, _ = _intersections(c, r)
-    v = _merge_points(pts)
-    inc = _incidence(v, c, r) if len(v) else np.zeros((0, len(c)), bool)
+    v, inc, touching = _vertices(*_intersections(c, r), len(c))
     comp = _components(inc) if len(v) else np.arange(len(c))
     lonely = ~inc.any(axis=0)
     if len(np.unique(comp)) > 1 or lonely.any():
@@ -191,9 +199,7 @@ def build_arrangement(centres: np.ndarray, radii: np.ndarray) -> Arrangement:
         ec, er = canonical_circles(np.array(extra), np.full(len(extra), np.pi / 2))
         c, r = np.vstack([c, ec]), np.r_[r, er]
         c, r = canonical_circles(c, r)  # a connector may repeat a great circle already there
-        pts, _ = _intersections(c, r)
-        v = _merge_points(pts)
-        inc = _incidence(v, c, r)
+        v, inc, touching = _vertices(*_intersections(c, r), len(c))
     connectors = len(c) - base
     frames = _frames(c)
 
@@ -240,15 +246,15 @@ def build_arrangement(centres: np.ndarray, radii: np.ndarray) -> Arrangement:
         out = by_vertex[bounds[w]:bounds[w + 1]]
         if len(out) == 0:
             continue
-        out = out[np.argsort(phi[out], kind="stable")]
-        ang = phi[out]
-        gaps = np.diff(np.r_[ang, ang[0] + 2 * np.pi])
-        first = (int(np.argmax(gaps)) + 1) % len(out)
-        out = np.roll(out, -first)
-        ang = np.roll(ang, -first)
-        ang = (ang - ang[0]) % (2 * np.pi)  # increasing: the largest gap is at the wrap
-        group = np.r_[0, np.cumsum(np.diff(ang) > 1e-7)]  # equal tangents: the one turning more left is later
-        out = out[np.lexsort((curvature[out], group))]
+        ang = phi[out].copy()
+        # circles touching here leave in one tangent direction: the one turning more left is later
+        for x in range(len(out)):
+            for y in range(x):
+                i, j = sorted((ci[out[x]], ci[out[y]]))
+                if (w, i, j) in touching and tangent[out[x]] @ tangent[out[y]] > 0:
+                    ang[x] = ang[y]
+        order = np.lexsort((curvature[out], ang))
+        out = out[order]
         ring[w] = out
         position[out] = np.arange(len(out))
     nxt = np.empty(2 * A, dtype=int)

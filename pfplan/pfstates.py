@@ -77,7 +77,7 @@ class Partition:
     angles: np.ndarray  #: (H, M) angle of each candidate direction to each hypothesis's cone
     #: pairs (i < j) of force states of one SP whose direction regions share a boundary
     #: (:attr:`pfplan.force_regions.ForceRegions.contiguous`)
-    force_contiguous: frozenset = frozenset()
+    force_contiguous: frozenset[tuple[int, int]] = frozenset()
     #: (SPs, M) index of the force state holding each direction, -1 for none (from ``states``)
     force_table: np.ndarray = field(init=False, repr=False)
 

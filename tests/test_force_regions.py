@@ -4,7 +4,7 @@ the small regions of the 3-D corner's vertex SP."""
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from conftest import ROOT, analysis
@@ -50,6 +50,11 @@ def _random_directions(rng, k):
     return _unit(rng.normal(size=(k, 3)))
 
 
+def _cone(rng, k, spread):
+    """``k`` unit generators spread about a random axis."""
+    axis = _unit(rng.normal(size=3))
+    return _unit(axis + spread * rng.normal(size=(k, 3)))
+
 # ------------------------------------------------------------------ the arrangement
 
 
@@ -59,6 +64,19 @@ def test_an_arrangement_of_random_circles_is_a_map_of_the_sphere(seed, count):
     """V - E + F = 2, and every half-edge's witness lies in that half-edge's face."""
     rng = np.random.default_rng(seed)
     arr = build_arrangement(_random_directions(rng, count), rng.uniform(0.05, 1.5, size=count))
+    assert len(arr.vertices) - len(arr.arc_circle) + arr.faces == 2
+    assert np.array_equal(locate(arr, arr.witness), arr.face)
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 10**6), sizes=st.lists(st.integers(1, 3), min_size=1, max_size=4),
+       alpha=st.floats(0.03, 0.7))
+def test_random_cones_give_a_map_of_the_sphere(seed, sizes, alpha):
+    """Caps and bands touch where a band meets its end caps (tangent circles, in floating point
+    a hair apart or across): the arrangement is still a map, V - E + F = 2."""
+    rng = np.random.default_rng(seed)
+    parts = [boundary_circles(_cone(rng, k, 0.6), alpha) for k in sizes]
+    arr = build_arrangement(np.vstack([c for c, _ in parts]), np.concatenate([r for _, r in parts]))
     assert len(arr.vertices) - len(arr.arc_circle) + arr.faces == 2
     assert np.array_equal(locate(arr, arr.witness), arr.face)
 
@@ -77,12 +95,8 @@ def test_the_corner_cones_give_tangent_circles_and_a_map_of_the_sphere():
 # ------------------------------------------------------------------ regions against direct labels
 
 
-def _cone(rng, k, spread):
-    axis = _unit(rng.normal(size=3))
-    return _unit(axis + spread * rng.normal(size=(k, 3)))
-
-
-@settings(max_examples=25, deadline=None, derandomize=True)
+@settings(max_examples=40, deadline=None, derandomize=True)
+@example(seed=985, sizes=[2, 1], u_phi=0.125, mu=0.0)  # a band's end caps a hair across its sides
 @given(seed=st.integers(0, 10**6), sizes=st.lists(st.integers(1, 3), min_size=1, max_size=3),
        u_phi=st.floats(0.05, 0.5), mu=st.sampled_from([0.0, 0.2]))
 def test_regions_hold_the_directions_of_their_label_and_every_label_has_one(seed, sizes, u_phi, mu):
@@ -99,11 +113,14 @@ def test_regions_hold_the_directions_of_their_label_and_every_label_has_one(seed
     dirs = base.extended(witness_directions([generators], u_phi, mu_angle))
     fine = _random_directions(rng, 4000)
     dirs = dirs.extended(fine)
-    first = len(dirs) - 2 * len(fine)
     regions = force_regions(generators, u_phi, mu_angle, dirs)
     assert regions.exact and regions.unwitnessed == 0
+    # the caps and bands touch where a band meets its end caps: still a map of the sphere
+    parts = [boundary_circles(G, alpha) for G in generators.values()]
+    arr = build_arrangement(np.vstack([c for c, _ in parts]), np.concatenate([r for _, r in parts]))
+    assert len(arr.vertices) - len(arr.arc_circle) + arr.faces == 2
 
-    # every direction (the fine sample and the candidates) is in a region of its own label
+    # every direction (the candidates, the witnesses, the fine sample) is in a region of its own label
     lab, near = _direct_labels(dirs.vectors, generators, alpha)
     assert np.array_equal(regions.labels[~near], lab[~near])
     held = np.zeros(len(dirs), int)
@@ -113,7 +130,6 @@ def test_regions_hold_the_directions_of_their_label_and_every_label_has_one(seed
         assert np.all(lab[idx][ok] == value)
         held[idx] += 1
     assert np.all(held[lab != 0] == 1) and np.all(held[(lab == 0) & ~near] == 0)
-    assert np.array_equal(np.sort(np.r_[first:first + len(fine)]), np.arange(first, first + len(fine)))
 
     # every label a very dense sample meets is the label of a region
     dense = _random_directions(np.random.default_rng(seed + 1), 60000)
