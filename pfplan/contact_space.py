@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import string
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -128,12 +129,32 @@ class ContactSpace:
         """
         q_hat = np.atleast_2d(np.asarray(q_hat, dtype=float))
         out = np.zeros(len(q_hat), dtype=np.int64)
-        for j in range(1, len(self.hypotheses)):
-            out |= (self.box_distance(q_hat, j) <= 1.0).astype(np.int64) << j
+        # a hypothesis is queried only for the points whose box meets its samples' bounding box
+        lo, hi = self._sample_bounds
+        x = q_hat / self.U
+        near = np.max(np.maximum(lo[None] - x[:, None], x[:, None] - hi[None]), axis=2) <= 1.0  # (k, H)
+        for j in np.flatnonzero(near.any(axis=0)):
+            rows = near[:, j]
+            if rows.all():
+                out |= (self.box_distance(q_hat, j) <= 1.0).astype(np.int64) << j
+            else:
+                out[rows] |= (self.box_distance(q_hat[rows], j) <= 1.0).astype(np.int64) << j
         if free_mask is None:
             free_mask = ~self.oracle.colliding_many(q_hat) if self.oracle else np.zeros(len(q_hat), bool)
         out |= ((out != 0) | free_mask).astype(np.int64)  # bit 0: free
         return out
+
+    @cached_property
+    def _sample_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bounding box of each hypothesis's samples in ``points / U``: lo, hi of shape (H, n);
+        empty for ``free`` and hypotheses without samples (lo = inf, hi = -inf: never near)."""
+        H, n = len(self.hypotheses), len(self.U)
+        lo, hi = np.full((H, n), np.inf), np.full((H, n), -np.inf)
+        for j, h in enumerate(self.hypotheses):
+            if j > 0 and len(h.points):
+                scaled = h.points / self.U
+                lo[j], hi[j] = scaled.min(axis=0), scaled.max(axis=0)
+        return lo, hi
 
     def normals_near(self, h: int, q_hat: np.ndarray) -> np.ndarray:
         """(m, n) generalized normals of hypothesis ``h`` at its sample nearest ``q_hat`` (dof units).

@@ -121,12 +121,11 @@ class Partition:
             label = int(self.cs.labels(q_hat[None])[0])
         if label == 0:
             return None
-        k = np.round((q_hat - self.origin) / self.cell).astype(int)
-        shape = np.array(self.sp_grid.shape)
+        k = np.round((q_hat - self.origin) / self.cell).astype(int).tolist()
+        shape = self.sp_grid.shape
         for radius in range(0, 4):
-            lo = np.clip(k - radius, 0, shape - 1)
-            hi = np.clip(k + radius, 0, shape - 1)
-            win = tuple(slice(a, b + 1) for a, b in zip(lo, hi))
+            win = tuple(slice(min(max(a - radius, 0), s - 1), min(max(a + radius, 0), s - 1) + 1)
+                        for a, s in zip(k, shape))
             cand = self.sp_grid[win][self.label_grid[win] == label]
             cand = cand[cand >= 0]
             if len(cand):
@@ -139,19 +138,14 @@ class Partition:
         belong to it (the point is then well inside it); ``None`` near a frontier."""
         k = np.round((q_hat - self.origin) / self.cell).astype(int)
         shape = self.sp_grid.shape
-        if np.any(k < 1) or np.any(k >= np.array(shape) - 1):
+        if any(a < 1 or a >= s - 1 for a, s in zip(k.tolist(), shape)):
             return None
         v = int(self.sp_grid[tuple(k)])
         if v < 0:
             return None
-        for i in range(len(k)):
-            for d in (-1, 1):
-                k[i] += d
-                same = self.sp_grid[tuple(k)] == v
-                k[i] -= d
-                if not same:
-                    return None
-        return v
+        step = np.eye(len(k), dtype=int)
+        around = np.concatenate([k + step, k - step])  # the 2n face neighbours
+        return v if bool(np.all(self.sp_grid[tuple(around.T)] == v)) else None
 
     def classify(self, q_hat: np.ndarray, f_hat: np.ndarray, exact: bool = False) -> PFState | None:
         """The PF-state of an observation: measured configuration and generalized force.
