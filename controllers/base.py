@@ -16,10 +16,10 @@ The F/T reading the law and the policy see is ``f + bias + noise`` (:class:`Forc
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from controllers.command import Command, Policy
@@ -43,7 +43,7 @@ class ForceSensorModel:
 
     def __call__(self, f: np.ndarray) -> np.ndarray:
         std = np.asarray(self.std, float)
-        noise = self.rng.standard_normal(f.shape) * std if np.any(std > 0) else 0.0
+        noise = self.rng.standard_normal(f.shape) * std if (std > 0).any() else 0.0
         return f + np.asarray(self.bias, float) + noise
 
 
@@ -53,7 +53,16 @@ class CommandController(LeafSystem):
     Inputs: ``state`` (2n, the plant's ``[q, v]``; ``q`` is the measured configuration)
     and ``generalized_force`` (n, the F/T sensor, scaled). Outputs: ``desired_state``
     (2n, to the plant's PD input) and ``measured_force`` (n, the reading given to the
-    policy). The latest :class:`Command` is kept in an abstract state (:meth:`command`).
+    policy).
+
+    State: five discrete groups, written by one periodic unrestricted update every
+    :data:`PERIOD` (unrestricted: at a time the plant steps too, the plant steps with the
+    desired state just computed): ``desired`` ``[q_d, v_d]`` and ``reading`` (the two
+    outputs, exposed as they are: no Python runs to evaluate them), ``reference`` ``r``
+    (n), ``hold`` (n, where a stop holds) and ``status`` ``[holding (0 or 1), command]``.
+    The command is an index into the controller's table of the :class:`Command` objects
+    the policy has returned, each entered when it is not the one before (:meth:`command`),
+    rather than an abstract state, whose value Drake copies through Python twice a period.
 
     Parameters
     ----------
@@ -82,31 +91,33 @@ class CommandController(LeafSystem):
         q0 = np.zeros(n) if q0 is None else np.asarray(q0, float)
         self.state_port = self.DeclareVectorInputPort("state", 2 * n)
         self.force_port = self.DeclareVectorInputPort("generalized_force", n)
-        # discrete state: [q_d (n), v_d (n), reference r (n), f_meas (n), hold q (n), holding flag]
-        self._x0 = np.concatenate([q0, np.zeros(n), q0, np.zeros(n), q0, [0.0]])
-        self._xi = self.DeclareDiscreteState(self._x0)
-        self._ci = self.DeclareAbstractState(AbstractValue.Make(Command.stop()))
+        self._zeros = np.zeros(n)
+        self._commands: list[Command] = [Command.stop()]  #: the policy's commands in turn; status[1] indexes it
+        self._constants: dict = {}  #: memo of :meth:`constants`, by spec
+        self._desired = self.DeclareDiscreteState(np.concatenate([q0, self._zeros]))
+        self._reading = self.DeclareDiscreteState(np.zeros(n))
+        self._reference = self.DeclareDiscreteState(q0)
+        self._hold = self.DeclareDiscreteState(q0)
+        self._status = self.DeclareDiscreteState(np.zeros(2))
         self.DeclarePeriodicUnrestrictedUpdateEvent(PERIOD, 0.0, self._update)
-        self.DeclareVectorOutputPort("desired_state", 2 * n, self._calc_desired,
-                                     prerequisites_of_calc={self.xd_ticket()})
-        self.DeclareVectorOutputPort("measured_force", n, self._calc_force,
-                                     prerequisites_of_calc={self.xd_ticket()})
+        self.DeclareStateOutputPort("desired_state", self._desired)
+        self.DeclareStateOutputPort("measured_force", self._reading)
 
     # ------------------------------------------------------------------ helpers
     def reset(self, context, q0: np.ndarray) -> None:
-        """Set the controller's state for a start at ``q0`` (reference and hold at ``q0``)."""
-        n = self._n
-        x = self._x0.copy()
-        x[0:n] = x[2 * n:3 * n] = x[4 * n:5 * n] = q0
-        context.get_mutable_discrete_state(self._xi).SetFromVector(x)
+        """Set the controller's state for a start at ``q0`` (reference and hold at ``q0``, stopped)."""
+        q0 = np.asarray(q0, float)
+        for group, value in ((self._desired, np.concatenate([q0, self._zeros])), (self._reading, self._zeros),
+                             (self._reference, q0), (self._hold, q0), (self._status, np.zeros(2))):
+            context.get_mutable_discrete_state(group).SetFromVector(value)
 
     def command(self, context) -> Command:
         """The latest command of the policy."""
-        return context.get_abstract_state(self._ci).get_value()
+        return self._commands[int(context.get_discrete_state(self._status).get_value()[1])]
 
     def measured_force(self, context) -> np.ndarray:
-        n = self._n
-        return context.get_discrete_state(self._xi).get_value()[3 * n:4 * n].copy()
+        """The F/T reading (n,) last given to the policy (scaled N)."""
+        return context.get_discrete_state(self._reading).get_value().copy()
 
     def to_dofs(self, v_scaled: np.ndarray) -> np.ndarray:
         """Scaled coordinates → dof units (rotations divided by ``L``)."""
@@ -115,7 +126,7 @@ class CommandController(LeafSystem):
     def clamp_lead(self, r: np.ndarray, q: np.ndarray, bound: float) -> np.ndarray:
         """``r`` moved towards ``q`` so that ``|r − q|`` (scaled) is at most ``bound``."""
         d = (r - q) * self._scales
-        norm = np.linalg.norm(d)
+        norm = math.sqrt(d @ d)  # np.linalg.norm(d), as it computes it
         if norm > bound:
             d *= bound / norm
         return q + d / self._scales
@@ -126,7 +137,19 @@ class CommandController(LeafSystem):
         r = self.clamp_lead(r + v * dt, q, self._lead)
         return r, v, r
 
+    def constants(self, cmd: Command):
+        """The terms of a command's law that depend on its spec alone, computed once per spec
+        (:meth:`prepare`); the policy repeats a command for many periods."""
+        c = self._constants.get(cmd.spec)
+        if c is None:
+            c = self._constants[cmd.spec] = self.prepare(cmd.spec)
+        return c
+
     # ------------------------------------------------------------------ to override
+    def prepare(self, spec):
+        """The spec's constant terms for :meth:`law` (default: none)."""
+        return None
+
     def law(self, cmd: Command, q: np.ndarray, v: np.ndarray, f: np.ndarray, r: np.ndarray, dt: float):
         """The mode's law: return ``(q_d, v_d, r)`` in dof units."""
         raise NotImplementedError
@@ -138,40 +161,41 @@ class CommandController(LeafSystem):
     # ------------------------------------------------------------------ Drake callbacks
     def _update(self, context, state) -> None:
         n = self._n
-        x = context.get_discrete_state(self._xi).get_value().copy()
         s = self.state_port.Eval(context)
         q, v = s[:n].copy(), s[n:].copy()
         f_true = self.force_port.Eval(context).copy()
         f = self._sensor(f_true) if self._sensor is not None else f_true
         t = context.get_time()
-        prev: Command = context.get_abstract_state(self._ci).get_value()
+        status = context.get_discrete_state(self._status).get_value()
+        index, holding = int(status[1]), status[0] > 0.5
+        prev = self._commands[index]
         cmd = self._policy(t, q, f)
-        if not isinstance(cmd, Command):
-            raise TypeError(f"policy must return a Command, got {type(cmd).__name__}")
-        r = x[2 * n:3 * n]
-        holding = x[5 * n] > 0.5
+        if cmd is not prev:
+            if not isinstance(cmd, Command):
+                raise TypeError(f"policy must return a Command, got {type(cmd).__name__}")
+            index = len(self._commands)
+            self._commands.append(cmd)
+        r = context.get_discrete_state(self._reference).get_value()
         if cmd.mode == "stop" or cmd.outcome is not None:
             if not holding:
                 # a plain stop holds the measured pose; a verdict holds the reference, so a part
                 # pressed into its goal stays pressed (and its true contacts can be checked)
-                x[4 * n:5 * n] = r if cmd.outcome is not None else q
-                x[5 * n] = 1.0
-            q_d, v_d, r = x[4 * n:5 * n].copy(), np.zeros(n), q.copy()
+                hold = r.copy() if cmd.outcome is not None else q
+                state.get_mutable_discrete_state(self._hold).SetFromVector(hold)
+                holding = True
+            else:
+                hold = context.get_discrete_state(self._hold).get_value().copy()
+            q_d, v_d, r = hold, self._zeros, q
         else:
             if cmd.mode != self.MODE:
                 raise ValueError(f"{type(self).__name__} executes {self.MODE!r} and 'stop' commands, "
                                  f"got {cmd.mode!r}")
-            if holding or prev.mode != cmd.mode or prev.spec != cmd.spec:
-                r = self.on_new_command(cmd, q, q.copy() if holding else r)
-            x[5 * n] = 0.0
+            if holding or (cmd is not prev and (prev.mode != cmd.mode or prev.spec != cmd.spec)):
+                r = self.on_new_command(cmd, q, q.copy() if holding else r.copy())
+            holding = False
             q_d, v_d, r = self.law(cmd, q, v, f, r, PERIOD)
-        x[0:n], x[n:2 * n], x[2 * n:3 * n], x[3 * n:4 * n] = q_d, v_d, r, f
-        state.get_mutable_discrete_state(self._xi).SetFromVector(x)
-        state.get_mutable_abstract_state(self._ci).set_value(cmd)
-
-    def _calc_desired(self, context, output: BasicVector) -> None:
-        x = context.get_discrete_state(self._xi).get_value()
-        output.SetFromVector(x[:2 * self._n])
-
-    def _calc_force(self, context, output: BasicVector) -> None:
-        output.SetFromVector(self.measured_force(context))
+        state.get_mutable_discrete_state(self._desired).SetFromVector(np.concatenate([q_d, v_d]))
+        state.get_mutable_discrete_state(self._reading).SetFromVector(f)
+        state.get_mutable_discrete_state(self._reference).SetFromVector(r)
+        if index != status[1] or holding != (status[0] > 0.5):
+            state.get_mutable_discrete_state(self._status).SetFromVector([float(holding), float(index)])

@@ -19,7 +19,9 @@ class DampingController(CommandController):
 
     MODE = "damping"
 
+    def prepare(self, spec):
+        return spec.speed * np.asarray(spec.direction, float)  # s·δ
+
     def law(self, cmd: Command, q, v, f, r, dt):
-        spec = cmd.spec
-        v_ref = spec.speed * np.asarray(spec.direction, float) + spec.admittance * f
+        v_ref = self.constants(cmd) + cmd.spec.admittance * f
         return self.velocity_reference(r, q, v_ref, dt)

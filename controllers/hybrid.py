@@ -22,14 +22,15 @@ class HybridController(CommandController):
 
     MODE = "hybrid"
 
-    def law(self, cmd: Command, q, v, f, r, dt):
-        spec = cmd.spec
-        n = len(q)
-        B = orthonormal_basis(spec.force_basis, n)
+    def prepare(self, spec):
+        B = orthonormal_basis(spec.force_basis, len(self._scales))
         delta = np.asarray(spec.velocity_direction, float)
-        v_ref = spec.speed * (delta - B.T @ (B @ delta))
+        return B, spec.speed * (delta - B.T @ (B @ delta))  # the basis, and s·P⊥δ
+
+    def law(self, cmd: Command, q, v, f, r, dt):
+        B, v_ref = self.constants(cmd)
         if B.shape[0]:
             # each basis vector b: the force along b is f·b; drive it to F_d
-            err = spec.force - B @ f
+            err = cmd.spec.force - B @ f
             v_ref = v_ref - self._force_gain * (B.T @ err)
         return self.velocity_reference(r, q, v_ref, dt)

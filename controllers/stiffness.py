@@ -21,10 +21,12 @@ class StiffnessController(CommandController):
 
     MODE = "stiffness"
 
+    def prepare(self, spec):
+        velocity = self.to_dofs(self._speed * np.asarray(spec.direction, float))
+        return velocity, spec.stiffness / (self._kp / self._scales ** 2)  # setpoint velocity, K/Kp
+
     def law(self, cmd: Command, q, v, f, r, dt):
-        spec = cmd.spec
-        step = self.to_dofs(self._speed * np.asarray(spec.direction, float)) * dt
-        x_d = self.clamp_lead(r + step, q, spec.lead)
-        ratio = spec.stiffness / (self._kp / self._scales ** 2)
+        velocity, ratio = self.constants(cmd)
+        x_d = self.clamp_lead(r + velocity * dt, q, cmd.spec.lead)
         q_d = q + ratio * (x_d - q)
-        return q_d, np.zeros(len(q)), x_d
+        return q_d, self._zeros, x_d

@@ -35,6 +35,18 @@ def dof_axes_W(dofs: tuple[str, ...], q: np.ndarray) -> np.ndarray:
     return np.array([by_name[d] for d in dofs])
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two 3-vectors, with its operations (each component ``a_i b_j − a_k b_l``),
+    without its overhead (tens of µs a call).
+
+    >>> _cross(np.array([1.0, 2.0, 3.0]), np.array([-2.0, 0.5, 4.0])).tolist() == np.cross([1.0, 2.0, 3.0], [-2.0, 0.5, 4.0]).tolist()
+    True
+    """
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 class ForceTorqueSensor(LeafSystem):
     """The F/T sensor of the weld hand→part, as a generalized force of the task dofs.
 
@@ -75,8 +87,11 @@ class ForceTorqueSensor(LeafSystem):
         self.reaction_port = self.DeclareAbstractInputPort(
             "reaction_forces", AbstractValue.Make([SpatialForce()] * plant.num_joints()))
         self.contact_port = self.DeclareAbstractInputPort("contact_results", AbstractValue.Make(ContactResults()))
-        self.DeclareVectorOutputPort("generalized_force", self._n, self._calc_measured)
-        self.DeclareVectorOutputPort("true_generalized_force", self._n, self._calc_true)
+        # computed from the inputs alone (not time), so a reading is evaluated once per plant step
+        inputs = {self.input_port_ticket(p.get_index()) for p in (self.state_port, self.reaction_port)}
+        self.DeclareVectorOutputPort("generalized_force", self._n, self._calc_measured, prerequisites_of_calc=inputs)
+        truth = {self.input_port_ticket(p.get_index()) for p in (self.state_port, self.contact_port)}
+        self.DeclareVectorOutputPort("true_generalized_force", self._n, self._calc_true, prerequisites_of_calc=truth)
 
     def _q(self, context) -> np.ndarray:
         """The configuration (n,) in task dof order, from the plant state input."""
@@ -104,7 +119,7 @@ class ForceTorqueSensor(LeafSystem):
     def contact_wrench(self, context) -> tuple[np.ndarray, np.ndarray, dict]:
         """Total contact wrench on the part about M's origin in W, and force magnitude per part name."""
         results: ContactResults = self.contact_port.Eval(context)
-        p_WMo = self._X_WM(context)[:3, 3]
+        p_WMo = full_configuration(self._dofs, self._q(context))[:3]  # = pose_from_q(...)[:3, 3]
         inspector = None
         tau = np.zeros(3)
         force = np.zeros(3)
@@ -120,7 +135,7 @@ class ForceTorqueSensor(LeafSystem):
             sign = 1.0 if ids[0] == self._moving else -1.0
             other = ids[1] if sign > 0 else ids[0]
             f = sign * F.translational()
-            t = sign * F.rotational() + np.cross(surf.centroid() - p_WMo, f)
+            t = sign * F.rotational() + _cross(surf.centroid() - p_WMo, f)
             tau += t
             force += f
             name = self._env.get(other)
@@ -136,7 +151,7 @@ class ForceTorqueSensor(LeafSystem):
             sign = 1.0 if ids[1] == self._moving else -1.0
             other = ids[0] if sign > 0 else ids[1]
             f = sign * info.contact_force()
-            tau += np.cross(info.contact_point() - p_WMo, f)
+            tau += _cross(info.contact_point() - p_WMo, f)
             force += f
             name = self._env.get(other)
             if name is not None:
