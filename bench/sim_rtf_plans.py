@@ -1,13 +1,15 @@
 """Real-time factor of plans executed in Drake, per task and mode, against the bare plant of the same run.
 
 Each trial of a plan (the executor as the controller's policy, :func:`models.runner.run_one`)
-is followed by the bare plant on the same scene (the trial's environment offset, the mode's
-servo gains) with no controller and no executor: the desired state of the PD servos replayed
-from the trial's log (``[q, 0]``, a piecewise-constant input changed every log period), so it
-meets about the same contacts for the same simulated time. Wall times are the simulation loop
-alone (scene building excluded), best of ``--repeat`` runs of each, trial by trial; the
-machine's load moves both alike, so the ratio ``run/bare`` is the figure to compare (issue 11:
-the executor and controllers add at most 50 %, run/bare ≤ 1.5; RTF ≥ 15× on the 2-dof tasks).
+is run once more with the controller's output recorded, and the bare plant is then the
+trial's scene (its environment offset, the mode's servo gains) with no controller, no
+executor, no F/T sensor and no logging: its PD servos are fed, at each plant step, the
+desired state the controller gave that step (a zero-order-hold trajectory source), so it takes the very same steps (the
+``exact`` column checks that the last pose equals the run's, bit for bit) at the same
+contacts. Wall times are the simulation loop alone (scene building excluded), best of
+``--repeat`` runs of each, trial by trial, run and bare interleaved; the machine's load
+moves both alike, so the ratio ``run/bare`` is the figure to compare (issue 11: the
+executor and controllers add at most 50 %, run/bare ≤ 1.5; RTF ≥ 15× on the 2-dof tasks).
 
     .venv/bin/python bench/sim_rtf_plans.py [--tasks peg_hole_2d,chamfer_slot_2d] [--trials 2] [--seed 3] [--repeat 3]
 
@@ -27,10 +29,14 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from pydrake.systems.analysis import Simulator  # noqa: E402
+from pydrake.systems.framework import DiagramBuilder  # noqa: E402
+from pydrake.systems.primitives import TrajectorySource  # noqa: E402
+from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
 
+from controllers.base import CommandController  # noqa: E402
 from models.runner import operators_for, run_one  # noqa: E402
-from models.scene import build_scene  # noqa: E402
-from models.trial import LOG_PERIOD, TrialLog  # noqa: E402
+from models.scene import TIME_STEP, build_scene  # noqa: E402
+from models.trial import TrialLog  # noqa: E402
 from pfplan.cache import analyse_cached  # noqa: E402
 from pfplan.plan_io import plan_resolution, read_plan  # noqa: E402
 from pfplan.spec import MODES, load_task  # noqa: E402
@@ -39,23 +45,51 @@ from pfplan.trials import TrialDraw, draw_trial  # noqa: E402
 TASKS = ("peg_hole_2d", "chamfer_slot_2d")
 
 
-def bare_plant(an, mode: str, draw: TrialDraw, log: TrialLog) -> float:
-    """Wall seconds of the trial's scene alone, its servos fed the run's logged poses as setpoints."""
+def desired_per_step(an, ops, mode: str, draw: TrialDraw) -> tuple[list, TrialLog]:
+    """The trial run once more with the controller's output recorded: the desired state
+    (2n,) each plant step took, in order, and the run's log."""
+    written = {}
+    update = CommandController._update
+
+    def spy(self, context, state):
+        update(self, context, state)
+        written[context.get_time()] = state.get_discrete_state().get_vector(self._desired).get_value().copy()
+
+    CommandController._update = spy
+    try:
+        _, log = run_one(an, ops, mode, draw)
+    finally:
+        CommandController._update = update
+    n = an.task.n
+    steps = int(round(log.sim_time / TIME_STEP))
+    # the plant steps as an unrestricted update too, from the same context as the controller's
+    # update due with it: its step at t takes the output of the controller's update before t
+    # (at 0, the controller's initial output); the run's poses are then reproduced exactly
+    times = sorted(written)
+    first = np.concatenate([draw.q0, np.zeros(n)])
+    return [first] + [written[times[2 * k - 1]] for k in range(1, steps)], log
+
+
+def bare_plant(an, mode: str, draw: TrialDraw, desired: list) -> tuple[float, np.ndarray]:
+    """Wall seconds of the trial's scene alone, its servos fed the recorded desired states (a
+    zero-order-hold trajectory source, so no Python runs during the simulation); and its last pose."""
     task = an.task
     scene = build_scene(task, offset_W=draw.offset_W, X_WE=draw.X_WE, mode=mode)
-    ctx = scene.diagram.CreateDefaultContext()
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(scene.diagram)
+    times = TIME_STEP * np.arange(len(desired) + 1)
+    held = PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(desired + [desired[-1]]))
+    source = builder.AddSystem(TrajectorySource(held))
+    builder.Connect(source.get_output_port(), plant.GetInputPort("desired_state"))
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
     scene.set_configuration(ctx, draw.q0)
-    port = scene.diagram.GetInputPort("desired_state")
-    n = task.n
-    zeros = np.zeros(n)
-    port.FixValue(ctx, np.concatenate([draw.q0, zeros]))
-    sim = Simulator(scene.diagram, ctx)
     sim.Initialize()
     wall0 = time.perf_counter()
-    for k in range(1, int(round(log.sim_time / LOG_PERIOD)) + 1):
-        port.FixValue(ctx, np.concatenate([log.q[min(k - 1, len(log.q) - 1)], zeros]))
-        sim.AdvanceTo(k * LOG_PERIOD)
-    return time.perf_counter() - wall0
+    sim.AdvanceTo(len(desired) * TIME_STEP)
+    wall = time.perf_counter() - wall0
+    return wall, plant.GetOutputPort("configuration").Eval(plant.GetMyContextFromRoot(ctx)).copy()
 
 
 def main(argv=None) -> int:
@@ -67,7 +101,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="best of N wall times, per trial")
     args = ap.parse_args(argv)
     print(f"{'task':16s} {'mode':10s} {'sim s':>6s} {'run wall':>8s} {'run RTF':>7s} {'bare wall':>9s} "
-          f"{'bare RTF':>8s} {'run/bare':>8s}  outcomes")
+          f"{'bare RTF':>8s} {'run/bare':>8s} {'exact':>5s}  outcomes")
     for name in args.tasks.split(","):
         task = load_task(ROOT / "tasks" / f"{name}.yaml")
         golden = ROOT / "tests" / "data" / "golden" / f"{name}.plan.json"
@@ -76,20 +110,23 @@ def main(argv=None) -> int:
         ops = operators_for(an, plan)
         for mode in args.modes.split(","):
             sim = run = bare = 0.0
-            outcomes = []
+            outcomes, exact = [], True
             for i in range(args.trials):
                 draw = draw_trial(task, args.seed, i)
+                desired, log = desired_per_step(an, ops, mode, draw)
                 walls, bares = [], []
                 for _ in range(args.repeat):
                     rec, log = run_one(an, ops, mode, draw)
                     walls.append(log.wall_time)
-                    bares.append(bare_plant(an, mode, draw, log))
+                    wall, q_end = bare_plant(an, mode, draw, desired)
+                    bares.append(wall)
+                exact &= bool(np.array_equal(q_end, log.q[-1]))
                 sim += log.sim_time
                 run += min(walls)
                 bare += min(bares)
                 outcomes.append("ok" if rec["success"] else rec["reason"])
             print(f"{name:16s} {mode:10s} {sim:6.2f} {run:8.3f} {sim / run:7.1f} {bare:9.3f} {sim / bare:8.1f} "
-                  f"{run / bare:8.2f}  {','.join(outcomes)}", flush=True)
+                  f"{run / bare:8.2f} {'yes' if exact else 'NO':>5s}  {','.join(outcomes)}", flush=True)
     return 0
 
 

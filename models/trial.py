@@ -146,6 +146,8 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
 
     ctrl_ctx = controller.GetMyContextFromRoot(root)
     sub_ctx = sub.GetMyContextFromRoot(root)
+    configuration_port = sub.GetOutputPort("configuration")
+    true_force_port = sub.GetOutputPort("true_generalized_force")
     t_log, q_log, fm_log, ft_log, st_log, d_log = [], [], [], [], [], []
     outcome = None
     fault = None
@@ -168,8 +170,8 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
                 raise
             break
         t = root.get_time()
-        q = sub.GetOutputPort("configuration").Eval(sub_ctx).copy()
-        f_true = sub.GetOutputPort("true_generalized_force").Eval(sub_ctx).copy()
+        q = configuration_port.Eval(sub_ctx).copy()
+        f_true = true_force_port.Eval(sub_ctx).copy()
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(f_true))):
             fault = f"diverged at t = {t:.2f} s (non-finite pose or force)"
             break
