@@ -41,10 +41,13 @@ class ForceSensorModel:
     std: np.ndarray | float
     rng: np.random.Generator
 
+    def __post_init__(self) -> None:
+        self.bias = np.asarray(self.bias, float)
+        self.std = np.asarray(self.std, float)
+
     def __call__(self, f: np.ndarray) -> np.ndarray:
-        std = np.asarray(self.std, float)
-        noise = self.rng.standard_normal(f.shape) * std if (std > 0).any() else 0.0
-        return f + np.asarray(self.bias, float) + noise
+        noise = self.rng.standard_normal(f.shape) * self.std if (self.std > 0).any() else 0.0
+        return f + self.bias + noise
 
 
 class CommandController(LeafSystem):

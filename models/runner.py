@@ -43,16 +43,20 @@ class ExecutorPolicy:
         if self._k % DECISION_EVERY != 1 and self._cmd.outcome is None:
             return self._cmd
         d = self.ex.decide(t, q, f)
+        last = self._cmd
         if d.outcome is not None:
             if d.outcome == Outcome.SUCCESS and self.goal_time is None:
                 self.goal_time = t
-            self._cmd = Command.stop(state=d.state, outcome=d.outcome)
+            mode, spec = "stop", None
         elif d.spec is not None:
-            self._cmd = Command(self.ex.mode, d.spec, state=d.state)
+            mode, spec = self.ex.mode, d.spec
         elif d.state is None:  # nothing identified yet: stand still
-            self._cmd = Command.stop(state=d.state)
+            mode, spec = "stop", None
         else:  # keep applying the last command (a goal state holding before success)
-            self._cmd = Command(self._cmd.mode, self._cmd.spec, state=d.state)
+            mode, spec = last.mode, last.spec
+        # the same command as the last is the last (the controller then knows it is unchanged)
+        if not (mode == last.mode and spec == last.spec and d.state == last.state and d.outcome == last.outcome):
+            self._cmd = Command(mode, spec, state=d.state, outcome=d.outcome)
         return self._cmd
 
 
