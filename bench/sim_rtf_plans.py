@@ -48,26 +48,30 @@ TASKS = ("peg_hole_2d", "chamfer_slot_2d")
 def desired_per_step(an, ops, mode: str, draw: TrialDraw) -> tuple[list, TrialLog]:
     """The trial run once more with the controller's output recorded: the desired state
     (2n,) each plant step took, in order, and the run's log."""
-    written = {}
-    update = CommandController._update
+    written = []  # (time of the controller's update, desired state written)
+    write = CommandController._write
 
-    def spy(self, context, state):
-        update(self, context, state)
-        written[context.get_time()] = state.get_discrete_state().get_vector(self._desired).get_value().copy()
+    def spy(self, context, state, memory, desired, reading):
+        write(self, context, state, memory, desired, reading)
+        written.append((context.get_time(), desired.copy()))
 
-    CommandController._update = spy
+    CommandController._write = spy
     try:
         _, log = run_one(an, ops, mode, draw)
     finally:
-        CommandController._update = update
+        CommandController._write = write
     n = an.task.n
     steps = int(round(log.sim_time / TIME_STEP))
-    # the plant steps as an unrestricted update too, from the same context as the controller's
-    # update due with it: its step at t takes the output of the controller's update before t
-    # (at 0, the controller's initial output); the run's poses are then reproduced exactly
-    times = sorted(written)
-    first = np.concatenate([draw.q0, np.zeros(n)])
-    return [first] + [written[times[2 * k - 1]] for k in range(1, steps)], log
+    # the plant steps as an unrestricted update too, from the same context as a controller
+    # update due with it: its step at t takes the output of the last controller update
+    # before t (at 0, the controller's initial output); the run's poses are then reproduced exactly
+    desired, i, last = [], 0, np.concatenate([draw.q0, np.zeros(n)])
+    for k in range(steps):
+        while i < len(written) and written[i][0] < k * TIME_STEP:
+            last = written[i][1]
+            i += 1
+        desired.append(last)
+    return desired, log
 
 
 def bare_plant(an, mode: str, draw: TrialDraw, desired: list) -> tuple[float, np.ndarray]:

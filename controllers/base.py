@@ -75,13 +75,22 @@ class CommandController(LeafSystem):
     speed : the task's ``control.speed`` (stiffness setpoints advance at it).
     sensor : errors added to the F/T reading, or None for a perfect sensor.
     q0 : shape (n,), the start configuration (initial reference and hold point).
+    plant_step : the plant's time step (s), when the plant steps (as an unrestricted update,
+        from the same context as the controller's) at the multiples of it. At
+        ``2 * PERIOD`` the periods run in pairs, one event every two periods: the period at
+        ``2k·PERIOD`` reads the plant as the one before it did (the plant steps only after
+        both) and its output is never stepped with (the plant at ``2k·PERIOD`` takes the
+        output of the period before), so it runs at the start of the next event, at
+        ``(2k+1)·PERIOD``, from the inputs kept; each period keeps its own time, the order
+        of the policy's calls and of the noise draws is the same, and at a time ``2k·PERIOD``
+        the state is that of the period before, as with one event a period.
     """
 
     MODE = ""
 
     def __init__(self, policy: Policy, scales: np.ndarray, kp: np.ndarray, speed: float,
                  sensor: ForceSensorModel | None = None, q0: np.ndarray | None = None,
-                 force_gain: float = 0.002, velocity_lead: float = VELOCITY_LEAD):
+                 force_gain: float = 0.002, velocity_lead: float = VELOCITY_LEAD, plant_step: float | None = None):
         super().__init__()
         self._policy = policy
         self._scales = np.asarray(scales, float)
@@ -102,7 +111,12 @@ class CommandController(LeafSystem):
         self._reference = self.DeclareDiscreteState(q0)
         self._hold = self.DeclareDiscreteState(q0)
         self._status = self.DeclareDiscreteState(np.zeros(2))
-        self.DeclarePeriodicUnrestrictedUpdateEvent(PERIOD, 0.0, self._update)
+        self._pending = self.DeclareDiscreteState(np.zeros(3 * n))  # paired: the inputs of the period due next
+        if plant_step is not None and plant_step == 2 * PERIOD:
+            self.DeclareInitializationUnrestrictedUpdateEvent(self._capture)
+            self.DeclarePeriodicUnrestrictedUpdateEvent(2 * PERIOD, PERIOD, self._update_pair)
+        else:
+            self.DeclarePeriodicUnrestrictedUpdateEvent(PERIOD, 0.0, self._update)
         self.DeclareStateOutputPort("desired_state", self._desired)
         self.DeclareStateOutputPort("measured_force", self._reading)
 
@@ -111,7 +125,8 @@ class CommandController(LeafSystem):
         """Set the controller's state for a start at ``q0`` (reference and hold at ``q0``, stopped)."""
         q0 = np.asarray(q0, float)
         for group, value in ((self._desired, np.concatenate([q0, self._zeros])), (self._reading, self._zeros),
-                             (self._reference, q0), (self._hold, q0), (self._status, np.zeros(2))):
+                             (self._reference, q0), (self._hold, q0), (self._status, np.zeros(2)),
+                             (self._pending, np.zeros(3 * self._n))):
             context.get_mutable_discrete_state(group).SetFromVector(value)
 
     def command(self, context) -> Command:
@@ -162,15 +177,55 @@ class CommandController(LeafSystem):
         return r
 
     # ------------------------------------------------------------------ Drake callbacks
+    def _inputs(self, context) -> np.ndarray:
+        """``[q, v, f_true]`` (3n,) from the input ports."""
+        return np.concatenate([self.state_port.Eval(context), self.force_port.Eval(context)])
+
+    def _capture(self, context, state) -> None:
+        """At initialization (paired periods): the inputs of the period at t = 0."""
+        state.get_mutable_discrete_state(self._pending).SetFromVector(self._inputs(context))
+
     def _update(self, context, state) -> None:
-        n = self._n
-        s = self.state_port.Eval(context)
-        q, v = s[:n].copy(), s[n:].copy()
-        f_true = self.force_port.Eval(context).copy()
-        f = self._sensor(f_true) if self._sensor is not None else f_true
-        t = context.get_time()
+        """One period, at the context's time."""
+        memory = self._memory_of(context)
+        desired, reading = self._period(context.get_time(), self._inputs(context), memory)
+        self._write(context, state, memory, desired, reading)
+
+    def _update_pair(self, context, state) -> None:
+        """Two periods (paired, at t = (2k+1)·PERIOD): the one due at 2k·PERIOD, from the inputs
+        kept when the last pair ran (the plant has not stepped since), then this one."""
+        j = int(round(context.get_time() / PERIOD))
+        memory = self._memory_of(context)
+        self._period((j - 1) * PERIOD, context.get_discrete_state(self._pending).get_value().copy(), memory)
+        inputs = self._inputs(context)
+        desired, reading = self._period(j * PERIOD, inputs, memory)
+        state.get_mutable_discrete_state(self._pending).SetFromVector(inputs)
+        self._write(context, state, memory, desired, reading)
+
+    def _memory_of(self, context) -> list:
+        """``[r, hold, holding, command index]`` from the state."""
         status = context.get_discrete_state(self._status).get_value()
-        index, holding = int(status[1]), status[0] > 0.5
+        return [context.get_discrete_state(self._reference).get_value().copy(),
+                context.get_discrete_state(self._hold).get_value().copy(), bool(status[0] > 0.5), int(status[1])]
+
+    def _write(self, context, state, memory: list, desired: np.ndarray, reading: np.ndarray) -> None:
+        r, hold, holding, index = memory
+        state.get_mutable_discrete_state(self._desired).SetFromVector(desired)
+        state.get_mutable_discrete_state(self._reading).SetFromVector(reading)
+        state.get_mutable_discrete_state(self._reference).SetFromVector(r)
+        state.get_mutable_discrete_state(self._hold).SetFromVector(hold)
+        status = context.get_discrete_state(self._status).get_value()
+        if index != status[1] or holding != (status[0] > 0.5):
+            state.get_mutable_discrete_state(self._status).SetFromVector([float(holding), float(index)])
+
+    def _period(self, t: float, inputs: np.ndarray, memory: list) -> tuple[np.ndarray, np.ndarray]:
+        """The law of one period at time ``t`` from ``inputs`` ``[q, v, f_true]``; updates
+        ``memory`` (:meth:`_memory_of`) in place and returns the desired state (2n,) and the
+        reading given to the policy (n,)."""
+        n = self._n
+        q, v, f_true = inputs[:n].copy(), inputs[n:2 * n].copy(), inputs[2 * n:].copy()
+        f = self._sensor(f_true) if self._sensor is not None else f_true
+        r, hold, holding, index = memory
         prev = self._commands[index]
         cmd = self._policy(t, q, f)
         if cmd is not prev:
@@ -178,27 +233,20 @@ class CommandController(LeafSystem):
                 raise TypeError(f"policy must return a Command, got {type(cmd).__name__}")
             index = len(self._commands)
             self._commands.append(cmd)
-        r = context.get_discrete_state(self._reference).get_value()
         if cmd.mode == "stop" or cmd.outcome is not None:
             if not holding:
                 # a plain stop holds the measured pose; a verdict holds the reference, so a part
                 # pressed into its goal stays pressed (and its true contacts can be checked)
                 hold = r.copy() if cmd.outcome is not None else q
-                state.get_mutable_discrete_state(self._hold).SetFromVector(hold)
                 holding = True
-            else:
-                hold = context.get_discrete_state(self._hold).get_value().copy()
             q_d, v_d, r = hold, self._zeros, q
         else:
             if cmd.mode != self.MODE:
                 raise ValueError(f"{type(self).__name__} executes {self.MODE!r} and 'stop' commands, "
                                  f"got {cmd.mode!r}")
             if holding or (cmd is not prev and (prev.mode != cmd.mode or prev.spec != cmd.spec)):
-                r = self.on_new_command(cmd, q, q.copy() if holding else r.copy())
+                r = self.on_new_command(cmd, q, q.copy() if holding else r)
             holding = False
             q_d, v_d, r = self.law(cmd, q, v, f, r, PERIOD)
-        state.get_mutable_discrete_state(self._desired).SetFromVector(np.concatenate([q_d, v_d]))
-        state.get_mutable_discrete_state(self._reading).SetFromVector(f)
-        state.get_mutable_discrete_state(self._reference).SetFromVector(r)
-        if index != status[1] or holding != (status[0] > 0.5):
-            state.get_mutable_discrete_state(self._status).SetFromVector([float(holding), float(index)])
+        memory[:] = [r, hold, holding, index]
+        return np.concatenate([q_d, v_d]), f

@@ -21,7 +21,7 @@ from pydrake.systems.framework import DiagramBuilder
 from controllers.base import ForceSensorModel
 from controllers.command import Command, Policy
 from controllers.registry import CONTROLLERS
-from models.scene import build_scene, touching_parts
+from models.scene import TIME_STEP, build_scene, touching_parts
 from pfplan.geometry import dof_scales
 from pfplan.outcomes import Outcome
 from pfplan.spec import Task
@@ -70,7 +70,8 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
               ft_noise_std: float = 0.0, rng: np.random.Generator | None = None, duration: float | None = None,
               meshcat=None, record: str | Path | None = None,
               stop_fn: Callable[[float, np.ndarray, np.ndarray], bool] | None = None,
-              state_names=(), realtime: bool = False, push=None, X_WE: np.ndarray | None = None) -> TrialLog:
+              state_names=(), realtime: bool = False, push=None, X_WE: np.ndarray | None = None,
+              single_periods: bool = False) -> TrialLog:
     """Simulate one trial.
 
     Parameters
@@ -93,6 +94,9 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     push : a :class:`models.scene.Push` pulse on the part (default none).
     X_WE : shape (4, 4), the environment's true pose (:func:`pfplan.trials.environment_pose`),
         when the offset turns it; replaces ``offset_W``.
+    single_periods : one Drake event per controller period instead of one per pair
+        (``plant_step`` of :class:`controllers.base.CommandController`): the same run, slower;
+        for tests.
 
     A run that diverges is cut short and reported in :attr:`TrialLog.fault`, never raised:
     a non-finite pose or force (``diverged``), the simulator failing (``solver failure``),
@@ -119,7 +123,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
                               std=float(ft_noise_std), rng=rng)
     ctrl_cls = CONTROLLERS[mode]
     controller = ctrl_cls(policy, dof_scales(task), scene.gains.kp, task.control.speed, sensor=sensor, q0=q0,
-                          force_gain=task.control.force_gain)
+                          force_gain=task.control.force_gain, plant_step=None if single_periods else TIME_STEP)
     builder = DiagramBuilder()
     sub = builder.AddSystem(scene.diagram)
     builder.AddSystem(controller)

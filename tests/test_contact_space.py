@@ -106,3 +106,23 @@ def test_the_normals_a_state_uses_are_the_sampled_ones_on_the_shipped_tasks(ship
             surfaces = cs.hypotheses[h].surfaces
             expected = np.stack([cs.surfaces[k].normal for k in surfaces]) if surfaces else np.zeros((0, cs.U.size))
             assert np.array_equal(cs.normals_near(h, q_hat), expected)
+
+
+def test_labels_equal_the_query_of_every_hypothesis_on_the_shipped_tasks(shipped):
+    """The labels skip a hypothesis whose samples' bounding box the U-box misses; they are those of
+    asking every hypothesis's tree, one point at a time and in bulk, also on boxes that touch a
+    sample's to the last bit."""
+    cs = shipped.cs
+    rng = np.random.default_rng(5)
+    samples = np.vstack([h.points for h in cs.hypotheses[1:]])
+    k = rng.integers(0, len(samples), 400)
+    side = rng.choice([-1.0, 1.0], size=(400, len(cs.U)))
+    touching = samples[k] + side * cs.U * (1.0 + rng.choice([-1e-12, 0.0, 1e-12, 1e-3], size=(400, 1)))
+    spread = rng.uniform(cs.domain[:, 0] - cs.U, cs.domain[:, 1] + cs.U, size=(400, len(cs.U)))
+    q = np.vstack([touching, spread, samples[k[:50]]])
+    every = np.zeros(len(q), dtype=np.int64)
+    for j in range(1, len(cs.hypotheses)):
+        every |= (cs.box_distance(q, j) <= 1.0).astype(np.int64) << j
+    free = np.zeros(len(q), bool)
+    assert np.array_equal(cs.labels(q, free_mask=free) & ~1, every)
+    assert np.array_equal([cs.labels(x[None], free_mask=free[:1])[0] & ~1 for x in q[::7]], every[::7])

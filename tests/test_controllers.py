@@ -137,3 +137,33 @@ def test_offset_environment_is_unknown_to_the_robot(corner):
                     [0.03, 0.02], offset_W=offset, duration=4.0, stop_fn=_settled(0.2))
     assert log.contacts == ["floor", "wall"]
     assert log.q[-1] == pytest.approx(offset[:2], abs=1e-4)
+
+
+@pytest.mark.parametrize("mode", ["damping", "stiffness", "hybrid"])
+def test_paired_periods_run_as_one_event_a_period(mode):
+    """The controller's periods run in pairs (one Drake event every two, the plant stepping every
+    two): the run of an executed plan is the same, bit for bit, as with one event a period."""
+    from models.runner import ExecutorPolicy, operators_for
+    from pfplan.executor import Executor
+    from pfplan.plan_io import plan_resolution, read_plan
+    from pfplan.trials import draw_trial
+    from conftest import analysis
+
+    path = TASKS / "chamfer_slot_2d.yaml"
+    task = load_task(path)
+    plan = read_plan(TASKS.parent / "tests" / "data" / "golden" / "chamfer_slot_2d.plan.json", task)
+    an = analysis(str(path), plan_resolution(task, plan))
+    draw = draw_trial(task, 3, 1)
+    logs, executors = [], []
+    for single in (True, False):
+        ex = Executor(an, operators_for(an, plan), mode)
+        logs.append(run_trial(task, ExecutorPolicy(ex), mode, draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
+                              ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]),
+                              duration=0.6, single_periods=single))
+        executors.append(ex)
+    one, paired = logs
+    for name in ("t", "q", "f_meas", "f_true", "directions"):
+        assert np.array_equal(getattr(one, name), getattr(paired, name), equal_nan=True), name
+    assert one.states == paired.states and one.outcome == paired.outcome and one.contacts == paired.contacts
+    assert executors[0].sequence == executors[1].sequence
+    assert len(one.t) == 30 and one.states[-1] is not None  # it ran, and the executor identified states
