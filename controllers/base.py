@@ -20,7 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from controllers.command import Command, Policy
 
@@ -58,14 +58,16 @@ class CommandController(LeafSystem):
     (2n, to the plant's PD input) and ``measured_force`` (n, the reading given to the
     policy).
 
-    State: five discrete groups, written by one periodic unrestricted update every
-    :data:`PERIOD` (unrestricted: at a time the plant steps too, the plant steps with the
-    desired state just computed): ``desired`` ``[q_d, v_d]`` and ``reading`` (the two
-    outputs, exposed as they are: no Python runs to evaluate them), ``reference`` ``r``
-    (n), ``hold`` (n, where a stop holds) and ``status`` ``[holding (0 or 1), command]``.
-    The command is an index into the controller's table of the :class:`Command` objects
-    the policy has returned, each entered when it is not the one before (:meth:`command`),
-    rather than an abstract state, whose value Drake copies through Python twice a period.
+    State: six discrete groups, written by a periodic unrestricted update: ``desired``
+    ``[q_d, v_d]`` and ``reading`` (the two outputs, exposed as they are: no Python runs
+    to evaluate them), ``reference`` ``r`` (n), ``hold`` (n, where a stop holds),
+    ``status`` ``[holding (0 or 1), command]`` and ``pending`` (3n, the inputs kept for the
+    next period when periods run in pairs, see ``plant_step``). The command is an index
+    into the controller's table of the :class:`Command` objects the policy has returned,
+    each entered when it is not the one before (:meth:`command`), rather than an abstract
+    state, whose value Drake copies through Python twice an update. The plant steps as an
+    unrestricted update too, from the same context: at a time both are due, the plant
+    steps with the desired state of the period before.
 
     Parameters
     ----------
