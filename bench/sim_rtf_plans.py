@@ -1,0 +1,138 @@
+"""Real-time factor of plans executed in Drake, per task and mode, against the bare plant of the same run.
+
+Each trial of a plan (the executor as the controller's policy, :func:`models.runner.run_one`)
+is run once more with the controller's output recorded, and the bare plant is then the
+trial's scene (its environment offset, the mode's servo gains) with no controller, no
+executor, no F/T sensor and no logging: its PD servos are fed, at each plant step, the
+desired state the controller gave that step (a zero-order-hold trajectory source), so it takes the very same steps (the
+``exact`` column checks that the last pose equals the run's, bit for bit) at the same
+contacts. Wall times are the simulation loop alone (scene building excluded), best of
+``--repeat`` runs of each, trial by trial, run and bare interleaved; the machine's load
+moves both alike, so the ratio ``run/bare`` is the figure to compare (issue 11: the
+executor and controllers add at most 50 %, run/bare ≤ 1.5; RTF ≥ 15× on the 2-dof tasks).
+
+    .venv/bin/python bench/sim_rtf_plans.py [--tasks peg_hole_2d,chamfer_slot_2d] [--trials 2] [--seed 3] [--repeat 3]
+
+Plans are read from tests/data/golden/<task>.plan.json when there is one, else planned now.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from pydrake.systems.analysis import Simulator  # noqa: E402
+from pydrake.systems.framework import DiagramBuilder  # noqa: E402
+from pydrake.systems.primitives import TrajectorySource  # noqa: E402
+from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
+
+from controllers.base import CommandController  # noqa: E402
+from models.runner import operators_for, run_one  # noqa: E402
+from models.scene import TIME_STEP, build_scene  # noqa: E402
+from models.trial import TrialLog  # noqa: E402
+from pfplan.cache import analyse_cached  # noqa: E402
+from pfplan.plan_io import plan_resolution, read_plan  # noqa: E402
+from pfplan.spec import MODES, load_task  # noqa: E402
+from pfplan.trials import TrialDraw, draw_trial  # noqa: E402
+
+TASKS = ("peg_hole_2d", "chamfer_slot_2d")
+
+
+def desired_per_step(an, ops, mode: str, draw: TrialDraw) -> tuple[list, TrialLog]:
+    """The trial run once more with the controller's output recorded: the desired state
+    (2n,) each plant step took, in order, and the run's log."""
+    written = []  # (time of the controller's update, desired state written)
+    write = CommandController._write
+
+    def spy(self, context, state, memory, desired, reading):
+        write(self, context, state, memory, desired, reading)
+        written.append((context.get_time(), desired.copy()))
+
+    CommandController._write = spy
+    try:
+        _, log = run_one(an, ops, mode, draw)
+    finally:
+        CommandController._write = write
+    n = an.task.n
+    steps = int(round(log.sim_time / TIME_STEP))
+    # the plant steps as an unrestricted update too, from the same context as a controller
+    # update due with it: its step at t takes the output of the last controller update
+    # before t (at 0, the controller's initial output); the run's poses are then reproduced exactly
+    desired, i, last = [], 0, np.concatenate([draw.q0, np.zeros(n)])
+    for k in range(steps):
+        while i < len(written) and written[i][0] < k * TIME_STEP:
+            last = written[i][1]
+            i += 1
+        desired.append(last)
+    return desired, log
+
+
+def bare_plant(an, mode: str, draw: TrialDraw, desired: list) -> tuple[float, np.ndarray]:
+    """Wall seconds of the trial's scene alone, its servos fed the recorded desired states (a
+    zero-order-hold trajectory source, so no Python runs during the simulation); and its last pose."""
+    task = an.task
+    scene = build_scene(task, offset_W=draw.offset_W, X_WE=draw.X_WE, mode=mode)
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(scene.diagram)
+    times = TIME_STEP * np.arange(len(desired) + 1)
+    held = PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(desired + [desired[-1]]))
+    source = builder.AddSystem(TrajectorySource(held))
+    builder.Connect(source.get_output_port(), plant.GetInputPort("desired_state"))
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    scene.set_configuration(ctx, draw.q0)
+    sim.Initialize()
+    wall0 = time.perf_counter()
+    sim.AdvanceTo(len(desired) * TIME_STEP)
+    wall = time.perf_counter() - wall0
+    return wall, plant.GetOutputPort("configuration").Eval(plant.GetMyContextFromRoot(ctx)).copy()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tasks", default=",".join(TASKS), help="task names under tasks/, comma-separated")
+    ap.add_argument("--modes", default=",".join(MODES))
+    ap.add_argument("--trials", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=3, help="best of N wall times, per trial")
+    args = ap.parse_args(argv)
+    print(f"{'task':16s} {'mode':10s} {'sim s':>6s} {'run wall':>8s} {'run RTF':>7s} {'bare wall':>9s} "
+          f"{'bare RTF':>8s} {'run/bare':>8s} {'exact':>5s}  outcomes")
+    for name in args.tasks.split(","):
+        task = load_task(ROOT / "tasks" / f"{name}.yaml")
+        golden = ROOT / "tests" / "data" / "golden" / f"{name}.plan.json"
+        plan = read_plan(golden, task) if golden.exists() else None
+        an, _ = analyse_cached(task, plan_resolution(task, plan), use_cache=True)
+        ops = operators_for(an, plan)
+        for mode in args.modes.split(","):
+            sim = run = bare = 0.0
+            outcomes, exact = [], True
+            for i in range(args.trials):
+                draw = draw_trial(task, args.seed, i)
+                desired, log = desired_per_step(an, ops, mode, draw)
+                walls, bares = [], []
+                for _ in range(args.repeat):
+                    rec, log = run_one(an, ops, mode, draw)
+                    walls.append(log.wall_time)
+                    wall, q_end = bare_plant(an, mode, draw, desired)
+                    bares.append(wall)
+                exact &= bool(np.array_equal(q_end, log.q[-1]))
+                sim += log.sim_time
+                run += min(walls)
+                bare += min(bares)
+                outcomes.append("ok" if rec["success"] else rec["reason"])
+            print(f"{name:16s} {mode:10s} {sim:6.2f} {run:8.3f} {sim / run:7.1f} {bare:9.3f} {sim / bare:8.1f} "
+                  f"{run / bare:8.2f} {'yes' if exact else 'NO':>5s}  {','.join(outcomes)}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
