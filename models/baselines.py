@@ -67,7 +67,10 @@ def _simulate(an: Analysis, policy, mode: str, draw: TrialDraw) -> TrialLog:
 
 
 def _record(an: Analysis, draw: TrialDraw, log: TrialLog, outcome) -> dict:
-    ok = log.fault is None and set(an.task.goal.contacts) <= set(log.contacts)
+    from pfplan.goals import region_holds
+
+    ok = (log.fault is None and set(an.task.goal.contacts) <= set(log.contacts)
+          and len(log.q) > 0 and region_holds(an.task, log.q[-1], log.offset_W))
     if ok:
         reason = None
     elif log.fault is not None:

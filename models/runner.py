@@ -58,9 +58,12 @@ class ExecutorPolicy:
 
 def judge(task: Task, log: TrialLog, outcome: Outcome | None) -> tuple[bool, Outcome | None]:
     """Success only when the executor saw a goal state and the true contacts confirm it."""
+    from pfplan.goals import region_holds
+
     goal = set(task.goal.contacts)
     if outcome == Outcome.SUCCESS:
-        if goal <= set(log.contacts):
+        in_region = len(log.q) > 0 and region_holds(task, log.q[-1], log.offset_W)
+        if goal <= set(log.contacts) and in_region:
             return True, None
         return False, Outcome.GOAL_NOT_CONFIRMED
     return False, outcome or Outcome.TIMEOUT

@@ -51,7 +51,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from pfplan.bases import hull_triangles
-from pfplan.geometry import dof_scales, part_vertices, read_obj_vertices, scale_length, shape_pose
+from pfplan.geometry import dof_scales, part_pieces, part_vertices, scale_length, shape_pose
 from models.ft_sensor import ForceTorqueSensor
 from pfplan.spec import Part, Task
 
@@ -148,26 +148,36 @@ def _write_obj(points: np.ndarray, directory: Path, name: str) -> Path:
     return path
 
 
-def drake_shape(part: Part, workdir: Path | None = None):
-    """The Drake shape of a part, in its shape frame (the pose is :func:`shape_pose`).
+def drake_shapes(part: Part, workdir: Path | None = None, tolerance: float = 1e-5) -> list:
+    """The Drake shapes of a part, in its shape frame (the pose is :func:`shape_pose`).
 
-    Convex parts and meshes both become a :class:`Convex` (the planner, too, treats a
-    mesh as its convex hull). Points go through an OBJ file written to ``workdir``.
+    A convex part becomes a :class:`Convex`; a mesh becomes one :class:`Convex` per convex
+    piece of its decomposition (:func:`pfplan.geometry.part_pieces`), the same pieces the
+    planner's FCL scene uses, so a block with a hole keeps its hole. Points go through OBJ
+    files written to ``workdir``.
     """
     if part.shape == "box":
-        return Box(*part.size)
+        return [Box(*part.size)]
     if part.shape == "cylinder":
         r, length = part.size
-        return Cylinder(r, length)
-    if part.shape == "mesh":
-        return Convex(Path(part.file))
-    pts = np.asarray(part.vertices, float)
+        return [Cylinder(r, length)]
     workdir = workdir or Path(tempfile.mkdtemp(prefix="pfplan_shapes_"))
-    return Convex(_write_obj(pts, workdir, part.name))
+    if part.shape == "mesh":
+        return [Convex(_write_obj(p, workdir, f"{part.name}.{k}"))
+                for k, p in enumerate(part_pieces(part, tolerance))]
+    return [Convex(_write_obj(np.asarray(part.vertices, float), workdir, part.name))]
+
+
+def drake_shape(part: Part, workdir: Path | None = None):
+    """The Drake shape of a part of one convex piece (see :func:`drake_shapes`)."""
+    shapes = drake_shapes(part, workdir)
+    if len(shapes) != 1:
+        raise ValueError(f"{part.name}: {len(shapes)} convex pieces; use drake_shapes")
+    return shapes[0]
 
 
 def _resolution_hint(part: Part) -> float:
-    extent = np.ptp(part_vertices(part) if part.shape != "mesh" else read_obj_vertices(part.file), axis=0)
+    extent = np.ptp(part_vertices(part), axis=0)
     return float(max(np.max(extent) / 8.0, 1e-3))
 
 
@@ -274,7 +284,7 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     props = ProximityProperties()
     AddCompliantHydroelasticProperties(_resolution_hint(task.moving), hydroelastic_modulus, props)
     AddContactMaterial(DISSIPATION, 1e5, friction, props)
-    shape = drake_shape(task.moving, workdir)
+    shape = drake_shapes(task.moving, workdir, task.planning.mesh_tolerance)[0]
     moving_geometry = plant.RegisterCollisionGeometry(part_body, X_MS, shape, task.moving.name, props)
     plant.RegisterVisualGeometry(part_body, X_MS, shape, task.moving.name, np.array([0.85, 0.45, 0.1, 1.0]))
 
@@ -286,10 +296,12 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
         props = ProximityProperties()
         AddRigidHydroelasticProperties(_resolution_hint(part), props)
         AddContactMaterial(DISSIPATION, 1e5, friction, props)
-        shape = drake_shape(part, workdir)
-        gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WE, shape, part.name, props)
-        plant.RegisterVisualGeometry(plant.world_body(), X_WE, shape, part.name, np.array([0.55, 0.6, 0.65, 0.6]))
-        env_geometry[gid] = part.name
+        shapes = drake_shapes(part, workdir, task.planning.mesh_tolerance)
+        for k, shape in enumerate(shapes):
+            name = part.name if len(shapes) == 1 else f"{part.name}.{k}"
+            gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WE, shape, name, props)
+            plant.RegisterVisualGeometry(plant.world_body(), X_WE, shape, name, np.array([0.55, 0.6, 0.65, 0.6]))
+            env_geometry[gid] = part.name
 
     gains = gains or servo_gains(task, mode)
     for i, (dof, joint) in enumerate(zip(task.dofs, joints)):

@@ -252,12 +252,15 @@ def cmd_check(args) -> int:
     from pfplan.errors import UnsupportedTaskError
     from pfplan.geometry import check_start
     from pfplan.pipeline import check_supported
-    from pfplan.report import describe_task
+    from pfplan.report import describe_meshes, describe_task
     from pfplan.spec import load_task
 
     task = load_task(args.task)
     check_start(task)
     print(describe_task(task))
+    meshes = describe_meshes(task)
+    if meshes:
+        print(meshes)
     print("ok: the task file is valid and the start is collision-free")
     try:
         check_supported(task)

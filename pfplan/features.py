@@ -1,8 +1,11 @@
 """Polytope features and basic contacts (DESIGN.md §3): what touches what, and its constraint.
 
-A part's shape is used as a convex polytope (boxes and convex parts exactly; a mesh by its
-convex hull; a cylinder by the 32-sided prism of :func:`pfplan.geometry.part_vertices`).
-A *feature* is one of its vertices, edges or faces, named by part and index.
+A part's shape is used as a convex polytope (boxes and convex parts exactly; a cylinder by
+the 32-sided prism of :func:`pfplan.geometry.part_vertices`), or, for a mesh, as the union of
+its convex pieces (:mod:`pfplan.meshes`): a :class:`PiecewisePolytope`, whose features are
+the part's, not the pieces' (coplanar piece faces are one face, collinear edges one edge), so
+a face split between two pieces is one C-surface. A *feature* is one of its vertices, edges
+or faces, named by part and index.
 
 For two convex bodies in contact with normal ``n_W`` (out of the environment part, onto
 the moving part), the touching features are the *support features*: the environment's
@@ -103,6 +106,94 @@ class Polytope:
         a, b = self.edges[index]
         d = self.vertices[b] - self.vertices[a]
         return d / np.linalg.norm(d)
+
+
+@dataclass(frozen=True)
+class PiecewisePolytope:
+    """A part made of convex pieces, its features merged over the pieces (module docstring).
+
+    It offers what :class:`BasicContact` reads of a :class:`Polytope` (``vertices``, ``edges``,
+    ``faces``, ``normals``, ``point``, ``edge_direction``); a contact's features are found on the
+    piece FCL reports (:meth:`support_on`) and renamed to the part's.
+    """
+
+    pieces: tuple[Polytope, ...]
+    vertices: np.ndarray  #: (k, 3) distinct vertices of all pieces (m)
+    edges: tuple[tuple[int, int], ...]  #: per merged line: its two extreme vertices
+    faces: tuple[tuple[int, ...], ...]  #: per merged plane: the vertices of the piece faces on it
+    normals: np.ndarray  #: (f, 3) outward unit normal of each merged face
+    diameter: float
+    maps: tuple[dict, ...] = ()  #: per piece: {("vertex"|"edge"|"face", piece index): part index}
+
+    @classmethod
+    def from_pieces(cls, pieces: list[np.ndarray], tol: float = 1e-9) -> "PiecewisePolytope":
+        """Merge the features of convex pieces (each (k_i, 3) points); ``tol`` relative to the diameter."""
+        polys = [Polytope.from_points(p) for p in pieces]
+        allv = np.vstack([p.vertices for p in polys])
+        diameter = float(np.linalg.norm(np.ptp(allv, axis=0)))
+        eps = tol * diameter * 10
+        verts: list[np.ndarray] = []
+        vmaps = []
+        for p in polys:
+            ids = []
+            for v in p.vertices:
+                for k, w in enumerate(verts):
+                    if np.max(np.abs(v - w)) <= eps:
+                        ids.append(k)
+                        break
+                else:
+                    verts.append(v)
+                    ids.append(len(verts) - 1)
+            vmaps.append(ids)
+        V = np.asarray(verts)
+        planes: list[tuple[np.ndarray, float]] = []
+        face_sets: list[set] = []
+        lines: list[tuple[np.ndarray, np.ndarray]] = []
+        line_sets: list[set] = []
+        maps = []
+        for p, ids in zip(polys, vmaps):
+            m = {("vertex", i): ids[i] for i in range(len(p.vertices))}
+            for i, (face, n) in enumerate(zip(p.faces, p.normals)):
+                d = float(n @ p.vertices[face[0]])
+                for k, (m_n, m_d) in enumerate(planes):
+                    if abs(n @ m_n - 1.0) < 1e-7 and abs(d - m_d) <= eps:
+                        break
+                else:
+                    planes.append((n, d))
+                    face_sets.append(set())
+                    k = len(planes) - 1
+                face_sets[k].update(ids[j] for j in face)
+                m[("face", i)] = k
+            for i, (a, b) in enumerate(p.edges):
+                u = p.vertices[b] - p.vertices[a]
+                u = u / np.linalg.norm(u)
+                x0 = p.vertices[a] - (p.vertices[a] @ u) * u  # the line's point nearest the origin
+                for k, (m_u, m_x) in enumerate(lines):
+                    if abs(abs(u @ m_u) - 1.0) < 1e-7 and np.max(np.abs(x0 - m_x)) <= eps:
+                        break
+                else:
+                    lines.append((u, x0))
+                    line_sets.append(set())
+                    k = len(lines) - 1
+                line_sets[k].update((ids[a], ids[b]))
+                m[("edge", i)] = k
+            maps.append(m)
+        edges = []
+        for (u, _), members in zip(lines, line_sets):
+            ms = sorted(members)
+            t = V[ms] @ u
+            edges.append((ms[int(np.argmin(t))], ms[int(np.argmax(t))]))
+        return cls(pieces=tuple(polys), vertices=V, edges=tuple(edges),
+                   faces=tuple(tuple(sorted(f)) for f in face_sets), normals=np.asarray([n for n, _ in planes]),
+                   diameter=diameter, maps=tuple(maps))
+
+    def support_on(self, piece: int, direction: np.ndarray, part: int, angle_tol: float = 1e-6) -> Feature | None:
+        """The part's feature that is piece ``piece``'s support feature along ``direction``."""
+        f = self.pieces[piece].support(direction, part, angle_tol)
+        return None if f is None else Feature(part, f.kind, self.maps[piece][(f.kind, f.index)])
+
+    point = Polytope.point
+    edge_direction = Polytope.edge_direction
 
 
 def contact_features(moving: Polytope, env: Polytope, part: int, R_WM: np.ndarray, n_W: np.ndarray,

@@ -13,6 +13,7 @@ distance); boundaries are found by bisection with it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import fcl
@@ -94,8 +95,8 @@ def shape_pose(part: Part) -> np.ndarray:
 def part_vertices(part: Part) -> np.ndarray:
     """Corner points of a part's shape in the part frame, shape (k, 3).
 
-    Boxes give 8 corners, convex parts their vertices, meshes their OBJ vertices, and
-    cylinders 2 rings of 32 points (used for bounding spheres and features only).
+    Boxes give 8 corners, convex parts their vertices, meshes their vertices (scaled to
+    metres), and cylinders 2 rings of 32 points (used for bounding spheres and features only).
     """
     if part.shape == "box":
         h = np.asarray(part.size) / 2
@@ -103,7 +104,7 @@ def part_vertices(part: Part) -> np.ndarray:
     elif part.shape == "convex":
         local = np.asarray(part.vertices, dtype=float)
     elif part.shape == "mesh":
-        local = read_obj_vertices(part.file)
+        local = mesh_info(part).vertices
     else:
         r, length = part.size
         a = np.linspace(0, 2 * np.pi, 32, endpoint=False)
@@ -113,15 +114,46 @@ def part_vertices(part: Part) -> np.ndarray:
     return local @ X[:3, :3].T + X[:3, 3]
 
 
-def read_obj_vertices(path: str | None) -> np.ndarray:
-    """The ``v`` lines of an OBJ file as an (k, 3) array (meshes are used by their convex hull)."""
-    if path is None:
-        raise GeometryError("mesh part without a file")
-    pts = [list(map(float, line.split()[1:4])) for line in Path(path).read_text().splitlines()
-           if line.startswith("v ")]
-    if len(pts) < 4:
-        raise GeometryError(f"{path}: a mesh needs at least 4 vertices, found {len(pts)}")
-    return np.asarray(pts)
+def mesh_info(part: Part):
+    """The :class:`~pfplan.meshes.MeshInfo` of a mesh part (read once per file, scale and bytes)."""
+    if part.file is None:
+        raise GeometryError(f"{part.name}: mesh part without a file")
+    stat = Path(part.file).stat() if Path(part.file).exists() else None
+    return _mesh_info(part.file, part.scale, stat.st_mtime_ns if stat else 0, stat.st_size if stat else 0)
+
+
+@lru_cache(maxsize=32)
+def _mesh_info(file: str, scale: float, mtime: int, size: int):
+    from pfplan.meshes import read_mesh
+
+    return read_mesh(file, scale)
+
+
+def part_pieces(part: Part, tolerance: float = 1e-5) -> tuple[np.ndarray, ...]:
+    """Convex pieces of a part's shape, each (k_i, 3) points in the shape frame (m).
+
+    One piece for a box, a cylinder's prism or a convex part; a mesh's decomposition
+    (:func:`pfplan.meshes.decompose`, cached on disk) otherwise.
+    """
+    if part.shape != "mesh":
+        X = shape_pose(part)
+        return ((part_vertices(part) - X[:3, 3]) @ X[:3, :3],)
+    return mesh_decomposition(part, tolerance).pieces
+
+
+def mesh_decomposition(part: Part, tolerance: float = 1e-5):
+    """The checked :class:`~pfplan.meshes.Decomposition` of a mesh part (on-disk cache by file hash)."""
+    from pfplan.meshes import mesh_key
+
+    mesh_info(part)  # refuses a missing, empty or unreadable file first
+    return _decomposition(part, tolerance, mesh_key(part.file, part.scale, tolerance))
+
+
+@lru_cache(maxsize=32)
+def _decomposition(part: Part, tolerance: float, key: str):
+    from pfplan.meshes import decompose
+
+    return decompose(mesh_info(part), tolerance, key)
 
 
 def bounding_radius(part: Part) -> float:
@@ -140,14 +172,31 @@ def dof_scales(task: Task) -> np.ndarray:
     return np.array([L if r else 1.0 for r in task.rotational])
 
 
-def _fcl_geometry(part: Part):
+def _fcl_geometries(part: Part, tolerance: float) -> list:
+    """The FCL shapes of a part, in its shape frame: one, or one ``Convex`` per mesh piece."""
     if part.shape == "box":
-        return fcl.Box(*part.size)
+        return [fcl.Box(*part.size)]
     if part.shape == "cylinder":
         r, length = part.size
-        return fcl.Cylinder(r, length)
-    pts = np.asarray(part.vertices if part.shape == "convex" else read_obj_vertices(part.file), dtype=float)
-    return convex_from_points(pts)
+        return [fcl.Cylinder(r, length)]
+    if part.shape == "convex":
+        return [convex_from_points(np.asarray(part.vertices, dtype=float))]
+    return [convex_from_points(p) for p in part_pieces(part, tolerance)]
+
+
+def part_polytope(part: Part, tolerance: float = 1e-5, shift: np.ndarray | None = None):
+    """The features of a part in its part frame (plus ``shift``): a ``Polytope``, or for a mesh of
+    several pieces a :class:`~pfplan.features.PiecewisePolytope`."""
+    from pfplan.features import PiecewisePolytope, Polytope
+
+    shift = np.zeros(3) if shift is None else np.asarray(shift, dtype=float)
+    if part.shape != "mesh":
+        return Polytope.from_points(part_vertices(part) + shift)
+    X = shape_pose(part)
+    pieces = [p @ X[:3, :3].T + X[:3, 3] + shift for p in part_pieces(part, tolerance)]
+    if len(pieces) == 1:
+        return Polytope.from_points(pieces[0])
+    return PiecewisePolytope.from_pieces(pieces)
 
 
 def convex_from_points(points: np.ndarray):
@@ -162,14 +211,17 @@ class Scene:
     """The task's parts as FCL collision objects: the FCL :class:`~pfplan.oracle.ContactOracle`.
 
     The moving object's transform is set per query; environment objects are fixed,
-    optionally shifted by ``offset_W`` (a world translation, for perturbed trials).
+    optionally shifted by ``offset_W`` (a world translation, for perturbed trials). An
+    environment part is a list of objects: one, or one per convex piece of a mesh
+    (:mod:`pfplan.meshes`); a query about a part asks each of its pieces, so the part is
+    their union. The moving part must be one convex piece.
     """
 
     task: Task
     moving: fcl.CollisionObject
-    environment: list[fcl.CollisionObject]
+    environment: list[list[fcl.CollisionObject]]  #: per environment part: its pieces
     X_MS: np.ndarray  # moving shape in the moving part frame
-    polytopes: dict  #: part index (``features.MOVING`` for the moving part) -> its ``Polytope``
+    polytopes: dict  #: part index (``features.MOVING`` for the moving part) -> its (piecewise) polytope
     queries: int = 0
 
     def __post_init__(self):
@@ -181,19 +233,33 @@ class Scene:
 
     @classmethod
     def from_task(cls, task: Task, offset_W: np.ndarray | None = None) -> "Scene":
-        from pfplan.features import MOVING, Polytope
+        """Build the FCL objects of a task.
 
+        Raises
+        ------
+        GeometryError
+            A shape FCL or Qhull refuses, a mesh that cannot be read or split within
+            ``planning.mesh_tolerance``, or a moving mesh that is not convex.
+        """
+        from pfplan.features import MOVING
+
+        tol = task.planning.mesh_tolerance
         try:
-            moving = fcl.CollisionObject(_fcl_geometry(task.moving), fcl.Transform())
+            moving_shapes = _fcl_geometries(task.moving, tol)
+            if len(moving_shapes) != 1:
+                raise GeometryError(f"moving: the mesh {task.moving.file} splits into {len(moving_shapes)} convex "
+                                    "pieces; the moving part must be convex")
+            moving = fcl.CollisionObject(moving_shapes[0], fcl.Transform())
             env = []
             for part in task.environment:
                 X = shape_pose(part)
                 if offset_W is not None:
                     X[:3, 3] += offset_W
-                env.append(fcl.CollisionObject(_fcl_geometry(part), fcl.Transform(X[:3, :3], X[:3, 3])))
+                env.append([fcl.CollisionObject(g, fcl.Transform(X[:3, :3], X[:3, 3]))
+                            for g in _fcl_geometries(part, tol)])
             shift = np.zeros(3) if offset_W is None else np.asarray(offset_W, dtype=float)
-            polytopes = {MOVING: Polytope.from_points(part_vertices(task.moving))}
-            polytopes.update({i: Polytope.from_points(part_vertices(p) + shift) for i, p in enumerate(task.environment)})
+            polytopes = {MOVING: part_polytope(task.moving, tol)}
+            polytopes.update({i: part_polytope(p, tol, shift) for i, p in enumerate(task.environment)})
         except GeometryError:
             raise
         except Exception as exc:  # qhull or FCL refusing a degenerate shape
@@ -211,10 +277,11 @@ class Scene:
         self.moving.setTransform(fcl.Transform(X[:3, :3], X[:3, 3]))
 
     def _colliding(self, part: int | None) -> bool:
-        for obj in self.environment if part is None else [self.environment[part]]:
-            self.queries += 1
-            if fcl.collide(self.moving, obj, self._bool_request, fcl.CollisionResult()):
-                return True
+        for pieces in self.environment if part is None else [self.environment[part]]:
+            for obj in pieces:
+                self.queries += 1
+                if fcl.collide(self.moving, obj, self._bool_request, fcl.CollisionResult()):
+                    return True
         return False
 
     def colliding_many(self, Q: np.ndarray, part: int | None = None) -> np.ndarray:
@@ -229,16 +296,20 @@ class Scene:
         return out
 
     def penetration_many(self, Q: np.ndarray) -> np.ndarray:
-        """(k, parts) penetration depth (m) of the moving part into each environment part; 0 if apart."""
+        """(k, parts) penetration depth (m) of the moving part into each environment part; 0 if apart.
+
+        For a part of several pieces, the deepest penetration into one of them.
+        """
         out = np.zeros((len(Q), len(self.environment)))
         for k, q in enumerate(Q):
             self._place(q)
-            for i, obj in enumerate(self.environment):
-                req = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
-                res = fcl.CollisionResult()
-                self.queries += 1
-                if fcl.collide(self.moving, obj, req, res):
-                    out[k, i] = max((c.penetration_depth for c in res.contacts), default=0.0)
+            for i, pieces in enumerate(self.environment):
+                for obj in pieces:
+                    req = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
+                    res = fcl.CollisionResult()
+                    self.queries += 1
+                    if fcl.collide(self.moving, obj, req, res):
+                        out[k, i] = max(out[k, i], max((c.penetration_depth for c in res.contacts), default=0.0))
         return out
 
     def contacts(self, q: np.ndarray, part: int | None = None) -> list:
@@ -246,27 +317,36 @@ class Scene:
 
         FCL's normal points from the first object (moving) to the second; it is flipped here
         so that it points out of the environment, onto the moving part (DESIGN.md §2). The
-        features are the support features along the normal (:func:`pfplan.features.contact_features`).
+        features are the support features along the normal (:func:`pfplan.features.contact_features`),
+        for a mesh found on the piece touched and named as the part's features.
         """
-        from pfplan.features import MOVING, contact_features
+        from pfplan.features import MOVING, PiecewisePolytope, contact_features
         from pfplan.oracle import Contact
 
         self._place(q)
         R_WM = pose_from_q(self.task.dofs, q)[:3, :3]
+        moving = self.polytopes[MOVING]
         out = []
         for i in range(len(self.environment)) if part is None else [part]:
-            req = fcl.CollisionRequest(num_max_contacts=8, enable_contact=True)
-            res = fcl.CollisionResult()
-            self.queries += 1
-            fcl.collide(self.moving, self.environment[i], req, res)
-            pairs: dict[bytes, tuple | None] = {}
-            for c in res.contacts:
-                n_W = -np.array(c.normal)
-                key = n_W.tobytes()
-                if key not in pairs:
-                    pairs[key] = contact_features(self.polytopes[MOVING], self.polytopes[i], i, R_WM, n_W)
-                out.append(Contact(p_W=np.array(c.pos), n_W=n_W, depth=float(c.penetration_depth), part=i,
-                                   features=pairs[key]))
+            env = self.polytopes[i]
+            for j, obj in enumerate(self.environment[i]):
+                req = fcl.CollisionRequest(num_max_contacts=8, enable_contact=True)
+                res = fcl.CollisionResult()
+                self.queries += 1
+                fcl.collide(self.moving, obj, req, res)
+                pairs: dict[bytes, tuple | None] = {}
+                for c in res.contacts:
+                    n_W = -np.array(c.normal)
+                    key = n_W.tobytes()
+                    if key not in pairs:
+                        if isinstance(env, PiecewisePolytope):
+                            f_env = env.support_on(j, n_W, i)
+                            f_mov = moving.support(R_WM.T @ -n_W, MOVING)
+                            pairs[key] = None if f_env is None or f_mov is None else (f_mov, f_env)
+                        else:
+                            pairs[key] = contact_features(moving, env, i, R_WM, n_W)
+                    out.append(Contact(p_W=np.array(c.pos), n_W=n_W, depth=float(c.penetration_depth), part=i,
+                                       features=pairs[key]))
         return out
 
     def polytope(self, part: int):

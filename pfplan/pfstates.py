@@ -27,6 +27,7 @@ from pfplan.arrays import getvector
 from pfplan.cones import angle_to_cone
 from pfplan.contact_space import ContactSpace
 from pfplan.directions import Directions, candidate_directions
+from pfplan.goals import goal_rule
 from pfplan.naming import unique_names
 from pfplan.spec import Task
 
@@ -266,7 +267,7 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
     for h in range(1, H):
         angles[h] = np.maximum(0.0, angle_to_cone(dirs.vectors, cs.hypotheses[h].normals) - mu_angle)
     u_phi = task.uncertainty.force_angle
-    goal_parts = set(task.goal.contacts)
+    is_goal = goal_rule(task, cs, sp_grid, origin, cell)
 
     states: list[PFState] = []
     force_labels: dict[int, np.ndarray] = {}
@@ -285,7 +286,7 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
                 continue
             for comp_idx in dirs.components(fl == value):
                 hyps = tuple(cs.hypotheses_of(int(value)))
-                goal = all(goal_parts <= cs.hypotheses[h].parts for h in hyps)
+                goal = is_goal(sp.index, hyps)
                 states.append(PFState(index=len(states), name=(sp.name or "O") + _force_name(cs, hyps), sp=sp.index,
                                       null_force=False, hypotheses=hyps, directions=comp_idx, goal=goal))
     states = _unique_names(states)

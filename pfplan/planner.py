@@ -36,6 +36,7 @@ import networkx as nx
 import numpy as np
 
 from pfplan.errors import NoPlanError
+from pfplan.goals import describe
 from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
 from pfplan.goal_distance import (feasible_graph, goal_band, goal_directions, progress, shortest_to,
                                   steps_to_goal, strong_steps)
@@ -233,7 +234,7 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
     from :func:`goal_directions` (``None``: the earlier rule)."""
     goals = space.goal_states()
     if not goals:
-        raise NoPlanError(f"no PF-state is a goal: no state's hypotheses all touch {', '.join(space.task.goal.contacts)}"
+        raise NoPlanError(f"no PF-state is a goal: no state's hypotheses all satisfy the goal ({describe(space.task)})"
                           " (is the goal reachable inside the workspace?)")
     initial = list(initial) if initial is not None else space.initial_states()
     if not initial:

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from pfplan.geometry import scale_length
+from pfplan.goals import describe
 from pfplan.operators import arcs_deg
 from pfplan.pipeline import Analysis
 from pfplan.planner import Solution
@@ -24,14 +27,41 @@ def describe_task(task: Task) -> str:
     u = task.uncertainty
     lines = [f"{task.name}: {task.summary}" if task.summary else task.name,
              f"  dofs        {' '.join(task.dofs)}  (scale length L = {scale_length(task) * 1000:.1f} mm)",
-             f"  moving      {task.moving.name} ({task.moving.shape} {list(task.moving.size or task.moving.vertices[:1])})",
+             f"  moving      {task.moving.name} ({task.moving.shape} "
+             f"{Path(task.moving.file).name if task.moving.file else list(task.moving.size or task.moving.vertices[:1])})",
              "  environment " + ", ".join(f"{p.name} ({p.shape})" for p in task.environment),
              "  workspace   " + ", ".join(f"{d} [{lo:g}, {hi:g}]" for d, (lo, hi) in zip(task.dofs, task.workspace)),
              f"  start       {list(task.start.configuration)} +- {list(task.start.spread)}",
-             f"  goal        touch {', '.join(task.goal.contacts)}",
+             f"  goal        {describe(task)}",
              f"  uncertainty position +-{list(u.position)}, force magnitude {u.force_magnitude:g} N, "
              f"force angle {np.degrees(u.force_angle):.1f} deg",
              f"  friction    {task.friction:g}"]
+    return "\n".join(lines)
+
+
+def describe_meshes(task: Task) -> str:
+    """Each mesh part: bounds, triangles, watertightness and its convex pieces (reads the files;
+    the decomposition comes from the on-disk cache when it is there)."""
+    from pfplan.geometry import mesh_decomposition, mesh_info
+
+    lines = []
+    for part in (task.moving, *task.environment):
+        if part.shape != "mesh":
+            continue
+        info = mesh_info(part)
+        dec = mesh_decomposition(part, task.planning.mesh_tolerance)
+        lo, hi = info.bounds * 1000
+        lines.append(f"  mesh        {part.name}: {part.file} (scale {part.scale:g}), bounds "
+                     f"[{', '.join(f'{v:.2f}' for v in lo)}] .. [{', '.join(f'{v:.2f}' for v in hi)}] mm, "
+                     f"{len(info.triangles)} triangles, {'watertight' if info.watertight else 'NOT watertight'}, "
+                     f"{'convex' if info.convex else 'not convex'}")
+        lines.append(f"              {len(dec.pieces)} convex piece{'s' if len(dec.pieces) != 1 else ''} "
+                     f"({dec.method}{', cached' if dec.cached else f', {dec.seconds:.2f} s'}), standing at most "
+                     f"{dec.deviation * 1e6:.3g} um out of the mesh (tolerance {task.planning.mesh_tolerance * 1e6:.3g} um)")
+        for k, p in enumerate(dec.pieces):
+            lo, hi = p.min(axis=0) * 1000, p.max(axis=0) * 1000
+            lines.append(f"              piece {k}: {len(p)} vertices, [{', '.join(f'{v:.2f}' for v in lo)}] .. "
+                         f"[{', '.join(f'{v:.2f}' for v in hi)}] mm")
     return "\n".join(lines)
 
 

@@ -37,7 +37,8 @@ class Part:
     position: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: shape origin in the part frame (m)
     rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: shape rotation in the part frame (rad)
     vertices: tuple[tuple[float, float, float], ...] = ()  #: convex: hull points in the shape frame (m)
-    file: str | None = None  #: mesh: path of an OBJ file, absolute after loading
+    file: str | None = None  #: mesh: path of an OBJ or STL file, absolute after loading
+    scale: float = 1.0  #: mesh: factor from the file's units to metres (0.001 for millimetres)
 
 
 @dataclass(frozen=True)
@@ -50,9 +51,11 @@ class Start:
 
 @dataclass(frozen=True)
 class Goal:
-    """The goal: environment parts that must all be touched."""
+    """The goal (DESIGN.md §8): parts all touched, a box of true configurations, or both."""
 
-    contacts: tuple[str, ...]
+    contacts: tuple[str, ...] = ()  #: environment parts that must all be touched
+    #: per dof (task order): (low, high) bounds on the true configuration; (-inf, inf) where not given
+    region: tuple[tuple[float, float], ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -71,6 +74,7 @@ class Planning:
     resolution: float = 0.25  #: grid cell of measured configurations, as a fraction of U
     directions: int = 720  #: candidate directions on the circle (2 dof); sphere sizes scale from it
     surface_step: float = 0.5  #: step of the C-obstacle sampling grid, as a fraction of the grid cell
+    mesh_tolerance: float = 1e-5  #: how far a mesh's convex pieces may stand out of the mesh (m)
 
 
 @dataclass(frozen=True)
@@ -184,7 +188,7 @@ def _string(value: Any, key: str) -> str:
     return value
 
 
-_PART_KEYS = ("name", "shape", "size", "position", "rpy", "vertices", "file")
+_PART_KEYS = ("name", "shape", "size", "position", "rpy", "vertices", "file", "scale")
 
 
 def _part(value: Any, key: str, base: Path | None) -> Part:
@@ -198,6 +202,7 @@ def _part(value: Any, key: str, base: Path | None) -> Part:
     size: tuple[float, ...] = ()
     vertices: tuple[tuple[float, float, float], ...] = ()
     file = None
+    scale = 1.0
     if shape == "box":
         if "size" not in d:
             raise TaskError(f"{key}.size: missing (a box needs its 3 full sizes)")
@@ -218,15 +223,54 @@ def _part(value: Any, key: str, base: Path | None) -> Part:
     else:  # mesh
         raw = d.get("file")
         if not isinstance(raw, str):
-            raise _fail(f"{key}.file", raw, "expected the path of an OBJ file, relative to the task file")
+            raise _fail(f"{key}.file", raw, "expected the path of an OBJ or STL file, relative to the task file")
         path = (base / raw) if base is not None and not Path(raw).is_absolute() else Path(raw)
         if not path.is_file():
-            raise _fail(f"{key}.file", raw, "expected an existing OBJ file")
+            raise _fail(f"{key}.file", raw, "expected an existing OBJ or STL file")
+        if path.suffix.lower() not in (".obj", ".stl"):
+            raise _fail(f"{key}.file", raw, "expected an OBJ or STL file (suffix .obj or .stl)")
         file = str(path.resolve())
-    for k, needed in (("size", ("box", "cylinder")), ("vertices", ("convex",)), ("file", ("mesh",))):
+        scale = _number(d.get("scale", 1.0), f"{key}.scale", positive=True)
+    for k, needed in (("size", ("box", "cylinder")), ("vertices", ("convex",)), ("file", ("mesh",)),
+                      ("scale", ("mesh",))):
         if k in d and shape not in needed:
             raise TaskError(f"{key}.{k}: not used by shape {shape!r} (only by {', '.join(needed)})")
-    return Part(name=name, shape=shape, size=size, position=position, rpy=rpy, vertices=vertices, file=file)
+    return Part(name=name, shape=shape, size=size, position=position, rpy=rpy, vertices=vertices, file=file,
+                scale=scale)
+
+
+def _goal(value: Any, dofs: list[str], env_names: list[str]) -> Goal:
+    """``goal: {contacts: [part, ...], region: {dof: [lo, hi], ...}}``, one or both (DESIGN.md §8)."""
+    g = _mapping(value, "goal", ("contacts", "region"))
+    if not g:
+        raise TaskError("goal: missing contacts or region (say which parts must be touched, or a box of "
+                        "configurations such as region: {z: [-0.012, -0.009]})")
+    contacts: list = []
+    if "contacts" in g:
+        contacts = g["contacts"]
+        if not isinstance(contacts, list) or not contacts or not all(isinstance(c, str) for c in contacts):
+            raise _fail("goal.contacts", contacts, "expected a non-empty list of environment part names")
+        for c in contacts:
+            if c not in env_names:
+                raise _fail("goal.contacts", c, f"unknown part; environment parts: {', '.join(env_names)}")
+        if len(set(contacts)) != len(contacts):
+            raise _fail("goal.contacts", contacts, "each part once")
+    region = None
+    if "region" in g:
+        r = _mapping(g["region"], "goal.region", tuple(dofs))
+        if not r:
+            raise _fail("goal.region", {}, f"expected ranges for some of the dofs {', '.join(dofs)}")
+        bounds = []
+        for x in dofs:
+            if x in r:
+                lo, hi = _vector(r[x], f"goal.region.{x}", 2, "numbers [low, high]")
+                if not lo < hi:
+                    raise _fail(f"goal.region.{x}", [lo, hi], "expected low < high")
+                bounds.append((lo, hi))
+            else:
+                bounds.append((-math.inf, math.inf))
+        region = tuple(bounds)
+    return Goal(contacts=tuple(contacts), region=region)
 
 
 _TOP_KEYS = ("name", "summary", "dofs", "moving", "environment", "workspace", "start", "goal",
@@ -278,17 +322,7 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
         spread=_vector(st.get("spread", [0.0] * n), "start.spread", n, "numbers >= 0", nonneg=True),
     )
 
-    g = _mapping(d["goal"], "goal", ("contacts",), required=("contacts",))
-    contacts = g["contacts"]
-    if not isinstance(contacts, list) or not contacts or not all(isinstance(c, str) for c in contacts):
-        raise _fail("goal.contacts", contacts, "expected a non-empty list of environment part names")
-    env_names = [p.name for p in environment]
-    for c in contacts:
-        if c not in env_names:
-            raise _fail("goal.contacts", c, f"unknown part; environment parts: {', '.join(env_names)}")
-    if len(set(contacts)) != len(contacts):
-        raise _fail("goal.contacts", contacts, "each part once")
-    goal = Goal(contacts=tuple(contacts))
+    goal = _goal(d["goal"], dofs, [p.name for p in environment])
 
     u = _mapping(d["uncertainty"], "uncertainty", ("position", "force_magnitude", "force_angle"),
                  required=("position", "force_magnitude", "force_angle"))
@@ -331,7 +365,7 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
 
     planning = Planning()
     if "planning" in d:
-        p = _mapping(d["planning"], "planning", ("resolution", "directions", "surface_step"))
+        p = _mapping(d["planning"], "planning", ("resolution", "directions", "surface_step", "mesh_tolerance"))
         res = _number(p.get("resolution", planning.resolution), "planning.resolution", positive=True)
         if res > 1.0:
             raise _fail("planning.resolution", res, "expected a fraction of the position uncertainty in (0, 1]")
@@ -341,7 +375,8 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
         step = _number(p.get("surface_step", planning.surface_step), "planning.surface_step", positive=True)
         if step > 1.0:
             raise _fail("planning.surface_step", step, "expected a fraction of the grid cell in (0, 1]")
-        planning = Planning(resolution=res, directions=dirs, surface_step=step)
+        mesh_tol = _number(p.get("mesh_tolerance", planning.mesh_tolerance), "planning.mesh_tolerance", positive=True)
+        planning = Planning(resolution=res, directions=dirs, surface_step=step, mesh_tolerance=mesh_tol)
 
     control = Control()
     if "control" in d:
