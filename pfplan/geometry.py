@@ -227,9 +227,22 @@ class Scene:
     def __post_init__(self):
         self._bool_request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
         self._axes = None
+        self._boxes = None
         if not any(self.task.rotational):
+            from pfplan.features import PiecewisePolytope
+
             self._axes = world_axes(self.task.dofs)
             self.moving.setRotation(self.X_MS[:3, :3])
+            # translations only: world boxes of the moving shape (at q = 0) and of every piece, so a
+            # query skips the pieces whose box the moving part's box does not reach
+            from pfplan.features import MOVING
+
+            mov = self.polytopes[MOVING].vertices
+            pad = 0.02 * float(np.ptp(mov)) if self.task.moving.shape == "cylinder" else 1e-9
+            self._moving_box = np.stack([mov.min(axis=0) - pad, mov.max(axis=0) + pad])
+            self._boxes = [[_aabb(piece) for piece in poly.pieces] if isinstance(poly, PiecewisePolytope)
+                           else [np.array([[-np.inf] * 3, [np.inf] * 3])]
+                           for i, poly in sorted(self.polytopes.items()) if i != MOVING]
 
     @classmethod
     def from_task(cls, task: Task, offset_W: np.ndarray | None = None) -> "Scene":
@@ -276,23 +289,38 @@ class Scene:
         X = pose_from_q(self.task.dofs, q) @ self.X_MS
         self.moving.setTransform(fcl.Transform(X[:3, :3], X[:3, 3]))
 
-    def _colliding(self, part: int | None) -> bool:
-        for pieces in self.environment if part is None else [self.environment[part]]:
-            for obj in pieces:
+    def _colliding(self, part: int | None, near: list | None = None) -> bool:
+        parts = range(len(self.environment)) if part is None else [part]
+        for i in parts:
+            for j, obj in enumerate(self.environment[i]):
+                if near is not None and not near[i][j]:
+                    continue
                 self.queries += 1
                 if fcl.collide(self.moving, obj, self._bool_request, fcl.CollisionResult()):
                     return True
         return False
 
+    def _near(self, Q: np.ndarray) -> list | None:
+        """Translations only: per part, per piece, (k,) whether the boxes overlap at each ``Q[i]``."""
+        if self._boxes is None:
+            return None
+        shift = np.zeros((len(Q), 3))
+        shift[:, self._axes] = Q
+        lo, hi = self._moving_box[0] + shift, self._moving_box[1] + shift
+        return [[np.all((lo <= b[1]) & (hi >= b[0]), axis=1) for b in boxes] for boxes in self._boxes]
+
     def colliding_many(self, Q: np.ndarray, part: int | None = None) -> np.ndarray:
         """(k,) bool: whether the moving part overlaps any (or one) environment part at each ``Q[i]``.
 
-        A plain yes/no ``collide``, stopping at the first part hit (the fast path for sampling).
+        A plain yes/no ``collide``, stopping at the first part hit (the fast path for sampling);
+        with translations only, pieces whose bounding box is out of reach are not asked.
         """
+        Q = np.asarray(Q, dtype=float)
         out = np.empty(len(Q), dtype=bool)
+        near = self._near(Q)
         for k, q in enumerate(Q):
             self._place(q)
-            out[k] = self._colliding(part)
+            out[k] = self._colliding(part, None if near is None else [[m[k] for m in row] for row in near])
         return out
 
     def penetration_many(self, Q: np.ndarray) -> np.ndarray:
@@ -352,6 +380,11 @@ class Scene:
     def polytope(self, part: int):
         """The :class:`~pfplan.features.Polytope` of a part (``features.MOVING``: the moving part, frame M)."""
         return self.polytopes[part]
+
+
+def _aabb(piece, pad: float = 1e-9) -> np.ndarray:
+    """(2, 3) world bounding box of a convex piece (a ``Polytope`` in the world frame), padded (m)."""
+    return np.stack([piece.vertices.min(axis=0) - pad, piece.vertices.max(axis=0) + pad])
 
 
 def check_start(task: Task, scene: Scene | None = None) -> None:

@@ -10,9 +10,9 @@ dofs: [x, y, z]
 moving: {name: peg, shape: mesh, file: meshes/peg.obj}     # frame: the peg's bottom centre
 environment:
   - {name: block, shape: mesh, file: meshes/hole_block.obj}  # top face at z = 0, hole centred on x = y = 0
-workspace: {x: [-0.004, 0.004], y: [-0.004, 0.004], z: [-0.0125, 0.004]}
-start: {configuration: [0.0, 0.0, 0.003], spread: [0.0005, 0.0005, 0.0005]}
-goal: {region: {z: [-0.0125, -0.007]}}
+workspace: {x: [-0.003, 0.003], y: [-0.003, 0.003], z: [-0.0155, 0.002]}
+start: {configuration: [0.0, 0.0, 0.001], spread: [0.0005, 0.0005, 0.0005]}
+goal: {region: {z: [-0.0155, -0.010]}}
 uncertainty: {position: [0.002, 0.002, 0.002], force_magnitude: 0.5, force_angle: 0.17}
 friction: 0.0
-planning: {resolution: 0.5, directions: 360}
+planning: {resolution: 0.5, surface_step: 0.25, directions: 720}   # 720: a candidate within 1 deg of -z

@@ -7,7 +7,7 @@ Millimetres in the code, metres in the files (the task reads them with ``scale``
 * ``peg.obj``: a rectangular peg 16 x 12 mm, 30 mm long, its tip chamfered 1 mm x 45 deg;
   frame at the centre of its bottom face (z up).
 * ``hole_block.obj``: a block 40 x 36 x 20 mm, top face at z = 0, with a rectangular blind
-  hole 17 x 13 mm (0.5 mm clearance per side), 12 mm deep, its rim chamfered 3 mm x 45 deg.
+  hole 17 x 13 mm (0.5 mm clearance per side), 15 mm deep, its rim chamfered 6 mm x 45 deg.
   Built as a boolean difference with manifold3d, so it is watertight and not convex.
 """
 
@@ -22,8 +22,8 @@ PEG = (16.0, 12.0, 30.0)  #: mm: width x, width y, length z
 PEG_CHAMFER = 1.0  #: mm
 BLOCK = (40.0, 36.0, 20.0)  #: mm
 CLEARANCE = 0.5  #: mm per side
-DEPTH = 12.0  #: mm, hole depth
-CHAMFER = 3.0  #: mm, rim chamfer
+DEPTH = 15.0  #: mm, hole depth
+CHAMFER = 6.0  #: mm, rim chamfer (wider than the position uncertainty plus the workspace, so the peg never lands on the top face)
 MM = 1e-3
 
 
