@@ -54,8 +54,9 @@ class MeshInfo:
     path: str
     vertices: np.ndarray  #: (k, 3) in metres (after ``scale``), shape frame
     triangles: np.ndarray  #: (t, 3) vertex indices
-    watertight: bool  #: every edge shared by exactly two triangles, consistently wound
+    watertight: bool  #: the file's mesh: every edge shared by exactly two triangles, consistently wound
     convex: bool  #: the mesh equals its hull (within the tolerance)
+    repaired: bool = False  #: not watertight in the file, made so by filling its holes (trimesh)
 
     @property
     def bounds(self) -> np.ndarray:
@@ -100,13 +101,21 @@ def read_mesh(path: str | Path, scale: float = 1.0) -> MeshInfo:
     verts = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float).reshape(-1, 3) * scale
     if len(faces) == 0:
         raise GeometryError(f"{path}: no triangles in the file (is it a mesh?)")
+    watertight, repaired = bool(mesh.is_watertight), False
+    if not watertight:  # CAD exports often miss a few triangles: fill simple holes, fix winding
+        trimesh.repair.fill_holes(mesh)
+        trimesh.repair.fix_normals(mesh)
+        if mesh.is_watertight:
+            repaired = True
+            faces = np.asarray(mesh.faces, dtype=np.int64)
+            verts = np.asarray(mesh.vertices, dtype=float) * scale
     if np.linalg.matrix_rank(verts - verts.mean(axis=0), tol=1e-9 * max(np.ptp(verts), 1e-12)) < 3:
         raise GeometryError(f"{path}: the mesh encloses no volume (its vertices lie in a plane)")
     hull_vol = _hull_volume(verts)
     vol = abs(float(mesh.volume)) * scale ** 3 if mesh.is_watertight else 0.0
     convex = bool(mesh.is_watertight) and hull_vol - vol <= 1e-6 * hull_vol
-    return MeshInfo(path=str(path), vertices=verts, triangles=faces, watertight=bool(mesh.is_watertight),
-                    convex=convex)
+    return MeshInfo(path=str(path), vertices=verts, triangles=faces, watertight=watertight, convex=convex,
+                    repaired=repaired)
 
 
 def _hull_volume(points: np.ndarray) -> float:
@@ -295,7 +304,7 @@ def coacd_pieces(info: MeshInfo, threshold: float = 0.02) -> tuple[np.ndarray, .
     import coacd
 
     coacd.set_log_level("error")
-    mode = "off" if info.watertight else "on"
+    mode = "off" if info.watertight or info.repaired else "on"
     parts = coacd.run_coacd(coacd.Mesh(info.vertices, info.triangles), threshold=threshold, preprocess_mode=mode,
                             seed=0)
     return tuple(np.asarray(v, float) for v, _ in parts)

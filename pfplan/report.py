@@ -53,7 +53,7 @@ def describe_meshes(task: Task) -> str:
         lo, hi = info.bounds * 1000
         lines.append(f"  mesh        {part.name}: {part.file} (scale {part.scale:g}), bounds "
                      f"[{', '.join(f'{v:.2f}' for v in lo)}] .. [{', '.join(f'{v:.2f}' for v in hi)}] mm, "
-                     f"{len(info.triangles)} triangles, {'watertight' if info.watertight else 'NOT watertight'}, "
+                     f"{len(info.triangles)} triangles, {'watertight' if info.watertight else 'NOT watertight' + (' (holes filled)' if info.repaired else '')}, "
                      f"{'convex' if info.convex else 'not convex'}")
         lines.append(f"              {len(dec.pieces)} convex piece{'s' if len(dec.pieces) != 1 else ''} "
                      f"({dec.method}{', cached' if dec.cached else f', {dec.seconds:.2f} s'}), standing at most "
