@@ -10,6 +10,13 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
 TASKS = sorted((ROOT / "tasks").glob("*.yaml"))
+#: shipped tasks whose analysis takes minutes: their parametrised tests run with ``-m slow``
+SLOW_TASKS = {"mesh_peg_hole.yaml"}
+
+
+def task_params(paths=TASKS) -> list:
+    """The shipped task names as pytest parameters, the slow ones marked ``slow``."""
+    return [pytest.param(p.name, marks=pytest.mark.slow) if p.name in SLOW_TASKS else p.name for p in paths]
 REFERENCE = SHARED / "reference" / "partitions"
 
 
@@ -22,7 +29,7 @@ def analysis(path: str, resolution: float | None = None):
     return analyse(load_task(path), resolution)
 
 
-@pytest.fixture(params=[p.name for p in TASKS])
+@pytest.fixture(params=task_params())
 def shipped(request):
     """The analysis of each shipped task."""
     return analysis(str(ROOT / "tasks" / request.param))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
@@ -50,6 +51,11 @@ CASES = [
     ("not a mapping", "- just\n- a list\n", "expected a YAML mapping"),
     ("force angle too large", _edit(uncertainty={"position": [0.003, 0.003], "force_magnitude": 0.5,
                                                  "force_angle": 1.2}), "uncertainty.force_angle"),
+    ("empty goal", _edit(goal={}), "goal: missing contacts or region"),
+    ("goal region of an unknown dof", _edit(goal={"region": {"z": [0, 1]}}), "goal.region.z: unknown key"),
+    ("goal region reversed", _edit(goal={"region": {"x": [0.01, 0.0]}}), "goal.region.x: expected low < high"),
+    ("goal region not a range", _edit(goal={"region": {"x": 0.01}}), "goal.region.x"),
+    ("scale on a box", _edit(moving__scale=0.001), "moving.scale: not used by shape 'box'"),
 ]
 
 
@@ -70,3 +76,30 @@ def test_check_accepts_the_shipped_tasks(capsys):
     for p in sorted((ROOT / "tasks").glob("*.yaml")):
         assert main(["check", str(p)]) == 0
     assert "ok:" in capsys.readouterr().out
+
+
+def test_a_region_goal_alone_or_with_contacts_is_read_per_dof(tmp_path):
+    from pfplan.spec import load_task
+
+    task = load_task(_write(tmp_path, _edit(goal={"region": {"y": [-0.001, 0.002]}})))
+    assert task.goal.contacts == () and task.goal.region == ((-math.inf, math.inf), (-0.001, 0.002))
+    both = load_task(_write(tmp_path, _edit(goal={"contacts": ["floor"], "region": {"x": [0.0, 0.01]}})))
+    assert both.goal.contacts == ("floor",) and both.goal.region == ((0.0, 0.01), (-math.inf, math.inf))
+
+
+def test_a_region_goal_marks_the_states_whose_every_allowed_configuration_lies_in_it(tmp_path):
+    """The corner with its goal as a region around the corner instead of contacts: the same goal states
+    (pressed into both walls), and a region that only the floor satisfies gives floor states too."""
+    from conftest import analysis
+    from pfplan.goals import region_holds
+    from pfplan.spec import load_task
+
+    contacts = analysis(str(ROOT / "tasks" / "block_corner_2d.yaml"))
+    region = analysis(_write(tmp_path, _edit(goal={"region": {"x": [-0.0005, 0.0005], "y": [-0.0005, 0.0005]}})))
+    goals = lambda an: sorted(s.name for s in an.partition.states if s.goal)  # noqa: E731
+    assert goals(region) == goals(contacts) == ["abAB"]
+    floor = analysis(_write(tmp_path / "..", _edit(goal={"region": {"y": [-0.0005, 0.0005]}})))
+    assert "abAB" in goals(floor) and "aA" in goals(floor) and "bB" not in goals(floor)
+    task = load_task(_write(tmp_path, _edit(goal={"region": {"y": [-0.0005, 0.0005]}})))
+    assert region_holds(task, [0.05, 0.0003]) and not region_holds(task, [0.05, 0.0008])
+    assert region_holds(task, [0.05, 0.0008], offset_W=[0.0, 0.0006, 0.0])  # the region moves with the parts
