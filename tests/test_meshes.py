@@ -207,3 +207,35 @@ def test_check_prints_each_mesh_and_its_pieces(capsys):
     assert "block:" in out and "36 triangles" in out and "watertight" in out and "not convex" in out
     assert f"{pieces} convex pieces (exact-split" in out and "out of the mesh" in out
     assert out.count("piece ") >= pieces
+
+
+def test_a_short_run_of_the_slot_as_a_mesh_reaches_its_region_goal(tmp_path):
+    """Default run: the 2-dof slot as one mesh (its pieces in Drake too), one damping trial, judged
+    by the region (the peg's bottom on the floor) in the simulator's true pose."""
+    pytest.importorskip("pydrake")
+    import json
+
+    _, mesh_file = _slot_tasks(tmp_path)
+    out = tmp_path / "results.json"
+    assert main(["simulate", str(mesh_file), "--mode", "damping", "--trials", "1", "--seed", "3",
+                 "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["successes"] == 1, res["runs"][0]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["damping", "stiffness", "hybrid"])
+def test_a_short_run_of_the_mesh_peg_hole_reaches_the_goal(tmp_path_factory, mode):
+    """The shipped mesh task, planned once (minutes), then two trials per mode."""
+    pytest.importorskip("pydrake")
+    import json
+
+    plan = tmp_path_factory.getbasetemp() / "mesh_peg_hole.plan.json"
+    task = str(ROOT / "tasks" / "mesh_peg_hole.yaml")
+    if not plan.is_file():
+        assert main(["plan", task, "-o", str(plan)]) == 0
+    out = tmp_path_factory.mktemp(mode) / "results.json"
+    assert main(["simulate", task, "--plan", str(plan), "--mode", mode, "--trials", "2", "--seed", "5",
+                 "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["successes"] == 2, res["runs"]
