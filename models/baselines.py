@@ -29,11 +29,19 @@ from pfplan.trials import BASELINES, PUSH_DURATION, TrialDraw
 def goal_configuration(an: Analysis) -> np.ndarray:
     """A nominal configuration of the goal: the centre of the goal hypotheses' samples."""
     goal = set(an.task.goal.contacts)
-    pts = [h.points for h in an.cs.hypotheses if h.surfaces and goal <= h.parts]
+    pts = [h.points for h in an.cs.hypotheses if h.surfaces and goal <= h.parts and _in_region(an, h.points)]
     if not pts:
         raise PfplanError("no sampled configuration touches all goal parts")
     best = min(pts, key=len)  # the most specific hypothesis (a formation has few points)
     return best.mean(axis=0)
+
+
+def _in_region(an: Analysis, points: np.ndarray) -> bool:
+    """Whether sampled configurations all lie in the goal region (``True`` without one)."""
+    if an.task.goal.region is None:
+        return True
+    r = np.asarray(an.task.goal.region, float)
+    return bool(np.all(points >= r[:, 0]) and np.all(points <= r[:, 1]))
 
 
 def insertion_direction(an: Analysis) -> np.ndarray:
@@ -43,7 +51,9 @@ def insertion_direction(an: Analysis) -> np.ndarray:
     if given is not None:
         e = np.asarray(given, float)
     else:
-        normals = [s.normal for s in an.cs.surfaces if s.part_name in set(an.task.goal.contacts)]
+        goal = set(an.task.goal.contacts)
+        normals = [s.normal for s in an.cs.surfaces
+                   if (s.part_name in goal or not goal) and _in_region(an, s.points)]
         if not normals:
             raise PfplanError("no C-surface of a goal part: give control.spiral.direction")
         e = -np.mean(np.asarray(normals, float), axis=0)
