@@ -3,18 +3,21 @@
 A ``mesh`` part is used as what it is: a union of convex pieces, each an ``fcl.Convex`` for
 the planner and a Drake ``Convex`` for the simulator (:mod:`models.scene`), never as its hull.
 
-Choice of decomposition (measured on ``tasks/meshes/hole_block.obj``, a 40 x 36 x 20 mm block
-with a chamfered 17 x 13 mm blind hole, 0.5 mm clearance per side):
+Choice of decomposition (measured with ``bench/meshes.py`` on ``tasks/meshes/hole_block.obj``, a
+40 x 36 x 20 mm block with a 17 x 13 mm blind hole 15 mm deep, its rim chamfered 6 mm, 0.5 mm
+clearance per side):
 
 * **exact plane splits** (:func:`exact_pieces`, the default): a watertight polyhedral mesh is cut
   recursively along the planes of its own faces next to concave edges (manifold3d's robust
-  ``split_by_plane``), choosing each time the plane that leaves the least concavity, until each
-  piece equals its hull. CAD parts made of planes (chamfers included) give exact pieces: 0 deviation.
-* **CoACD** (``coacd``, the fallback for meshes the splits cannot handle: not watertight, curved,
-  too many pieces): approximate. On the hole block, thresholds 0.05 / 0.03 gave 15 / 21 pieces in
-  3.4 / 4.6 s whose hulls stand 0.89 / 0.66 mm out of the mesh, into the hole: more than the
-  clearance, so the peg would not fit. It is kept for curved, not-watertight meshes, and its result
-  is checked like any other.
+  ``split_by_plane``), choosing each time the plane that leaves the fewest such planes still cutting
+  a non-convex half (then the least concavity), until each piece equals its hull. CAD parts made of
+  planes (chamfers included) give exact pieces: 9 pieces in 0.24 s on the hole block, standing
+  1.5e-12 µm out of it (choosing by least concavity alone gave about twice as many pieces).
+* **CoACD** (``coacd``, the fallback for meshes the splits cannot handle: not watertight after
+  filling holes, curved, too many pieces): approximate. On the hole block, thresholds 0.05 / 0.02
+  gave 29 / 63 pieces in 16 / 38 s whose hulls stand 0.96 / 0.41 mm out of the mesh, into the
+  hole: about the clearance, so the peg would jam or not fit. It is kept for curved or open
+  meshes, and its result is checked like any other.
 
 Every decomposition is checked against the mesh (:func:`deviation`): points sampled on the pieces
 that lie outside the mesh (winding number < 1/2) may stand at most ``tolerance`` from its surface
