@@ -31,6 +31,7 @@ from pfplan.cones import angle_to_cone
 from pfplan.contact_space import ContactSpace
 from pfplan.directions import Directions, candidate_directions
 from pfplan.force_regions import force_regions, witness_directions
+from pfplan.goals import goal_rule
 from pfplan.naming import unique_names
 from pfplan.spec import Task
 
@@ -275,7 +276,7 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
         g = cs.hypotheses[h].normals
         angles[h] = np.maximum(0.0, angle_to_cone(dirs.vectors, g) - mu_angle)
         memo[(g.shape, g.tobytes())] = angles[h] <= u_phi
-    goal_parts = set(task.goal.contacts)
+    is_goal = goal_rule(task, cs, sp_grid, origin, cell)
 
     states: list[PFState] = []
     force_labels: dict[int, np.ndarray] = {}
@@ -290,7 +291,7 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
         first = len(states)
         for value, comp_idx in regions.regions:
             hyps = tuple(cs.hypotheses_of(int(value)))
-            goal = all(goal_parts <= cs.hypotheses[h].parts for h in hyps)
+            goal = is_goal(sp.index, hyps)
             states.append(PFState(index=len(states), name=(sp.name or "O") + _force_name(cs, hyps), sp=sp.index,
                                   null_force=False, hypotheses=hyps, directions=comp_idx, goal=goal))
         contiguous |= {(first + i, first + j) for i, j in regions.contiguous}
