@@ -197,14 +197,6 @@ def drake_shapes(part: Part, workdir: Path | None = None, tolerance: float = 1e-
     return [Convex(_write_obj(np.asarray(part.vertices, float), workdir, part.name))]
 
 
-def drake_shape(part: Part, workdir: Path | None = None):
-    """The Drake shape of a part of one convex piece (see :func:`drake_shapes`)."""
-    shapes = drake_shapes(part, workdir)
-    if len(shapes) != 1:
-        raise ValueError(f"{part.name}: {len(shapes)} convex pieces; use drake_shapes")
-    return shapes[0]
-
-
 def _resolution_hint(part: Part) -> float:
     extent = np.ptp(part_vertices(part), axis=0)
     return float(max(np.max(extent) / 8.0, 1e-3))
