@@ -9,6 +9,9 @@ shortest paths over it, and the direction from a state's SP towards the nearest 
 
 from __future__ import annotations
 
+from heapq import heappop, heappush
+from itertools import count
+
 import networkx as nx
 import numpy as np
 
@@ -126,14 +129,51 @@ def steps_to_goal(g: nx.DiGraph, goals: set[str]) -> dict[str, int]:
     return out
 
 
-def shortest_to(g: nx.DiGraph, s0: str, depth: dict[str, int]) -> list[str] | None:
-    """Shortest path to a goal, or to a solved state counting its own way to the goal."""
-    try:
-        dist, paths = nx.single_source_dijkstra(g, s0, weight="weight")
-    except nx.NodeNotFound:
+def adjacency(g: nx.DiGraph) -> dict[str, list[tuple[str, float]]]:
+    """Each node's out-edges ``(successor, weight)`` in the graph's order, for :func:`shortest_to`
+    (made once per graph: the planner asks for many paths over one graph)."""
+    return {v: [(u, e["weight"]) for u, e in g.adj[v].items()] for v in g}
+
+
+def shortest_to(adj: dict[str, list[tuple[str, float]]], s0: str, depth: dict[str, int],
+                excluded: set[str] = frozenset()) -> list[str] | None:
+    """Shortest path to a goal, or to a solved state counting its own way to the goal.
+
+    Dijkstra from ``s0`` over ``adj`` (:func:`adjacency`) without the ``excluded`` nodes; the
+    path ends at the ``t`` of ``depth`` (not ``s0``) with the least ``(dist[t] + depth[t], t)``.
+    Ties between equally short paths go as in networkx's ``single_source_dijkstra`` (the
+    fringe ordered by distance, then by push order; a node's path changes only when a
+    strictly shorter one is found), so the paths are the ones it gives. As ``depth`` is not
+    negative, the search stops once the nearest unsettled node is farther than the best
+    ``dist[t] + depth[t]`` found.
+    """
+    if s0 not in adj or s0 in excluded:
         return None
-    reach = [t for t in depth if t in dist and t != s0]
-    if not reach:
+    settled: dict[str, float] = {}
+    seen: dict[str, float] = {s0: 0}
+    pred: dict[str, str | None] = {s0: None}
+    order = count(1)
+    fringe = [(0, 0, s0)]
+    best: tuple[float, str] | None = None
+    while fringe:
+        d, _, v = heappop(fringe)
+        if v in settled:
+            continue
+        if best is not None and d > best[0]:
+            break
+        settled[v] = d
+        if v in depth and v != s0 and (best is None or (d + depth[v], v) < best):
+            best = (d + depth[v], v)
+        for u, w in adj[v]:
+            if u in excluded or u in settled:
+                continue
+            du = d + w
+            if u not in seen or du < seen[u]:
+                seen[u], pred[u] = du, v
+                heappush(fringe, (du, next(order), u))
+    if best is None:
         return None
-    best = min(reach, key=lambda t: (dist[t] + depth[t], t))
-    return paths[best]
+    path = [best[1]]
+    while pred[path[-1]] is not None:
+        path.append(pred[path[-1]])
+    return path[::-1]

@@ -37,7 +37,7 @@ import numpy as np
 
 from pfplan.errors import NoPlanError
 from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
-from pfplan.goal_distance import (feasible_graph, goal_band, goal_directions, progress, shortest_to,
+from pfplan.goal_distance import (adjacency, feasible_graph, goal_band, goal_directions, progress, shortest_to,
                                   steps_to_goal, strong_steps)
 from pfplan.state_space import StateSpace
 
@@ -92,6 +92,45 @@ class _Forbidding:
     def bad(self, name: str) -> np.ndarray:
         f = self.forbid.get(name)
         return self._space.bad(name) if f is None else self._space.bad(name) | f
+
+
+class _Solved:
+    """The operator sets chosen so far, with the possible successors of each under its set.
+
+    The planner asks, for every state it plans from, which solved states can reach it
+    (:meth:`ancestors`); the transitions are kept here, with their reverse, as the sets
+    are chosen or narrowed, rather than found again from all the sets each time.
+    """
+
+    def __init__(self, space: StateSpace):
+        self._space = space
+        self.ops: dict[str, np.ndarray] = {}  #: state -> (M,) bool, its operator set
+        self._succ: dict[str, set[str]] = {}
+        self._pred: dict[str, set[str]] = {}
+
+    def set(self, name: str, mask: np.ndarray) -> None:
+        """Give ``name`` the operator set ``mask`` (M,), replacing any it had."""
+        for c in self._succ.get(name, ()):
+            self._pred[c].discard(name)
+        self.ops[name] = mask
+        self._succ[name] = self._space.successor_set(name, mask)
+        for c in self._succ[name]:
+            self._pred.setdefault(c, set()).add(name)
+
+    def successors(self, name: str) -> set[str]:
+        """The possible successors of solved ``name`` under its set."""
+        return self._succ[name]
+
+    def ancestors(self, name: str) -> set[str]:
+        """Solved states from which ``name`` can be reached under their sets (not ``name``)."""
+        out: set[str] = set()
+        stack = [name]
+        while stack:
+            for p in self._pred.get(stack.pop(), ()):
+                if p not in out and p != name:
+                    out.add(p)
+                    stack.append(p)
+        return out
 
 
 def _choose(space: StateSpace, name: str, mask: np.ndarray, togo: dict[str, int],
@@ -238,7 +277,8 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
     initial = list(initial) if initial is not None else space.initial_states()
     if not initial:
         raise NoPlanError("the start region lies outside every SP (inside an obstacle or outside the workspace)")
-    ops: dict[str, np.ndarray] = {}
+    solved = _Solved(space)
+    ops = solved.ops  # read here; changed only through solved.set
     dead: set[str] = set()
     queue = list(initial)
     parents: dict[str, set[str]] = {}
@@ -248,7 +288,7 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
     while queue:
         s0 = queue.pop(0)
         if s0 in dead:  # reached again by a state planned after it was cut off: cut it there too
-            _cut(space, ops, parents, s0)
+            _cut(space, solved, parents, s0)
             continue
         if s0 in ops or s0 in goals:
             continue
@@ -256,19 +296,19 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
             strong = strong_steps(space, goals, dead)
             g = feasible_graph(space, goals, dead, strong, goalward)
             togo = steps_to_goal(g, goals)
+            adj = adjacency(g)
             graphs_for = set(dead)
         # avoid closing a loop: first try without the solved states that can reach s0
-        ancestors = _ancestors(space, ops, s0)
-        free_g = g.subgraph([v for v in g if v not in ancestors])
-        path = shortest_to(free_g, s0, {k: v for k, v in depth.items() if k not in ancestors})
+        ancestors = solved.ancestors(s0)
+        path = shortest_to(adj, s0, depth, ancestors)
         if path is None:
-            path = shortest_to(g, s0, depth)
+            path = shortest_to(adj, s0, depth)
         if path is None:
             if s0 in initial:
                 raise NoPlanError(f"no plan from initial state {s0}: every operator jams, leaves the workspace, or "
                                   f"leads to states that cannot reach a goal state ({', '.join(sorted(goals))})")
             dead.add(s0)
-            _cut(space, ops, parents, s0)
+            _cut(space, solved, parents, s0)
             continue
         # operators, filtered as they are chosen: a step keeps to the directions it shares
         # with the run of steps before it when there are any (one command for several steps)
@@ -293,23 +333,23 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
         for k, a in enumerate(path[:-1]):
             depth[a] = len(path) - 1 - k + depth[path[-1]]
         for a, m in zip(path[:-1], masks):
-            ops[a] = m
+            solved.set(a, m)
         # branching
         for a in path[:-1]:
-            for c in sorted(space.successor_set(a, ops[a])):
+            for c in sorted(solved.successors(a)):
                 parents.setdefault(c, set()).add(a)
                 if c not in ops and c not in goals:
                     queue.append(c)
         # a cut may have removed states reached only through a dead branch: re-branch all
         for a in list(ops):
-            for c in sorted(space.successor_set(a, ops[a])):
+            for c in sorted(solved.successors(a)):
                 parents.setdefault(c, set()).add(a)
                 if c not in ops and c not in goals and c not in dead and c not in queue:
                     queue.append(c)
-    return _assemble(space, initial, ops, goals)
+    return _assemble(space, initial, solved, goals)
 
 
-def _cut(space, ops: dict[str, np.ndarray], parents: dict[str, set[str]], s0: str) -> None:
+def _cut(space, solved: _Solved, parents: dict[str, set[str]], s0: str) -> None:
     """Remove from the solved states' sets the directions that may lead to dead ``s0``.
 
     Raises
@@ -317,6 +357,7 @@ def _cut(space, ops: dict[str, np.ndarray], parents: dict[str, set[str]], s0: st
     NoPlanError
         A state's every direction may lead there.
     """
+    ops = solved.ops
     for p in sorted(parents.get(s0, ())):
         if p not in ops:
             continue
@@ -324,19 +365,11 @@ def _cut(space, ops: dict[str, np.ndarray], parents: dict[str, set[str]], s0: st
         if not keep.any():
             raise NoPlanError(f"no plan: from {p} every operator may lead to {s0}, from which no operator "
                               f"reaches a goal state")
-        ops[p] = keep
+        solved.set(p, keep)
 
 
-def _ancestors(space: StateSpace, ops: dict[str, np.ndarray], s0: str) -> set[str]:
-    """Solved states from which ``s0`` can be reached under their operators."""
-    g = nx.DiGraph()
-    for a, m in ops.items():
-        for c in space.successor_set(a, m):
-            g.add_edge(a, c)
-    return nx.ancestors(g, s0) if s0 in g else set()
-
-
-def _assemble(space: StateSpace, initial: list[str], ops: dict[str, np.ndarray], goals: set[str]) -> Solution:
+def _assemble(space: StateSpace, initial: list[str], solved: _Solved, goals: set[str]) -> Solution:
+    ops = solved.ops
     reached: list[str] = []
     stack = [s for s in initial]
     seen = set()
@@ -349,7 +382,7 @@ def _assemble(space: StateSpace, initial: list[str], ops: dict[str, np.ndarray],
         reached.append(s)
         if s in goals:
             continue
-        for c in sorted(space.successor_set(s, ops[s])):
+        for c in sorted(solved.successors(s)):
             transitions.append((s, c))
             stack.append(c)
     operators = {}
