@@ -101,19 +101,32 @@ def strong_steps(space: StateSpace, goals: set[str], dead: set[str]) -> dict[str
     """
     names = [s.name for s in space.states]
     V = {n: (0.0 if n in goals else np.inf) for n in names}
+    succ, S, blocked = {}, {}, {}  # per state: its successors, their (K, M) masks, the failing directions
+    for s in names:
+        if s not in goals and s not in dead and space.successors(s):
+            succ[s] = sorted(space.successors(s))
+            S[s] = np.stack([space.successors(s)[c] for c in succ[s]])
+            blocked[s] = ~S[s].any(axis=0) | space.bad(s)
+    # a state is evaluated again only when a successor's value changed since its last turn (its
+    # value could not change otherwise): the same updates as every state every sweep
+    changed_at = {n: 0 for n in names}
+    seen_at: dict[str, int] = {}
+    clock = 0
     for _ in range(len(names)):
         changed = False
-        for s in names:
-            if s in goals or s in dead or not space.successors(s):
+        for s in succ:
+            if s in seen_at and max(changed_at[c] for c in succ[s]) < seen_at[s]:
                 continue
-            cs = sorted(space.successors(s))
-            S = np.stack([space.successors(s)[c] for c in cs])
-            vals = np.array([np.inf if c in dead else V[c] for c in cs])[:, None]
-            worst = np.max(np.where(S, vals, -np.inf), axis=0)
-            worst[~S.any(axis=0) | space.bad(s)] = np.inf
+            clock += 1
+            seen_at[s] = clock
+            vals = np.array([np.inf if c in dead else V[c] for c in succ[s]])[:, None]
+            worst = np.max(np.where(S[s], vals, -np.inf), axis=0)
+            worst[blocked[s]] = np.inf
             best = 1.0 + float(worst.min())
             if best < V[s]:
                 V[s], changed = best, True
+                clock += 1
+                changed_at[s] = clock
         if not changed:
             break
     return V

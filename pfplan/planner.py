@@ -340,12 +340,9 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
                 parents.setdefault(c, set()).add(a)
                 if c not in ops and c not in goals:
                     queue.append(c)
-        # a cut may have removed states reached only through a dead branch: re-branch all
-        for a in list(ops):
-            for c in sorted(solved.successors(a)):
-                parents.setdefault(c, set()).add(a)
-                if c not in ops and c not in goals and c not in dead and c not in queue:
-                    queue.append(c)
+        # every possible successor of a solved state is now solved, a goal, dead or queued: a
+        # set only gains successors in the loop above, a cut only narrows sets, and a state
+        # leaves the queue solved or dead, so nothing is left to re-branch
     return _assemble(space, initial, solved, goals)
 
 

@@ -114,6 +114,7 @@ class DenseStateSpace:
         self._by_name = {s.name: s for s in part.states}
         self._centres: dict[int, np.ndarray] | None = None
         self._central: dict[bytes, tuple[np.ndarray, float]] = {}
+        self._rest: dict[tuple[str, bytes], bool] = {}
 
     @property
     def states(self) -> Sequence[PFState]:
@@ -158,14 +159,17 @@ class DenseStateSpace:
         return self.model.successor_count(name)
 
     def comes_to_rest(self, name: str, direction: np.ndarray) -> bool:
-        cs, s = self.part.cs, self.state(name)
-        q_s = self.part.sp_configuration(s.sp)
-        rest = False
-        for h in s.hypotheses:
-            v, _, _ = friction_damper(direction, cs.normals_near(h, q_s), self.task.friction,
-                                      convex=cs.hypotheses[h].convex)
-            rest |= bool(np.linalg.norm(v) < 1e-6)
-        return rest
+        key = (name, np.asarray(direction, dtype=float).tobytes())  # each re-plan asks again
+        if key not in self._rest:
+            cs, s = self.part.cs, self.state(name)
+            q_s = self.part.sp_configuration(s.sp)
+            rest = False
+            for h in s.hypotheses:
+                v, _, _ = friction_damper(direction, cs.normals_near(h, q_s), self.task.friction,
+                                          convex=cs.hypotheses[h].convex)
+                rest |= bool(np.linalg.norm(v) < 1e-6)
+            self._rest[key] = rest
+        return self._rest[key]
 
     def initial_states(self) -> list[str]:
         part = self.part
