@@ -70,14 +70,14 @@ class Directions:
         if len(idx) == 0:
             return []
         keep = mask[self.edges[:, 0]] & mask[self.edges[:, 1]]
-        e = self.edges[keep]
-        M = len(self.vectors)
-        g = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(M, M))
+        at = np.full(len(self.vectors), -1)
+        at[idx] = np.arange(len(idx))  # the graph over the directions of the mask only
+        e = at[self.edges[keep]]
+        g = coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(len(idx), len(idx)))
         _, lab = connected_components(g, directed=False)
-        comps = {}
-        for i in idx:
-            comps.setdefault(lab[i], []).append(i)
-        return [np.array(v) for v in sorted(comps.values(), key=lambda c: c[0])]
+        order = np.argsort(lab, kind="stable")
+        comps = np.split(idx[order], np.flatnonzero(np.diff(lab[order])) + 1)
+        return sorted(comps, key=lambda c: c[0])
 
 
 def ring(m: int) -> Directions:

@@ -133,9 +133,53 @@ class _Solved:
         return out
 
 
-def _choose(space: StateSpace, name: str, mask: np.ndarray, togo: dict[str, int],
-            avoid: set[str] = frozenset(), strong: dict[str, float] | None = None,
-            goalward: dict[str, np.ndarray] | None = None) -> np.ndarray:
+class _Ranking:
+    """The measures :func:`_choose` ranks a state's directions by, but the loops they close.
+
+    Per direction: the largest ``strong`` and ``togo`` of its possible successors, the goal
+    band and the number of successors, folded into one integer ``base`` key per state, made
+    once per state for one set of measures (the planner changes them only when a branch is
+    cut off); :meth:`key` adds the loop count, which depends on the states to avoid.
+    """
+
+    def __init__(self, space: StateSpace, togo: dict[str, int], strong: dict[str, float] | None = None,
+                 goalward: dict[str, np.ndarray] | None = None):
+        self._space = space
+        self._togo, self._strong, self._goalward = togo, strong, goalward
+        self._base: dict[str, tuple[np.ndarray, int]] = {}
+
+    def _base_key(self, name: str) -> tuple[np.ndarray, int]:
+        """(M,) the key without loops, and the factor of the loop count."""
+        if name not in self._base:
+            space, togo, strong = self._space, self._togo, self._strong
+            succ = space.successors(name)
+            names = sorted(succ)
+            far = len(space.states) + 1
+            M = len(space.dirs)
+            worst = np.zeros(M, int)
+            worst_strong = np.zeros(M, int)
+            for c in names:
+                worst = np.maximum(worst, np.where(succ[c], togo.get(c, far), 0))
+                v = strong.get(c, np.inf) if strong is not None else 0
+                worst_strong = np.maximum(worst_strong, np.where(succ[c], int(min(v, far)), 0))
+            count = space.successor_count(name)
+            band = goal_band(space, name, strong, self._goalward)
+            bucket = 0 if band is None else band
+            base = ((worst_strong * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
+            self._base[name] = base, (far + 1) * 3 * (far + 1) * (len(names) + 1)
+        return self._base[name]
+
+    def key(self, name: str, avoid: set[str]) -> np.ndarray:
+        """(M,) integers, lower first: loops closed (successors in ``avoid``), then worst-case
+        progress, goal band, optimistic progress, successor count (:func:`_choose`)."""
+        base, factor = self._base_key(name)
+        succ = self._space.successors(name)
+        looping = [succ[c] for c in sorted(succ) if c in avoid]
+        return np.sum(looping, axis=0) * factor + base if looping else base
+
+
+def _choose(space: StateSpace, name: str, mask: np.ndarray, ranking: _Ranking,
+            avoid: set[str] = frozenset()) -> np.ndarray:
     """Operator choice: no loops, best worst-case progress, fewest successors, widest range.
 
     Directions are ranked by how many of their possible successors are in ``avoid`` (the
@@ -143,26 +187,13 @@ def _choose(space: StateSpace, name: str, mask: np.ndarray, togo: dict[str, int]
     largest ``strong`` value of their successors (the worst-case number of transitions to
     a goal under the best directions, :func:`strong_steps`), then by the largest ``togo``
     (steps to a goal over the feasible transitions, the optimistic count), then by how
-    many successors they may produce; sets narrower than ``MIN_WIDTH`` directions are
-    skipped. Where ``strong`` gives no guarantee, directions within 45 degrees of
-    ``goalward`` (:func:`goal_directions`) come before the largest ``togo``, and those within
-    90 degrees before the rest.
+    many successors they may produce (:class:`_Ranking`); sets narrower than ``MIN_WIDTH``
+    directions are skipped. Where ``strong`` gives no guarantee, directions within 45
+    degrees of ``goalward`` (:func:`goal_directions`) come before the largest ``togo``, and
+    those within 90 degrees before the rest.
     """
     dirs = space.dirs
-    succ = space.successors(name)
-    names = sorted(succ)
-    far = len(space.states) + 1
-    worst = np.zeros(len(mask), int)
-    worst_strong = np.zeros(len(mask), int)
-    for c in names:
-        worst = np.maximum(worst, np.where(succ[c], togo.get(c, far), 0))
-        v = strong.get(c, np.inf) if strong is not None else 0
-        worst_strong = np.maximum(worst_strong, np.where(succ[c], int(min(v, far)), 0))
-    count = space.successor_count(name)
-    loops = np.sum([succ[c] for c in names if c in avoid], axis=0) if any(c in avoid for c in names) else 0
-    band = goal_band(space, name, strong, goalward)
-    bucket = 0 if band is None else band
-    key = (((loops * (far + 1) + worst_strong) * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
+    key = ranking.key(name, avoid)
     for k in np.unique(key[mask]):
         sub = mask & (key == k)
         if np.count_nonzero(sub) < MIN_WIDTH:  # no component of it can be wide enough
@@ -297,6 +328,7 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
             g = feasible_graph(space, goals, dead, strong, goalward)
             togo = steps_to_goal(g, goals)
             adj = adjacency(g)
+            ranking = _Ranking(space, togo, strong, goalward)
             graphs_for = set(dead)
         # avoid closing a loop: first try without the solved states that can reach s0
         ancestors = solved.ancestors(s0)
@@ -316,13 +348,13 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
         for a, b in zip(path[:-1], path[1:]):
             step = _step_mask(space, a, b, strong)
             if current is not None and (step & current).any():
-                current = _choose(space, a, step & current, togo, ancestors, strong, goalward)
+                current = _choose(space, a, step & current, ranking, ancestors)
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
                         break
                     masks[k] = masks[k] & current
             else:
-                current = _choose(space, a, step, togo, ancestors, strong, goalward)
+                current = _choose(space, a, step, ranking, ancestors)
             masks.append(current)
         # a run's sets are its intersection, joined to the set of the solved state reached
         nxt = ops.get(path[-1])
