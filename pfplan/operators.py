@@ -88,6 +88,7 @@ class _Motion:
     kept_hypothesis: np.ndarray  #: (M,) index of the hypothesis of the contacts kept, -1 if none
     by_kept: dict  #: frozenset of surfaces kept -> indices of the directions that keep them
     _within: dict = field(default_factory=dict)
+    _kept_in: dict = field(default_factory=dict)
 
     @classmethod
     def of(cls, hyp, normals: np.ndarray, D: np.ndarray, by_surfaces: dict, mu: float = 0.0) -> "_Motion":
@@ -109,6 +110,12 @@ class _Motion:
         # asked for every (state, neighbour) pair: computed once per motion table
         self.moving = self.vnorm > 1e-6  #: (M,) the part moves
         self.Vhat = self.V / np.where(self.vnorm > 0, self.vnorm, 1.0)[:, None]  #: (M, n) unit motions
+
+    def kept_in(self, hypotheses: frozenset) -> np.ndarray:
+        """(M,) whether the contacts kept form one of ``hypotheses`` (indices)."""
+        if hypotheses not in self._kept_in:
+            self._kept_in[hypotheses] = np.isin(self.kept_hypothesis, list(hypotheses))
+        return self._kept_in[hypotheses]
 
     def force_within(self, key: str, region: np.ndarray, slack: float) -> np.ndarray:
         """(M,) whether the reaction is non-zero and within ``slack`` (rad) of ``region`` (k, n)."""
@@ -158,12 +165,17 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
         return motion[key]
 
     states = {s.name: s for s in part.states}
+    # the normals of a hypothesis at the configuration of an SP, asked for every pair of states
+    # and hypothesis: found once per (SP, hypothesis)
+    sp_normals: dict[tuple[int, int], np.ndarray] = {}
 
     for s in part.states:
         q_s = part.sp_configuration(s.sp)
 
-        def normals(h: int, q_s=q_s) -> np.ndarray:
-            return cs.normals_near(h, q_s)
+        def normals(h: int, q_s=q_s, sp=s.sp) -> np.ndarray:
+            if (sp, h) not in sp_normals:
+                sp_normals[(sp, h)] = cs.normals_near(h, q_s)
+            return sp_normals[(sp, h)]
 
         def at(h: int) -> _Motion:
             return dampers(h, normals(h))
@@ -255,13 +267,13 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
     rc = D[c.directions]
     out = np.zeros(M, bool)
     push = reach[0] <= TOL
-    c_hyps = set(c.hypotheses)
+    c_hyps = frozenset(c.hypotheses)
     label_hyps = set(part.sps[s.sp].hypotheses)
     nrm = fr.normals.get((s.sp, c.sp)) if c.sp != s.sp else None
     for h in s.hypotheses:
         dh = dampers(h)
         reaches_c = dh.force_within(c.name, rc, slack)  # (M,) the reaction lies within slack of R_c
-        kept_in_c = np.isin(dh.kept_hypothesis, list(c_hyps))
+        kept_in_c = dh.kept_in(c_hyps)
         if c.sp != s.sp:
             if nrm is not None:
                 along = np.any(dh.Vhat @ nrm.T >= -TOL, axis=1)
