@@ -1,7 +1,7 @@
 """Stage times on a large state space: the 3-dof peg-in-hole with rotation (x y rz).
 
     PYTHONPATH=$PWD .venv/bin/python bench/plan_large.py [--task T.yaml] [--save-analysis A.pickle]
-        [--analysis A.pickle] [--plan-json P.json] [--model-npz M.npz]
+        [--analysis A.pickle] [--plan-json P.json] [--model-npz M.npz] [--no-plan]
 
 The task (default ``/tmp/rot/peg_hole_3dof_bench.yaml``; rotational, so the planner's
 refusal of rotational tasks is bypassed here) has about 1,400 PF-states and 7,000-8,000
@@ -9,7 +9,8 @@ CGraph edges. The script analyses it (or, with ``--analysis``, loads the partiti
 frontiers and CGraph of an earlier ``--save-analysis`` and re-runs only the operators
 stage), plans, and prints the seconds per stage. ``--plan-json`` writes the plan document
 (:mod:`pfplan.plan_io`) and ``--model-npz`` the transition model's masks, to compare two
-commits' results byte for byte.
+commits' results byte for byte. Wall seconds per stage, and the process's CPU seconds for
+the stages timed here (operators with ``--analysis``, plan): on a shared machine compare CPU.
 """
 
 from __future__ import annotations
@@ -53,6 +54,7 @@ def main(argv=None) -> int:
     ap.add_argument("--save-analysis", help="pickle the analysis here")
     ap.add_argument("--plan-json", help="write the plan document here")
     ap.add_argument("--model-npz", help="write the transition model's masks here")
+    ap.add_argument("--no-plan", action="store_true", help="stop after the operators stage")
     args = ap.parse_args(argv)
     from pfplan import cache, pipeline, plan_io
     from pfplan.operators import build_transitions
@@ -61,23 +63,31 @@ def main(argv=None) -> int:
 
     _allow_rotation()
     task = load_task(args.task)
+    cpu = {}
     if args.analysis:
         an = cache.unpickle_with_scene(Path(args.analysis).read_bytes(), task)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         an.model = build_transitions(an.partition, an.cgraph, an.frontiers)
         an.space = DenseStateSpace(an.partition, an.cgraph, an.frontiers, an.model)
         an.timings = {"operators": time.perf_counter() - t0}
+        cpu["operators"] = time.process_time() - c0
     else:
         an = pipeline.analyse(task)
         if args.save_analysis:
             Path(args.save_analysis).write_bytes(cache.pickle_without_scene(an, task))
     if args.model_npz:
         np.savez_compressed(args.model_npz, **_model_arrays(an.model))
-    sol = pipeline.solve(an)
-    if args.plan_json:
-        Path(args.plan_json).write_text(plan_io.dumps(plan_io.plan_document(an, sol)))
+    solgraph = "not planned"
+    if not args.no_plan:
+        c0 = time.process_time()
+        sol = pipeline.solve(an)
+        cpu["plan"] = time.process_time() - c0
+        solgraph = f"SOLGraph {len(sol.states)} states"
+        if args.plan_json:
+            Path(args.plan_json).write_text(plan_io.dumps(plan_io.plan_document(an, sol)))
     print(f"{task.name}: {len(an.partition.states)} states, {an.cgraph.number_of_edges()} CGraph edges, "
-          f"SOLGraph {len(sol.states)} states; " + ", ".join(f"{k} {v:.2f} s" for k, v in an.timings.items()))
+          f"{solgraph}; wall " + ", ".join(f"{k} {v:.2f} s" for k, v in an.timings.items())
+          + "; cpu " + ", ".join(f"{k} {v:.2f} s" for k, v in cpu.items()))
     return 0
 
 
