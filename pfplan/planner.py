@@ -38,7 +38,7 @@ import numpy as np
 from pfplan.errors import NoPlanError
 from pfplan.goals import describe
 from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
-from pfplan.goal_distance import (feasible_graph, goal_band, goal_directions, progress, shortest_to,
+from pfplan.goal_distance import (adjacency, feasible_graph, goal_band, goal_directions, progress, shortest_to,
                                   steps_to_goal, strong_steps)
 from pfplan.state_space import StateSpace
 
@@ -95,9 +95,92 @@ class _Forbidding:
         return self._space.bad(name) if f is None else self._space.bad(name) | f
 
 
-def _choose(space: StateSpace, name: str, mask: np.ndarray, togo: dict[str, int],
-            avoid: set[str] = frozenset(), strong: dict[str, float] | None = None,
-            goalward: dict[str, np.ndarray] | None = None) -> np.ndarray:
+class _Solved:
+    """The operator sets chosen so far, with the possible successors of each under its set.
+
+    The planner asks, for every state it plans from, which solved states can reach it
+    (:meth:`ancestors`); the transitions are kept here, with their reverse, as the sets
+    are chosen or narrowed, rather than found again from all the sets each time.
+    """
+
+    def __init__(self, space: StateSpace):
+        self._space = space
+        self.ops: dict[str, np.ndarray] = {}  #: state -> (M,) bool, its operator set
+        self._succ: dict[str, set[str]] = {}
+        self._pred: dict[str, set[str]] = {}
+
+    def set(self, name: str, mask: np.ndarray) -> None:
+        """Give ``name`` the operator set ``mask`` (M,), replacing any it had."""
+        for c in self._succ.get(name, ()):
+            self._pred[c].discard(name)
+        self.ops[name] = mask
+        self._succ[name] = self._space.successor_set(name, mask)
+        for c in self._succ[name]:
+            self._pred.setdefault(c, set()).add(name)
+
+    def successors(self, name: str) -> set[str]:
+        """The possible successors of solved ``name`` under its set."""
+        return self._succ[name]
+
+    def ancestors(self, name: str) -> set[str]:
+        """Solved states from which ``name`` can be reached under their sets (not ``name``)."""
+        out: set[str] = set()
+        stack = [name]
+        while stack:
+            for p in self._pred.get(stack.pop(), ()):
+                if p not in out and p != name:
+                    out.add(p)
+                    stack.append(p)
+        return out
+
+
+class _Ranking:
+    """The measures :func:`_choose` ranks a state's directions by, but the loops they close.
+
+    Per direction: the largest ``strong`` and ``togo`` of its possible successors, the goal
+    band and the number of successors, folded into one integer ``base`` key per state, made
+    once per state for one set of measures (the planner changes them only when a branch is
+    cut off); :meth:`key` adds the loop count, which depends on the states to avoid.
+    """
+
+    def __init__(self, space: StateSpace, togo: dict[str, int], strong: dict[str, float] | None = None,
+                 goalward: dict[str, np.ndarray] | None = None):
+        self._space = space
+        self._togo, self._strong, self._goalward = togo, strong, goalward
+        self._base: dict[str, tuple[np.ndarray, int]] = {}
+
+    def _base_key(self, name: str) -> tuple[np.ndarray, int]:
+        """(M,) the key without loops, and the factor of the loop count."""
+        if name not in self._base:
+            space, togo, strong = self._space, self._togo, self._strong
+            succ = space.successors(name)
+            names = sorted(succ)
+            far = len(space.states) + 1
+            M = len(space.dirs)
+            worst = np.zeros(M, int)
+            worst_strong = np.zeros(M, int)
+            for c in names:
+                worst = np.maximum(worst, np.where(succ[c], togo.get(c, far), 0))
+                v = strong.get(c, np.inf) if strong is not None else 0
+                worst_strong = np.maximum(worst_strong, np.where(succ[c], int(min(v, far)), 0))
+            count = space.successor_count(name)
+            band = goal_band(space, name, strong, self._goalward)
+            bucket = 0 if band is None else band
+            base = ((worst_strong * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
+            self._base[name] = base, (far + 1) * 3 * (far + 1) * (len(names) + 1)
+        return self._base[name]
+
+    def key(self, name: str, avoid: set[str]) -> np.ndarray:
+        """(M,) integers, lower first: loops closed (successors in ``avoid``), then worst-case
+        progress, goal band, optimistic progress, successor count (:func:`_choose`)."""
+        base, factor = self._base_key(name)
+        succ = self._space.successors(name)
+        looping = [succ[c] for c in sorted(succ) if c in avoid]
+        return np.sum(looping, axis=0) * factor + base if looping else base
+
+
+def _choose(space: StateSpace, name: str, mask: np.ndarray, ranking: _Ranking,
+            avoid: set[str] = frozenset()) -> np.ndarray:
     """Operator choice: no loops, best worst-case progress, fewest successors, widest range.
 
     Directions are ranked by how many of their possible successors are in ``avoid`` (the
@@ -105,26 +188,13 @@ def _choose(space: StateSpace, name: str, mask: np.ndarray, togo: dict[str, int]
     largest ``strong`` value of their successors (the worst-case number of transitions to
     a goal under the best directions, :func:`strong_steps`), then by the largest ``togo``
     (steps to a goal over the feasible transitions, the optimistic count), then by how
-    many successors they may produce; sets narrower than ``MIN_WIDTH`` directions are
-    skipped. Where ``strong`` gives no guarantee, directions within 45 degrees of
-    ``goalward`` (:func:`goal_directions`) come before the largest ``togo``, and those within
-    90 degrees before the rest.
+    many successors they may produce (:class:`_Ranking`); sets narrower than ``MIN_WIDTH``
+    directions are skipped. Where ``strong`` gives no guarantee, directions within 45
+    degrees of ``goalward`` (:func:`goal_directions`) come before the largest ``togo``, and
+    those within 90 degrees before the rest.
     """
     dirs = space.dirs
-    succ = space.successors(name)
-    names = sorted(succ)
-    far = len(space.states) + 1
-    worst = np.zeros(len(mask), int)
-    worst_strong = np.zeros(len(mask), int)
-    for c in names:
-        worst = np.maximum(worst, np.where(succ[c], togo.get(c, far), 0))
-        v = strong.get(c, np.inf) if strong is not None else 0
-        worst_strong = np.maximum(worst_strong, np.where(succ[c], int(min(v, far)), 0))
-    count = space.successor_count(name)
-    loops = np.sum([succ[c] for c in names if c in avoid], axis=0) if any(c in avoid for c in names) else 0
-    band = goal_band(space, name, strong, goalward)
-    bucket = 0 if band is None else band
-    key = (((loops * (far + 1) + worst_strong) * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
+    key = ranking.key(name, avoid)
     for k in np.unique(key[mask]):
         sub = mask & (key == k)
         if np.count_nonzero(sub) < MIN_WIDTH:  # no component of it can be wide enough
@@ -239,7 +309,8 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
     initial = list(initial) if initial is not None else space.initial_states()
     if not initial:
         raise NoPlanError("the start region lies outside every SP (inside an obstacle or outside the workspace)")
-    ops: dict[str, np.ndarray] = {}
+    solved = _Solved(space)
+    ops = solved.ops  # read here; changed only through solved.set
     dead: set[str] = set()
     queue = list(initial)
     parents: dict[str, set[str]] = {}
@@ -249,7 +320,7 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
     while queue:
         s0 = queue.pop(0)
         if s0 in dead:  # reached again by a state planned after it was cut off: cut it there too
-            _cut(space, ops, parents, s0)
+            _cut(space, solved, parents, s0)
             continue
         if s0 in ops or s0 in goals:
             continue
@@ -257,19 +328,20 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
             strong = strong_steps(space, goals, dead)
             g = feasible_graph(space, goals, dead, strong, goalward)
             togo = steps_to_goal(g, goals)
+            adj = adjacency(g)
+            ranking = _Ranking(space, togo, strong, goalward)
             graphs_for = set(dead)
         # avoid closing a loop: first try without the solved states that can reach s0
-        ancestors = _ancestors(space, ops, s0)
-        free_g = g.subgraph([v for v in g if v not in ancestors])
-        path = shortest_to(free_g, s0, {k: v for k, v in depth.items() if k not in ancestors})
+        ancestors = solved.ancestors(s0)
+        path = shortest_to(adj, s0, depth, ancestors)
         if path is None:
-            path = shortest_to(g, s0, depth)
+            path = shortest_to(adj, s0, depth)
         if path is None:
             if s0 in initial:
                 raise NoPlanError(f"no plan from initial state {s0}: every operator jams, leaves the workspace, or "
                                   f"leads to states that cannot reach a goal state ({', '.join(sorted(goals))})")
             dead.add(s0)
-            _cut(space, ops, parents, s0)
+            _cut(space, solved, parents, s0)
             continue
         # operators, filtered as they are chosen: a step keeps to the directions it shares
         # with the run of steps before it when there are any (one command for several steps)
@@ -277,13 +349,13 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
         for a, b in zip(path[:-1], path[1:]):
             step = _step_mask(space, a, b, strong)
             if current is not None and (step & current).any():
-                current = _choose(space, a, step & current, togo, ancestors, strong, goalward)
+                current = _choose(space, a, step & current, ranking, ancestors)
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
                         break
                     masks[k] = masks[k] & current
             else:
-                current = _choose(space, a, step, togo, ancestors, strong, goalward)
+                current = _choose(space, a, step, ranking, ancestors)
             masks.append(current)
         # a run's sets are its intersection, joined to the set of the solved state reached
         nxt = ops.get(path[-1])
@@ -294,23 +366,20 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
         for k, a in enumerate(path[:-1]):
             depth[a] = len(path) - 1 - k + depth[path[-1]]
         for a, m in zip(path[:-1], masks):
-            ops[a] = m
+            solved.set(a, m)
         # branching
         for a in path[:-1]:
-            for c in sorted(space.successor_set(a, ops[a])):
+            for c in sorted(solved.successors(a)):
                 parents.setdefault(c, set()).add(a)
                 if c not in ops and c not in goals:
                     queue.append(c)
-        # a cut may have removed states reached only through a dead branch: re-branch all
-        for a in list(ops):
-            for c in sorted(space.successor_set(a, ops[a])):
-                parents.setdefault(c, set()).add(a)
-                if c not in ops and c not in goals and c not in dead and c not in queue:
-                    queue.append(c)
-    return _assemble(space, initial, ops, goals)
+        # every possible successor of a solved state is now solved, a goal, dead or queued: a
+        # set only gains successors in the loop above, a cut only narrows sets, and a state
+        # leaves the queue solved or dead, so nothing is left to re-branch
+    return _assemble(space, initial, solved, goals)
 
 
-def _cut(space, ops: dict[str, np.ndarray], parents: dict[str, set[str]], s0: str) -> None:
+def _cut(space, solved: _Solved, parents: dict[str, set[str]], s0: str) -> None:
     """Remove from the solved states' sets the directions that may lead to dead ``s0``.
 
     Raises
@@ -318,6 +387,7 @@ def _cut(space, ops: dict[str, np.ndarray], parents: dict[str, set[str]], s0: st
     NoPlanError
         A state's every direction may lead there.
     """
+    ops = solved.ops
     for p in sorted(parents.get(s0, ())):
         if p not in ops:
             continue
@@ -325,19 +395,11 @@ def _cut(space, ops: dict[str, np.ndarray], parents: dict[str, set[str]], s0: st
         if not keep.any():
             raise NoPlanError(f"no plan: from {p} every operator may lead to {s0}, from which no operator "
                               f"reaches a goal state")
-        ops[p] = keep
+        solved.set(p, keep)
 
 
-def _ancestors(space: StateSpace, ops: dict[str, np.ndarray], s0: str) -> set[str]:
-    """Solved states from which ``s0`` can be reached under their operators."""
-    g = nx.DiGraph()
-    for a, m in ops.items():
-        for c in space.successor_set(a, m):
-            g.add_edge(a, c)
-    return nx.ancestors(g, s0) if s0 in g else set()
-
-
-def _assemble(space: StateSpace, initial: list[str], ops: dict[str, np.ndarray], goals: set[str]) -> Solution:
+def _assemble(space: StateSpace, initial: list[str], solved: _Solved, goals: set[str]) -> Solution:
+    ops = solved.ops
     reached: list[str] = []
     stack = [s for s in initial]
     seen = set()
@@ -350,7 +412,7 @@ def _assemble(space: StateSpace, initial: list[str], ops: dict[str, np.ndarray],
         reached.append(s)
         if s in goals:
             continue
-        for c in sorted(space.successor_set(s, ops[s])):
+        for c in sorted(solved.successors(s)):
             transitions.append((s, c))
             stack.append(c)
     operators = {}
