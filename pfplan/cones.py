@@ -36,6 +36,34 @@ def angle_to_cone(d: np.ndarray, generators: np.ndarray) -> np.ndarray:
     return out
 
 
+def angle_to_cone_all(d: np.ndarray, generators: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+    """:func:`angle_to_cone` for many directions at once, by the cone's faces.
+
+    The projection of a direction onto ``cone(G)`` is its projection onto the span of some
+    subset of generators with non-negative coefficients, the one nearest to it; for unit
+    ``d`` that is the feasible subset projection of largest norm, and the angle is
+    ``arccos`` of that norm. Every subset of up to ``n`` generators is tried, vectorised
+    over ``d``: meant for the few generators of one hypothesis's cone. Equal to
+    :func:`angle_to_cone` up to rounding.
+    """
+    from itertools import combinations
+
+    d = np.atleast_2d(d)
+    G = np.atleast_2d(np.asarray(generators, dtype=float))
+    best = np.zeros(len(d))  # the empty subset: projection 0
+    for k in range(1, min(len(G), d.shape[1]) + 1):
+        for subset in combinations(range(len(G)), k):
+            S = G[list(subset)]
+            gram = S @ S.T
+            if np.linalg.matrix_rank(gram) < k:
+                continue
+            c = np.linalg.solve(gram, S @ d.T).T  # (k-dim coefficients per direction)
+            ok = np.all(c >= -tol, axis=1)
+            p2 = np.einsum("ij,ij->i", c, d @ S.T)  # |p|^2 = c . (S d)
+            best = np.where(ok & (p2 > best), p2, best)
+    return np.arccos(np.clip(np.sqrt(best), 0.0, 1.0))
+
+
 def damper(delta: np.ndarray, normals: np.ndarray, convex: bool = False, tol: float = 1e-9):
     """Frictionless generalized damper: motion and reaction for a commanded direction.
 

@@ -39,6 +39,9 @@ from pfplan.spec import Task
 
 FREE = "free"
 
+#: digits to which normals spanning a cone over a region are rounded (about 0.06 degrees)
+NORMAL_DIGITS = 3
+
 
 @dataclass(frozen=True)
 class Surface:
@@ -146,6 +149,41 @@ class ContactSpace:
             return hyp.normals
         _, k = self.trees[h].query(np.asarray(q_hat, dtype=float) / self.U, p=np.inf)
         return hyp.normals_at(hyp.points[k])
+
+    def normals_over(self, h: int, q_hats: np.ndarray, cell: np.ndarray) -> np.ndarray:
+        """(m, n) generalized normals spanning hypothesis ``h``'s cone over a region of measured configurations.
+
+        DESIGN.md §3: with rotations the normal cone of ``C_h`` is taken near the measured
+        boxes. The region is the union of the cells centred at ``q_hats`` (k, n), each of size
+        ``cell``, widened by U; the normals are those of ``h``'s contacts at its samples in it
+        that lie farthest along each dof and at the one nearest the region's middle (the
+        normal ``J(q)^T n`` varies smoothly, so these span its range), rounded to
+        :data:`NORMAL_DIGITS` digits and deduplicated so that neighbouring SPs share their
+        cones. With translations only the normals are constant and are returned as such.
+        """
+        hyp = self.hypotheses[h]
+        if not hyp.rotates or hyp.is_free:
+            return hyp.normals
+        q_hats = np.atleast_2d(q_hats)
+        lo = q_hats.min(axis=0) - 0.5 * cell - self.U
+        hi = q_hats.max(axis=0) + 0.5 * cell + self.U
+        near = np.all((hyp.points >= lo) & (hyp.points <= hi), axis=1)
+        pts = hyp.points[near]
+        if len(pts):  # of those in the bounding box, the ones whose box meets a cell's
+            half = 0.5 * cell + self.U
+            tree = cKDTree(q_hats / half)
+            d, _ = tree.query(pts / half, p=np.inf, distance_upper_bound=1.0 + 1e-9)
+            pts = pts[d <= 1.0 + 1e-9]
+        if len(pts) == 0:
+            return self.normals_near(h, q_hats.mean(axis=0))
+        mid = q_hats.mean(axis=0)
+        picks = {int(np.argmin(np.max(np.abs(pts - mid) / self.U, axis=1)))}
+        for i in range(pts.shape[1]):
+            picks |= {int(np.argmin(pts[:, i])), int(np.argmax(pts[:, i]))}
+        G = np.vstack([hyp.normals_at(pts[k]) for k in sorted(picks)])
+        G = np.round(G, NORMAL_DIGITS)
+        G /= np.linalg.norm(G, axis=1, keepdims=True)
+        return np.unique(G, axis=0)
 
     def hypotheses_of(self, mask: int) -> list[int]:
         """Indices of the hypotheses in a label bit mask."""

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pfplan.arrangement import build_arrangement, locate
-from pfplan.cones import angle_to_cone
+from pfplan.cones import angle_to_cone, angle_to_cone_all
 from pfplan.directions import Directions
 
 #: generators closer than this (rad) are one
@@ -116,6 +116,8 @@ def witness_directions(generator_sets: list[dict[int, np.ndarray]], u_phi: float
     n = next((g.shape[1] for gens in generator_sets for g in gens.values() if len(g)), 0)
     if not _exact_ok(n, u_phi, mu_angle):
         return np.zeros((0, n))
+    if not shared_cones(generator_sets):
+        return np.zeros((0, n))
     alpha = u_phi + mu_angle
     parts = [_circles(g, alpha) for g in generator_sets]
     centres = np.vstack([c for c, _ in parts])
@@ -126,8 +128,18 @@ def witness_directions(generator_sets: list[dict[int, np.ndarray]], u_phi: float
     return w[np.lexsort(w.T[::-1])]
 
 
+def shared_cones(generator_sets: list[dict[int, np.ndarray]]) -> bool:
+    """Whether every hypothesis has the same generators in every SP it is in (translations only)."""
+    seen: dict[int, bytes] = {}
+    for gens in generator_sets:
+        for h, g in gens.items():
+            if seen.setdefault(h, np.asarray(g, dtype=float).tobytes()) != np.asarray(g, dtype=float).tobytes():
+                return False
+    return True
+
+
 def force_regions(generators: dict[int, np.ndarray], u_phi: float, mu_angle: float, dirs: Directions,
-                  memo: dict | None = None) -> ForceRegions:
+                  memo: dict | None = None, exact: bool = True) -> ForceRegions:
     """The force regions of one SP, located on the candidate directions.
 
     Parameters
@@ -142,6 +154,11 @@ def force_regions(generators: dict[int, np.ndarray], u_phi: float, mu_angle: flo
     memo : optional dict the caller keeps across the SPs of one ``dirs``: which of its
         directions lie in a cone, by the cone's generators (a cone met in several SPs is
         tested once).
+    exact : whether to compute the regions from the cones' geometry (3 dof). ``False`` when
+        the cones vary from SP to SP (rotational dofs): the overlay of every SP's circles
+        that makes exact regions meet across SPs is then too large (tens of thousands of
+        witness directions on a peg in a hole with rotation), and the regions are the
+        connected runs of the candidate directions, as in more than 3 dof.
 
     Returns
     -------
@@ -153,7 +170,8 @@ def force_regions(generators: dict[int, np.ndarray], u_phi: float, mu_angle: flo
         k = (g.shape, g.tobytes()) if cached else None
         if k is not None and k in memo:
             return memo[k]
-        out = inside(points, g, u_phi, mu_angle)
+        out = inside(points, g, u_phi, mu_angle) if exact else (
+            np.maximum(0.0, angle_to_cone_all(points, g) - mu_angle) <= u_phi)
         if k is not None:
             memo[k] = out
         return out
@@ -165,7 +183,7 @@ def force_regions(generators: dict[int, np.ndarray], u_phi: float, mu_angle: flo
                 lab |= within(points, np.asarray(g, dtype=float), cached).astype(np.int64) << h
         return lab
 
-    if not _exact_ok(dirs.n, u_phi, mu_angle) or not any(len(g) for g in generators.values()):
+    if not exact or not _exact_ok(dirs.n, u_phi, mu_angle) or not any(len(g) for g in generators.values()):
         return _sampled(label_of(dirs.vectors, True), dirs)
 
     arr = build_arrangement(*_circles(generators, u_phi + mu_angle))

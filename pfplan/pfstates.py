@@ -27,10 +27,10 @@ import numpy as np
 from scipy import ndimage
 
 from pfplan.arrays import getvector
-from pfplan.cones import angle_to_cone
+from pfplan.cones import angle_to_cone, angle_to_cone_all
 from pfplan.contact_space import ContactSpace
 from pfplan.directions import Directions, candidate_directions
-from pfplan.force_regions import force_regions, witness_directions
+from pfplan.force_regions import shared_cones, force_regions, witness_directions
 from pfplan.naming import unique_names
 from pfplan.spec import Task
 
@@ -272,15 +272,22 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
     mu_angle = np.arctan(task.friction)
     u_phi = task.uncertainty.force_angle
     # the cone of each contact hypothesis of each SP (the same for every SP with translations only)
-    generators = {sp.index: {h: cs.hypotheses[h].normals for h in sp.hypotheses if h != 0} for sp in sps}
+    generators = {}
+    for sp in sps:
+        q_sp = origin + np.argwhere(sp_grid == sp.index) * cell
+        generators[sp.index] = {h: cs.normals_over(h, q_sp, cell) for h in sp.hypotheses if h != 0}
+    exact = shared_cones(list(generators.values()))
     dirs = dirs.extended(witness_directions(list(generators.values()), u_phi, mu_angle))
     H = len(cs.hypotheses)
     angles = np.full((H, len(dirs)), np.pi)
     memo = {}
     for h in range(1, H):
         g = cs.hypotheses[h].normals
-        angles[h] = np.maximum(0.0, angle_to_cone(dirs.vectors, g) - mu_angle)
-        memo[(g.shape, g.tobytes())] = angles[h] <= u_phi
+        if exact:
+            angles[h] = np.maximum(0.0, angle_to_cone(dirs.vectors, g) - mu_angle)
+            memo[(g.shape, g.tobytes())] = angles[h] <= u_phi
+        else:  # rotations: the cone at the surfaces' first samples (the SPs' own cones label)
+            angles[h] = np.maximum(0.0, angle_to_cone_all(dirs.vectors, g) - mu_angle)
     goal_parts = set(task.goal.contacts)
 
     states: list[PFState] = []
@@ -291,7 +298,7 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
         null_of[sp.index] = len(states)
         states.append(PFState(index=len(states), name=(sp.name or "O") + "O", sp=sp.index, null_force=True,
                               hypotheses=sp.hypotheses, directions=np.zeros(0, int), goal=False))
-        regions = force_regions(generators[sp.index], u_phi, mu_angle, dirs, memo=memo)
+        regions = force_regions(generators[sp.index], u_phi, mu_angle, dirs, memo=memo, exact=exact)
         force_labels[sp.index] = regions.labels
         first = len(states)
         for value, comp_idx in regions.regions:

@@ -48,13 +48,8 @@ def check_supported(task: Task, resolution: float | None = None) -> None:
     Raises
     ------
     UnsupportedTaskError
-        Rotational dofs (C-surfaces are grouped by normal, exact only for translations),
-        more than 3 dofs (DESIGN.md §11's lazy method is not built), or a grid too large.
+        More than 3 dofs (DESIGN.md §11's lazy method is not built), or a grid too large.
     """
-    rot = [d for d, r in zip(task.dofs, task.rotational) if r]
-    if rot:
-        raise UnsupportedTaskError(f"dofs: {' '.join(rot)} rotate; the planner handles translational dofs only so far "
-                                   "(its C-surfaces are grouped by normal, exact for translations)")
     if task.n > 3:
         raise UnsupportedTaskError(f"dofs: {task.n} dofs; the dense partition handles up to 3 "
                                    "(the lazy method of DESIGN.md section 11 is not built)")

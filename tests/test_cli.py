@@ -71,11 +71,11 @@ def test_tasks_the_planner_cannot_handle_yet_are_refused_with_the_reason(tmp_pat
 
     cases = []
     d = yaml.safe_load(open(CORNER))
-    d["dofs"] = ["x", "y", "rz"]
-    d["start"] = {"configuration": [0.10, 0.03, 0.0], "spread": [0.005, 0.005, 0.0]}
-    d["uncertainty"]["position"] = [0.003, 0.003, 0.02]
-    d["workspace"]["rz"] = [-0.2, 0.2]
-    cases.append((d, "rotate"))
+    d["dofs"] = ["x", "y", "z", "rz"]
+    d["start"] = {"configuration": [0.10, 0.03, 0.0, 0.0], "spread": [0.005, 0.005, 0.0, 0.0]}
+    d["uncertainty"]["position"] = [0.003, 0.003, 0.003, 0.02]
+    d["workspace"].update(z=[-0.01, 0.01], rz=[-0.2, 0.2])
+    cases.append((d, "4 dofs"))
     d = yaml.safe_load(open(CORNER))
     d["planning"] = {"resolution": 0.01}
     cases.append((d, "cells"))
