@@ -22,7 +22,17 @@ def analysis(path: str, resolution: float | None = None):
     return analyse(load_task(path), resolution)
 
 
-@pytest.fixture(params=[p.name for p in TASKS])
+def _rotates(path: Path) -> bool:
+    import yaml
+
+    return any(d.startswith("r") for d in yaml.safe_load(path.read_text())["dofs"])
+
+
+#: the shipped tasks; those with a rotational dof take minutes to analyse and run with ``-m slow``
+SHIPPED = [pytest.param(p.name, marks=pytest.mark.slow) if _rotates(p) else p.name for p in TASKS]
+
+
+@pytest.fixture(params=SHIPPED)
 def shipped(request):
     """The analysis of each shipped task."""
     return analysis(str(ROOT / "tasks" / request.param))

@@ -7,12 +7,12 @@ import itertools
 import numpy as np
 import pytest
 
-from conftest import ROOT, TASKS, analysis
+from conftest import ROOT, SHIPPED, analysis
 from pfplan.figures import draw_comparison, draw_graphs, layered_layout, node_size
 from pfplan.pipeline import solve
 
 
-@pytest.mark.parametrize("task", [p.name for p in TASKS])
+@pytest.mark.parametrize("task", SHIPPED)
 def test_graph_layouts_are_layered_and_no_two_nodes_overlap(task):
     an = analysis(str(ROOT / "tasks" / task))
     sol = solve(an)

@@ -1,0 +1,89 @@
+"""Planning with a rotational dof (issue 8, items 1-2): cones taken near each SP, a sound plan, a run.
+
+The fixture is tests/data/rotation/block_corner_rz.yaml: the 2-dof block in a corner with its
+turn rz as a third dof, small enough to analyse in the default run. The shipped 3-dof tasks
+with rotation (tasks/peg_hole_3dof.yaml) take minutes and are planned by the ``slow`` tests.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, analysis
+from pfplan.features import BasicContact
+from pfplan.pipeline import solve
+from pfplan.planner import soundness
+
+FIXTURE = str(Path(__file__).resolve().parent / "data" / "rotation" / "block_corner_rz.yaml")
+
+
+@pytest.fixture(scope="module")
+def turned():
+    return analysis(FIXTURE)
+
+
+def test_a_block_that_turns_has_a_sound_plan_into_the_corner(turned):
+    sol = solve(turned)
+    assert soundness(turned.space, sol) == []
+    assert sol.goals
+    for name, op in sol.operators.items():
+        assert op.mask.any() and not np.any(op.mask & turned.space.bad(name))
+
+
+def test_each_corner_of_the_block_is_its_own_c_surface(turned):
+    """Under rotation the block's bottom face on the floor is two vertex-face contacts (its two
+    corners), told apart by the feature pair, not one face-face contact as with translations."""
+    floor = [s for s in turned.cs.surfaces if s.part_name == "floor"]
+    kinds = {(s.contact.moving.kind, s.contact.env.kind) for s in floor}
+    assert len(floor) >= 2
+    assert ("vertex", "face") in kinds or ("edge", "face") in kinds
+    assert len({s.contact.moving for s in floor}) == len(floor)  # one moving feature each
+
+
+def test_the_generalized_normal_is_the_gradient_of_the_contact_constraint(turned):
+    """``J(q)^T n`` (scaled) points along the gradient of g(q) at the surface's samples, rz included."""
+    scales = turned.cs.scales
+    for s in turned.cs.surfaces:
+        c: BasicContact = s.contact
+        for q in s.points[:: max(1, len(s.points) // 5)]:
+            grad = np.array([(c.g(q + e) - c.g(q - e)) / 2e-7 for e in np.eye(len(q)) * 1e-7]) / scales
+            n = c.normal_at(q)
+            assert np.dot(grad / np.linalg.norm(grad), n) > 1 - 1e-6
+
+
+def test_cones_are_taken_near_each_sp_and_differ_where_the_lever_arm_does(turned):
+    """A corner of the block on the floor pushes up with a torque whose lever turns with rz: the SPs
+    of one hypothesis that lie at different turns get different cones; with translations only the
+    cone is the same everywhere (the shipped 2-dof and 3-dof tasks: checked by their golden plans)."""
+    part, cs = turned.partition, turned.cs
+    varies = False
+    for h in range(1, len(cs.hypotheses)):
+        cones = []
+        for sp in part.sps:
+            if h in sp.hypotheses:
+                q = part.origin + np.argwhere(part.sp_grid == sp.index) * part.cell
+                cones.append(cs.normals_over(h, q, part.cell))
+        if len(cones) > 1 and any(c.shape != cones[0].shape or not np.allclose(c, cones[0]) for c in cones):
+            varies = True
+    assert varies
+    # the translational corner: one cone per hypothesis, the sampled normals themselves
+    flat = analysis(str(ROOT / "tasks" / "block_corner_2d.yaml"))
+    for h in range(1, len(flat.cs.hypotheses)):
+        q = flat.partition.origin + np.argwhere(flat.partition.sp_grid >= 0) * flat.partition.cell
+        assert flat.cs.normals_over(h, q, flat.partition.cell) is flat.cs.hypotheses[h].normals
+
+
+@pytest.mark.parametrize("mode", ["damping", "stiffness", "hybrid"])
+def test_the_turning_block_reaches_the_corner_in_drake(turned, mode):
+    pytest.importorskip("pydrake")
+    from models.runner import run_one
+    from pfplan.executor import Operators
+    from pfplan.trials import draw_trial
+
+    ops = Operators.from_solution(turned, solve(turned))
+    rec, _ = run_one(turned, ops, mode, draw_trial(turned.task, 1, 0))
+    assert rec["success"], rec["reason"]
+    assert rec["offset"][2] != 0.0  # the trial turned the environment too
