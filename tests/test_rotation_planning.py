@@ -87,3 +87,23 @@ def test_the_turning_block_reaches_the_corner_in_drake(turned, mode):
     rec, _ = run_one(turned, ops, mode, draw_trial(turned.task, 1, 0))
     assert rec["success"], rec["reason"]
     assert rec["offset"][2] != 0.0  # the trial turned the environment too
+
+
+ROTATING = [p.name for p in sorted((ROOT / "tasks").glob("*.yaml")) if "dofs: [x, y, rz]" in p.read_text()
+            or "dofs: [x, z, ry]" in p.read_text()]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", ROTATING)
+@pytest.mark.parametrize("mode", ["damping", "stiffness", "hybrid"])
+def test_a_short_run_of_each_shipped_task_with_rotation_reaches_the_goal(task, mode):
+    """Minutes per task (the analysis): ``make test-all``. The benchmark runs 30 trials per mode."""
+    pytest.importorskip("pydrake")
+    from models.runner import run_one
+    from pfplan.executor import Operators
+    from pfplan.trials import draw_trial
+
+    an = analysis(str(ROOT / "tasks" / task))
+    ops = Operators.from_solution(an, solve(an))
+    ok = [run_one(an, ops, mode, draw_trial(an.task, 1, i))[0]["success"] for i in range(2)]
+    assert all(ok), ok
