@@ -6,17 +6,23 @@ import functools
 from pathlib import Path
 
 import pytest
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
 TASKS = sorted((ROOT / "tasks").glob("*.yaml"))
 #: shipped tasks whose analysis takes minutes: their parametrised tests run with ``-m slow``
+#: (the mesh task, and every task with a rotational dof)
 SLOW_TASKS = {"mesh_peg_hole.yaml"}
+
+
+def _slow(path: Path) -> bool:
+    return path.name in SLOW_TASKS or any(d.startswith("r") for d in yaml.safe_load(path.read_text())["dofs"])
 
 
 def task_params(paths=TASKS) -> list:
     """The shipped task names as pytest parameters, the slow ones marked ``slow``."""
-    return [pytest.param(p.name, marks=pytest.mark.slow) if p.name in SLOW_TASKS else p.name for p in paths]
+    return [pytest.param(p.name, marks=pytest.mark.slow) if _slow(p) else p.name for p in paths]
 REFERENCE = SHARED / "reference" / "partitions"
 
 
