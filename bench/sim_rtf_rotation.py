@@ -32,7 +32,8 @@ DOWN = np.array([0.0, -1.0, 0.0])
 
 
 def sequence(which: str, task, mode: str):
-    """The policy and start of the run (see the module doc)."""
+    """The policy, the start of the run (see the module doc) and the list in which the policy
+    notes the time of the first contact (tests/test_rotation_execution.py runs it too)."""
     c = task.control
     touched = []
     slide = np.array([-0.6 * SIDE[which], -0.8, 0.0])
@@ -51,7 +52,7 @@ def sequence(which: str, task, mode: str):
 
     theta = 0.1
     q0 = np.array([0.009 * SIDE[which], 0.001 + WIDTH / 2 * np.sin(theta), theta])
-    return policy, q0
+    return policy, q0, touched
 
 
 def bare_plant(task, mode: str, q0: np.ndarray, q_log: np.ndarray, duration: float) -> float:
@@ -84,7 +85,7 @@ def main(argv=None) -> int:
         for mode in ("damping", "stiffness", "hybrid"):
             walls, bares = [], []
             for _ in range(args.repeat):
-                policy, q0 = sequence(which, task, mode)
+                policy, q0, _ = sequence(which, task, mode)
                 log = run_trial(task, policy, mode, q0, duration=args.duration)
                 walls.append(log.wall_time)
                 bares.append(bare_plant(task, mode, q0, log.q, log.sim_time))

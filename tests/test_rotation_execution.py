@@ -28,7 +28,8 @@ from pfplan.geometry import Scene, dof_scales, point_jacobian, pose_from_q  # no
 from pfplan.spec import load_task  # noqa: E402
 from pfplan.trials import configuration_of_pose, draw_trial, environment_pose, true_configuration  # noqa: E402
 
-DATA = Path(__file__).resolve().parent / "data" / "rotation"
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "tests" / "data" / "rotation"
 WIDTH = 0.007964  #: the peg's width across the slot (m)
 #: per fixture: the peg's corner (part frame) that a positive turn lowers, and the world "up"
 CORNER_M = {"rz": np.array([-WIDTH / 2, 0.0, 0.0]), "ry": np.array([WIDTH / 2, 0.0, 0.0])}
@@ -258,27 +259,16 @@ def test_hybrid_holds_the_force_along_a_normal_with_a_torque_component(fixture):
 
 
 def _run_sequence(which: str, task, mode: str, record=None, duration: float = 2.0):
-    """A hand-made sequence: straight down until the F/T reads a contact, then
+    """The hand-made sequence of bench/sim_rtf_rotation.py: straight down until the F/T reads a contact, then
     - damping, stiffness: slide towards the slot while pressing (it tips in and turns on the edge);
     - hybrid: hold F_d along "up" and turn towards flat (velocity along −turn), then just hold."""
-    c = task.control
-    touched = []
-    slide = np.array([-0.6 * SIDE[which], -0.8, 0.0])
+    import importlib.util
 
-    def policy(t, q, f):
-        if not touched and np.linalg.norm(f) > 1.0:
-            touched.append(t)
-        if mode == "hybrid":
-            if not touched:
-                return Command.hybrid([], c.force, DOWN, c.speed)
-            turn = q[2] > 0.003
-            return Command.hybrid([[0.0, 1.0, 0.0]], c.force, [0, 0, -1] if turn else DOWN, 0.1 * c.speed)
-        d = slide if touched else DOWN
-        if mode == "damping":
-            return Command.damping(d, c.speed, c.admittance)
-        return Command.stiffness(d, c.stiffness, c.lead)
-
-    q0 = _tilted(0.1, 0.001, x=0.009 * SIDE[which])
+    spec = importlib.util.spec_from_file_location("sim_rtf_rotation", ROOT / "bench" / "sim_rtf_rotation.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    policy, q0, touched = bench.sequence(which, task, mode)
+    assert np.allclose(q0, _tilted(0.1, 0.001, x=0.009 * SIDE[which]))
     log = run_trial(task, policy, mode, q0, duration=duration, record=record)
     return log, touched
 
