@@ -14,7 +14,7 @@ environment:
   - {name: rim,      shape: box, size: [0.030, 0.003, 0.010], position: [-0.019075, -0.0015, 0.0]}
   - {name: shoulder, shape: box, size: [0.030, 0.008, 0.010], position: [0.019075, 0.001, 0.0]}
   - {name: bottom,   shape: box, size: [0.070, 0.010, 0.010], position: [0.0, -0.008, 0.0]}
-workspace: {x: [-0.0035, 0.001], y: [-0.004, 0.003], rz: [-0.03, 0.11]}
+workspace: {x: [-0.0035, 0.001], y: [-0.004, 0.003], rz: [-0.12, 0.12]}
 start: {configuration: [0.0, 0.001, 0.07], spread: [0.0003, 0.0003, 0.005]}
 goal: {contacts: [bottom]}
 uncertainty: {position: [0.0005, 0.0005, 0.0175], force_magnitude: 0.5, force_angle: 0.15}
