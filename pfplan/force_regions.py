@@ -133,7 +133,8 @@ def shared_cones(generator_sets: list[dict[int, np.ndarray]]) -> bool:
     seen: dict[int, bytes] = {}
     for gens in generator_sets:
         for h, g in gens.items():
-            if seen.setdefault(h, np.asarray(g, dtype=float).tobytes()) != np.asarray(g, dtype=float).tobytes():
+            key = np.asarray(g, dtype=float).tobytes()
+            if seen.setdefault(h, key) != key:
                 return False
     return True
 

@@ -92,6 +92,10 @@ class Partition:
     def names(self) -> list[str]:
         return [s.name for s in self.states]
 
+    def sp_cells(self, sp: int) -> np.ndarray:
+        """(k, n) centres of the grid cells of SP ``sp`` (dof units)."""
+        return _cell_centres(self.origin, self.cell, self.sp_grid == sp)
+
     def sp_configuration(self, sp: int) -> np.ndarray:
         """A measured configuration inside SP ``sp`` (dof units): the centre of its first grid cell.
 
@@ -206,6 +210,11 @@ def _force_name(cs: ContactSpace, hyps) -> str:
     return _letters(cs, [h for h in hyps if len(cs.hypotheses[h].surfaces) == least]).upper()
 
 
+def _cell_centres(origin: np.ndarray, cell: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(k, n) centres of the grid cells where ``mask`` holds."""
+    return origin + np.argwhere(mask) * cell
+
+
 def _grid(task: Task, cs: ContactSpace, resolution: float):
     ws = np.asarray(task.workspace, dtype=float)
     cell = resolution * cs.U
@@ -269,7 +278,7 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
     # the cone of each contact hypothesis of each SP (the same for every SP with translations only)
     generators = {}
     for sp in sps:
-        q_sp = origin + np.argwhere(sp_grid == sp.index) * cell
+        q_sp = _cell_centres(origin, cell, sp_grid == sp.index)
         generators[sp.index] = {h: cs.normals_over(h, q_sp, cell) for h in sp.hypotheses if h != 0}
     exact = shared_cones(list(generators.values()))
     dirs = dirs.extended(witness_directions(list(generators.values()), u_phi, mu_angle))

@@ -8,6 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from pfplan.dofs import ROTATIONAL
+
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
 TASKS = sorted((ROOT / "tasks").glob("*.yaml"))
@@ -16,8 +18,13 @@ TASKS = sorted((ROOT / "tasks").glob("*.yaml"))
 SLOW_TASKS = {"mesh_peg_hole.yaml"}
 
 
+def rotates(path: Path) -> bool:
+    """Whether a task file has a rotational dof."""
+    return bool(ROTATIONAL & set(yaml.safe_load(path.read_text())["dofs"]))
+
+
 def _slow(path: Path) -> bool:
-    return path.name in SLOW_TASKS or any(d.startswith("r") for d in yaml.safe_load(path.read_text())["dofs"])
+    return path.name in SLOW_TASKS or rotates(path)
 
 
 def task_params(paths=TASKS) -> list:

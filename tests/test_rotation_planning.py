@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import ROOT, analysis
+from conftest import ROOT, TASKS, analysis, rotates
 from pfplan.features import BasicContact
 from pfplan.pipeline import solve
 from pfplan.planner import soundness
@@ -64,8 +64,7 @@ def test_cones_are_taken_near_each_sp_and_differ_where_the_lever_arm_does(turned
         cones = []
         for sp in part.sps:
             if h in sp.hypotheses:
-                q = part.origin + np.argwhere(part.sp_grid == sp.index) * part.cell
-                cones.append(cs.normals_over(h, q, part.cell))
+                cones.append(cs.normals_over(h, part.sp_cells(sp.index), part.cell))
         if len(cones) > 1 and any(c.shape != cones[0].shape or not np.allclose(c, cones[0]) for c in cones):
             varies = True
     assert varies
@@ -89,8 +88,7 @@ def test_the_turning_block_reaches_the_corner_in_drake(turned, mode):
     assert rec["offset"][2] != 0.0  # the trial turned the environment too
 
 
-ROTATING = [p.name for p in sorted((ROOT / "tasks").glob("*.yaml")) if "dofs: [x, y, rz]" in p.read_text()
-            or "dofs: [x, z, ry]" in p.read_text()]
+ROTATING = [p.name for p in TASKS if rotates(p)]
 
 
 #: known failures of the first two draws (seed 1), measured over 30 trials in BENCHMARKS.md: the peg
