@@ -285,6 +285,8 @@ def cmd_plan(args) -> int:
     task = load_task(args.task)
     check_supported(task, args.resolution)
     an = analysis_for(args, task, args.resolution)
+    print(f"method: {an.method}" + (f" (planning.method: {task.planning.method})" if task.planning.method == "auto"
+                                    else "") + _explored(an))
     print(describe_partition(an))
     try:
         sol = solve(an, args.from_state)
@@ -308,6 +310,15 @@ def cmd_plan(args) -> int:
         draw_graphs(an, sol, args.figure)
         print(f"figure written to {args.figure}")
     return 0
+
+
+def _explored(an) -> str:
+    """What an on-demand analysis explored, for the method line (empty for dense)."""
+    e = an.explored
+    if not e:
+        return ""
+    return (f"; explored {e['cells']:,} of {e['grid_cells']:,} grid cells, {e['blocks']} discovery blocks, "
+            f"{e['lp_solves']} LP solves")
 
 
 def cmd_simulate(args) -> int:

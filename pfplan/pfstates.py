@@ -216,8 +216,14 @@ def _cell_centres(origin: np.ndarray, cell: np.ndarray, mask: np.ndarray) -> np.
 
 
 def _grid(task: Task, cs: ContactSpace, resolution: float):
+    return measurement_grid(task, resolution)
+
+
+def measurement_grid(task: Task, resolution: float) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    """The grid of measured configurations over the workspace: centre of cell 0 and cell size
+    (n,) in dof units, and the grid's shape; the cell is ``resolution * U``."""
     ws = np.asarray(task.workspace, dtype=float)
-    cell = resolution * cs.U
+    cell = resolution * np.asarray(task.uncertainty.position, dtype=float)
     shape = np.maximum(1, np.ceil((ws[:, 1] - ws[:, 0]) / cell).astype(int))
     origin = ws[:, 0] + (0.5 + 0.0173) * cell
     return origin, cell, tuple(shape)
@@ -251,6 +257,23 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
         first = np.argwhere(comp == c)[0]
         if not cs.oracle.colliding_many((origin + first * cell)[None])[0]:
             label[comp == c] = 1
+    return partition_from_labels(task, cs, label, origin, cell, dirs)
+
+
+def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origin: np.ndarray, cell: np.ndarray,
+                          dirs: Directions) -> Partition:
+    """The PF-states of a grid of SP labels: its SPs (connected regions of one non-empty label)
+    and their null and force states (the second half of :func:`build_partition`).
+
+    Parameters
+    ----------
+    task, cs : the task and its contact space.
+    label : the SP label bit mask of every grid cell, free bit included (0: no SP there,
+        outside the uncertain contact subspace or not explored).
+    origin, cell : (n,) centre of cell 0 and the cell size (dof units).
+    dirs : the candidate directions before the force regions' witness directions.
+    """
+    shape = label.shape
     sp_grid = -np.ones(shape, dtype=int)
     sps: list[SP] = []
     for value in np.unique(label):

@@ -36,26 +36,50 @@ class Analysis:
     model: TransitionModel
     space: StateSpace  #: what the planner and the executor see of the states above
     timings: dict[str, float] = field(default_factory=dict)  #: seconds per stage
+    method: str = "dense"  #: how the PF-states were found: ``dense`` or ``on-demand`` (DESIGN.md §11)
+    #: on-demand: what the exploration cost (:class:`pfplan.on_demand.exploration.ExplorationStats`)
+    explored: dict | None = None
 
 
 #: the dense method refuses grids of more measured-configuration cells than this
 MAX_CELLS = 2_000_000
 
 
+def _grid_cells(task: Task, resolution: float | None) -> int:
+    res = resolution if resolution is not None else task.planning.resolution
+    span = np.array([hi - lo for lo, hi in task.workspace])
+    return int(np.prod(np.ceil(span / (res * np.asarray(task.uncertainty.position)))))
+
+
+def planning_method(task: Task, resolution: float | None = None) -> str:
+    """The method ``planning.method`` chooses: ``dense`` or ``on-demand`` (``auto``: dense up to
+    3 dofs where the grid has at most :data:`MAX_CELLS` cells, on-demand beyond)."""
+    method = task.planning.method
+    if method != "auto":
+        return method
+    return "dense" if task.n <= 3 and _grid_cells(task, resolution) <= MAX_CELLS else "on-demand"
+
+
 def check_supported(task: Task, resolution: float | None = None) -> None:
-    """Refuse, with the reason, a task the dense planner cannot handle.
+    """Refuse, with the reason, a task the chosen method cannot handle.
 
     Raises
     ------
     UnsupportedTaskError
-        More than 3 dofs (DESIGN.md §11's lazy method is not built), or a grid too large.
+        Dense: more than 3 dofs, or a grid too large. On-demand: a rotational dof (its
+        constraints are not affine; not built yet), or a grid too large (the explored cells
+        are kept on the dense method's grid).
     """
-    if task.n > 3:
+    if planning_method(task, resolution) == "on-demand":
+        if any(task.rotational):
+            raise UnsupportedTaskError(f"planning.method: on-demand handles translational dofs only so far "
+                                       f"(dofs {', '.join(task.dofs)}); rotational dofs need the dense method "
+                                       "(up to 3 dofs)")
+    elif task.n > 3:
         raise UnsupportedTaskError(f"dofs: {task.n} dofs; the dense partition handles up to 3 "
                                    "(the lazy method of DESIGN.md section 11 is not built)")
     res = resolution if resolution is not None else task.planning.resolution
-    span = np.array([hi - lo for lo, hi in task.workspace])
-    cells = int(np.prod(np.ceil(span / (res * np.asarray(task.uncertainty.position)))))
+    cells = _grid_cells(task, resolution)
     if cells > MAX_CELLS:
         raise UnsupportedTaskError(f"planning.resolution: {res} gives a grid of {cells:,} cells (at most "
                                    f"{MAX_CELLS:,}); use a coarser resolution or a smaller workspace")
@@ -64,6 +88,9 @@ def check_supported(task: Task, resolution: float | None = None) -> None:
 def analyse(task: Task, resolution: float | None = None, *,
             on_stage: Callable[[str], None] | None = None) -> Analysis:
     """Build the contact space, the PF-states, the CGraph and the transition model.
+
+By the method of ``planning.method`` (:func:`planning_method`): dense here, on-demand in
+:func:`pfplan.on_demand.space.analyse_on_demand`.
 
     ``on_stage(name)`` is called as each stage starts (``contact space``, ``partition``,
     ``cgraph``, ``operators``) and with ``done`` at the end, for a progress display.
@@ -77,6 +104,10 @@ def analyse(task: Task, resolution: float | None = None, *,
         The start is inside an obstacle, or nothing can be touched in the workspace.
     """
     check_supported(task, resolution)
+    if planning_method(task, resolution) == "on-demand":
+        from pfplan.on_demand.space import analyse_on_demand
+
+        return analyse_on_demand(task, resolution, on_stage=on_stage)
     stage = on_stage or (lambda name: None)
     t = {}
     t0 = time.perf_counter()

@@ -85,6 +85,8 @@ def plan_of(an: Analysis, sol: Solution, seed: int = 0) -> Plan:
             loops=tuple(PlanLoop(states=tuple(lp.states), kind=lp.kind, component=tuple(lp.component),
                                  reason=lp.reason) for lp in sol.loops),
             common=operator(sol.common) if sol.common is not None else None),
+        method=None if an.method == "dense" else an.method,
+        explored=MappingProxyType(dict(an.explored)) if an.method != "dense" and an.explored else None,
     )
 
 

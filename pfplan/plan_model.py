@@ -198,6 +198,11 @@ class Plan:
     cgraph: tuple[tuple[str, str], ...]  #: edges, each sorted, in sorted order
     initial: tuple[str, ...]
     solution: PlanSolution
+    #: how the PF-states were found when not by the dense grid: ``on-demand`` (DESIGN.md §11); the
+    #: file then also holds ``explored`` (cells labelled, FCL queries, LP solves, ...). ``None``: dense
+    #: (the key is left out, so dense plan files are as before)
+    method: str | None = None
+    explored: Mapping[str, int] | None = None
 
     def to_document(self) -> dict:
         """The JSON document, keys in the file's order."""
@@ -208,6 +213,7 @@ class Plan:
             "uncertainty": {"position": list(u.position), "force_magnitude": u.force_magnitude,
                             "force_angle": u.force_angle},
             "resolution": self.resolution,
+            **({"method": self.method, "explored": dict(self.explored or {})} if self.method is not None else {}),
             "surfaces": {s.letter: {"part": s.part, "normal": list(s.normal), "samples": s.samples}
                          for s in self.surfaces},
             "formations": {f.name: {"surfaces": list(f.surfaces), "kind": f.kind, "point": list(f.point)}

@@ -183,6 +183,13 @@ def plan_from_document(doc: dict, n: int) -> Plan:
         _need(_is_positive(u.get(key)), f"uncertainty.{key}", "expected a positive number")
     states = doc.get("states")
     _need(isinstance(states, list), "states", "expected a list")
+    method = doc.get("method")
+    _need(method is None or method in ("dense", "on-demand"), "method", "expected dense or on-demand")
+    explored = doc.get("explored")
+    _need(explored is None or (isinstance(explored, dict) and all(isinstance(k, str) and isinstance(v, int)
+                                                                  and not isinstance(v, bool)
+                                                                  for k, v in explored.items())),
+          "explored", "expected a mapping of names to integers")
     return Plan(
         task=doc["task"], task_file=doc.get("task_file"), task_sha256=doc.get("task_sha256"), seed=seed,
         dofs=_texts(doc.get("dofs"), "dofs"), scale_length=doc["scale_length"],
@@ -193,4 +200,4 @@ def plan_from_document(doc: dict, n: int) -> Plan:
         formations=tuple(_formation(k, f, n) for k, f in _mapping(doc.get("formations"), "formations").items()),
         states=tuple(_state(k, s) for k, s in enumerate(states)),
         cgraph=_pairs(doc.get("cgraph"), "cgraph"), initial=_texts(doc.get("initial"), "initial"),
-        solution=solution)
+        solution=solution, method=method, explored=explored)

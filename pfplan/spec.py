@@ -67,6 +67,10 @@ class Uncertainty:
     force_angle: float  #: U_phi: worst angle between measured and true force (rad)
 
 
+#: the values of ``planning.method``
+PLANNING_METHODS = ("dense", "on-demand", "auto")
+
+
 @dataclass(frozen=True)
 class Planning:
     """Resolution of the dense partition (not in DESIGN.md §8; optional, with defaults)."""
@@ -75,6 +79,9 @@ class Planning:
     directions: int = 720  #: candidate directions on the circle (2 dof); sphere sizes scale from it
     surface_step: float = 0.5  #: step of the C-obstacle sampling grid, as a fraction of the grid cell
     mesh_tolerance: float = 1e-5  #: how far a mesh's convex pieces may stand out of the mesh (m)
+    #: how the PF-states are found: ``dense`` (the grid over the workspace), ``on-demand`` (DESIGN.md
+    #: §11: explored from the start), ``auto`` (dense up to 3 dofs where the grid fits, else on-demand)
+    method: str = "auto"
 
 
 @dataclass(frozen=True)
@@ -365,7 +372,8 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
 
     planning = Planning()
     if "planning" in d:
-        p = _mapping(d["planning"], "planning", ("resolution", "directions", "surface_step", "mesh_tolerance"))
+        p = _mapping(d["planning"], "planning", ("resolution", "directions", "surface_step", "mesh_tolerance",
+                                                 "method"))
         res = _number(p.get("resolution", planning.resolution), "planning.resolution", positive=True)
         if res > 1.0:
             raise _fail("planning.resolution", res, "expected a fraction of the position uncertainty in (0, 1]")
@@ -376,7 +384,11 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
         if step > 1.0:
             raise _fail("planning.surface_step", step, "expected a fraction of the grid cell in (0, 1]")
         mesh_tol = _number(p.get("mesh_tolerance", planning.mesh_tolerance), "planning.mesh_tolerance", positive=True)
-        planning = Planning(resolution=res, directions=dirs, surface_step=step, mesh_tolerance=mesh_tol)
+        method = p.get("method", planning.method)
+        if method not in PLANNING_METHODS:
+            raise _fail("planning.method", method, "expected one of " + ", ".join(PLANNING_METHODS))
+        planning = Planning(resolution=res, directions=dirs, surface_step=step, mesh_tolerance=mesh_tol,
+                            method=method)
 
     control = Control()
     if "control" in d:

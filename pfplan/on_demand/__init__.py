@@ -1,0 +1,15 @@
+"""The on-demand partition (DESIGN.md §11): PF-states found around where the task can go.
+
+Three steps, one module each, behind the planner's :class:`~pfplan.state_space.StateSpace`:
+
+* :mod:`~pfplan.on_demand.discovery` samples the C-obstacle boundary block by block, only
+  where a label is asked for, and names each sample by its feature pair (basic contacts);
+* :mod:`~pfplan.on_demand.labelling` decides ``h in P(q_hat)`` from the contacts' constraints
+  ``g_k(q) = 0`` / ``g_j(q) <= 0``: a small LP over the box ``q_hat ± U`` (and, for many
+  configurations of a translational task, the same sets grown by the box as half-spaces);
+* :mod:`~pfplan.on_demand.exploration` grows the SPs outward from the start region, labels
+  them, and builds their PF-states (force states from the normal cones, analytically) and
+  the CGraph and transitions over what it explored (:mod:`~pfplan.on_demand.space`).
+
+Only translational dofs are handled so far: their constraints are linear and the LP is exact.
+"""

@@ -1,0 +1,186 @@
+"""The on-demand partition (pfplan/on_demand, DESIGN.md §11) against the dense method.
+
+The on-demand method explores from the start region: its states are the SPs connected to the
+start through cells of non-empty label (each whole). So it is compared with the dense method
+*restricted to those SPs*, and the test also checks that they hold every state the dense
+CGraph reaches from the initial states (on the shipped tasks that is all of them).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from pfplan import cli
+from pfplan.errors import TaskError, UnsupportedTaskError
+from pfplan.on_demand.exploration import Exploration
+from pfplan.pipeline import analyse, planning_method, solve
+from pfplan.planner import soundness
+from pfplan.spec import load_task, task_from_dict
+from tests.conftest import analysis
+
+ROOT = Path(__file__).resolve().parents[1]
+TASKS_2D = ["block_corner_2d", "peg_hole_2d", "chamfer_slot_2d"]
+TASKS = TASKS_2D + [pytest.param("block_corner_3d", marks=pytest.mark.slow)]
+
+
+def _on_demand(task):
+    return dataclasses.replace(task, planning=dataclasses.replace(task.planning, method="on-demand"))
+
+
+_ANALYSES: dict = {}
+
+
+def on_demand_analysis(name: str):
+    """The on-demand analysis of a shipped task (built once per test session)."""
+    if name not in _ANALYSES:
+        _ANALYSES[name] = analyse(_on_demand(load_task(ROOT / "tasks" / f"{name}.yaml")))
+    return _ANALYSES[name]
+
+
+def _signature(an, names=None) -> nx.Graph:
+    part = an.partition
+    g = nx.Graph()
+    for s in part.states:
+        if names is None or s.name in names:
+            g.add_node(s.name, null=s.null_force, goal=s.goal, hyps=tuple(sorted(part.hypothesis_names(s))))
+    g.add_edges_from((a, b) for a, b in an.cgraph.edges() if a in g and b in g)
+    return g
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_on_demand_states_and_cgraph_equal_the_dense_ones(name):
+    dense = analysis(str(ROOT / "tasks" / f"{name}.yaml"))
+    mine = on_demand_analysis(name)
+    assert mine.method == "on-demand" and dense.method == "dense"
+    explored = {s.name for s in mine.partition.states}
+    # every state the dense CGraph reaches from the initial states was explored
+    reach = set()
+    for s0 in dense.space.initial_states():
+        reach |= nx.node_connected_component(dense.cgraph, s0)
+    assert reach <= explored
+    ours, theirs = _signature(mine), _signature(dense, explored)
+    assert len(ours) == len(theirs) and ours.number_of_edges() == theirs.number_of_edges()
+    assert nx.is_isomorphic(ours, theirs, node_match=lambda a, b: a == b)
+    # the same names too: the surfaces are lettered as the dense method letters them
+    assert set(ours.nodes) == set(theirs.nodes)
+    assert {frozenset(e) for e in ours.edges} == {frozenset(e) for e in theirs.edges}
+    assert mine.space.initial_states() == dense.space.initial_states()
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_the_planner_finds_a_sound_plan_on_the_on_demand_states(name):
+    mine = on_demand_analysis(name)
+    sol = solve(mine)
+    assert soundness(mine.space, sol) == []
+    assert set(sol.goals) and set(sol.goals) <= mine.space.goal_states()
+    assert set(sol.initial) == set(mine.space.initial_states()) <= set(sol.states)
+    # the plan need not equal the dense plan: the dense surfaces' normals carry the rounding of a
+    # finite-difference Jacobian (1e-11 on the chamfer), and the planner's ties may break otherwise
+
+
+def _model(name: str):
+    """An exploration's contact model with discovery over the whole workspace."""
+    ex = Exploration(load_task(ROOT / "tasks" / f"{name}.yaml"))
+    ws = np.asarray(ex.task.workspace)
+    ex.discovery.cover(ws[:, 0] - 3 * ex.U, ws[:, 1] + 3 * ex.U)
+    ex.model.refresh()
+    return ex, ex.model
+
+
+@pytest.fixture(scope="module")
+def peg_model():
+    return _model("peg_hole_2d")
+
+
+def _points(task, ex):
+    ws = np.asarray(task.workspace)
+    return st.tuples(*[st.floats(float(lo), float(hi)) for lo, hi in ws]).map(np.array)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_lp_label_equals_the_grown_sets_label(peg_model, data):
+    ex, model = peg_model
+    q = data.draw(_points(ex.task, ex))
+    grown = model.labels(q[None])[0]
+    assert [model.meets(q, h) for h in range(len(model.hypotheses))] == grown.tolist()
+    # and the box distance agrees with both: <= 1 exactly when the box meets
+    for h in range(len(model.hypotheses)):
+        d = model.box_distance(q, h)
+        if abs(d - 1.0) > 1e-6:
+            assert (d <= 1.0) == bool(grown[h])
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_exact_label_equals_the_dense_label_away_from_the_box_boundary(peg_model, data):
+    """The dense label is decided on samples of the C-surfaces; a box that misses or meets a
+    hypothesis by more than 2% of U gets the same answer from both."""
+    ex, model = peg_model
+    dense = analysis(str(ROOT / "tasks" / "peg_hole_2d.yaml"))
+    cs = dense.cs
+    q = data.draw(_points(ex.task, ex))
+    ours = ex.contact_space()
+    names = [h.name for h in ours.hypotheses]
+    assert names == [h.name for h in cs.hypotheses]
+    margins = [model.box_distance(q, h) for h in range(len(model.hypotheses))]
+    if any(abs(d - 1.0) < 0.02 for d in margins):
+        return
+    assert int(ours.labels(q[None])[0]) == int(cs.labels(q[None])[0])
+
+
+def test_a_configuration_whose_box_meets_a_surface_is_labelled_with_it(peg_model):
+    """Independent of the dense method: a box centred 0.9 U off a C-surface sample meets it, one
+    1.1 U off along the surface normal (dof units) does not meet that surface."""
+    ex, model = peg_model
+    cs = ex.contact_space()
+    for k, s in enumerate(cs.surfaces):
+        h = cs.index(s.letter)
+        q0 = s.points[len(s.points) // 2]
+        normal = s.normal / cs.scales
+        axis = int(np.argmax(np.abs(normal)))
+        if abs(normal[axis]) < 1 - 1e-9:
+            continue  # slanted: the box reaches it diagonally
+        step = np.zeros_like(q0)
+        step[axis] = np.sign(normal[axis]) * ex.U[axis]
+        assert cs.labels((q0 + 0.9 * step)[None])[0] >> h & 1
+        assert not cs.labels((q0 + 1.1 * step)[None])[0] >> h & 1
+
+
+def test_planning_method_is_read_checked_and_chosen():
+    doc = yaml.safe_load((ROOT / "tasks" / "block_corner_2d.yaml").read_text())
+    assert planning_method(task_from_dict(doc)) == "dense"  # auto: 2 dofs, the grid fits
+    doc["planning"] = {"method": "on-demand"}
+    assert planning_method(task_from_dict(doc)) == "on-demand"
+    doc["planning"] = {"method": "lazy"}
+    with pytest.raises(TaskError, match=r"planning.method: expected one of dense, on-demand, auto, got 'lazy'"):
+        task_from_dict(doc)
+
+
+def test_on_demand_refuses_a_rotational_dof_with_the_reason():
+    task = _on_demand(load_task(ROOT / "tests" / "data" / "rotation" / "block_corner_rz.yaml"))
+    with pytest.raises(UnsupportedTaskError, match="planning.method: on-demand handles translational dofs only"):
+        analyse(task)
+
+
+def test_plan_prints_the_method_and_writes_it_to_the_plan(tmp_path, capsys):
+    doc = yaml.safe_load((ROOT / "tasks" / "block_corner_2d.yaml").read_text())
+    doc["planning"] = {"method": "on-demand"}
+    path = tmp_path / "corner.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    out = tmp_path / "plan.json"
+    assert cli.main(["plan", str(path), "-o", str(out), "--quiet", "--no-cache"]) == 0
+    text = capsys.readouterr().out
+    assert "method: on-demand; explored" in text
+    plan = json.loads(out.read_text())
+    assert plan["method"] == "on-demand" and plan["explored"]["cells"] > 0
+    assert len(plan["states"]) == 9 and len(plan["cgraph"]) == 13  # the paper's corner
