@@ -16,6 +16,7 @@ No grid over the workspace is built: the cost grows with the blocks the explorat
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from itertools import product
 
 import numpy as np
 
@@ -30,8 +31,9 @@ from pfplan.spec import Task
 BLOCK = 4.0
 #: samples a feature pair needs to count as a C-surface (as the dense method's clustering)
 MIN_SAMPLES = 3
-#: bisection steps on a lattice edge (a step of U / 8 ends within about 1e-5 U)
-BISECT = 14
+#: bisection steps on a lattice edge (a step of U / 8 ends within U / 2048; the probe that
+#: names the features lies 4 times deeper)
+BISECT = 8
 
 
 @dataclass
@@ -103,17 +105,23 @@ class Discovery:
         pts = np.stack([g.ravel() for g in grids], axis=1)
         flat = np.arange(len(pts)).reshape(grids[0].shape)
         parts = [p for p in range(len(self.task.environment)) if self._may_touch(lo, lo + self.size, p)]
+        corners = lo + np.array(list(product(*[(0.0, 1.0)] * n))) * self.size
         for part in parts:
+            if self.task.environment[part].shape != "mesh" and self.oracle.colliding_many(corners, part).all():
+                continue  # a convex part's C-obstacle is convex: the block lies inside it
             inside = self.oracle.colliding_many(pts, part).reshape(grids[0].shape)
             if not inside.any():
                 continue
+            free_ends, in_ends = [], []
             for ax in range(n):
                 a = np.moveaxis(inside, ax, 0)
                 f = np.moveaxis(flat, ax, 0)
                 change = a[1:] != a[:-1]
-                for j0, j1 in zip(f[:-1][change], f[1:][change]):
-                    q_free, q_in = (pts[j0], pts[j1]) if not inside.flat[j0] else (pts[j1], pts[j0])
-                    self._name(part, q_free.copy(), q_in.copy())
+                j0, j1 = f[:-1][change], f[1:][change]
+                first_in = inside.flat[j0]
+                free_ends.append(np.where(first_in, j1, j0))
+                in_ends.append(np.where(first_in, j0, j1))
+            self._name(part, pts[np.concatenate(free_ends)], pts[np.concatenate(in_ends)])
 
     def _may_touch(self, lo: np.ndarray, hi: np.ndarray, part: int) -> bool:
         """Whether the moving part can touch environment part ``part`` for some ``q`` in the box
@@ -134,15 +142,18 @@ class Discovery:
         return bool(np.all(m_lo <= env.max(axis=0) + pad) and np.all(env.min(axis=0) <= m_hi + pad))
 
     def _name(self, part: int, q_free: np.ndarray, q_in: np.ndarray) -> None:
+        """Bisect lattice edges (k, n) free/inside ``part`` to the boundary, and name each point."""
         for _ in range(BISECT):
             mid = 0.5 * (q_free + q_in)
-            if self.oracle.colliding_many(mid[None], part)[0]:
-                q_in = mid
-            else:
-                q_free = mid
-        others = [p for p in range(len(self.task.environment)) if p != part]
-        if any(self.oracle.colliding_many(q_free[None], p)[0] for p in others):
-            return  # inside another part: not on the boundary of the union
+            hit = self.oracle.colliding_many(mid, part)
+            q_in = np.where(hit[:, None], mid, q_in)
+            q_free = np.where(hit[:, None], q_free, mid)
+        # on the boundary of the union: free of every part (it is free of ``part`` already)
+        keep = ~self.oracle.colliding_many(q_free)
+        for qf, qi in zip(q_free[keep], q_in[keep]):
+            self._name_one(part, qf, qi)
+
+    def _name_one(self, part: int, q_free: np.ndarray, q_in: np.ndarray) -> None:
         probe = q_free + 4.0 * (q_in - q_free)
         pairs = {c.features for c in self.oracle.contacts(probe, part)}
         if len(pairs) != 1 or None in pairs:
