@@ -71,13 +71,15 @@ def check_supported(task: Task, resolution: float | None = None) -> None:
         are kept on the dense method's grid).
     """
     if planning_method(task, resolution) == "on-demand":
+        if any(task.rotational) and task.n > 3:
+            raise UnsupportedTaskError(f"dofs: {task.n} dofs with a rotation; the dense partition handles up to 3, "
+                                       "the on-demand one (DESIGN.md section 11) translational dofs only so far")
         if any(task.rotational):
             raise UnsupportedTaskError(f"planning.method: on-demand handles translational dofs only so far "
-                                       f"(dofs {', '.join(task.dofs)}); rotational dofs need the dense method "
-                                       "(up to 3 dofs)")
+                                       f"(dofs {', '.join(task.dofs)}); use dense")
     elif task.n > 3:
-        raise UnsupportedTaskError(f"dofs: {task.n} dofs; the dense partition handles up to 3 "
-                                   "(the lazy method of DESIGN.md section 11 is not built)")
+        raise UnsupportedTaskError(f"dofs: {task.n} dofs; the dense partition (planning.method: dense) handles "
+                                   "up to 3")
     res = resolution if resolution is not None else task.planning.resolution
     cells = _grid_cells(task, resolution)
     if cells > MAX_CELLS:
@@ -89,8 +91,8 @@ def analyse(task: Task, resolution: float | None = None, *,
             on_stage: Callable[[str], None] | None = None) -> Analysis:
     """Build the contact space, the PF-states, the CGraph and the transition model.
 
-By the method of ``planning.method`` (:func:`planning_method`): dense here, on-demand in
-:func:`pfplan.on_demand.space.analyse_on_demand`.
+    By the method of ``planning.method`` (:func:`planning_method`): dense here, on-demand in
+    :func:`pfplan.on_demand.space.analyse_on_demand`.
 
     ``on_stage(name)`` is called as each stage starts (``contact space``, ``partition``,
     ``cgraph``, ``operators``) and with ``done`` at the end, for a progress display.
