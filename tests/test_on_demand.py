@@ -96,9 +96,10 @@ def _model(name: str):
     return ex, ex.model
 
 
-@pytest.fixture(scope="module")
-def peg_model():
-    return _model("peg_hole_2d")
+@pytest.fixture(scope="module", params=["peg_hole_2d", "chamfer_slot_2d"])
+def peg_model(request):
+    """A slot with square edges, and one with slanted chamfer surfaces."""
+    return _model(request.param)
 
 
 def _points(task, ex):
@@ -126,7 +127,7 @@ def test_exact_label_equals_the_dense_label_away_from_the_box_boundary(peg_model
     """The dense label is decided on samples of the C-surfaces; a box that misses or meets a
     hypothesis by more than 2% of U gets the same answer from both."""
     ex, model = peg_model
-    dense = analysis(str(ROOT / "tasks" / "peg_hole_2d.yaml"))
+    dense = analysis(ex.task.source)
     cs = dense.cs
     q = data.draw(_points(ex.task, ex))
     ours = ex.contact_space()
@@ -140,7 +141,8 @@ def test_exact_label_equals_the_dense_label_away_from_the_box_boundary(peg_model
 
 def test_a_configuration_whose_box_meets_a_surface_is_labelled_with_it(peg_model):
     """Independent of the dense method: a box centred 0.9 U off a C-surface sample meets it, one
-    1.1 U off along the surface normal (dof units) does not meet that surface."""
+    1.1 U off along the surface normal (dof units) does not meet that surface (axis-aligned
+    surfaces; a slanted one is reached diagonally)."""
     ex, model = peg_model
     cs = ex.contact_space()
     for k, s in enumerate(cs.surfaces):
