@@ -67,8 +67,9 @@ def check_supported(task: Task, resolution: float | None = None) -> None:
     ------
     UnsupportedTaskError
         Dense: more than 3 dofs, or a grid too large. On-demand: a rotational dof (its
-        constraints are not affine; not built yet), or a grid too large (the explored cells
-        are kept on the dense method's grid).
+        constraints are not affine; not built yet), a mesh or cylinder part (a C-obstacle that
+        is not one convex polytope per part), or a grid too large (the explored cells are kept
+        on the dense method's grid).
     """
     if planning_method(task, resolution) == "on-demand":
         if any(task.rotational) and task.n > 3:
@@ -77,6 +78,10 @@ def check_supported(task: Task, resolution: float | None = None) -> None:
         if any(task.rotational):
             raise UnsupportedTaskError(f"planning.method: on-demand handles translational dofs only so far "
                                        f"(dofs {', '.join(task.dofs)}); use dense")
+        curved = [p.name for p in (task.moving, *task.environment) if p.shape not in ("box", "convex")]
+        if curved:
+            raise UnsupportedTaskError(f"planning.method: on-demand handles box and convex parts only so far "
+                                       f"({', '.join(curved)}: a mesh or cylinder); use dense")
     elif task.n > 3:
         raise UnsupportedTaskError(f"dofs: {task.n} dofs; the dense partition (planning.method: dense) handles "
                                    "up to 3")

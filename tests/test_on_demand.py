@@ -21,11 +21,13 @@ from hypothesis import strategies as st
 
 from pfplan import cli
 from pfplan.errors import TaskError, UnsupportedTaskError
+from pfplan.families import family
 from pfplan.on_demand.exploration import Exploration
 from pfplan.pipeline import analyse, planning_method, solve
 from pfplan.planner import soundness
 from pfplan.spec import load_task, task_from_dict
-from tests.conftest import analysis
+from pfplan.state_space import StateSpace
+from conftest import analysis
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS_2D = ["block_corner_2d", "peg_hole_2d", "chamfer_slot_2d"]
@@ -186,3 +188,44 @@ def test_plan_prints_the_method_and_writes_it_to_the_plan(tmp_path, capsys):
     plan = json.loads(out.read_text())
     assert plan["method"] == "on-demand" and plan["explored"]["cells"] > 0
     assert len(plan["states"]) == 9 and len(plan["cgraph"]) == 13  # the paper's corner
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(name=st.sampled_from(["peg_hole_2d", "chamfer_slot_2d"]), k=st.integers(0, 10_000),
+       u=st.floats(-0.95, 0.95), v=st.floats(-0.95, 0.95), push=st.floats(1.0, 10.0))
+def test_a_true_contact_measured_within_u_classifies_to_a_state_holding_it(name, k, u, v, push):
+    """The invariant the executor relies on, on the on-demand space: the part on C-surface s at a
+    sampled configuration, pressed along its normal, measured off by less than U, falls in a
+    force state whose hypotheses hold s (or a formation of s)."""
+    an = on_demand_analysis(name)
+    assert isinstance(an.space, StateSpace)
+    cs = an.cs
+    surface = cs.surfaces[k % len(cs.surfaces)]
+    q_true = surface.points[(k // len(cs.surfaces)) % len(surface.points)]
+    q_hat = q_true + np.array([u, v]) * cs.U
+    ws = np.asarray(an.task.workspace)
+    if np.any(q_hat < ws[:, 0]) or np.any(q_hat > ws[:, 1]):
+        return  # measured outside the workspace: no state to find
+    s = an.space.classify(q_hat, push * surface.normal)
+    assert s is not None and not s.null_force
+    assert any(surface.letter in cs.hypotheses[h].name for h in s.hypotheses), (s.name, surface.letter)
+
+
+def test_on_demand_refuses_a_mesh_part_with_the_reason():
+    task = _on_demand(load_task(ROOT / "tasks" / "mesh_peg_hole.yaml"))
+    with pytest.raises(UnsupportedTaskError, match="on-demand handles box and convex parts only"):
+        analyse(task)
+
+
+@pytest.mark.parametrize("doc", family(seed=20261215, slots=2, corners=1), ids=lambda d: d["name"])
+def test_on_demand_equals_dense_on_generated_slots_and_slanted_corners(doc):
+    """Tasks the method was not tuned on (pfplan.families: random slots with chamfers and steps,
+    corners with slanted walls)."""
+    task = task_from_dict(doc)
+    dense, mine = analyse(task), analyse(_on_demand(task))
+    explored = {s.name for s in mine.partition.states}
+    assert nx.is_isomorphic(_signature(mine), _signature(dense, explored), node_match=lambda a, b: a == b)
+    reach = set()
+    for s0 in dense.space.initial_states():
+        reach |= nx.node_connected_component(dense.cgraph, s0)
+    assert reach <= explored

@@ -11,5 +11,6 @@ Three steps, one module each, behind the planner's :class:`~pfplan.state_space.S
   them, and builds their PF-states (force states from the normal cones, analytically) and
   the CGraph and transitions over what it explored (:mod:`~pfplan.on_demand.space`).
 
-Only translational dofs are handled so far: their constraints are linear and the LP is exact.
+Only translational dofs and box or convex parts are handled so far: the constraints are then
+affine and each part's C-obstacle one convex polytope, so the labels are exact.
 """

@@ -182,12 +182,12 @@ class Exploration:
         convex_pairs = {}
         for hm in model.hypotheses:
             members = tuple(index[k] for k in hm.surfaces)
-            pts = _points(hm.vertices, self.discovery.step)
+            pts = np.vstack([_points(piece.vertices) for piece in hm.pieces])
             if len(members) == 1:
                 pts = np.vstack([surfaces[members[0]].points, pts])
                 convex = False
             elif len(members) == 2:
-                convex = self._convex(surfaces[members[0]].normal, surfaces[members[1]].normal, hm.vertices)
+                convex = self._convex(surfaces[members[0]].normal, surfaces[members[1]].normal, hm.middle)
                 convex_pairs[frozenset(members)] = convex
             else:
                 convex = any(convex_pairs.get(frozenset(p), False)
@@ -203,12 +203,11 @@ class Exploration:
                                     hypotheses=tuple(hyps), step=self.discovery.step, trees=trees,
                                     oracle=self.oracle, fcl_queries=self.oracle.queries, model=model)
 
-    def _convex(self, n_i: np.ndarray, n_j: np.ndarray, vertices: np.ndarray) -> bool:
-        """A formation is convex when a point just off it on the free side of one surface only is
-        free (the dense method's test, :mod:`pfplan.formations`)."""
+    def _convex(self, n_i: np.ndarray, n_j: np.ndarray, v: np.ndarray) -> bool:
+        """A formation is convex when a point just off it (at ``v``, (n,)) on the free side of one
+        surface only is free (the dense method's test, :mod:`pfplan.formations`)."""
         t = (n_i - n_j) / self.discovery.scales
         t /= np.linalg.norm(t)
-        v = vertices.mean(axis=0)
         return not bool(self.oracle.colliding_many((v + float(np.min(self.discovery.step)) * t)[None])[0])
 
     def partition(self, grid: np.ndarray | None = None) -> Partition:
@@ -247,8 +246,9 @@ def _world_normal(contact) -> np.ndarray:
     return n / np.linalg.norm(n)
 
 
-def _points(vertices: np.ndarray, step: np.ndarray, k: int = 8) -> np.ndarray:
-    """A hypothesis's vertices and points along the segments between them (k per pair)."""
+def _points(vertices: np.ndarray, k: int = 8) -> np.ndarray:
+    """A convex piece's vertices and points along the segments between them (k per pair; inside
+    the piece, as it is convex)."""
     if len(vertices) < 2:
         return vertices
     t = (np.arange(1, k) / k)[:, None, None]

@@ -59,10 +59,7 @@ class HypothesisModel:
     surfaces: tuple[int, ...]
     pieces: tuple[Piece, ...]
     keys: tuple = ()  #: the surfaces' contact keys (stable as discovery goes on)
-
-    @property
-    def vertices(self) -> np.ndarray:
-        return np.unique(np.vstack([p.vertices for p in self.pieces]), axis=0)
+    middle: np.ndarray | None = None  #: (n,) the mean vertex of its first piece within the domain
 
 
 def affine(contact: Contact, n: int, eps: float = 1e-4) -> tuple[np.ndarray, float]:
@@ -174,25 +171,27 @@ class ContactModel:
 
         # C-surfaces: the contacts whose set meets the domain, lettered by part, then by the
         # mean of their vertices there (first dof first), as the dense method letters them
-        keep = []
+        keep, middle = [], {}
         for k, c in enumerate(every):
             inside = pieces((k,), dom_A, dom_b)
             if inside:
                 mean = np.vstack([p.vertices for p in inside]).mean(axis=0)
                 keep.append((c.part, *mean, k))
+                middle[k] = inside[0].vertices.mean(axis=0)
         keep.sort()
         order = [int(t[-1]) for t in keep]
-        hyps = [HypothesisModel((k,), tuple(pieces((k,), box_A, box_b)), (every[k].key,)) for k in order]
+        hyps = [HypothesisModel((k,), tuple(pieces((k,), box_A, box_b)), (every[k].key,), middle[k]) for k in order]
         normals = {k: every[k].contact.normal_at(every[k].samples[0]) for k in order}
         pairs = []
         for i, j in combinations(range(len(order)), 2):
             ki, kj = order[i], order[j]
             if abs(normals[ki] @ normals[kj]) > 1 - 1e-6:
                 continue
-            if pieces((ki, kj), dom_A, dom_b):
+            inner = pieces((ki, kj), dom_A, dom_b)
+            if inner:
                 pairs.append((i, j))
                 hyps.append(HypothesisModel((ki, kj), tuple(pieces((ki, kj), box_A, box_b)),
-                                            (every[ki].key, every[kj].key)))
+                                            (every[ki].key, every[kj].key), inner[0].vertices.mean(axis=0)))
         if n >= 3:
             edges = set(pairs)
             for i, j, k in combinations(range(len(order)), 3):
@@ -201,9 +200,10 @@ class ContactModel:
                 members = (order[i], order[j], order[k])
                 if abs(np.linalg.det(np.stack([normals[m] for m in members]))) < 1e-6:
                     continue
-                if pieces(members, dom_A, dom_b):
+                inner = pieces(members, dom_A, dom_b)
+                if inner:
                     hyps.append(HypothesisModel(members, tuple(pieces(members, box_A, box_b)),
-                                                    tuple(every[m].key for m in members)))
+                                                tuple(every[m].key for m in members), inner[0].vertices.mean(axis=0)))
         self.surfaces = every
         self.order = order  #: surface index (into ``surfaces``) of each lettered C-surface
         self.hypotheses = hyps
