@@ -7,6 +7,11 @@ blocks), the PF-states and CGraph edges, and whether the two methods' state name
 edges are the same. No assertions: a table on stdout and, with ``--json``, the figures.
 
     .venv/bin/python bench/on_demand.py [--tasks block_corner_2d,peg_hole_2d,...] [--json out.json]
+    .venv/bin/python bench/on_demand.py --family SEED,SLOTS,CORNERS
+
+``--family`` compares the two methods on generated tasks instead (:func:`pfplan.families.family`:
+random slots with chamfers and steps, corners with slanted walls), in this process: states,
+whether the state names and CGraph edges agree, and the analysis times.
 
 Both methods are deterministic (no random draw); ``--seed`` seeds numpy's global generator
 anyway and is recorded.
@@ -58,13 +63,42 @@ def one(task_name: str, method: str, seed: int) -> dict:
     }
 
 
+def compare_family(seed: int, slots: int, corners: int) -> int:
+    """Both methods on generated tasks: a table row per task."""
+    from pfplan.families import family
+    from pfplan.pipeline import analyse
+    from pfplan.spec import task_from_dict
+
+    print("| task | dense states | on-demand states | same names | same edges | dense s | on-demand s | LP solves |")
+    print("|---|---|---|---|---|---|---|---|")
+    for doc in family(seed, slots, corners):
+        task = task_from_dict(doc)
+        t0 = time.perf_counter()
+        dense = analyse(dataclasses.replace(task, planning=dataclasses.replace(task.planning, method="dense")))
+        t1 = time.perf_counter()
+        mine = analyse(dataclasses.replace(task, planning=dataclasses.replace(task.planning, method="on-demand")))
+        t2 = time.perf_counter()
+        dn, mn = (sorted(s.name for s in a.partition.states) for a in (dense, mine))
+        de, me = ({frozenset(e) for e in a.cgraph.edges()} for a in (dense, mine))
+        print(f"| {doc['name']} | {len(dn)} | {len(mn)} | {'yes' if dn == mn else 'no'} | "
+              f"{'yes' if de == me else 'no'} | {t1 - t0:.1f} | {t2 - t1:.1f} | {mine.explored['lp_solves']} |",
+              flush=True)
+        if dn != mn:
+            print(f"|  | only dense: {' '.join(sorted(set(dn) - set(mn))) or '-'} | only on-demand: "
+                  f"{' '.join(sorted(set(mn) - set(dn))) or '-'} | | | | | |")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", default=",".join(TASKS))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json")
     ap.add_argument("--one", nargs=2, metavar=("TASK", "METHOD"), help=argparse.SUPPRESS)
+    ap.add_argument("--family", metavar="SEED,SLOTS,CORNERS")
     args = ap.parse_args(argv)
+    if args.family:
+        return compare_family(*(int(v) for v in args.family.split(",")))
     if args.one:
         print(json.dumps(one(*args.one, args.seed)))
         return 0
