@@ -17,8 +17,9 @@ With translational dofs every basic contact's constraint is affine, ``g_k(q) = a
   and a test checks so.
 
 The constraints come from the contacts discovery found (:mod:`pfplan.on_demand.discovery`);
-a label is asked only where the blocks within 2 U of the box were sampled, so every contact
-whose constraint can matter there is known. The pieces are bounded by the domain widened by
+a label of ``q_hat`` is asked only once the blocks within 2 U of it (U beyond its box) were
+sampled, so every contact whose constraint can matter there is known (an assumption: a C-surface
+that comes within U of the box without a lattice sample there would be missed). The pieces are bounded by the domain widened by
 ``BOUND`` U (labels are asked for inside the workspace only).
 """
 
