@@ -24,6 +24,7 @@ from pfplan.errors import TaskError, UnsupportedTaskError
 from pfplan.families import family
 from pfplan.on_demand.exploration import Exploration
 from pfplan.pipeline import analyse, planning_method, solve
+from pfplan.plan_io import read_plan
 from pfplan.planner import soundness
 from pfplan.spec import load_task, task_from_dict
 from pfplan.state_space import StateSpace
@@ -112,15 +113,16 @@ def _points(task, ex):
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_lp_label_equals_the_grown_sets_label(peg_model, data):
+    """Both decide the same, and the box distance agrees (<= 1 exactly when the box meets), except
+    within 1e-6 U of the box's boundary, where the LP solver's tolerance decides."""
     ex, model = peg_model
     q = data.draw(_points(ex.task, ex))
     grown = model.labels(q[None])[0]
-    assert [model.meets(q, h) for h in range(len(model.hypotheses))] == grown.tolist()
-    # and the box distance agrees with both: <= 1 exactly when the box meets
     for h in range(len(model.hypotheses)):
         d = model.box_distance(q, h)
-        if abs(d - 1.0) > 1e-6:
-            assert (d <= 1.0) == bool(grown[h])
+        if abs(d - 1.0) <= 1e-6:
+            continue
+        assert model.meets(q, h) == bool(grown[h]) == (d <= 1.0), (q, h, d)
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -188,6 +190,7 @@ def test_plan_prints_the_method_and_writes_it_to_the_plan(tmp_path, capsys):
     plan = json.loads(out.read_text())
     assert plan["method"] == "on-demand" and plan["explored"]["cells"] > 0
     assert len(plan["states"]) == 9 and len(plan["cgraph"]) == 13  # the paper's corner
+    assert read_plan(out, load_task(path)).to_document() == plan  # the fields read back as written
 
 
 @settings(max_examples=60, deadline=None, derandomize=True)

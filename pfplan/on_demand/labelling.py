@@ -234,31 +234,43 @@ class ContactModel:
                 out[:, h] |= np.all(Q @ p.grown_A.T + p.grown_b <= TOL, axis=1)
         return out
 
+    def _in_box_units(self, q_hat: np.ndarray, p: Piece):
+        """A piece's constraints in ``z = (q - q_hat) / U`` (the box is ``|z_i| <= 1``), rows of unit
+        norm, so that the LP solver's tolerances (about 1e-7) are fractions of U, not metres."""
+        def rows(A, b):
+            A2, b2 = A * self.U, b - A @ q_hat
+            norm = np.maximum(np.linalg.norm(A2, axis=1), 1e-300)
+            return A2 / norm[:, None], b2 / norm
+        return rows(p.A_ub, p.b_ub) + rows(p.A_eq, p.b_eq)
+
     def meets(self, q_hat: np.ndarray, h: int) -> bool:
-        """Whether the box ``q_hat ± U`` meets hypothesis ``h``: one LP per piece (HiGHS)."""
+        """Whether the box ``q_hat ± U`` meets hypothesis ``h``: one LP per piece (HiGHS), in
+        units of U (its answer may differ from :meth:`labels` within about 1e-7 U of the box's
+        boundary)."""
         q_hat = np.asarray(q_hat, dtype=float)
-        bounds = list(zip(q_hat - self.U, q_hat + self.U))
+        n = len(q_hat)
         for p in self.hypotheses[h].pieces:
+            A_ub, b_ub, A_eq, b_eq = self._in_box_units(q_hat, p)
             self.lp_solves += 1
-            res = linprog(np.zeros(len(q_hat)), A_ub=p.A_ub, b_ub=p.b_ub + TOL, A_eq=p.A_eq, b_eq=p.b_eq,
-                          bounds=bounds, method="highs")
+            res = linprog(np.zeros(n), A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=[(-1.0, 1.0)] * n,
+                          method="highs")
             if res.status == 0:
                 return True
         return False
 
     def box_distance(self, q_hat: np.ndarray, h: int) -> float:
-        """The least ``s`` such that the box ``q_hat ± s U`` meets hypothesis ``h`` (an LP per piece);
-        ``h in P(q_hat)`` exactly when it is <= 1."""
+        """The least ``s`` such that the box ``q_hat ± s U`` meets hypothesis ``h`` (an LP per piece,
+        in units of U); ``h in P(q_hat)`` exactly when it is <= 1."""
         q_hat = np.asarray(q_hat, dtype=float)
         n = len(q_hat)
         c = np.r_[np.zeros(n), 1.0]
         best = np.inf
-        box = np.vstack([np.c_[np.eye(n), -self.U], np.c_[-np.eye(n), -self.U]])
-        rhs = np.r_[q_hat, -q_hat]
+        box = np.vstack([np.c_[np.eye(n), -np.ones(n)], np.c_[-np.eye(n), -np.ones(n)]])  # |z_i| <= s
         for p in self.hypotheses[h].pieces:
+            A_ub, b_ub, A_eq, b_eq = self._in_box_units(q_hat, p)
             self.lp_solves += 1
-            res = linprog(c, A_ub=np.vstack([np.c_[p.A_ub, np.zeros(len(p.A_ub))], box]),
-                          b_ub=np.r_[p.b_ub, rhs], A_eq=np.c_[p.A_eq, np.zeros(len(p.A_eq))], b_eq=p.b_eq,
+            res = linprog(c, A_ub=np.vstack([np.c_[A_ub, np.zeros(len(A_ub))], box]),
+                          b_ub=np.r_[b_ub, np.zeros(2 * n)], A_eq=np.c_[A_eq, np.zeros(len(A_eq))], b_eq=b_eq,
                           bounds=[(None, None)] * n + [(0, None)], method="highs")
             if res.status == 0:
                 best = min(best, float(res.fun))
