@@ -10,9 +10,17 @@
 Both run on the trial's draw (offset, sensor error, start, push) like the planner's modes,
 and succeed when the simulator's true contacts at the end touch every goal part: there is
 no executor to recognise the goal, so ``goal not confirmed`` cannot happen to them.
+
+What they need of the task (:class:`BaselineTarget`: the nominal goal configuration and the
+insertion direction) comes from the planner's analysis when there is one, else from the task's
+geometry (:mod:`pfplan.nominal`), so they also run on tasks the planner cannot analyse yet (six
+dofs): every function here takes an :class:`~pfplan.pipeline.Analysis`, a
+:class:`~pfplan.spec.Task` or a :class:`BaselineTarget`.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -20,7 +28,9 @@ from controllers.command import Command
 from models.trial import TrialLog, run_trial
 from pfplan.errors import PfplanError
 from pfplan.outcomes import Outcome
+from pfplan.geometry import dof_scales
 from pfplan.pipeline import Analysis
+from pfplan.spec import Task
 from pfplan.spiral import plane_basis, spiral_offset, spiral_step
 from pfplan.stillness import StillWatch
 from pfplan.trials import BASELINES, PUSH_DURATION, TrialDraw
@@ -62,6 +72,36 @@ def insertion_direction(an: Analysis) -> np.ndarray:
     return e / np.linalg.norm(e)
 
 
+@dataclass(frozen=True)
+class BaselineTarget:
+    """What the baselines need of a task."""
+
+    task: Task
+    scales: np.ndarray  #: (n,) dof units -> scaled coordinates
+    goal: np.ndarray  #: (n,) a nominal goal configuration (dof units)
+    insertion: np.ndarray  #: (n,) the unit insertion direction (scaled)
+
+    @classmethod
+    def of(cls, source: "Analysis | Task | BaselineTarget") -> "BaselineTarget":
+        """From an analysis (:func:`goal_configuration`, :func:`insertion_direction`), or from a task's
+        geometry alone (:func:`pfplan.nominal.nominal_goal`), or itself.
+
+        Raises
+        ------
+        PfplanError
+            No nominal goal or insertion direction can be found (the message says which to give).
+        """
+        if isinstance(source, BaselineTarget):
+            return source
+        if isinstance(source, Task):
+            from pfplan.nominal import nominal_goal
+
+            goal, e = nominal_goal(source)
+            return cls(task=source, scales=dof_scales(source), goal=goal, insertion=e)
+        return cls(task=source.task, scales=np.asarray(source.cs.scales, float), goal=goal_configuration(source),
+                   insertion=insertion_direction(source))
+
+
 def _push(draw: TrialDraw):
     from models.scene import Push
 
@@ -71,12 +111,12 @@ def _push(draw: TrialDraw):
                 direction_W=draw.push_direction_W)
 
 
-def _simulate(an: Analysis, policy, mode: str, draw: TrialDraw) -> TrialLog:
+def _simulate(an: "Analysis | BaselineTarget", policy, mode: str, draw: TrialDraw) -> TrialLog:
     return run_trial(an.task, policy, mode, draw.q0, offset_W=draw.offset_W, X_WE=draw.X_WE, ft_bias=draw.ft_bias,
                      ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]), push=_push(draw))
 
 
-def _record(an: Analysis, draw: TrialDraw, log: TrialLog, outcome) -> dict:
+def _record(an: "Analysis | BaselineTarget", draw: TrialDraw, log: TrialLog, outcome) -> dict:
     from pfplan.goals import region_holds
 
     ok = (log.fault is None and set(an.task.goal.contacts) <= set(log.contacts)
@@ -98,15 +138,16 @@ def _record(an: Analysis, draw: TrialDraw, log: TrialLog, outcome) -> dict:
     return rec
 
 
-def run_position(an: Analysis, draw: TrialDraw, tol: float = 1e-4) -> dict:
+def run_position(an: "Analysis | Task | BaselineTarget", draw: TrialDraw, tol: float = 1e-4) -> dict:
     """Position control alone: move straight to the nominal goal configuration, then stop.
 
     It stops on arrival (within ``tol``) or when blocked for ``control.jam_time``; it
     succeeds when the true contacts then touch every goal part (else ``goal not touched``).
     """
+    an = BaselineTarget.of(an)
     c = an.task.control
-    target = goal_configuration(an)
-    scales = an.cs.scales
+    target = an.goal
+    scales = an.scales
     still = StillWatch(tol=tol, duration=c.jam_time, since=0.0, q=np.asarray(draw.q0, float))
 
     def policy(t, q, f):
@@ -134,13 +175,14 @@ class SpiralPolicy:
     GAIN = 20.0  #: 1/s, lateral tracking of the spiral path and of the approach point
     TOL = 1e-4  #: m, arrival at the approach point
 
-    def __init__(self, an: Analysis, q0: np.ndarray):
+    def __init__(self, an: "Analysis | Task | BaselineTarget", q0: np.ndarray):
+        an = BaselineTarget.of(an)
         task = an.task
         self.c, self.p = task.control, task.control.spiral
-        self.scales = np.asarray(an.cs.scales, float)
-        self.e = insertion_direction(an)
+        self.scales = np.asarray(an.scales, float)
+        self.e = np.asarray(an.insertion, float)
         self.basis = plane_basis(self.e)
-        goal = goal_configuration(an) * self.scales
+        goal = an.goal * self.scales
         U = np.asarray(task.uncertainty.position, float) * self.scales
         self.goal_depth = float(goal @ self.e)
         # a true contact at the goal depth reads within U (along e) of the nominal one, plus compliance
@@ -205,8 +247,9 @@ class SpiralPolicy:
         return self._velocity(feed + self.GAIN * self._lateral(target - qs), force=True)
 
 
-def run_spiral(an: Analysis, draw: TrialDraw) -> dict:
+def run_spiral(an: "Analysis | Task | BaselineTarget", draw: TrialDraw) -> dict:
     """One trial of the spiral-search baseline (:class:`SpiralPolicy`) on the hybrid controller."""
+    an = BaselineTarget.of(an)
     policy = SpiralPolicy(an, draw.q0)
     log = _simulate(an, policy, "hybrid", draw)
     rec = _record(an, draw, log, log.outcome)
@@ -214,7 +257,7 @@ def run_spiral(an: Analysis, draw: TrialDraw) -> dict:
     return rec
 
 
-def run_baseline_trial(an: Analysis, mode: str, draw: TrialDraw) -> dict:
+def run_baseline_trial(an: "Analysis | Task | BaselineTarget", mode: str, draw: TrialDraw) -> dict:
     """One trial of the baseline ``mode`` (one of :data:`BASELINES`)."""
     if mode == "position":
         return run_position(an, draw)

@@ -12,7 +12,19 @@ from pfplan.dofs import ROTATIONAL
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
-TASKS = sorted((ROOT / "tasks").glob("*.yaml"))
+#: every shipped task file
+ALL_TASKS = sorted((ROOT / "tasks").glob("*.yaml"))
+
+
+def _dofs(path: Path) -> list:
+    return yaml.safe_load(path.read_text())["dofs"]
+
+
+#: the shipped tasks the dense planner analyses (up to 3 dofs); the 6-dof ones wait for issue 9's
+#: on-demand method (`pfplan plan` refuses them with exit 4, tests/test_six_dof.py)
+TASKS = [p for p in ALL_TASKS if len(_dofs(p)) <= 3]
+#: the shipped tasks with more dofs than the dense planner takes
+HIGH_DOF_TASKS = [p for p in ALL_TASKS if len(_dofs(p)) > 3]
 #: shipped tasks whose analysis takes minutes: their parametrised tests run with ``-m slow``
 #: (the mesh task, and every task with a rotational dof)
 SLOW_TASKS = {"mesh_peg_hole.yaml"}
@@ -20,7 +32,7 @@ SLOW_TASKS = {"mesh_peg_hole.yaml"}
 
 def rotates(path: Path) -> bool:
     """Whether a task file has a rotational dof."""
-    return bool(ROTATIONAL & set(yaml.safe_load(path.read_text())["dofs"]))
+    return bool(ROTATIONAL & set(_dofs(path)))
 
 
 def _slow(path: Path) -> bool:
