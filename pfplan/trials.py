@@ -11,7 +11,9 @@ A trial draws
   then shifted by the translational ones. The measured configuration is the hand's; the true
   configuration is the part's pose relative to the displaced environment
   (:func:`true_configuration`), so ``q̂ − q_true`` equals the drawn offset exactly for the
-  rotations, and for the translations where the part frame's origin sits at ``c`` (shifted);
+  rotations when the task has one rotational dof (to second order in the angles with several:
+  turns about different axes do not commute), and for the translations where the part frame's
+  origin sits at ``c`` (shifted);
   elsewhere the translational error differs from it by at most ``|φ|·r`` (``φ`` the rotation
   offset, ``r`` the distance of the part frame's origin from ``c``). The workspace centre makes
   ``r`` smallest in the worst case over the configurations the planner partitions;
