@@ -1,0 +1,126 @@
+"""Real-time factor of 6-dof runs per control mode, against the bare plant of the same run (issue 11).
+
+On tasks/peg_hole_6dof.yaml, trial k's draw (seed, offsets in all six dofs, F/T bias and noise,
+start) and a fixed policy per mode, since the planner does not plan six dofs yet:
+
+* damping, stiffness: straight down from the start (the chamfer takes up the lateral offset, the
+  peg goes to the floor and is pressed there) for ``--duration`` simulated seconds;
+* hybrid: the spiral-search baseline (:class:`models.baselines.SpiralPolicy`: guarded descent,
+  spiral under a held force, insertion), until it stops or ``--duration``.
+
+There is no executor (no PF-state classification), so the extra cost measured is the controller,
+the F/T sensor and the logging. The bare plant is the same scene (the trial's environment pose,
+the mode's servo gains) with no controller: its PD servos fed, each plant step, the desired state
+the controller gave that step (a zero-order-hold source, :func:`sim_rtf_plans.bare_plant`), so it
+takes the same steps (``exact``: its last pose equals the run's bit for bit). Wall times are the
+simulation loop, best of ``--repeat``, run and bare interleaved.
+
+    .venv/bin/python bench/sim_rtf_6dof.py [--trials 2] [--seed 1] [--repeat 3] [--duration 2.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
+
+from sim_rtf_plans import bare_plant  # noqa: E402
+
+from controllers.base import CommandController  # noqa: E402
+from controllers.command import Command, constant_policy  # noqa: E402
+from models.baselines import BaselineTarget, SpiralPolicy  # noqa: E402
+from models.scene import TIME_STEP  # noqa: E402
+from models.trial import run_trial  # noqa: E402
+from pfplan.spec import MODES, load_task  # noqa: E402
+from pfplan.trials import draw_trial, true_configuration  # noqa: E402
+
+TASK = ROOT / "tasks" / "peg_hole_6dof.yaml"
+
+
+def policy_for(target: BaselineTarget, mode: str, q0: np.ndarray):
+    """The fixed policy of a mode (see the module doc); a new one per run (the spiral has state)."""
+    c = target.task.control
+    down = np.asarray(target.insertion, float)  # minus z
+    if mode == "damping":
+        return constant_policy(Command.damping(down, c.speed, c.admittance))
+    if mode == "stiffness":
+        return constant_policy(Command.stiffness(down, c.stiffness, c.lead))
+    return SpiralPolicy(target, q0)
+
+
+def run(target: BaselineTarget, mode: str, draw, duration: float, spy: list | None = None):
+    """One run of the mode's policy on the draw; with ``spy``, the controller's writes are appended to it."""
+    write = CommandController._write
+    if spy is not None:
+        def recording(self, context, state, memory, desired, reading):
+            write(self, context, state, memory, desired, reading)
+            spy.append((context.get_time(), desired.copy()))
+
+        CommandController._write = recording
+    try:
+        return run_trial(target.task, policy_for(target, mode, draw.q0), mode, draw.q0, X_WE=draw.X_WE,
+                         ft_bias=draw.ft_bias, ft_noise_std=draw.ft_noise_std,
+                         rng=np.random.default_rng([draw.index, 7]), duration=duration)
+    finally:
+        CommandController._write = write
+
+
+def desired_per_step(written: list, q0: np.ndarray, sim_time: float) -> list:
+    """The desired state each plant step took (as :func:`sim_rtf_plans.desired_per_step`)."""
+    n = len(q0)
+    desired, i, last = [], 0, np.concatenate([q0, np.zeros(n)])
+    for k in range(int(round(sim_time / TIME_STEP))):
+        while i < len(written) and written[i][0] < k * TIME_STEP:
+            last = written[i][1]
+            i += 1
+        desired.append(last)
+    return desired
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--modes", default=",".join(MODES))
+    ap.add_argument("--trials", type=int, default=2)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--repeat", type=int, default=3, help="best of N wall times, per trial")
+    ap.add_argument("--duration", type=float, default=2.0, help="simulated seconds at most per run")
+    args = ap.parse_args(argv)
+    task = load_task(TASK)
+    target = BaselineTarget.of(task)
+    print(f"{'task':14s} {'mode':10s} {'sim s':>6s} {'run wall':>8s} {'run RTF':>7s} {'bare wall':>9s} "
+          f"{'bare RTF':>8s} {'run/bare':>8s} {'exact':>5s}  end (true z mm, contacts)")
+    for mode in args.modes.split(","):
+        sim = run_wall = bare_wall = 0.0
+        exact, ends = True, []
+        for i in range(args.trials):
+            draw = draw_trial(task, args.seed, i)
+            written: list = []
+            log = run(target, mode, draw, args.duration, spy=written)
+            desired = desired_per_step(written, draw.q0, log.sim_time)
+            walls, bares = [], []
+            for _ in range(args.repeat):
+                log = run(target, mode, draw, args.duration)
+                walls.append(log.wall_time)
+                wall, q_end = bare_plant(SimpleNamespace(task=task), mode, draw, desired)
+                bares.append(wall)
+            exact &= bool(np.array_equal(q_end, log.q[-1]))
+            sim += log.sim_time
+            run_wall += min(walls)
+            bare_wall += min(bares)
+            z = true_configuration(task, log.q[-1], draw.X_WE)[2]
+            ends.append(f"{z * 1000:.2f} {'+'.join(log.contacts) or '-'}{' ' + log.fault if log.fault else ''}")
+        print(f"{'peg_hole_6dof':14s} {mode:10s} {sim:6.2f} {run_wall:8.3f} {sim / run_wall:7.1f} {bare_wall:9.3f} "
+              f"{sim / bare_wall:8.1f} {run_wall / bare_wall:8.2f} {'yes' if exact else 'NO':>5s}  {'; '.join(ends)}",
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
