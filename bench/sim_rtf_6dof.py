@@ -11,9 +11,10 @@ start) and a fixed policy per mode, since the planner does not plan six dofs yet
 There is no executor (no PF-state classification), so the extra cost measured is the controller,
 the F/T sensor and the logging. The bare plant is the same scene (the trial's environment pose,
 the mode's servo gains) with no controller: its PD servos fed, each plant step, the desired state
-the controller gave that step (a zero-order-hold source, :func:`sim_rtf_plans.bare_plant`), so it
-takes the same steps (``exact``: its last pose equals the run's bit for bit). Wall times are the
-simulation loop, best of ``--repeat``, run and bare interleaved.
+the controller gave that step (a zero-order-hold source, as in bench/sim_rtf_plans.py), so it
+takes the same steps (``exact``: its last pose equals the run's bit for bit). Times are the
+simulation loop, best of ``--repeat``, run and bare interleaved: wall (``perf_counter``) and CPU
+(``process_time``, which a loaded machine inflates less) real-time factors.
 
     .venv/bin/python bench/sim_rtf_6dof.py [--trials 2] [--seed 1] [--repeat 3] [--duration 2.0]
 """
@@ -22,21 +23,23 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "bench"))
 
-from sim_rtf_plans import bare_plant  # noqa: E402
+from pydrake.systems.analysis import Simulator  # noqa: E402
+from pydrake.systems.framework import DiagramBuilder  # noqa: E402
+from pydrake.systems.primitives import TrajectorySource  # noqa: E402
+from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
 
 from controllers.base import CommandController  # noqa: E402
 from controllers.command import Command, constant_policy  # noqa: E402
 from models.baselines import BaselineTarget, SpiralPolicy  # noqa: E402
-from models.scene import TIME_STEP  # noqa: E402
+from models.scene import TIME_STEP, build_scene  # noqa: E402
 from models.trial import run_trial  # noqa: E402
 from pfplan.spec import MODES, load_task  # noqa: E402
 from pfplan.trials import draw_trial, true_configuration  # noqa: E402
@@ -84,6 +87,26 @@ def desired_per_step(written: list, q0: np.ndarray, sim_time: float) -> list:
     return desired
 
 
+def bare_plant(task, mode: str, draw, desired: list) -> tuple[float, float, np.ndarray]:
+    """Wall and CPU seconds of the trial's scene alone, its servos fed the recorded desired states
+    (bench/sim_rtf_plans.py's bare plant, timed both ways), and its last pose."""
+    scene = build_scene(task, offset_W=draw.offset_W, X_WE=draw.X_WE, mode=mode)
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(scene.diagram)
+    times = TIME_STEP * np.arange(len(desired) + 1)
+    held = PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(desired + [desired[-1]]))
+    source = builder.AddSystem(TrajectorySource(held))
+    builder.Connect(source.get_output_port(), plant.GetInputPort("desired_state"))
+    sim = Simulator(builder.Build())
+    ctx = sim.get_mutable_context()
+    scene.set_configuration(ctx, draw.q0)
+    sim.Initialize()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    sim.AdvanceTo(len(desired) * TIME_STEP)
+    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    return wall, cpu, plant.GetOutputPort("configuration").Eval(plant.GetMyContextFromRoot(ctx)).copy()
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--modes", default=",".join(MODES))
@@ -94,31 +117,36 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     task = load_task(TASK)
     target = BaselineTarget.of(task)
-    print(f"{'task':14s} {'mode':10s} {'sim s':>6s} {'run wall':>8s} {'run RTF':>7s} {'bare wall':>9s} "
-          f"{'bare RTF':>8s} {'run/bare':>8s} {'exact':>5s}  end (true z mm, contacts)")
+    print(f"{'mode':10s} {'sim s':>6s} {'run wall':>8s} {'run RTF':>7s} {'bare wall':>9s} {'bare RTF':>8s} "
+          f"{'run/bare':>8s} | {'run cpu RTF':>11s} {'bare cpu RTF':>12s} {'run/bare':>8s} {'exact':>5s}  "
+          f"end (true z mm, contacts)")
     for mode in args.modes.split(","):
-        sim = run_wall = bare_wall = 0.0
+        sim = run_wall = bare_wall = run_cpu = bare_cpu = 0.0
         exact, ends = True, []
         for i in range(args.trials):
             draw = draw_trial(task, args.seed, i)
             written: list = []
             log = run(target, mode, draw, args.duration, spy=written)
             desired = desired_per_step(written, draw.q0, log.sim_time)
-            walls, bares = [], []
+            walls, bares, cpus, bare_cpus = [], [], [], []
             for _ in range(args.repeat):
                 log = run(target, mode, draw, args.duration)
                 walls.append(log.wall_time)
-                wall, q_end = bare_plant(SimpleNamespace(task=task), mode, draw, desired)
+                cpus.append(log.cpu_time)
+                wall, cpu, q_end = bare_plant(task, mode, draw, desired)
                 bares.append(wall)
+                bare_cpus.append(cpu)
             exact &= bool(np.array_equal(q_end, log.q[-1]))
             sim += log.sim_time
             run_wall += min(walls)
             bare_wall += min(bares)
+            run_cpu += min(cpus)
+            bare_cpu += min(bare_cpus)
             z = true_configuration(task, log.q[-1], draw.X_WE)[2]
             ends.append(f"{z * 1000:.2f} {'+'.join(log.contacts) or '-'}{' ' + log.fault if log.fault else ''}")
-        print(f"{'peg_hole_6dof':14s} {mode:10s} {sim:6.2f} {run_wall:8.3f} {sim / run_wall:7.1f} {bare_wall:9.3f} "
-              f"{sim / bare_wall:8.1f} {run_wall / bare_wall:8.2f} {'yes' if exact else 'NO':>5s}  {'; '.join(ends)}",
-              flush=True)
+        print(f"{mode:10s} {sim:6.2f} {run_wall:8.3f} {sim / run_wall:7.1f} {bare_wall:9.3f} {sim / bare_wall:8.1f} "
+              f"{run_wall / bare_wall:8.2f} | {sim / run_cpu:11.1f} {sim / bare_cpu:12.1f} {run_cpu / bare_cpu:8.2f} "
+              f"{'yes' if exact else 'NO':>5s}  {'; '.join(ends)}", flush=True)
     return 0
 
 

@@ -54,6 +54,7 @@ class TrialLog:
     X_WE: np.ndarray = field(default_factory=lambda: np.eye(4))  #: (4, 4) the environment's true pose
     fault: str | None = None  #: why the simulation was cut short (diverged, solver failure, left the workspace)
     push_applied: bool = False  #: whether a push was given and its pulse began before the run ended
+    cpu_time: float = 0.0  #: CPU seconds of the process during the simulation loop (less load-dependent than wall)
 
     @property
     def real_time_factor(self) -> float:
@@ -156,6 +157,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     outcome = None
     fault = None
     wall0 = time.perf_counter()
+    cpu0 = time.process_time()
     t = 0.0
     ws = np.asarray(task.workspace, float)
     margin = WORKSPACE_MARGIN * np.asarray(task.uncertainty.position, float)
@@ -203,6 +205,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
             outcome = Outcome.STOPPED
             break
     wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0
     try:
         contacts = touching_parts(scene, root) if fault is None else []
     except Exception:  # the contact results of a diverged state may not evaluate
@@ -219,4 +222,4 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
                     f_meas=np.asarray(fm_log).reshape(-1, n), f_true=np.asarray(ft_log).reshape(-1, n),
                     states=st_log, directions=np.asarray(d_log).reshape(-1, n), contacts=contacts,
                     outcome=outcome, sim_time=t, wall_time=wall, offset_W=scene.offset_W, X_WE=scene.X_WE, fault=fault,
-                    push_applied=bool(push is not None and push.newtons > 0 and push.start < t))
+                    push_applied=bool(push is not None and push.newtons > 0 and push.start < t), cpu_time=cpu)
