@@ -315,3 +315,20 @@ def test_the_spiral_baseline_runs_on_the_six_dof_peg(peg, sim):
     rec = run_spiral(target, draw)
     assert rec["success"], rec["reason"]
     assert "floor" in rec["contacts"] and rec["phase"] in ("insert", "descend")
+
+
+@pytest.mark.parametrize("path", [PEG, CUBE], ids=lambda p: p.stem)
+def test_the_admittance_loop_stays_stable_about_every_axis(path):
+    """The F/T reading carries the part's inertial load; with the damping mode's admittance the loop
+    gain A·Kd·m_part/M stays below 1 about the rotations too (scaled coordinates), for the peg's
+    L = 15 mm and the cube's 69 mm."""
+    pytest.importorskip("pydrake")
+    from models.scene import admittance_loop_gain, servo_gains
+
+    task = load_task(path)
+    g = admittance_loop_gain(task, task.control.admittance)
+    assert g.shape == (6,) and np.all(g < 1.0)
+    # the rotational servo is as stiff, in N per metre of arc, as the translational one
+    s = servo_gains(task, "stiffness")
+    L = dof_scales(task)[3]
+    assert np.allclose(s.kp[3:] / L ** 2, s.kp[:3]) and np.allclose(s.kp[:3], task.control.stiffness)
