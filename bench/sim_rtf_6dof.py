@@ -16,7 +16,9 @@ takes the same steps (``exact``: its last pose equals the run's bit for bit). Ti
 simulation loop, best of ``--repeat``, run and bare interleaved: wall (``perf_counter``) and CPU
 (``process_time``, which a loaded machine inflates less) real-time factors.
 
-    .venv/bin/python bench/sim_rtf_6dof.py [--trials 2] [--seed 1] [--repeat 3] [--duration 2.0]
+    .venv/bin/python bench/sim_rtf_6dof.py [--trials 2] [--seed 1] [--repeat 3] [--duration 2.0] [--task PATH]
+
+``--task`` runs another 6-dof peg file instead (the same hole built otherwise, for an A/B).
 """
 
 from __future__ import annotations
@@ -114,8 +116,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=3, help="best of N wall times, per trial")
     ap.add_argument("--duration", type=float, default=2.0, help="simulated seconds at most per run")
+    ap.add_argument("--task", default=str(TASK), help="the task file (default tasks/peg_hole_6dof.yaml)")
     args = ap.parse_args(argv)
-    task = load_task(TASK)
+    task = load_task(args.task)
     target = BaselineTarget.of(task)
     print(f"{'mode':10s} {'sim s':>6s} {'run wall':>8s} {'run RTF':>7s} {'bare wall':>9s} {'bare RTF':>8s} "
           f"{'run/bare':>8s} | {'run cpu RTF':>11s} {'bare cpu RTF':>12s} {'run/bare':>8s} {'exact':>5s}  "

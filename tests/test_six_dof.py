@@ -167,8 +167,9 @@ def test_drake_environment_sits_where_the_true_configuration_says(peg, sim):
     assert abs(Scene.from_task(peg).penetration_many(q_hat[None])[0].max() - depth["floor"]) > 5e-5
 
 
-def _press(peg, sim, q0, down=0.0005, duration=0.4):
-    """Hold the servos' setpoint ``down`` below ``q0`` (no controller): the settled readings."""
+def _press(peg, sim, q0, down=0.0005, duration=0.4, delta=None):
+    """Hold the servos' setpoint ``down`` below ``q0`` (or ``q0 + delta``; no controller): the settled
+    readings."""
     from pydrake.systems.analysis import Simulator
 
     build_scene, _ = sim
@@ -178,7 +179,7 @@ def _press(peg, sim, q0, down=0.0005, duration=0.4):
     scene = build_scene(task)
     ctx = scene.diagram.CreateDefaultContext()
     scene.set_configuration(ctx, q0)
-    q_d = np.asarray(q0, float) + [0, 0, -down, 0, 0, 0]
+    q_d = np.asarray(q0, float) + ([0, 0, -down, 0, 0, 0] if delta is None else np.asarray(delta, float))
     scene.diagram.GetInputPort("desired_state").FixValue(ctx, np.r_[q_d, np.zeros(6)])
     Simulator(scene.diagram, ctx).AdvanceTo(duration)
     out = {k: scene.diagram.GetOutputPort(k).Eval(ctx).copy()
@@ -222,6 +223,25 @@ hole), with the torque Jᵀn gives
     assert TOP_FACE - off - 2e-4 < lever < HALF_PEG + 1e-4
     # the torque turned the compliant servo the way it pushes (the pressed side up)
     assert np.sign(q[turn]) == sign
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_a_twist_in_the_hole_reads_the_walls_torque_about_z(peg, sim, sign):
+    """Inside the hole, the servos' setpoint turned 0.05 rad about z: the square peg turns until its
+    four corners meet the walls (at about 0.025 rad for 0.15 mm a side), sink into them (the compliant
+    contact) and stop short of the setpoint.
+    The walls' torque about z opposes the twist and balances the servo's; the corners' forces cancel."""
+    from models.scene import servo_gains
+
+    q0 = np.array([0.0, 0.0, -0.005, 0.0, 0.0, 0.0])
+    task, out = _press(peg, sim, q0, delta=[0, 0, 0, 0, 0, sign * 0.05])
+    q, f = out["configuration"], out["generalized_force"]
+    assert 0.025 < sign * q[5] < 0.048  # blocked by the (compliant) walls, short of 0.05
+    L = dof_scales(task)[5]
+    servo = servo_gains(task).kp[5] * (sign * 0.05 - q[5]) / L  # the servo's push, scaled N
+    assert np.sign(f[5]) == -sign and f[5] == pytest.approx(-servo, rel=0.05)
+    assert np.abs(f[:5]).max() < 0.05 * abs(f[5])
+    assert f == pytest.approx(out["true_generalized_force"], abs=0.01 * abs(f[5]))
 
 
 @pytest.mark.parametrize("axis", ["rx", "ry", "rz"])
