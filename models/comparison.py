@@ -27,7 +27,7 @@ from models.parallel import Campaign, TrialPool
 from pfplan.errors import NoPlanError
 from pfplan.executor import Operators
 from pfplan.pipeline import Analysis
-from pfplan.spec import Task
+from pfplan.spec import MODES, Task
 from pfplan.stats import pairs, row
 from pfplan.trials import COMPARE_FORMAT, summarise
 
@@ -71,7 +71,8 @@ def run_comparison(task: Task, operators_for: Callable[[Analysis], Operators], m
     operators_for : ``operators_for(an) -> Operators`` (the plan file's, or planned now);
         it may raise :class:`pfplan.errors.NoPlanError`.
     modes : planner modes and baselines, in the order of the rows.
-    an : the task's analysis (without a sweep).
+    an : the task's analysis (without a sweep); with the baselines alone, a
+        :class:`models.baselines.BaselineTarget` will do (a task the planner cannot analyse).
     sweep : ``(variable, values)``, variable one of :data:`SWEEP_VARIABLES`; each point is
         analysed with ``analyse(task)`` and planned afresh (``an`` is not used).
     jobs, scheduler : where the trials run (:class:`models.parallel.TrialPool`).
@@ -97,7 +98,9 @@ def run_comparison(task: Task, operators_for: Callable[[Analysis], Operators], m
             if point_an is None:
                 (variable, value), = point.items()
                 point_an = analyse(swept_task(task, variable, value))
-            if point is None:  # the task as written: no plan is the command's error (exit 3)
+            if not any(m in MODES for m in modes):  # the baselines alone: no plan needed
+                ops, reason = None, None
+            elif point is None:  # the task as written: no plan is the command's error (exit 3)
                 ops, reason = operators_for(point_an), None
             else:
                 ops, reason = _operators(point_an, operators_for)

@@ -44,7 +44,7 @@ class Campaign:
     rebuilds it from the task, as the analysis cache does.
     """
 
-    an: Analysis
+    an: Analysis  #: or a models.baselines.BaselineTarget when only baselines run (no analysis)
     ops: Operators | None  #: None: no plan (the planner's modes then fail with ``no plan``)
     seed: int
     push: float = 0.0

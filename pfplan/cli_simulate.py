@@ -14,11 +14,11 @@ import time
 from pathlib import Path
 
 from pfplan.cli import analysis_for, note
-from pfplan.errors import DependencyError, UsageError
+from pfplan.errors import DependencyError, UnsupportedTaskError, UsageError
 from pfplan.outputs import atomic_write, guard_output
 from pfplan.plan_io import plan_resolution, read_plan
 from pfplan.report import results_table
-from pfplan.spec import load_task
+from pfplan.spec import MODES, load_task
 from pfplan.trials import RESULTS_FORMAT
 
 
@@ -114,7 +114,18 @@ def compare(args) -> int:
     task = load_task(args.task)
     plan = read_plan(args.plan, task) if args.plan else None
     # a sweep analyses each point afresh (the task as written included), else the cached analysis
-    an = analysis_for(args, task, plan_resolution(task, plan)) if args.sweep is None else None
+    an = None
+    if args.sweep is None:
+        try:
+            an = analysis_for(args, task, plan_resolution(task, plan))
+        except UnsupportedTaskError as exc:
+            # the baselines need no plan: on a task the planner cannot analyse they run alone
+            if any(m in MODES for m in args.modes) or plan is not None:
+                raise UnsupportedTaskError(f"{exc}; --modes position,spiral runs the baselines alone") from None
+            from models.baselines import BaselineTarget
+
+            an = BaselineTarget.of(task)
+            note(args, f"note: {task.name} is not analysed ({exc}); the baselines run on its geometry alone")
 
     def operators(point_an):
         return runner.operators_for(point_an, plan if point_an is an else None, args.plan)

@@ -352,3 +352,22 @@ def test_the_admittance_loop_stays_stable_about_every_axis(path):
     s = servo_gains(task, "stiffness")
     L = dof_scales(task)[3]
     assert np.allclose(s.kp[3:] / L ** 2, s.kp[:3]) and np.allclose(s.kp[:3], task.control.stiffness)
+
+
+def test_compare_runs_the_baselines_alone_on_a_task_the_planner_refuses(tmp_path, capsys):
+    """`pfplan compare --modes spiral,position` on the 6-dof peg: no analysis, the baselines on the
+    task's geometry, the usual document; a planner mode among them is refused (exit 4) with the hint."""
+    pytest.importorskip("pydrake")
+    import json
+
+    out = tmp_path / "cmp.json"
+    assert main(["compare", str(PEG), "--modes", "spiral,position", "--trials", "1", "--seed", "1", "--jobs", "1",
+                 "--json", str(out), "--quiet"]) == 0
+    doc = json.loads(out.read_text())
+    rows = {r["mode"]: r for r in doc["rows"]}
+    assert set(rows) == {"spiral", "position"} and doc["no_plan"] == []
+    assert rows["spiral"]["successes"] == 1  # trial 0 of seed 1: the spiral finds the hole 0.9 mm off
+    capsys.readouterr()
+    assert main(["compare", str(PEG), "--modes", "damping,spiral", "--trials", "1", "--quiet"]) == 4
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--modes position,spiral runs the baselines alone" in err[0]
