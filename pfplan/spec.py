@@ -273,6 +273,9 @@ def _goal(value: Any, dofs: list[str], env_names: list[str]) -> Goal:
     return Goal(contacts=tuple(contacts), region=region)
 
 
+#: how a task holds a dof fixed (DESIGN.md §2: dofs not listed are fixed at 0)
+_FIXED_DOF = "held fixed at 0 by leaving it out of dofs"
+
 _TOP_KEYS = ("name", "summary", "dofs", "moving", "environment", "workspace", "start", "goal",
              "uncertainty", "friction", "scale_length", "planning", "control")
 
@@ -327,10 +330,13 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
     u = _mapping(d["uncertainty"], "uncertainty", ("position", "force_magnitude", "force_angle"),
                  required=("position", "force_magnitude", "force_angle"))
     uncertainty = Uncertainty(
-        position=_vector(u["position"], "uncertainty.position", n, "positive numbers", positive=True),
+        position=_vector(u["position"], "uncertainty.position", n, "positive numbers"),
         force_magnitude=_number(u["force_magnitude"], "uncertainty.force_magnitude", minimum=0.0),
         force_angle=_number(u["force_angle"], "uncertainty.force_angle", minimum=0.0),
     )
+    if any(v <= 0 for v in uncertainty.position):
+        raise _fail("uncertainty.position", list(uncertainty.position),
+                    f"expected positive numbers (a dof known exactly is {_FIXED_DOF})")
     if uncertainty.force_angle >= math.pi / 4:
         raise _fail("uncertainty.force_angle", uncertainty.force_angle, "expected an angle below pi/4 rad")
 
@@ -343,7 +349,8 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
         if x in ws:
             lo, hi = _vector(ws[x], f"workspace.{x}", 2, "numbers [low, high]")
             if not lo < hi:
-                raise _fail(f"workspace.{x}", [lo, hi], "expected low < high")
+                raise _fail(f"workspace.{x}", [lo, hi], f"expected low < high (a dof that does not move is "
+                            f"{_FIXED_DOF})")
         else:
             c = start.configuration[i]
             span = 20.0 * uncertainty.position[i] + start.spread[i]
