@@ -18,7 +18,10 @@ What is drawn, under ``/cspace`` in the scene tree:
 
 The picture frame: dof 1, 2, 3 on world x, y, z (rotational dofs multiplied by the scale
 length ``L``, DESIGN.md §2), centred on the workspace and scaled so that its largest side
-is ``SIZE`` metres. For 2 dof the picture lies in z = 0.
+is ``SIZE`` metres. For 2 dof the picture lies in z = 0. A rotational dof whose workspace,
+as the arc length ``L·θ``, would be less than ``MIN_SIDE`` of the largest side is stretched
+to that (a turn of a few degrees would otherwise be a sheet a few cells thick, its cells
+drawn as specks); its axis caption gives the stretch. Translations are never stretched.
 
 The free SP is named ``OO`` here (its name in the partition is empty). Two SPs with the same
 name get the suffixes ``_2``, ``_3``, ... in partition order.
@@ -46,6 +49,8 @@ AXES = f"{ROOT}/axes"
 SIZE = 1.0
 #: height of an SP label's letters (m, in the picture)
 LABEL_HEIGHT = 0.035
+#: the shortest side of a rotational dof's axis, as a fraction of the largest side
+MIN_SIDE = 0.5
 
 _PALETTE = [(0.90, 0.25, 0.20), (0.20, 0.55, 0.90), (0.25, 0.75, 0.30), (0.95, 0.65, 0.10),
             (0.60, 0.35, 0.80), (0.10, 0.75, 0.75), (0.90, 0.40, 0.70), (0.55, 0.40, 0.20),
@@ -59,9 +64,10 @@ _SURFACE_RGB = (0.05, 0.05, 0.05)
 class Picture:
     """The map from configurations (dof units) to the picture's world frame (m)."""
 
-    factors: np.ndarray  #: (n,) dof units -> scaled coordinates: 1 (m/m) or L (m/rad)
-    centre: np.ndarray  #: (n,) workspace centre, scaled coordinates (m)
-    scale: float  #: picture metres per scaled metre
+    factors: np.ndarray  #: (n,) dof units -> drawn coordinates: 1 (m/m), or L times ``stretch`` (m/rad)
+    centre: np.ndarray  #: (n,) workspace centre, drawn coordinates (m)
+    scale: float  #: picture metres per drawn metre
+    stretch: np.ndarray | None = None  #: (n,) how much each axis is stretched beyond L (1: not)
 
     def xyz(self, q: np.ndarray) -> np.ndarray:
         """Picture points (3, k) of configurations ``q`` (k, n); missing axes are 0."""
@@ -83,9 +89,14 @@ def picture_of(task, size: float = SIZE) -> Picture:
     if task.n > 3:
         raise TaskError(f"view: draws tasks of 2 or 3 dof; {task.name} has {task.n} ({' '.join(task.dofs)})")
     factors = dof_scales(task)
+    span = np.ptp(np.asarray(task.workspace, dtype=float), axis=1) * factors
+    stretch = np.ones(task.n)
+    rotational = np.asarray(task.rotational, dtype=bool)
+    stretch[rotational] = np.maximum(1.0, MIN_SIDE * span.max() / span[rotational])
+    factors = factors * stretch
     ws = np.asarray(task.workspace, dtype=float) * factors[:, None]
     extent = float(np.max(ws[:, 1] - ws[:, 0]))
-    return Picture(factors=factors, centre=ws.mean(axis=1), scale=size / extent)
+    return Picture(factors=factors, centre=ws.mean(axis=1), scale=size / extent, stretch=stretch)
 
 
 def sp_names(partition) -> list[str]:
@@ -202,12 +213,15 @@ def show_cspace(an, meshcat, size: float = SIZE) -> None:
     meshcat.SetProperty("/Axes", "visible", False)
 
 
-def axis_labels(task) -> list[str]:
-    """The caption of each dof's axis: its name, unit and workspace range."""
+def axis_labels(task, pic: Picture | None = None) -> list[str]:
+    """The caption of each dof's axis: its name, unit and workspace range, and its stretch
+    (:data:`MIN_SIDE`) when ``pic`` stretches it."""
     out = []
-    for d, rot, (lo, hi) in zip(task.dofs, task.rotational, task.workspace):
+    stretch = pic.stretch if pic is not None and pic.stretch is not None else np.ones(len(task.dofs))
+    for d, rot, (lo, hi), k in zip(task.dofs, task.rotational, task.workspace, stretch):
         if rot:
-            out.append(f"{d} ({lo:.3f} to {hi:.3f} rad)")
+            note = f", drawn {k:.3g}x longer than L*{d}" if k > 1.0 + 1e-9 else ""
+            out.append(f"{d} ({lo:.3f} to {hi:.3f} rad{note})")
         else:
             out.append(f"{d} ({lo * 1e3:.1f} to {hi * 1e3:.1f} mm)")
     return out
@@ -221,7 +235,7 @@ def _axes(task, pic: Picture, meshcat) -> None:
 
     ws = np.asarray(task.workspace, dtype=float)
     lo = ws[:, 0]
-    for i, (d, caption) in enumerate(zip(task.dofs, axis_labels(task))):
+    for i, (d, caption) in enumerate(zip(task.dofs, axis_labels(task, pic))):
         end = lo.copy()
         end[i] = ws[i, 1]
         a, b = pic.xyz(lo)[:, 0], pic.xyz(end)[:, 0]

@@ -311,3 +311,32 @@ def test_replay_of_a_rotating_run_turns_the_part(fixture, tmp_path):
     assert len(keys) > 40 and np.allclose(others, 0.0, atol=1e-9)
     assert angle.max() == pytest.approx(log.q[:, 2].max(), abs=0.01)
     assert angle[0] == pytest.approx(0.1, abs=1e-3) and abs(angle[-1]) < 0.03
+
+
+def test_the_replay_of_a_planned_trial_turns_the_block_with_the_trial(tmp_path):
+    """``pfplan simulate --record`` (models.campaign.run_campaign) on tests/data/rotation/block_corner_rz.yaml:
+    the recorded pose of the block turns about z only, from the trial's drawn start turn to the turn of
+    the environment it ends flat against (the trial's offset), and in between as the executor turns it."""
+    msgpack = pytest.importorskip("msgpack")
+    from conftest import analysis
+    from models.campaign import run_campaign
+    from pfplan.executor import Operators
+    from pfplan.pipeline import solve
+
+    an = analysis(str(DATA / "block_corner_rz.yaml"))
+    path = tmp_path / "run.html"
+    doc = run_campaign(an, Operators.from_solution(an, solve(an)), "damping", 1, 1, record=str(path), quiet=True)
+    run = doc["runs"][0]
+    assert doc["recorded_trial"] == 0 and run["success"], run["reason"]
+    anim = [b for b in _blobs(path.read_text()) if b"set_animation" in b]
+    assert len(anim) == 1
+    message = msgpack.unpackb(anim[0], raw=False, strict_map_key=False)
+    track = next(a for a in message["animations"] if a["path"] == "/drake/visualizer/hand/block")
+    keys = next(t for t in track["clip"]["tracks"] if t["name"] == ".quaternion")["keys"]
+    quat = np.array([k["value"] for k in keys])  # three.js order x, y, z, w
+    angle = 2.0 * np.arctan2(quat[:, 2], quat[:, 3])
+    assert len(keys) > 40 and np.allclose(quat[:, :2], 0.0, atol=1e-9)
+    assert abs(run["offset"][2]) > 0.01 and abs(run["start"][2]) > 0.001  # the draw turned both
+    assert angle[0] == pytest.approx(run["start"][2], abs=1e-3)
+    assert angle[-1] == pytest.approx(run["offset"][2], abs=2e-3)
+    assert np.ptp(angle) > 0.01

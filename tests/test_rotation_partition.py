@@ -21,6 +21,7 @@ from collections import Counter
 from pathlib import Path
 
 import networkx as nx
+import numpy as np
 import pytest
 import yaml
 
@@ -150,10 +151,12 @@ def _assert_unchanged(a, b):
     assert same_partition(a, b)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 8 finding: halving the cell adds 25 PF-states (54 -> 79) in 5 "
-                   "small SPs (8-10 cells at the fine grid) where a C-surface's samples are within the box and "
-                   "the formation on its border just not (box distance 0.996 against 1.008): ties of the exact "
-                   "geometry decided by the sampled sets; see BENCHMARKS.md, 'Refinement under rotation'")
+@pytest.mark.xfail(strict=True, reason="a real difference: the cell halved from resolution 0.5 to 0.25 gives "
+                   "54 -> 79 PF-states, 172 -> 269 CGraph edges, 5 more SPs. Two causes: formation curves with "
+                   "gaps (test_every_cell_of_the_turning_block_has_its_exact_label; with them filled, on branch "
+                   "tests8-formations, 39 -> 54 states remain) and bands narrower than the coarse cell (e.g. the "
+                   "box reaching both corners' contacts across rz = 0 but not the corner: at most 0.04 sin(U_rz) "
+                   "= 0.7 mm wide against 1.5 mm cells)")
 def test_halving_the_cell_leaves_the_turning_blocks_partition_unchanged():
     """The fixture at resolution 0.5 and at its own 0.25 (which tests/test_rotation_planning.py analyses)."""
     _assert_unchanged(*_refined(FIXTURE, 0.5, None))
@@ -164,3 +167,91 @@ def test_halving_the_cell_leaves_the_turning_blocks_partition_unchanged():
 def test_halving_the_cell_leaves_a_rotating_tasks_partition_unchanged(task):
     """Tens of minutes each: the cell halved is eight times the cells and four times the surface samples."""
     _assert_unchanged(*_refined(TASKS / task, None, 0.125))
+
+
+# ------------------------------------------------------------------ exact labels of the turning block
+
+#: the fixture's C-surfaces in closed form, by feature pair (x, y in m, t = rz in rad; the part frame
+#: is the block's lower-left corner, the block 40 mm square): ``(free, fixed, t_sign, f(t), g(t))`` is
+#: the set {fixed coordinate = f(t), free coordinate >= g(t), sign(t) = t_sign (0: t = 0)}
+W = 0.04
+_SIN = np.sin
+CLOSED_FORM = {
+    "floor:face1-face4": ("x", 0, lambda t: 0 * t, lambda t: 0 * t),  # the bottom face flat on the floor
+    "floor:edge8-face4": ("x", -1, lambda t: -W * _SIN(t), lambda t: 0 * t),  # lower-right corner, t < 0
+    "floor:edge0-face4": ("x", 1, lambda t: 0 * t, lambda t: W * _SIN(t)),  # lower-left corner, t > 0
+    "wall:edge0-face2": ("y", -1, lambda t: 0 * t, lambda t: -W * _SIN(t)),  # lower-left corner, t < 0
+    "wall:edge5-face2": ("y", 1, lambda t: W * _SIN(t), lambda t: 0 * t),  # upper-left corner, t > 0
+    "wall:face3-face2": ("y", 0, lambda t: 0 * t, lambda t: 0 * t),  # the left face flat on the wall
+}
+
+
+def _box_distance(q, U, t, fixed, lower, free_axis):
+    """min over the set of max_i |q_i - p_i| / U_i, for points q (k, 3), the set sampled at turns t."""
+    a, b = (0, 1) if free_axis == "x" else (1, 0)
+    out = np.empty(len(q))
+    for s in range(0, len(q), 4000):
+        qq = q[s:s + 4000]
+        d = np.maximum(np.maximum(np.maximum(0, lower(t)[None] - qq[:, a:a + 1]) / U[a],
+                                  np.abs(fixed(t)[None] - qq[:, b:b + 1]) / U[b]),
+                       np.abs(t[None] - qq[:, 2:3]) / U[2])
+        out[s:s + 4000] = d.min(axis=1)
+    return out
+
+
+def _curve_distance(q, U, points):
+    P = points / U
+    return np.array([np.min(np.max(np.abs(P - x), axis=1)) for x in q / U])
+
+
+@pytest.mark.xfail(strict=True, reason="the formation of the lower-right corner on the floor and the lower-left on "
+                   "the wall (rz < 0) is sampled with gaps of 2-3.5 grid steps and stops 0.011 rad short of rz = 0 "
+                   "(formations.py projects onto flat planes and drops points that then penetrate): 88 cells lack "
+                   "it. Fixed on branch tests8-formations, which the fixture's hybrid Drake run does not yet pass")
+def test_every_cell_of_the_turning_block_has_its_exact_label():
+    """Each cell's SP label against the label from the C-surfaces in closed form (``CLOSED_FORM``), the
+    formations their intersections. With formation curves projected onto flat planes (pfplan/formations.py)
+    the floor-wall formation of the lower-right corner on the floor and the lower-left on the wall (t < 0)
+    has gaps along its length and stops 0.011 rad short of t = 0: 88 cells (20 at resolution 0.5) lack it."""
+    an = analysis(str(FIXTURE))
+    cs, part = an.cs, an.partition
+    U = cs.U
+    t_all = np.linspace(*cs.domain[2], 4901)
+    names = {}
+    for j, h in enumerate(cs.hypotheses[1:], start=1):
+        names[j] = [_feature(cs.surfaces[i]) for i in h.surfaces]
+    dist = {}
+    for key, (axis, sign, fixed, lower) in CLOSED_FORM.items():
+        t = np.array([0.0]) if sign == 0 else t_all[np.sign(t_all) == sign]
+        dist[key] = lambda q, t=t, axis=axis, fixed=fixed, lower=lower: _box_distance(q, U, t, fixed, lower, axis)
+    tn, tp = t_all[t_all < 0], t_all[t_all > 0]
+    curves = {  # the formations that are not a line of a face-face contact: closed-form curves
+        ("floor:edge8-face4", "wall:edge0-face2"): np.c_[0 * tn, -W * _SIN(tn), tn],
+        ("floor:edge0-face4", "wall:edge5-face2"): np.c_[W * _SIN(tp), 0 * tp, tp],
+    }
+    centres = part.centres()
+    label = part.label_grid.ravel()
+    checked = 0
+    for j, members in names.items():
+        assert all(m in CLOSED_FORM for m in members), members
+        if len(members) == 1:
+            d = dist[members[0]](centres)
+        elif tuple(sorted(members)) in curves:
+            near = np.flatnonzero(np.all(np.abs(centres[:, :2]) < 3 * U[:2], axis=1))
+            d = np.full(len(centres), np.inf)
+            d[near] = _curve_distance(centres[near], U, curves[tuple(sorted(members))])
+        else:  # the rest meet at t = 0: on the floor's line y = 0, the wall's x = 0, or at the corner q = 0
+            parts = {m.split(":")[0] for m in members}
+            if parts == {"floor"}:
+                d = dist["floor:face1-face4"](centres)
+            elif parts == {"wall"}:
+                d = dist["wall:face3-face2"](centres)
+            else:
+                d = np.max(np.abs(centres) / U, axis=1)
+        clear = np.abs(d - 1.0) > 2e-3  # ties within the closed form's sampling of t are not judged
+        mine = (label >> j & 1).astype(bool)
+        wrong = clear & (mine != (d <= 1.0))
+        assert not wrong.any(), (f"{'+'.join(members)}: {wrong.sum()} cells, e.g. q = {centres[wrong][0]} "
+                                 f"(closed-form box distance {d[wrong][0]:.3f})")
+        checked += clear.sum()
+    assert checked > 0.99 * len(centres) * (len(cs.hypotheses) - 1)

@@ -298,3 +298,45 @@ def test_every_axis_is_drawn_and_captioned_with_its_unit_and_range(page, block):
     rot = NS(dofs=("x", "z", "ry"), rotational=(False, False, True),
              workspace=((0.0, 0.01), (-0.005, 0.0), (-0.02, 0.02)))
     assert view.axis_labels(rot) == ["x (0.0 to 10.0 mm)", "z (-5.0 to 0.0 mm)", "ry (-0.020 to 0.020 rad)"]
+
+
+def test_a_turning_task_is_drawn_with_its_turn_on_the_third_axis():
+    """tests/data/rotation/block_corner_rz.yaml (x, y, rz): its analysis is shared with
+    tests/test_rotation_planning.py. The turn (±0.035 rad, L = 20 mm: 1.4 mm of arc against 34 mm of
+    x and y) is stretched to half the picture; the block's two bottom edges on the floor are C-surfaces
+    on either side of rz = 0, its bottom face on the floor the sheet at rz = 0 between them."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from conftest import analysis
+
+    an = analysis(str(Path(__file__).resolve().parent / "data" / "rotation" / "block_corner_rz.yaml"))
+    task, part = an.task, an.partition
+    meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
+    view.show_cspace(an, meshcat)
+    objs = _objects(meshcat.StaticHtml())
+    pic = view.picture_of(task)
+    assert pic.stretch[2] > 10 and np.all(pic.stretch[:2] == 1.0)
+    contact = []
+    for sp, name in zip(part.sps, view.sp_names(part)):
+        got = _points(objs[f"{view.CELLS}/{name}"])
+        want = pic.xyz(part.sp_cells(sp.index)).T
+        if sp.label != 1:
+            assert np.allclose(got, want, atol=1e-6), name
+            contact.append(got)
+    contact = np.vstack(contact)
+    assert np.ptp(contact[:, 2]) > 0.45  # the turn spans half the picture (less one cell)
+    # the rz axis: from the workspace's lower corner along z only, captioned with its stretch
+    line = objs[f"{view.AXES}/rz/line"]["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
+    a, b = np.asarray(line).reshape(2, 3)
+    assert np.allclose((b - a)[:2], 0.0) and (b - a)[2] == pytest.approx(0.5 * view.SIZE, rel=1e-6)
+    assert "longer than L*rz" in view.axis_labels(task, pic)[2]
+    # cells drawn as cells, not specks: the point size is a cell of x or y in the picture
+    size = objs[f"{view.CELLS}/{view.sp_names(part)[0]}"]["object"]["materials"][0]["size"]
+    assert size == pytest.approx(part.cell[0] * pic.scale, rel=1e-6)
+    floor = [s for s in an.cs.surfaces if s.part_name == "floor"]
+    z = {(s.contact.moving.kind, s.contact.moving.index): _points(objs[f"{view.SURFACES}/{s.letter}"])[:, 2]
+         for s in floor}
+    edges = sorted((k for k in z if k[0] == "edge"), key=lambda k: z[k].mean())
+    assert len(edges) == 2 and np.all(z[edges[0]] < 0) and np.all(z[edges[1]] > 0)
+    face = [k for k in z if k[0] == "face"]
+    assert len(face) == 1 and np.allclose(z[face[0]], 0.0, atol=1e-9)
