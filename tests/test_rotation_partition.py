@@ -172,8 +172,8 @@ def test_halving_the_cell_leaves_a_rotating_tasks_partition_unchanged(task):
 # ------------------------------------------------------------------ exact labels of the turning block
 
 #: the fixture's C-surfaces in closed form, by feature pair (x, y in m, t = rz in rad; the part frame
-#: is the block's lower-left corner, the block 40 mm square): ``(free, fixed, t_sign, f(t), g(t))`` is
-#: the set {fixed coordinate = f(t), free coordinate >= g(t), sign(t) = t_sign (0: t = 0)}
+#: is the block's lower-left corner, the block 40 mm square): ``(free, t_sign, f, g)`` is the set
+#: {the other of x, y = f(t); free (x or y) >= g(t); sign(t) = t_sign, 0: t = 0}
 W = 0.04
 _SIN = np.sin
 CLOSED_FORM = {
