@@ -151,6 +151,7 @@ def _assert_unchanged(a, b):
     assert same_partition(a, b)
 
 
+@pytest.mark.slow  # the extra 0.5 analysis takes 1-3 minutes
 @pytest.mark.xfail(strict=True, reason="a real difference: the cell halved from resolution 0.5 to 0.25 gives "
                    "54 -> 79 PF-states, 172 -> 269 CGraph edges, 5 more SPs. Two causes: formation curves with "
                    "gaps (test_every_cell_of_the_turning_block_has_its_exact_label; with them filled, on branch "
