@@ -261,13 +261,70 @@ def generalized_normal(task: Task, q: np.ndarray, p_W: np.ndarray, n_W: np.ndarr
 
 
 def _bisect(oracle: ContactOracle, part: int, q_free: np.ndarray, q_in: np.ndarray, iters: int) -> tuple:
+    """Bisect segments (k, n) from free ends ``q_free`` to colliding ends ``q_in``, all at once.
+
+    Each row is halved ``iters`` times exactly as one segment alone would be; returns the
+    final (free, colliding) ends.
+    """
+    q_free, q_in = np.array(q_free, dtype=float), np.array(q_in, dtype=float)
     for _ in range(iters):
         mid = 0.5 * (q_free + q_in)
-        if oracle.colliding_many(mid[None], part)[0]:
-            q_in = mid
-        else:
-            q_free = mid
+        hit = oracle.colliding_many(mid, part)
+        q_in[hit] = mid[hit]
+        q_free[~hit] = mid[~hit]
     return q_free, q_in
+
+
+def _classify_grid(oracle: ContactOracle, part: int, axes: list[np.ndarray], rotational: tuple[bool, ...],
+                   block: int = 16) -> np.ndarray:
+    """Whether the moving part overlaps environment part ``part`` at each point of a grid.
+
+    The grid is the product of ``axes`` (each evenly spaced); returns a bool array of its
+    shape, equal to ``oracle.colliding_many`` at every point. With an oracle that offers
+    ``clearance_many`` and ``motion_radius`` (:class:`~pfplan.geometry.Scene`), the grid is
+    classified coarse to fine: a block of points is asked once, at its centre, and is
+    settled when the certified clearance there exceeds how far any point of the moving part
+    moves between the centre and the block's corners (``|dq_translations| + radius *
+    sum |dq_rotations|``); blocks not settled are split in two along every dof, and blocks
+    of two points or fewer a side are asked point by point. Otherwise every point is asked.
+    """
+    shape = tuple(len(a) for a in axes)
+    n = len(shape)
+    clearance = getattr(oracle, "clearance_many", None)
+    if clearance is None or not any(rotational):
+        grids = np.meshgrid(*axes, indexing="ij")
+        pts = np.stack([g.ravel() for g in grids], axis=1)
+        return oracle.colliding_many(pts, part).reshape(shape)
+    start = np.array([a[0] for a in axes])
+    step = np.array([a[1] - a[0] if len(a) > 1 else 0.0 for a in axes])
+    rot = np.asarray(rotational, dtype=bool)
+    radius = oracle.motion_radius
+    out = np.zeros(shape, dtype=bool)
+    lo = np.stack(np.meshgrid(*[np.arange(0, s, block) for s in shape], indexing="ij"), axis=-1).reshape(-1, n)
+    size = block
+    while len(lo) and size > 2:
+        hi = np.minimum(lo + size, shape) - 1  # last index of each block, inclusive
+        centre = start + 0.5 * (lo + hi) * step
+        half = 0.5 * (hi - lo) * step
+        reach = np.linalg.norm(half[:, ~rot], axis=1) + radius * half[:, rot].sum(axis=1)
+        c = clearance(centre, part)
+        inside = -c > reach
+        settled = inside | (c > reach)
+        for b in np.flatnonzero(inside):
+            out[tuple(slice(lo[b, i], hi[b, i] + 1) for i in range(n))] = True
+        lo, hi = lo[~settled], hi[~settled]
+        size //= 2
+        offsets = np.stack(np.meshgrid(*[[0, size]] * n, indexing="ij"), axis=-1).reshape(-1, n)
+        children = (lo[:, None, :] + offsets[None]).reshape(-1, n)
+        parent_hi = np.repeat(hi, len(offsets), axis=0)
+        lo = children[np.all(children <= parent_hi, axis=1)]
+    if len(lo):  # the remaining blocks, point by point
+        hi = np.minimum(lo + size, shape)
+        idx = np.concatenate([np.stack(np.meshgrid(*[np.arange(lo[b, i], hi[b, i]) for i in range(n)],
+                                                    indexing="ij"), axis=-1).reshape(-1, n) for b in range(len(lo))])
+        pts = np.stack([axes[i][idx[:, i]] for i in range(n)], axis=1)
+        out[tuple(idx.T)] = oracle.colliding_many(pts, part)
+    return out
 
 
 def build_contact_space(task: Task, resolution: float | None = None,
@@ -306,35 +363,40 @@ def build_contact_space(task: Task, resolution: float | None = None,
         axes = [np.arange(lo - step[i], hi + 2 * step[i], step[i]) for i, (lo, hi) in enumerate(box)]
         grids = np.meshgrid(*axes, indexing="ij")
         pts = np.stack([g.ravel() for g in grids], axis=1)
-        inside = oracle.colliding_many(pts, part).reshape(grids[0].shape)
+        inside = _classify_grid(oracle, part, axes, task.rotational)
         flat = np.arange(inside.size).reshape(inside.shape)
-        for ax in range(n):
+        j0s, j1s = [], []
+        for ax in range(n):  # every grid edge whose ends differ, axis by axis, in grid order
             a = np.moveaxis(inside, ax, 0)
             f = np.moveaxis(flat, ax, 0)
             change = a[1:] != a[:-1]
-            for j0, j1 in zip(f[:-1][change], f[1:][change]):
-                q0, q1 = pts[j0], pts[j1]
-                q_free, q_in = (q0, q1) if not inside.flat[j0] else (q1, q0)
-                q_free, q_in = _bisect(oracle, part, q_free.copy(), q_in.copy(), iters)
-                if np.any(q_free < domain[:, 0]) or np.any(q_free > domain[:, 1]):
-                    continue
-                # the point must lie on the boundary of the union: no other part penetrated
-                if any(oracle.colliding_many(q_free[None], other)[0] for other in range(len(task.environment))
-                       if other != part):
-                    continue
-                probe = q_free + 4.0 * (q_in - q_free)
-                contacts = oracle.contacts(probe, part)
-                # one basic contact: every contact point named by the same, identified, feature pair
-                pairs = {c.features for c in contacts}
-                if len(pairs) != 1 or None in pairs:
-                    continue
-                n_W = np.mean([c.n_W for c in contacts], axis=0)
-                if np.linalg.norm(n_W) < 1e-9:
-                    continue
-                p_W = np.mean([c.p_W for c in contacts], axis=0)
-                n_W /= np.linalg.norm(n_W)
-                g = generalized_normal(task, q_free, p_W, n_W, scales)
-                samples.append((part, q_free, g, n_W, pairs.pop()))
+            j0s.append(f[:-1][change])
+            j1s.append(f[1:][change])
+        j0, j1 = np.concatenate(j0s), np.concatenate(j1s)
+        first_in = inside.flat[j0]
+        q_free0 = np.where(first_in[:, None], pts[j1], pts[j0])
+        q_in0 = np.where(first_in[:, None], pts[j0], pts[j1])
+        q_free, q_in = _bisect(oracle, part, q_free0, q_in0, iters)
+        keep = ~(np.any(q_free < domain[:, 0], axis=1) | np.any(q_free > domain[:, 1], axis=1))
+        # the point must lie on the boundary of the union: no other part penetrated
+        for other in range(len(task.environment)):
+            if other != part and keep.any():
+                rows = np.flatnonzero(keep)
+                keep[rows[oracle.colliding_many(q_free[rows], other)]] = False
+        for k in np.flatnonzero(keep):
+            probe = q_free[k] + 4.0 * (q_in[k] - q_free[k])
+            contacts = oracle.contacts(probe, part)
+            # one basic contact: every contact point named by the same, identified, feature pair
+            pairs = {c.features for c in contacts}
+            if len(pairs) != 1 or None in pairs:
+                continue
+            n_W = np.mean([c.n_W for c in contacts], axis=0)
+            if np.linalg.norm(n_W) < 1e-9:
+                continue
+            p_W = np.mean([c.p_W for c in contacts], axis=0)
+            n_W /= np.linalg.norm(n_W)
+            g = generalized_normal(task, q_free[k], p_W, n_W, scales)
+            samples.append((part, q_free[k], g, n_W, pairs.pop()))
 
     if not samples:
         raise GeometryError("no C-surface within reach of the workspace: the moving part never touches the "

@@ -34,6 +34,31 @@ def rot_rpy(rx: float, ry: float, rz: float) -> np.ndarray:
     return Rz @ Ry @ Rx
 
 
+def rotations_rpy(C: np.ndarray) -> np.ndarray:
+    """Rotation matrices (k, 3, 3) of roll-pitch-yaw rows ``C`` (k, 3): each ``Rz @ Ry @ Rx`` (:func:`rot_rpy`).
+
+    >>> C = np.array([[0.1, -0.2, 0.3], [0.0, 0.0, 1.0]])
+    >>> bool(np.allclose(rotations_rpy(C)[0], rot_rpy(0.1, -0.2, 0.3), atol=1e-15, rtol=0))
+    True
+    """
+    C = np.atleast_2d(np.asarray(C, dtype=float))
+    c, s = np.cos(C), np.sin(C)
+    k = len(C)
+    one, zero = np.ones(k), np.zeros(k)
+    Rx = np.stack([one, zero, zero, zero, c[:, 0], -s[:, 0], zero, s[:, 0], c[:, 0]], axis=1).reshape(k, 3, 3)
+    Ry = np.stack([c[:, 1], zero, s[:, 1], zero, one, zero, -s[:, 1], zero, c[:, 1]], axis=1).reshape(k, 3, 3)
+    Rz = np.stack([c[:, 2], -s[:, 2], zero, s[:, 2], c[:, 2], zero, zero, zero, one], axis=1).reshape(k, 3, 3)
+    return Rz @ Ry @ Rx
+
+
+def full_configurations(dofs: tuple[str, ...], Q: np.ndarray) -> np.ndarray:
+    """The rows ``[x y z rx ry rz]`` (k, 6) of task configurations ``Q`` (k, n); missing dofs are 0."""
+    Q = np.atleast_2d(np.asarray(Q, dtype=float))
+    full = np.zeros((len(Q), 6))
+    full[:, [ALL_DOFS.index(name) for name in dofs]] = Q
+    return full
+
+
 def full_configuration(dofs: tuple[str, ...], q: np.ndarray) -> np.ndarray:
     """The 6-vector ``[x y z rx ry rz]`` of a task configuration ``q`` (missing dofs are 0)."""
     full = np.zeros(6)
@@ -206,6 +231,11 @@ def convex_from_points(points: np.ndarray):
     return fcl.Convex(points.astype(float), len(tris), faces.astype(np.int32))
 
 
+#: certified clearances are shrunk by this much (m), so that a point they settle is one FCL's
+#: ``collide`` (exact for boxes, to its GJK tolerance for convex shapes) classifies the same way
+CLEARANCE_MARGIN = 1e-6
+
+
 @dataclass
 class Scene:
     """The task's parts as FCL collision objects: the FCL :class:`~pfplan.oracle.ContactOracle`.
@@ -309,19 +339,83 @@ class Scene:
         lo, hi = self._moving_box[0] + shift, self._moving_box[1] + shift
         return [[np.all((lo <= b[1]) & (hi >= b[0]), axis=1) for b in boxes] for boxes in self._boxes]
 
+    def _shape_poses(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World poses of the moving shape at configurations ``Q`` (k, n): rotations (k, 3, 3), translations (k, 3)."""
+        full = full_configurations(self.task.dofs, Q)
+        R_WM = rotations_rpy(full[:, 3:])
+        R = R_WM @ self.X_MS[:3, :3]
+        t = R_WM @ self.X_MS[:3, 3] + full[:, :3]
+        return R, t
+
     def colliding_many(self, Q: np.ndarray, part: int | None = None) -> np.ndarray:
         """(k,) bool: whether the moving part overlaps any (or one) environment part at each ``Q[i]``.
 
         A plain yes/no ``collide``, stopping at the first part hit (the fast path for sampling);
-        with translations only, pieces whose bounding box is out of reach are not asked.
+        with translations only, pieces whose bounding box is out of reach are not asked. With
+        rotations the poses are computed for all of ``Q`` at once.
         """
         Q = np.asarray(Q, dtype=float)
         out = np.empty(len(Q), dtype=bool)
+        if self._axes is None:
+            R, t = self._shape_poses(Q)
+            objs = [obj for i in (range(len(self.environment)) if part is None else [part])
+                    for obj in self.environment[i]]
+            moving, request, collide, result = self.moving, self._bool_request, fcl.collide, fcl.CollisionResult
+            asked = 0
+            for k in range(len(Q)):
+                moving.setRotation(R[k])
+                moving.setTranslation(t[k])
+                hit = False
+                for obj in objs:
+                    asked += 1
+                    if collide(moving, obj, request, result()):
+                        hit = True
+                        break
+                out[k] = hit
+            self.queries += asked
+            return out
         near = self._near(Q)
         for k, q in enumerate(Q):
             self._place(q)
             out[k] = self._colliding(part, None if near is None else [[m[k] for m in row] for row in near])
         return out
+
+    def clearance_many(self, Q: np.ndarray, part: int) -> np.ndarray:
+        """(k,) a certified clearance (m) of the moving part from environment part ``part`` at each ``Q[i]``.
+
+        ``c > 0``: the parts are at least ``c`` apart; ``c < 0``: they overlap, and every motion
+        that moves no point of the moving part by ``-c`` or more keeps them overlapping; 0:
+        touching, or nothing certified. From separating axes of the parts' polytopes
+        (:func:`pfplan.separation.separation_many`), not from FCL (whose box distance can
+        overestimate), shrunk by ``CLEARANCE_MARGIN`` so that FCL's ``collide`` agrees.
+        Certified for boxes, convex parts and mesh pieces; a cylinder (a prism here, a true
+        cylinder in FCL) gives 0 everywhere.
+        """
+        from pfplan.features import MOVING, PiecewisePolytope
+        from pfplan.separation import separation_many
+
+        Q = np.asarray(Q, dtype=float)
+        if "cylinder" in (self.task.moving.shape, self.task.environment[part].shape):
+            return np.zeros(len(Q))
+        full = full_configurations(self.task.dofs, Q)
+        R, t = rotations_rpy(full[:, 3:]), full[:, :3]  # the moving polytope is in the part frame
+        env = self.polytopes[part]
+        pieces = env.pieces if isinstance(env, PiecewisePolytope) else (env,)
+        c = np.min([separation_many(self.polytopes[MOVING], R, t, piece) for piece in pieces], axis=0)
+        return np.where(np.abs(c) > CLEARANCE_MARGIN, c - np.sign(c) * CLEARANCE_MARGIN, 0.0)
+
+    @property
+    def motion_radius(self) -> float:
+        """A bound (m) on how far a point of the moving shape lies from the part frame's origin.
+
+        A change ``dq`` of the configuration moves no point of the shape farther than
+        ``|dq_translations| + motion_radius * sum |dq_rotations|`` (rotations turn about
+        world axes through the frame's origin, and roll-pitch-yaw angles turn the frame by at
+        most the sum of their changes).
+        """
+        from pfplan.features import MOVING
+
+        return float(np.max(np.linalg.norm(self.polytopes[MOVING].vertices, axis=1)))
 
     def penetration_many(self, Q: np.ndarray) -> np.ndarray:
         """(k, parts) penetration depth (m) of the moving part into each environment part; 0 if apart.

@@ -126,3 +126,49 @@ def test_labels_equal_the_query_of_every_hypothesis_on_the_shipped_tasks(shipped
     free = np.zeros(len(q), bool)
     assert np.array_equal(cs.labels(q, free_mask=free) & ~1, every)
     assert np.array_equal([cs.labels(x[None], free_mask=free[:1])[0] & ~1 for x in q[::7]], every[::7])
+
+
+def test_coarse_to_fine_grid_classification_matches_every_point_under_rotation():
+    """With a rotational dof the sampling grid is classified by blocks settled from certified
+    clearances (``_classify_grid``); every point must come out as ``colliding_many`` says,
+    for each part of a rotating task (peg tilted across the rim's corner, the hole, the bottom),
+    and the blocks must have saved queries."""
+    from pfplan.contact_space import _classify_grid
+    from pfplan.geometry import Scene
+    from pfplan.spec import load_task
+
+    task = load_task(ROOT / "tasks" / "peg_hole_3dof.yaml")
+    scene = Scene.from_task(task)
+    axes = [np.linspace(-0.0045, 0.0015, 41), np.linspace(-0.0045, 0.0015, 41), np.linspace(-0.06, 0.06, 21)]
+    pts = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+    for part in range(len(task.environment)):
+        before = scene.queries
+        fast = _classify_grid(scene, part, axes, task.rotational, block=8)
+        asked = scene.queries - before
+        full = scene.colliding_many(pts, part).reshape(fast.shape)
+        assert 0 < full.sum() < full.size  # the grid crosses this part's boundary
+        assert np.array_equal(fast, full), (part, int(np.count_nonzero(fast != full)))
+        assert asked < full.size / 2
+
+
+def test_clearance_certificates_hold_for_random_motions():
+    """A clearance c > 0 at q (apart by at least c) and c < 0 (overlapping by at least -c) must
+    survive every motion that moves no point of the peg by more than |c| (the bound of
+    ``Scene.motion_radius``)."""
+    from pfplan.geometry import Scene
+    from pfplan.spec import load_task
+
+    task = load_task(ROOT / "tasks" / "peg_hole_3dof.yaml")
+    scene = Scene.from_task(task)
+    rng = np.random.default_rng(3)
+    Q = np.c_[rng.uniform(-0.005, 0.002, 400), rng.uniform(-0.005, 0.003, 400), rng.uniform(-0.2, 0.2, 400)]
+    r = scene.motion_radius
+    for part in range(len(task.environment)):
+        c = scene.clearance_many(Q, part)
+        assert (c > 0).any() and (c < 0).any()
+        for q, ck in zip(Q[c != 0], c[c != 0]):
+            # random motions with |dx, dy| + r |drz| just under |c|
+            u = rng.normal(size=(20, 3))
+            u /= (np.linalg.norm(u[:, :2], axis=1) + r * np.abs(u[:, 2]))[:, None]
+            moved = q + 0.999 * abs(ck) * u
+            assert np.all(scene.colliding_many(moved, part) == (ck < 0)), (part, q, ck)
