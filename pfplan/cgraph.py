@@ -79,14 +79,51 @@ def frontiers(part: Partition) -> Frontiers:
 
 
 def _bisect_label(part: Partition, a: np.ndarray, b: np.ndarray, label_a: np.ndarray, iters: int = 20):
-    """Points between ``a`` and ``b`` (k, n) where the SP label stops being ``label_a``."""
+    """Points between ``a`` and ``b`` (k, n) where the SP label stops being ``label_a``.
+
+    The same bisection as asking :meth:`ContactSpace.labels` at every step, with fewer
+    queries: the box distance to a hypothesis changes by at most ``max_i |x_i - y_i| / U_i``
+    between two points (it is a distance in that norm), so a hypothesis whose distance is
+    farther from 1 than the rest of the bisection can move keeps its bit until the end and
+    is not asked again for that segment.
+    """
     cs = part.cs
-    lo, hi = np.zeros(len(a)), np.ones(len(a))
+    k = len(a)
+    lo, hi = np.zeros(k), np.ones(k)
+    if k == 0:
+        return a.copy()
+    reach = np.max(np.abs(b - a) / cs.U, axis=1)  # (k,) how far the whole segment moves
+    want = np.asarray(label_a, dtype=np.int64) & ~np.int64(1)
+    fixed_ok = np.ones(k, bool)  # the hypotheses settled so far agree with label_a
+    open_: dict[int, np.ndarray] = {}  # hypothesis -> rows where its bit may still change
+    x_lo, x_hi = np.minimum(a, b) / cs.U, np.maximum(a, b) / cs.U
+    for j in range(1, len(cs.hypotheses)):
+        pts = cs.hypotheses[j].points / cs.U
+        if len(pts) == 0:
+            rows = np.zeros(0, int)
+        else:  # the segments whose boxes may meet the hypothesis's samples
+            near = np.all((x_hi + 1.0 + 1e-9 >= pts.min(axis=0)) & (x_lo - 1.0 - 1e-9 <= pts.max(axis=0)), axis=1)
+            rows = np.flatnonzero(near)
+        bit = ((want >> j) & 1).astype(bool)
+        fixed_ok[bit & ~np.isin(np.arange(k), rows)] = False  # out of reach, but in label_a
+        if len(rows):
+            open_[j] = rows
     for _ in range(iters):
         t = 0.5 * (lo + hi)
         x = a + t[:, None] * (b - a)
+        left = 0.5 * (hi - lo) * reach + 1e-9  # how far the bisection can still move from x
         # compare contact bits only (free is not a C-surface and has no frontier of its own)
-        same = (cs.labels(x, free_mask=np.zeros(len(x), bool)) & ~np.int64(1)) == (label_a & ~np.int64(1))
+        same = fixed_ok.copy()
+        for j, rows in list(open_.items()):
+            rows = rows[fixed_ok[rows]]
+            if len(rows):
+                d = cs.box_distance(x[rows], j)
+                agree = (d <= 1.0) == (((want[rows] >> j) & 1) == 1)
+                same[rows] &= agree
+                settled = np.abs(d - 1.0) > left[rows]
+                fixed_ok[rows[settled & ~agree]] = False
+                rows = rows[~settled]
+            open_[j] = rows
         lo = np.where(same, t, lo)
         hi = np.where(same, hi, t)
     t = 0.5 * (lo + hi)

@@ -34,7 +34,7 @@ from pfplan.dofs import world_axis
 from pfplan.errors import GeometryError
 from pfplan.features import MOVING, BasicContact
 from pfplan.formations import find_formations
-from pfplan.geometry import Scene, dof_scales, part_vertices, pose_from_q
+from pfplan.geometry import Scene, dof_scales, full_configurations, part_vertices, rotations_rpy
 from pfplan.oracle import ContactOracle
 from pfplan.spec import Task
 
@@ -242,13 +242,18 @@ def _jacobian(task: Task, q: np.ndarray, p_W: np.ndarray, eps: float = 1e-7) -> 
     carry its rounding: the hybrid specs' force bases are written unrounded, and the
     chamfer task's differ by up to 1e-12 with the exact Jacobian.
     """
-    X = pose_from_q(task.dofs, q)
-    p_M = X[:3, :3].T @ (p_W - X[:3, 3])
-    J = np.zeros((3, len(q)))
-    for i in range(len(q)):
-        dq = np.zeros(len(q))
-        dq[i] = eps
-        Xp, Xm = pose_from_q(task.dofs, q + dq), pose_from_q(task.dofs, q - dq)
+    n = len(q)
+    step = np.eye(n) * eps
+    # the poses at q, q + eps e_i and q - eps e_i, as 4x4 matrices (the rotations of all at once)
+    full = full_configurations(task.dofs, np.vstack([q[None], q + step, q - step]))
+    X = np.zeros((2 * n + 1, 4, 4))
+    X[:, :3, :3] = rotations_rpy(full[:, 3:])
+    X[:, :3, 3] = full[:, :3]
+    X[:, 3, 3] = 1.0
+    p_M = X[0, :3, :3].T @ (p_W - X[0, :3, 3])
+    J = np.zeros((3, n))
+    for i in range(n):
+        Xp, Xm = X[1 + i], X[1 + n + i]
         J[:, i] = ((Xp[:3, :3] @ p_M + Xp[:3, 3]) - (Xm[:3, :3] @ p_M + Xm[:3, 3])) / (2 * eps)
     return J
 

@@ -284,3 +284,46 @@ def _solve_mode(delta, normals, tangents, mu, modes, tol):
             return None
     active = tuple(k for k, mode in enumerate(modes) if mode != "separate")
     return v, v - delta, active
+
+
+def widened_damper_many(D: np.ndarray, normal: np.ndarray, mu: float, tol: float = 1e-9):
+    """:func:`friction_damper` of one contact (widened cone, ``mu > 0``) for many directions at once.
+
+    Parameters
+    ----------
+    D : (M, n) commanded directions, scaled coordinates.
+    normal : (n,) the contact's unit generalized normal.
+    mu : Coulomb coefficient, > 0.
+
+    Returns
+    -------
+    V, F : (M, n) motions and reactions, as :func:`friction_damper` row by row.
+    active : (M,) bool, whether the contact is kept (its ``active`` is ``(0,)``, else ``()``).
+
+    >>> D = np.array([[np.sin(0.2), -np.cos(0.2)], [np.sin(0.5), -np.cos(0.5)], [0.0, 1.0]])
+    >>> V, F, act = widened_damper_many(D, np.array([0.0, 1.0]), 0.3)
+    >>> rows = [friction_damper(d, np.array([[0.0, 1.0]]), 0.3) for d in D]
+    >>> bool(np.allclose(V, [r[0] for r in rows], atol=1e-15)), act.tolist() == [len(r[2]) == 1 for r in rows]
+    (True, True)
+    """
+    D = np.asarray(D, dtype=float)
+    g = np.asarray(normal, dtype=float)
+    lam = np.maximum(0.0, -(D @ g)) / float(g @ g)  # (M,)
+    f0 = lam[:, None] * g[None, :]
+    pushed = np.linalg.norm(f0, axis=1) > tol
+    v0 = D + f0
+    kept = np.abs(v0 @ g) <= 1e-7
+    speed = np.linalg.norm(v0, axis=1)
+    size = np.linalg.norm(D, axis=1)  # |-delta|
+    along = -(D @ g)
+    cone = (size <= STICK_TOL) | ((along > 0) & (np.sqrt(np.maximum(0.0, size ** 2 - along ** 2))
+                                                 <= mu * along + STICK_TOL * size))
+    stick = pushed & ((speed <= mu * lam + tol) | cone)
+    slide = pushed & ~stick
+    V, F = D.copy(), np.zeros_like(D)
+    V[stick], F[stick] = 0.0, -D[stick]
+    scale = 1.0 - mu * lam[slide] / speed[slide]
+    V[slide] = v0[slide] * scale[:, None]
+    F[slide] = V[slide] - D[slide]
+    active = stick | (slide & kept)
+    return V, F, active

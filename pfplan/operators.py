@@ -38,7 +38,7 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
-from pfplan.friction import friction_damper
+from pfplan.friction import friction_damper, widened_damper_many
 from pfplan.cgraph import Frontiers
 from pfplan.pfstates import Partition, PFState
 
@@ -95,15 +95,23 @@ class _Motion:
         V, F = np.zeros_like(D), np.zeros_like(D)
         kept_h = np.full(len(D), -1)
         by_kept: dict = {}
-        for j in range(len(D)):
-            v, f, act = friction_damper(D[j], normals, mu, convex=hyp.convex)
-            V[j], F[j] = v, f
-            kept = frozenset(hyp.surfaces[k] for k in act)
-            by_kept.setdefault(kept, []).append(j)
-            if kept:
-                kept_h[j] = by_surfaces.get(kept, -1)
-        vnorm = np.array([np.linalg.norm(v) for v in V])
-        fnorm = np.array([np.linalg.norm(f) for f in F])
+        if mu > 0.0 and len(normals) == 1:  # one contact: all directions at once
+            V, F, active = widened_damper_many(D, normals[0], mu)
+            kept = frozenset(hyp.surfaces)
+            for key, rows in ((frozenset(), ~active), (kept, active)):
+                if rows.any():
+                    by_kept[key] = list(np.flatnonzero(rows))
+            kept_h[active] = by_surfaces.get(kept, -1)
+        else:
+            for j in range(len(D)):
+                v, f, act = friction_damper(D[j], normals, mu, convex=hyp.convex)
+                V[j], F[j] = v, f
+                kept = frozenset(hyp.surfaces[k] for k in act)
+                by_kept.setdefault(kept, []).append(j)
+                if kept:
+                    kept_h[j] = by_surfaces.get(kept, -1)
+        vnorm = np.linalg.norm(V, axis=1)
+        fnorm = np.linalg.norm(F, axis=1)
         return cls(V, F, vnorm, fnorm, kept_h, {k: np.array(js) for k, js in by_kept.items()})
 
     def __post_init__(self):

@@ -38,3 +38,35 @@ def test_contiguity_rules(shipped):
         for s in part.states:
             if s.sp == sp.index and not s.null_force:
                 assert g.has_edge(null.name, s.name)
+
+
+def test_frontier_bisection_is_the_label_bisection():
+    """``_bisect_label`` skips hypotheses that cannot change along a segment; it must land where
+    bisecting on the full label does, on every face between two SPs of a 3-dof task."""
+    from conftest import ROOT, analysis
+    from pfplan.cgraph import _bisect_label
+
+    an = analysis(str(ROOT / "tasks" / "block_corner_3d.yaml"))
+    part, cs = an.partition, an.cs
+    grid = part.sp_grid
+    a_idx, b_idx = [], []
+    for ax in range(grid.ndim):
+        e = np.eye(grid.ndim, dtype=int)[ax]
+        idx = np.argwhere(np.ones(grid.shape, bool))
+        idx = idx[idx[:, ax] < grid.shape[ax] - 1]
+        lo, hi = grid[tuple(idx.T)], grid[tuple((idx + e).T)]
+        keep = (lo != hi) & (lo >= 0) & (hi >= 0)
+        a_idx.append(idx[keep])
+        b_idx.append(idx[keep] + e)
+    a = part.origin + np.concatenate(a_idx) * part.cell
+    b = part.origin + np.concatenate(b_idx) * part.cell
+    label_a = part.label_grid[tuple(np.concatenate(a_idx).T)]
+    assert len(a) > 50
+    lo, hi = np.zeros(len(a)), np.ones(len(a))
+    for _ in range(20):
+        t = 0.5 * (lo + hi)
+        x = a + t[:, None] * (b - a)
+        same = (cs.labels(x, free_mask=np.zeros(len(x), bool)) & ~np.int64(1)) == (label_a & ~np.int64(1))
+        lo, hi = np.where(same, t, lo), np.where(same, hi, t)
+    expected = a + (0.5 * (lo + hi))[:, None] * (b - a)
+    assert np.array_equal(_bisect_label(part, a, b, label_a), expected)

@@ -209,3 +209,26 @@ def _push(an, deg: float):
     step = 0.2 * float(np.min(an.cs.U))
     w.step(delta, step)
     return w, delta, j, w.q - q0, step
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 3), st.floats(0.05, 1.5), st.integers(0, 10_000))
+def test_widened_damper_many_is_the_damper_row_by_row(n, mu, seed):
+    """The vectorised one-contact damper the transition model uses gives, for every direction,
+    the motion, reaction and kept contact of ``friction_damper`` (directions on the sphere, a few
+    on the friction cone's edge, where stick and slide meet)."""
+    from pfplan.friction import widened_damper_many
+
+    rng = np.random.default_rng(seed)
+    g = rng.normal(size=n)
+    g /= np.linalg.norm(g)
+    D = rng.normal(size=(200, n))
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    t = widened_tangents(g)[0]
+    edge = -(g + mu * t) / np.linalg.norm(g + mu * t)
+    D = np.vstack([D, edge, -g, g])
+    V, F, active = widened_damper_many(D, g, mu)
+    for k, d in enumerate(D):
+        v, f, act = friction_damper(d, g[None], mu)
+        assert np.allclose(V[k], v, atol=1e-12, rtol=0) and np.allclose(F[k], f, atol=1e-12, rtol=0), k
+        assert bool(active[k]) == (act == (0,)), (k, act)
