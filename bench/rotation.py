@@ -2,7 +2,8 @@
 
     .venv/bin/python bench/rotation.py [--tasks peg_hole_3dof peg_hole_ry] [--trials 30] [--seed 1]
 
-Per task: the stage times, peak memory (max RSS of this process), FCL queries, C-surfaces,
+Per task: the stage times (wall), the CPU time of the whole plan (this process; less
+sensitive to a shared machine's load than the wall times), peak memory (max RSS of this process), FCL queries, C-surfaces,
 formations, PF-states, CGraph edges, SOLGraph states; then per mode the success count over
 ``--trials`` trials (draws ``pfplan.trials.draw_trial(task, seed, i)``: offsets in every dof,
 the turn included), the failure reasons and the mean time to the goal.
@@ -38,13 +39,13 @@ def main() -> None:
     args = ap.parse_args()
     for name in args.tasks:
         task = load_task(ROOT / "tasks" / f"{name}.yaml")
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         an = analyse(task)
         sol = solve(an)
-        total = time.perf_counter() - t0
+        total, cpu = time.perf_counter() - t0, time.process_time() - c0
         formations = sum(1 for h in an.cs.hypotheses if len(h.surfaces) > 1)
         stages = ", ".join(f"{k} {v:.1f} s" for k, v in an.timings.items())
-        print(f"## {name}: plan {total:.1f} s ({stages}); peak RSS "
+        print(f"## {name}: plan {total:.1f} s wall, {cpu:.1f} s CPU ({stages}); peak RSS "
               f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB; {an.cs.fcl_queries:,} FCL queries")
         print(f"   {len(an.cs.surfaces)} C-surfaces, {formations} formations, {len(an.partition.states)} PF-states, "
               f"{an.cgraph.number_of_edges()} CGraph edges, SOLGraph {len(sol.states)} states", flush=True)

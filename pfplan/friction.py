@@ -65,6 +65,7 @@ With ``mu = 0`` every function here is :func:`pfplan.cones.damper`'s answer, bit
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import numpy as np
@@ -137,6 +138,17 @@ def _cone_generators(normals: np.ndarray, mu: float, tangents) -> np.ndarray:
     return np.vstack(rays)
 
 
+@functools.lru_cache(maxsize=4096)
+def _cached_generators(normals: bytes, n: int, mu: float, tangents: bytes | None) -> np.ndarray:
+    """:func:`_cone_generators` of normals and tangents given as bytes: a damper asked for many
+    directions against the same contacts builds their cone once."""
+    N = np.frombuffer(normals, dtype=float).reshape(-1, n)
+    T = None if tangents is None else np.frombuffer(tangents, dtype=float).reshape(len(N), -1, n)
+    rays = _cone_generators(N, mu, T)
+    rays.setflags(write=False)
+    return rays
+
+
 def in_friction_cone(force: np.ndarray, normals: np.ndarray, mu: float, tangents=None) -> bool:
     """Whether ``force`` (n,) lies in the friction cone of the contacts (module docstring).
 
@@ -157,7 +169,8 @@ def in_friction_cone(force: np.ndarray, normals: np.ndarray, mu: float, tangents
     if tangents is None and len(normals) == 1:
         along = float(normals[0] @ force)
         return along > 0 and np.sqrt(max(0.0, size ** 2 - along ** 2)) <= mu * along + STICK_TOL * size
-    rays = _cone_generators(normals, mu, tangents)
+    rays = _cached_generators(np.ascontiguousarray(normals, float).tobytes(), len(force), mu,
+                              None if tangents is None else np.ascontiguousarray(tangents, float).tobytes())
     _, res = nnls(rays.T, force / size)
     return res <= 1e-7
 
