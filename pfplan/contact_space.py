@@ -5,7 +5,9 @@ FCL for a task), never by signed distance:
 
 1. a grid of true configurations (spacing ``g``) covering the measured-configuration
    domain widened by the position uncertainty is classified colliding/free, part by part,
-   only where the part can be reached (a bound from bounding boxes or spheres);
+   only where the part can be reached (a bound from bounding boxes or spheres); with a
+   rotational dof coarse to fine, whole blocks settled by certified separating-axis
+   clearances (:func:`_classify_grid`, :mod:`pfplan.separation`), the same classification;
 2. every grid edge whose ends differ is bisected with ``collide`` to a boundary point;
 3. at each boundary point the FCL contact normal ``n_W`` and point ``p_W`` give the
    generalized normal ``J(q)^T n_W`` (scaled, DESIGN.md §2), and the point is kept only

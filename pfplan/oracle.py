@@ -34,7 +34,12 @@ class Contact:
 
 @runtime_checkable
 class ContactOracle(Protocol):
-    """Collision and contact queries at configurations of the moving part."""
+    """Collision and contact queries at configurations of the moving part.
+
+    An oracle may also offer ``clearance_many(Q, part)`` (certified clearances, m) and
+    ``motion_radius`` (m), as :class:`pfplan.geometry.Scene` does; with them the contact
+    space classifies its grid coarse to fine under rotation (:func:`pfplan.contact_space._classify_grid`).
+    """
 
     queries: int  #: number of queries answered so far (a cost measure)
 
