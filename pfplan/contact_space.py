@@ -113,7 +113,7 @@ class ContactSpace:
         A value <= 1 means the uncertainty box of ``q_hat`` meets C_h; values beyond
         ``bound`` are returned as ``inf`` (the query is much faster with a bound).
         """
-        tree = self.trees[h]
+        tree = self._distance_trees[h]
         q_hat = np.atleast_2d(q_hat)
         if tree is None:
             return np.zeros(len(q_hat))
@@ -148,6 +148,18 @@ class ContactSpace:
             free_mask = ~self.oracle.colliding_many(q_hat) if self.oracle else np.zeros(len(q_hat), bool)
         out |= ((out != 0) | free_mask).astype(np.int64)  # bit 0: free
         return out
+
+    @cached_property
+    def _distance_trees(self) -> tuple:
+        """Per hypothesis a k-d tree of ``points / U`` with large leaves, for :meth:`box_distance`.
+
+        A Chebyshev nearest-sample query on a densified surface meets many near-ties, and
+        :attr:`trees` (small leaves) visits many nodes for them; leaves of 256 points answer
+        about twice as fast with the same distances. :attr:`trees` stays for the nearest
+        sample's index (:meth:`normals_near`), where a tie could pick another sample.
+        """
+        return tuple(None if t is None else cKDTree(h.points / self.U, leafsize=256)
+                     for h, t in zip(self.hypotheses, self.trees))
 
     @cached_property
     def _sample_bounds(self) -> tuple[np.ndarray, np.ndarray]:
