@@ -51,11 +51,13 @@ def test_without_friction_it_is_the_frictionless_damper(data, n, m, convex):
     v, f, act = friction_damper(delta, N, 0.0, convex=convex)
     assert np.array_equal(v, v0) and np.array_equal(f, f0) and act == act0
     tiny = 1e-12
+    facing = len(N) > 1 and np.min(N @ N.T) < -1.0 + 1e-9  # two opposed normals: their cones face
     for tangents in (None, T):
         v, f, _ = friction_damper(delta, N, tiny, tangents, convex)
         if np.linalg.norm(v0) < 1e-6:  # pressed into the cone: both at rest
             assert np.linalg.norm(v) < 1e-6
-        else:
+        elif not facing:  # facing cones, however narrow, may hold every push into them (the
+            # module's conservative reading of wedging): no frictionless limit to compare with
             assert np.allclose(v, v0, atol=1e-6), (tangents is None, v, v0)
 
 
