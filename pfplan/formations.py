@@ -27,7 +27,6 @@ if TYPE_CHECKING:
 def find_formations(task: Task, oracle: ContactOracle, surfaces: list[Surface], step, scales) -> list[tuple]:
     """Pairs (and, in 3 dof, triples) of C-surfaces that meet: ``(members, points (k, n), convex)``."""
     out = []
-    rotates = any(task.rotational)
     for i, j in combinations(range(len(surfaces)), 2):
         si, sj = surfaces[i], surfaces[j]
         if abs(np.dot(si.normal, sj.normal)) > 1 - 1e-6:
@@ -64,63 +63,15 @@ def find_formations(task: Task, oracle: ContactOracle, surfaces: list[Surface], 
         if len(pts) == 0:
             continue
         # convex or concave: a point on the free side of i only
-        on_both = None
-        if rotates:  # curved surfaces: the test at points on both exact constraints g = 0 (DESIGN.md §3)
-            on_both = [p for p in (project((si.contact, sj.contact), p, scales) for p in pts) if p is not None]
-        if on_both:
-            convex = _convex_rotating((si.contact, sj.contact), oracle, np.asarray(on_both), step, scales)
-        else:
-            t = (si.normal - sj.normal) / scales
-            t /= np.linalg.norm(t)
-            eps = float(np.min(step))
-            v = pts[len(pts) // 2]
-            convex = not oracle.colliding_many((v + eps * t)[None])[0]
+        t = (si.normal - sj.normal) / scales
+        t /= np.linalg.norm(t)
+        eps = float(np.min(step))
+        v = pts[len(pts) // 2]
+        convex = not oracle.colliding_many((v + eps * t)[None])[0]
         out.append(((i, j), pts, convex))
     if task.n >= 3:
         out += _vertices(oracle, surfaces, out, step, scales)
     return out
-
-
-def project(contacts, q: np.ndarray, scales: np.ndarray, iters: int = 8, tol: float = 1e-10) -> np.ndarray | None:
-    """``q`` (n,) moved onto ``g_k(q) = 0`` for every basic contact ``k`` of ``contacts``: Gauss-Newton
-    steps of least norm in scaled coordinates on the exact constraints
-    (:meth:`pfplan.features.BasicContact.g`), gradients by central differences. ``None`` when it
-    does not converge to within ``tol`` (m).
-
-    With a rotational dof the C-surfaces are curved and the planes of one sampled normal each meet
-    away from where the surfaces do (tens of micrometres on an 8 mm peg), far enough to read a
-    concave corner as convex; the exact constraints place a formation's points on both surfaces.
-    """
-    x = np.asarray(q, float) * scales
-    h = 1e-7
-    eye = np.eye(len(x))
-    for _ in range(iters):
-        g = np.array([c.g(x / scales) for c in contacts])
-        if np.max(np.abs(g)) <= tol:
-            return x / scales
-        G = np.array([[(c.g((x + h * e) / scales) - c.g((x - h * e) / scales)) / (2 * h) for e in eye]
-                      for c in contacts])
-        x = x - G.T @ np.linalg.lstsq(G @ G.T, g, rcond=1e-9)[0]  # least norm, also for coincident constraints
-    g = np.array([c.g(x / scales) for c in contacts])
-    return x / scales if np.max(np.abs(g)) <= tol else None
-
-
-def _convex_rotating(contacts, oracle: ContactOracle, pts: np.ndarray, step, scales) -> bool:
-    """Convexity of a formation of curved C-surfaces: at up to nine of its points (on both surfaces),
-    a short step of the local normals' difference ``N_i - N_j`` (scaled, the free side of ``i`` and
-    into ``j``'s half-space), and the reverse; convex when either lands free at most of them."""
-    eps = 0.25 * float(np.min(step * scales))
-    picks = pts[np.unique(np.linspace(0, len(pts) - 1, min(9, len(pts))).round().astype(int))]
-    free = 0
-    for v in picks:
-        Ni, Nj = contacts[0].normal_at(v), contacts[1].normal_at(v)
-        t = Ni - Nj
-        if np.linalg.norm(t) < 1e-9:
-            continue
-        t = eps * t / np.linalg.norm(t) / scales
-        probes = np.stack([v + t, v - t])
-        free += int(not np.all(oracle.colliding_many(probes)))
-    return 2 * free > len(picks)
 
 
 def _vertices(oracle: ContactOracle, surfaces: list[Surface], pairs, step, scales):
