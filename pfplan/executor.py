@@ -7,7 +7,8 @@ controller commands. At every decision it
    state space (:meth:`pfplan.state_space.StateSpace.classify`; a new state must be seen
    ``confirm`` times in a row, so a single noisy sample does not switch the operator; an
    observation it calls impossible is moved by at most 5% of U to the nearest state, or,
-   pressed, back along its force by at most 0.8 mm: contact compliance);
+   pressed, back along its force by at most 0.8 mm, or its turn back by at most 3 U: contact
+   compliance);
 2. in a goal state ends with ``success`` on a firm reading (``GOAL_FORCE`` times U_M;
    until then the last command goes on); in a SOLGraph state applies the central
    direction of that state's operator set; in a state outside SOLGraph replans from it
@@ -50,6 +51,8 @@ from pfplan.stillness import StillWatch
 SNAP = (0.02, 0.05)
 #: distances (m, scaled) by which a pressed impossible observation is moved back along its force
 COMPLIANCE = (5e-5, 1e-4, 2e-4, 3e-4, 4.5e-4, 6e-4, 8e-4)
+#: fractions of U by which a pressed impossible observation's turn (each rotational dof) is moved back
+TURN_COMPLIANCE = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 #: a goal state is success on a reading of at least GOAL_FORCE * U_M
 GOAL_FORCE = 2.0
 #: loops escaped by re-planning in one run before ``loop limit`` ends it
@@ -215,7 +218,65 @@ class Executor:
                 s = space.classify(q_hat + depth * out, f_hat)
                 if s is not None:
                     return s
+            # a pressed part tilts by the sinking of its contacts over their lever (a few mm): its
+            # measured turn can lie beyond what the rigid parts allow by more than U, though the
+            # pose moved back along the force barely turns; try the turn moved back alone
+            rotational = np.flatnonzero(self.an.task.rotational)
+            turned = []
+            for frac in TURN_COMPLIANCE:
+                for i in rotational:
+                    for sign in (-1.0, 1.0):
+                        dq = np.zeros(len(U))
+                        dq[i] = sign * frac * U[i]
+                        turned.append(q_hat + dq)
+                        s = space.classify(turned[-1], f_hat)
+                        if s is not None:
+                            return s
+            if len(rotational):
+                for q in [q_hat] + turned:
+                    s = self._pressed_into_goal(q, f_hat)
+                    if s is not None:
+                        return s
         return None
+
+    def _pressed_into_goal(self, q_hat: np.ndarray, f_hat: np.ndarray):
+        """The goal force state of the SP of ``q_hat`` nearest to the reading, when a reading that no
+        state holds is explained only by contacts that touch every goal part; else ``None``.
+
+        With a rotational dof a part seated in a corner of the goal (a vertex or a face flush on two
+        faces at once: a formation of zero measure in the turn, which the sampled contact space
+        misses) presses with a force in the cone of two surfaces' normals that no hypothesis has. The
+        reading is explained by a pair (or one) of the surfaces of the SP's label whose normals at
+        ``q_hat``, widened by ``U_phi`` and the friction angle, span it; when every such explanation
+        touches all the goal parts, the part is at the goal whichever it is. Tasks with a goal region
+        are left alone (the region is a property of configurations, not of contacts)."""
+        task = self.an.task
+        if task.goal.region is not None or not task.goal.contacts:
+            return None
+        part, cs = self.an.partition, self.an.cs
+        sp = part.sp_of(q_hat)
+        if sp is None:
+            return None
+        goals = [s for s in part.states if s.sp == sp and s.goal and not s.null_force]
+        if not goals:
+            return None
+        from pfplan.cones import angle_to_cone
+
+        d = f_hat / np.linalg.norm(f_hat)
+        widen = task.uncertainty.force_angle + float(np.arctan(task.friction))
+        surfaces = [h for h in part.sps[sp].hypotheses if len(cs.hypotheses[h].surfaces) == 1]
+        normals = {h: cs.normals_near(h, q_hat)[0] for h in surfaces}
+        need = set(task.goal.contacts)
+        explained = []
+        for k, h1 in enumerate(surfaces):
+            for h2 in surfaces[k:]:
+                G = np.stack([normals[h1], normals[h2]]) if h2 != h1 else normals[h1][None]
+                if float(angle_to_cone(d[None], G)[0]) <= widen:
+                    explained.append(cs.hypotheses[h1].parts | cs.hypotheses[h2].parts)
+        if not explained or not all(need <= set(parts) for parts in explained):
+            return None
+        D = part.dirs.vectors
+        return max(goals, key=lambda s: float(np.max(D[s.directions] @ d)))
 
     def _enter(self, t: float, name: str) -> None:
         self.state = name

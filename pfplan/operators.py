@@ -310,8 +310,22 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
     return out
 
 
-def central_direction(dirs, mask: np.ndarray) -> tuple[np.ndarray, float]:
-    """The direction of ``mask`` with the largest angular margin to its boundary, and that margin."""
+#: with rotational dofs, the central direction is the least turning one among the directions whose
+#: margin is at least this fraction of the set's largest (:func:`central_direction`)
+TURN_MARGIN_FRACTION = 0.5
+
+
+def central_direction(dirs, mask: np.ndarray, rotational=None) -> tuple[np.ndarray, float]:
+    """The direction of ``mask`` with the largest angular margin to its boundary, and that margin.
+
+    ``rotational`` (n,) bool marks the rotational dofs. When there are any, the direction returned
+    is, among those of the set whose margin is at least :data:`TURN_MARGIN_FRACTION` of the largest,
+    the one with the smallest rotational component (scaled; ties: the larger margin). Every direction
+    of the set is sound for the plan; a command that turns the part less keeps the run nearer the
+    measured orientation the plan was made for, where the widest-margin direction of a set made mostly
+    of turns drives the part into a tilt that the simulated (compliant) contacts let grow past the
+    workspace (BENCHMARKS.md, "Tasks with a rotational dof").
+    """
     D = dirs.vectors
     inside = np.flatnonzero(mask)
     if len(inside) == 0:
@@ -320,8 +334,15 @@ def central_direction(dirs, mask: np.ndarray) -> tuple[np.ndarray, float]:
     if len(outside) == 0:
         return D[inside[0]], np.pi
     cos = np.max(D[inside] @ D[outside].T, axis=1)
-    k = int(np.argmin(cos))
-    return D[inside[k]], float(np.arccos(np.clip(cos[k], -1, 1)))
+    rotational = np.zeros(D.shape[1], bool) if rotational is None else np.asarray(rotational, bool)
+    if not rotational.any():
+        k = int(np.argmin(cos))
+        return D[inside[k]], float(np.arccos(np.clip(cos[k], -1, 1)))
+    margin = np.arccos(np.clip(cos, -1, 1))
+    cand = np.flatnonzero(margin >= TURN_MARGIN_FRACTION * margin.max() - 1e-12)
+    turn = np.round(np.linalg.norm(D[inside[cand]][:, rotational], axis=1), 3)
+    k = int(cand[np.lexsort((-margin[cand], turn))[0]])
+    return D[inside[k]], float(margin[k])
 
 
 def arcs_deg(dirs, mask: np.ndarray) -> list[tuple[float, float]]:

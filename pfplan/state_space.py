@@ -152,7 +152,7 @@ class DenseStateSpace:
     def central_direction(self, mask: np.ndarray) -> tuple[np.ndarray, float]:
         key = mask.tobytes()  # re-plans meet the same sets again: computed once each
         if key not in self._central:
-            self._central[key] = central_direction(self.dirs, mask)
+            self._central[key] = central_direction(self.dirs, mask, self.task.rotational)
         return self._central[key]
 
     def successor_count(self, name: str) -> np.ndarray:

@@ -100,3 +100,28 @@ def test_meeting_the_bottom_while_pressed_on_the_wall_is_a_possible_transition()
     assert space.state(path[-1]).goal and path[-1].endswith("D") and w.contacts == {b, d}
     assert all(space.successors(x).get(y, np.zeros(1, bool))[j] if y in space.successors(x) else False
                for x, y in zip(path[:-1], path[1:])), path
+
+
+def test_with_a_turn_the_central_direction_turns_least_among_the_wide_ones():
+    """A set that is wide along a turn: the plain central direction (largest margin) turns the part a
+    lot; with the dof marked rotational the direction returned keeps at least half that margin and
+    turns less, and with no rotational dof the answer is the plain one, bit for bit."""
+    from pfplan.directions import candidate_directions
+    from pfplan.operators import TURN_MARGIN_FRACTION, central_direction
+
+    dirs = candidate_directions(3, 360)
+    D = dirs.vectors
+    aim = np.array([0.3, -0.3, -0.9]) / np.linalg.norm([0.3, -0.3, -0.9])  # mostly a turn
+    mask = D @ aim >= np.cos(np.radians(50))
+    plain, plain_margin = central_direction(dirs, mask)
+    assert np.array_equal(plain, central_direction(dirs, mask, (False, False, False))[0])
+    turn, margin = central_direction(dirs, mask, (False, False, True))
+    assert mask[dirs.nearest(turn)[0]]
+    assert margin >= TURN_MARGIN_FRACTION * plain_margin - 1e-9
+    assert abs(turn[2]) < abs(plain[2]) - 0.1
+    # no direction of the set with that much margin turns less
+    inside = np.flatnonzero(mask)
+    outside = np.flatnonzero(~mask)
+    m = np.arccos(np.clip(np.max(D[inside] @ D[outside].T, axis=1), -1, 1))
+    wide = inside[m >= TURN_MARGIN_FRACTION * plain_margin - 1e-12]
+    assert abs(turn[2]) <= np.min(np.abs(D[wide, 2])) + 1e-3

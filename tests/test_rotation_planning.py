@@ -113,3 +113,25 @@ def test_a_short_run_of_each_shipped_task_with_rotation_reaches_the_goal(task, m
     ops = Operators.from_solution(an, solve(an))
     ok = [run_one(an, ops, mode, draw_trial(an.task, 1, i))[0]["success"] for i in range(2)]
     assert all(ok), ok
+
+
+def test_a_pressed_reading_spanned_only_by_goal_contacts_is_taken_as_the_goal(turned):
+    """The executor's allowance for a part seated in its goal in a way the sampled contact space
+    misses: a reading spanned by a floor and a wall contact together (45 degrees from each, far
+    outside U_phi of either) is the goal state of the SP, because every pair of contacts that
+    explains it touches both goal parts; a reading along one floor contact's normal is not (the
+    floor alone does not touch the wall)."""
+    from pfplan.executor import Executor, Operators
+
+    ex = Executor(turned, Operators.from_solution(turned, solve(turned)), "damping")
+    cs = turned.cs
+    q = np.array([0.0005, 0.0005, 0.0])  # the block in the corner, within U of both faces
+    label = turned.partition.sps[turned.partition.sp_of(q)].hypotheses
+    floor = [h for h in label if cs.hypotheses[h].parts == {"floor"} and len(cs.hypotheses[h].surfaces) == 1]
+    wall = [h for h in label if cs.hypotheses[h].parts == {"wall"} and len(cs.hypotheses[h].surfaces) == 1]
+    assert floor and wall
+    n_floor, n_wall = cs.normals_near(floor[0], q)[0], cs.normals_near(wall[0], q)[0]
+    both = n_floor + n_wall
+    s = ex._pressed_into_goal(q, 5.0 * both / np.linalg.norm(both))
+    assert s is not None and s.goal and not s.null_force
+    assert ex._pressed_into_goal(q, 5.0 * n_floor) is None
