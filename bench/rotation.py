@@ -1,6 +1,7 @@
 """Tasks with a rotational dof (issue 8): plan time and size, then trials per mode in Drake.
 
     .venv/bin/python bench/rotation.py [--tasks peg_hole_3dof peg_hole_ry] [--trials 30] [--seed 1]
+        [--first 0] [--analyses DIR]
 
 Per task: the stage times, peak memory (max RSS of this process), FCL queries, C-surfaces,
 formations, PF-states, CGraph edges, SOLGraph states; then per mode the success count over
@@ -21,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from models.runner import run_one  # noqa: E402
+from pfplan.cache import pickle_without_scene, unpickle_with_scene  # noqa: E402
 from pfplan.executor import Operators  # noqa: E402
 from pfplan.pipeline import analyse, solve  # noqa: E402
 from pfplan.spec import load_task  # noqa: E402
@@ -35,11 +37,23 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=30)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--modes", nargs="+", default=list(MODES))
+    ap.add_argument("--first", type=int, default=0, help="index of the first trial (default 0)")
+    ap.add_argument("--analyses", type=Path, default=None,
+                    help="folder of pickled analyses <task>.an.pkl: read when present (the plan is made "
+                         "anew), else analysed and written there; the stage times are then those of the "
+                         "run that wrote them")
     args = ap.parse_args()
     for name in args.tasks:
         task = load_task(ROOT / "tasks" / f"{name}.yaml")
         t0 = time.perf_counter()
-        an = analyse(task)
+        stored = args.analyses / f"{name}.an.pkl" if args.analyses else None
+        if stored is not None and stored.exists():
+            an = unpickle_with_scene(stored.read_bytes(), task)
+        else:
+            an = analyse(task)
+            if stored is not None:
+                stored.parent.mkdir(parents=True, exist_ok=True)
+                stored.write_bytes(pickle_without_scene(an, task))
         sol = solve(an)
         total = time.perf_counter() - t0
         formations = sum(1 for h in an.cs.hypotheses if len(h.surfaces) > 1)
@@ -49,15 +63,17 @@ def main() -> None:
         print(f"   {len(an.cs.surfaces)} C-surfaces, {formations} formations, {len(an.partition.states)} PF-states, "
               f"{an.cgraph.number_of_edges()} CGraph edges, SOLGraph {len(sol.states)} states", flush=True)
         ops = Operators.from_solution(an, sol)
-        print("| mode | success | failures | time to goal mean (s) | replans |")
-        print("|---|---|---|---|---|")
+        print("| mode | success | failures | time to goal mean (s) | replans | failed trials |")
+        print("|---|---|---|---|---|---|")
         for mode in args.modes:
-            recs = [run_one(an, ops, mode, draw_trial(task, args.seed, i))[0] for i in range(args.trials)]
+            recs = [run_one(an, ops, mode, draw_trial(task, args.seed, i))[0]
+                    for i in range(args.first, args.first + args.trials)]
             ok = [r for r in recs if r["success"]]
             fails = Counter(r["reason"] for r in recs if not r["success"])
             mean = sum(r["time"] for r in ok) / len(ok) if ok else float("nan")
+            failed = [r["trial"] for r in recs if not r["success"]]
             print(f"| {mode} | {len(ok)}/{len(recs)} | {', '.join(f'{k} {v}' for k, v in fails.items()) or '-'} | "
-                  f"{mean:.2f} | {sum(r['replans'] for r in recs)} |", flush=True)
+                  f"{mean:.2f} | {sum(r['replans'] for r in recs)} | {failed} |", flush=True)
 
 
 if __name__ == "__main__":
