@@ -91,13 +91,11 @@ def test_the_turning_block_reaches_the_corner_in_drake(turned, mode):
 ROTATING = [p.name for p in TASKS if rotates(p)]
 
 
-#: known failures of the first two draws (seed 1), measured over 30 trials in BENCHMARKS.md: the peg
-#: turns out of the workspace (peg_hole_ry, damping 21/30) or wedges (peg_tilt_3dof, 11/30 and 9/30)
-KNOWN = {("peg_hole_ry.yaml", "damping"): "the turn leaves the workspace (BENCHMARKS.md: 21/30)",
-         ("peg_tilt_3dof.yaml", "damping"): "the peg wedges (BENCHMARKS.md: 11/30)",
-         ("peg_tilt_3dof.yaml", "stiffness"): "the peg wedges (BENCHMARKS.md: 9/30)"}
-SHORT_RUNS = [pytest.param(t, m, marks=pytest.mark.xfail(reason=KNOWN[t, m], strict=False)) if (t, m) in KNOWN
-              else (t, m) for t in ROTATING for m in ("damping", "stiffness", "hybrid")]
+#: every (task, mode) pair: the first two draws (seed 1) reach the goal; BENCHMARKS.md has 30 and 100
+#: trials per mode ("Tasks with a rotational dof"). The xfail marks of peg_hole_ry/damping and
+#: peg_tilt_3dof/damping and stiffness went with the turn-sparing central direction and the
+#: executor's allowance for a pressed part's tilt (trials 0 and 1 succeed in all three).
+SHORT_RUNS = [(t, m) for t in ROTATING for m in ("damping", "stiffness", "hybrid")]
 
 
 @pytest.mark.slow
