@@ -22,8 +22,10 @@ controller commands. At every decision it
    escaped before (re-planning did not end it) gets one command for all its states
    instead: the command under which the run first entered one of them (else the most
    goal-ward of their commands), one that jams or leaves the workspace in none of them,
-   so the part keeps moving one way through states the sensors cannot tell apart. ``loop limit`` ends the run only when no such plan exists or when
-   ``MAX_ESCAPES`` escapes did not end the looping; and
+   so the part keeps moving one way through states the sensors cannot tell apart; so does a
+   loop from which no re-plan exists. ``loop limit`` ends the run only when neither a plan
+   nor such a command exists, or when ``MAX_ESCAPES`` escapes did not end the looping. The
+   run-time plans are kept (:class:`ReplanMemo`, shared by the trials of a campaign); and
 4. ends with ``jam`` when a non-goal state holds while the measured pose stays still for
    ``control.jam_time``.
 
@@ -73,6 +75,10 @@ class Operators:
     central: dict[str, np.ndarray]
     specs: dict[str, ControlSpecs]
     masks: dict[str, np.ndarray] = field(default_factory=dict)  #: the sets, over the candidate directions
+    #: run-time plans already made, shared by every copy (the trials of one campaign): a plan from
+    #: a state depends only on the analysis, the state and the directions forbidden, so a replan
+    #: met again in a later trial is looked up, not planned afresh (minutes on the mesh task)
+    plan_memo: "ReplanMemo" = field(default_factory=lambda: ReplanMemo(), repr=False, compare=False)
 
     @classmethod
     def from_solution(cls, an: Analysis, sol: Solution) -> "Operators":
@@ -100,8 +106,9 @@ class Operators:
         return cls(central=central, specs=specs, masks=masks)
 
     def copy(self) -> "Operators":
-        """An independent copy (a trial's replans must not leak into the next trial)."""
-        return Operators(dict(self.central), dict(self.specs), dict(self.masks))
+        """An independent copy (a trial's replans must not leak into the next trial); the memo of
+        run-time plans is shared."""
+        return Operators(dict(self.central), dict(self.specs), dict(self.masks), self.plan_memo)
 
     def merge(self, other: "Operators") -> None:
         """Add the operators of states this plan does not cover; keep its own.
@@ -123,6 +130,31 @@ class Operators:
         self.central.update(other.central)
         self.specs.update(other.specs)
         self.masks.update(other.masks)
+
+
+class ReplanMemo:
+    """The run-time plans of a campaign: :func:`pfplan.pipeline.solve` from a state with some
+    directions forbidden, as operators, or the :class:`NoPlanError` it raised (the same
+    arguments give the same plan: the planner is deterministic)."""
+
+    def __init__(self) -> None:
+        self._plans: dict[tuple, "Operators | NoPlanError"] = {}
+
+    def __len__(self) -> int:
+        return len(self._plans)
+
+    def operators(self, an: Analysis, name: str, forbid: dict[str, np.ndarray] | None = None) -> "Operators":
+        """The operators of the plan from ``name`` with ``forbid``; raises its NoPlanError."""
+        key = (name, tuple(sorted((s, np.asarray(m, bool).tobytes()) for s, m in (forbid or {}).items())))
+        if key not in self._plans:
+            try:
+                self._plans[key] = Operators.from_solution(an, solve(an, name, forbid=forbid))
+            except NoPlanError as exc:
+                self._plans[key] = exc
+        found = self._plans[key]
+        if isinstance(found, NoPlanError):
+            raise found
+        return found.copy()
 
 
 class Executor:
@@ -255,18 +287,23 @@ class Executor:
         sets = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in loop if s in self.ops.masks})
         ways_back = with_forbidden(sets, {s: ways_into(self.an.space, s, loop) for s in loop})
         here = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in (name,) if s in self.ops.masks})
-        sol = None
+        new = None
         for forbid in (ways_back, sets, here):
             try:
-                sol = solve(self.an, name, forbid=forbid)
+                new = self.ops.plan_memo.operators(self.an, name, forbid)
                 break
             except NoPlanError:
                 continue
-        if sol is None:
-            self.outcome = Outcome.LOOP_LIMIT
+        if new is None:
+            # no other strategy exists from here: command the loop's states alike, as for a
+            # loop met again, before giving up
+            if self._command_alike(loop):
+                self._count_visits_from(name)
+            else:
+                self.outcome = Outcome.LOOP_LIMIT
             return
         self._forbidden = forbid
-        self.ops.override(Operators.from_solution(self.an, sol))
+        self.ops.override(new)
         self._count_visits_from(name)
 
     def _count_visits_from(self, name: str) -> None:
@@ -319,11 +356,11 @@ class Executor:
     def _replan(self, name: str) -> None:
         self.replans += 1
         try:
-            sol = solve(self.an, name)
+            new = self.ops.plan_memo.operators(self.an, name)
         except NoPlanError:
             self.outcome = Outcome.REPLAN_FAILED
             return
-        self.ops.merge(Operators.from_solution(self.an, sol))
+        self.ops.merge(new)
 
     def _goal_reached(self, f_hat: np.ndarray) -> bool:
         """A goal state is success only on a firm reading, ``|f| >= GOAL_FORCE * U_M``: just
