@@ -194,3 +194,57 @@ def test_a_pressed_pose_sunk_past_the_uncertainty_is_read_back_along_its_force(c
     for k in range(3):  # pulled away from the floor instead: no force to read it back by
         d = ex.decide(0.01 * k, q, np.zeros(2))
     assert d.state is None
+
+
+def test_a_loop_with_no_plan_out_of_it_is_commanded_alike(corner, monkeypatch):
+    """When no re-plan exists from a loop met at run time (every escape's forbidding leaves no
+    plan), its states get one command that jams or leaves the workspace in none of them, and
+    the run goes on, instead of ending in ``loop limit`` (the mesh peg chattered between null
+    states above the block this way)."""
+    import pfplan.executor as executor
+    from pfplan.errors import NoPlanError
+
+    ex = Executor(corner, Operators.from_solution(corner, solve(corner)), "damping", confirm=1)
+
+    def no_plan(*args, **kwargs):
+        raise NoPlanError("no plan (test)")
+
+    monkeypatch.setattr(executor, "solve", no_plan)
+    limit = corner.task.control.loop_limit
+    for k in range(limit + 1):
+        ex.decide(0.02 * k, *FREE_ABOVE)
+        if ex.escapes:
+            break
+        ex.decide(0.02 * k + 0.01, *ON_FLOOR)
+    assert ex.escapes and ex.outcome is None
+    a, b = ex.ops.central["aO"], ex.ops.central["aA"]
+    assert np.allclose(a, b)
+    j = int(corner.partition.dirs.nearest(a)[0])
+    assert not corner.space.bad("aO")[j] and not corner.space.bad("aA")[j]
+
+
+def test_run_time_plans_are_made_once_for_all_copies_of_the_operators(corner, monkeypatch):
+    """The trials of a campaign share their run-time plans: a second trial entering the same
+    state outside the plan looks the plan up, and gets the same operators as the first."""
+    import pfplan.executor as executor
+
+    calls = []
+
+    def counting(*args, **kwargs):
+        calls.append(args[1:])
+        return solve(*args, **kwargs)
+
+    monkeypatch.setattr(executor, "solve", counting)
+    ops = Operators.from_solution(corner, solve(corner, "aO"))
+    assert "bB" not in ops.specs
+    centrals = []
+    for _ in range(2):  # two trials, each on its own copy
+        ex = Executor(corner, ops.copy(), "damping")
+        for t in (0.0, 0.01):
+            ex.decide(t, np.array([0.0005, 0.08]), RIGHT)  # bB: against the wall
+        assert ex.replans == 1 and "bB" in ex.ops.specs
+        centrals.append(ex.ops.central["bB"])
+    assert calls == [("bB",)]
+    assert "bB" not in ops.specs  # the trials' replans did not leak into the plan
+    assert np.allclose(centrals[0], centrals[1])
+    assert np.allclose(centrals[0], Operators.from_solution(corner, solve(corner, "bB")).central["bB"])
