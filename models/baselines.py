@@ -18,6 +18,7 @@ import numpy as np
 
 from controllers.command import Command
 from models.trial import TrialLog, run_trial
+from pfplan.dofs import ROTATIONAL
 from pfplan.errors import PfplanError
 from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis
@@ -44,9 +45,15 @@ def _in_region(an: Analysis, points: np.ndarray) -> bool:
     return bool(np.all(points >= r[:, 0]) and np.all(points <= r[:, 1]))
 
 
+def translational_mask(an: Analysis) -> np.ndarray:
+    """Which of the task's dofs are translations, shape (n,) bool."""
+    return np.array([d not in ROTATIONAL for d in an.task.dofs])
+
+
 def insertion_direction(an: Analysis) -> np.ndarray:
     """The unit insertion direction (scaled): ``control.spiral.direction``, else minus the mean
-    outward normal of the C-surfaces of the goal's parts."""
+    outward normal of the C-surfaces of the goal's parts; in either case projected on the
+    translational dofs (the rotational ones are held compliant, :class:`SpiralPolicy`)."""
     given = an.task.control.spiral.direction
     if given is not None:
         e = np.asarray(given, float)
@@ -57,8 +64,11 @@ def insertion_direction(an: Analysis) -> np.ndarray:
         if not normals:
             raise PfplanError("no C-surface of a goal part: give control.spiral.direction")
         e = -np.mean(np.asarray(normals, float), axis=0)
+    e = np.where(translational_mask(an), e, 0.0)
     if np.linalg.norm(e) < 1e-9:
-        raise PfplanError("the goal parts' normals cancel out: give control.spiral.direction")
+        what = "control.spiral.direction has" if given is not None else "the goal parts' normals have"
+        raise PfplanError(f"{what} no translational component: give control.spiral.direction along the "
+                          "translational dofs")
     return e / np.linalg.norm(e)
 
 
@@ -129,6 +139,15 @@ class SpiralPolicy:
 
     Phases: ``approach``, ``descend``, ``search``, ``insert`` (:mod:`pfplan.spiral`). Mutable:
     one policy per trial.
+
+    With rotational dofs (e.g. x y rz) the insertion direction and the search plane lie among
+    the translational dofs only: the spiral never turns the part. The rotational dofs are held
+    **compliant** in every phase: their velocity is ``A·f̂_rot`` (``A`` the task's
+    ``control.admittance``, ``f̂_rot`` the measured generalized torques, scaled), so a part
+    pressed on a rim or a wall turns to fit it, as a remote-centre-compliance wrist would; held
+    rigidly at the start orientation, an orientation error of the hole near the clearance
+    angle wedges the part in the hole's mouth. Without contact the torques are zero and the
+    part keeps its start orientation. On a task without rotations nothing changes.
     """
 
     GAIN = 20.0  #: 1/s, lateral tracking of the spiral path and of the approach point
@@ -139,7 +158,8 @@ class SpiralPolicy:
         self.c, self.p = task.control, task.control.spiral
         self.scales = np.asarray(an.cs.scales, float)
         self.e = insertion_direction(an)
-        self.basis = plane_basis(self.e)
+        self.trans = translational_mask(an)
+        self.basis = _embedded_plane_basis(self.e, self.trans)
         goal = goal_configuration(an) * self.scales
         U = np.asarray(task.uncertainty.position, float) * self.scales
         self.goal_depth = float(goal @ self.e)
@@ -155,7 +175,9 @@ class SpiralPolicy:
         self.t_last = None
         self.still = StillWatch(tol=self.TOL, duration=self.c.jam_time)
 
-    def _velocity(self, v: np.ndarray, force: bool) -> Command:
+    def _velocity(self, v: np.ndarray, force: bool, f: np.ndarray | None = None) -> Command:
+        if f is not None and not self.trans.all():  # the rotational dofs comply with the measured torque
+            v = np.where(self.trans, v, self.c.admittance * f)
         speed = float(np.linalg.norm(v))
         direction = v / speed if speed > 1e-12 else self.basis[0]
         normal = [(-self.e).tolist()] if force else []
@@ -173,12 +195,12 @@ class SpiralPolicy:
         depth = float(qs @ self.e)
         at_goal_depth = depth >= self.goal_depth - self.depth_tol
         if self.phase == "approach":
-            err = self.approach - qs
+            err = np.where(self.trans, self.approach - qs, 0.0)  # the turn is not position-controlled
             if np.linalg.norm(err) <= self.TOL or np.linalg.norm(f) >= self.p.contact_force:
                 self.phase = "descend"
             else:
                 v = err / np.linalg.norm(err) * min(self.c.speed, self.GAIN * float(np.linalg.norm(err)))
-                return self._velocity(v, force=False)
+                return self._velocity(v, force=False, f=f)
         if self.phase in ("descend", "insert"):
             if push >= self.p.contact_force:
                 if at_goal_depth:
@@ -190,19 +212,28 @@ class SpiralPolicy:
                 comply = self.c.admittance * self._lateral(f) if self.phase == "insert" else 0.0
                 if self.phase == "insert" and self.still.update(t, qs):
                     return Command.stop(state=self.phase, outcome=Outcome.STALLED)
-                return self._velocity(self.p.descent_speed * self.e + comply, force=False)
+                return self._velocity(self.p.descent_speed * self.e + comply, force=False, f=f)
         # search: press along the insertion, follow the spiral across it
         if depth - self.contact_depth >= self.p.drop or np.linalg.norm(self._lateral(f)) >= self.p.lateral_force:
             self.phase = "insert"
             self.still.reset()
-            return self._velocity(self.p.descent_speed * self.e, force=False)
+            return self._velocity(self.p.descent_speed * self.e, force=False, f=f)
         before = spiral_offset(self.theta, self.p.pitch, self.basis)
         self.theta = spiral_step(self.theta, self.p.pitch, self.p.speed, dt)
         if self.p.pitch * self.theta / (2 * np.pi) > self.max_radius:
             return Command.stop(state=self.phase, outcome=Outcome.SEARCH_FAILED)
         target = self.centre + spiral_offset(self.theta, self.p.pitch, self.basis)
         feed = (target - self.centre - before) / dt if dt > 0 else 0.0
-        return self._velocity(feed + self.GAIN * self._lateral(target - qs), force=True)
+        return self._velocity(feed + self.GAIN * self._lateral(target - qs), force=True, f=f)
+
+
+def _embedded_plane_basis(e: np.ndarray, trans: np.ndarray) -> np.ndarray:
+    """The plane normal to ``e`` among the translational dofs ``trans``, as vectors of all dofs
+    (zero along the rotational ones), shape (k - 1, n) for k translations."""
+    sub = plane_basis(e[trans])
+    basis = np.zeros((len(sub), len(e)))
+    basis[:, trans] = sub
+    return basis
 
 
 def run_spiral(an: Analysis, draw: TrialDraw) -> dict:
