@@ -3,7 +3,8 @@
 Plain script, fixed seed:
 
     .venv/bin/python bench/compare.py [--trials 100] [--sweep-trials 30] [--sweep 0.5,1,2] [--seed 1]
-                                      [--jobs 2] [--json out/compare.json] [--figures docs]
+                                      [--jobs 2] [--tasks T1,T2] [--sweep-tasks T1] [--json out/compare.json]
+                                      [--figures docs]
 
 For each task: ``--trials`` paired trials of every mode and baseline at the task's own
 uncertainty, then ``--sweep-trials`` paired trials at each factor of the position
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -31,7 +33,7 @@ from pfplan.report import comparison_table  # noqa: E402
 from pfplan.spec import MODES, load_task  # noqa: E402
 from pfplan.trials import BASELINES  # noqa: E402
 
-TASKS = ["tasks/peg_hole_2d.yaml", "tasks/chamfer_slot_2d.yaml"]
+TASKS = ["tasks/peg_hole_2d.yaml", "tasks/chamfer_slot_2d.yaml", "tasks/peg_hole_3dof.yaml"]
 
 
 def main() -> int:
@@ -42,10 +44,15 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--tasks", default=",".join(TASKS))
+    ap.add_argument("--sweep-tasks", default=None,
+                    help="the tasks (of --tasks) that get the sweep (default: all; '' for none)")
     ap.add_argument("--json")
     ap.add_argument("--figures", default=str(ROOT / "docs"), help="folder of the PNGs ('' for none)")
     args = ap.parse_args()
     modes = [*MODES, *BASELINES]
+    sweep_tasks = set(args.tasks.split(",") if args.sweep_tasks is None else filter(None, args.sweep_tasks.split(",")))
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True).stdout.strip() or None
     docs = []
     for task_path in args.tasks.split(","):
         task = load_task(ROOT / task_path)
@@ -58,20 +65,26 @@ def main() -> int:
         t0 = time.perf_counter()
         doc = run_comparison(task, ops, modes, args.trials, args.seed, an=an, jobs=args.jobs)
         doc["wall_seconds"] = time.perf_counter() - t0
+        doc["commit"] = commit
         print(f"\n{comparison_table(doc)}\nwall time {doc['wall_seconds']:.0f} s", flush=True)
         docs.append(doc)
+        if args.json:  # after each part, so a long run interrupted keeps what it measured
+            Path(args.json).write_text(json.dumps(docs, indent=1) + "\n")
         if args.figures:
             draw_comparison(doc, Path(args.figures) / f"compare_{stem}.png")
-        if args.sweep and args.sweep_trials > 0:
+        if args.sweep and args.sweep_trials > 0 and task_path in sweep_tasks:
             factors = [float(x) for x in args.sweep.split(",")]
             t0 = time.perf_counter()
             sw = run_comparison(task, ops, modes, args.sweep_trials, args.seed, sweep=("position", factors),
                                 analyse=analyse, jobs=args.jobs)
             sw["wall_seconds"] = time.perf_counter() - t0
+            sw["commit"] = commit
             print(f"\n{comparison_table(sw)}\nwall time {sw['wall_seconds']:.0f} s", flush=True)
             for miss in sw["no_plan"]:
                 print(f"no plan at {miss['sweep']}: {miss['reason']}")
             docs.append(sw)
+            if args.json:
+                Path(args.json).write_text(json.dumps(docs, indent=1) + "\n")
             if args.figures:
                 draw_comparison(sw, Path(args.figures) / f"compare_{stem}_sweep.png")
     if args.json:
