@@ -17,7 +17,11 @@ def force_basis(part: Partition, s: PFState) -> np.ndarray:
     """Orthonormal basis (k, n) of the normals a force state is sure to press on.
 
     These are the normals of its single-surface hypotheses (the upper-case letters of its
-    name), or, when it has none, those of the surfaces of its formations. A formation that
+    name), or, when it has none, those of the surfaces every one of its formations has (else,
+    when they have none in common, those of all their surfaces). The mesh peg pressed on two
+    chamfers (``abcefgAF``: formations ``af``, ``abf``, ``acf``) had all four surfaces' normals
+    force-controlled: a basis of every dof, with ``F_d`` held along a Gram-Schmidt vector that no
+    contact can push, so the part rose off the chamfers and looped. A formation that
     is only possible (``abA``: on the floor ``a``, maybe at the edge ``ab``) does not get
     force control along its other normal, which would push away from the one surface the
     part surely touches. Vectors keep the orientation of their normals (Gram-Schmidt in
@@ -33,7 +37,8 @@ def force_basis(part: Partition, s: PFState) -> np.ndarray:
         for k, nrm in zip(cs.hypotheses[h].surfaces, cs.normals_near(h, q_hat)):
             normal.setdefault(k, nrm)
     singles = {k for h in s.hypotheses if len(cs.hypotheses[h].surfaces) == 1 for k in cs.hypotheses[h].surfaces}
-    surf = sorted(singles or set(normal))
+    common = set.intersection(*(set(cs.hypotheses[h].surfaces) for h in s.hypotheses)) if s.hypotheses else set()
+    surf = sorted(singles or common or set(normal))
     return orthonormal_basis([normal[k] for k in surf], part.task.n)
 
 
