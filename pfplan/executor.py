@@ -53,6 +53,10 @@ SNAP = (0.02, 0.05)
 COMPLIANCE = (5e-5, 1e-4, 2e-4, 3e-4, 4.5e-4, 6e-4, 8e-4)
 #: fractions of U by which a pressed impossible observation's turn (each rotational dof) is moved back
 TURN_COMPLIANCE = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
+#: fractions of U by which a pressed impossible observation's turn is moved back for the goal allowance
+#: (:meth:`Executor._pressed_into_goal`); (0.0,) asks it at the measured pose only, which lost more
+#: true goals than it spared false ones (BENCHMARKS.md, "Success after the reliability fixes")
+GOAL_TURN = (0.0,) + TURN_COMPLIANCE
 #: a goal state is success on a reading of at least GOAL_FORCE * U_M
 GOAL_FORCE = 2.0
 #: loops escaped by re-planning in one run before ``loop limit`` ends it
@@ -222,18 +226,28 @@ class Executor:
             # measured turn can lie beyond what the rigid parts allow by more than U, though the
             # pose moved back along the force barely turns; try the turn moved back alone
             rotational = np.flatnonzero(self.an.task.rotational)
-            turned = []
             for frac in TURN_COMPLIANCE:
                 for i in rotational:
                     for sign in (-1.0, 1.0):
                         dq = np.zeros(len(U))
                         dq[i] = sign * frac * U[i]
-                        turned.append(q_hat + dq)
-                        s = space.classify(turned[-1], f_hat)
+                        s = space.classify(q_hat + dq, f_hat)
                         if s is not None:
                             return s
+            # a turn moved back by 2-3 U also makes a peg wedged short of the bottom on its rim and
+            # shoulder read as pressed into the goal (peg_tilt_3dof damping trials 21, 65, 68, 79,
+            # 84: "goal not confirmed"), but it finds the true goal more often than that (13 of the
+            # 18 runs that ended on such a claim in damping trials 0-99), and no limit on the turn
+            # tells them apart
             if len(rotational):
-                for q in [q_hat] + turned:
+                turned = [q_hat] if 0.0 in GOAL_TURN else []
+                for frac in (f for f in GOAL_TURN if f > 0):
+                    for i in rotational:
+                        for sign in (-1.0, 1.0):
+                            dq = np.zeros(len(U))
+                            dq[i] = sign * frac * U[i]
+                            turned.append(q_hat + dq)
+                for q in turned:
                     s = self._pressed_into_goal(q, f_hat)
                     if s is not None:
                         return s

@@ -133,3 +133,27 @@ def test_a_pressed_reading_spanned_only_by_goal_contacts_is_taken_as_the_goal(tu
     s = ex._pressed_into_goal(q, 5.0 * both / np.linalg.norm(both))
     assert s is not None and s.goal and not s.null_force
     assert ex._pressed_into_goal(q, 5.0 * n_floor) is None
+
+
+def test_the_goal_allowance_is_asked_at_the_turns_of_goal_turn_only(turned, monkeypatch):
+    """The executor asks the goal allowance of a pressed reading that no state holds at the measured
+    pose first, then at the turns moved back by ``GOAL_TURN`` (fractions of U), and nowhere else;
+    ``GOAL_TURN = (0.0,)`` asks it at the measured pose only."""
+    import pfplan.executor as executor
+
+    ex = executor.Executor(turned, executor.Operators.from_solution(turned, solve(turned)), "damping")
+    U = turned.cs.U
+    q = np.array([0.02, 0.02, 0.0])  # the start, clear of both faces: no state holds a pressed reading
+    f = np.array([0.0, 5.0, 0.0])
+    assert turned.space.classify(q, f) is None
+    asked = []
+    monkeypatch.setattr(ex, "_pressed_into_goal", lambda q_, f_: asked.append(q_ - q))
+    assert ex._classify(q, f) is None
+    turns = sorted({round(float(dq[2] / U[2]), 6) for dq in asked})
+    assert np.allclose(asked[0], 0.0)
+    assert turns == sorted({0.0} | {s * t for t in executor.TURN_COMPLIANCE for s in (-1, 1)})
+    assert all(np.allclose(dq[:2], 0.0) for dq in asked)
+    asked.clear()
+    monkeypatch.setattr(executor, "GOAL_TURN", (0.0,))
+    assert ex._classify(q, f) is None
+    assert len(asked) == 1 and np.allclose(asked[0], 0.0)
