@@ -126,17 +126,25 @@ def analyse(task: Task, resolution: float | None = None, *,
     stage("partition")
     part = build_partition(task, cs, resolution)
     t2 = time.perf_counter()
+    fr, cg, model, graph_times = graph_stages(part, stage)
+    t.update(contact_space=t1 - t0, partition=t2 - t1, **graph_times)
+    return Analysis(task=task, cs=cs, partition=part, frontiers=fr, cgraph=cg, model=model,
+                    space=DenseStateSpace(part, cg, fr, model), timings=t)
+
+
+def graph_stages(part: Partition, stage: Callable[[str], None]) -> tuple:
+    """The stages after the partition, the same for both methods: the frontiers and the CGraph, then
+    the operators' transition model; returns ``(frontiers, cgraph, model, timings)``."""
+    t0 = time.perf_counter()
     stage("cgraph")
     fr = frontiers(part)
     cg = build_cgraph(part, fr)
-    t3 = time.perf_counter()
+    t1 = time.perf_counter()
     stage("operators")
     model = build_transitions(part, cg, fr)
-    t4 = time.perf_counter()
+    t2 = time.perf_counter()
     stage("done")
-    t.update(contact_space=t1 - t0, partition=t2 - t1, cgraph=t3 - t2, operators=t4 - t3)
-    return Analysis(task=task, cs=cs, partition=part, frontiers=fr, cgraph=cg, model=model,
-                    space=DenseStateSpace(part, cg, fr, model), timings=t)
+    return fr, cg, model, dict(cgraph=t1 - t0, operators=t2 - t1)
 
 
 def solve(an: Analysis, from_state: str | None = None, forbid: dict | None = None) -> Solution:

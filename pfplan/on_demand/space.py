@@ -14,10 +14,8 @@ import time
 from dataclasses import asdict
 from typing import Callable
 
-from pfplan.cgraph import build_cgraph, frontiers
 from pfplan.geometry import Scene, check_start
 from pfplan.on_demand.exploration import Exploration, ExplorationStats
-from pfplan.operators import build_transitions
 from pfplan.spec import Task
 from pfplan.state_space import DenseStateSpace
 
@@ -46,7 +44,7 @@ def analyse_on_demand(task: Task, resolution: float | None = None, *,
     GeometryError
         The start is inside an obstacle, or nothing can be touched near it.
     """
-    from pfplan.pipeline import Analysis
+    from pfplan.pipeline import Analysis, graph_stages
 
     stage = on_stage or (lambda name: None)
     t0 = time.perf_counter()
@@ -59,16 +57,9 @@ def analyse_on_demand(task: Task, resolution: float | None = None, *,
     stage("partition")
     part = ex.partition(grid)
     t2 = time.perf_counter()
-    stage("cgraph")
-    fr = frontiers(part)
-    cg = build_cgraph(part, fr)
-    t3 = time.perf_counter()
-    stage("operators")
-    model = build_transitions(part, cg, fr)
-    t4 = time.perf_counter()
-    stage("done")
+    fr, cg, model, graph_times = graph_stages(part, stage)
     ex.stats.fcl_queries = scene.queries
-    timings = dict(contact_space=t1 - t0, partition=t2 - t1, cgraph=t3 - t2, operators=t4 - t3)
+    timings = dict(contact_space=t1 - t0, partition=t2 - t1, **graph_times)
     return Analysis(task=task, cs=part.cs, partition=part, frontiers=fr, cgraph=cg, model=model,
                     space=OnDemandStateSpace(part, cg, fr, model, ex.stats), timings=timings, method="on-demand",
                     explored=asdict(ex.stats))
