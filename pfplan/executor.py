@@ -239,14 +239,9 @@ class Executor:
         if s is not None:
             return s
         U = self.an.cs.U
-        for frac in SNAP:
-            for i in range(len(U)):
-                for sign in (-1.0, 1.0):
-                    dq = np.zeros(len(U))
-                    dq[i] = sign * frac * U[i]
-                    s = space.classify(q_hat + dq, f_hat)
-                    if s is not None:
-                        return s
+        s = _classify_stepped(space, q_hat, f_hat, U, SNAP, range(len(U)))
+        if s is not None:
+            return s
         mag = float(np.linalg.norm(f_hat))
         if mag > self.an.task.uncertainty.force_magnitude:
             out = f_hat / mag / self.an.cs.scales  # the reaction's direction, in dof units
@@ -258,14 +253,9 @@ class Executor:
             # measured turn can lie beyond what the rigid parts allow by more than U, though the
             # pose moved back along the force barely turns; try the turn moved back alone
             rotational = np.flatnonzero(self.an.task.rotational)
-            for frac in TURN_COMPLIANCE:
-                for i in rotational:
-                    for sign in (-1.0, 1.0):
-                        dq = np.zeros(len(U))
-                        dq[i] = sign * frac * U[i]
-                        s = space.classify(q_hat + dq, f_hat)
-                        if s is not None:
-                            return s
+            s = _classify_stepped(space, q_hat, f_hat, U, TURN_COMPLIANCE, rotational)
+            if s is not None:
+                return s
             # a turn moved back by 2-3 U also makes a peg wedged short of the bottom on its rim and
             # shoulder read as pressed into the goal (peg_tilt_3dof damping trials 21, 65, 68, 79,
             # 84: "goal not confirmed"), but it finds the true goal more often than that (13 of the
@@ -454,3 +444,17 @@ class Executor:
     def _end(self, outcome: Outcome) -> Decision:
         self.outcome = outcome
         return Decision(self.state, None, None, outcome)
+
+
+def _classify_stepped(space, q_hat: np.ndarray, f_hat: np.ndarray, U: np.ndarray, fracs, dofs):
+    """The first state ``space`` classifies with ``q_hat`` stepped by ``-/+ frac * U`` along one of
+    ``dofs`` (fractions first, then dofs, then the minus side), or None."""
+    for frac in fracs:
+        for i in dofs:
+            for sign in (-1.0, 1.0):
+                dq = np.zeros(len(U))
+                dq[i] = sign * frac * U[i]
+                s = space.classify(q_hat + dq, f_hat)
+                if s is not None:
+                    return s
+    return None
