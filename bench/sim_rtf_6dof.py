@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -33,15 +32,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from pydrake.systems.analysis import Simulator  # noqa: E402
-from pydrake.systems.framework import DiagramBuilder  # noqa: E402
-from pydrake.systems.primitives import TrajectorySource  # noqa: E402
-from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
 
 from controllers.base import CommandController  # noqa: E402
 from controllers.command import Command, constant_policy  # noqa: E402
 from models.baselines import BaselineTarget, SpiralPolicy  # noqa: E402
-from models.scene import TIME_STEP, build_scene  # noqa: E402
+from models.bare_plant import run_bare_plant  # noqa: E402
+from models.scene import TIME_STEP  # noqa: E402
 from models.trial import run_trial  # noqa: E402
 from pfplan.spec import MODES, load_task  # noqa: E402
 from pfplan.trials import draw_trial, true_configuration  # noqa: E402
@@ -89,26 +85,6 @@ def desired_per_step(written: list, q0: np.ndarray, sim_time: float) -> list:
     return desired
 
 
-def bare_plant(task, mode: str, draw, desired: list) -> tuple[float, float, np.ndarray]:
-    """Wall and CPU seconds of the trial's scene alone, its servos fed the recorded desired states
-    (bench/sim_rtf_plans.py's bare plant, timed both ways), and its last pose."""
-    scene = build_scene(task, offset_W=draw.offset_W, X_WE=draw.X_WE, mode=mode)
-    builder = DiagramBuilder()
-    plant = builder.AddSystem(scene.diagram)
-    times = TIME_STEP * np.arange(len(desired) + 1)
-    held = PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(desired + [desired[-1]]))
-    source = builder.AddSystem(TrajectorySource(held))
-    builder.Connect(source.get_output_port(), plant.GetInputPort("desired_state"))
-    sim = Simulator(builder.Build())
-    ctx = sim.get_mutable_context()
-    scene.set_configuration(ctx, draw.q0)
-    sim.Initialize()
-    wall0, cpu0 = time.perf_counter(), time.process_time()
-    sim.AdvanceTo(len(desired) * TIME_STEP)
-    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
-    return wall, cpu, plant.GetOutputPort("configuration").Eval(plant.GetMyContextFromRoot(ctx)).copy()
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--modes", default=",".join(MODES))
@@ -136,7 +112,7 @@ def main(argv=None) -> int:
                 log = run(target, mode, draw, args.duration)
                 walls.append(log.wall_time)
                 cpus.append(log.cpu_time)
-                wall, cpu, q_end = bare_plant(task, mode, draw, desired)
+                wall, cpu, q_end = run_bare_plant(task, mode, draw, desired)
                 bares.append(wall)
                 bare_cpus.append(cpu)
             exact &= bool(np.array_equal(q_end, log.q[-1]))

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -28,14 +27,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from pydrake.systems.analysis import Simulator  # noqa: E402
-from pydrake.systems.framework import DiagramBuilder  # noqa: E402
-from pydrake.systems.primitives import TrajectorySource  # noqa: E402
-from pydrake.trajectories import PiecewisePolynomial  # noqa: E402
 
 from controllers.base import CommandController  # noqa: E402
 from models.runner import operators_for, run_one  # noqa: E402
-from models.scene import TIME_STEP, build_scene  # noqa: E402
+from models.bare_plant import run_bare_plant  # noqa: E402
+from models.scene import TIME_STEP  # noqa: E402
 from models.trial import TrialLog  # noqa: E402
 from pfplan.cache import analyse_cached  # noqa: E402
 from pfplan.plan_io import plan_resolution, read_plan  # noqa: E402
@@ -74,28 +70,6 @@ def desired_per_step(an, ops, mode: str, draw: TrialDraw) -> tuple[list, TrialLo
     return desired, log
 
 
-def bare_plant(an, mode: str, draw: TrialDraw, desired: list) -> tuple[float, np.ndarray]:
-    """Wall seconds of the trial's scene alone, its servos fed the recorded desired states (a
-    zero-order-hold trajectory source, so no Python runs during the simulation); and its last pose."""
-    task = an.task
-    scene = build_scene(task, offset_W=draw.offset_W, X_WE=draw.X_WE, mode=mode)
-    builder = DiagramBuilder()
-    plant = builder.AddSystem(scene.diagram)
-    times = TIME_STEP * np.arange(len(desired) + 1)
-    held = PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(desired + [desired[-1]]))
-    source = builder.AddSystem(TrajectorySource(held))
-    builder.Connect(source.get_output_port(), plant.GetInputPort("desired_state"))
-    diagram = builder.Build()
-    sim = Simulator(diagram)
-    ctx = sim.get_mutable_context()
-    scene.set_configuration(ctx, draw.q0)
-    sim.Initialize()
-    wall0 = time.perf_counter()
-    sim.AdvanceTo(len(desired) * TIME_STEP)
-    wall = time.perf_counter() - wall0
-    return wall, plant.GetOutputPort("configuration").Eval(plant.GetMyContextFromRoot(ctx)).copy()
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--tasks", default=",".join(TASKS), help="task names under tasks/, comma-separated")
@@ -122,7 +96,7 @@ def main(argv=None) -> int:
                 for _ in range(args.repeat):
                     rec, log = run_one(an, ops, mode, draw)
                     walls.append(log.wall_time)
-                    wall, q_end = bare_plant(an, mode, draw, desired)
+                    wall, _, q_end = run_bare_plant(an.task, mode, draw, desired)
                     bares.append(wall)
                 exact &= bool(np.array_equal(q_end, log.q[-1]))
                 sim += log.sim_time
