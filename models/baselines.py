@@ -28,6 +28,7 @@ from controllers.command import Command
 from models.trial import TrialLog, run_trial
 from pfplan.dofs import ROTATIONAL
 from pfplan.errors import PfplanError
+from pfplan.goals import region_holds
 from pfplan.outcomes import Outcome
 from pfplan.geometry import dof_scales
 from pfplan.pipeline import Analysis
@@ -40,19 +41,11 @@ from pfplan.trials import BASELINES, PUSH_DURATION, TrialDraw
 def goal_configuration(an: Analysis) -> np.ndarray:
     """A nominal configuration of the goal: the centre of the goal hypotheses' samples."""
     goal = set(an.task.goal.contacts)
-    pts = [h.points for h in an.cs.hypotheses if h.surfaces and goal <= h.parts and _in_region(an, h.points)]
+    pts = [h.points for h in an.cs.hypotheses if h.surfaces and goal <= h.parts and region_holds(an.task, h.points)]
     if not pts:
         raise PfplanError("no sampled configuration touches all goal parts")
     best = min(pts, key=len)  # the most specific hypothesis (a formation has few points)
     return best.mean(axis=0)
-
-
-def _in_region(an: Analysis, points: np.ndarray) -> bool:
-    """Whether sampled configurations all lie in the goal region (``True`` without one)."""
-    if an.task.goal.region is None:
-        return True
-    r = np.asarray(an.task.goal.region, float)
-    return bool(np.all(points >= r[:, 0]) and np.all(points <= r[:, 1]))
 
 
 def translational_mask(an: "Analysis | BaselineTarget") -> np.ndarray:
@@ -70,7 +63,7 @@ def insertion_direction(an: Analysis) -> np.ndarray:
     else:
         goal = set(an.task.goal.contacts)
         normals = [s.normal for s in an.cs.surfaces
-                   if (s.part_name in goal or not goal) and _in_region(an, s.points)]
+                   if (s.part_name in goal or not goal) and region_holds(an.task, s.points)]
         if not normals:
             raise PfplanError("no C-surface of a goal part: give control.spiral.direction")
         e = -np.mean(np.asarray(normals, float), axis=0)
@@ -127,8 +120,6 @@ def _simulate(an: "Analysis | BaselineTarget", policy, mode: str, draw: TrialDra
 
 
 def _record(an: "Analysis | BaselineTarget", draw: TrialDraw, log: TrialLog, outcome) -> dict:
-    from pfplan.goals import region_holds
-
     ok = (log.fault is None and set(an.task.goal.contacts) <= set(log.contacts)
           and len(log.q) > 0 and region_holds(an.task, log.q[-1], log.offset_W))
     if ok:

@@ -74,7 +74,8 @@ def goal_rule(task: Task, cs: ContactSpace, sp_grid: np.ndarray, origin: np.ndar
 
 
 def region_holds(task: Task, q_true: np.ndarray, offset_W: np.ndarray | None = None) -> bool:
-    """Whether a true configuration (dof units) lies in the goal region (``True`` without one).
+    """Whether a true configuration (dof units; or every row of an array of them) lies in the goal
+    region (``True`` without one).
 
     ``offset_W`` (3,) is the environment's true world translation (a trial's offset, m): the
     region is attached to the environment, so it is checked at ``q_true`` less the offset
