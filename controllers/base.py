@@ -28,6 +28,8 @@ from controllers.command import Command, Policy
 PERIOD = 2e-3
 #: bound of the velocity reference's lead over the measured pose (m, scaled)
 VELOCITY_LEAD = 0.005
+#: F/T noise readings drawn at once (:class:`ForceSensorModel`)
+NOISE_BLOCK = 256
 
 
 @dataclass
@@ -35,6 +37,9 @@ class ForceSensorModel:
     """Errors of the F/T reading: a constant bias plus white Gaussian noise.
 
     ``bias`` shape (n,) in scaled N; ``std`` scalar or (n,) in N; ``rng`` a numpy Generator.
+    The noise is drawn from ``rng`` :data:`NOISE_BLOCK` readings at a time (the same values, in
+    the same order, as one draw per reading: ``standard_normal`` fills its output in sequence),
+    so ``rng`` ends further on than the readings used; give the model a generator of its own.
     """
 
     bias: np.ndarray
@@ -44,10 +49,15 @@ class ForceSensorModel:
     def __post_init__(self) -> None:
         self.bias = np.asarray(self.bias, float)
         self.std = np.asarray(self.std, float)
+        self._noisy = bool((self.std > 0).any())
+        self._block: list = []  #: noise of the readings to come, in reverse order (pop from the end)
 
     def __call__(self, f: np.ndarray) -> np.ndarray:
-        noise = self.rng.standard_normal(f.shape) * self.std if (self.std > 0).any() else 0.0
-        return f + self.bias + noise
+        if not self._noisy:
+            return f + self.bias + 0.0
+        if not self._block:
+            self._block = list((self.rng.standard_normal((NOISE_BLOCK, *f.shape)) * self.std)[::-1])
+        return f + self.bias + self._block.pop()
 
 
 class CommandController(LeafSystem):
@@ -58,11 +68,12 @@ class CommandController(LeafSystem):
     (2n, to the plant's PD input) and ``measured_force`` (n, the reading given to the
     policy).
 
-    State: six discrete groups, written by a periodic unrestricted update: ``desired``
+    State: three discrete groups, written by a periodic unrestricted update: ``desired``
     ``[q_d, v_d]`` and ``reading`` (the two outputs, exposed as they are: no Python runs
-    to evaluate them), ``reference`` ``r`` (n), ``hold`` (n, where a stop holds),
-    ``status`` ``[holding (0 or 1), command]`` and ``pending`` (3n, the inputs kept for the
-    next period when periods run in pairs, see ``plant_step``). The command is an index
+    to evaluate them), and ``memory`` (5n + 2), the law's own: the reference ``r`` (n),
+    ``hold`` (n, where a stop holds), ``holding`` (0 or 1), ``command`` and ``pending``
+    (3n, the inputs kept for the next period when periods run in pairs, see ``plant_step``),
+    in one group so that an update reads and writes it once. The command is an index
     into the controller's table of the :class:`Command` objects the policy has returned,
     each entered when it is not the one before (:meth:`command`), rather than an abstract
     state, whose value Drake copies through Python twice an update. The plant steps as an
@@ -106,14 +117,12 @@ class CommandController(LeafSystem):
         self.state_port = self.DeclareVectorInputPort("state", 2 * n)
         self.force_port = self.DeclareVectorInputPort("generalized_force", n)
         self._zeros = np.zeros(n)
-        self._commands: list[Command] = [Command.stop()]  #: the policy's commands in turn; status[1] indexes it
+        self._commands: list[Command] = [Command.stop()]  #: the policy's commands in turn; the memory's command indexes it
         self._constants: dict = {}  #: memo of :meth:`constants`, by spec
+        self._last: tuple = (None, None)  #: the last command given to :meth:`constants` and its terms
         self._desired = self.DeclareDiscreteState(np.concatenate([q0, self._zeros]))
         self._reading = self.DeclareDiscreteState(np.zeros(n))
-        self._reference = self.DeclareDiscreteState(q0)
-        self._hold = self.DeclareDiscreteState(q0)
-        self._status = self.DeclareDiscreteState(np.zeros(2))
-        self._pending = self.DeclareDiscreteState(np.zeros(3 * n))  # paired: the inputs of the period due next
+        self._memory = self.DeclareDiscreteState(self._initial_memory(q0))
         if plant_step is not None and plant_step == 2 * PERIOD:
             self.DeclareInitializationUnrestrictedUpdateEvent(self._capture)
             self.DeclarePeriodicUnrestrictedUpdateEvent(2 * PERIOD, PERIOD, self._update_pair)
@@ -123,17 +132,20 @@ class CommandController(LeafSystem):
         self.DeclareStateOutputPort("measured_force", self._reading)
 
     # ------------------------------------------------------------------ helpers
+    def _initial_memory(self, q0: np.ndarray) -> np.ndarray:
+        """The memory group at a start at ``q0``: ``[r, hold, holding, command, pending]``, stopped."""
+        return np.concatenate([q0, q0, [0.0, 0.0], np.zeros(3 * self._n)])
+
     def reset(self, context, q0: np.ndarray) -> None:
         """Set the controller's state for a start at ``q0`` (reference and hold at ``q0``, stopped)."""
         q0 = np.asarray(q0, float)
         for group, value in ((self._desired, np.concatenate([q0, self._zeros])), (self._reading, self._zeros),
-                             (self._reference, q0), (self._hold, q0), (self._status, np.zeros(2)),
-                             (self._pending, np.zeros(3 * self._n))):
+                             (self._memory, self._initial_memory(q0))):
             context.get_mutable_discrete_state(group).SetFromVector(value)
 
     def command(self, context) -> Command:
         """The latest command of the policy."""
-        return self._commands[int(context.get_discrete_state(self._status).get_value()[1])]
+        return self._commands[int(context.get_discrete_state(self._memory).get_value()[2 * self._n + 1])]
 
     def measured_force(self, context) -> np.ndarray:
         """The F/T reading (n,) last given to the policy (scaled N)."""
@@ -159,10 +171,14 @@ class CommandController(LeafSystem):
 
     def constants(self, cmd: Command):
         """The terms of a command's law that depend on its spec alone, computed once per spec
-        (:meth:`prepare`); the policy repeats a command for many periods."""
+        (:meth:`prepare`); the policy repeats a command (the same object) for many periods."""
+        last, c = self._last
+        if cmd is last:
+            return c
         c = self._constants.get(cmd.spec)
         if c is None:
             c = self._constants[cmd.spec] = self.prepare(cmd.spec)
+        self._last = (cmd, c)
         return c
 
     # ------------------------------------------------------------------ to override
@@ -185,7 +201,9 @@ class CommandController(LeafSystem):
 
     def _capture(self, context, state) -> None:
         """At initialization (paired periods): the inputs of the period at t = 0."""
-        state.get_mutable_discrete_state(self._pending).SetFromVector(self._inputs(context))
+        memory = context.get_discrete_state(self._memory).get_value().copy()
+        memory[2 * self._n + 2:] = self._inputs(context)
+        state.get_mutable_discrete_state(self._memory).SetFromVector(memory)
 
     def _update(self, context, state) -> None:
         """One period, at the context's time."""
@@ -198,36 +216,34 @@ class CommandController(LeafSystem):
         kept when the last pair ran (the plant has not stepped since), then this one."""
         j = int(round(context.get_time() / PERIOD))
         memory = self._memory_of(context)
-        self._period((j - 1) * PERIOD, context.get_discrete_state(self._pending).get_value().copy(), memory)
+        self._period((j - 1) * PERIOD, memory[4], memory)
         inputs = self._inputs(context)
         desired, reading = self._period(j * PERIOD, inputs, memory)
-        state.get_mutable_discrete_state(self._pending).SetFromVector(inputs)
+        memory[4] = inputs
         self._write(context, state, memory, desired, reading)
 
     def _memory_of(self, context) -> list:
-        """``[r, hold, holding, command index]`` from the state."""
-        status = context.get_discrete_state(self._status).get_value()
-        return [context.get_discrete_state(self._reference).get_value().copy(),
-                context.get_discrete_state(self._hold).get_value().copy(), bool(status[0] > 0.5), int(status[1])]
+        """``[r, hold, holding, command index, pending inputs]`` from the state."""
+        n = self._n
+        m = context.get_discrete_state(self._memory).get_value().copy()
+        return [m[:n], m[n:2 * n], bool(m[2 * n] > 0.5), int(m[2 * n + 1]), m[2 * n + 2:]]
 
     def _write(self, context, state, memory: list, desired: np.ndarray, reading: np.ndarray) -> None:
-        r, hold, holding, index = memory
+        r, hold, holding, index, pending = memory
         state.get_mutable_discrete_state(self._desired).SetFromVector(desired)
         state.get_mutable_discrete_state(self._reading).SetFromVector(reading)
-        state.get_mutable_discrete_state(self._reference).SetFromVector(r)
-        state.get_mutable_discrete_state(self._hold).SetFromVector(hold)
-        status = context.get_discrete_state(self._status).get_value()
-        if index != status[1] or holding != (status[0] > 0.5):
-            state.get_mutable_discrete_state(self._status).SetFromVector([float(holding), float(index)])
+        state.get_mutable_discrete_state(self._memory).SetFromVector(
+            np.concatenate([r, hold, (float(holding), float(index)), pending]))
 
     def _period(self, t: float, inputs: np.ndarray, memory: list) -> tuple[np.ndarray, np.ndarray]:
         """The law of one period at time ``t`` from ``inputs`` ``[q, v, f_true]``; updates
         ``memory`` (:meth:`_memory_of`) in place and returns the desired state (2n,) and the
         reading given to the policy (n,)."""
         n = self._n
-        q, v, f_true = inputs[:n].copy(), inputs[n:2 * n].copy(), inputs[2 * n:].copy()
-        f = self._sensor(f_true) if self._sensor is not None else f_true
-        r, hold, holding, index = memory
+        # views: the law makes new arrays (``inputs`` is kept as it is for the next period)
+        q, v, f_true = inputs[:n].copy(), inputs[n:2 * n], inputs[2 * n:]
+        f = self._sensor(f_true) if self._sensor is not None else f_true.copy()
+        r, hold, holding, index, pending = memory
         prev = self._commands[index]
         cmd = self._policy(t, q, f)
         if cmd is not prev:
@@ -250,5 +266,5 @@ class CommandController(LeafSystem):
                 r = self.on_new_command(cmd, q, q.copy() if holding else r)
             holding = False
             q_d, v_d, r = self.law(cmd, q, v, f, r, PERIOD)
-        memory[:] = [r, hold, holding, index]
+        memory[:] = [r, hold, holding, index, pending]
         return np.concatenate([q_d, v_d]), f
