@@ -145,7 +145,11 @@ class ContactSpace:
             else:
                 out[rows] |= (self.box_distance(q_hat[rows], j) <= 1.0).astype(np.int64) << j
         if free_mask is None:
-            free_mask = ~self.oracle.colliding_many(q_hat) if self.oracle else np.zeros(len(q_hat), bool)
+            # only points with no contact bit need the oracle (the others have free anyway)
+            free_mask = np.zeros(len(q_hat), bool)
+            unknown = out == 0
+            if self.oracle and unknown.any():
+                free_mask[unknown] = ~self.oracle.colliding_many(q_hat[unknown])
         out |= ((out != 0) | free_mask).astype(np.int64)  # bit 0: free
         return out
 

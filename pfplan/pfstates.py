@@ -148,16 +148,22 @@ class Partition:
     def _interior_sp(self, q_hat: np.ndarray) -> int | None:
         """The SP of the cell holding ``q_hat`` when that cell and its face neighbours all
         belong to it (the point is then well inside it); ``None`` near a frontier."""
-        k = np.round((q_hat - self.origin) / self.cell).astype(int)
-        shape = self.sp_grid.shape
-        if any(a < 1 or a >= s - 1 for a, s in zip(k.tolist(), shape)):
+        # in Python numbers (a run-time query on one point: numpy's per-call cost dominated);
+        # round() and np.round both round half to even, so the cell is the same
+        grid = self.sp_grid
+        k = [round((x - o) / c) for x, o, c in zip(q_hat.tolist(), self.origin.tolist(), self.cell.tolist())]
+        if any(a < 1 or a >= s - 1 for a, s in zip(k, grid.shape)):
             return None
-        v = int(self.sp_grid[tuple(k)])
+        v = int(grid[tuple(k)])
         if v < 0:
             return None
-        step = np.eye(len(k), dtype=int)
-        around = np.concatenate([k + step, k - step])  # the 2n face neighbours
-        return v if bool(np.all(self.sp_grid[tuple(around.T)] == v)) else None
+        for i, a in enumerate(k):  # the 2n face neighbours
+            for b in (a + 1, a - 1):
+                k[i] = b
+                if grid[tuple(k)] != v:
+                    return None
+            k[i] = a
+        return v
 
     def classify(self, q_hat: np.ndarray, f_hat: np.ndarray, exact: bool = False) -> PFState | None:
         """The PF-state of an observation: measured configuration and generalized force.

@@ -172,3 +172,21 @@ def test_clearance_certificates_hold_for_random_motions():
             u /= (np.linalg.norm(u[:, :2], axis=1) + r * np.abs(u[:, 2]))[:, None]
             moved = q + 0.999 * abs(ck) * u
             assert np.all(scene.colliding_many(moved, part) == (ck < 0)), (part, q, ck)
+
+
+def test_a_label_asks_the_oracle_only_for_points_without_contact_bits(corner):
+    """The free bit of a label: set when a contact bit is, or the point itself is free; the oracle
+    is asked only where no contact bit decided it, and the labels equal those with every point's
+    collision given."""
+    cs = corner.cs
+    ws = np.asarray(corner.task.workspace)
+    rng = np.random.default_rng(5)
+    Q = ws[:, 0] + rng.random((400, 2)) * (ws[:, 1] - ws[:, 0])
+    Q[:200] = rng.uniform(-0.002, 0.004, (200, 2))  # near the corner: labels with contact bits
+    every = cs.labels(Q, free_mask=~cs.oracle.colliding_many(Q))
+    before = cs.oracle.queries
+    labels = cs.labels(Q)
+    assert np.array_equal(labels, every)
+    contact = (labels & ~1) != 0
+    assert contact.sum() > 50 and (~contact).sum() > 50  # both kinds met
+    assert cs.oracle.queries - before <= 2 * int((~contact).sum())  # the corner task has two parts
