@@ -18,10 +18,11 @@ from pfplan.geometry import dof_scales, full_configuration, pose_from_q, rot_rpy
 from pfplan.spec import Task
 
 
-def dof_axes_W(dofs: tuple[str, ...], q: np.ndarray) -> np.ndarray:
+def dof_axes_W(dofs: tuple[str, ...], q: np.ndarray, R_WM: np.ndarray | None = None) -> np.ndarray:
     """The world axis (n, 3) of each dof's joint at ``q``: translations along ``e_x, e_y, e_z``;
     with ``R_WM = Rz Ry Rx`` the rotations turn about ``e_z`` (rz), ``Rz e_y`` (ry) and
     ``Rz Ry e_x = R_WM e_x`` (rx), the columns of ``pfplan.geometry.point_jacobian``'s rotations.
+    ``R_WM``: the part's rotation at ``q`` (``rot_rpy`` of its angles) when the caller has it.
 
     >>> dof_axes_W(("x", "rz", "ry"), np.array([0.1, np.pi / 2, 0.0])).round(12).tolist()
     [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]]
@@ -31,7 +32,7 @@ def dof_axes_W(dofs: tuple[str, ...], q: np.ndarray) -> np.ndarray:
     by_name = {"x": eye[0], "y": eye[1], "z": eye[2], "rz": eye[2],
                "ry": np.array([-np.sin(c[5]), np.cos(c[5]), 0.0])}
     if "rx" in dofs:
-        by_name["rx"] = rot_rpy(*c[3:])[:, 0]
+        by_name["rx"] = (rot_rpy(*c[3:]) if R_WM is None else R_WM)[:, 0]
     return np.array([by_name[d] for d in dofs])
 
 
@@ -74,7 +75,7 @@ class ForceTorqueSensor(LeafSystem):
         self._plant = plant
         self._dofs = tuple(task.dofs)
         self._rotational = np.array(task.rotational)
-        self._weld = weld_index
+        self._weld = int(weld_index)
         self._body = part_body
         self._scale = dof_scales(task)
         self._n = task.n
@@ -82,6 +83,8 @@ class ForceTorqueSensor(LeafSystem):
         self._env = dict(environment_geometry)
         # translations only: the part never turns, so the map to the dofs is a selection
         self._axes = None if any(task.rotational) else world_axes(task.dofs)
+        if self._axes is not None:  # the translational reading in Python numbers (one point a plant step)
+            self._pick = list(zip(np.asarray(self._axes).tolist(), self._scale.tolist()))
         nx = plant.num_multibody_states()
         self.state_port = self.DeclareVectorInputPort("state", nx)
         self.reaction_port = self.DeclareAbstractInputPort(
@@ -97,24 +100,29 @@ class ForceTorqueSensor(LeafSystem):
         """The configuration (n,) in task dof order, from the plant state input."""
         return self.state_port.Eval(context)[:self._n][self._perm]
 
-    def _map(self, context, tau_W: np.ndarray, f_W: np.ndarray) -> np.ndarray:
+    def _map(self, context, tau_W: np.ndarray, f_W: np.ndarray, q: np.ndarray | None = None,
+             R_WM: np.ndarray | None = None) -> np.ndarray:
+        """A wrench about M's origin in W as generalized forces (n,), scaled; ``q`` and ``R_WM``
+        (the configuration and its rotation) when the caller has them."""
         if self._axes is not None:
             return f_W[self._axes] / self._scale
-        axes = dof_axes_W(self._dofs, self._q(context))
+        axes = dof_axes_W(self._dofs, self._q(context) if q is None else q, R_WM)
         return np.where(self._rotational, axes @ tau_W, axes @ f_W) / self._scale
 
     def _X_WM(self, context) -> np.ndarray:
         return pose_from_q(self._dofs, self._q(context))
 
     def _calc_measured(self, context, output: BasicVector) -> None:
-        F_M_M = self.reaction_port.Eval(context)[int(self._weld)]
-        if self._axes is not None:  # M is parallel to W
-            output.SetFromVector(-F_M_M.translational()[self._axes] / self._scale)
+        F_M_M = self.reaction_port.Eval(context)[self._weld]
+        if self._axes is not None:  # M is parallel to W: -F[axes] / scale, elementwise as numpy does it
+            f = F_M_M.translational().tolist()
+            output.SetFromVector([-f[a] / s for a, s in self._pick])
             return
-        R_WM = self._X_WM(context)[:3, :3]
+        q = self._q(context)
+        R_WM = pose_from_q(self._dofs, q)[:3, :3]
         tau_W = -(R_WM @ F_M_M.rotational())
         f_W = -(R_WM @ F_M_M.translational())
-        output.SetFromVector(self._map(context, tau_W, f_W))
+        output.SetFromVector(self._map(context, tau_W, f_W, q, R_WM))
 
     def contact_wrench(self, context) -> tuple[np.ndarray, np.ndarray, dict]:
         """Total contact wrench on the part about M's origin in W, and force magnitude per part name."""
