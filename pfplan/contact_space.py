@@ -44,6 +44,9 @@ FREE = "free"
 
 #: digits to which normals spanning a cone over a region are rounded (about 0.06 degrees)
 NORMAL_DIGITS = 3
+#: kept off a label's certified margin (:meth:`ContactSpace.label_margin`, in units of U) for the
+#: rounding of the distances it rests on (about 1e-14 at the workspace's scale)
+MARGIN_SAFETY = 1e-9
 
 
 @dataclass(frozen=True)
@@ -152,6 +155,35 @@ class ContactSpace:
                 free_mask[unknown] = ~self.oracle.colliding_many(q_hat[unknown])
         out |= ((out != 0) | free_mask).astype(np.int64)  # bit 0: free
         return out
+
+    def label_margin(self, q_hat: np.ndarray) -> tuple[int, float]:
+        """The label of one measured configuration ``q_hat`` (n,), as :meth:`labels` gives it, and a
+        margin: every configuration ``q`` with ``max_i |q_i - q_hat_i| / U_i < margin`` has the
+        same label. The margin is 0 (nothing certified) when the label has no contact bit (free
+        space is then asked of the oracle) or a box meets a C-surface exactly at its edge.
+
+        Each contact bit compares a Chebyshev distance in ``q / U`` with 1 (the box distance to the
+        hypothesis's samples, or to their bounding box when that is already beyond 1), and such a
+        distance moves by at most the step: the margin is the least ``|distance - 1|``, less
+        :data:`MARGIN_SAFETY` for rounding (distances beyond ``box_distance``'s bound count as 1.5).
+        """
+        q_hat = np.asarray(q_hat, dtype=float).reshape(1, -1)
+        lo, hi = self._sample_bounds
+        x = q_hat / self.U
+        gap = np.max(np.maximum(lo[None] - x[:, None], x[:, None] - hi[None]), axis=2)[0]  # (H,)
+        out, margin = 0, np.inf
+        for j, g in enumerate(gap.tolist()):
+            if g > 1.0:  # not near: the samples' bounding box is beyond the box (inf for none)
+                margin = min(margin, g - 1.0)
+                continue
+            d = float(self.box_distance(q_hat, j)[0])
+            if d <= 1.0:
+                out |= 1 << j
+            margin = min(margin, 0.5 if d == np.inf else abs(d - 1.0))
+        if out == 0:
+            free = not bool(self.oracle.colliding_many(q_hat)[0]) if self.oracle else False
+            return int(free), 0.0
+        return out | 1, max(margin - MARGIN_SAFETY, 0.0)
 
     @cached_property
     def _distance_trees(self) -> tuple:

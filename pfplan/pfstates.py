@@ -35,6 +35,9 @@ from pfplan.goals import goal_rule
 from pfplan.naming import unique_names
 from pfplan.spec import Task
 
+#: labels with their margins kept by :meth:`Partition.label_of`
+LABELS_KEPT = 4
+
 
 @dataclass(frozen=True)
 class SP:
@@ -81,6 +84,10 @@ class Partition:
     force_contiguous: frozenset[tuple[int, int]] = frozenset()
     #: (SPs, M) index of the force state holding each direction, -1 for none (from ``states``)
     force_table: np.ndarray = field(init=False, repr=False)
+    #: run-time memos of :meth:`sp_of` (exact: same answers): the last labels asked, each with its
+    #: certified margin (:meth:`ContactSpace.label_margin`), and the SP of each (label, grid cell)
+    _labels_near: list = field(default_factory=list, init=False, repr=False, compare=False)
+    _sp_of_cell: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         self.force_table = -np.ones((len(self.sps), len(self.dirs)), dtype=int)
@@ -126,14 +133,36 @@ class Partition:
 
     # ------------------------------------------------------------ classification
 
+    def label_of(self, q_hat: np.ndarray) -> int:
+        """The SP label of one measured configuration (n,), as ``cs.labels`` gives it; a point within
+        the certified margin of one of the last few asked takes its label (the executor asks
+        points a few micrometres apart, 100 times a second)."""
+        x = (q_hat / self.cs.U).tolist()
+        for y, label, margin in self._labels_near:
+            if max(abs(a - b) for a, b in zip(x, y)) < margin:
+                return label
+        label, margin = self.cs.label_margin(q_hat)
+        if margin > 0:
+            self._labels_near.insert(0, (x, label, margin))
+            del self._labels_near[LABELS_KEPT:]
+        return label
+
     def sp_of(self, q_hat: np.ndarray, label: int | None = None) -> int | None:
         """The SP of a measured configuration, or ``None`` outside the uncertain contact subspace."""
         q_hat = np.asarray(q_hat, dtype=float)
         if label is None:
-            label = int(self.cs.labels(q_hat[None])[0])
+            label = self.label_of(q_hat)
         if label == 0:
             return None
-        k = np.round((q_hat - self.origin) / self.cell).astype(int).tolist()
+        # the cell (round half to even, as np.round); the answer depends on the label and the cell only
+        k = [round((x - o) / c) for x, o, c in zip(q_hat.tolist(), self.origin.tolist(), self.cell.tolist())]
+        key = (label, tuple(k))
+        if key not in self._sp_of_cell:
+            self._sp_of_cell[key] = self._sp_of_cell_search(k, label)
+        return self._sp_of_cell[key]
+
+    def _sp_of_cell_search(self, k: list[int], label: int) -> int | None:
+        """The SP of label ``label`` most common in the smallest window round cell ``k`` holding it."""
         shape = self.sp_grid.shape
         for radius in range(0, 4):
             win = tuple(slice(min(max(a - radius, 0), s - 1), min(max(a + radius, 0), s - 1) + 1)

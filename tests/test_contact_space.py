@@ -190,3 +190,39 @@ def test_a_label_asks_the_oracle_only_for_points_without_contact_bits(corner):
     contact = (labels & ~1) != 0
     assert contact.sum() > 50 and (~contact).sum() > 50  # both kinds met
     assert cs.oracle.queries - before <= 2 * int((~contact).sum())  # the corner task has two parts
+
+
+def test_a_label_holds_within_its_certified_margin():
+    """label_margin gives the label of labels(), and every point within its margin (in q / U) has
+    that label: the executor's memo of labels (Partition.label_of) rests on it."""
+    from conftest import analysis
+
+    an = analysis(str(ROOT / "tasks" / "peg_hole_2d.yaml"))
+    cs, part = an.cs, an.partition
+    ws = np.asarray(an.task.workspace)
+    rng = np.random.default_rng(11)
+    Q = ws[:, 0] + rng.random((300, 2)) * (ws[:, 1] - ws[:, 0])
+    samples = np.vstack([h.points for h in cs.hypotheses[1:]])  # round the C-surfaces: frontiers
+    Q[:200] = samples[rng.choice(len(samples), 200)] + rng.uniform(-2, 2, (200, 2)) * cs.U
+    certified = 0
+    for q in Q:
+        label, margin = cs.label_margin(q)
+        assert label == int(cs.labels(q[None])[0])
+        if margin == 0:
+            continue
+        certified += 1
+        # points towards the margin's edge, along random directions and the axes
+        steps = rng.uniform(-1, 1, (6, 2))
+        steps = np.vstack([steps / np.abs(steps).max(axis=1, keepdims=True), np.eye(2), -np.eye(2)])
+        near = q + 0.999 * margin * steps * cs.U
+        assert np.all(cs.labels(near) == label)
+        assert all(part.label_of(p) == label for p in near)
+    assert certified > 100
+    # and the margin is tight enough to matter: some point just beyond it has another label
+    beyond = 0
+    for q in Q[:200]:
+        label, margin = cs.label_margin(q)
+        if 0 < margin < 0.5:
+            ring = q + (margin + 0.02) * np.vstack([np.eye(2), -np.eye(2)]) * cs.U
+            beyond += int(np.any(cs.labels(ring) != label))
+    assert beyond > 10
