@@ -13,7 +13,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from pfplan.dofs import world_axes
+from pfplan.dofs import ALL_DOFS, world_axes
 from pfplan.geometry import dof_scales, full_configuration, pose_from_q, rot_rpy
 from pfplan.spec import Task
 
@@ -27,13 +27,20 @@ def dof_axes_W(dofs: tuple[str, ...], q: np.ndarray, R_WM: np.ndarray | None = N
     >>> dof_axes_W(("x", "rz", "ry"), np.array([0.1, np.pi / 2, 0.0])).round(12).tolist()
     [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [-1.0, 0.0, 0.0]]
     """
-    c = full_configuration(dofs, q)
-    eye = np.eye(3)
-    by_name = {"x": eye[0], "y": eye[1], "z": eye[2], "rz": eye[2],
-               "ry": np.array([-np.sin(c[5]), np.cos(c[5]), 0.0])}
+    return _axes_at(dofs, full_configuration(dofs, q), R_WM)
+
+
+_EYE = np.eye(3)
+
+
+def _axes_at(dofs: tuple[str, ...], c: np.ndarray, R_WM: np.ndarray | None) -> np.ndarray:
+    """:func:`dof_axes_W` at the full configuration ``c`` (6,)."""
+    rows = {"x": _EYE[0], "y": _EYE[1], "z": _EYE[2], "rz": _EYE[2]}
+    if "ry" in dofs:
+        rows["ry"] = np.array([-np.sin(c[5]), np.cos(c[5]), 0.0])
     if "rx" in dofs:
-        by_name["rx"] = (rot_rpy(*c[3:]) if R_WM is None else R_WM)[:, 0]
-    return np.array([by_name[d] for d in dofs])
+        rows["rx"] = (rot_rpy(*c[3:]) if R_WM is None else R_WM)[:, 0]
+    return np.array([rows[d] for d in dofs])
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -85,6 +92,7 @@ class ForceTorqueSensor(LeafSystem):
         self._axes = None if any(task.rotational) else world_axes(task.dofs)
         if self._axes is not None:  # the translational reading in Python numbers (one point a plant step)
             self._pick = list(zip(np.asarray(self._axes).tolist(), self._scale.tolist()))
+        self._full_index = [ALL_DOFS.index(d) for d in self._dofs]  # as full_configuration places them
         nx = plant.num_multibody_states()
         self.state_port = self.DeclareVectorInputPort("state", nx)
         self.reaction_port = self.DeclareAbstractInputPort(
@@ -100,13 +108,19 @@ class ForceTorqueSensor(LeafSystem):
         """The configuration (n,) in task dof order, from the plant state input."""
         return self.state_port.Eval(context)[:self._n][self._perm]
 
-    def _map(self, context, tau_W: np.ndarray, f_W: np.ndarray, q: np.ndarray | None = None,
+    def _full(self, q: np.ndarray) -> np.ndarray:
+        """``[x y z rx ry rz]`` (6,) of ``q`` (:func:`pfplan.geometry.full_configuration`)."""
+        c = np.zeros(6)
+        c[self._full_index] = q
+        return c
+
+    def _map(self, context, tau_W: np.ndarray, f_W: np.ndarray, c: np.ndarray | None = None,
              R_WM: np.ndarray | None = None) -> np.ndarray:
-        """A wrench about M's origin in W as generalized forces (n,), scaled; ``q`` and ``R_WM``
-        (the configuration and its rotation) when the caller has them."""
+        """A wrench about M's origin in W as generalized forces (n,), scaled; ``c`` and ``R_WM``
+        (the full configuration and its rotation) when the caller has them."""
         if self._axes is not None:
             return f_W[self._axes] / self._scale
-        axes = dof_axes_W(self._dofs, self._q(context) if q is None else q, R_WM)
+        axes = _axes_at(self._dofs, self._full(self._q(context)) if c is None else c, R_WM)
         return np.where(self._rotational, axes @ tau_W, axes @ f_W) / self._scale
 
     def _X_WM(self, context) -> np.ndarray:
@@ -118,16 +132,18 @@ class ForceTorqueSensor(LeafSystem):
             f = F_M_M.translational().tolist()
             output.SetFromVector([-f[a] / s for a, s in self._pick])
             return
-        q = self._q(context)
-        R_WM = pose_from_q(self._dofs, q)[:3, :3]
+        c = self._full(self._q(context))
+        R_WM = rot_rpy(*c[3:])  # = pose_from_q(...)[:3, :3]
         tau_W = -(R_WM @ F_M_M.rotational())
         f_W = -(R_WM @ F_M_M.translational())
-        output.SetFromVector(self._map(context, tau_W, f_W, q, R_WM))
+        output.SetFromVector(self._map(context, tau_W, f_W, c, R_WM))
 
-    def contact_wrench(self, context) -> tuple[np.ndarray, np.ndarray, dict]:
-        """Total contact wrench on the part about M's origin in W, and force magnitude per part name."""
+    def contact_wrench(self, context, parts: bool = True) -> tuple[np.ndarray, np.ndarray, dict]:
+        """Total contact wrench on the part about M's origin in W, and force magnitude per part name
+        (empty unless ``parts``)."""
         results: ContactResults = self.contact_port.Eval(context)
-        p_WMo = full_configuration(self._dofs, self._q(context))[:3]  # = pose_from_q(...)[:3, 3]
+        c = self._full(self._q(context))
+        p_WMo = c[:3]  # = pose_from_q(...)[:3, 3]
         inspector = None
         tau = np.zeros(3)
         force = np.zeros(3)
@@ -146,7 +162,7 @@ class ForceTorqueSensor(LeafSystem):
             t = sign * F.rotational() + _cross(surf.centroid() - p_WMo, f)
             tau += t
             force += f
-            name = self._env.get(other)
+            name = self._env.get(other) if parts else None
             if name is not None:
                 per_part[name] = per_part.get(name, 0.0) + float(np.linalg.norm(f))
         for i in range(results.num_point_pair_contacts()):
@@ -161,12 +177,12 @@ class ForceTorqueSensor(LeafSystem):
             f = sign * info.contact_force()
             tau += _cross(info.contact_point() - p_WMo, f)
             force += f
-            name = self._env.get(other)
+            name = self._env.get(other) if parts else None
             if name is not None:
                 per_part[name] = per_part.get(name, 0.0) + float(np.linalg.norm(f))
         del inspector
         return tau, force, per_part
 
     def _calc_true(self, context, output: BasicVector) -> None:
-        tau, force, _ = self.contact_wrench(context)
+        tau, force, _ = self.contact_wrench(context, parts=False)
         output.SetFromVector(self._map(context, tau, force))
