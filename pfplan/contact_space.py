@@ -170,13 +170,13 @@ class ContactSpace:
         q_hat = np.asarray(q_hat, dtype=float).reshape(1, -1)
         lo, hi = self._sample_bounds
         x = q_hat / self.U
-        gap = np.max(np.maximum(lo[None] - x[:, None], x[:, None] - hi[None]), axis=2)[0]  # (H,)
+        gap = np.maximum(lo - x, x - hi).max(axis=1)  # (H,), as labels() computes it
         out, margin = 0, np.inf
         for j, g in enumerate(gap.tolist()):
             if g > 1.0:  # not near: the samples' bounding box is beyond the box (inf for none)
                 margin = min(margin, g - 1.0)
                 continue
-            d = float(self.box_distance(q_hat, j)[0])
+            d = self._chebyshev(x[0], j)
             if d <= 1.0:
                 out |= 1 << j
             margin = min(margin, 0.5 if d == np.inf else abs(d - 1.0))
@@ -184,6 +184,28 @@ class ContactSpace:
             free = not bool(self.oracle.colliding_many(q_hat)[0]) if self.oracle else False
             return int(free), 0.0
         return out | 1, max(margin - MARGIN_SAFETY, 0.0)
+
+    def _chebyshev(self, x: np.ndarray, h: int, bound: float = 1.5) -> float:
+        """:meth:`box_distance` of one point ``x`` (n,), already in ``q / U``: the least
+        ``max_i |x_i - p_i|`` over the samples p of ``h`` (the same values the k-d tree compares),
+        ``inf`` beyond ``bound``; by brute force over the samples within ``bound`` along the first
+        dof (faster than the tree for one point)."""
+        first, points = self._samples_by_first[h]
+        a, b = np.searchsorted(first, (x[0] - bound, x[0] + bound)).tolist()
+        if a == b:
+            return np.inf
+        d = float(np.abs(points[a:b] - x).max(axis=1).min())
+        return d if d <= bound else np.inf
+
+    @cached_property
+    def _samples_by_first(self) -> tuple:
+        """Per hypothesis its samples in ``q / U`` sorted by the first dof, and that column: (k,), (k, n)."""
+        out = []
+        for h in self.hypotheses:
+            scaled = h.points / self.U if len(h.points) else np.zeros((0, len(self.U)))
+            order = np.argsort(scaled[:, 0], kind="stable")
+            out.append((np.ascontiguousarray(scaled[order, 0]), scaled[order]))
+        return tuple(out)
 
     @cached_property
     def _distance_trees(self) -> tuple:

@@ -204,6 +204,9 @@ def test_a_label_holds_within_its_certified_margin():
     Q = ws[:, 0] + rng.random((300, 2)) * (ws[:, 1] - ws[:, 0])
     samples = np.vstack([h.points for h in cs.hypotheses[1:]])  # round the C-surfaces: frontiers
     Q[:200] = samples[rng.choice(len(samples), 200)] + rng.uniform(-2, 2, (200, 2)) * cs.U
+    for j in range(1, len(cs.hypotheses)):  # the one-point distance is the k-d tree's, bit for bit
+        tree = cs.box_distance(Q, j)
+        assert np.array_equal(tree, [cs._chebyshev(x, j) for x in Q / cs.U])
     certified = 0
     for q in Q:
         label, margin = cs.label_margin(q)
