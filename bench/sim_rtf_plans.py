@@ -6,8 +6,9 @@ trial's scene (its environment offset, the mode's servo gains) with no controlle
 executor, no F/T sensor and no logging: its PD servos are fed, at each plant step, the
 desired state the controller gave that step (a zero-order-hold trajectory source), so it takes the very same steps (the
 ``exact`` column checks that the last pose equals the run's, bit for bit) at the same
-contacts. Wall times are the simulation loop alone (scene building excluded), best of
-``--repeat`` runs of each, trial by trial, run and bare interleaved; the machine's load
+contacts. Times are the simulation loop alone (scene building excluded), best of
+``--repeat`` runs of each, trial by trial, run and bare interleaved: wall (``perf_counter``)
+and CPU (``process_time``, which a loaded machine inflates less); the machine's load
 moves both alike, so the ratio ``run/bare`` is the figure to compare (issue 11: the
 executor and controllers add at most 50 %, run/bare ≤ 1.5; RTF ≥ 15× on the 2-dof tasks).
 
@@ -79,7 +80,8 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="best of N wall times, per trial")
     args = ap.parse_args(argv)
     print(f"{'task':16s} {'mode':10s} {'sim s':>6s} {'run wall':>8s} {'run RTF':>7s} {'bare wall':>9s} "
-          f"{'bare RTF':>8s} {'run/bare':>8s} {'exact':>5s}  outcomes")
+          f"{'bare RTF':>8s} {'run/bare':>8s} | {'run cpu RTF':>11s} {'bare cpu RTF':>12s} {'run/bare':>8s} "
+          f"{'exact':>5s}  outcomes")
     for name in args.tasks.split(","):
         task = load_task(ROOT / "tasks" / f"{name}.yaml")
         golden = ROOT / "tests" / "data" / "golden" / f"{name}.plan.json"
@@ -87,24 +89,29 @@ def main(argv=None) -> int:
         an, _ = analyse_cached(task, plan_resolution(task, plan), use_cache=True)
         ops = operators_for(an, plan)
         for mode in args.modes.split(","):
-            sim = run = bare = 0.0
+            sim = run = bare = run_cpu = bare_cpu = 0.0
             outcomes, exact = [], True
             for i in range(args.trials):
                 draw = draw_trial(task, args.seed, i)
                 desired, log = desired_per_step(an, ops, mode, draw)
-                walls, bares = [], []
+                walls, bares, cpus, bare_cpus = [], [], [], []
                 for _ in range(args.repeat):
                     rec, log = run_one(an, ops, mode, draw)
                     walls.append(log.wall_time)
-                    wall, _, q_end = run_bare_plant(an.task, mode, draw, desired)
+                    cpus.append(log.cpu_time)
+                    wall, cpu, q_end = run_bare_plant(an.task, mode, draw, desired)
                     bares.append(wall)
+                    bare_cpus.append(cpu)
                 exact &= bool(np.array_equal(q_end, log.q[-1]))
                 sim += log.sim_time
                 run += min(walls)
                 bare += min(bares)
+                run_cpu += min(cpus)
+                bare_cpu += min(bare_cpus)
                 outcomes.append("ok" if rec["success"] else rec["reason"])
             print(f"{name:16s} {mode:10s} {sim:6.2f} {run:8.3f} {sim / run:7.1f} {bare:9.3f} {sim / bare:8.1f} "
-                  f"{run / bare:8.2f} {'yes' if exact else 'NO':>5s}  {','.join(outcomes)}", flush=True)
+                  f"{run / bare:8.2f} | {sim / run_cpu:11.1f} {sim / bare_cpu:12.1f} {run_cpu / bare_cpu:8.2f} "
+                  f"{'yes' if exact else 'NO':>5s}  {','.join(outcomes)}", flush=True)
     return 0
 
 
