@@ -30,6 +30,22 @@ def corner():
 # ----------------------------------------------------------------------------- units
 
 
+@pytest.mark.parametrize("std", [0.05, [0.0, 0.2, 0.1]])
+def test_force_sensor_noise_is_one_draw_per_reading_in_order(std):
+    """The F/T errors are drawn in blocks, yet reading k gets the k-th draw of the generator (a
+    trial's noise is its seed's, whatever the block size), across block boundaries."""
+    from controllers.base import NOISE_BLOCK, ForceSensorModel
+
+    bias = np.array([0.1, -0.2, 0.3])
+    sensor = ForceSensorModel(bias=bias, std=std, rng=np.random.default_rng([4, 7]))
+    rng = np.random.default_rng([4, 7])
+    forces = np.random.default_rng(0).normal(size=(2 * NOISE_BLOCK + 5, 3))
+    for f in forces:
+        assert np.array_equal(sensor(f), f + bias + rng.standard_normal(3) * np.asarray(std))
+    quiet = ForceSensorModel(bias=bias, std=0.0, rng=np.random.default_rng(1))
+    assert np.array_equal(quiet(forces[0]), forces[0] + bias)
+
+
 def test_command_checks_its_spec():
     cmd = Command.damping([3.0, -4.0], 0.01, 0.002, state="aO")
     assert np.allclose(cmd.direction, [0.6, -0.8])
