@@ -44,6 +44,9 @@ FREE = "free"
 
 #: digits to which normals spanning a cone over a region are rounded (about 0.06 degrees)
 NORMAL_DIGITS = 3
+#: kept off a label's certified margin (:meth:`ContactSpace.label_margin`, in units of U) for the
+#: rounding of the distances it rests on (about 1e-14 at the workspace's scale)
+MARGIN_SAFETY = 1e-9
 
 
 @dataclass(frozen=True)
@@ -145,9 +148,64 @@ class ContactSpace:
             else:
                 out[rows] |= (self.box_distance(q_hat[rows], j) <= 1.0).astype(np.int64) << j
         if free_mask is None:
-            free_mask = ~self.oracle.colliding_many(q_hat) if self.oracle else np.zeros(len(q_hat), bool)
+            # only points with no contact bit need the oracle (the others have free anyway)
+            free_mask = np.zeros(len(q_hat), bool)
+            unknown = out == 0
+            if self.oracle and unknown.any():
+                free_mask[unknown] = ~self.oracle.colliding_many(q_hat[unknown])
         out |= ((out != 0) | free_mask).astype(np.int64)  # bit 0: free
         return out
+
+    def label_margin(self, q_hat: np.ndarray) -> tuple[int, float]:
+        """The label of one measured configuration ``q_hat`` (n,), as :meth:`labels` gives it, and a
+        margin: every configuration ``q`` with ``max_i |q_i - q_hat_i| / U_i < margin`` has the
+        same label. The margin is 0 (nothing certified) when the label has no contact bit (free
+        space is then asked of the oracle) or a box meets a C-surface exactly at its edge.
+
+        Each contact bit compares a Chebyshev distance in ``q / U`` with 1 (the box distance to the
+        hypothesis's samples, or to their bounding box when that is already beyond 1), and such a
+        distance moves by at most the step: the margin is the least ``|distance - 1|``, less
+        :data:`MARGIN_SAFETY` for rounding (distances beyond ``box_distance``'s bound count as 1.5).
+        """
+        q_hat = np.asarray(q_hat, dtype=float).reshape(1, -1)
+        lo, hi = self._sample_bounds
+        x = q_hat / self.U
+        gap = np.maximum(lo - x, x - hi).max(axis=1)  # (H,), as labels() computes it
+        out, margin = 0, np.inf
+        for j, g in enumerate(gap.tolist()):
+            if g > 1.0:  # not near: the samples' bounding box is beyond the box (inf for none)
+                margin = min(margin, g - 1.0)
+                continue
+            d = self._chebyshev(x[0], j)
+            if d <= 1.0:
+                out |= 1 << j
+            margin = min(margin, 0.5 if d == np.inf else abs(d - 1.0))
+        if out == 0:
+            free = not bool(self.oracle.colliding_many(q_hat)[0]) if self.oracle else False
+            return int(free), 0.0
+        return out | 1, max(margin - MARGIN_SAFETY, 0.0)
+
+    def _chebyshev(self, x: np.ndarray, h: int, bound: float = 1.5) -> float:
+        """:meth:`box_distance` of one point ``x`` (n,), already in ``q / U``: the least
+        ``max_i |x_i - p_i|`` over the samples p of ``h`` (the same values the k-d tree compares),
+        ``inf`` beyond ``bound``; by brute force over the samples within ``bound`` along the first
+        dof (faster than the tree for one point)."""
+        first, points = self._samples_by_first[h]
+        a, b = np.searchsorted(first, (x[0] - bound, x[0] + bound)).tolist()
+        if a == b:
+            return np.inf
+        d = float(np.abs(points[a:b] - x).max(axis=1).min())
+        return d if d <= bound else np.inf
+
+    @cached_property
+    def _samples_by_first(self) -> tuple:
+        """Per hypothesis its samples in ``q / U`` sorted by the first dof, and that column: (k,), (k, n)."""
+        out = []
+        for h in self.hypotheses:
+            scaled = h.points / self.U if len(h.points) else np.zeros((0, len(self.U)))
+            order = np.argsort(scaled[:, 0], kind="stable")
+            out.append((np.ascontiguousarray(scaled[order, 0]), scaled[order]))
+        return tuple(out)
 
     @cached_property
     def _distance_trees(self) -> tuple:
