@@ -63,6 +63,32 @@ GOAL_TURN = (0.0,) + TURN_COMPLIANCE
 GOAL_FORCE = 2.0
 #: loops escaped by re-planning in one run before ``loop limit`` ends it
 MAX_ESCAPES = 5
+#: guard the commanded turn by the goal's turn range (:meth:`Executor._command`, :func:`goal_turn_range`)
+TURN_GUARD = True
+
+
+def goal_turn_range(an: Analysis):
+    """``(dofs, lo, hi)``: the rotational dofs and, per dof, the range of turns (rad) of the sampled
+    configurations of the hypotheses that touch every goal part, narrowed to the goal region where
+    it bounds that dof; ``None`` without a rotational dof or without such a hypothesis.
+
+    A part measured outside this range (by more than U) cannot be at the goal, and a tilt past it is
+    what wedges a peg in its hole (Whitney: beyond c/mu); commanding the turn further out only loads
+    the contacts (peg_tilt_3dof, BENCHMARKS.md)."""
+    task, cs = an.task, an.cs
+    rot = np.flatnonzero(task.rotational)
+    if not len(rot) or not task.goal.contacts:
+        return None
+    need = set(task.goal.contacts)
+    pts = [h.points for h in cs.hypotheses if h.surfaces and need <= set(h.parts) and len(h.points)]
+    if not pts:
+        return None
+    P = np.concatenate(pts)[:, rot]
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    if task.goal.region is not None:
+        region = np.asarray(task.goal.region, dtype=float)
+        lo, hi = np.maximum(lo, region[rot, 0]), np.minimum(hi, region[rot, 1])
+    return rot, lo, hi
 
 
 @dataclass(frozen=True)
@@ -198,6 +224,8 @@ class Executor:
         self._still = StillWatch(tol=0.02 * float(np.min(an.cs.U * an.cs.scales)), duration=c.jam_time,
                                  scales=an.cs.scales)
         self._goalward: dict[str, np.ndarray] | None = None
+        self._turn_range = goal_turn_range(an)
+        self._guarded: dict[tuple, tuple | None] = {}  #: (state, dofs turned back) -> guarded command
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -223,7 +251,46 @@ class Executor:
         self._watch_jam(t, q_hat)
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
-        return Decision(self.state, self.ops.specs[self.state].of(self.mode), self.ops.central[self.state])
+        return self._command(self.state, q_hat)
+
+    def _command(self, name: str, q_hat: np.ndarray) -> Decision:
+        """The operator of ``name``, its turn guarded (:data:`TURN_GUARD`): with the measured turn
+        outside the goal's turn range, a command that turns it further out is applied with that
+        turn reversed (rotation first, back towards the range), else without it (the turn left
+        compliant), provided the planner's model has that direction neither jam nor leave the
+        workspace in ``name``; else as planned."""
+        d = self.ops.central[name]
+        if self._turn_range is None or not TURN_GUARD:
+            return Decision(name, self.ops.specs[name].of(self.mode), d)
+        rot, lo, hi = self._turn_range
+        turn, q = d[rot], q_hat[rot]
+        away = ((q < lo) & (turn < 0)) | ((q > hi) & (turn > 0))
+        if not away.any():
+            return Decision(name, self.ops.specs[name].of(self.mode), d)
+        key = (name, away.tobytes())
+        if key not in self._guarded:
+            self._guarded[key] = self._turned_back(name, d, rot[away])
+        guarded = self._guarded[key]
+        if guarded is None:
+            return Decision(name, self.ops.specs[name].of(self.mode), d)
+        return Decision(name, guarded[1].of(self.mode), guarded[0])
+
+    def _turned_back(self, name: str, d: np.ndarray, dofs: np.ndarray):
+        """``(direction, specs)``: ``d`` with its turn along ``dofs`` reversed, else zeroed; the first
+        the planner's model neither jams nor leaves the workspace with in ``name``; None if neither."""
+        part, space = self.an.partition, self.an.space
+        bad = space.bad(name)
+        for factor in (-1.0, 0.0):
+            g = d.copy()
+            g[dofs] *= factor
+            norm = float(np.linalg.norm(g))
+            if norm < 1e-9:
+                continue
+            g = g / norm
+            if bad[int(part.dirs.nearest(g)[0])]:
+                continue
+            return g, ControlSpecs.from_dict(specs_for(part, part.state(name), g))
+        return None
 
     def _classify(self, q_hat: np.ndarray, f_hat: np.ndarray):
         """The planner's classification, allowing for contact compliance.
