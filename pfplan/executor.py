@@ -340,6 +340,13 @@ class Executor:
                     s = self._pressed_into_goal(q, f_hat)
                     if s is not None:
                         return s
+                # a part pressed into a corner of the goal sinks into both faces: its measured pose can
+                # lie outside every SP (peg_tilt_3dof damping trial 56: 0.06 mm past the box in x, in
+                # the bottom's corner with the shoulder); ask the goal allowance along the force too
+                for depth in COMPLIANCE:
+                    s = self._pressed_into_goal(q_hat + depth * out, f_hat)
+                    if s is not None:
+                        return s
         return None
 
     def _pressed_into_goal(self, q_hat: np.ndarray, f_hat: np.ndarray):
