@@ -8,11 +8,17 @@ controller commands. At every decision it
    ``confirm`` times in a row, so a single noisy sample does not switch the operator; an
    observation it calls impossible is moved by at most 5% of U to the nearest state, or,
    pressed, back along its force by at most 0.8 mm, or its turn back by at most 3 U: contact
-   compliance);
+   compliance; a pressed reading that no state holds is the goal when every pair of surfaces
+   that explains it touches the goal parts, asked at those turns and along the force);
 2. in a goal state ends with ``success`` on a firm reading (``GOAL_FORCE`` times U_M;
    until then the last command goes on); in a SOLGraph state applies the central
-   direction of that state's operator set; in a state outside SOLGraph replans from it
-   (``replan failed`` when no plan exists from there);
+   direction of that state's operator set, its turn guarded: with a rotational dof, when the
+   measured turn lies outside the goal's turn range (:func:`goal_turn_range`) and the
+   direction turns it further out, the turn is reversed (else left compliant, zeroed) where
+   the model has that neither jam nor leave the workspace (rotation first: a peg tilted past
+   c/mu wedges, or pressed at the bottom turns further than the rigid parts allow and no
+   state holds it); in a state outside SOLGraph replans from it (``replan failed`` when no
+   plan exists from there);
 3. watches for loops (DESIGN.md §5.5): when a state is entered more than the task's
    ``control.loop_limit`` times, the states entered since its previous entry are a loop
    met at run time; it re-plans from there with every direction that may lead from one

@@ -135,10 +135,11 @@ def test_a_pressed_reading_spanned_only_by_goal_contacts_is_taken_as_the_goal(tu
     assert ex._pressed_into_goal(q, 5.0 * n_floor) is None
 
 
-def test_the_goal_allowance_is_asked_at_the_turns_of_goal_turn_only(turned, monkeypatch):
+def test_the_goal_allowance_is_asked_at_the_turns_of_goal_turn_then_along_the_force(turned, monkeypatch):
     """The executor asks the goal allowance of a pressed reading that no state holds at the measured
-    pose first, then at the turns moved back by ``GOAL_TURN`` (fractions of U), and nowhere else;
-    ``GOAL_TURN = (0.0,)`` asks it at the measured pose only."""
+    pose first, then at the turns moved back by ``GOAL_TURN`` (fractions of U), then at the pose moved
+    back along the reading by each ``COMPLIANCE`` depth, and nowhere else; ``GOAL_TURN = (0.0,)``
+    drops the turns."""
     import pfplan.executor as executor
 
     ex = executor.Executor(turned, executor.Operators.from_solution(turned, solve(turned)), "damping")
@@ -149,11 +150,71 @@ def test_the_goal_allowance_is_asked_at_the_turns_of_goal_turn_only(turned, monk
     asked = []
     monkeypatch.setattr(ex, "_pressed_into_goal", lambda q_, f_: asked.append(q_ - q))
     assert ex._classify(q, f) is None
-    turns = sorted({round(float(dq[2] / U[2]), 6) for dq in asked})
+    depths = len(executor.COMPLIANCE)
+    turned_asks, along = asked[:-depths], asked[-depths:]
+    turns = sorted({round(float(dq[2] / U[2]), 6) for dq in turned_asks})
     assert np.allclose(asked[0], 0.0)
     assert turns == sorted({0.0} | {s * t for t in executor.TURN_COMPLIANCE for s in (-1, 1)})
-    assert all(np.allclose(dq[:2], 0.0) for dq in asked)
+    assert all(np.allclose(dq[:2], 0.0) for dq in turned_asks)
+    out = f / np.linalg.norm(f) / turned.cs.scales  # along the reading, in dof units: straight up here
+    assert np.allclose(along, [depth * out for depth in executor.COMPLIANCE])
     asked.clear()
     monkeypatch.setattr(executor, "GOAL_TURN", (0.0,))
     assert ex._classify(q, f) is None
-    assert len(asked) == 1 and np.allclose(asked[0], 0.0)
+    assert len(asked) == 1 + depths and np.allclose(asked[0], 0.0)
+
+
+def test_the_goal_turn_range_holds_every_goal_state(turned):
+    """``goal_turn_range`` bounds the turns of the configurations that touch every goal part, so no
+    goal state lies more than U (and a cell) outside it: a part measured farther out is not at the
+    goal. The block's corner formations reach about +-3.5 degrees (the block tilted in the corner)."""
+    from pfplan.executor import goal_turn_range
+
+    rot, lo, hi = goal_turn_range(turned)
+    assert list(rot) == [2] and lo[0] < 0.0 < hi[0]
+    assert np.degrees(hi[0] - lo[0]) > 5.0  # tilted both ways, not only flush
+    part, U = turned.partition, turned.cs.U
+    goals = [s for s in part.states if s.goal]
+    assert goals
+    for s in goals:
+        turns = part.sp_cells(s.sp)[:, 2]
+        assert np.all(turns >= lo[0] - U[2] - part.cell[2]) and np.all(turns <= hi[0] + U[2] + part.cell[2]), s.name
+
+
+def test_a_command_never_turns_the_part_further_outside_the_goal_turn(turned, monkeypatch):
+    """The executor's turn guard: with the measured turn outside the goal's turn range, a planned
+    command that turns it further out is applied with its turn reversed (the translation kept), in the
+    mode's spec too; where the model has that direction jam or leave the workspace, with the turn
+    zeroed; where both are bad, as planned. A command that turns back, or any command inside the
+    range, is applied as planned; ``TURN_GUARD = False`` applies every command as planned."""
+    import pfplan.executor as executor
+
+    sol = solve(turned)
+    name = "OO"
+    out_turn = np.array([-0.6, -0.6, 0.52915])  # unit, turning positive
+    rev = out_turn * np.array([1.0, 1.0, -1.0])
+    flat = np.array([-0.6, -0.6, 0.0]) / np.linalg.norm([0.6, 0.6])
+    dirs = turned.partition.dirs
+
+    def executor_with(bad_dirs):
+        ops = executor.Operators.from_solution(turned, sol)
+        ops.central[name] = out_turn
+        bad = np.zeros(len(dirs), bool)
+        for d in bad_dirs:
+            bad[dirs.nearest(d)] = True
+        monkeypatch.setattr(turned.space, "bad", lambda s: bad)
+        ex = executor.Executor(turned, ops, "damping")
+        monkeypatch.setattr(ex, "_turn_range", (np.array([2]), np.array([-0.01]), np.array([0.01])))
+        return ex
+
+    q_out, q_in, q_back = np.array([0.02, 0.02, 0.02]), np.array([0.02, 0.02, 0.0]), np.array([0.02, 0.02, -0.02])
+    ex = executor_with([])
+    d = ex._command(name, q_out)
+    assert np.allclose(d.direction, rev) and np.allclose(d.spec.direction, rev)
+    assert np.array_equal(ex._command(name, q_in).direction, out_turn)
+    assert np.array_equal(ex._command(name, q_back).direction, out_turn)  # it turns back already
+    d = executor_with([rev])._command(name, q_out)
+    assert np.allclose(d.direction, flat) and np.allclose(d.spec.direction, flat)
+    assert np.array_equal(executor_with([rev, flat])._command(name, q_out).direction, out_turn)
+    monkeypatch.setattr(executor, "TURN_GUARD", False)
+    assert np.array_equal(executor_with([])._command(name, q_out).direction, out_turn)
