@@ -59,18 +59,20 @@ def part_vertices(part: Part) -> np.ndarray:
 
 
 def mesh_info(part: Part):
-    """The :class:`~pfplan.meshes.MeshInfo` of a mesh part (read once per file, scale and bytes)."""
+    """The :class:`~pfplan.meshes.MeshInfo` of a mesh part (read once per file, scale, fillet tolerance
+    and bytes), its fillets merged into sharp edges (:mod:`pfplan.fillets`): the geometry the planner uses."""
     if part.file is None:
         raise GeometryError(f"{part.name}: mesh part without a file")
     stat = Path(part.file).stat() if Path(part.file).exists() else None
-    return _mesh_info(part.file, part.scale, stat.st_mtime_ns if stat else 0, stat.st_size if stat else 0)
+    return _mesh_info(part.file, part.scale, part.fillet_tolerance or 0.0, stat.st_mtime_ns if stat else 0,
+                      stat.st_size if stat else 0)
 
 
 @lru_cache(maxsize=32)
-def _mesh_info(file: str, scale: float, mtime: int, size: int):
+def _mesh_info(file: str, scale: float, fillet_tolerance: float, mtime: int, size: int):
     from pfplan.meshes import read_mesh
 
-    return read_mesh(file, scale)
+    return read_mesh(file, scale, fillet_tolerance)
 
 
 def part_pieces(part: Part, tolerance: float = 1e-5) -> tuple[np.ndarray, ...]:
@@ -90,7 +92,7 @@ def mesh_decomposition(part: Part, tolerance: float = 1e-5):
     from pfplan.meshes import mesh_key
 
     mesh_info(part)  # refuses a missing, empty or unreadable file first
-    return _decomposition(part, tolerance, mesh_key(part.file, part.scale, tolerance))
+    return _decomposition(part, tolerance, mesh_key(part.file, part.scale, tolerance, part.fillet_tolerance or 0.0))
 
 
 @lru_cache(maxsize=32)

@@ -45,6 +45,8 @@ from pfplan.errors import GeometryError
 
 #: bumped when the decomposition changes, so that cached pieces are rebuilt
 METHOD_VERSION = "exact-split/2;coacd/1"
+#: bumped when the merging of fillets (:mod:`pfplan.fillets`) changes
+FILLET_VERSION = "sharpen/1"
 #: most pieces the exact splits may give before the CoACD fallback is tried
 MAX_PIECES = 64
 SUFFIXES = (".obj", ".stl")
@@ -60,6 +62,8 @@ class MeshInfo:
     watertight: bool  #: the file's mesh: every edge shared by exactly two triangles, consistently wound
     convex: bool  #: the mesh equals its hull (within the tolerance)
     repaired: bool = False  #: not watertight in the file, made so by filling its holes (trimesh)
+    file_triangles: int = 0  #: triangles in the file (before its fillets were merged)
+    fillets: tuple = ()  #: :class:`pfplan.fillets.Fillet` per fillet found (merged into sharp edges or kept)
 
     @property
     def bounds(self) -> np.ndarray:
@@ -78,8 +82,9 @@ class Decomposition:
     cached: bool = False  #: read from the on-disk cache
 
 
-def read_mesh(path: str | Path, scale: float = 1.0) -> MeshInfo:
-    """Read an OBJ or STL file as triangles in metres.
+def read_mesh(path: str | Path, scale: float = 1.0, fillet_tolerance: float = 0.0) -> MeshInfo:
+    """Read an OBJ or STL file as triangles in metres, its fillets narrower than ``fillet_tolerance``
+    (m) merged into sharp edges (:func:`pfplan.fillets.sharpen`; 0: as in the file).
 
     Raises
     ------
@@ -114,11 +119,18 @@ def read_mesh(path: str | Path, scale: float = 1.0) -> MeshInfo:
             verts = np.asarray(mesh.vertices, dtype=float) * scale
     if np.linalg.matrix_rank(verts - verts.mean(axis=0), tol=1e-9 * max(np.ptp(verts), 1e-12)) < 3:
         raise GeometryError(f"{path}: the mesh encloses no volume (its vertices lie in a plane)")
+    file_triangles, fillets = len(faces), ()
+    if fillet_tolerance > 0 and mesh.is_watertight:
+        from pfplan.fillets import sharpen
+
+        verts, faces, fillets = sharpen(verts, faces, fillet_tolerance)
+        if any(f.merged for f in fillets):
+            mesh = trimesh.Trimesh(verts / scale, faces, process=False)
     hull_vol = _hull_volume(verts)
     vol = abs(float(mesh.volume)) * scale ** 3 if mesh.is_watertight else 0.0
     convex = bool(mesh.is_watertight) and hull_vol - vol <= 1e-6 * hull_vol
     return MeshInfo(path=str(path), vertices=verts, triangles=faces, watertight=watertight, convex=convex,
-                    repaired=repaired)
+                    repaired=repaired, file_triangles=file_triangles, fillets=fillets)
 
 
 def _hull_volume(points: np.ndarray) -> float:
@@ -341,19 +353,28 @@ def decompose(info: MeshInfo, tolerance: float, key: str | None = None) -> Decom
     dev = deviation(info, pieces)
     seconds = time.perf_counter() - t0
     if dev > tolerance:
+        kept = [f for f in info.fillets if not f.merged]
+        fix = "repair the mesh (watertight, planar faces) or raise the tolerance"
+        if kept:  # fillets kept as curved geometry are what the exact splits could not handle
+            need = max(f.deviation for f in kept)
+            fix = (f"its {len(kept)} fillet{'s' if len(kept) != 1 else ''} kept as real geometry "
+                   + (f"would stand up to {need * 1e3:.3g} mm off their sharp edges: set the part's fillet_tolerance "
+                      f"above that to merge them" if np.isfinite(need) else
+                      "could not be merged: raise the part's fillet_tolerance") + ", or raise planning.mesh_tolerance")
         raise GeometryError(f"{info.path}: its {len(pieces)} convex pieces ({method}) stand {dev * 1e3:.3g} mm out of "
-                            f"the mesh, more than planning.mesh_tolerance {tolerance * 1e3:.3g} mm; repair the mesh "
-                            "(watertight, planar faces) or raise the tolerance")
+                            f"the mesh, more than planning.mesh_tolerance {tolerance * 1e3:.3g} mm; {fix}")
     dec = Decomposition(pieces=pieces, method=method, deviation=dev, seconds=seconds)
     if path is not None:
         _store(path, dec)
     return dec
 
 
-def mesh_key(file: str, scale: float, tolerance: float) -> str:
-    """The cache key of a mesh's decomposition: SHA-256 of its bytes, the scale, tolerance and method."""
+def mesh_key(file: str, scale: float, tolerance: float, fillet_tolerance: float = 0.0) -> str:
+    """The cache key of a mesh's decomposition: SHA-256 of its bytes, the scale, the tolerances and method."""
     h = hashlib.sha256(Path(file).read_bytes())
     h.update(f"\0scale={scale!r}\0tol={tolerance!r}\0{METHOD_VERSION}".encode())
+    if fillet_tolerance:
+        h.update(f"\0fillets={fillet_tolerance!r}/{FILLET_VERSION}".encode())
     return h.hexdigest()
 
 

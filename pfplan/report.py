@@ -39,6 +39,10 @@ def describe_task(task: Task) -> str:
     return "\n".join(lines)
 
 
+#: fillet lines ``check`` prints per mesh before it sums up the rest
+MAX_FILLET_LINES = 12
+
+
 def describe_meshes(task: Task) -> str:
     """Each mesh part: bounds, triangles, watertightness and its convex pieces (reads the files;
     the decomposition comes from the on-disk cache when it is there)."""
@@ -53,8 +57,20 @@ def describe_meshes(task: Task) -> str:
         lo, hi = info.bounds * 1000
         lines.append(f"  mesh        {part.name}: {part.file} (scale {part.scale:g}), bounds "
                      f"[{', '.join(f'{v:.2f}' for v in lo)}] .. [{', '.join(f'{v:.2f}' for v in hi)}] mm, "
-                     f"{len(info.triangles)} triangles, {'watertight' if info.watertight else 'NOT watertight' + (' (holes filled)' if info.repaired else '')}, "
+                     f"{info.file_triangles or len(info.triangles)} triangles, {'watertight' if info.watertight else 'NOT watertight' + (' (holes filled)' if info.repaired else '')}, "
                      f"{'convex' if info.convex else 'not convex'}")
+        if part.fillet_tolerance and not info.fillets:
+            lines.append(f"              fillets: no face narrower than the fillet tolerance "
+                         f"{part.fillet_tolerance * 1e3:.3g} mm")
+        if info.fillets:
+            merged = [f for f in info.fillets if f.merged]
+            lines.append(f"              fillets (tolerance {part.fillet_tolerance * 1e3:.3g} mm): {len(merged)} of "
+                         f"{len(info.fillets)} merged into sharp edges, {len(info.triangles)} triangles left")
+            shown = info.fillets if len(info.fillets) <= MAX_FILLET_LINES else info.fillets[:MAX_FILLET_LINES - 1]
+            lines += [f"              {f.describe()}" for f in shown]
+            if len(shown) < len(info.fillets):
+                rest = info.fillets[len(shown):]
+                lines.append(f"              ... and {len(rest)} more ({sum(f.merged for f in rest)} merged)")
         lines.append(f"              {len(dec.pieces)} convex piece{'s' if len(dec.pieces) != 1 else ''} "
                      f"({dec.method}{', cached' if dec.cached else f', {dec.seconds:.2f} s'}), standing at most "
                      f"{dec.deviation * 1e6:.3g} um out of the mesh (tolerance {task.planning.mesh_tolerance * 1e6:.3g} um)")

@@ -11,7 +11,7 @@ Units are SI (metres, radians, newtons); configurations follow the order of ``do
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +39,10 @@ class Part:
     vertices: tuple[tuple[float, float, float], ...] = ()  #: convex: hull points in the shape frame (m)
     file: str | None = None  #: mesh: path of an OBJ or STL file, absolute after loading
     scale: float = 1.0  #: mesh: factor from the file's units to metres (0.001 for millimetres)
+    #: mesh: faces narrower than this (m) round an edge and are merged into it, if the sharp edge stands at
+    #: most this far from the mesh (:mod:`pfplan.fillets`); 0: none. The task resolves it (see
+    #: :func:`default_fillet_tolerance`); ``None`` (a part built outside a task) means 0
+    fillet_tolerance: float | None = None
 
 
 @dataclass(frozen=True)
@@ -195,7 +199,7 @@ def _string(value: Any, key: str) -> str:
     return value
 
 
-_PART_KEYS = ("name", "shape", "size", "position", "rpy", "vertices", "file", "scale")
+_PART_KEYS = ("name", "shape", "size", "position", "rpy", "vertices", "file", "scale", "fillet_tolerance")
 
 
 def _part(value: Any, key: str, base: Path | None) -> Part:
@@ -210,6 +214,7 @@ def _part(value: Any, key: str, base: Path | None) -> Part:
     vertices: tuple[tuple[float, float, float], ...] = ()
     file = None
     scale = 1.0
+    fillet_tolerance = None
     if shape == "box":
         if "size" not in d:
             raise TaskError(f"{key}.size: missing (a box needs its 3 full sizes)")
@@ -238,12 +243,24 @@ def _part(value: Any, key: str, base: Path | None) -> Part:
             raise _fail(f"{key}.file", raw, "expected an OBJ or STL file (suffix .obj or .stl)")
         file = str(path.resolve())
         scale = _number(d.get("scale", 1.0), f"{key}.scale", positive=True)
+        if "fillet_tolerance" in d:
+            fillet_tolerance = _number(d["fillet_tolerance"], f"{key}.fillet_tolerance", minimum=0.0)
     for k, needed in (("size", ("box", "cylinder")), ("vertices", ("convex",)), ("file", ("mesh",)),
-                      ("scale", ("mesh",))):
+                      ("scale", ("mesh",)), ("fillet_tolerance", ("mesh",))):
         if k in d and shape not in needed:
             raise TaskError(f"{key}.{k}: not used by shape {shape!r} (only by {', '.join(needed)})")
     return Part(name=name, shape=shape, size=size, position=position, rpy=rpy, vertices=vertices, file=file,
-                scale=scale)
+                scale=scale, fillet_tolerance=fillet_tolerance)
+
+
+def default_fillet_tolerance(planning: Planning, position: tuple[float, ...], rotational: tuple[bool, ...]) -> float:
+    """The fillet tolerance of a mesh part that gives none (m): a tenth of the planning grid's smallest
+    translational cell (``planning.resolution`` x the position uncertainty), and at least
+    ``planning.mesh_tolerance``. Geometry that moves by less than a tenth of a cell moves the
+    C-surfaces by less than the partition resolves; the trials draw the environment's true position
+    within the (ten times larger) uncertainty anyway."""
+    cells = [planning.resolution * u for u, rot in zip(position, rotational) if not rot]
+    return max(planning.mesh_tolerance, min(cells) / 10) if cells else planning.mesh_tolerance
 
 
 def _goal(value: Any, dofs: list[str], env_names: list[str]) -> Goal:
@@ -413,6 +430,15 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
                 values[k] = _number(v, f"control.{k}", positive=True)
         control = Control(**values)
 
+    rotational = tuple(x in ROTATIONAL for x in dofs)
+    fillets = default_fillet_tolerance(planning, uncertainty.position, rotational)
+
+    def resolved(part: Part) -> Part:
+        if part.shape != "mesh" or part.fillet_tolerance is not None:
+            return part
+        return replace(part, fillet_tolerance=fillets)
+
+    moving, environment = resolved(moving), tuple(resolved(p) for p in environment)
     return Task(name=name, summary=summary, dofs=tuple(dofs), moving=moving, environment=environment,
                 workspace=tuple(workspace), start=start, goal=goal, uncertainty=uncertainty,
                 friction=friction, scale_length=scale_length, planning=planning, control=control,

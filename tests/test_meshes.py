@@ -63,9 +63,9 @@ def _surface_key(s) -> tuple:
     return tuple(np.round(s.contact_W, 3) + 0.0) + tuple(np.round(s.points.mean(axis=0) * 1e4) + 0.0)
 
 
-def test_a_mesh_and_the_same_shape_as_boxes_give_the_same_states_and_cgraph(tmp_path):
-    boxes_file, mesh_file = _slot_tasks(tmp_path)
-    boxes, mesh = analyse(load_task(boxes_file)), analyse(load_task(mesh_file))
+def _assert_same_states_and_cgraph(boxes, mesh) -> None:
+    """Two analyses of the same shape: their C-surfaces match by geometry, and their PF-states (by
+    hypotheses, SP label, null force, goal) and CGraphs are the same (isomorphic, labels kept)."""
     assert len(mesh.cs.surfaces) == len(boxes.cs.surfaces) >= 4
     by_key = {_surface_key(s): s.letter for s in boxes.cs.surfaces}
     letter = {s.letter: by_key[_surface_key(s)] for s in mesh.cs.surfaces}  # mesh letter -> box letter
@@ -90,6 +90,11 @@ def test_a_mesh_and_the_same_shape_as_boxes_give_the_same_states_and_cgraph(tmp_
         return g
 
     assert nx.is_isomorphic(labelled(boxes, {}), labelled(mesh, letter), node_match=lambda a, b: a["sig"] == b["sig"])
+
+
+def test_a_mesh_and_the_same_shape_as_boxes_give_the_same_states_and_cgraph(tmp_path):
+    boxes_file, mesh_file = _slot_tasks(tmp_path)
+    _assert_same_states_and_cgraph(analyse(load_task(boxes_file)), analyse(load_task(mesh_file)))
 
 
 def test_the_shipped_block_is_split_exactly_and_keeps_its_hole():

@@ -55,6 +55,37 @@ def hole_block():
     return block - hole - chamfer
 
 
+def rounded_polygon(points, radius: float, segments: int = 8) -> np.ndarray:
+    """A simple polygon (k, 2), counter-clockwise, each corner rounded by a circular arc of ``radius``
+    tangent to both edges (convex and concave corners alike), drawn with ``segments`` chords per
+    90 degrees of turn (at least one). ``radius`` 0 gives the polygon back."""
+    P = np.asarray(points, dtype=float)
+    if radius <= 0:
+        return P
+    out = []
+    for i in range(len(P)):
+        prev, here, nxt = P[i - 1], P[i], P[(i + 1) % len(P)]
+        u = (here - prev) / np.linalg.norm(here - prev)
+        w = (nxt - here) / np.linalg.norm(nxt - here)
+        turn = float(np.arctan2(u[0] * w[1] - u[1] * w[0], u @ w))  # > 0: a convex corner (left turn)
+        t = radius * np.tan(abs(turn) / 2)
+        left = np.array([-u[1], u[0]])
+        centre = here - t * u + radius * (left if turn > 0 else -left)
+        start = (here - t * u) - centre
+        k = max(1, int(np.ceil(segments * abs(turn) / (np.pi / 2) - 1e-9)))
+        for a in np.linspace(0.0, turn, k + 1):
+            c, s = np.cos(a), np.sin(a)
+            out.append(centre + [c * start[0] - s * start[1], s * start[0] + c * start[1]])
+    return np.asarray(out)
+
+
+def prism(polygon, height: float, z0: float = 0.0):
+    """A manifold3d solid: the counter-clockwise polygon (k, 2) extruded along z from ``z0`` by ``height``."""
+    import manifold3d
+
+    return manifold3d.CrossSection([np.asarray(polygon, float).tolist()]).extrude(height).translate([0.0, 0.0, z0])
+
+
 def write_obj(solid, path: Path, scale: float = MM) -> None:
     """An OBJ of a manifold3d solid, vertices scaled (mm -> m)."""
     mesh = solid.to_mesh()
