@@ -78,7 +78,9 @@ class ForceTorqueSensor(LeafSystem):
         self._body = part_body
         self._scale = dof_scales(task)
         self._n = task.n
-        self._moving = moving_geometry
+        # the moving part's geometries: one, or one per convex piece of a non-convex mesh
+        self._moving = frozenset(moving_geometry) if isinstance(moving_geometry, (tuple, list, set, frozenset)) \
+            else frozenset([moving_geometry])
         self._env = dict(environment_geometry)
         # translations only: the part never turns, so the map to the dofs is a selection
         self._axes = None if any(task.rotational) else world_axes(task.dofs)
@@ -129,10 +131,10 @@ class ForceTorqueSensor(LeafSystem):
             surf = info.contact_surface()
             F = info.F_Ac_W()
             ids = (surf.id_M(), surf.id_N())
-            if self._moving not in ids:
+            if ids[0] not in self._moving and ids[1] not in self._moving:
                 continue
             # F_Ac_W acts on the body of geometry M; flip it when the part is N.
-            sign = 1.0 if ids[0] == self._moving else -1.0
+            sign = 1.0 if ids[0] in self._moving else -1.0
             other = ids[1] if sign > 0 else ids[0]
             f = sign * F.translational()
             t = sign * F.rotational() + _cross(surf.centroid() - p_WMo, f)
@@ -145,10 +147,10 @@ class ForceTorqueSensor(LeafSystem):
             info = results.point_pair_contact_info(i)
             pair = info.point_pair()
             ids = (pair.id_A, pair.id_B)
-            if self._moving not in ids:
+            if ids[0] not in self._moving and ids[1] not in self._moving:
                 continue
             # contact_force is on body B; flip it when the part is A.
-            sign = 1.0 if ids[1] == self._moving else -1.0
+            sign = 1.0 if ids[1] in self._moving else -1.0
             other = ids[0] if sign > 0 else ids[1]
             f = sign * info.contact_force()
             tau += _cross(info.contact_point() - p_WMo, f)

@@ -142,7 +142,7 @@ class SceneHandles:
     scene_graph: object
     gains: ServoGains
     joint_names: tuple[str, ...]  #: the actuated joints, in task dof order
-    moving_geometry: GeometryId
+    moving_geometry: GeometryId  #: the moving part's (first) collision geometry
     environment_geometry: dict  #: GeometryId -> environment part name
     sensor: "ForceTorqueSensor"
     visualizer: object | None = None  #: MeshcatVisualizer when a meshcat was given
@@ -312,9 +312,14 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     props = ProximityProperties()
     AddCompliantHydroelasticProperties(_resolution_hint(task.moving), hydroelastic_modulus, props)
     AddContactMaterial(DISSIPATION, 1e5, friction, props)
-    shape = drake_shapes(task.moving, workdir, task.planning.mesh_tolerance)[0]
-    moving_geometry = plant.RegisterCollisionGeometry(part_body, X_MS, shape, task.moving.name, props)
-    plant.RegisterVisualGeometry(part_body, X_MS, shape, task.moving.name, np.array([0.85, 0.45, 0.1, 1.0]))
+    # a non-convex moving mesh: each convex piece a compliant hydroelastic geometry on the same body
+    shapes = drake_shapes(task.moving, workdir, task.planning.mesh_tolerance)
+    moving_geometries = []
+    for k, shape in enumerate(shapes):
+        name = task.moving.name if len(shapes) == 1 else f"{task.moving.name}.{k}"
+        moving_geometries.append(plant.RegisterCollisionGeometry(part_body, X_MS, shape, name, props))
+        plant.RegisterVisualGeometry(part_body, X_MS, shape, name, np.array([0.85, 0.45, 0.1, 1.0]))
+    moving_geometry = moving_geometries[0]
 
     env_geometry = {}
     for part in task.environment:
@@ -347,7 +352,7 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     to_task.set_name("state_in_task_order")
     builder.Connect(plant.get_state_output_port(), to_task.get_input_port())
 
-    sensor = builder.AddSystem(ForceTorqueSensor(plant, weld.index(), part_body, task, moving_geometry, env_geometry,
+    sensor = builder.AddSystem(ForceTorqueSensor(plant, weld.index(), part_body, task, tuple(moving_geometries), env_geometry,
                                                  perm))
     sensor.set_name("ft_sensor")
     builder.Connect(plant.get_state_output_port(), sensor.state_port)

@@ -192,6 +192,14 @@ class PiecewisePolytope:
         f = self.pieces[piece].support(direction, part, angle_tol)
         return None if f is None else Feature(part, f.kind, self.maps[piece][(f.kind, f.index)])
 
+    def inner_point(self, kind: str, index: int) -> np.ndarray:
+        """The centroid of the vertices of a piece that carries the part's feature ``(kind, index)`` (m):
+        a point on the material's side of it, which the part's centroid need not be (an L-shape)."""
+        for piece, m in zip(self.pieces, self.maps):
+            if any(k == kind and v == index for (k, _), v in m.items()):
+                return piece.vertices.mean(axis=0)
+        return self.vertices.mean(axis=0)
+
     point = Polytope.point
     edge_direction = Polytope.edge_direction
 
@@ -251,7 +259,9 @@ class BasicContact:
             R = pose_from_q(dofs, q)[:3, :3]
             n = np.cross(R @ e_M, e_E)
             if np.linalg.norm(n) > 1e-9:  # oriented so that the moving part lies on the positive side
-                sign = 1.0 if n @ (R @ (moving.vertices.mean(axis=0) - p_M)) > 0 else -1.0
+                inside = (moving.inner_point("edge", f_mov.index) if isinstance(moving, PiecewisePolytope)
+                          else moving.vertices.mean(axis=0))  # a point of the (convex) material at the edge
+                sign = 1.0 if n @ (R @ (inside - p_M)) > 0 else -1.0
                 return cls(f_mov, f_env, dofs, scales, "edge-edge", p_M, p_E, e_M, e_E, sign)
         raise ValueError(f"features {f_mov} and {f_env} do not make a basic contact (no face, not two edges "
                          "that cross)")

@@ -165,11 +165,12 @@ class Scene:
     optionally shifted by ``offset_W`` (a world translation, for perturbed trials). An
     environment part is a list of objects: one, or one per convex piece of a mesh
     (:mod:`pfplan.meshes`); a query about a part asks each of its pieces, so the part is
-    their union. The moving part must be one convex piece.
+    their union. So is the moving part: a non-convex moving mesh is its convex pieces, all
+    placed at the same pose, and a query asks every (moving piece, environment piece) pair.
     """
 
     task: Task
-    moving: fcl.CollisionObject
+    moving: list[fcl.CollisionObject]  #: the moving part's pieces (one unless it is a non-convex mesh)
     environment: list[list[fcl.CollisionObject]]  #: per environment part: its pieces
     X_MS: np.ndarray  # moving shape in the moving part frame
     polytopes: dict  #: part index (``features.MOVING`` for the moving part) -> its (piecewise) polytope
@@ -183,7 +184,8 @@ class Scene:
             from pfplan.features import PiecewisePolytope
 
             self._axes = world_axes(self.task.dofs)
-            self.moving.setRotation(self.X_MS[:3, :3])
+            for obj in self.moving:
+                obj.setRotation(self.X_MS[:3, :3])
             # translations only: world boxes of the moving shape (at q = 0) and of every piece, so a
             # query skips the pieces whose box the moving part's box does not reach
             from pfplan.features import MOVING
@@ -202,18 +204,14 @@ class Scene:
         Raises
         ------
         GeometryError
-            A shape FCL or Qhull refuses, a mesh that cannot be read or split within
-            ``planning.mesh_tolerance``, or a moving mesh that is not convex.
+            A shape FCL or Qhull refuses, or a mesh that cannot be read or split within
+            ``planning.mesh_tolerance``.
         """
         from pfplan.features import MOVING
 
         tol = task.planning.mesh_tolerance
         try:
-            moving_shapes = _fcl_geometries(task.moving, tol)
-            if len(moving_shapes) != 1:
-                raise GeometryError(f"moving: the mesh {task.moving.file} splits into {len(moving_shapes)} convex "
-                                    "pieces; the moving part must be convex")
-            moving = fcl.CollisionObject(moving_shapes[0], fcl.Transform())
+            moving = [fcl.CollisionObject(g, fcl.Transform()) for g in _fcl_geometries(task.moving, tol)]
             env = []
             for part in task.environment:
                 X = shape_pose(part)
@@ -235,10 +233,12 @@ class Scene:
         if self._axes is not None:  # translations only: the rotation never changes
             p = self.X_MS[:3, 3].copy()
             p[self._axes] += q
-            self.moving.setTranslation(p)
+            for obj in self.moving:
+                obj.setTranslation(p)
             return
         X = pose_from_q(self.task.dofs, q) @ self.X_MS
-        self.moving.setTransform(fcl.Transform(X[:3, :3], X[:3, 3]))
+        for obj in self.moving:
+            obj.setTransform(fcl.Transform(X[:3, :3], X[:3, 3]))
 
     def _colliding(self, part: int | None, near: list | None = None) -> bool:
         parts = range(len(self.environment)) if part is None else [part]
@@ -246,9 +246,10 @@ class Scene:
             for j, obj in enumerate(self.environment[i]):
                 if near is not None and not near[i][j]:
                     continue
-                self.queries += 1
-                if fcl.collide(self.moving, obj, self._bool_request, fcl.CollisionResult()):
-                    return True
+                for mov in self.moving:
+                    self.queries += 1
+                    if fcl.collide(mov, obj, self._bool_request, fcl.CollisionResult()):
+                        return True
         return False
 
     def _near(self, Q: np.ndarray) -> list | None:
@@ -281,15 +282,17 @@ class Scene:
             R, t = self._shape_poses(Q)
             objs = [obj for i in (range(len(self.environment)) if part is None else [part])
                     for obj in self.environment[i]]
-            moving, request, collide, result = self.moving, self._bool_request, fcl.collide, fcl.CollisionResult
+            request, collide, result = self._bool_request, fcl.collide, fcl.CollisionResult
+            pairs = [(mov, obj) for obj in objs for mov in self.moving]
             asked = 0
             for k in range(len(Q)):
-                moving.setRotation(R[k])
-                moving.setTranslation(t[k])
+                for mov in self.moving:
+                    mov.setRotation(R[k])
+                    mov.setTranslation(t[k])
                 hit = False
-                for obj in objs:
+                for mov, obj in pairs:
                     asked += 1
-                    if collide(moving, obj, request, result()):
+                    if collide(mov, obj, request, result()):
                         hit = True
                         break
                 out[k] = hit
@@ -320,9 +323,12 @@ class Scene:
             return np.zeros(len(Q))
         full = full_configurations(self.task.dofs, Q)
         R, t = rotations_rpy(full[:, 3:]), full[:, :3]  # the moving polytope is in the part frame
-        env = self.polytopes[part]
+        env, mov = self.polytopes[part], self.polytopes[MOVING]
         pieces = env.pieces if isinstance(env, PiecewisePolytope) else (env,)
-        c = np.min([separation_many(self.polytopes[MOVING], R, t, piece) for piece in pieces], axis=0)
+        movers = mov.pieces if isinstance(mov, PiecewisePolytope) else (mov,)
+        # the unions' clearance: the least over the pairs of pieces (apart: the nearest pair; overlapping:
+        # the deepest pair, which stays overlapping under any smaller motion)
+        c = np.min([separation_many(m, R, t, piece) for piece in pieces for m in movers], axis=0)
         return np.where(np.abs(c) > CLEARANCE_MARGIN, c - np.sign(c) * CLEARANCE_MARGIN, 0.0)
 
     @property
@@ -348,11 +354,12 @@ class Scene:
             self._place(q)
             for i, pieces in enumerate(self.environment):
                 for obj in pieces:
-                    req = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
-                    res = fcl.CollisionResult()
-                    self.queries += 1
-                    if fcl.collide(self.moving, obj, req, res):
-                        out[k, i] = max(out[k, i], max((c.penetration_depth for c in res.contacts), default=0.0))
+                    for mov in self.moving:
+                        req = fcl.CollisionRequest(num_max_contacts=4, enable_contact=True)
+                        res = fcl.CollisionResult()
+                        self.queries += 1
+                        if fcl.collide(mov, obj, req, res):
+                            out[k, i] = max(out[k, i], max((c.penetration_depth for c in res.contacts), default=0.0))
         return out
 
     def contacts(self, q: np.ndarray, part: int | None = None) -> list:
@@ -373,23 +380,27 @@ class Scene:
         for i in range(len(self.environment)) if part is None else [part]:
             env = self.polytopes[i]
             for j, obj in enumerate(self.environment[i]):
-                req = fcl.CollisionRequest(num_max_contacts=8, enable_contact=True)
-                res = fcl.CollisionResult()
-                self.queries += 1
-                fcl.collide(self.moving, obj, req, res)
-                pairs: dict[bytes, tuple | None] = {}
-                for c in res.contacts:
-                    n_W = -np.array(c.normal)
-                    key = n_W.tobytes()
-                    if key not in pairs:
-                        if isinstance(env, PiecewisePolytope):
-                            f_env = env.support_on(j, n_W, i)
-                            f_mov = moving.support(R_WM.T @ -n_W, MOVING)
-                            pairs[key] = None if f_env is None or f_mov is None else (f_mov, f_env)
-                        else:
-                            pairs[key] = contact_features(moving, env, i, R_WM, n_W)
-                    out.append(Contact(p_W=np.array(c.pos), n_W=n_W, depth=float(c.penetration_depth), part=i,
-                                       features=pairs[key]))
+                for m, mov in enumerate(self.moving):
+                    req = fcl.CollisionRequest(num_max_contacts=8, enable_contact=True)
+                    res = fcl.CollisionResult()
+                    self.queries += 1
+                    fcl.collide(mov, obj, req, res)
+                    pairs: dict[bytes, tuple | None] = {}
+                    for c in res.contacts:
+                        n_W = -np.array(c.normal)
+                        key = n_W.tobytes()
+                        if key not in pairs:
+                            if isinstance(env, PiecewisePolytope) or isinstance(moving, PiecewisePolytope):
+                                f_env = (env.support_on(j, n_W, i) if isinstance(env, PiecewisePolytope)
+                                         else env.support(n_W, i))
+                                d_M = R_WM.T @ -n_W
+                                f_mov = (moving.support_on(m, d_M, MOVING) if isinstance(moving, PiecewisePolytope)
+                                         else moving.support(d_M, MOVING))
+                                pairs[key] = None if f_env is None or f_mov is None else (f_mov, f_env)
+                            else:
+                                pairs[key] = contact_features(moving, env, i, R_WM, n_W)
+                        out.append(Contact(p_W=np.array(c.pos), n_W=n_W, depth=float(c.penetration_depth), part=i,
+                                           features=pairs[key]))
         return out
 
     def polytope(self, part: int):

@@ -244,3 +244,60 @@ def test_a_short_run_of_the_mesh_peg_hole_reaches_the_goal(tmp_path_factory, mod
                  "--json", str(out)]) == 0
     res = json.loads(out.read_text())
     assert res["successes"] == 2, res["runs"]
+
+
+#: a stepped peg (CCW profile in x, y; extruded 20 mm along z): a 10 mm shank 40 mm long under a 20 mm
+#: collar 5 mm tall. Not convex: its exact pieces are the shank and the collar's two overhangs.
+STEPPED = [(-0.005, 0.0), (0.005, 0.0), (0.005, 0.04), (0.01, 0.04), (0.01, 0.045), (-0.01, 0.045), (-0.01, 0.04),
+           (-0.005, 0.04)]
+
+
+def _stepped_tasks(tmp_path: Path) -> tuple[Path, Path]:
+    """The slot of tasks/peg_hole_2d.yaml (one mesh) with the stepped peg as a mesh, and with a plain
+    10 x 40 mm box peg. The collar stays above the shoulder's top (y = 0.02) everywhere in the
+    workspace (its bottom at y >= 0.028), so the two must plan alike."""
+    import manifold3d
+
+    slot = [(-0.06, -0.03), (0.06, -0.03), (0.06, 0.02), (0.0052, 0.02), (0.0052, -0.01), (-0.0052, -0.01),
+            (-0.0052, 0.0), (-0.06, 0.0)]
+
+    def prism(poly, height):
+        return manifold3d.CrossSection([poly]).extrude(height).translate([0.0, 0.0, -height / 2])
+
+    _write_obj(prism(slot, 0.03), tmp_path / "slot.obj")
+    _write_obj(prism(STEPPED, 0.02), tmp_path / "stepped.obj")
+    base = yaml.safe_load((ROOT / "tasks" / "peg_hole_2d.yaml").read_text())
+    env = [{"name": "slot", "shape": "mesh", "file": "slot.obj"}]
+    stepped = dict(base, moving={"name": "peg", "shape": "mesh", "file": "stepped.obj"}, environment=env,
+                   goal={"region": REGION})
+    box = dict(stepped, moving={"name": "peg", "shape": "box", "size": [0.01, 0.04, 0.02], "position": [0, 0.02, 0]})
+    (tmp_path / "stepped.yaml").write_text(yaml.safe_dump(stepped))
+    (tmp_path / "box.yaml").write_text(yaml.safe_dump(box))
+    return tmp_path / "stepped.yaml", tmp_path / "box.yaml"
+
+
+def test_a_non_convex_moving_mesh_is_its_pieces_and_plans_as_the_same_peg_without_its_collar(tmp_path):
+    stepped_file, box_file = _stepped_tasks(tmp_path)
+    stepped = load_task(stepped_file)
+    assert len(mesh_decomposition(stepped.moving).pieces) >= 2
+    scene = Scene.from_task(stepped)
+    assert len(scene.moving) >= 2
+    # the collar is there: beside the shoulder's far end (x = 0.06), lowered past its top (y = 0.02), the
+    # collar's overhang hits it where the shank and the box peg pass free (out of the workspace)
+    low = np.array([[0.069, -0.025], [0.069, -0.015]])
+    assert scene.colliding_many(low).tolist() == [True, False]
+    assert not Scene.from_task(load_task(box_file)).colliding_many(low[:1]).any()
+    _assert_same_states_and_cgraph(analyse(load_task(box_file)), analyse(stepped))
+
+
+def test_a_short_run_of_a_non_convex_moving_mesh_reaches_its_region_goal(tmp_path):
+    """Drake: each convex piece of the stepped peg is a compliant hydroelastic geometry on the one body."""
+    pytest.importorskip("pydrake")
+    import json
+
+    stepped_file, _ = _stepped_tasks(tmp_path)
+    out = tmp_path / "results.json"
+    assert main(["simulate", str(stepped_file), "--mode", "damping", "--trials", "1", "--seed", "3",
+                 "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["successes"] == 1, res["runs"][0]
