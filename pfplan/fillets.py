@@ -79,8 +79,8 @@ def face_groups(vertices: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray
     area_n = mesh.face_normals * mesh.area_faces[:, None]
     planes = np.zeros((count, 4))
     widths = np.zeros(count)
-    for g in range(count):
-        tris = np.flatnonzero(label == g)
+    order = np.argsort(label, kind="stable")
+    for g, tris in enumerate(np.split(order, np.flatnonzero(np.diff(label[order])) + 1)):
         n = area_n[tris].sum(axis=0)
         n /= np.linalg.norm(n)
         pts = vertices[np.unique(triangles[tris])]
@@ -93,6 +93,9 @@ def _width(points: np.ndarray, normal: np.ndarray) -> float:
     """The least width of planar points (k, 3) in their plane (rotating calipers on the 2-D hull)."""
     from scipy.spatial import ConvexHull, QhullError
 
+    if len(points) == 3:  # one triangle: its least altitude
+        e = np.linalg.norm(points - np.roll(points, 1, axis=0), axis=1)
+        return float(np.linalg.norm(np.cross(points[1] - points[0], points[2] - points[0])) / e.max())
     a = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
     a /= np.linalg.norm(a)
     uv = np.c_[points @ a, points @ np.cross(normal, a)]
@@ -186,7 +189,8 @@ def _distance(points: np.ndarray, tris: np.ndarray, tolerance: float) -> float:
     only the triangles near its box (within ``REACH * tolerance``: a farther triangle cannot be the
     nearest when a nearer one is within it, and a larger answer is refused anyway)."""
     points = np.unique(points.round(12), axis=0)
-    order = np.lexsort(points.T[::-1])
+    cell = np.floor(points / (10 * REACH * tolerance))  # chunks compact in x and y: few triangles near each
+    order = np.lexsort((points[:, 2], cell[:, 1], cell[:, 0]))
     worst = 0.0
     lo_t, hi_t = tris.min(axis=1), tris.max(axis=1)
     for s in range(0, len(points), 64):

@@ -28,6 +28,10 @@ Decompositions are cached on disk by the file's SHA-256, the scale, the toleranc
 :data:`METHOD_VERSION`, under ``<analysis cache>/meshes`` (:func:`pfplan.cache.cache_dir`), so a
 second ``plan`` reads them back in milliseconds.
 
+Before it is split, a mesh's fillets (strips of faces narrower than the part's ``fillet_tolerance``)
+are merged into the sharp edges they round (:mod:`pfplan.fillets`; ``read_mesh``), and the pieces are
+checked against the sharpened mesh; the moving part may be non-convex too (its pieces move together).
+
 Units: metres after ``scale`` (a millimetre file takes ``scale: 0.001``); vertices in the shape frame.
 """
 

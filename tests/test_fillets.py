@@ -168,3 +168,23 @@ def test_a_bad_fillet_tolerance_is_one_line(tmp_path, part, value, needle):
     with pytest.raises(TaskError) as err:
         load_task(path)
     assert needle in str(err.value) and "\n" not in str(err.value), str(err.value)
+
+
+def test_the_filleted_shipped_peg_is_merged_into_exactly_the_pieces_of_the_sharp_one(tmp_path):
+    """tasks/meshes/peg_filleted.obj (make_meshes.py --filleted) in the shipped mesh task: at the task's
+    default tolerance (0.1 mm) its rounded edges and chamfer corners merge into the pieces of peg.obj."""
+    from pfplan.geometry import part_pieces
+
+    task = yaml.safe_load((ROOT / "tasks" / "mesh_peg_hole.yaml").read_text())
+    for part in [task["moving"], *task["environment"]]:
+        part["file"] = str(ROOT / "tasks" / part["file"])
+    sharp_path = tmp_path / "sharp.yaml"
+    sharp_path.write_text(yaml.safe_dump(task))
+    task["moving"]["file"] = str(ROOT / "tasks" / "meshes" / "peg_filleted.obj")
+    (tmp_path / "filleted.yaml").write_text(yaml.safe_dump(task))
+    filleted, sharp = load_task(tmp_path / "filleted.yaml"), load_task(sharp_path)
+    assert filleted.moving.fillet_tolerance == pytest.approx(1e-4)
+    info = mesh_info(filleted.moving)
+    assert info.file_triangles > 200 and [f.merged for f in info.fillets] == [True] * 4
+    a, b = (np.unique(part_pieces(t.moving)[0].round(12), axis=0) for t in (filleted, sharp))
+    assert a.shape == b.shape == (12, 3) and np.array_equal(a, b)
