@@ -170,9 +170,10 @@ def test_a_bad_fillet_tolerance_is_one_line(tmp_path, part, value, needle):
     assert needle in str(err.value) and "\n" not in str(err.value), str(err.value)
 
 
-def test_the_filleted_shipped_peg_is_merged_into_exactly_the_pieces_of_the_sharp_one(tmp_path):
-    """tasks/meshes/peg_filleted.obj (make_meshes.py --filleted) in the shipped mesh task: at the task's
-    default tolerance (0.1 mm) its rounded edges and chamfer corners merge into the pieces of peg.obj."""
+def test_the_filleted_shipped_parts_are_merged_into_exactly_the_pieces_of_the_sharp_ones(tmp_path):
+    """tasks/meshes/peg_filleted.obj and hole_block_filleted.obj (make_meshes.py --filleted) in the shipped
+    mesh task: at the task's default tolerance (0.1 mm) the peg's rounded edges and chamfer corners (convex)
+    and the hole's rounded inside edges (concave) merge into the pieces of peg.obj and hole_block.obj."""
     from pfplan.geometry import part_pieces
 
     task = yaml.safe_load((ROOT / "tasks" / "mesh_peg_hole.yaml").read_text())
@@ -181,10 +182,13 @@ def test_the_filleted_shipped_peg_is_merged_into_exactly_the_pieces_of_the_sharp
     sharp_path = tmp_path / "sharp.yaml"
     sharp_path.write_text(yaml.safe_dump(task))
     task["moving"]["file"] = str(ROOT / "tasks" / "meshes" / "peg_filleted.obj")
+    task["environment"][0]["file"] = str(ROOT / "tasks" / "meshes" / "hole_block_filleted.obj")
     (tmp_path / "filleted.yaml").write_text(yaml.safe_dump(task))
     filleted, sharp = load_task(tmp_path / "filleted.yaml"), load_task(sharp_path)
-    assert filleted.moving.fillet_tolerance == pytest.approx(1e-4)
-    info = mesh_info(filleted.moving)
-    assert info.file_triangles > 200 and [f.merged for f in info.fillets] == [True] * 4
-    a, b = (np.unique(part_pieces(t.moving)[0].round(12), axis=0) for t in (filleted, sharp))
-    assert a.shape == b.shape == (12, 3) and np.array_equal(a, b)
+    assert filleted.moving.fillet_tolerance == filleted.environment[0].fillet_tolerance == pytest.approx(1e-4)
+    for a, b in ((filleted.moving, sharp.moving), (filleted.environment[0], sharp.environment[0])):
+        info = mesh_info(a)
+        assert info.file_triangles > 200 and [f.merged for f in info.fillets] == [True] * 4
+        pieces_a = sorted(np.unique(p.round(12), axis=0).tolist() for p in part_pieces(a))
+        pieces_b = sorted(np.unique(p.round(12), axis=0).tolist() for p in part_pieces(b))
+        assert len(pieces_a) == len(pieces_b) and pieces_a == pieces_b

@@ -9,11 +9,13 @@ Millimetres in the code, metres in the files (the task reads them with ``scale``
 * ``hole_block.obj``: a block 40 x 36 x 20 mm, top face at z = 0, with a rectangular blind
   hole 17 x 13 mm (0.5 mm clearance per side), 15 mm deep, its rim chamfered 6 mm x 45 deg.
   Built as a boolean difference with manifold3d, so it is watertight and not convex.
-* ``peg_filleted.obj`` (``--filleted``, not used by a shipped task): the peg with its four long edges
-  and its chamfer's corners rounded, radius ``FILLET`` (0.05 mm, 8 facets per 90 deg), as a CAD
-  export gives it: 300-odd triangles. Its fillets stand 0.02 mm off the sharp edges, below the
-  task's default fillet tolerance (0.1 mm, a tenth of its 1 mm grid cell), so ``pfplan`` merges them
-  and plans it as ``peg.obj`` (``tests/test_fillets.py``, BENCHMARKS.md).
+* ``peg_filleted.obj``, ``hole_block_filleted.obj`` (``--filleted``, not used by a shipped task): the
+  peg with its four long edges and its chamfer's corners rounded, and the block with its hole's four
+  inside edges and its rim chamfer's corners rounded, radius ``FILLET`` (0.05 mm, 8 facets per 90
+  deg), as a CAD export gives them (212 and 228 triangles). Their fillets stand 0.02 mm off the sharp
+  edges, below the task's default fillet tolerance (0.1 mm, a tenth of its 1 mm grid cell), so
+  ``pfplan`` merges them into exactly the pieces of ``peg.obj`` and ``hole_block.obj``
+  (``tests/test_fillets.py``, BENCHMARKS.md).
 """
 
 from __future__ import annotations
@@ -49,17 +51,33 @@ def peg():
     return _hull(_rect(wx - 2 * c, wy - 2 * c, 0.0) + _rect(wx, wy, c) + _rect(wx, wy, length))
 
 
+def _rounded_rect(wx, wy, z, radius: float, segments: int = 8):
+    """The corners of a wx x wy rectangle at height z, centred, rounded by ``radius`` (mm)."""
+    half = [(-wx / 2, -wy / 2), (wx / 2, -wy / 2), (wx / 2, wy / 2), (-wx / 2, wy / 2)]
+    return [[x, y, z] for x, y in rounded_polygon(half, radius, segments)]
+
+
 def filleted_peg(radius: float = FILLET, segments: int = 8):
     """The peg with its long edges rounded by ``radius`` (mm): the hull of three rounded rectangles
     (tip, top of the chamfer, top), so the chamfer's corners are rounded cones."""
     wx, wy, length = PEG
     c = PEG_CHAMFER
+    return _hull(_rounded_rect(wx - 2 * c, wy - 2 * c, 0.0, radius, segments)
+                 + _rounded_rect(wx, wy, c, radius, segments) + _rounded_rect(wx, wy, length, radius, segments))
 
-    def ring(w, h, z):
-        half = [(-w / 2, -h / 2), (w / 2, -h / 2), (w / 2, h / 2), (-w / 2, h / 2)]
-        return [[x, y, z] for x, y in rounded_polygon(half, radius, segments)]
 
-    return _hull(ring(wx - 2 * c, wy - 2 * c, 0.0) + ring(wx, wy, c) + ring(wx, wy, length))
+def filleted_hole_block(radius: float = FILLET, segments: int = 8):
+    """The block with its hole's inside edges and its rim chamfer's corners rounded by ``radius`` (mm)."""
+    import manifold3d
+
+    bx, by, bz = BLOCK
+    hx, hy = PEG[0] + 2 * CLEARANCE, PEG[1] + 2 * CLEARANCE
+    block = manifold3d.Manifold.cube([bx, by, bz], center=True).translate([0.0, 0.0, -bz / 2])
+    hole = _hull(_rounded_rect(hx, hy, -DEPTH, radius, segments) + _rounded_rect(hx, hy, 1.0, radius, segments))
+    chamfer = _hull(_rounded_rect(hx, hy, -CHAMFER, radius, segments)
+                    + _rounded_rect(hx + 2 * CHAMFER, hy + 2 * CHAMFER, 0.0, radius, segments)
+                    + _rounded_rect(hx + 2 * CHAMFER + 2, hy + 2 * CHAMFER + 2, 1.0, radius, segments))
+    return block - hole - chamfer
 
 
 def hole_block():
@@ -121,13 +139,14 @@ def main(argv=None) -> int:
     import argparse
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--filleted", action="store_true", help="also write peg_filleted.obj")
+    ap.add_argument("--filleted", action="store_true", help="also write peg_filleted.obj and hole_block_filleted.obj")
     args = ap.parse_args(argv)
     here = Path(__file__).resolve().parent
     write_obj(peg(), here / "peg.obj")
     write_obj(hole_block(), here / "hole_block.obj")
     if args.filleted:
         write_obj(filleted_peg(), here / "peg_filleted.obj", digits=6)
+        write_obj(filleted_hole_block(), here / "hole_block_filleted.obj", digits=6)
     return 0
 
 
