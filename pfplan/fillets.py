@@ -172,7 +172,23 @@ def sharpen(vertices: np.ndarray, triangles: np.ndarray, tolerance: float
         out.append(Fillet(deviation=dev, merged=True, **info))
     if merged_mesh is None:
         return vertices, triangles, tuple(out)
-    return merged_mesh[0], merged_mesh[1], tuple(out)
+    return _snap_to_file(merged_mesh[0], vertices, size), merged_mesh[1], tuple(out)
+
+
+def _snap_to_file(V: np.ndarray, original: np.ndarray, size: float) -> np.ndarray:
+    """Each coordinate within ``1e-9 size`` of a value the file's vertices have on that axis set to it
+    exactly: a sharp corner computed from planes lands on the last bit of the sharp part's (on a CAD
+    part's axis-aligned faces), so a filleted part below the tolerance gives the sharp one's pieces bit
+    for bit, and the plan's ties fall alike."""
+    out = V.copy()
+    for k in range(3):
+        values = np.unique(original[:, k])
+        i = np.searchsorted(values, V[:, k]).clip(1, len(values) - 1)
+        lo, hi = values[i - 1], values[i]
+        nearest = np.where(np.abs(lo - V[:, k]) <= np.abs(hi - V[:, k]), lo, hi)
+        close = np.abs(nearest - V[:, k]) <= 1e-9 * size
+        out[close, k] = nearest[close]
+    return out
 
 
 #: barycentric coordinates of the points measured on each triangle: corners, edge midpoints, centroid
