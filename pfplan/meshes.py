@@ -50,7 +50,7 @@ from pfplan.errors import GeometryError
 #: bumped when the decomposition changes, so that cached pieces are rebuilt
 METHOD_VERSION = "exact-split/2;coacd/1"
 #: bumped when the merging of fillets (:mod:`pfplan.fillets`) changes
-FILLET_VERSION = "sharpen/1"
+FILLET_VERSION = "sharpen/2"
 #: most pieces the exact splits may give before the CoACD fallback is tried
 MAX_PIECES = 64
 SUFFIXES = (".obj", ".stl")
