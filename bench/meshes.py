@@ -11,7 +11,8 @@ Fillets (``--fillet-tolerance``, default 1e-4 m: the shipped mesh task's default
 1 mm grid cell): per mesh, the time to read it with and without merging its fillets
 (:func:`pfplan.fillets.sharpen`, best of 3), the fillets found and merged, the triangles left, the
 largest deviation of a merged fillet, and the time to build the part's features (its merged
-polytope) from the pieces. Without FILE arguments a generated block with every edge and corner
+polytope) from the pieces, and what the exact splits make of the mesh as the file has it (without
+merging). Without FILE arguments a generated block with every edge and corner
 rounded 0.05 mm (716 triangles) is added to this table.
 """
 
@@ -41,8 +42,8 @@ def main(argv=None) -> int:
     print("| mesh | triangles | watertight | method | pieces | decomposition (s) | deviation (µm) | cached read (s) |")
     print("|---|---|---|---|---|---|---|---|")
     for f in files:
-        info = read_mesh(f)
-        key = mesh_key(f, 1.0, 1e-5)
+        info = read_mesh(f, fillet_tolerance=args.fillet_tolerance)  # as the planner reads it
+        key = mesh_key(f, 1.0, 1e-5, args.fillet_tolerance)
         t0 = time.perf_counter()
         dec = decompose(info, 1e-5, key)
         fresh = time.perf_counter() - t0
@@ -50,14 +51,14 @@ def main(argv=None) -> int:
         again = decompose(info, 1e-5, key)
         cached = time.perf_counter() - t0
         assert again.cached
-        print(f"| {Path(f).name} | {len(info.triangles)} | {info.watertight} | {dec.method} | {len(dec.pieces)} | "
+        print(f"| {Path(f).name} | {info.file_triangles} | {info.watertight} | {dec.method} | {len(dec.pieces)} | "
               f"{fresh:.3f} | {dec.deviation * 1e6:.3g} | {cached:.4f} |")
     _fillets(files + ([] if args.files else [_rounded_block()]), args.fillet_tolerance)
     if not args.no_coacd:
         print("\nCoACD alone:\n\n| mesh | threshold | pieces | time (s) | deviation (mm) |\n|---|---|---|---|---|")
         for f in files:
-            info = read_mesh(f)
-            if info.convex:
+            info = read_mesh(f, fillet_tolerance=args.fillet_tolerance)
+            if info.convex or info.fillets:  # CoACD on the mesh as the planner splits it; none for filleted ones
                 continue
             for thr in (0.05, 0.02):
                 t0 = time.perf_counter()
@@ -69,12 +70,13 @@ def main(argv=None) -> int:
 
 def _fillets(files: list[str], tolerance: float) -> None:
     from pfplan.features import PiecewisePolytope, Polytope
-    from pfplan.meshes import decompose, read_mesh
+    from pfplan.errors import GeometryError
+    from pfplan.meshes import decompose, exact_pieces, read_mesh
 
     print(f"\nFillets (tolerance {tolerance * 1e3:g} mm):\n")
     print("| mesh | triangles | read (s) | read + merge fillets (s) | fillets merged / found | triangles left | "
-          "largest deviation (µm) | pieces | features (s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "largest deviation (µm) | pieces | features (s) | exact splits without merging |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for f in files:
         plain = min(_timed(lambda: read_mesh(f))[0] for _ in range(3))
         runs = [_timed(lambda: read_mesh(f, fillet_tolerance=tolerance)) for _ in range(3)]
@@ -84,8 +86,16 @@ def _fillets(files: list[str], tolerance: float) -> None:
                            else PiecewisePolytope.from_pieces(list(dec.pieces)))
         merged = [x for x in info.fillets if x.merged]
         dev = max((x.deviation for x in merged), default=0.0)
+        raw = read_mesh(f)
+        try:
+            t0 = time.perf_counter()
+            without = "hull, 1 piece" if raw.convex else f"{len(exact_pieces(raw))} pieces"
+        except GeometryError as exc:
+            without = "refused: " + str(exc).split(": ", 1)[1]
+        without += f" ({time.perf_counter() - t0:.2f} s)"
         print(f"| {Path(f).name} | {info.file_triangles} | {plain:.3f} | {sharp_s:.3f} | {len(merged)} / "
-              f"{len(info.fillets)} | {len(info.triangles)} | {dev * 1e6:.3g} | {len(dec.pieces)} | {feat_s:.4f} |")
+              f"{len(info.fillets)} | {len(info.triangles)} | {dev * 1e6:.3g} | {len(dec.pieces)} | {feat_s:.4f} | "
+              f"{without} |")
 
 
 def _rounded_block(radius_mm: float = 0.05) -> str:
