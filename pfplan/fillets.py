@@ -14,13 +14,16 @@ the edge it rounds:
   ``3 * tolerance`` of (a line for an edge, a point for a corner): the adjoining faces are
   extended to their sharp edge and the fillet's facets collapse;
 * the *deviation* (how far the sharp surface stands from the mesh's, and the mesh's from it,
-  measured at vertices and triangle centroids) must be at most ``tolerance``; otherwise, or when
+  measured at the corners, edge midpoints and centroids of the fillet's triangles before and after
+  the collapse) must be at most ``tolerance``; otherwise, or when
   the adjoining faces do not meet in an edge (a narrow step between parallel faces), or when the
   collapsed mesh is not watertight, the fillet is **kept** as real geometry and reported so.
 
 A 90° fillet of radius ``r`` stands ``(sqrt(2) - 1) r = 0.41 r`` from its sharp edge and its
 facets are narrower than ``r``: a fillet of radius below the tolerance is merged, one above
 ``2.4 x`` the tolerance is kept. A narrow chamfer is a one-facet fillet and is merged the same way.
+The sharp corners' coordinates are then snapped to the file's own values within ``1e-9`` of the
+part's size (:func:`_snap_to_file`), so that a filleted CAD part gives the sharp part bit for bit.
 The sharp part differs from the real one by at most ``tolerance``. The planner and the simulator
 (``models.scene``) both use the sharp part (the same convex pieces), as for any mesh.
 

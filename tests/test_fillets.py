@@ -189,6 +189,6 @@ def test_the_filleted_shipped_parts_are_merged_into_exactly_the_pieces_of_the_sh
     for a, b in ((filleted.moving, sharp.moving), (filleted.environment[0], sharp.environment[0])):
         info = mesh_info(a)
         assert info.file_triangles > 200 and [f.merged for f in info.fillets] == [True] * 4
-        pieces_a = sorted(np.unique(p.round(12), axis=0).tolist() for p in part_pieces(a))
-        pieces_b = sorted(np.unique(p.round(12), axis=0).tolist() for p in part_pieces(b))
-        assert len(pieces_a) == len(pieces_b) and pieces_a == pieces_b
+        # bit for bit, in the same order (the dense grid has exact ties: corners 1e-18 m off changed the plan)
+        pieces_a, pieces_b = part_pieces(a), part_pieces(b)
+        assert len(pieces_a) == len(pieces_b) and all(np.array_equal(x, y) for x, y in zip(pieces_a, pieces_b))
