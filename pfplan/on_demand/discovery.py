@@ -107,8 +107,9 @@ class Discovery:
         parts = [p for p in range(len(self.task.environment)) if self._may_touch(lo, lo + self.size, p)]
         corners = lo + np.array(list(product(*[(0.0, 1.0)] * n))) * self.size
         for part in parts:
-            if self.task.environment[part].shape != "mesh" and self.oracle.colliding_many(corners, part).all():
-                continue  # a convex part's C-obstacle is convex: the block lies inside it
+            if (self.task.environment[part].shape != "mesh" and not any(self.task.rotational)
+                    and self.oracle.colliding_many(corners, part).all()):
+                continue  # a convex part's C-obstacle is convex (translations only): the block lies inside it
             inside = self.oracle.colliding_many(pts, part).reshape(grids[0].shape)
             if not inside.any():
                 continue

@@ -28,8 +28,9 @@ from scipy.spatial import cKDTree
 from pfplan.contact_space import FREE, ContactSpace, Hypothesis, Surface
 from pfplan.directions import candidate_directions
 from pfplan.errors import GeometryError, UnsupportedTaskError
-from pfplan.geometry import Scene
+from pfplan.geometry import Scene, part_vertices
 from pfplan.on_demand.discovery import Discovery, require_contacts
+from pfplan.on_demand.curved import CurvedModel
 from pfplan.on_demand.labelling import ContactModel
 from pfplan.oracle import ContactOracle
 from pfplan.pfstates import Partition, measurement_grid, partition_from_labels
@@ -80,16 +81,12 @@ class Exploration:
     oracle : the collision queries (default the task's FCL scene).
     resolution : grid cell as a fraction of U (default ``task.planning.resolution``).
 
-    Raises
-    ------
-    UnsupportedTaskError
-        A rotational dof (its constraints are not affine; not built yet).
+    With a rotational dof the labels come from the curved constraints
+    (:class:`~pfplan.on_demand.curved.CurvedModel`), otherwise from the affine ones
+    (:class:`~pfplan.on_demand.labelling.ContactModel`).
     """
 
     def __init__(self, task: Task, oracle: ContactOracle | None = None, resolution: float | None = None):
-        if any(task.rotational):
-            raise UnsupportedTaskError("planning.method: on-demand handles translational dofs only so far "
-                                       f"(dofs {list(task.dofs)}); use dense")
         self.task = task
         self.oracle = oracle or Scene.from_task(task)
         self.resolution = resolution if resolution is not None else task.planning.resolution
@@ -97,7 +94,13 @@ class Exploration:
         self.U = np.asarray(task.uncertainty.position, dtype=float)
         ws = np.asarray(task.workspace, dtype=float)
         self.discovery = Discovery(task, self.oracle)
-        self.model = ContactModel(self.discovery, np.c_[ws[:, 0] - 1.5 * self.U, ws[:, 1] + 1.5 * self.U])
+        domain = np.c_[ws[:, 0] - 1.5 * self.U, ws[:, 1] + 1.5 * self.U]
+        self.rotates = any(task.rotational)
+        if self.rotates:
+            radius = float(np.max(np.linalg.norm(part_vertices(task.moving), axis=1)))
+            self.model = CurvedModel(self.discovery, domain, self.oracle, radius)
+        else:
+            self.model = ContactModel(self.discovery, domain)
         self._bit: dict[tuple, int] = {}  # hypothesis (its contact keys) -> bit of the labels below
         self.stats = ExplorationStats(grid_cells=int(np.prod(self.shape)))
 
@@ -182,8 +185,11 @@ class Exploration:
         convex_pairs = {}
         for hm in model.hypotheses:
             members = tuple(index[k] for k in hm.surfaces)
-            pts = np.vstack([_points(piece.vertices) for piece in hm.pieces])
-            if len(members) == 1:
+            if self.rotates:
+                pts = np.asarray(hm.points)
+            else:
+                pts = np.vstack([_points(piece.vertices) for piece in hm.pieces])
+            if len(members) == 1 and not self.rotates:
                 pts = np.vstack([surfaces[members[0]].points, pts])
                 convex = False
             elif len(members) == 2:
@@ -195,7 +201,8 @@ class Exploration:
             hyps.append(Hypothesis(name="".join(sorted(surfaces[m].letter for m in members)), surfaces=members,
                                    points=pts, normals=np.stack([surfaces[m].normal for m in members]),
                                    convex=convex, parts=frozenset(surfaces[m].part_name for m in members),
-                                   contacts=tuple(surfaces[m].contact for m in members), rotates=False))
+                                   contacts=tuple(surfaces[m].contact for m in members),
+                                   rotates=self.rotates))
         trees = tuple(None if h.is_free else cKDTree(h.points / U) for h in hyps)
         ws = np.asarray(task.workspace, dtype=float)
         return OnDemandContactSpace(dofs=task.dofs, scales=self.discovery.scales, U=U,
