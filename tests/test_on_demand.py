@@ -172,9 +172,9 @@ def test_planning_method_is_read_checked_and_chosen():
         task_from_dict(doc)
 
 
-def test_on_demand_refuses_a_rotational_dof_with_the_reason():
-    task = _on_demand(load_task(ROOT / "tests" / "data" / "rotation" / "block_corner_rz.yaml"))
-    with pytest.raises(UnsupportedTaskError, match="planning.method: on-demand handles translational dofs only"):
+def test_on_demand_refuses_rotations_past_three_dofs_with_the_reason():
+    task = _on_demand(load_task(ROOT / "tasks" / "peg_hole_6dof.yaml"))
+    with pytest.raises(UnsupportedTaskError, match="on-demand .* handles rotations up to 3 dofs"):
         analyse(task)
 
 

@@ -3,8 +3,9 @@
 With a rotation among the dofs a basic contact's constraint ``g_k(q) = n_F(q) . (p_v(q) - p_F(q))``
 (m; :meth:`pfplan.features.BasicContact.g`) is no longer affine, so the polyhedral pieces of
 :mod:`pfplan.on_demand.labelling` do not exist. ``C_h`` is the same set,
-``{g_k = 0 (k in h), g_j <= 0 (the other contacts j of the parts h touches)}`` minus the other parts'
-C-obstacles (some contact ``j`` of each such part with ``g_j >= 0``), and the box ``q_hat ± U`` meets
+``{g_k = 0 (k in h)}`` where the part's other separating axes do not separate and the other parts'
+C-obstacles are not entered (:meth:`CurvedModel._choices`: with rotation a face of the environment
+carries one contact per vertex of the moving part, and its separation is the least of their ``g``), and the box ``q_hat ± U`` meets
 it when the least box norm ``s = min max_i |q_i - q_hat_i| / U_i`` over ``C_h`` is at most 1:
 
 1. **reject** when some ``k in h`` has ``|g_k(q_hat)| > |grad g_k(q_hat)| . U + CURVE`` (the box
@@ -116,19 +117,68 @@ class CurvedModel:
         lo, hi = self.domain[:, 0] - widen * self.U, self.domain[:, 1] + widen * self.U
         return bool(np.all(q >= lo) and np.all(q <= hi))
 
-    def _exact_ok(self, q: np.ndarray, members: tuple[int, ...]) -> bool:
-        """Whether ``q`` (on the members' surfaces) keeps the other contacts of their parts at
-        ``g <= 0`` and lies outside every other part's C-obstacle (some ``g_j >= 0``)."""
+    def _axis(self, j: int) -> tuple:
+        """The separating axis a contact's ``g`` measures along: the environment's face, the moving
+        part's face, or the edge pair (several contacts of one axis: the vertices of a turning face)."""
+        c = self.surfaces[j]
+        if c.contact.kind == "face-env":
+            return (c.part, "env", c.key[2])
+        if c.contact.kind == "face-moving":
+            return (c.part, "moving", c.key[1])
+        return (c.part, "edges", c.key[1], c.key[2])
+
+    def _choices(self, members: tuple[int, ...], q_hat: np.ndarray | None = None) -> list[tuple[tuple, tuple]]:
+        """``C_h`` as a union over choices ``(le, ge)``: contacts held at ``g <= 0`` and at ``g >= 0``.
+
+        A part's C-obstacle is where every axis's separation ``G_a = min g (contacts of a)`` is
+        negative. On ``C_h``: the other contacts of the members' axes are at ``g >= 0``; every other
+        axis of the members' parts has some contact at ``g <= 0``; every other part has some axis
+        with all its contacts at ``g >= 0``. With ``q_hat``, choices the box cannot satisfy are
+        dropped (a contact's bound over the box decides it)."""
         every = self.surfaces
-        mine = {every[k].part for k in members}
-        scale = TOL + 1e-9 * float(np.max(self.U))
-        for j, c in enumerate(every):
-            if c.part in mine and j not in members and c.contact.g(q) > scale:
-                return False
-        for part in {c.part for c in every} - mine:
-            if max(c.contact.g(q) for c in every if c.part == part) < -scale:
-                return False
-        return True
+        axes: dict[tuple, list[int]] = {}
+        for j in range(len(every)):
+            axes.setdefault(self._axis(j), []).append(j)
+        mine_axes = {self._axis(k) for k in members}
+        mine_parts = {every[k].part for k in members}
+        ge_fixed = tuple(j for a in mine_axes for j in axes[a] if j not in members)
+
+        def could(j, sign):  # whether sign * g_j >= 0 somewhere in the box
+            if q_hat is None:
+                return True
+            c = every[j].contact
+            a = gradient(c, q_hat, self.U)
+            return sign * c.g(q_hat) + np.abs(a) @ self.U + self.curve >= 0
+
+        groups = []  # each: list of (le, ge) alternatives
+        for a, js in axes.items():
+            if a[0] in mine_parts and a not in mine_axes:
+                groups.append([((j,), ()) for j in js if could(j, -1.0)])
+        for part in sorted({c.part for c in every} - mine_parts):
+            alts = []
+            for a, js in axes.items():
+                if a[0] == part and all(could(j, 1.0) for j in js):
+                    if q_hat is not None and all(could(j, 1.0) and not could(j, -1.0) for j in js):
+                        alts = [((), ())]  # this axis separates the whole box from the part
+                        break
+                    alts.append(((), tuple(js)))
+            groups.append(alts)
+        out = []
+        for pick in product(*groups):
+            le = tuple(j for p in pick for j in p[0])
+            ge = ge_fixed + tuple(j for p in pick for j in p[1])
+            out.append((le, ge))
+        return out
+
+    def _holds(self, q: np.ndarray, choice) -> bool:
+        tol = TOL + 1e-9 * float(np.max(self.U))
+        le, ge = choice
+        return (all(self.surfaces[j].contact.g(q) <= tol for j in le)
+                and all(self.surfaces[j].contact.g(q) >= -tol for j in ge))
+
+    def _exact_ok(self, q: np.ndarray, members: tuple[int, ...]) -> bool:
+        """Whether ``q`` (on the members' surfaces) satisfies one of ``C_h``'s choices exactly."""
+        return any(self._holds(q, ch) for ch in self._choices(members))
 
     def _verified(self, q: np.ndarray, members: tuple[int, ...]) -> bool:
         """FCL at ``q``: free just off the surfaces, colliding just into the first one's part."""
@@ -214,23 +264,6 @@ class CurvedModel:
 
     # ---------------------------------------------------------------- queries
 
-    def _picks(self, q_hat: np.ndarray, members: tuple[int, ...]) -> list[tuple[int, ...]]:
-        """The choices, one contact ``j >= 0`` per other part whose C-obstacle the box may enter."""
-        every = self.surfaces
-        mine = {every[k].part for k in members}
-        choices = []
-        for part in sorted({c.part for c in every} - mine):
-            js = [j for j, c in enumerate(every) if c.part == part]
-            clear = False
-            for j in js:
-                a = gradient(every[j].contact, q_hat, self.U)
-                if every[j].contact.g(q_hat) - np.abs(a) @ self.U - self.curve > 0:
-                    clear = True  # this contact separates the whole box from the part
-                    break
-            if not clear:
-                choices.append(js)
-        return [tuple(p) for p in product(*choices)]
-
     def _lp(self, q_hat: np.ndarray, q0: np.ndarray, members, pick) -> tuple[float, np.ndarray | None]:
         """The box-norm LP of the constraints linearised at ``q0``: (s, q) or (inf, None)."""
         every = self.surfaces
@@ -250,10 +283,10 @@ class CurvedModel:
             eq.append(row(k, 1.0))
         g_scale = min(max(np.linalg.norm(gradient(every[k].contact, q0, U) * U), 1e-300) for k in members)
         self.margin = self.curve / g_scale  # the linearisation's error bound, in box norm
-        for j, c in enumerate(every):
-            if c.part in mine and j not in members:
-                ub.append(row(j, 1.0))
-        for j in pick:
+        le, ge = pick
+        for j in le:
+            ub.append(row(j, 1.0))
+        for j in ge:
             ub.append(row(j, -1.0))
         if len(eq) == 1:  # one equality: the box-norm optimum is analytic; the LP only if it breaks a row
             a, b = eq[0]
@@ -285,7 +318,7 @@ class CurvedModel:
         members = hyp.surfaces
         cons = [self.surfaces[k].contact for k in members]
         best = np.inf
-        for pick in self._picks(q_hat, members):
+        for pick in self._choices(members, q_hat):
             q0 = q_hat.copy()
             prev = None
             for _ in range(ITERATIONS):
@@ -294,7 +327,7 @@ class CurvedModel:
                     break
                 self.newton_runs += 1
                 q, ok = newton(cons, q_lp, self.U)
-                if ok and self._pick_ok(q, members, pick):
+                if ok and self._holds(q, pick):
                     s = self._box_norm(q, q_hat)
                     if s < best and self._verified(q, members):
                         best = s
@@ -309,15 +342,6 @@ class CurvedModel:
                 prev = s_lp
                 q0 = q if ok else q_lp
         return best
-
-    def _pick_ok(self, q: np.ndarray, members, pick) -> bool:
-        every = self.surfaces
-        mine = {every[k].part for k in members}
-        tol = TOL + 1e-9 * float(np.max(self.U))
-        for j, c in enumerate(every):
-            if c.part in mine and j not in members and c.contact.g(q) > tol:
-                return False
-        return all(every[j].contact.g(q) >= -tol for j in pick)
 
     def meets(self, q_hat: np.ndarray, h: int) -> bool:
         """Whether the box ``q_hat ± U`` meets hypothesis ``h`` (the steps of the module docstring)."""

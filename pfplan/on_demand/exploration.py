@@ -77,7 +77,7 @@ class Exploration:
 
     Parameters
     ----------
-    task : a task with translational dofs only.
+    task : a task (rotational dofs up to 3 dofs in all).
     oracle : the collision queries (default the task's FCL scene).
     resolution : grid cell as a fraction of U (default ``task.planning.resolution``).
 
