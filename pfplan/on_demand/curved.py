@@ -181,10 +181,11 @@ class CurvedModel:
         return any(self._holds(q, ch) for ch in self._choices(members))
 
     def _verified(self, q: np.ndarray, members: tuple[int, ...]) -> bool:
-        """FCL at ``q``: free just off the surfaces, colliding just into the first one's part."""
+        """FCL at ``q``: free just off every surface it touches, colliding just into the first member's part."""
         self.fcl_checks += 1
         every = self.surfaces
-        n = np.sum([every[k].contact.normal_at(q) for k in members], axis=0)
+        active = [j for j, c in enumerate(every) if abs(c.contact.g(q)) < 1e-9]  # touching here: members and others at g = 0
+        n = np.sum([every[k].contact.normal_at(q) for k in set(members) | set(active)], axis=0)
         n = n / self.discovery.scales
         n /= max(np.linalg.norm(n / self.U), 1e-300)
         eps = 1e-4
