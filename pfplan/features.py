@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pfplan.geometry import point_jacobian, pose_from_q
+from pfplan.kinematics import full_configurations, rotations_rpy
 
 #: the part index of the moving part in a :class:`Feature` (environment parts count from 0)
 MOVING = -1
@@ -283,6 +284,28 @@ class BasicContact:
         """
         n_W, _, p_mov = self._frame(q)
         return float(n_W @ (p_mov - self.p_E))
+
+    def g_many(self, Q: np.ndarray) -> np.ndarray:
+        """:meth:`g` at many configurations ``Q`` (k, n) at once (m), shape (k,).
+
+        >>> from pfplan.features import Feature as F
+        >>> c = BasicContact(F(-1, "vertex", 0), F(0, "face", 0), ("x", "rz"), np.ones(2), "face-env",
+        ...                  np.array([0.1, 0.0, 0.0]), np.zeros(3), np.zeros(3), np.array([0.0, 1.0, 0.0]))
+        >>> bool(np.allclose(c.g_many(np.array([[0.0, 0.3], [0.2, -0.1]])),
+        ...                  [c.g(np.array([0.0, 0.3])), c.g(np.array([0.2, -0.1]))], atol=1e-15, rtol=0))
+        True
+        """
+        full = full_configurations(self.dofs, Q)
+        R = rotations_rpy(full[:, 3:])
+        p_mov = R @ self.p_M + full[:, :3]
+        if self.kind == "face-env":
+            n = np.broadcast_to(self.axis_E, p_mov.shape)
+        elif self.kind == "face-moving":
+            n = -(R @ self.axis_M)
+        else:
+            n = np.cross(R @ self.axis_M, self.axis_E) * self.sign
+            n = n / np.linalg.norm(n, axis=1, keepdims=True)
+        return np.einsum("ki,ki->k", n, p_mov - self.p_E)
 
     def normal_at(self, q: np.ndarray) -> np.ndarray:
         """Unit generalized normal ``J(q)^T n_W`` in scaled coordinates (DESIGN.md §2), shape (n,).

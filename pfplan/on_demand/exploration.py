@@ -28,10 +28,10 @@ from scipy.spatial import cKDTree
 from pfplan.contact_space import FREE, ContactSpace, Hypothesis, Surface
 from pfplan.directions import candidate_directions
 from pfplan.errors import GeometryError, UnsupportedTaskError
-from pfplan.geometry import Scene, part_vertices
+from pfplan.geometry import Scene
 from pfplan.on_demand.discovery import Discovery, require_contacts
-from pfplan.on_demand.curved import CurvedModel
 from pfplan.on_demand.labelling import ContactModel
+from pfplan.on_demand.slices import SliceModel
 from pfplan.oracle import ContactOracle
 from pfplan.pfstates import Partition, measurement_grid, partition_from_labels
 from pfplan.spec import Task
@@ -97,8 +97,7 @@ class Exploration:
         domain = np.c_[ws[:, 0] - 1.5 * self.U, ws[:, 1] + 1.5 * self.U]
         self.rotates = any(task.rotational)
         if self.rotates:
-            radius = float(np.max(np.linalg.norm(part_vertices(task.moving), axis=1)))
-            self.model = CurvedModel(self.discovery, domain, self.oracle, radius)
+            self.model = SliceModel(self.discovery, domain, self.origin, self.cell)
         else:
             self.model = ContactModel(self.discovery, domain)
         self._bit: dict[tuple, int] = {}  # hypothesis (its contact keys) -> bit of the labels below
@@ -170,6 +169,8 @@ class Exploration:
         require_contacts(self.discovery)
         model = self.model
         model.refresh()
+        if self.rotates:
+            model.finish(self.discovery.step)
         task, U = self.task, self.U
         every = model.surfaces
         letters = string.ascii_lowercase
@@ -189,11 +190,16 @@ class Exploration:
                 pts = np.asarray(hm.points)
             else:
                 pts = np.vstack([_points(piece.vertices) for piece in hm.pieces])
-            if len(members) == 1 and not self.rotates:
-                pts = np.vstack([surfaces[members[0]].points, pts])
+            if len(members) == 1:
+                if not self.rotates:
+                    pts = np.vstack([surfaces[members[0]].points, pts])
                 convex = False
             elif len(members) == 2:
-                convex = self._convex(surfaces[members[0]].normal, surfaces[members[1]].normal, hm.middle)
+                if self.rotates:  # the normals where the formation is, not at the surfaces' first samples
+                    n_i, n_j = (surfaces[m].contact.normal_at(hm.middle) for m in members)
+                else:
+                    n_i, n_j = surfaces[members[0]].normal, surfaces[members[1]].normal
+                convex = self._convex(n_i, n_j, hm.middle)
                 convex_pairs[frozenset(members)] = convex
             else:
                 convex = any(convex_pairs.get(frozenset(p), False)
