@@ -31,13 +31,14 @@ turn are handled (every shipped 3-dof task with a rotation).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from itertools import combinations
 
 import numpy as np
 from scipy.optimize import brentq
 
 from pfplan.errors import UnsupportedTaskError
+from pfplan.features import MOVING
 from pfplan.on_demand.discovery import Contact, Discovery
 
 #: slices per grid cell in the turn
@@ -88,25 +89,28 @@ class SliceModel:
         self.r = rot[0]
         self.t = [i for i in range(task.n) if i != self.r]
         self.delta = float(cell[self.r]) / SUB
-        self.theta0 = float(origin[self.r] - self.U[self.r])  # slice k is at theta0 + k delta
+        self.theta0 = float(origin[self.r] - self.U[self.r])  # lattice slice k is at theta0 + k delta
         self.lp_solves = 0  #: none are solved; kept for the exploration's statistics
         self.slices_built = 0  #: slices computed (a cost measure)
         self._built = None
         self.surfaces: list[Contact] = []
         self.hypotheses: list[SliceHypothesis] = []
         self.order: list[int] = []
+        self.special: list[float] = []  #: turns off the lattice where some hypothesis exists only
 
     # ---------------------------------------------------------------- forms and axes
 
-    def _forms(self, thetas: np.ndarray, contacts: list[int]) -> tuple[np.ndarray, np.ndarray]:
-        """``A`` (m, J, 2) and ``B`` (m, J) of ``g_j = A . t + B`` at turns ``thetas`` (m,)."""
+    def _forms(self, thetas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``A`` (m, J, 2) and ``B`` (m, J) of ``g_j = A . t + B`` at turns ``thetas`` (m,), for the
+        surfaces and then the vertices of their flush features (:attr:`rows`)."""
+        thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
         m, n = len(thetas), len(self.U)
         Q = np.zeros((m, 3, n))
         Q[:, :, self.r] = thetas[:, None]
         Q[:, 1, self.t[0]] = 1.0
         Q[:, 2, self.t[1]] = 1.0
         Q = Q.reshape(-1, n)
-        G = np.stack([self.surfaces[j].contact.g_many(Q).reshape(m, 3) for j in contacts], axis=1)  # (m, J, 3)
+        G = np.stack([c.g_many(Q).reshape(m, 3) for c in self.rows], axis=1)  # (m, J, 3)
         return G[:, :, 1:] - G[:, :, :1], G[:, :, 0]
 
     def _axis_key(self, c: Contact) -> tuple:
@@ -116,6 +120,21 @@ class SliceModel:
             return (c.part, "moving", c.key[1])
         return (c.part, "edges", c.key[1], c.key[2])
 
+    def _vertex_rows(self, c: Contact) -> list:
+        """The contacts of each vertex of a surface's edge or face (the side that is not the face):
+        a flush contact holds where all of them do."""
+        bc = c.contact
+        if bc.kind == "face-env":
+            poly, feat, field = self.discovery.oracle.polytope(MOVING), bc.moving, "p_M"
+        elif bc.kind == "face-moving":
+            poly, feat, field = self.discovery.oracle.polytope(c.part), bc.env, "p_E"
+        else:
+            return []
+        if feat.kind == "vertex":
+            return []
+        ids = poly.edges[feat.index] if feat.kind == "edge" else poly.faces[feat.index]
+        return [replace(bc, **{field: poly.vertices[i]}) for i in ids]
+
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lo = self.domain[self.t, 0] - BOUND * self.U[self.t]
         hi = self.domain[self.t, 1] + BOUND * self.U[self.t]
@@ -123,29 +142,30 @@ class SliceModel:
 
     # ---------------------------------------------------------------- one slice
 
-    def _slice(self, A: np.ndarray, B: np.ndarray) -> list:
+    def _slice(self, A: np.ndarray, B: np.ndarray, hyps: list[SliceHypothesis]) -> list:
         """Per hypothesis, its pieces in one slice: (P0, P1) arrays (p, 2) of segment ends (a point: equal)."""
         J = len(self.surfaces)
         bmin = np.full(len(self.axes), np.inf)
-        np.minimum.at(bmin, self.axis_of, B)
-        deep = np.array([int(np.flatnonzero((self.axis_of == a) & (B == bmin[a]))[0]) for a in range(len(self.axes))])
+        np.minimum.at(bmin, self.row_axis, B)
+        deep = np.array([int(np.flatnonzero((self.row_axis == a) & (B == bmin[a]))[0]) for a in range(len(self.axes))])
         Ax, Bx = A[deep], bmin  # each axis's row
-        extreme = B <= bmin[self.axis_of] + TOL
+        extreme = B[:J] <= bmin[self.row_axis[:J]] + TOL
+        for j, rows in self.flush.items():
+            extreme[j] &= bool(np.ptp(B[rows]) <= TOL)
         lo_b, hi_b = self._bounds()
         out = []
-        for hyp in self.hypotheses:
+        for hyp in hyps:
             members = hyp.surfaces
             if not all(extreme[k] for k in members):
                 out.append(None)
                 continue
             own = [a for a in range(len(self.axes)) if self.axis_part[a] in hyp.parts and a not in hyp.axes]
             others = [p for p in self.parts if p not in hyp.parts]
-            if len(members) == 1:
-                out.append(self._segment(A[members[0]], B[members[0]], Ax, Bx, own, others, lo_b, hi_b))
-            elif len(members) == 2:
-                out.append(self._point(A[list(members)], B[list(members)], Ax, Bx, own, others, lo_b, hi_b))
+            lines = list({int(self.row_axis[k]): k for k in members}.values())  # one line per axis
+            if len(lines) == 1:
+                out.append(self._segment(A[lines[0]], B[lines[0]], Ax, Bx, own, others, lo_b, hi_b))
             else:
-                out.append(None)  # triples: isolated turns (:meth:`_triples`)
+                out.append(self._point(A[lines], B[lines], Ax, Bx, own, others, lo_b, hi_b))
         return out
 
     def _segment(self, a, b, Ax, Bx, own, others, lo_b, hi_b):
@@ -199,9 +219,12 @@ class SliceModel:
         return all(np.max(Ax[self.part_axes[p]] @ t + Bx[self.part_axes[p]]) >= -TOL for p in others)
 
     def _point(self, A2, B2, Ax, Bx, own, others, lo_b, hi_b):
-        if abs(np.linalg.det(A2)) < 1e-9 * np.linalg.norm(A2[0]) * np.linalg.norm(A2[1]):
+        """Where two (or three) lines of different axes cross, under the slice's conditions."""
+        if abs(np.linalg.det(A2[:2])) < 1e-9 * np.linalg.norm(A2[0]) * np.linalg.norm(A2[1]):
             return None  # parallel lines
-        t = np.linalg.solve(A2, -B2)
+        t = np.linalg.solve(A2[:2], -B2[:2])
+        if len(A2) > 2 and np.max(np.abs(A2 @ t + B2)) > TOL:
+            return None  # three lines, not concurrent
         if not self._point_ok(t, Ax, Bx, own, others, lo_b, hi_b):
             return None
         return t[None], t[None]
@@ -209,16 +232,28 @@ class SliceModel:
     # ---------------------------------------------------------------- building
 
     def _theta_range(self) -> tuple[int, int]:
-        """The slice indices covering the domain's turns widened by U (every box a label asks about)."""
+        """The lattice slices covering the domain's turns widened by U (every box a label asks about)."""
         lo = self.domain[self.r, 0] - self.U[self.r]
         hi = self.domain[self.r, 1] + self.U[self.r]
         return int(np.floor((lo - self.theta0) / self.delta)), int(np.ceil((hi - self.theta0) / self.delta))
 
-    def _compute(self, ks: np.ndarray) -> dict:
-        thetas = self.theta0 + ks * self.delta
-        A, B = self._forms(thetas, list(range(len(self.surfaces))))
-        self.slices_built += len(ks)
-        return {int(k): self._slice(A[i], B[i]) for i, k in enumerate(ks)}
+    def _compute(self, thetas, hyps) -> dict:
+        thetas = np.asarray(thetas, dtype=float)
+        if not len(thetas):
+            return {}
+        A, B = self._forms(thetas)
+        self.slices_built += len(thetas)
+        return {float(th): self._slice(A[i], B[i], hyps) for i, th in enumerate(thetas)}
+
+    def _roots(self, f, lattice: np.ndarray, values: np.ndarray) -> list[float]:
+        """Turns where ``f`` (sampled as ``values`` on ``lattice``) changes sign, by brentq."""
+        if np.max(np.abs(values)) <= TOL:
+            return []  # the same function: no turn of its own
+        out = []
+        for i in np.flatnonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0):
+            out.append(float(brentq(f, lattice[i], lattice[i + 1], xtol=1e-15)))
+        out += [float(lattice[i]) for i in np.flatnonzero(values == 0.0)]
+        return out
 
     def refresh(self) -> bool:
         """Rebuild the hypotheses and slices if discovery found more since; whether it did."""
@@ -230,157 +265,184 @@ class SliceModel:
         self.surfaces = every
         keys = [self._axis_key(c) for c in every]
         self.axes = sorted(set(keys))
-        self.axis_of = np.array([self.axes.index(k) for k in keys], dtype=int)
+        self.rows = [c.contact for c in every]
+        row_axis = [self.axes.index(k) for k in keys]
+        self.flush = {}
+        for j, c in enumerate(every):
+            vs = self._vertex_rows(c)
+            if vs:
+                self.flush[j] = [j] + list(range(len(self.rows), len(self.rows) + len(vs)))
+                self.rows += vs
+                row_axis += [row_axis[j]] * len(vs)
+        self.row_axis = np.array(row_axis, dtype=int)
         self.axis_part = [a[0] for a in self.axes]
         self.parts = sorted(set(self.axis_part))
         self.part_axes = {p: np.array([a for a in range(len(self.axes)) if self.axis_part[a] == p]) for p in self.parts}
         k_lo, k_hi = self._theta_range()
-        ks = np.arange(k_lo, k_hi + 1)
+        lattice = self.theta0 + np.arange(k_lo, k_hi + 1) * self.delta
+        self.lattice = lattice
         self._stack = None
         if not every:
-            self.hypotheses, self.order, self.slices = [], [], {int(k): [] for k in ks}
+            self.hypotheses, self.order, self.slices, self.special = [], [], {}, []
             return True
-        # every contact as a candidate surface, then keep those with a piece in the domain
-        self.hypotheses = [self._hyp((j,)) for j in range(len(every))]
-        slices = self._compute(ks)
-        inside = self._inside_ks(ks)
-        keep = [j for j in range(len(every)) if any(self._in_domain(slices[k][j]) for k in ks[inside])]
+        A, B = self._forms(lattice)
+
+        def gap(r1, r2):
+            return lambda th: float(np.diff(self._forms(th)[1][0, [r2, r1]])[0])
+
+        # turns where a flush contact's vertices all touch, or two contacts of one axis do
+        special = []
+        for j, rows in self.flush.items():
+            for r in rows[1:]:
+                special += self._roots(gap(j, r), lattice, B[:, j] - B[:, r])
+        for j1, j2 in combinations(range(len(every)), 2):
+            if row_axis[j1] == row_axis[j2]:
+                special += self._roots(gap(j1, j2), lattice, B[:, j1] - B[:, j2])
+        # every contact as a candidate surface; keep those with a piece in the domain
+        special = _distinct(special, lattice)
+        singles = [self._hyp((j,)) for j in range(len(every))]
+        thetas = np.unique(np.r_[lattice, special])
+        slices = self._compute(thetas, singles)
+        keep = [j for j in range(len(every)) if self._exists(slices, j)]
         mean = {j: np.mean(np.asarray(every[j].samples), axis=0) for j in keep}
         order = sorted(keep, key=lambda j: (every[j].part, *mean[j]))
+        self.order_of = {j: i for i, j in enumerate(order)}
         hyps = [self._hyp((j,)) for j in order]
-        self.hypotheses = hyps + [self._hyp((order[i], order[j])) for i, j in combinations(range(len(order)), 2)]
-        slices = self._compute(ks)
-        pairs = [h for h in range(len(hyps), len(self.hypotheses))
-                 if any(self._in_domain(slices[k][h]) for k in ks[inside])]
-        self.hypotheses = hyps + [self.hypotheses[h] for h in pairs]
-        self.slices = {k: [s[h] for h in list(range(len(hyps))) + pairs] for k, s in slices.items()}
-        # triples: three pairs of them, meeting at isolated turns
-        present = {frozenset(h.surfaces) for h in self.hypotheses if len(h.surfaces) == 2}
+        pairs = [self._hyp((order[i], order[j])) for i, j in combinations(range(len(order)), 2)]
+        slices = self._compute(thetas, pairs)
+        hyps += [h for i, h in enumerate(pairs) if self._exists(slices, i)]
+        # three surfaces of which each two meet: the turns where their lines are concurrent too
+        present = {frozenset(h.surfaces) for h in hyps if len(h.surfaces) == 2}
+        triples = []
         for a, b, c in combinations(order, 3):
             if {frozenset((a, b)), frozenset((a, c)), frozenset((b, c))} <= present:
-                hyp = self._hyp((a, b, c))
-                hyp.points = self._triples(hyp, ks)
-                if len(hyp.points) and np.any(np.all((hyp.points >= self.domain[:, 0]) &
-                                                      (hyp.points <= self.domain[:, 1]), axis=1)):
-                    self.hypotheses.append(hyp)
-                    for k in self.slices:
-                        self.slices[k].append(None)
+                triples.append(self._hyp((a, b, c)))
+                rows = [a, b, c]
+
+                def det(th, rows=rows):
+                    A1, B1 = self._forms(th)
+                    return float(np.linalg.det(np.c_[A1[0, rows], B1[0, rows]]))
+
+                D = np.linalg.det(np.concatenate([A[:, rows], B[:, rows, None]], axis=2))
+                special += self._roots(det, lattice, D)
+        special = _distinct(special, lattice)
+        thetas = np.unique(np.r_[lattice, special])
+        slices = self._compute(thetas, triples)
+        hyps += [h for i, h in enumerate(triples) if self._exists(slices, i)]
+        slices = self._compute(thetas, hyps)
+        hyps, slices = self._merge(hyps, slices)
+        self.hypotheses = hyps
         self.order = order
-        self._stack = None
+        self.special = sorted(set(special))
+        self.slices = slices
         return True
+
+    def _merge(self, hyps: list[SliceHypothesis], slices: dict) -> tuple[list, dict]:
+        """One hypothesis per set of configurations: hypotheses whose pieces are the same in every
+        slice are one contact formation, of all their surfaces (a flush face and its two vertices'
+        contacts hold on the same line; at a corner every contact holds at one configuration)."""
+        thetas = sorted(slices)
+
+        def same(h1, h2) -> bool:
+            for th in thetas:
+                p1, p2 = slices[th][h1], slices[th][h2]
+                if (p1 is None) != (p2 is None):
+                    return False
+                if p1 is not None and (p1[0].shape != p2[0].shape or max(np.max(np.abs(p1[0] - p2[0])),
+                                                                         np.max(np.abs(p1[1] - p2[1]))) > 1e-9):
+                    return False
+            return True
+
+        groups: list[list[int]] = []
+        for h in range(len(hyps)):
+            for g in groups:
+                if same(g[0], h):
+                    g.append(h)
+                    break
+            else:
+                groups.append([h])
+        keep, merged = [], []
+        for hs in groups:
+            members = tuple(sorted({k for h in hs for k in hyps[h].surfaces}, key=self.order_of.__getitem__))
+            keep.append(hs[0])
+            merged.append(self._hyp(members))
+        order = sorted(range(len(merged)), key=lambda i: (len(merged[i].surfaces) > 1, keep[i]))
+        return [merged[i] for i in order], {th: [p[keep[i]] for i in order] for th, p in slices.items()}
 
     def _hyp(self, members: tuple[int, ...]) -> SliceHypothesis:
         hyp = SliceHypothesis(surfaces=tuple(members), keys=tuple(self.surfaces[k].key for k in members))
         hyp.parts = {self.surfaces[k].part for k in members}
-        hyp.axes = {int(self.axis_of[k]) for k in members}
+        hyp.axes = {int(self.row_axis[k]) for k in members}
         return hyp
 
-    def _inside_ks(self, ks: np.ndarray) -> np.ndarray:
-        th = self.theta0 + ks * self.delta
-        return (th >= self.domain[self.r, 0] - 1e-12) & (th <= self.domain[self.r, 1] + 1e-12)
-
-    def _in_domain(self, piece) -> bool:
-        """Whether a slice's pieces reach the domain's translations."""
-        if piece is None:
-            return False
-        P0, P1 = piece
+    def _exists(self, slices: dict, h: int) -> bool:
+        """Whether hypothesis ``h`` has a piece in the domain in some slice of it."""
         lo, hi = self.domain[self.t, 0], self.domain[self.t, 1]
-        return bool(np.any(_segments_meet_boxes(0.5 * (lo + hi)[None], P0, P1, 0.5 * (hi - lo))))
-
-    def _triples(self, hyp: SliceHypothesis, ks: np.ndarray) -> np.ndarray:
-        """(p, n) the configurations where three surfaces meet: roots in the turn of the determinant
-        of their three lines, between consecutive slices where each is its axis's deepest contact."""
-        members = list(hyp.surfaces)
-        every = list(range(len(self.surfaces)))
-        thetas = self.theta0 + ks * self.delta
-
-        def det(th):
-            A, B = self._forms(np.atleast_1d(th), every)
-            return float(np.linalg.det(np.c_[A[0, members], B[0, members]]))
-
-        A, B = self._forms(thetas, every)
-        D = np.linalg.det(np.concatenate([A[:, members], B[:, members, None]], axis=2))
-        bmin = np.full((len(ks), len(self.axes)), np.inf)
-        for a in range(len(self.axes)):
-            bmin[:, a] = B[:, self.axis_of == a].min(axis=1)
-        ok = np.all(B[:, members] <= bmin[:, self.axis_of[members]] + TOL, axis=1)
-        out = []
-        for i in np.flatnonzero((np.sign(D[:-1]) != np.sign(D[1:])) & ok[:-1] & ok[1:]):
-            th = brentq(det, thetas[i], thetas[i + 1], xtol=1e-14) if D[i] != 0 else thetas[i]
-            A1, B1 = self._forms(np.array([th]), every)
-            t, *_ = np.linalg.lstsq(A1[0, members], -B1[0, members], rcond=None)
-            bm = np.array([B1[0, self.axis_of == a].min() for a in range(len(self.axes))])
-            deep = np.array([int(np.flatnonzero((self.axis_of == a) & (B1[0] == bm[a]))[0]) for a in range(len(self.axes))])
-            own = [a for a in range(len(self.axes)) if self.axis_part[a] in hyp.parts and a not in hyp.axes]
-            others = [p for p in self.parts if p not in hyp.parts]
-            lo_b, hi_b = self._bounds()
-            if (np.max(np.abs(A1[0, members] @ t + B1[0, members])) < 1e-9
-                    and self._point_ok(t, A1[0][deep], bm, own, others, lo_b, hi_b)):
-                q = np.zeros(len(self.U))
-                q[self.t], q[self.r] = t, th
-                out.append(q)
-        return np.asarray(out).reshape(-1, len(self.U))
+        centre, half = 0.5 * (lo + hi)[None], 0.5 * (hi - lo)
+        for th, pieces in slices.items():
+            if self.domain[self.r, 0] - 1e-12 <= th <= self.domain[self.r, 1] + 1e-12 and pieces[h] is not None:
+                if _segments_meet_boxes(centre, pieces[h][0], pieces[h][1], half)[0]:
+                    return True
+        return False
 
     # ---------------------------------------------------------------- queries
 
     def _stacked(self):
-        """Per hypothesis: the slice index of every piece and the pieces' ends, sorted by slice."""
+        """Per hypothesis: the turn of every piece and the pieces' ends, sorted by turn."""
         if self._stack is None:
             stack = []
-            ks = sorted(self.slices)
+            thetas = sorted(self.slices)
             for h in range(len(self.hypotheses)):
-                kk, P0, P1 = [], [], []
-                for k in ks:
-                    p = self.slices[k][h]
+                tt, P0, P1 = [], [], []
+                for th in thetas:
+                    p = self.slices[th][h]
                     if p is not None:
-                        kk.append(np.full(len(p[0]), k))
+                        tt.append(np.full(len(p[0]), th))
                         P0.append(p[0])
                         P1.append(p[1])
-                if kk:
-                    stack.append((np.concatenate(kk), np.vstack(P0), np.vstack(P1)))
+                if tt:
+                    stack.append((np.concatenate(tt), np.vstack(P0), np.vstack(P1)))
                 else:
-                    stack.append((np.zeros(0, int), np.zeros((0, 2)), np.zeros((0, 2))))
+                    stack.append((np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2))))
             self._stack = stack
         return self._stack
 
     def labels(self, Q: np.ndarray) -> np.ndarray:
         """(k, H) bool: whether the box ``Q[i] ± U`` meets each hypothesis.
 
+        The slices in the box's turns: the lattice's and the special turns inside it, and its two
+        ends (on the lattice for a grid cell's box; computed for this query otherwise).
+
         Raises
         ------
         ValueError
-            A configuration whose box in the turn is not on the slices' lattice (boxes of the
-            measurement grid's cells are) or outside the domain widened by U.
+            A box beyond the domain widened by U in the turn.
         """
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         out = np.zeros((len(Q), len(self.hypotheses)), dtype=bool)
-        lo = (Q[:, self.r] - self.U[self.r] - self.theta0) / self.delta
-        hi = (Q[:, self.r] + self.U[self.r] - self.theta0) / self.delta
-        k_lo, k_hi = np.round(lo).astype(int), np.round(hi).astype(int)
-        if np.any(np.abs(lo - k_lo) > 1e-6) or np.any(np.abs(hi - k_hi) > 1e-6):
-            raise ValueError("slices: a box whose turn is off the slices' lattice (only grid cells are labelled)")
-        k0, k1 = self._theta_range()
-        if np.any(k_lo < k0) or np.any(k_hi > k1):
-            raise ValueError("slices: a box beyond the domain widened by U")
-        T = Q[:, self.t]
-        Ut = self.U[self.t]
+        if not self.hypotheses:
+            return out
+        lo, hi = Q[:, self.r] - self.U[self.r], Q[:, self.r] + self.U[self.r]
+        eps = 1e-9 * self.delta
+        if np.any(lo < self.lattice[0] - eps) or np.any(hi > self.lattice[-1] + eps):
+            raise ValueError("slices: a box beyond the domain widened by U in the turn")
+        T, Ut = Q[:, self.t], self.U[self.t]
         stack = self._stacked()
-        groups = {}
-        for i, key in enumerate(zip(k_lo.tolist(), k_hi.tolist())):
+        groups: dict = {}
+        for i, key in enumerate(zip(np.round(lo, 15).tolist(), np.round(hi, 15).tolist())):
             groups.setdefault(key, []).append(i)
-        for h, hyp in enumerate(self.hypotheses):
-            if len(hyp.surfaces) == 3:
-                P = hyp.points
-                out[:, h] = np.any(np.all(np.abs(Q[:, None] - P[None]) <= self.U * (1 + BOX_TOL), axis=2), axis=1)
-                continue
-            kk, P0, P1 = stack[h]
-            if not len(kk):
-                continue
-            for (a, b), rows in groups.items():
-                i0, i1 = np.searchsorted(kk, a, "left"), np.searchsorted(kk, b, "right")
-                if i1 > i0:
-                    rows = np.asarray(rows)
-                    out[rows, h] = _segments_meet_boxes(T[rows], P0[i0:i1], P1[i0:i1], Ut)
+        for (a, b), rows in groups.items():
+            rows = np.asarray(rows)
+            ends = [th for th in (a, b) if np.min(np.abs(self.lattice - th)) > eps]
+            extra = self._compute(ends, self.hypotheses) if ends else {}
+            for h, hyp in enumerate(self.hypotheses):
+                tt, P0, P1 = stack[h]
+                i0, i1 = np.searchsorted(tt, a - eps, "left"), np.searchsorted(tt, b + eps, "right")
+                parts = [(P0[i0:i1], P1[i0:i1])] if i1 > i0 else []
+                parts += [extra[th][h] for th in extra if extra[th][h] is not None]
+                if parts:
+                    S0, S1 = np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts])
+                    out[rows, h] = _segments_meet_boxes(T[rows], S0, S1, Ut)
         return out
 
     def meets(self, q_hat: np.ndarray, h: int) -> bool:
@@ -390,33 +452,40 @@ class SliceModel:
     # ---------------------------------------------------------------- the hypotheses' points
 
     def finish(self, step: np.ndarray) -> None:
-        """Fill each hypothesis's ``points`` (configurations of ``C_h`` in the domain, the pieces'
-        ends and points along them at most ``step`` apart, one slice in ``SUB / 2``) and ``middle``."""
+        """Fill each hypothesis's ``points`` (configurations of ``C_h`` in the domain: the pieces' ends
+        and points along them at most ``step`` apart, on every other slice of ``SUB / 2`` and on the
+        special turns) and ``middle``."""
         lo, hi = self.domain[:, 0], self.domain[:, 1]
-        ks = [k for k in sorted(self.slices) if k % max(1, SUB // 2) == 0]
+        every = max(1, SUB // 2)
+        thetas = [th for th in sorted(self.slices)
+                  if th in self.special or abs(round((th - self.theta0) / self.delta) % every) < 1e-9]
         st = float(np.min(step[self.t]))
         for h, hyp in enumerate(self.hypotheses):
-            if len(hyp.surfaces) == 3:
-                pts = hyp.points
-            else:
-                rows = []
-                for k in ks:
-                    p = self.slices[k][h]
-                    if p is None:
-                        continue
-                    for a, b in zip(*p):
-                        m = max(1, int(np.ceil(np.linalg.norm(b - a) / st)))
-                        s = np.linspace(0.0, 1.0, m + 1)[:, None]
-                        q = np.zeros((m + 1, len(self.U)))
-                        q[:, self.t] = a + s * (b - a)
-                        q[:, self.r] = self.theta0 + k * self.delta
-                        rows.append(q)
-                pts = np.vstack(rows) if rows else np.zeros((0, len(self.U)))
-                if len(hyp.surfaces) == 1:
-                    pts = np.vstack([np.asarray(self.surfaces[hyp.surfaces[0]].samples), pts])
+            rows = []
+            for th in thetas:
+                p = self.slices[th][h]
+                if p is None:
+                    continue
+                for a, b in zip(*p):
+                    m = max(1, int(np.ceil(np.linalg.norm(b - a) / st)))
+                    s = np.linspace(0.0, 1.0, m + 1)[:, None]
+                    q = np.zeros((m + 1, len(self.U)))
+                    q[:, self.t] = a + s * (b - a)
+                    q[:, self.r] = th
+                    rows.append(q)
+            pts = np.vstack(rows) if rows else np.zeros((0, len(self.U)))
             inside = np.all((pts >= lo - 1e-12) & (pts <= hi + 1e-12), axis=1)
             hyp.points = pts[inside] if inside.any() else pts
             hyp.middle = hyp.points[len(hyp.points) // 2] if len(hyp.points) else None
+
+
+def _distinct(thetas: list[float], lattice: np.ndarray, tol: float = 1e-12) -> list[float]:
+    """The turns ``thetas`` without repeats (within ``tol``) and off the lattice's slices."""
+    out: list[float] = []
+    for th in sorted(thetas):
+        if (not out or th - out[-1] > tol) and np.min(np.abs(lattice - th)) > tol:
+            out.append(th)
+    return out
 
 
 def _segments_meet_boxes(T: np.ndarray, P0: np.ndarray, P1: np.ndarray, U: np.ndarray) -> np.ndarray:
