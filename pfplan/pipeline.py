@@ -66,15 +66,16 @@ def check_supported(task: Task, resolution: float | None = None) -> None:
     Raises
     ------
     UnsupportedTaskError
-        Dense: more than 3 dofs, or a grid too large. On-demand: a rotational dof in a task of
-        more than 3 dofs (the explored cells are kept on a dense grid), a mesh or cylinder part (a C-obstacle that
+        Dense: more than 3 dofs, or a grid too large. On-demand: rotational dofs other than
+        two translations and one turn (:mod:`pfplan.on_demand.slices`), a mesh or cylinder part (a C-obstacle that
         is not one convex polytope per part), or a grid too large (the explored cells are kept
         on the dense method's grid).
     """
     if planning_method(task, resolution) == "on-demand":
-        if any(task.rotational) and task.n > 3:
-            raise UnsupportedTaskError(f"dofs: {task.n} dofs with a rotation; on-demand (DESIGN.md section 11) "
-                                       "handles rotations up to 3 dofs so far (its explored cells are a dense grid)")
+        if any(task.rotational) and (task.n != 3 or sum(task.rotational) != 1):
+            raise UnsupportedTaskError(f"dofs: {', '.join(task.dofs)}; on-demand (DESIGN.md section 11) handles "
+                                       "rotations as two translations and one turn only so far "
+                                       "(pfplan/on_demand/slices.py)")
         curved = [p.name for p in (task.moving, *task.environment) if p.shape not in ("box", "convex")]
         if curved:
             raise UnsupportedTaskError(f"planning.method: on-demand handles box and convex parts only so far "

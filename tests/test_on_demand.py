@@ -174,7 +174,7 @@ def test_planning_method_is_read_checked_and_chosen():
 
 def test_on_demand_refuses_rotations_past_three_dofs_with_the_reason():
     task = _on_demand(load_task(ROOT / "tasks" / "peg_hole_6dof.yaml"))
-    with pytest.raises(UnsupportedTaskError, match="on-demand .* handles rotations up to 3 dofs"):
+    with pytest.raises(UnsupportedTaskError, match="on-demand .* handles rotations as two translations and one turn only"):
         analyse(task)
 
 

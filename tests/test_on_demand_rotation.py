@@ -1,8 +1,13 @@
-"""The on-demand labels with a rotational dof (pfplan/on_demand/curved.py, DESIGN.md §11).
+"""The on-demand labels with a turn among the dofs (pfplan/on_demand/slices.py, DESIGN.md §11).
 
-On the rotating fixture tests/data/rotation/block_corner_rz.yaml (x y rz): the sequential-LP +
-Gauss-Newton label agrees with an exact check (scipy's SLSQP minimising and maximising the exact
-``g`` over the box), and, in the slow run, the on-demand states and CGraph against the dense ones.
+On the rotating fixture tests/data/rotation/block_corner_rz.yaml (x y rz, a 40 mm block in a corner):
+the vectorised constraints equal the one-pose ones and are affine in the translations at a fixed turn;
+the contact formations found are the ones the geometry has (the block flush on the floor, flush on the
+wall, flush in the corner, and turned with one corner on each); every configuration the slices hold
+touches without penetrating, as FCL says; a label's witness lies in the box and on its surfaces; halving
+the slices' spacing leaves the labels unchanged. In the slow run: the fixture and the shipped rotating
+tasks plan soundly on demand, and the comparison with the dense method's states (they differ: see
+``test_on_demand_states_equal_the_dense_ones_with_a_rotation``).
 """
 
 from __future__ import annotations
@@ -13,14 +18,13 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-from scipy.optimize import minimize
+from scipy.optimize import linprog
 
 from pfplan.errors import UnsupportedTaskError
-from pfplan.on_demand.curved import CurvedModel
 from pfplan.on_demand.exploration import Exploration
-from pfplan.pipeline import analyse, check_supported
+from pfplan.on_demand.slices import SliceModel
+from pfplan.pipeline import analyse, check_supported, solve
+from pfplan.planner import soundness
 from pfplan.spec import load_task
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -31,99 +35,157 @@ def _on_demand(task):
     return dataclasses.replace(task, planning=dataclasses.replace(task.planning, method="on-demand"))
 
 
-@pytest.fixture(scope="module")
-def turned_model():
+def _explorer(sub: int = 8) -> Exploration:
     task = _on_demand(load_task(FIXTURE))
     # a lattice of one grid cell (the fixture's default is half a cell: 8x the FCL queries)
-    ex = Exploration(dataclasses.replace(task, planning=dataclasses.replace(task.planning, surface_step=1.0)))
+    task = dataclasses.replace(task, planning=dataclasses.replace(task.planning, surface_step=1.0))
+    ex = Exploration(task)
+    ex.model = SliceModel(ex.discovery, ex.model.domain, ex.origin, ex.cell, sub=sub)
+    return ex
+
+
+@pytest.fixture(scope="module")
+def turned():
+    """The fixture's model with discovery round the corner (the lower 40 % of x and y, every turn)."""
+    ex = _explorer()
     ws = np.asarray(ex.task.workspace)
     lo = ws[:, 0]
-    hi = np.where(np.arange(len(lo)) < 2, lo + 0.4 * (ws[:, 1] - lo), ws[:, 1])  # near the corner
+    hi = np.where(np.arange(3) < 2, lo + 0.4 * (ws[:, 1] - lo), ws[:, 1])
     ex.discovery.cover(lo - 3 * ex.U, hi + 3 * ex.U)
     ex.model.refresh()
-    assert isinstance(ex.model, CurvedModel)
-    return ex, ex.model
+    ex.model.finish(ex.discovery.step)
+    return ex, ex.model, lo, hi
 
 
-def exact_meets(model: CurvedModel, q_hat: np.ndarray, h: int, widen: float) -> bool:
-    """Whether the box ``q_hat ± widen U`` meets ``C_h``, on the exact ``g`` by SLSQP from the box's
-    centre and corners: for one surface, min and max of its ``g`` over the box (within one of
-    ``C_h``'s choices of the other contacts' signs, :meth:`CurvedModel._choices`) bracket 0; for a formation,
-    the least sum of its ``g_k^2`` there is 0."""
-    every = model.surfaces
-    members = model.hypotheses[h].surfaces
-    U = model.U
-    bounds = [(-widen, widen)] * len(U)
-    q_of = lambda z: q_hat + U * np.asarray(z)  # noqa: E731
-    g = [lambda z, j=j: every[j].contact.g(q_of(z)) / float(np.max(U)) for j in range(len(every))]
-    starts = [np.zeros(len(U))] + [0.9 * widen * np.array(c) for c in ((1, 1, 1), (-1, -1, -1), (1, -1, 1), (-1, 1, -1))]
-    for le, ge in model._choices(members):
-        cons = [{"type": "ineq", "fun": lambda z, j=j: -g[j](z)} for j in le]
-        cons += [{"type": "ineq", "fun": lambda z, j=j: g[j](z)} for j in ge]
-
-        def feasible(z):
-            return (all(c["fun"](z) >= -1e-9 for c in cons) and np.all(np.abs(z) <= widen + 1e-9))
-
-        if len(members) == 1:
-            k = members[0]
-            lo, hi = np.inf, -np.inf
-            for z0 in starts:
-                for sign in (1.0, -1.0):
-                    r = minimize(lambda z: sign * g[k](z), z0, method="SLSQP", bounds=bounds, constraints=cons,
-                                 options={"ftol": 1e-14, "maxiter": 200})
-                    if feasible(r.x):
-                        v = g[k](r.x)
-                        lo, hi = min(lo, v), max(hi, v)
-            if lo <= 0.0 <= hi:
-                return True
-        else:
-            for z0 in starts:
-                r = minimize(lambda z: sum(g[k](z) ** 2 for k in members) * 1e6, z0, method="SLSQP", bounds=bounds,
-                             constraints=cons, options={"ftol": 1e-20, "maxiter": 300})
-                if feasible(r.x) and max(abs(g[k](r.x)) for k in members) < 1e-9:
-                    return True
-    return False
+def _corner_cells(ex, lo, hi, k: int, seed: int) -> np.ndarray:
+    """``k`` grid cell centres drawn in the corner region (seeded)."""
+    rng = np.random.default_rng(seed)
+    idx_lo = np.ceil((lo - ex.origin) / ex.cell).astype(int)
+    idx_hi = np.floor((hi - ex.origin) / ex.cell).astype(int)
+    idx = rng.integers(idx_lo, idx_hi + 1, size=(k, 3))
+    return ex.origin + idx * ex.cell
 
 
-@settings(max_examples=8, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(data=st.data())
-def test_the_lp_newton_label_agrees_with_an_exact_check_at_random_boxes(turned_model, data):
-    """Away from the box's boundary (the exact check run on the box shrunk and grown by 1%): a box
-    that surely meets ``C_h`` is labelled with ``h``, one that surely misses is not. Boxes are drawn
-    near the corner, where every surface and formation is within reach."""
-    ex, model = turned_model
-    ws = np.asarray(ex.task.workspace)
-    q = np.array([data.draw(st.floats(float(lo), float(lo + 0.4 * (hi - lo)) if i < 2 else float(hi)))
-                  for i, (lo, hi) in enumerate(ws)])
-    checked = 0
-    for h in range(len(model.hypotheses)):
-        mine = model.meets(q, h)
-        if exact_meets(model, q, h, 0.99):
-            assert mine, (q, h, model.hypotheses[h].keys)
-            checked += 1
-        elif not exact_meets(model, q, h, 1.01):
-            assert not mine, (q, h, model.hypotheses[h].keys)
-            checked += 1
-    assert checked >= len(model.hypotheses) - 2  # only a box near a boundary is skipped
-    assert model.fcl_disagreements == 0
+def test_g_many_equals_g_at_every_pose(turned):
+    ex, model, lo, hi = turned
+    rng = np.random.default_rng(3)
+    Q = lo + rng.random((40, 3)) * (hi - lo)
+    for c in model.surfaces:
+        one = np.array([c.contact.g(q) for q in Q])
+        assert np.allclose(c.contact.g_many(Q), one, atol=1e-15, rtol=0)
 
 
-def test_every_formation_point_lies_on_its_surfaces_and_fcl_agrees(turned_model):
-    ex, model = turned_model
-    assert any(len(h.surfaces) == 2 for h in model.hypotheses)
+def test_at_a_fixed_turn_every_constraint_is_affine_in_the_translations(turned):
+    ex, model, lo, hi = turned
+    rng = np.random.default_rng(4)
+    Q = lo + rng.random((30, 3)) * (hi - lo)
+    A, B = model.forms(Q[:, model.r])
+    for j, c in enumerate(model.rows):
+        assert np.allclose(np.einsum("ki,ki->k", A[:, j], Q[:, model.t]) + B[:, j], c.g_many(Q),
+                           atol=1e-15, rtol=0)
+
+
+def test_the_formations_are_the_ones_the_corner_has(turned):
+    """Four surfaces of one block corner each (a corner on the floor or on the wall, turned); the block
+    flush on the floor (turn 0, y = 0) with its two corners' contacts and the flush face's; flush on the
+    wall (x = 0); flush in the corner, every contact at q = 0 alone; turned with a corner on each part,
+    once each way."""
+    ex, model, lo, hi = turned
+    parts = lambda h: {model.surfaces[k].part for k in h.surfaces}  # noqa: E731
+    singles = [h for h in model.hypotheses if len(h.surfaces) == 1]
+    assert len(singles) == 4 and sorted(len(parts(h)) for h in singles) == [1, 1, 1, 1]
+    assert {model.surfaces[h.surfaces[0]].contact.moving.kind for h in singles} == {"edge"}
+    every = [h for h in model.hypotheses if len(h.surfaces) == len(model.surfaces)]
+    assert len(every) == 1 and np.allclose(every[0].points, 0.0, atol=1e-12)
+    flush = [h for h in model.hypotheses if len(h.surfaces) == 3 and len(parts(h)) == 1]
+    assert len(flush) == 2
+    for h in flush:
+        assert np.allclose(h.points[:, 2], 0.0, atol=1e-12)
+        part = parts(h).pop()
+        coord = 1 if ex.task.environment[part].name == "floor" else 0
+        assert np.allclose(h.points[:, coord], 0.0, atol=1e-12)
+        assert np.ptp(h.points[:, 1 - coord]) > 0.01  # a line along the part
+    turned_pairs = [h for h in model.hypotheses if len(h.surfaces) == 2]
+    assert len(turned_pairs) == 2 and all(len(parts(h)) == 2 for h in turned_pairs)
+    assert sorted(np.sign(np.median(h.points[:, 2])) for h in turned_pairs) == [-1.0, 1.0]
+    assert len(model.hypotheses) == 4 + 1 + 2 + 2
+
+
+def test_every_configuration_of_the_slices_touches_and_fcl_agrees(turned):
+    """On each hypothesis's configurations: its contacts hold exactly; FCL finds no penetration, a
+    collision just past its first surface, and none a little off all of them (a step of 1e-4 U that
+    increases every contact's ``g``, found by an LP on their gradients)."""
+    ex, model, lo, hi = turned
+    scales, U = ex.discovery.scales, ex.U
     for hyp in model.hypotheses:
-        if len(hyp.surfaces) < 2:
-            continue
-        for q in hyp.points[:: max(1, len(hyp.points) // 4)]:
-            assert max(abs(model.surfaces[k].contact.g(q)) for k in hyp.surfaces) < 1e-11
-        assert model._verified(hyp.middle if len(hyp.points) == 1 else hyp.points[0], hyp.surfaces)
+        pts = hyp.points[:: max(1, len(hyp.points) // 25)]
+        for k in hyp.surfaces:
+            assert np.max(np.abs(model.surfaces[k].contact.g_many(pts))) < 1e-12
+        assert np.max(ex.oracle.penetration_many(pts)) < 1e-9
+        for q in pts:
+            # gradients of g in z = q / U (normal_at is the gradient in scaled coordinates)
+            # the contacts that hold at q: its own, and others where its set ends on them
+            active = [c for c in model.rows if abs(c.g(q)) < 1e-9]  # (the slices' slack is 1e-10 m)
+            G = np.stack([model.surfaces[k].contact.normal_at(q) * scales * U for k in hyp.surfaces]
+                         + [c.normal_at(q) * scales * U for c in active])
+            into = q - 1e-4 * U * G[0] / np.max(np.abs(G[0]))
+            assert ex.oracle.colliding_many(into[None], model.surfaces[hyp.surfaces[0]].part)[0]
+            res = linprog(np.zeros(3), A_ub=-G / np.linalg.norm(G, axis=1, keepdims=True), b_ub=-np.ones(len(G)),
+                          bounds=[(-1e3, 1e3)] * 3, method="highs")
+            assert res.status == 0  # the part can leave every contact at once
+            off = q + 1e-4 * U * res.x / np.max(np.abs(res.x))
+            assert not ex.oracle.colliding_many(off[None])[0]
 
 
-def test_on_demand_accepts_three_dofs_with_a_rotation_and_refuses_more():
+def test_a_label_has_a_witness_in_the_box_on_its_surfaces(turned):
+    ex, model, lo, hi = turned
+    Q = _corner_cells(ex, lo, hi, 60, seed=5)
+    lab = model.labels(Q)
+    assert lab.any(axis=0).sum() >= 6  # the draws meet most hypotheses
+    for q_hat, row in zip(Q, lab):
+        for h in np.flatnonzero(row):
+            w = model.witness(q_hat, h)
+            assert w is not None and np.all(np.abs(w - q_hat) <= ex.U * (1 + 1e-8))
+            for k in model.hypotheses[h].surfaces:
+                assert abs(model.surfaces[k].contact.g(w)) < 1e-12
+            assert np.max(ex.oracle.penetration_many(w[None])) < 1e-9
+
+
+def test_halving_the_slices_leaves_the_labels_unchanged(turned):
+    ex, model, lo, hi = turned
+    fine = SliceModel(ex.discovery, model.domain, ex.origin, ex.cell, sub=2 * model.sub)
+    fine.refresh()
+    assert [h.keys for h in fine.hypotheses] == [h.keys for h in model.hypotheses]
+    Q = _corner_cells(ex, lo, hi, 400, seed=6)
+    assert np.array_equal(fine.labels(Q), model.labels(Q))
+
+
+def test_on_demand_refuses_rotations_it_does_not_handle():
     check_supported(_on_demand(load_task(FIXTURE)))  # no error
-    with pytest.raises(UnsupportedTaskError, match="handles rotations up to 3 dofs"):
+    with pytest.raises(UnsupportedTaskError, match="two translations and one turn"):
         check_supported(_on_demand(load_task(ROOT / "tasks" / "peg_hole_6dof.yaml")))
+
+
+_ANALYSES: dict = {}
+
+
+def _analysis(path: Path):
+    if path not in _ANALYSES:
+        _ANALYSES[path] = analyse(_on_demand(load_task(path)))
+    return _ANALYSES[path]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", [FIXTURE] + [ROOT / "tasks" / f"{n}.yaml"
+                                             for n in ("peg_hole_3dof", "peg_hole_ry", "peg_tilt_3dof")],
+                         ids=lambda p: p.stem)
+def test_a_rotating_task_plans_soundly_on_demand(path):
+    mine = _analysis(path)
+    assert mine.method == "on-demand"
+    sol = solve(mine)
+    assert soundness(mine.space, sol) == []
+    assert set(sol.goals) and set(sol.goals) <= mine.space.goal_states()
+    assert set(sol.initial) == set(mine.space.initial_states()) <= set(sol.states)
 
 
 def _signature(an, names=None) -> nx.Graph:
@@ -137,9 +199,12 @@ def _signature(an, names=None) -> nx.Graph:
 
 
 @pytest.mark.slow
-def test_on_demand_states_and_cgraph_equal_the_dense_ones_with_a_rotation():
+@pytest.mark.xfail(strict=True, reason="the dense method's formations with a turn are what its samples show "
+                   "(at the corner ce and cef, not the other pairs and triples that hold at q = 0; a flush face "
+                   "as a surface of its own with three pairs on one line), the exact ones differ: BENCHMARKS.md")
+def test_on_demand_states_equal_the_dense_ones_with_a_rotation():
     task = load_task(FIXTURE)
-    dense, mine = analyse(task), analyse(_on_demand(task))
+    dense, mine = analyse(task), _analysis(FIXTURE)
     explored = {s.name for s in mine.partition.states}
     ours, theirs = _signature(mine), _signature(dense, explored)
     assert (len(ours), ours.number_of_edges()) == (len(theirs), theirs.number_of_edges())

@@ -7,10 +7,13 @@ Three steps, one module each, behind the planner's :class:`~pfplan.state_space.S
 * :mod:`~pfplan.on_demand.labelling` decides ``h in P(q_hat)`` from the contacts' constraints
   ``g_k(q) = 0`` / ``g_j(q) <= 0``: a small LP over the box ``q_hat ± U`` (and, for many
   configurations of a translational task, the same sets grown by the box as half-spaces);
+  with one turn among the dofs :mod:`~pfplan.on_demand.slices` decides it slice by slice in the
+  turn (at a fixed turn the constraints are affine in the translations);
 * :mod:`~pfplan.on_demand.exploration` grows the SPs outward from the start region, labels
   them, and builds their PF-states (force states from the normal cones, analytically) and
   the CGraph and transitions over what it explored (:mod:`~pfplan.on_demand.space`).
 
-Only translational dofs and box or convex parts are handled so far: the constraints are then
-affine and each part's C-obstacle one convex polytope, so the labels are exact.
+Box and convex parts only, and translational dofs or two translations and one turn: each
+part's C-obstacle is then one convex polytope (at each turn), so the labels are exact (with a
+turn, up to the slices' spacing in it).
 """

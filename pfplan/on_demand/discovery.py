@@ -20,6 +20,7 @@ from itertools import product
 
 import numpy as np
 
+from pfplan.contact_space import _classify_grid as classify_grid  # the dense sampling's classification
 from pfplan.errors import GeometryError
 from pfplan.features import MOVING, BasicContact, Feature
 from pfplan.dofs import world_axis
@@ -110,7 +111,10 @@ class Discovery:
             if (self.task.environment[part].shape != "mesh" and not any(self.task.rotational)
                     and self.oracle.colliding_many(corners, part).all()):
                 continue  # a convex part's C-obstacle is convex (translations only): the block lies inside it
-            inside = self.oracle.colliding_many(pts, part).reshape(grids[0].shape)
+            if any(self.task.rotational):  # coarse to fine, blocks settled by certified clearances
+                inside = classify_grid(self.oracle, part, axes, self.task.rotational)
+            else:
+                inside = self.oracle.colliding_many(pts, part).reshape(grids[0].shape)
             if not inside.any():
                 continue
             free_ends, in_ends = [], []

@@ -77,12 +77,12 @@ class Exploration:
 
     Parameters
     ----------
-    task : a task (rotational dofs up to 3 dofs in all).
+    task : a task (translational dofs, or two translations and one turn).
     oracle : the collision queries (default the task's FCL scene).
     resolution : grid cell as a fraction of U (default ``task.planning.resolution``).
 
-    With a rotational dof the labels come from the curved constraints
-    (:class:`~pfplan.on_demand.curved.CurvedModel`), otherwise from the affine ones
+    With a rotational dof (two translations and one turn) the labels come from the constraints
+    slice by slice in the turn (:class:`~pfplan.on_demand.slices.SliceModel`), otherwise from the affine ones
     (:class:`~pfplan.on_demand.labelling.ContactModel`).
     """
 

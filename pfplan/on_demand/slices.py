@@ -70,6 +70,7 @@ class SliceModel:
     discovery : the contacts found so far (the model rebuilds when it finds more).
     domain : (n, 2) the box whose C-surfaces make hypotheses (the workspace widened by 1.5 U).
     origin, cell : (n,) the measurement grid's cell 0 centre and cell size (the slices are aligned to it).
+    sub : slices per grid cell in the turn.
 
     Raises
     ------
@@ -77,7 +78,8 @@ class SliceModel:
         Not two translations and one turn.
     """
 
-    def __init__(self, discovery: Discovery, domain: np.ndarray, origin: np.ndarray, cell: np.ndarray):
+    def __init__(self, discovery: Discovery, domain: np.ndarray, origin: np.ndarray, cell: np.ndarray,
+                 sub: int = SUB):
         task = discovery.task
         rot = [i for i, r in enumerate(task.rotational) if r]
         if len(rot) != 1 or task.n != 3:
@@ -88,7 +90,8 @@ class SliceModel:
         self.U = discovery.U
         self.r = rot[0]
         self.t = [i for i in range(task.n) if i != self.r]
-        self.delta = float(cell[self.r]) / SUB
+        self.sub = int(sub)
+        self.delta = float(cell[self.r]) / self.sub
         self.theta0 = float(origin[self.r] - self.U[self.r])  # lattice slice k is at theta0 + k delta
         self.lp_solves = 0  #: none are solved; kept for the exploration's statistics
         self.slices_built = 0  #: slices computed (a cost measure)
@@ -100,7 +103,7 @@ class SliceModel:
 
     # ---------------------------------------------------------------- forms and axes
 
-    def _forms(self, thetas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def forms(self, thetas: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``A`` (m, J, 2) and ``B`` (m, J) of ``g_j = A . t + B`` at turns ``thetas`` (m,), for the
         surfaces and then the vertices of their flush features (:attr:`rows`)."""
         thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
@@ -241,7 +244,7 @@ class SliceModel:
         thetas = np.asarray(thetas, dtype=float)
         if not len(thetas):
             return {}
-        A, B = self._forms(thetas)
+        A, B = self.forms(thetas)
         self.slices_built += len(thetas)
         return {float(th): self._slice(A[i], B[i], hyps) for i, th in enumerate(thetas)}
 
@@ -285,10 +288,10 @@ class SliceModel:
         if not every:
             self.hypotheses, self.order, self.slices, self.special = [], [], {}, []
             return True
-        A, B = self._forms(lattice)
+        A, B = self.forms(lattice)
 
         def gap(r1, r2):
-            return lambda th: float(np.diff(self._forms(th)[1][0, [r2, r1]])[0])
+            return lambda th: float(np.diff(self.forms(th)[1][0, [r2, r1]])[0])
 
         # turns where a flush contact's vertices all touch, or two contacts of one axis do
         special = []
@@ -320,7 +323,7 @@ class SliceModel:
                 rows = [a, b, c]
 
                 def det(th, rows=rows):
-                    A1, B1 = self._forms(th)
+                    A1, B1 = self.forms(th)
                     return float(np.linalg.det(np.c_[A1[0, rows], B1[0, rows]]))
 
                 D = np.linalg.det(np.concatenate([A[:, rows], B[:, rows, None]], axis=2))
@@ -367,7 +370,20 @@ class SliceModel:
             keep.append(hs[0])
             merged.append(self._hyp(members))
         order = sorted(range(len(merged)), key=lambda i: (len(merged[i].surfaces) > 1, keep[i]))
-        return [merged[i] for i in order], {th: [p[keep[i]] for i in order] for th, p in slices.items()}
+        # sets with the same contacts (the same formation met in two places) are one hypothesis
+        out, index = [], {}
+        for i in order:
+            index.setdefault(merged[i].surfaces, []).append(keep[i])
+            if len(index[merged[i].surfaces]) == 1:
+                out.append(merged[i])
+        joined = {}
+        for th, p in slices.items():
+            row = []
+            for hyp in out:
+                got = [p[h] for h in index[hyp.surfaces] if p[h] is not None]
+                row.append(None if not got else (np.vstack([g[0] for g in got]), np.vstack([g[1] for g in got])))
+            joined[th] = row
+        return out, joined
 
     def _hyp(self, members: tuple[int, ...]) -> SliceHypothesis:
         hyp = SliceHypothesis(surfaces=tuple(members), keys=tuple(self.surfaces[k].key for k in members))
@@ -445,6 +461,34 @@ class SliceModel:
                     out[rows, h] = _segments_meet_boxes(T[rows], S0, S1, Ut)
         return out
 
+    def witness(self, q_hat: np.ndarray, h: int) -> np.ndarray | None:
+        """A configuration (n,) of hypothesis ``h``'s set in the box ``q_hat ± U`` on one of its slices
+        (the middle of where a piece crosses the box), or None when the slices hold none."""
+        q_hat = np.asarray(q_hat, dtype=float)
+        lo, hi = q_hat[self.r] - self.U[self.r], q_hat[self.r] + self.U[self.r]
+        Ut, t_hat = self.U[self.t], q_hat[self.t]
+        for th in sorted(self.slices):
+            p = self.slices[th][h]
+            if p is None or not (lo - 1e-9 * self.delta <= th <= hi + 1e-9 * self.delta):
+                continue
+            for a, b in zip(*p):
+                s_lo, s_hi = 0.0, 1.0
+                for i in range(2):
+                    d = (b[i] - a[i]) / Ut[i]
+                    z = (a[i] - t_hat[i]) / Ut[i]
+                    if abs(d) < 1e-15:
+                        if abs(z) > 1.0 + BOX_TOL:
+                            s_lo = np.inf
+                        continue
+                    s1, s2 = sorted(((-1.0 - BOX_TOL - z) / d, (1.0 + BOX_TOL - z) / d))
+                    s_lo, s_hi = max(s_lo, s1), min(s_hi, s2)
+                if s_lo <= s_hi:
+                    q = np.zeros(len(self.U))
+                    q[self.t] = a + 0.5 * (s_lo + s_hi) * (b - a)
+                    q[self.r] = th
+                    return q
+        return None
+
     def meets(self, q_hat: np.ndarray, h: int) -> bool:
         """Whether the box ``q_hat ± U`` meets hypothesis ``h``."""
         return bool(self.labels(np.asarray(q_hat, dtype=float)[None])[0, h])
@@ -456,7 +500,7 @@ class SliceModel:
         and points along them at most ``step`` apart, on every other slice of ``SUB / 2`` and on the
         special turns) and ``middle``."""
         lo, hi = self.domain[:, 0], self.domain[:, 1]
-        every = max(1, SUB // 2)
+        every = max(1, self.sub // 2)
         thetas = [th for th in sorted(self.slices)
                   if th in self.special or abs(round((th - self.theta0) / self.delta) % every) < 1e-9]
         st = float(np.min(step[self.t]))
