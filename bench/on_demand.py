@@ -7,6 +7,10 @@ blocks), the PF-states and CGraph edges, and whether the two methods' state name
 edges are the same. No assertions: a table on stdout and, with ``--json``, the figures.
 
     .venv/bin/python bench/on_demand.py [--tasks block_corner_2d,peg_hole_2d,...] [--json out.json]
+    .venv/bin/python bench/on_demand.py --tasks tests/data/rotation/block_corner_rz.yaml,peg_hole_3dof
+
+A task is a name under ``tasks/`` or a path to a YAML file. The CPU time is the process's over
+analyse and solve; "sound" is :func:`pfplan.planner.soundness` of the plan.
     .venv/bin/python bench/on_demand.py --family SEED,SLOTS,CORNERS
 
 ``--family`` compares the two methods on generated tasks instead (:func:`pfplan.families.family`:
@@ -38,19 +42,23 @@ def one(task_name: str, method: str, seed: int) -> dict:
     import numpy as np
 
     from pfplan.pipeline import analyse, solve
+    from pfplan.planner import soundness
     from pfplan.spec import load_task
 
     np.random.seed(seed)
-    task = load_task(ROOT / "tasks" / f"{task_name}.yaml")
+    path = Path(task_name) if task_name.endswith(".yaml") else ROOT / "tasks" / f"{task_name}.yaml"
+    task = load_task(path)
     task = dataclasses.replace(task, planning=dataclasses.replace(task.planning, method=method))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     an = analyse(task)
     t1 = time.perf_counter()
     sol = solve(an)
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     explored = an.explored or {}
     return {
-        "task": task_name, "method": an.method, "analyse_s": t1 - t0, "plan_s": t2 - t1,
+        "task": path.stem, "method": an.method, "analyse_s": t1 - t0, "plan_s": t2 - t1, "cpu_s": c2 - c0,
+        "sound": soundness(an.space, sol) == [],
+        "hypotheses": [h.name for h in an.cs.hypotheses],
         "stages_s": {k: v for k, v in an.timings.items()},
         "fcl_queries": int(an.cs.oracle.queries), "lp_solves": int(explored.get("lp_solves", 0)),
         "labelled": int(explored.get("cells", an.partition.sp_grid.size)),
@@ -109,7 +117,7 @@ def main(argv=None) -> int:
                                  check=True, capture_output=True, text=True).stdout
             rows.append(json.loads(out.strip().splitlines()[-1]))
     print(f"machine: {platform.node()}, {platform.processor() or platform.machine()}, python {platform.python_version()}")
-    head = ("task", "method", "analyse s", "plan s", "FCL queries", "LP solves", "cells labelled / grid",
+    head = ("task", "method", "analyse s", "plan s", "CPU s", "sound", "FCL queries", "LP solves", "cells labelled / grid",
             "blocks", "PF-states", "CGraph edges", "SOLGraph", "peak MiB", "same as dense")
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
@@ -120,7 +128,8 @@ def main(argv=None) -> int:
         ref = dense.get(r["task"])
         same = "-" if r["method"] == "dense" else (
             "yes" if ref and r["states"] == ref["states"] and r["edges"] == ref["edges"] else "no")
-        print(f"| {r['task']} | {r['method']} | {r['analyse_s']:.1f} | {r['plan_s']:.2f} | {r['fcl_queries']:,} | "
+        print(f"| {r['task']} | {r['method']} | {r['analyse_s']:.1f} | {r['plan_s']:.2f} | {r['cpu_s']:.1f} | "
+              f"{'yes' if r['sound'] else 'NO'} | {r['fcl_queries']:,} | "
               f"{r['lp_solves']} | {r['labelled']:,} / {r['grid_cells']:,} | {r['blocks']} | {len(r['states'])} | "
               f"{len(r['edges'])} | {r['solution_states']} | {r['peak_rss_mib']:.0f} | {same} |")
     if args.json:
