@@ -209,3 +209,16 @@ def test_on_demand_states_equal_the_dense_ones_with_a_rotation():
     ours, theirs = _signature(mine), _signature(dense, explored)
     assert (len(ours), ours.number_of_edges()) == (len(theirs), theirs.number_of_edges())
     assert nx.is_isomorphic(ours, theirs, node_match=lambda a, b: a == b)
+
+
+def test_parallel_lines_of_two_axes_are_one_where_they_coincide():
+    """A face flush on a face carries two contacts of different axes (the peg's corner on the rim's
+    face, the rim's corner on the peg's face) whose lines are the same: one line; parallel and apart:
+    no set; crossing: both."""
+    from pfplan.on_demand.slices import _distinct_lines
+
+    A = np.array([[0.0, 1.0], [0.0, -2.0], [0.0, 1.0], [1.0, 1.0]])
+    B = np.array([0.5, -1.0, 0.7, 0.0])
+    assert _distinct_lines(A, B, [0, 1]) == [0]  # y = -0.5 both (antiparallel, scaled)
+    assert _distinct_lines(A, B, [0, 2]) is None  # y = -0.5 and y = -0.7
+    assert _distinct_lines(A, B, [0, 3]) == [0, 3]

@@ -164,8 +164,10 @@ class SliceModel:
                 continue
             own = [a for a in range(len(self.axes)) if self.axis_part[a] in hyp.parts and a not in hyp.axes]
             others = [p for p in self.parts if p not in hyp.parts]
-            lines = list({int(self.row_axis[k]): k for k in members}.values())  # one line per axis
-            if len(lines) == 1:
+            lines = _distinct_lines(A, B, list({int(self.row_axis[k]): k for k in members}.values()))
+            if lines is None:
+                out.append(None)  # parallel lines apart
+            elif len(lines) == 1:
                 out.append(self._segment(A[lines[0]], B[lines[0]], Ax, Bx, own, others, lo_b, hi_b))
             else:
                 out.append(self._point(A[lines], B[lines], Ax, Bx, own, others, lo_b, hi_b))
@@ -298,9 +300,17 @@ class SliceModel:
         for j, rows in self.flush.items():
             for r in rows[1:]:
                 special += self._roots(gap(j, r), lattice, B[:, j] - B[:, r])
+        def cross(r1, r2):
+            def f(th):
+                A1 = self.forms(th)[0][0]
+                return float(A1[r1, 0] * A1[r2, 1] - A1[r1, 1] * A1[r2, 0])
+            return f
+
         for j1, j2 in combinations(range(len(every)), 2):
             if row_axis[j1] == row_axis[j2]:
                 special += self._roots(gap(j1, j2), lattice, B[:, j1] - B[:, j2])
+            elif every[j1].part == every[j2].part:  # two axes of one part turning parallel: faces flush
+                special += self._roots(cross(j1, j2), lattice, A[:, j1, 0] * A[:, j2, 1] - A[:, j1, 1] * A[:, j2, 0])
         # every contact as a candidate surface; keep those with a piece in the domain
         special = _distinct(special, lattice)
         singles = [self._hyp((j,)) for j in range(len(every))]
@@ -521,6 +531,25 @@ class SliceModel:
             inside = np.all((pts >= lo - 1e-12) & (pts <= hi + 1e-12), axis=1)
             hyp.points = pts[inside] if inside.any() else pts
             hyp.middle = hyp.points[len(hyp.points) // 2] if len(hyp.points) else None
+
+
+def _distinct_lines(A: np.ndarray, B: np.ndarray, rows: list[int]) -> list[int] | None:
+    """The rows of the lines ``A[r] . t + B[r] = 0`` without repeats (two parallel lines within
+    :data:`TOL` of each other are one; a face flush on a face carries both its contacts' lines); None
+    when two are parallel and apart."""
+    out: list[int] = []
+    for r in rows:
+        a, b = A[r] / np.linalg.norm(A[r]), B[r] / np.linalg.norm(A[r])
+        for o in out:
+            ao, bo = A[o] / np.linalg.norm(A[o]), B[o] / np.linalg.norm(A[o])
+            if abs(a[0] * ao[1] - a[1] * ao[0]) < 1e-9:  # parallel
+                sign = 1.0 if a @ ao > 0 else -1.0
+                if abs(b - sign * bo) > TOL:
+                    return None
+                break
+        else:
+            out.append(r)
+    return out
 
 
 def _distinct(thetas: list[float], lattice: np.ndarray, tol: float = 1e-12) -> list[float]:
