@@ -7,23 +7,28 @@ C-obstacle of a part at that turn is then the convex polygon ``{G_a(t) < 0 for e
 an *axis* is one separating direction (a face of either part, or an edge pair) and ``G_a = min g_j``
 over the contacts ``j`` of that axis (a turning face of the environment carries one contact per vertex
 of the moving part, all with the same gradient in ``t``: the deepest one is the axis's separation). So,
-in the slice:
+in one slice:
 
 * a surface ``k`` (axis ``a``) is the segment ``{g_k = 0}`` where ``k`` is the deepest contact of
-  ``a``, the other axes of its part have ``G_b <= 0``, minus the open polygons of the other parts;
-* a formation of two surfaces is the point where their lines cross, kept under the same conditions;
-* three surfaces (in 3 dofs, two translations and the turn) meet at isolated configurations: the
-  turns where their three lines are concurrent (a root of a 3x3 determinant, by ``brentq`` between
-  slices), each checked as a pair is.
+  ``a``, the other axes of its part have ``G_b <= 0``, minus the open polygons of the other parts; a
+  contact whose moving (or environment) side is an edge or a face holds only where all its vertices'
+  contacts do (*flush*);
+* a formation is where its surfaces' lines meet under the same conditions: a point where two cross;
+  a segment where they are one line (two contacts of one axis at once, or a face flush on a face).
 
-``h in P(q_hat)`` when some slice ``theta`` in ``theta_hat ± U_theta`` has ``h``'s segments or points
-within the translational box ``t_hat ± U_t`` (a closed-form segment/box test, vectorised over cells),
-and for a triple when one of its configurations lies in the whole box. The slices are a lattice of
-:data:`SUB` per grid cell in the turn, aligned so that both ends of every grid cell's box are
-slices, and cached until discovery finds a new contact. Between slices the sets move by at most the
-part's lever times half a slice's turn (a formation's point faster where its surfaces are nearly
-parallel): that is the method's one approximation (``tests/test_on_demand_slices.py`` halves the
-slice and compares the labels).
+The sets that exist at one turn only (a flush contact, two contacts of one axis, two axes of one part
+turning parallel, three lines concurrent) are found as roots in the turn (``brentq`` between lattice
+slices) and get slices of their own. Hypotheses whose pieces are equal in every slice are one contact
+formation of all their contacts (:meth:`SliceModel._merge`): a contact formation is the set of contacts
+that hold together.
+
+``h in P(q_hat)`` when some slice ``theta`` in ``theta_hat ± U_theta`` has a piece of ``h`` meeting the
+translational box ``t_hat ± U_t`` (a closed-form segment/box test, vectorised over cells). The slices
+are a lattice of :data:`SUB` per grid cell in the turn, aligned so that both ends of every grid cell's
+box are slices, plus the special turns; all are rebuilt when discovery finds a new contact. Between
+slices the sets move by at most the part's lever times half a slice's turn (a formation's point faster
+where its surfaces are nearly parallel): that is the method's one approximation
+(``tests/test_on_demand_rotation.py`` halves the slices and compares the labels).
 
 No LP is solved: every piece is one-dimensional in the slice. Only tasks of two translations and one
 turn are handled (every shipped 3-dof task with a rotation).
@@ -60,6 +65,8 @@ class SliceHypothesis:
     points: np.ndarray | None = None  #: (k, n) configurations of ``C_h`` (filled by :meth:`SliceModel.finish`)
     middle: np.ndarray | None = None  #: (n,) a configuration of ``C_h`` inside the domain
     pieces: tuple = ()  #: none: the interface of :class:`pfplan.on_demand.labelling.HypothesisModel`
+    parts: frozenset = frozenset()  #: the environment parts its surfaces touch
+    axes: frozenset = frozenset()  #: its surfaces' axes (indices into the model's ``axes``)
 
 
 class SliceModel:
@@ -396,10 +403,9 @@ class SliceModel:
         return out, joined
 
     def _hyp(self, members: tuple[int, ...]) -> SliceHypothesis:
-        hyp = SliceHypothesis(surfaces=tuple(members), keys=tuple(self.surfaces[k].key for k in members))
-        hyp.parts = {self.surfaces[k].part for k in members}
-        hyp.axes = {int(self.row_axis[k]) for k in members}
-        return hyp
+        return SliceHypothesis(surfaces=tuple(members), keys=tuple(self.surfaces[k].key for k in members),
+                               parts=frozenset(self.surfaces[k].part for k in members),
+                               axes=frozenset(int(self.row_axis[k]) for k in members))
 
     def _exists(self, slices: dict, h: int) -> bool:
         """Whether hypothesis ``h`` has a piece in the domain in some slice of it."""
