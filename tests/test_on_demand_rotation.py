@@ -222,3 +222,29 @@ def test_parallel_lines_of_two_axes_are_one_where_they_coincide():
     assert _distinct_lines(A, B, [0, 1]) == [0]  # y = -0.5 both (antiparallel, scaled)
     assert _distinct_lines(A, B, [0, 2]) is None  # y = -0.5 and y = -0.7
     assert _distinct_lines(A, B, [0, 3]) == [0, 3]
+
+
+def test_a_box_off_the_lattice_or_past_it_is_labelled_from_slices_of_its_own(turned):
+    """At run time a measured turn is anywhere: a box whose ends are not lattice slices gets the two
+    end slices; one past the lattice's turns, slices of its own. A box whose turns lie within two
+    neighbouring cells' boxes meets nothing they do not; past the lattice, the labels are those of a
+    model whose domain reaches further in the turn."""
+    ex, model, lo, hi = turned
+    Q = _corner_cells(ex, lo, hi, 40, seed=7)
+    shifted = Q.copy()
+    shifted[:, 2] += 0.37 * model.delta
+    wide = model.labels(Q) | model.labels(Q + np.array([0.0, 0.0, model.delta]))
+    assert not np.any(model.labels(shifted) & ~wide)  # its turns lie within the two cells' boxes'
+    # past the lattice: as a model whose domain reaches further in the turn labels it
+    far = model.domain.copy()
+    far[2, 1] += 3 * model.U[2]
+    wider = SliceModel(ex.discovery, far, ex.origin, ex.cell, sub=model.sub)
+    wider.refresh()
+    past = _corner_cells(ex, lo, hi, 30, seed=8)
+    past[:, 2] = model.lattice[-1] + 0.25 * model.U[2]
+    mine, theirs = model.labels(past), wider.labels(past)
+    common = [(h, [k.keys for k in wider.hypotheses].index(hyp.keys)) for h, hyp in enumerate(model.hypotheses)
+              if hyp.keys in [k.keys for k in wider.hypotheses]]
+    assert len(common) >= 6
+    for h, k in common:
+        assert np.array_equal(mine[:, h], theirs[:, k])

@@ -443,12 +443,9 @@ class SliceModel:
         """(k, H) bool: whether the box ``Q[i] ± U`` meets each hypothesis.
 
         The slices in the box's turns: the lattice's and the special turns inside it, and its two
-        ends (on the lattice for a grid cell's box; computed for this query otherwise).
-
-        Raises
-        ------
-        ValueError
-            A box beyond the domain widened by U in the turn.
+        ends (on the lattice for a grid cell's box; computed for this query otherwise). A box that
+        reaches past the lattice (a measured turn beyond the domain widened by U, at run time) gets
+        slices of its own at the lattice's spacing.
         """
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         out = np.zeros((len(Q), len(self.hypotheses)), dtype=bool)
@@ -456,8 +453,6 @@ class SliceModel:
             return out
         lo, hi = Q[:, self.r] - self.U[self.r], Q[:, self.r] + self.U[self.r]
         eps = 1e-9 * self.delta
-        if np.any(lo < self.lattice[0] - eps) or np.any(hi > self.lattice[-1] + eps):
-            raise ValueError("slices: a box beyond the domain widened by U in the turn")
         T, Ut = Q[:, self.t], self.U[self.t]
         stack = self._stacked()
         groups: dict = {}
@@ -465,8 +460,12 @@ class SliceModel:
             groups.setdefault(key, []).append(i)
         for (a, b), rows in groups.items():
             rows = np.asarray(rows)
-            ends = [th for th in (a, b) if np.min(np.abs(self.lattice - th)) > eps]
-            extra = self._compute(ends, self.hypotheses) if ends else {}
+            if a < self.lattice[0] - eps or b > self.lattice[-1] + eps:  # beyond the lattice: its own slices
+                own = np.linspace(a, b, int(np.ceil((b - a) / self.delta)) + 1)
+                own = [th for th in own if not self.lattice[0] - eps <= th <= self.lattice[-1] + eps]
+            else:
+                own = [th for th in (a, b) if np.min(np.abs(self.lattice - th)) > eps]
+            extra = self._compute(own, self.hypotheses) if own else {}
             for h, hyp in enumerate(self.hypotheses):
                 tt, P0, P1 = stack[h]
                 i0, i1 = np.searchsorted(tt, a - eps, "left"), np.searchsorted(tt, b + eps, "right")
