@@ -73,7 +73,8 @@ def check_supported(task: Task, resolution: float | None = None) -> None:
     """
     if planning_method(task, resolution) == "on-demand":
         if any(task.rotational) and (task.n != 3 or sum(task.rotational) != 1):
-            raise UnsupportedTaskError(f"dofs: {', '.join(task.dofs)}; on-demand (DESIGN.md section 11) handles "
+            raise UnsupportedTaskError(f"dofs: {task.n} dofs ({', '.join(task.dofs)}) with a rotation; on-demand "
+                                       "(DESIGN.md section 11) handles "
                                        "rotations as two translations and one turn only so far "
                                        "(pfplan/on_demand/slices.py)")
         curved = [p.name for p in (task.moving, *task.environment) if p.shape not in ("box", "convex")]
