@@ -31,6 +31,7 @@ from pfplan.errors import GeometryError, UnsupportedTaskError
 from pfplan.geometry import Scene
 from pfplan.on_demand.discovery import Discovery, require_contacts
 from pfplan.on_demand.labelling import ContactModel
+from pfplan.on_demand.slices import SliceModel
 from pfplan.oracle import ContactOracle
 from pfplan.pfstates import Partition, measurement_grid, partition_from_labels
 from pfplan.spec import Task
@@ -76,20 +77,16 @@ class Exploration:
 
     Parameters
     ----------
-    task : a task with translational dofs only.
+    task : a task (translational dofs, or two translations and one turn).
     oracle : the collision queries (default the task's FCL scene).
     resolution : grid cell as a fraction of U (default ``task.planning.resolution``).
 
-    Raises
-    ------
-    UnsupportedTaskError
-        A rotational dof (its constraints are not affine; not built yet).
+    With a rotational dof (two translations and one turn) the labels come from the constraints
+    slice by slice in the turn (:class:`~pfplan.on_demand.slices.SliceModel`), otherwise from the affine ones
+    (:class:`~pfplan.on_demand.labelling.ContactModel`).
     """
 
     def __init__(self, task: Task, oracle: ContactOracle | None = None, resolution: float | None = None):
-        if any(task.rotational):
-            raise UnsupportedTaskError("planning.method: on-demand handles translational dofs only so far "
-                                       f"(dofs {list(task.dofs)}); use dense")
         self.task = task
         self.oracle = oracle or Scene.from_task(task)
         self.resolution = resolution if resolution is not None else task.planning.resolution
@@ -97,7 +94,12 @@ class Exploration:
         self.U = np.asarray(task.uncertainty.position, dtype=float)
         ws = np.asarray(task.workspace, dtype=float)
         self.discovery = Discovery(task, self.oracle)
-        self.model = ContactModel(self.discovery, np.c_[ws[:, 0] - 1.5 * self.U, ws[:, 1] + 1.5 * self.U])
+        domain = np.c_[ws[:, 0] - 1.5 * self.U, ws[:, 1] + 1.5 * self.U]
+        self.rotates = any(task.rotational)
+        if self.rotates:
+            self.model = SliceModel(self.discovery, domain, self.origin, self.cell)
+        else:
+            self.model = ContactModel(self.discovery, domain)
         self._bit: dict[tuple, int] = {}  # hypothesis (its contact keys) -> bit of the labels below
         self.stats = ExplorationStats(grid_cells=int(np.prod(self.shape)))
 
@@ -167,6 +169,8 @@ class Exploration:
         require_contacts(self.discovery)
         model = self.model
         model.refresh()
+        if self.rotates:
+            model.finish(self.discovery.step)
         task, U = self.task, self.U
         every = model.surfaces
         letters = string.ascii_lowercase
@@ -182,12 +186,20 @@ class Exploration:
         convex_pairs = {}
         for hm in model.hypotheses:
             members = tuple(index[k] for k in hm.surfaces)
-            pts = np.vstack([_points(piece.vertices) for piece in hm.pieces])
+            if self.rotates:
+                pts = np.asarray(hm.points)
+            else:
+                pts = np.vstack([_points(piece.vertices) for piece in hm.pieces])
             if len(members) == 1:
-                pts = np.vstack([surfaces[members[0]].points, pts])
+                if not self.rotates:
+                    pts = np.vstack([surfaces[members[0]].points, pts])
                 convex = False
             elif len(members) == 2:
-                convex = self._convex(surfaces[members[0]].normal, surfaces[members[1]].normal, hm.middle)
+                if self.rotates:  # the normals where the formation is, not at the surfaces' first samples
+                    n_i, n_j = (surfaces[m].contact.normal_at(hm.middle) for m in members)
+                else:
+                    n_i, n_j = surfaces[members[0]].normal, surfaces[members[1]].normal
+                convex = self._convex(n_i, n_j, hm.middle)
                 convex_pairs[frozenset(members)] = convex
             else:
                 convex = any(convex_pairs.get(frozenset(p), False)
@@ -195,7 +207,8 @@ class Exploration:
             hyps.append(Hypothesis(name="".join(sorted(surfaces[m].letter for m in members)), surfaces=members,
                                    points=pts, normals=np.stack([surfaces[m].normal for m in members]),
                                    convex=convex, parts=frozenset(surfaces[m].part_name for m in members),
-                                   contacts=tuple(surfaces[m].contact for m in members), rotates=False))
+                                   contacts=tuple(surfaces[m].contact for m in members),
+                                   rotates=self.rotates))
         trees = tuple(None if h.is_free else cKDTree(h.points / U) for h in hyps)
         ws = np.asarray(task.workspace, dtype=float)
         return OnDemandContactSpace(dofs=task.dofs, scales=self.discovery.scales, U=U,
