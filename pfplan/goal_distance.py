@@ -10,7 +10,6 @@ shortest paths over it, and the direction from a state's SP towards the nearest 
 from __future__ import annotations
 
 from heapq import heappop, heappush
-from itertools import count
 
 import networkx as nx
 import numpy as np
@@ -142,13 +141,24 @@ def steps_to_goal(g: nx.DiGraph, goals: set[str]) -> dict[str, int]:
     return out
 
 
-def adjacency(g: nx.DiGraph) -> dict[str, list[tuple[str, float]]]:
-    """Each node's out-edges ``(successor, weight)`` in the graph's order, for :func:`shortest_to`
-    (made once per graph: the planner asks for many paths over one graph)."""
-    return {v: [(u, e["weight"]) for u, e in g.adj[v].items()] for v in g}
+class Adjacency:
+    """A graph's out-edges by node number, for :func:`shortest_to` (made once per graph: the
+    planner asks for many paths over one graph)."""
+
+    def __init__(self, g: nx.DiGraph):
+        self.names: list[str] = list(g)  #: node number -> name, in the graph's order
+        self.index: dict[str, int] = {v: i for i, v in enumerate(self.names)}
+        #: per node, its out-edges ``(successor number, weight)`` in the graph's order
+        self.out: list[list[tuple[int, float]]] = [[(self.index[u], e["weight"]) for u, e in g.adj[v].items()]
+                                                    for v in self.names]
 
 
-def shortest_to(adj: dict[str, list[tuple[str, float]]], s0: str, depth: dict[str, int],
+def adjacency(g: nx.DiGraph) -> Adjacency:
+    """Each node's out-edges ``(successor, weight)`` in the graph's order (:class:`Adjacency`)."""
+    return Adjacency(g)
+
+
+def shortest_to(adj: Adjacency, s0: str, depth: dict[str, int],
                 excluded: set[str] = frozenset()) -> list[str] | None:
     """Shortest path to a goal, or to a solved state counting its own way to the goal.
 
@@ -160,33 +170,46 @@ def shortest_to(adj: dict[str, list[tuple[str, float]]], s0: str, depth: dict[st
     negative, the search stops once the nearest unsettled node is farther than the best
     ``dist[t] + depth[t]`` found.
     """
-    if s0 not in adj or s0 in excluded:
+    i0 = adj.index.get(s0)
+    if i0 is None or s0 in excluded:
         return None
-    settled: dict[str, float] = {}
-    seen: dict[str, float] = {s0: 0}
-    pred: dict[str, str | None] = {s0: None}
-    order = count(1)
-    fringe = [(0, 0, s0)]
+    names, out = adj.names, adj.out
+    done = bytearray(len(names))  # settled, or excluded (never pushed)
+    for x in excluded:
+        k = adj.index.get(x)
+        if k is not None:
+            done[k] = 1
+    seen = [np.inf] * len(names)
+    seen[i0] = 0
+    pred = [-1] * len(names)
+    pushed = 0  # push order, the fringe's tie-break
+    fringe = [(0, 0, i0)]
     best: tuple[float, str] | None = None
+    bound = np.inf  # best[0]
+    end = -1
     while fringe:
         d, _, v = heappop(fringe)
-        if v in settled:
+        if done[v]:
             continue
-        if best is not None and d > best[0]:
+        if d > bound:
             break
-        settled[v] = d
-        if v in depth and v != s0 and (best is None or (d + depth[v], v) < best):
-            best = (d + depth[v], v)
-        for u, w in adj[v]:
-            if u in excluded or u in settled:
+        done[v] = 1
+        name = names[v]
+        if v != i0 and name in depth:
+            cand = (d + depth[name], name)
+            if best is None or cand < best:
+                best, bound, end = cand, cand[0], v
+        for u, w in out[v]:
+            if done[u]:
                 continue
             du = d + w
-            if u not in seen or du < seen[u]:
+            if du < seen[u]:
                 seen[u], pred[u] = du, v
-                heappush(fringe, (du, next(order), u))
+                pushed += 1
+                heappush(fringe, (du, pushed, u))
     if best is None:
         return None
-    path = [best[1]]
-    while pred[path[-1]] is not None:
+    path = [end]
+    while pred[path[-1]] >= 0:
         path.append(pred[path[-1]])
-    return path[::-1]
+    return [names[k] for k in reversed(path)]

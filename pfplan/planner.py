@@ -179,8 +179,19 @@ class _Ranking:
         return np.sum(looping, axis=0) * factor + base if looping else base
 
 
+def _components(space: StateSpace, mask: np.ndarray, memo: dict | None) -> list[np.ndarray]:
+    """``space.dirs.components(mask)``, kept in ``memo`` by the mask's bytes (the re-plans of one
+    :func:`plan` call meet the same sets again)."""
+    if memo is None:
+        return space.dirs.components(mask)
+    key = mask.tobytes()
+    if key not in memo:
+        memo[key] = space.dirs.components(mask)
+    return memo[key]
+
+
 def _choose(space: StateSpace, name: str, mask: np.ndarray, ranking: _Ranking,
-            avoid: set[str] = frozenset()) -> np.ndarray:
+            avoid: set[str] = frozenset(), memo: dict | None = None) -> np.ndarray:
     """Operator choice: no loops, best worst-case progress, fewest successors, widest range.
 
     Directions are ranked by how many of their possible successors are in ``avoid`` (the
@@ -193,19 +204,18 @@ def _choose(space: StateSpace, name: str, mask: np.ndarray, ranking: _Ranking,
     degrees of ``goalward`` (:func:`goal_directions`) come before the largest ``togo``, and
     those within 90 degrees before the rest.
     """
-    dirs = space.dirs
     key = ranking.key(name, avoid)
     for k in np.unique(key[mask]):
         sub = mask & (key == k)
         if np.count_nonzero(sub) < MIN_WIDTH:  # no component of it can be wide enough
             continue
-        best = max(dirs.components(sub), key=len)
+        best = max(_components(space, sub, memo), key=len)
         if len(best) >= MIN_WIDTH:
             out = np.zeros_like(mask)
             out[best] = True
             return out
     out = np.zeros_like(mask)
-    out[max(dirs.components(mask), key=len)] = True
+    out[max(_components(space, mask, memo), key=len)] = True
     return out
 
 
@@ -236,7 +246,8 @@ def plan(space: StateSpace, initial: list[str] | None = None,
     forbid = dict(forbid or {})
     goals = space.goal_states()
     goalward = goal_directions(space, goals) if goal_ward else None  # once: each re-plan uses it
-    sol = _plan_once(_Forbidding(space, forbid), initial, goalward)
+    memo: dict = {}  # the direction sets' components, for every pass below
+    sol = _plan_once(_Forbidding(space, forbid), initial, goalward, memo)
     if not avoid_loops:
         return sol
     tried, budget = set(), MAX_REPAIRS
@@ -251,7 +262,7 @@ def plan(space: StateSpace, initial: list[str] | None = None,
                 budget -= 1
                 trial = with_forbidden(forbid, {x: mask})
                 try:
-                    new = _plan_once(_Forbidding(space, trial), initial, goalward)
+                    new = _plan_once(_Forbidding(space, trial), initial, goalward, memo)
                 except NoPlanError:
                     continue
                 if _badness(new) < _badness(sol):
@@ -299,9 +310,10 @@ def _far_index(sol: Solution, lp: Loop) -> int:
 
 
 def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
-               goalward: dict[str, np.ndarray] | None = None) -> Solution:
+               goalward: dict[str, np.ndarray] | None = None, memo: dict | None = None) -> Solution:
     """One pass of the paper's procedure (module docstring, items 1-4 and 6); ``goalward``
-    from :func:`goal_directions` (``None``: the earlier rule)."""
+    from :func:`goal_directions` (``None``: the earlier rule); ``memo`` keeps the components of
+    direction sets (:func:`_components`) across passes."""
     goals = space.goal_states()
     if not goals:
         raise NoPlanError(f"no PF-state is a goal: no state's hypotheses all satisfy the goal ({describe(space.task)})"
@@ -349,13 +361,13 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
         for a, b in zip(path[:-1], path[1:]):
             step = _step_mask(space, a, b, strong)
             if current is not None and (step & current).any():
-                current = _choose(space, a, step & current, ranking, ancestors)
+                current = _choose(space, a, step & current, ranking, ancestors, memo)
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
                         break
                     masks[k] = masks[k] & current
             else:
-                current = _choose(space, a, step, ranking, ancestors)
+                current = _choose(space, a, step, ranking, ancestors, memo)
             masks.append(current)
         # a run's sets are its intersection, joined to the set of the solved state reached
         nxt = ops.get(path[-1])
