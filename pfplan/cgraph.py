@@ -117,7 +117,10 @@ def _bisect_label(part: Partition, a: np.ndarray, b: np.ndarray, label_a: np.nda
         for j, rows in list(open_.items()):
             rows = rows[fixed_ok[rows]]
             if len(rows):
-                d = cs.box_distance(x[rows], j)
+                # a distance beyond 1 + left settles its row out of the label: the query needs no
+                # farther bound (a tighter bound prunes the k-d tree search; the answers within it
+                # are the same)
+                d = cs.box_distance(x[rows], j, bound=min(1.5, 1.0 + float(left[rows].max()) + 1e-6))
                 agree = (d <= 1.0) == (((want[rows] >> j) & 1) == 1)
                 same[rows] &= agree
                 settled = np.abs(d - 1.0) > left[rows]

@@ -138,12 +138,13 @@ class ContactSpace:
         lo, hi = self._sample_bounds
         x = q_hat / self.U
         near = np.max(np.maximum(lo[None] - x[:, None], x[:, None] - hi[None]), axis=2) <= 1.0  # (k, H)
+        bound = 1.0 + 1e-9  # only "within 1" is asked (the tree keeps distances below its bound)
         for j in np.flatnonzero(near.any(axis=0)):
             rows = near[:, j]
             if rows.all():
-                out |= (self.box_distance(q_hat, j) <= 1.0).astype(np.int64) << j
+                out |= (self.box_distance(q_hat, j, bound) <= 1.0).astype(np.int64) << j
             else:
-                out[rows] |= (self.box_distance(q_hat[rows], j) <= 1.0).astype(np.int64) << j
+                out[rows] |= (self.box_distance(q_hat[rows], j, bound) <= 1.0).astype(np.int64) << j
         if free_mask is None:
             free_mask = ~self.oracle.colliding_many(q_hat) if self.oracle else np.zeros(len(q_hat), bool)
         out |= ((out != 0) | free_mask).astype(np.int64)  # bit 0: free
