@@ -43,6 +43,8 @@ from pfplan.cgraph import Frontiers
 from pfplan.pfstates import Partition, PFState
 
 TOL = 1e-9
+#: :meth:`_Motion.force_within` on some rows: an angle this near (rad) the slack is decided as a whole
+EDGE = 1e-9
 #: motion within this angle of a workspace face is taken to stay inside the workspace (deg)
 EXIT_TOLERANCE_DEG = 1.0
 
@@ -88,6 +90,7 @@ class _Motion:
     kept_hypothesis: np.ndarray  #: (M,) index of the hypothesis of the contacts kept, -1 if none
     by_kept: dict  #: frozenset of surfaces kept -> indices of the directions that keep them
     _within: dict = field(default_factory=dict)
+    _partial: dict = field(default_factory=dict)  #: key -> (rows asked so far, their answers), (M,) each
     _kept_in: dict = field(default_factory=dict)
 
     @classmethod
@@ -118,6 +121,9 @@ class _Motion:
         # asked for every (state, neighbour) pair: computed once per motion table
         self.moving = self.vnorm > 1e-6  #: (M,) the part moves
         self.Vhat = self.V / np.where(self.vnorm > 0, self.vnorm, 1.0)[:, None]  #: (M, n) unit motions
+        self.pushing = self.fnorm > 1e-9  #: (M,) the reaction is non-zero
+        #: (M, n) unit reactions where pushing (row by row the quotient :meth:`force_within` takes)
+        self.Fhat = self.F / np.where(self.pushing, self.fnorm, 1.0)[:, None]
 
     def kept_in(self, hypotheses: frozenset) -> np.ndarray:
         """(M,) whether the contacts kept form one of ``hypotheses`` (indices)."""
@@ -125,15 +131,36 @@ class _Motion:
             self._kept_in[hypotheses] = np.isin(self.kept_hypothesis, list(hypotheses))
         return self._kept_in[hypotheses]
 
-    def force_within(self, key: str, region: np.ndarray, slack: float) -> np.ndarray:
-        """(M,) whether the reaction is non-zero and within ``slack`` (rad) of ``region`` (k, n)."""
-        if key not in self._within:
-            pushing = self.fnorm > 1e-9
+    def force_within(self, key: str, region: np.ndarray, slack: float, rows: np.ndarray | None = None) -> np.ndarray:
+        """(M,) whether the reaction is non-zero and within ``slack`` (rad) of ``region`` (k, n).
+
+        With ``rows`` ((M,) bool) only those directions are asked: the answer holds there and is
+        ``False`` elsewhere (the callers AND it with ``rows``). The rows' angles are then taken from
+        a product of those rows alone, whose last bits may differ from the whole product's; where
+        any lies within :data:`EDGE` of ``slack`` the whole product is taken, as without ``rows``,
+        so the answers are the same bit for bit.
+        """
+        if key in self._within:
+            return self._within[key] if rows is None else self._within[key] & rows
+        if rows is None or 2 * np.count_nonzero(rows) > len(rows):
+            pushing = self.pushing
             fhat = self.F[pushing] / self.fnorm[pushing][:, None]
             ok = np.zeros(len(self.F), bool)
             ok[pushing] = np.arccos(np.clip(np.max(fhat @ region.T, axis=1), -1.0, 1.0)) <= slack
             self._within[key] = ok
-        return self._within[key]
+            self._partial.pop(key, None)
+            return ok if rows is None else ok & rows
+        if key not in self._partial:
+            self._partial[key] = (np.zeros(len(self.F), bool), np.zeros(len(self.F), bool))
+        asked, ok = self._partial[key]
+        idx = np.flatnonzero(rows & ~asked & self.pushing)
+        if len(idx):
+            ang = np.arccos(np.clip(np.max(self.Fhat[idx] @ region.T, axis=1), -1.0, 1.0))
+            if np.any(np.abs(ang - slack) <= EDGE):
+                return self.force_within(key, region, slack) & rows
+            ok[idx] = ang <= slack
+        asked |= rows
+        return ok & rows
 
 
 def _boundary_normals(part: Partition) -> dict[int, np.ndarray]:
@@ -177,6 +204,16 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
     # and hypothesis: found once per (SP, hypothesis)
     sp_normals: dict[tuple[int, int], np.ndarray] = {}
 
+    # per force state, the least and the largest delta . d over its region, for every direction
+    # delta: asked for the state itself and by the null state of its SP (null -> force)
+    reaches: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def reach_of(st: PFState) -> tuple[np.ndarray, np.ndarray]:
+        if st.index not in reaches:
+            dots = D @ D[st.directions].T
+            reaches[st.index] = (dots.min(axis=1), dots.max(axis=1))
+        return reaches[st.index]
+
     for s in part.states:
         q_s = part.sp_configuration(s.sp)
 
@@ -190,11 +227,10 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
 
         succ: dict[str, np.ndarray] = {}
         # per direction delta: the least and the largest delta . d over the force region of s
-        dots = D @ D[s.directions].T if not s.null_force else None
-        reach = (dots.min(axis=1), dots.max(axis=1)) if dots is not None else None
+        reach = reach_of(s) if not s.null_force else None
         for cname in cgraph.neighbors(s.name):
             c = states[cname]
-            succ[cname] = _rule(part, model, s, c, reach, D, at, normals, by_surfaces, slack)
+            succ[cname] = _rule(part, model, s, c, reach, D, at, normals, by_surfaces, slack, reach_of)
         model.successors[s.name] = succ
         if s.null_force:
             model.jam[s.name] = np.zeros(M, bool)
@@ -246,15 +282,16 @@ def _jam(part: Partition, states: dict, s: PFState, reach, dampers, slack: float
         read = np.zeros(len(D), bool)
         for c in same_sp:
             if h in c.hypotheses:
-                read |= dh.force_within(c.name, D[c.directions], slack)
+                read |= dh.force_within(c.name, D[c.directions], slack, ~dh.moving)
         jam |= ~dh.moving & ~read
     return jam
 
 
 def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach, D, dampers, normals,
-          by_surfaces, slack) -> np.ndarray:
+          by_surfaces, slack, reach_of=None) -> np.ndarray:
     """Directions of ``D`` that may take ``s`` to ``c``; ``dampers(h)`` and ``normals(h)`` give the
-    damper motions and the normals of hypothesis ``h`` at a configuration of ``s``."""
+    damper motions and the normals of hypothesis ``h`` at a configuration of ``s``; ``reach_of(c)``
+    the least and the largest ``delta . d`` over the region of force state ``c``."""
     M = len(D)
     fr = model.frontiers
     cs = part.cs
@@ -262,8 +299,9 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
         if c.sp != s.sp:  # null -> null across a frontier
             nrm = fr.normals.get((s.sp, c.sp))
             return np.any(D @ nrm.T >= -TOL, axis=1) if nrm is not None else np.zeros(M, bool)
-        rc = D[c.directions]  # null -> force, same SP: pushing against a possible normal
-        return np.min(D @ rc.T, axis=1) <= TOL
+        # null -> force, same SP: pushing against a possible normal
+        least = reach_of(c)[0] if reach_of is not None else np.min(D @ D[c.directions].T, axis=1)
+        return least <= TOL
     # from a force state
     if c.null_force:
         if c.sp != s.sp:
@@ -280,16 +318,18 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
     nrm = fr.normals.get((s.sp, c.sp)) if c.sp != s.sp else None
     for h in s.hypotheses:
         dh = dampers(h)
-        reaches_c = dh.force_within(c.name, rc, slack)  # (M,) the reaction lies within slack of R_c
         kept_in_c = dh.kept_in(c_hyps)
+        # the reaction lies within slack of R_c: asked where the rest of each rule holds
         if c.sp != s.sp:
             if nrm is not None:
                 along = np.any(dh.Vhat @ nrm.T >= -TOL, axis=1)
-                out |= push & dh.moving & kept_in_c & along & reaches_c
+                rest = push & dh.moving & kept_in_c & along
+                out |= dh.force_within(c.name, rc, slack, rest)
             continue
         # same SP, force -> force
-        out |= ~dh.moving & (h in c_hyps) & reaches_c
-        out |= dh.moving & kept_in_c & reaches_c  # contacts kept or some broken, force within reach of R_c
+        resting = ~dh.moving & (h in c_hyps)
+        kept = dh.moving & kept_in_c  # contacts kept or some broken, force within reach of R_c
+        out |= dh.force_within(c.name, rc, slack, resting | kept)
         todo = dh.moving & ~out
         hyp_surfaces = frozenset(cs.hypotheses[h].surfaces)
         for h2 in c.hypotheses:
@@ -312,7 +352,7 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
                         continue
                     made = normals(h2)[[i for i, k in enumerate(cs.hypotheses[h2].surfaces) if k not in kept]]
                     geometric[js] = np.any(dh.V[js] @ made.T < -TOL, axis=1)
-            hit = todo & geometric & dampers(h2).force_within(c.name, rc, slack)
+            hit = dampers(h2).force_within(c.name, rc, slack, todo & geometric)
             out |= hit
             todo &= ~hit
     return out
