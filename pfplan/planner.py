@@ -144,10 +144,13 @@ class _Ranking:
     """
 
     def __init__(self, space: StateSpace, togo: dict[str, int], strong: dict[str, float] | None = None,
-                 goalward: dict[str, np.ndarray] | None = None):
+                 goalward: dict[str, np.ndarray] | None = None, shared: dict | None = None):
         self._space = space
         self._togo, self._strong, self._goalward = togo, strong, goalward
         self._base: dict[str, tuple[np.ndarray, int]] = {}
+        #: base keys by everything they are made of (the state and its successors' measures), for
+        #: the rankings of the re-plans of one :func:`plan` call (``goalward`` the same for all)
+        self._shared = shared
 
     def _base_key(self, name: str) -> tuple[np.ndarray, int]:
         """(M,) the key without loops, and the factor of the loop count."""
@@ -156,6 +159,14 @@ class _Ranking:
             succ = space.successors(name)
             names = sorted(succ)
             far = len(space.states) + 1
+            sig = None
+            if self._shared is not None:
+                sig = (name, far, tuple(togo.get(c, far) for c in names),
+                       None if strong is None else tuple(int(min(strong.get(c, np.inf), far)) for c in names),
+                       strong is not None and bool(np.isfinite(strong.get(name, np.inf))))
+                if sig in self._shared:
+                    self._base[name] = self._shared[sig]
+                    return self._base[name]
             M = len(space.dirs)
             worst = np.zeros(M, int)
             worst_strong = np.zeros(M, int)
@@ -168,6 +179,8 @@ class _Ranking:
             bucket = 0 if band is None else band
             base = ((worst_strong * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
             self._base[name] = base, (far + 1) * 3 * (far + 1) * (len(names) + 1)
+            if sig is not None:
+                self._shared[sig] = self._base[name]
         return self._base[name]
 
     def key(self, name: str, avoid: set[str]) -> np.ndarray:
@@ -184,6 +197,7 @@ def _components(space: StateSpace, mask: np.ndarray, memo: dict | None) -> list[
     :func:`plan` call meet the same sets again)."""
     if memo is None:
         return space.dirs.components(mask)
+    memo = memo.setdefault("components", {})
     key = mask.tobytes()
     if key not in memo:
         memo[key] = space.dirs.components(mask)
@@ -246,7 +260,7 @@ def plan(space: StateSpace, initial: list[str] | None = None,
     forbid = dict(forbid or {})
     goals = space.goal_states()
     goalward = goal_directions(space, goals) if goal_ward else None  # once: each re-plan uses it
-    memo: dict = {}  # the direction sets' components, for every pass below
+    memo: dict = {}  # the direction sets' components and the ranking keys, for every pass below
     sol = _plan_once(_Forbidding(space, forbid), initial, goalward, memo)
     if not avoid_loops:
         return sol
@@ -313,7 +327,7 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
                goalward: dict[str, np.ndarray] | None = None, memo: dict | None = None) -> Solution:
     """One pass of the paper's procedure (module docstring, items 1-4 and 6); ``goalward``
     from :func:`goal_directions` (``None``: the earlier rule); ``memo`` keeps the components of
-    direction sets (:func:`_components`) across passes."""
+    direction sets (:func:`_components`) and the rankings' keys across passes."""
     goals = space.goal_states()
     if not goals:
         raise NoPlanError(f"no PF-state is a goal: no state's hypotheses all satisfy the goal ({describe(space.task)})"
@@ -341,7 +355,8 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
             g = feasible_graph(space, goals, dead, strong, goalward)
             togo = steps_to_goal(g, goals)
             adj = adjacency(g)
-            ranking = _Ranking(space, togo, strong, goalward)
+            ranking = _Ranking(space, togo, strong, goalward,
+                               None if memo is None else memo.setdefault("base", {}))
             graphs_for = set(dead)
         # avoid closing a loop: first try without the solved states that can reach s0
         ancestors = solved.ancestors(s0)
