@@ -174,6 +174,16 @@ class ContactSpace:
                 lo[j], hi[j] = scaled.min(axis=0), scaled.max(axis=0)
         return lo, hi
 
+    @cached_property
+    def _by_first_dof(self) -> tuple:
+        """Per hypothesis its samples' order along the first dof and their sorted first coordinates
+        (for :meth:`normals_over`'s box test)."""
+        out = []
+        for h in self.hypotheses:
+            order = np.argsort(h.points[:, 0], kind="stable")
+            out.append((order, h.points[order, 0]))
+        return tuple(out)
+
     def normals_near(self, h: int, q_hat: np.ndarray) -> np.ndarray:
         """(m, n) generalized normals of hypothesis ``h`` at its sample nearest ``q_hat`` (dof units).
 
@@ -203,8 +213,12 @@ class ContactSpace:
         q_hats = np.atleast_2d(q_hats)
         lo = q_hats.min(axis=0) - 0.5 * cell - self.U
         hi = q_hats.max(axis=0) + 0.5 * cell + self.U
-        near = np.all((hyp.points >= lo) & (hyp.points <= hi), axis=1)
-        pts = hyp.points[near]
+        # the samples in the box [lo, hi], in their order: those within it along the first dof
+        # (a slice of the samples sorted by it), then the rest of the test
+        order, first = self._by_first_dof[h]
+        rows = np.sort(order[np.searchsorted(first, lo[0], "left"):np.searchsorted(first, hi[0], "right")])
+        cand = hyp.points[rows]
+        pts = cand[np.all((cand >= lo) & (cand <= hi), axis=1)]
         if len(pts):  # of those in the bounding box, the ones whose box meets a cell's
             half = 0.5 * cell + self.U
             tree = cKDTree(q_hats / half)
