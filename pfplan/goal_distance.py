@@ -39,22 +39,39 @@ AWAY_COST = (0.5, 1.5)
 def feasible_graph(space: StateSpace, goals: set[str], dead: set[str],
                     strong: dict[str, float] | None = None,
                     goalward: dict[str, np.ndarray] | None = None) -> nx.DiGraph:
+    """The transitions some non-failing direction of progress can make, weighted
+    (:func:`feasible_edges`), as a graph whose nodes are all the states."""
     g = nx.DiGraph()
     for s in space.states:
         g.add_node(s.name, force=not s.null_force)
+    for a, out in feasible_edges(space, goals, dead, strong, goalward).items():
+        for c, w in out:
+            g.add_edge(a, c, weight=w)
+    return g
+
+
+def feasible_edges(space: StateSpace, goals: set[str], dead: set[str],
+                   strong: dict[str, float] | None = None,
+                   goalward: dict[str, np.ndarray] | None = None) -> dict[str, list[tuple[str, float]]]:
+    """:func:`feasible_graph`'s out-edges ``(successor, weight)`` of every state, in its order."""
+    force = {s.name: not s.null_force for s in space.states}
+    edges: dict[str, list[tuple[str, float]]] = {s.name: [] for s in space.states}
     for s in space.states:
         if s.name in goals or s.name in dead:
             continue
         ok = progress(space, s.name, strong)
         band = goal_band(space, s.name, strong, goalward)
+        out = edges[s.name]
         for c, m in space.successors(s.name).items():
-            if c not in dead and np.any(m & ok):
-                # entering a force state costs a little more: fewest states, then fewest force states
-                w = 1.0 + (1e-3 if g.nodes[c]["force"] else 0.0)
-                if band is not None:  # the best band among the directions making it
-                    w += (0.0, *AWAY_COST)[int(band[m & ok].min())]
-                g.add_edge(s.name, c, weight=w)
-    return g
+            if c not in dead:
+                both = m & ok
+                if both.any():
+                    # entering a force state costs a little more: fewest states, then fewest force states
+                    w = 1.0 + (1e-3 if force[c] else 0.0)
+                    if band is not None:  # the best band among the directions making it
+                        w += (0.0, *AWAY_COST)[int(band[both].min())]
+                    out.append((c, w))
+    return edges
 
 
 def goal_band(space, name: str, strong: dict[str, float] | None,
@@ -131,29 +148,42 @@ def strong_steps(space: StateSpace, goals: set[str], dead: set[str]) -> dict[str
     return V
 
 
-def steps_to_goal(g: nx.DiGraph, goals: set[str]) -> dict[str, int]:
-    """Fewest transitions from each state to any goal state."""
-    rev = g.reverse(copy=False)
-    out: dict[str, int] = {}
-    for gname in goals:
-        for k, d in nx.single_source_shortest_path_length(rev, gname).items():
-            out[k] = min(out.get(k, d), d)
-    return out
+def steps_to_goal(g, goals: set[str]) -> dict[str, int]:
+    """Fewest transitions from each state to any goal state, over a graph or
+    :func:`feasible_edges` (a breadth-first search back from all the goals at once)."""
+    edges = g if isinstance(g, dict) else {v: list(g.adj[v]) for v in g}
+    into: dict[str, list[str]] = {}
+    for a, out in edges.items():
+        for c in out:
+            into.setdefault(c[0] if isinstance(c, tuple) else c, []).append(a)
+    out_: dict[str, int] = {gname: 0 for gname in goals if gname in edges}
+    frontier = list(out_)
+    d = 0
+    while frontier:
+        d += 1
+        nxt = []
+        for v in frontier:
+            for a in into.get(v, ()):
+                if a not in out_:
+                    out_[a] = d
+                    nxt.append(a)
+        frontier = nxt
+    return out_
 
 
 class Adjacency:
     """A graph's out-edges by node number, for :func:`shortest_to` (made once per graph: the
-    planner asks for many paths over one graph)."""
+    planner asks for many paths over one graph); from a graph or :func:`feasible_edges`."""
 
-    def __init__(self, g: nx.DiGraph):
-        self.names: list[str] = list(g)  #: node number -> name, in the graph's order
+    def __init__(self, g):
+        edges = g if isinstance(g, dict) else {v: [(u, e["weight"]) for u, e in g.adj[v].items()] for v in g}
+        self.names: list[str] = list(edges)  #: node number -> name, in the graph's order
         self.index: dict[str, int] = {v: i for i, v in enumerate(self.names)}
         #: per node, its out-edges ``(successor number, weight)`` in the graph's order
-        self.out: list[list[tuple[int, float]]] = [[(self.index[u], e["weight"]) for u, e in g.adj[v].items()]
-                                                    for v in self.names]
+        self.out: list[list[tuple[int, float]]] = [[(self.index[u], w) for u, w in edges[v]] for v in self.names]
 
 
-def adjacency(g: nx.DiGraph) -> Adjacency:
+def adjacency(g) -> Adjacency:
     """Each node's out-edges ``(successor, weight)`` in the graph's order (:class:`Adjacency`)."""
     return Adjacency(g)
 

@@ -38,7 +38,7 @@ import numpy as np
 from pfplan.errors import NoPlanError
 from pfplan.goals import describe
 from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
-from pfplan.goal_distance import (adjacency, feasible_graph, goal_band, goal_directions, progress, shortest_to,
+from pfplan.goal_distance import (adjacency, feasible_edges, goal_band, goal_directions, progress, shortest_to,
                                   steps_to_goal, strong_steps)
 from pfplan.state_space import StateSpace
 
@@ -352,7 +352,7 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
             continue
         if graphs_for != dead:  # they change only when a branch is cut off
             strong = strong_steps(space, goals, dead)
-            g = feasible_graph(space, goals, dead, strong, goalward)
+            g = feasible_edges(space, goals, dead, strong, goalward)
             togo = steps_to_goal(g, goals)
             adj = adjacency(g)
             ranking = _Ranking(space, togo, strong, goalward,
