@@ -125,3 +125,36 @@ def test_with_a_turn_the_central_direction_turns_least_among_the_wide_ones():
     m = np.arccos(np.clip(np.max(D[inside] @ D[outside].T, axis=1), -1, 1))
     wide = inside[m >= TURN_MARGIN_FRACTION * plain_margin - 1e-12]
     assert abs(turn[2]) <= np.min(np.abs(D[wide, 2])) + 1e-3
+
+
+def test_force_within_on_some_rows_answers_as_on_all_rows_there():
+    """The operators ask a damper table's force test only on the rows the rest of a rule leaves;
+    those rows' answers are the whole product's, also for an angle at the slack itself (decided
+    as a whole there)."""
+    from pfplan.operators import _Motion
+
+    rng = np.random.default_rng(3)
+    M = 400
+    F = rng.normal(size=(M, 3))
+    F[rng.random(M) < 0.2] = 0.0  # some directions push nothing
+    region = rng.normal(size=(30, 3))
+    region /= np.linalg.norm(region, axis=1, keepdims=True)
+    slack = 0.3
+    # one reaction exactly at the slack from a region direction (an edge case for the rounding)
+    axis = np.cross(region[0], [0.0, 0.0, 1.0])
+    axis /= np.linalg.norm(axis)
+    F[7] = 2.0 * (np.cos(slack) * region[0] + np.sin(slack) * np.cross(axis, region[0]))
+
+    def table():
+        return _Motion(V=np.ones((M, 3)), F=F, vnorm=np.ones(M), fnorm=np.linalg.norm(F, axis=1),
+                       kept_hypothesis=-np.ones(M, int), by_kept={})
+
+    whole = table().force_within("c", region, slack)
+    assert whole.any() and not whole.all()
+    lazy = table()
+    for k in range(6):  # growing, overlapping row sets, as the rules of several states ask them
+        rows = rng.random(M) < 0.1 * (k + 1)
+        rows[7] = k == 3
+        got = lazy.force_within("c", region, slack, rows)
+        assert np.array_equal(got, whole & rows)
+    assert np.array_equal(lazy.force_within("c", region, slack), whole)

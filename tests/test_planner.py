@@ -113,3 +113,52 @@ def test_where_progress_is_guaranteed_every_transition_gets_closer_to_the_goal()
     assert sol.loops == [] and soundness(an.space, sol) == []
     for a, b in sol.transitions:
         assert V[b] < V[a], (a, b)
+
+
+def test_shortest_to_gives_networkx_dijkstra_paths_to_the_best_end():
+    """The planner's path search (numbered nodes, early stop) against networkx's Dijkstra on random
+    graphs with many equal weights: the same end (least dist + depth, then name) and the same path."""
+    import networkx as nx
+
+    from pfplan.goal_distance import adjacency, shortest_to
+
+    rng = np.random.default_rng(5)
+    for trial in range(40):
+        n = int(rng.integers(5, 40))
+        names = [f"s{i:02d}" for i in rng.permutation(n)]
+        g = nx.DiGraph()
+        g.add_nodes_from(names)
+        for _ in range(3 * n):
+            a, b = rng.choice(n, 2, replace=False)
+            g.add_edge(names[a], names[b], weight=float(rng.choice([1.0, 1.001, 1.5, 2.5])))
+        depth = {names[k]: int(rng.integers(0, 4)) for k in rng.choice(n, max(1, n // 5), replace=False)}
+        s0 = names[int(rng.integers(n))]
+        excluded = {v for v in names if v != s0 and rng.random() < 0.15}
+        sub = g.subgraph([v for v in names if v not in excluded])
+        dist, paths = nx.single_source_dijkstra(sub, s0)
+        ends = [(dist[t] + depth[t], t) for t in dist if t in depth and t != s0]
+        got = shortest_to(adjacency(g), s0, depth, excluded)
+        if not ends:
+            assert got is None
+            continue
+        assert got == paths[min(ends)[1]], trial
+
+
+def test_steps_to_goal_over_edge_lists_is_the_graph_breadth_first_count():
+    from pfplan.goal_distance import feasible_edges, feasible_graph, steps_to_goal, strong_steps
+
+    import networkx as nx
+
+    an = analysis(str(ROOT / "tasks/peg_hole_2d.yaml"))
+    goals = an.space.goal_states()
+    strong = strong_steps(an.space, goals, set())
+    g = feasible_graph(an.space, goals, set(), strong)
+    edges = feasible_edges(an.space, goals, set(), strong)
+    assert [(a, c) for a in edges for c, _ in edges[a]] == list(g.edges)
+    togo = steps_to_goal(edges, goals)
+    rev = g.reverse()
+    expected: dict[str, int] = {}
+    for gname in goals:  # one search per goal, the least count kept
+        for v, k in nx.single_source_shortest_path_length(rev, gname).items():
+            expected[v] = min(expected.get(v, k), k)
+    assert togo == expected and max(togo.values()) >= 2
