@@ -206,7 +206,8 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
 
     # per force state, the least and the largest delta . d over its region, for every direction
     # delta: asked for the state itself and by the null state of its SP (null -> force)
-    reaches: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    reaches: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # of the SP being done
+    current_sp = None
 
     def reach_of(st: PFState) -> tuple[np.ndarray, np.ndarray]:
         if st.index not in reaches:
@@ -215,6 +216,9 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
         return reaches[st.index]
 
     for s in part.states:
+        if s.sp != current_sp:  # an SP's states come together: the reaches kept are the last SP's
+            reaches.clear()
+            current_sp = s.sp
         q_s = part.sp_configuration(s.sp)
 
         def normals(h: int, q_s=q_s, sp=s.sp) -> np.ndarray:
