@@ -141,12 +141,13 @@ class ContactSpace:
         lo, hi = self._sample_bounds
         x = q_hat / self.U
         near = np.max(np.maximum(lo[None] - x[:, None], x[:, None] - hi[None]), axis=2) <= 1.0  # (k, H)
+        bound = 1.0 + 1e-9  # only "within 1" is asked (the tree keeps distances below its bound)
         for j in np.flatnonzero(near.any(axis=0)):
             rows = near[:, j]
             if rows.all():
-                out |= (self.box_distance(q_hat, j) <= 1.0).astype(np.int64) << j
+                out |= (self.box_distance(q_hat, j, bound) <= 1.0).astype(np.int64) << j
             else:
-                out[rows] |= (self.box_distance(q_hat[rows], j) <= 1.0).astype(np.int64) << j
+                out[rows] |= (self.box_distance(q_hat[rows], j, bound) <= 1.0).astype(np.int64) << j
         if free_mask is None:
             # only points with no contact bit need the oracle (the others have free anyway)
             free_mask = np.zeros(len(q_hat), bool)
@@ -231,6 +232,16 @@ class ContactSpace:
                 lo[j], hi[j] = scaled.min(axis=0), scaled.max(axis=0)
         return lo, hi
 
+    @cached_property
+    def _by_first_dof(self) -> tuple:
+        """Per hypothesis its samples' order along the first dof and their sorted first coordinates
+        (for :meth:`normals_over`'s box test)."""
+        out = []
+        for h in self.hypotheses:
+            order = np.argsort(h.points[:, 0], kind="stable")
+            out.append((order, h.points[order, 0]))
+        return tuple(out)
+
     def normals_near(self, h: int, q_hat: np.ndarray) -> np.ndarray:
         """(m, n) generalized normals of hypothesis ``h`` at its sample nearest ``q_hat`` (dof units).
 
@@ -260,8 +271,12 @@ class ContactSpace:
         q_hats = np.atleast_2d(q_hats)
         lo = q_hats.min(axis=0) - 0.5 * cell - self.U
         hi = q_hats.max(axis=0) + 0.5 * cell + self.U
-        near = np.all((hyp.points >= lo) & (hyp.points <= hi), axis=1)
-        pts = hyp.points[near]
+        # the samples in the box [lo, hi], in their order: those within it along the first dof
+        # (a slice of the samples sorted by it), then the rest of the test
+        order, first = self._by_first_dof[h]
+        rows = np.sort(order[np.searchsorted(first, lo[0], "left"):np.searchsorted(first, hi[0], "right")])
+        cand = hyp.points[rows]
+        pts = cand[np.all((cand >= lo) & (cand <= hi), axis=1)]
         if len(pts):  # of those in the bounding box, the ones whose box meets a cell's
             half = 0.5 * cell + self.U
             tree = cKDTree(q_hats / half)

@@ -38,7 +38,7 @@ import numpy as np
 from pfplan.errors import NoPlanError
 from pfplan.goals import describe
 from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
-from pfplan.goal_distance import (adjacency, feasible_graph, goal_band, goal_directions, progress, shortest_to,
+from pfplan.goal_distance import (adjacency, feasible_edges, goal_band, goal_directions, progress, shortest_to,
                                   steps_to_goal, strong_steps)
 from pfplan.state_space import StateSpace
 
@@ -144,10 +144,13 @@ class _Ranking:
     """
 
     def __init__(self, space: StateSpace, togo: dict[str, int], strong: dict[str, float] | None = None,
-                 goalward: dict[str, np.ndarray] | None = None):
+                 goalward: dict[str, np.ndarray] | None = None, shared: dict | None = None):
         self._space = space
         self._togo, self._strong, self._goalward = togo, strong, goalward
         self._base: dict[str, tuple[np.ndarray, int]] = {}
+        #: base keys by everything they are made of (the state and its successors' measures), for
+        #: the rankings of the re-plans of one :func:`plan` call (``goalward`` the same for all)
+        self._shared = shared
 
     def _base_key(self, name: str) -> tuple[np.ndarray, int]:
         """(M,) the key without loops, and the factor of the loop count."""
@@ -156,6 +159,14 @@ class _Ranking:
             succ = space.successors(name)
             names = sorted(succ)
             far = len(space.states) + 1
+            sig = None
+            if self._shared is not None:
+                sig = (name, far, tuple(togo.get(c, far) for c in names),
+                       None if strong is None else tuple(int(min(strong.get(c, np.inf), far)) for c in names),
+                       strong is not None and bool(np.isfinite(strong.get(name, np.inf))))
+                if sig in self._shared:
+                    self._base[name] = self._shared[sig]
+                    return self._base[name]
             M = len(space.dirs)
             worst = np.zeros(M, int)
             worst_strong = np.zeros(M, int)
@@ -168,6 +179,8 @@ class _Ranking:
             bucket = 0 if band is None else band
             base = ((worst_strong * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
             self._base[name] = base, (far + 1) * 3 * (far + 1) * (len(names) + 1)
+            if sig is not None:
+                self._shared[sig] = self._base[name]
         return self._base[name]
 
     def key(self, name: str, avoid: set[str]) -> np.ndarray:
@@ -179,8 +192,20 @@ class _Ranking:
         return np.sum(looping, axis=0) * factor + base if looping else base
 
 
+def _components(space: StateSpace, mask: np.ndarray, memo: dict | None) -> list[np.ndarray]:
+    """``space.dirs.components(mask)``, kept in ``memo`` by the mask's bytes (the re-plans of one
+    :func:`plan` call meet the same sets again)."""
+    if memo is None:
+        return space.dirs.components(mask)
+    memo = memo.setdefault("components", {})
+    key = mask.tobytes()
+    if key not in memo:
+        memo[key] = space.dirs.components(mask)
+    return memo[key]
+
+
 def _choose(space: StateSpace, name: str, mask: np.ndarray, ranking: _Ranking,
-            avoid: set[str] = frozenset()) -> np.ndarray:
+            avoid: set[str] = frozenset(), memo: dict | None = None) -> np.ndarray:
     """Operator choice: no loops, best worst-case progress, fewest successors, widest range.
 
     Directions are ranked by how many of their possible successors are in ``avoid`` (the
@@ -193,19 +218,18 @@ def _choose(space: StateSpace, name: str, mask: np.ndarray, ranking: _Ranking,
     degrees of ``goalward`` (:func:`goal_directions`) come before the largest ``togo``, and
     those within 90 degrees before the rest.
     """
-    dirs = space.dirs
     key = ranking.key(name, avoid)
     for k in np.unique(key[mask]):
         sub = mask & (key == k)
         if np.count_nonzero(sub) < MIN_WIDTH:  # no component of it can be wide enough
             continue
-        best = max(dirs.components(sub), key=len)
+        best = max(_components(space, sub, memo), key=len)
         if len(best) >= MIN_WIDTH:
             out = np.zeros_like(mask)
             out[best] = True
             return out
     out = np.zeros_like(mask)
-    out[max(dirs.components(mask), key=len)] = True
+    out[max(_components(space, mask, memo), key=len)] = True
     return out
 
 
@@ -236,7 +260,8 @@ def plan(space: StateSpace, initial: list[str] | None = None,
     forbid = dict(forbid or {})
     goals = space.goal_states()
     goalward = goal_directions(space, goals) if goal_ward else None  # once: each re-plan uses it
-    sol = _plan_once(_Forbidding(space, forbid), initial, goalward)
+    memo: dict = {}  # the direction sets' components and the ranking keys, for every pass below
+    sol = _plan_once(_Forbidding(space, forbid), initial, goalward, memo)
     if not avoid_loops:
         return sol
     tried, budget = set(), MAX_REPAIRS
@@ -251,7 +276,7 @@ def plan(space: StateSpace, initial: list[str] | None = None,
                 budget -= 1
                 trial = with_forbidden(forbid, {x: mask})
                 try:
-                    new = _plan_once(_Forbidding(space, trial), initial, goalward)
+                    new = _plan_once(_Forbidding(space, trial), initial, goalward, memo)
                 except NoPlanError:
                     continue
                 if _badness(new) < _badness(sol):
@@ -299,9 +324,10 @@ def _far_index(sol: Solution, lp: Loop) -> int:
 
 
 def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
-               goalward: dict[str, np.ndarray] | None = None) -> Solution:
+               goalward: dict[str, np.ndarray] | None = None, memo: dict | None = None) -> Solution:
     """One pass of the paper's procedure (module docstring, items 1-4 and 6); ``goalward``
-    from :func:`goal_directions` (``None``: the earlier rule)."""
+    from :func:`goal_directions` (``None``: the earlier rule); ``memo`` keeps the components of
+    direction sets (:func:`_components`) and the rankings' keys across passes."""
     goals = space.goal_states()
     if not goals:
         raise NoPlanError(f"no PF-state is a goal: no state's hypotheses all satisfy the goal ({describe(space.task)})"
@@ -326,10 +352,11 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
             continue
         if graphs_for != dead:  # they change only when a branch is cut off
             strong = strong_steps(space, goals, dead)
-            g = feasible_graph(space, goals, dead, strong, goalward)
+            g = feasible_edges(space, goals, dead, strong, goalward)
             togo = steps_to_goal(g, goals)
             adj = adjacency(g)
-            ranking = _Ranking(space, togo, strong, goalward)
+            ranking = _Ranking(space, togo, strong, goalward,
+                               None if memo is None else memo.setdefault("base", {}))
             graphs_for = set(dead)
         # avoid closing a loop: first try without the solved states that can reach s0
         ancestors = solved.ancestors(s0)
@@ -349,13 +376,13 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
         for a, b in zip(path[:-1], path[1:]):
             step = _step_mask(space, a, b, strong)
             if current is not None and (step & current).any():
-                current = _choose(space, a, step & current, ranking, ancestors)
+                current = _choose(space, a, step & current, ranking, ancestors, memo)
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
                         break
                     masks[k] = masks[k] & current
             else:
-                current = _choose(space, a, step, ranking, ancestors)
+                current = _choose(space, a, step, ranking, ancestors, memo)
             masks.append(current)
         # a run's sets are its intersection, joined to the set of the solved state reached
         nxt = ops.get(path[-1])
