@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from pathlib import Path
 
@@ -77,3 +78,22 @@ def _analysis_cache_in_a_temporary_folder(tmp_path_factory):
         os.environ.pop("PFPLAN_CACHE", None)
     else:
         os.environ["PFPLAN_CACHE"] = old
+
+
+def on_demand(task):
+    """``task`` planned by the on-demand method (DESIGN.md §11)."""
+    return dataclasses.replace(task, planning=dataclasses.replace(task.planning, method="on-demand"))
+
+
+def state_signature(an, names=None):
+    """The CGraph of an analysis as a networkx graph whose nodes carry what a state is (null or force,
+    goal or not, its hypotheses), for isomorphism up to renaming; ``names`` keeps only those states."""
+    import networkx as nx
+
+    part = an.partition
+    g = nx.Graph()
+    for s in part.states:
+        if names is None or s.name in names:
+            g.add_node(s.name, null=s.null_force, goal=s.goal, hyps=tuple(sorted(part.hypothesis_names(s))))
+    g.add_edges_from((a, b) for a, b in an.cgraph.edges() if a in g and b in g)
+    return g

@@ -8,7 +8,6 @@ CGraph reaches from the initial states (on the shipped tasks that is all of them
 
 from __future__ import annotations
 
-import dataclasses
 import json
 from pathlib import Path
 
@@ -28,15 +27,11 @@ from pfplan.plan_io import read_plan
 from pfplan.planner import soundness
 from pfplan.spec import load_task, task_from_dict
 from pfplan.state_space import StateSpace
-from conftest import analysis
+from conftest import analysis, on_demand, state_signature
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS_2D = ["block_corner_2d", "peg_hole_2d", "chamfer_slot_2d"]
 TASKS = TASKS_2D + [pytest.param("block_corner_3d", marks=pytest.mark.slow)]
-
-
-def _on_demand(task):
-    return dataclasses.replace(task, planning=dataclasses.replace(task.planning, method="on-demand"))
 
 
 _ANALYSES: dict = {}
@@ -45,18 +40,8 @@ _ANALYSES: dict = {}
 def on_demand_analysis(name: str):
     """The on-demand analysis of a shipped task (built once per test session)."""
     if name not in _ANALYSES:
-        _ANALYSES[name] = analyse(_on_demand(load_task(ROOT / "tasks" / f"{name}.yaml")))
+        _ANALYSES[name] = analyse(on_demand(load_task(ROOT / "tasks" / f"{name}.yaml")))
     return _ANALYSES[name]
-
-
-def _signature(an, names=None) -> nx.Graph:
-    part = an.partition
-    g = nx.Graph()
-    for s in part.states:
-        if names is None or s.name in names:
-            g.add_node(s.name, null=s.null_force, goal=s.goal, hyps=tuple(sorted(part.hypothesis_names(s))))
-    g.add_edges_from((a, b) for a, b in an.cgraph.edges() if a in g and b in g)
-    return g
 
 
 @pytest.mark.parametrize("name", TASKS)
@@ -70,7 +55,7 @@ def test_on_demand_states_and_cgraph_equal_the_dense_ones(name):
     for s0 in dense.space.initial_states():
         reach |= nx.node_connected_component(dense.cgraph, s0)
     assert reach <= explored
-    ours, theirs = _signature(mine), _signature(dense, explored)
+    ours, theirs = state_signature(mine), state_signature(dense, explored)
     assert len(ours) == len(theirs) and ours.number_of_edges() == theirs.number_of_edges()
     assert nx.is_isomorphic(ours, theirs, node_match=lambda a, b: a == b)
     # the same names too: the surfaces are lettered as the dense method letters them
@@ -173,7 +158,7 @@ def test_planning_method_is_read_checked_and_chosen():
 
 
 def test_on_demand_refuses_rotations_past_three_dofs_with_the_reason():
-    task = _on_demand(load_task(ROOT / "tasks" / "peg_hole_6dof.yaml"))
+    task = on_demand(load_task(ROOT / "tasks" / "peg_hole_6dof.yaml"))
     with pytest.raises(UnsupportedTaskError, match="on-demand .* handles rotations as two translations and one turn only"):
         analyse(task)
 
@@ -215,7 +200,7 @@ def test_a_true_contact_measured_within_u_classifies_to_a_state_holding_it(name,
 
 
 def test_on_demand_refuses_a_mesh_part_with_the_reason():
-    task = _on_demand(load_task(ROOT / "tasks" / "mesh_peg_hole.yaml"))
+    task = on_demand(load_task(ROOT / "tasks" / "mesh_peg_hole.yaml"))
     with pytest.raises(UnsupportedTaskError, match="on-demand handles box and convex parts only"):
         analyse(task)
 
@@ -225,9 +210,9 @@ def test_on_demand_equals_dense_on_generated_slots_and_slanted_corners(doc):
     """Tasks the method was not tuned on (pfplan.families: random slots with chamfers and steps,
     corners with slanted walls)."""
     task = task_from_dict(doc)
-    dense, mine = analyse(task), analyse(_on_demand(task))
+    dense, mine = analyse(task), analyse(on_demand(task))
     explored = {s.name for s in mine.partition.states}
-    assert nx.is_isomorphic(_signature(mine), _signature(dense, explored), node_match=lambda a, b: a == b)
+    assert nx.is_isomorphic(state_signature(mine), state_signature(dense, explored), node_match=lambda a, b: a == b)
     reach = set()
     for s0 in dense.space.initial_states():
         reach |= nx.node_connected_component(dense.cgraph, s0)

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
+from conftest import on_demand, state_signature
 from pfplan.errors import UnsupportedTaskError
 from pfplan.on_demand.exploration import Exploration
 from pfplan.on_demand.slices import SliceModel
@@ -31,12 +32,8 @@ ROOT = Path(__file__).resolve().parents[1]
 FIXTURE = ROOT / "tests" / "data" / "rotation" / "block_corner_rz.yaml"
 
 
-def _on_demand(task):
-    return dataclasses.replace(task, planning=dataclasses.replace(task.planning, method="on-demand"))
-
-
 def _explorer(sub: int = 8) -> Exploration:
-    task = _on_demand(load_task(FIXTURE))
+    task = on_demand(load_task(FIXTURE))
     # a lattice of one grid cell (the fixture's default is half a cell: 8x the FCL queries)
     task = dataclasses.replace(task, planning=dataclasses.replace(task.planning, surface_step=1.0))
     ex = Exploration(task)
@@ -161,9 +158,9 @@ def test_halving_the_slices_leaves_the_labels_unchanged(turned):
 
 
 def test_on_demand_refuses_rotations_it_does_not_handle():
-    check_supported(_on_demand(load_task(FIXTURE)))  # no error
+    check_supported(on_demand(load_task(FIXTURE)))  # no error
     with pytest.raises(UnsupportedTaskError, match="two translations and one turn"):
-        check_supported(_on_demand(load_task(ROOT / "tasks" / "peg_hole_6dof.yaml")))
+        check_supported(on_demand(load_task(ROOT / "tasks" / "peg_hole_6dof.yaml")))
 
 
 _ANALYSES: dict = {}
@@ -171,7 +168,7 @@ _ANALYSES: dict = {}
 
 def _analysis(path: Path):
     if path not in _ANALYSES:
-        _ANALYSES[path] = analyse(_on_demand(load_task(path)))
+        _ANALYSES[path] = analyse(on_demand(load_task(path)))
     return _ANALYSES[path]
 
 
@@ -188,16 +185,6 @@ def test_a_rotating_task_plans_soundly_on_demand(path):
     assert set(sol.initial) == set(mine.space.initial_states()) <= set(sol.states)
 
 
-def _signature(an, names=None) -> nx.Graph:
-    part = an.partition
-    g = nx.Graph()
-    for s in part.states:
-        if names is None or s.name in names:
-            g.add_node(s.name, null=s.null_force, goal=s.goal, hyps=tuple(sorted(part.hypothesis_names(s))))
-    g.add_edges_from((a, b) for a, b in an.cgraph.edges() if a in g and b in g)
-    return g
-
-
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="the dense method's formations with a turn are what its samples show "
                    "(at the corner ce and cef, not the other pairs and triples that hold at q = 0; a flush face "
@@ -206,7 +193,7 @@ def test_on_demand_states_equal_the_dense_ones_with_a_rotation():
     task = load_task(FIXTURE)
     dense, mine = analyse(task), _analysis(FIXTURE)
     explored = {s.name for s in mine.partition.states}
-    ours, theirs = _signature(mine), _signature(dense, explored)
+    ours, theirs = state_signature(mine), state_signature(dense, explored)
     assert (len(ours), ours.number_of_edges()) == (len(theirs), theirs.number_of_edges())
     assert nx.is_isomorphic(ours, theirs, node_match=lambda a, b: a == b)
 
