@@ -25,7 +25,7 @@ from pfplan.spec import MODES  # noqa: E402
 
 def run_task(doc: dict, trials: int, seed: int) -> dict:
     from pfplan.errors import PfplanError
-    from pfplan.executor import Operators
+    from pfplan.run_operators import Operators
     from pfplan.pipeline import analyse, solve
     from pfplan.planner import soundness
     from pfplan.spec import task_from_dict

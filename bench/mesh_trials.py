@@ -23,7 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-import pfplan.executor as executor_module  # noqa: E402
+import pfplan.run_operators as run_operators  # noqa: E402
 from models.runner import operators_for, run_one  # noqa: E402
 from pfplan.cache import analyse_cached  # noqa: E402
 from pfplan.plan_io import read_plan  # noqa: E402
@@ -47,7 +47,7 @@ def main() -> int:
     ops = operators_for(an, read_plan(args.plan, task), args.plan)
 
     solve_times: list[float] = []
-    solve = executor_module.solve
+    solve = run_operators.solve
 
     def timed_solve(*a, **kw):
         t0 = time.perf_counter()
@@ -56,7 +56,7 @@ def main() -> int:
         finally:
             solve_times.append(time.perf_counter() - t0)
 
-    executor_module.solve = timed_solve
+    run_operators.solve = timed_solve
     docs = []
     for mode in args.modes.split(","):
         records = []

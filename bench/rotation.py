@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 from models.runner import run_one  # noqa: E402
 from pfplan.cache import pickle_without_scene, unpickle_with_scene  # noqa: E402
-from pfplan.executor import Operators  # noqa: E402
+from pfplan.run_operators import Operators  # noqa: E402
 from pfplan.pipeline import analyse, solve  # noqa: E402
 from pfplan.spec import load_task  # noqa: E402
 from pfplan.trials import draw_trial  # noqa: E402

@@ -20,7 +20,7 @@ command line adds (issue 12):
 from __future__ import annotations
 
 from models.runner import run_one
-from pfplan.executor import Operators
+from pfplan.run_operators import Operators
 from pfplan.pipeline import Analysis
 from pfplan.progress import trial_bar
 from pfplan.trials import draw_trial, summarise

@@ -25,7 +25,7 @@ from typing import Callable
 
 from models.parallel import Campaign, TrialPool
 from pfplan.errors import NoPlanError
-from pfplan.executor import Operators
+from pfplan.run_operators import Operators
 from pfplan.pipeline import Analysis
 from pfplan.spec import MODES, Task
 from pfplan.stats import pairs, row

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 from pfplan.cache import pickle_without_scene, unpickle_with_scene
 from pfplan.errors import DependencyError, PfplanError, UsageError
-from pfplan.executor import Operators
+from pfplan.run_operators import Operators
 from pfplan.pipeline import Analysis
 from pfplan.spec import MODES
 from pfplan.trials import draw_trial

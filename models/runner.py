@@ -18,10 +18,11 @@ from controllers.command import Command
 from models.scene import Push
 from models.trial import TrialLog, run_trial
 from pfplan.errors import PlanFileError
-from pfplan.executor import Executor, Operators
+from pfplan.executor import Executor
 from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis, solve
 from pfplan.plan_model import Plan
+from pfplan.run_operators import Operators
 from pfplan.spec import Task
 from pfplan.trials import PUSH_DURATION, TrialDraw, draw_trial, summarise
 

@@ -68,7 +68,7 @@ PART_MASS = 0.05
 LINK_MASS = 1e-3
 #: hydroelastic modulus of the compliant moving part (Pa). A vertex pressed on a face sinks
 #: up to about 0.5 mm under 5 N at this value (the executor allows for it, see
-#: pfplan.executor); 5e7 and 1e8 made a damped approach bounce off the floor (issue 7)
+#: pfplan.identification); 5e7 and 1e8 made a damped approach bounce off the floor (issue 7)
 HYDROELASTIC_MODULUS = 5e6
 #: Hunt-Crossley dissipation of the contact (s/m)
 DISSIPATION = 20.0

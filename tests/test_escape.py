@@ -4,9 +4,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pfplan.executor import Executor, Operators
+from pfplan.executor import Executor
 from pfplan.families import family
 from pfplan.pipeline import analyse, solve
+from pfplan.run_operators import Operators
 from pfplan.spec import task_from_dict
 
 

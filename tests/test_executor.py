@@ -6,9 +6,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from pfplan.executor import Executor, Operators
+from pfplan.executor import Executor
 from pfplan.plan_model import DampingSpec, HybridSpec, StiffnessSpec
 from pfplan.pipeline import solve
+from pfplan.run_operators import Operators
 
 UP, RIGHT = np.array([0.0, 4.0]), np.array([4.0, 0.0])
 
@@ -201,7 +202,7 @@ def test_a_loop_with_no_plan_out_of_it_is_commanded_alike(corner, monkeypatch):
     plan), its states get one command that jams or leaves the workspace in none of them, and
     the run goes on, instead of ending in ``loop limit`` (the mesh peg chattered between null
     states above the block this way)."""
-    import pfplan.executor as executor
+    import pfplan.run_operators as run_operators
     from pfplan.errors import NoPlanError
 
     ex = Executor(corner, Operators.from_solution(corner, solve(corner)), "damping", confirm=1)
@@ -209,7 +210,7 @@ def test_a_loop_with_no_plan_out_of_it_is_commanded_alike(corner, monkeypatch):
     def no_plan(*args, **kwargs):
         raise NoPlanError("no plan (test)")
 
-    monkeypatch.setattr(executor, "solve", no_plan)
+    monkeypatch.setattr(run_operators, "solve", no_plan)
     limit = corner.task.control.loop_limit
     for k in range(limit + 1):
         ex.decide(0.02 * k, *FREE_ABOVE)
@@ -226,7 +227,7 @@ def test_a_loop_with_no_plan_out_of_it_is_commanded_alike(corner, monkeypatch):
 def test_run_time_plans_are_made_once_for_all_copies_of_the_operators(corner, monkeypatch):
     """The trials of a campaign share their run-time plans: a second trial entering the same
     state outside the plan looks the plan up, and gets the same operators as the first."""
-    import pfplan.executor as executor
+    import pfplan.run_operators as run_operators
 
     calls = []
 
@@ -234,7 +235,7 @@ def test_run_time_plans_are_made_once_for_all_copies_of_the_operators(corner, mo
         calls.append(args[1:])
         return solve(*args, **kwargs)
 
-    monkeypatch.setattr(executor, "solve", counting)
+    monkeypatch.setattr(run_operators, "solve", counting)
     ops = Operators.from_solution(corner, solve(corner, "aO"))
     assert "bB" not in ops.specs
     centrals = []

@@ -14,7 +14,7 @@ import pytest
 
 from conftest import ROOT, analysis
 from pfplan.errors import PfplanError
-from pfplan.executor import Operators
+from pfplan.run_operators import Operators
 from pfplan.families import corner_task, family, slot_task
 from pfplan.pipeline import analyse, solve
 from pfplan.planner import plan, soundness

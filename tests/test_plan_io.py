@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pfplan.errors import PlanFileError
-from pfplan.executor import Operators
+from pfplan.run_operators import Operators
 from pfplan.pipeline import solve
 from pfplan.plan_io import dumps, plan_of, read_plan
 from pfplan.plan_model import MalformedPlan

@@ -11,9 +11,10 @@ import pytest
 
 from conftest import ROOT, analysis
 from damper_world import DamperWorld
-from pfplan.executor import Executor, Operators
+from pfplan.executor import Executor
 from pfplan.pipeline import solve
 from pfplan.plan_io import dumps, plan_document, read_plan, write_plan
+from pfplan.run_operators import Operators
 
 
 @pytest.mark.parametrize("task", ["block_corner_2d.yaml", "peg_hole_2d.yaml"])

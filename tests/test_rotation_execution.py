@@ -320,7 +320,7 @@ def test_the_replay_of_a_planned_trial_turns_the_block_with_the_trial(tmp_path):
     msgpack = pytest.importorskip("msgpack")
     from conftest import analysis
     from models.campaign import run_campaign
-    from pfplan.executor import Operators
+    from pfplan.run_operators import Operators
     from pfplan.pipeline import solve
 
     an = analysis(str(DATA / "block_corner_rz.yaml"))

@@ -79,7 +79,7 @@ def test_cones_are_taken_near_each_sp_and_differ_where_the_lever_arm_does(turned
 def test_the_turning_block_reaches_the_corner_in_drake(turned, mode):
     pytest.importorskip("pydrake")
     from models.runner import run_one
-    from pfplan.executor import Operators
+    from pfplan.run_operators import Operators
     from pfplan.trials import draw_trial
 
     ops = Operators.from_solution(turned, solve(turned))
@@ -104,7 +104,7 @@ def test_a_short_run_of_each_shipped_task_with_rotation_reaches_the_goal(task, m
     """Minutes per task (the analysis): ``make test-all``. The benchmark runs 30 trials per mode."""
     pytest.importorskip("pydrake")
     from models.runner import run_one
-    from pfplan.executor import Operators
+    from pfplan.run_operators import Operators
     from pfplan.trials import draw_trial
 
     an = analysis(str(ROOT / "tasks" / task))
@@ -119,9 +119,8 @@ def test_a_pressed_reading_spanned_only_by_goal_contacts_is_taken_as_the_goal(tu
     outside U_phi of either) is the goal state of the SP, because every pair of contacts that
     explains it touches both goal parts; a reading along one floor contact's normal is not (the
     floor alone does not touch the wall)."""
-    from pfplan.executor import Executor, Operators
+    from pfplan.identification import pressed_into_goal
 
-    ex = Executor(turned, Operators.from_solution(turned, solve(turned)), "damping")
     cs = turned.cs
     q = np.array([0.0005, 0.0005, 0.0])  # the block in the corner, within U of both faces
     label = turned.partition.sps[turned.partition.sp_of(q)].hypotheses
@@ -130,9 +129,9 @@ def test_a_pressed_reading_spanned_only_by_goal_contacts_is_taken_as_the_goal(tu
     assert floor and wall
     n_floor, n_wall = cs.normals_near(floor[0], q)[0], cs.normals_near(wall[0], q)[0]
     both = n_floor + n_wall
-    s = ex._pressed_into_goal(q, 5.0 * both / np.linalg.norm(both))
+    s = pressed_into_goal(turned, q, 5.0 * both / np.linalg.norm(both))
     assert s is not None and s.goal and not s.null_force
-    assert ex._pressed_into_goal(q, 5.0 * n_floor) is None
+    assert pressed_into_goal(turned, q, 5.0 * n_floor) is None
 
 
 def test_the_goal_allowance_is_asked_at_the_turns_of_goal_turn_then_along_the_force(turned, monkeypatch):
@@ -140,27 +139,26 @@ def test_the_goal_allowance_is_asked_at_the_turns_of_goal_turn_then_along_the_fo
     pose first, then at the turns moved back by ``GOAL_TURN`` (fractions of U), then at the pose moved
     back along the reading by each ``COMPLIANCE`` depth, and nowhere else; ``GOAL_TURN = (0.0,)``
     drops the turns."""
-    import pfplan.executor as executor
+    import pfplan.identification as identification
 
-    ex = executor.Executor(turned, executor.Operators.from_solution(turned, solve(turned)), "damping")
     U = turned.cs.U
     q = np.array([0.02, 0.02, 0.0])  # the start, clear of both faces: no state holds a pressed reading
     f = np.array([0.0, 5.0, 0.0])
     assert turned.space.classify(q, f) is None
     asked = []
-    monkeypatch.setattr(ex, "_pressed_into_goal", lambda q_, f_: asked.append(q_ - q))
-    assert ex._classify(q, f) is None
-    depths = len(executor.COMPLIANCE)
+    monkeypatch.setattr(identification, "pressed_into_goal", lambda an, q_, f_: asked.append(q_ - q))
+    assert identification.classify_reading(turned, q, f) is None
+    depths = len(identification.COMPLIANCE)
     turned_asks, along = asked[:-depths], asked[-depths:]
     turns = sorted({round(float(dq[2] / U[2]), 6) for dq in turned_asks})
     assert np.allclose(asked[0], 0.0)
-    assert turns == sorted({0.0} | {s * t for t in executor.TURN_COMPLIANCE for s in (-1, 1)})
+    assert turns == sorted({0.0} | {s * t for t in identification.TURN_COMPLIANCE for s in (-1, 1)})
     assert all(np.allclose(dq[:2], 0.0) for dq in turned_asks)
     out = f / np.linalg.norm(f) / turned.cs.scales  # along the reading, in dof units: straight up here
-    assert np.allclose(along, [depth * out for depth in executor.COMPLIANCE])
+    assert np.allclose(along, [depth * out for depth in identification.COMPLIANCE])
     asked.clear()
-    monkeypatch.setattr(executor, "GOAL_TURN", (0.0,))
-    assert ex._classify(q, f) is None
+    monkeypatch.setattr(identification, "GOAL_TURN", (0.0,))
+    assert identification.classify_reading(turned, q, f) is None
     assert len(asked) == 1 + depths and np.allclose(asked[0], 0.0)
 
 
@@ -168,7 +166,7 @@ def test_the_goal_turn_range_holds_every_goal_state(turned):
     """``goal_turn_range`` bounds the turns of the configurations that touch every goal part, so no
     goal state lies more than U (and a cell) outside it: a part measured farther out is not at the
     goal. The block's corner formations reach about +-3.5 degrees (the block tilted in the corner)."""
-    from pfplan.executor import goal_turn_range
+    from pfplan.turn_guard import goal_turn_range
 
     rot, lo, hi = goal_turn_range(turned)
     assert list(rot) == [2] and lo[0] < 0.0 < hi[0]
@@ -188,6 +186,8 @@ def test_a_command_never_turns_the_part_further_outside_the_goal_turn(turned, mo
     zeroed; where both are bad, as planned. A command that turns back, or any command inside the
     range, is applied as planned; ``TURN_GUARD = False`` applies every command as planned."""
     import pfplan.executor as executor
+    import pfplan.run_operators as run_operators
+    import pfplan.turn_guard as turn_guard
 
     sol = solve(turned)
     name = "OO"
@@ -197,14 +197,14 @@ def test_a_command_never_turns_the_part_further_outside_the_goal_turn(turned, mo
     dirs = turned.partition.dirs
 
     def executor_with(bad_dirs):
-        ops = executor.Operators.from_solution(turned, sol)
+        ops = run_operators.Operators.from_solution(turned, sol)
         ops.central[name] = out_turn
         bad = np.zeros(len(dirs), bool)
         for d in bad_dirs:
             bad[dirs.nearest(d)] = True
         monkeypatch.setattr(turned.space, "bad", lambda s: bad)
         ex = executor.Executor(turned, ops, "damping")
-        monkeypatch.setattr(ex, "_turn_range", (np.array([2]), np.array([-0.01]), np.array([0.01])))
+        monkeypatch.setattr(ex._turn_guard, "range", (np.array([2]), np.array([-0.01]), np.array([0.01])))
         return ex
 
     q_out, q_in, q_back = np.array([0.02, 0.02, 0.02]), np.array([0.02, 0.02, 0.0]), np.array([0.02, 0.02, -0.02])
@@ -216,5 +216,5 @@ def test_a_command_never_turns_the_part_further_outside_the_goal_turn(turned, mo
     d = executor_with([rev])._command(name, q_out)
     assert np.allclose(d.direction, flat) and np.allclose(d.spec.direction, flat)
     assert np.array_equal(executor_with([rev, flat])._command(name, q_out).direction, out_turn)
-    monkeypatch.setattr(executor, "TURN_GUARD", False)
+    monkeypatch.setattr(turn_guard, "TURN_GUARD", False)
     assert np.array_equal(executor_with([])._command(name, q_out).direction, out_turn)

@@ -1,0 +1,136 @@
+"""Run-time identification (DESIGN.md §7): the PF-state of a measured configuration and force.
+
+:func:`classify_reading` is the planner's own classification
+(:meth:`pfplan.state_space.StateSpace.classify`), allowing for the compliance of the contacts: an
+observation it calls impossible is moved by at most 5% of U to the nearest state, or, pressed, back
+along its force by at most 0.8 mm, or its turn back by at most 3 U; a pressed reading that no state
+holds is the goal when every pair of surfaces that explains it touches the goal parts
+(:func:`pressed_into_goal`), asked at those turns and along the force.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pfplan.pipeline import Analysis
+
+#: fractions of U by which an impossible observation's pose is moved to find a state
+SNAP = (0.02, 0.05)
+#: distances (m, scaled) by which a pressed impossible observation is moved back along its force
+COMPLIANCE = (5e-5, 1e-4, 2e-4, 3e-4, 4.5e-4, 6e-4, 8e-4)
+#: fractions of U by which a pressed impossible observation's turn (each rotational dof) is moved back
+TURN_COMPLIANCE = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
+#: fractions of U by which a pressed impossible observation's turn is moved back for the goal allowance
+#: (:func:`pressed_into_goal`); (0.0,) asks it at the measured pose only, which lost more
+#: true goals than it spared false ones (BENCHMARKS.md, "Success after the reliability fixes")
+GOAL_TURN = (0.0,) + TURN_COMPLIANCE
+
+
+def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
+    """The planner's classification, allowing for contact compliance.
+
+    An impossible observation is snapped to the nearest state within ``SNAP`` of U along
+    each axis (compliance puts the measured pose a few micrometres outside the box the
+    plan was made for); pressed (``|f| > U_M``), it is also moved back along the measured
+    reaction force by up to ``COMPLIANCE`` (a vertex pressed on a face sinks into it:
+    about 0.5 mm under 5 N in the simulated contact, far more than U on a tight slot).
+    """
+    space = an.space
+    s = space.classify(q_hat, f_hat)
+    if s is not None:
+        return s
+    U = an.cs.U
+    s = _classify_stepped(space, q_hat, f_hat, U, SNAP, range(len(U)))
+    if s is not None:
+        return s
+    mag = float(np.linalg.norm(f_hat))
+    if mag > an.task.uncertainty.force_magnitude:
+        out = f_hat / mag / an.cs.scales  # the reaction's direction, in dof units
+        for depth in COMPLIANCE:
+            s = space.classify(q_hat + depth * out, f_hat)
+            if s is not None:
+                return s
+        # a pressed part tilts by the sinking of its contacts over their lever (a few mm): its
+        # measured turn can lie beyond what the rigid parts allow by more than U, though the
+        # pose moved back along the force barely turns; try the turn moved back alone
+        rotational = np.flatnonzero(an.task.rotational)
+        s = _classify_stepped(space, q_hat, f_hat, U, TURN_COMPLIANCE, rotational)
+        if s is not None:
+            return s
+        # a turn moved back by 2-3 U also makes a peg wedged short of the bottom on its rim and
+        # shoulder read as pressed into the goal (peg_tilt_3dof damping trials 21, 65, 68, 79,
+        # 84: "goal not confirmed"), but it finds the true goal more often than that (13 of the
+        # 18 runs that ended on such a claim in damping trials 0-99), and no limit on the turn
+        # tells them apart
+        if len(rotational):
+            turned = [q_hat] if 0.0 in GOAL_TURN else []
+            for frac in (f for f in GOAL_TURN if f > 0):
+                for i in rotational:
+                    for sign in (-1.0, 1.0):
+                        dq = np.zeros(len(U))
+                        dq[i] = sign * frac * U[i]
+                        turned.append(q_hat + dq)
+            for q in turned:
+                s = pressed_into_goal(an, q, f_hat)
+                if s is not None:
+                    return s
+            # a part pressed into a corner of the goal sinks into both faces: its measured pose can
+            # lie outside every SP (peg_tilt_3dof damping trial 56: 0.06 mm past the box in x, in
+            # the bottom's corner with the shoulder); ask the goal allowance along the force too
+            for depth in COMPLIANCE:
+                s = pressed_into_goal(an, q_hat + depth * out, f_hat)
+                if s is not None:
+                    return s
+    return None
+
+def pressed_into_goal(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
+    """The goal force state of the SP of ``q_hat`` nearest to the reading, when a reading that no
+    state holds is explained only by contacts that touch every goal part; else ``None``.
+
+    With a rotational dof a part seated in a corner of the goal (a vertex or a face flush on two
+    faces at once: a formation of zero measure in the turn, which the sampled contact space
+    misses) presses with a force in the cone of two surfaces' normals that no hypothesis has. The
+    reading is explained by a pair (or one) of the surfaces of the SP's label whose normals at
+    ``q_hat``, widened by ``U_phi`` and the friction angle, span it; when every such explanation
+    touches all the goal parts, the part is at the goal whichever it is. Tasks with a goal region
+    are left alone (the region is a property of configurations, not of contacts)."""
+    task = an.task
+    if task.goal.region is not None or not task.goal.contacts:
+        return None
+    part, cs = an.partition, an.cs
+    sp = part.sp_of(q_hat)
+    if sp is None:
+        return None
+    goals = [s for s in part.states if s.sp == sp and s.goal and not s.null_force]
+    if not goals:
+        return None
+    from pfplan.cones import angle_to_cone
+
+    d = f_hat / np.linalg.norm(f_hat)
+    widen = task.uncertainty.force_angle + float(np.arctan(task.friction))
+    surfaces = [h for h in part.sps[sp].hypotheses if len(cs.hypotheses[h].surfaces) == 1]
+    normals = {h: cs.normals_near(h, q_hat)[0] for h in surfaces}
+    need = set(task.goal.contacts)
+    explained = []
+    for k, h1 in enumerate(surfaces):
+        for h2 in surfaces[k:]:
+            G = np.stack([normals[h1], normals[h2]]) if h2 != h1 else normals[h1][None]
+            if float(angle_to_cone(d[None], G)[0]) <= widen:
+                explained.append(cs.hypotheses[h1].parts | cs.hypotheses[h2].parts)
+    if not explained or not all(need <= set(parts) for parts in explained):
+        return None
+    D = part.dirs.vectors
+    return max(goals, key=lambda s: float(np.max(D[s.directions] @ d)))
+
+def _classify_stepped(space, q_hat: np.ndarray, f_hat: np.ndarray, U: np.ndarray, fracs, dofs):
+    """The first state ``space`` classifies with ``q_hat`` stepped by ``-/+ frac * U`` along one of
+    ``dofs`` (fractions first, then dofs, then the minus side), or None."""
+    for frac in fracs:
+        for i in dofs:
+            for sign in (-1.0, 1.0):
+                dq = np.zeros(len(U))
+                dq[i] = sign * frac * U[i]
+                s = space.classify(q_hat + dq, f_hat)
+                if s is not None:
+                    return s
+    return None

@@ -1,0 +1,87 @@
+"""The turn guard (DESIGN.md §7): a commanded turn that takes the part further outside the goal's turns.
+
+With a rotational dof, when the measured turn lies outside the goal's turn range
+(:func:`goal_turn_range`) and the planned direction turns it further out, the turn is reversed
+(else left compliant, zeroed) where the model has that neither jam nor leave the workspace
+(rotation first: a peg tilted past c/mu wedges, or pressed at the bottom turns further than the
+rigid parts allow and no state holds it). :class:`TurnGuard` answers for the executor's commands.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from pfplan.control_specs import specs_for
+from pfplan.pipeline import Analysis
+from pfplan.plan_model import ControlSpecs
+
+#: guard the commanded turn by the goal's turn range (:meth:`TurnGuard.command`, :func:`goal_turn_range`)
+TURN_GUARD = True
+
+
+def goal_turn_range(an: Analysis):
+    """``(dofs, lo, hi)``: the rotational dofs and, per dof, the range of turns (rad) of the sampled
+    configurations of the hypotheses that touch every goal part, narrowed to the goal region where
+    it bounds that dof; ``None`` without a rotational dof or without such a hypothesis.
+
+    A part measured outside this range (by more than U) cannot be at the goal, and a tilt past it is
+    what wedges a peg in its hole (Whitney: beyond c/mu); commanding the turn further out only loads
+    the contacts (peg_tilt_3dof, BENCHMARKS.md)."""
+    task, cs = an.task, an.cs
+    rot = np.flatnonzero(task.rotational)
+    if not len(rot) or not task.goal.contacts:
+        return None
+    need = set(task.goal.contacts)
+    pts = [h.points for h in cs.hypotheses if h.surfaces and need <= set(h.parts) and len(h.points)]
+    if not pts:
+        return None
+    P = np.concatenate(pts)[:, rot]
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    if task.goal.region is not None:
+        region = np.asarray(task.goal.region, dtype=float)
+        lo, hi = np.maximum(lo, region[rot, 0]), np.minimum(hi, region[rot, 1])
+    return rot, lo, hi
+
+
+class TurnGuard:
+    """The guarded commands of one trial: per state and dofs turned back, found once."""
+
+    def __init__(self, an: Analysis):
+        self.an = an
+        self.range = goal_turn_range(an)  #: ``(dofs, lo, hi)`` or None (:func:`goal_turn_range`)
+        self._guarded: dict[tuple, tuple | None] = {}  #: (state, dofs turned back) -> guarded command
+
+    def command(self, name: str, d: np.ndarray, q_hat: np.ndarray):
+        """``(direction, specs)`` for the planned direction ``d`` of ``name`` at the measured
+        ``q_hat``: with the measured turn outside the goal's turn range and ``d`` turning it further
+        out, ``d`` with that turn reversed, else zeroed (:meth:`_turned_back`); ``None``: as planned
+        (inside the range, turning back, no rotational dof, :data:`TURN_GUARD` off, or no guarded
+        direction that the model has neither jam nor leave the workspace)."""
+        if self.range is None or not TURN_GUARD:
+            return None
+        rot, lo, hi = self.range
+        turn, q = d[rot], q_hat[rot]
+        away = ((q < lo) & (turn < 0)) | ((q > hi) & (turn > 0))
+        if not away.any():
+            return None
+        key = (name, away.tobytes())
+        if key not in self._guarded:
+            self._guarded[key] = self._turned_back(name, d, rot[away])
+        return self._guarded[key]
+
+    def _turned_back(self, name: str, d: np.ndarray, dofs: np.ndarray):
+        """``(direction, specs)``: ``d`` with its turn along ``dofs`` reversed, else zeroed; the first
+        the planner's model neither jams nor leaves the workspace with in ``name``; None if neither."""
+        part, space = self.an.partition, self.an.space
+        bad = space.bad(name)
+        for factor in (-1.0, 0.0):
+            g = d.copy()
+            g[dofs] *= factor
+            norm = float(np.linalg.norm(g))
+            if norm < 1e-9:
+                continue
+            g = g / norm
+            if bad[int(part.dirs.nearest(g)[0])]:
+                continue
+            return g, ControlSpecs.from_dict(specs_for(part, part.state(name), g))
+        return None
