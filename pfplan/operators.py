@@ -29,6 +29,9 @@ leaving the workspace       the SP of ``s`` touches the workspace boundary and t
                             (``delta``, or ``v_h`` in a force state) points out of it by more
                             than ``EXIT_TOLERANCE_DEG``
 ==========================  =========================================================
+
+The damper motions the rules ask are tables of :mod:`pfplan.damper_motion`; the central direction
+of an operator set is :func:`pfplan.operator_sets.central_direction`.
 """
 
 from __future__ import annotations
@@ -38,13 +41,11 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
-from pfplan.friction import friction_damper, widened_damper_many
 from pfplan.cgraph import Frontiers
+from pfplan.damper_motion import DamperMotion
 from pfplan.pfstates import Partition, PFState
 
 TOL = 1e-9
-#: :meth:`_Motion.force_within` on some rows: an angle this near (rad) the slack is decided as a whole
-EDGE = 1e-9
 #: motion within this angle of a workspace face is taken to stay inside the workspace (deg)
 EXIT_TOLERANCE_DEG = 1.0
 
@@ -79,90 +80,6 @@ class TransitionModel:
             np.zeros(len(self.part.dirs), int)
 
 
-@dataclass
-class _Motion:
-    """The damper motion of one hypothesis under every candidate direction, and what it keeps."""
-
-    V: np.ndarray  #: (M, n) motions
-    F: np.ndarray  #: (M, n) reaction forces
-    vnorm: np.ndarray  #: (M,) |v|
-    fnorm: np.ndarray  #: (M,) |f|
-    kept_hypothesis: np.ndarray  #: (M,) index of the hypothesis of the contacts kept, -1 if none
-    by_kept: dict  #: frozenset of surfaces kept -> indices of the directions that keep them
-    _within: dict = field(default_factory=dict)
-    _partial: dict = field(default_factory=dict)  #: key -> (rows asked so far, their answers), (M,) each
-    _kept_in: dict = field(default_factory=dict)
-
-    @classmethod
-    def of(cls, hyp, normals: np.ndarray, D: np.ndarray, by_surfaces: dict, mu: float = 0.0) -> "_Motion":
-        V, F = np.zeros_like(D), np.zeros_like(D)
-        kept_h = np.full(len(D), -1)
-        by_kept: dict = {}
-        if mu > 0.0 and len(normals) == 1:  # one contact: all directions at once
-            V, F, active = widened_damper_many(D, normals[0], mu)
-            kept = frozenset(hyp.surfaces)
-            for key, rows in ((frozenset(), ~active), (kept, active)):
-                if rows.any():
-                    by_kept[key] = list(np.flatnonzero(rows))
-            kept_h[active] = by_surfaces.get(kept, -1)
-        else:
-            for j in range(len(D)):
-                v, f, act = friction_damper(D[j], normals, mu, convex=hyp.convex)
-                V[j], F[j] = v, f
-                kept = frozenset(hyp.surfaces[k] for k in act)
-                by_kept.setdefault(kept, []).append(j)
-                if kept:
-                    kept_h[j] = by_surfaces.get(kept, -1)
-        vnorm = np.linalg.norm(V, axis=1)
-        fnorm = np.linalg.norm(F, axis=1)
-        return cls(V, F, vnorm, fnorm, kept_h, {k: np.array(js) for k, js in by_kept.items()})
-
-    def __post_init__(self):
-        # asked for every (state, neighbour) pair: computed once per motion table
-        self.moving = self.vnorm > 1e-6  #: (M,) the part moves
-        self.Vhat = self.V / np.where(self.vnorm > 0, self.vnorm, 1.0)[:, None]  #: (M, n) unit motions
-        self.pushing = self.fnorm > 1e-9  #: (M,) the reaction is non-zero
-        #: (M, n) unit reactions where pushing (row by row the quotient :meth:`force_within` takes)
-        self.Fhat = self.F / np.where(self.pushing, self.fnorm, 1.0)[:, None]
-
-    def kept_in(self, hypotheses: frozenset) -> np.ndarray:
-        """(M,) whether the contacts kept form one of ``hypotheses`` (indices)."""
-        if hypotheses not in self._kept_in:
-            self._kept_in[hypotheses] = np.isin(self.kept_hypothesis, list(hypotheses))
-        return self._kept_in[hypotheses]
-
-    def force_within(self, key: str, region: np.ndarray, slack: float, rows: np.ndarray | None = None) -> np.ndarray:
-        """(M,) whether the reaction is non-zero and within ``slack`` (rad) of ``region`` (k, n).
-
-        With ``rows`` ((M,) bool) only those directions are asked: the answer holds there and is
-        ``False`` elsewhere (the callers AND it with ``rows``). The rows' angles are then taken from
-        a product of those rows alone, whose last bits may differ from the whole product's; where
-        any lies within :data:`EDGE` of ``slack`` the whole product is taken, as without ``rows``,
-        so the answers are the same bit for bit.
-        """
-        if key in self._within:
-            return self._within[key] if rows is None else self._within[key] & rows
-        if rows is None or 2 * np.count_nonzero(rows) > len(rows):
-            pushing = self.pushing
-            fhat = self.F[pushing] / self.fnorm[pushing][:, None]
-            ok = np.zeros(len(self.F), bool)
-            ok[pushing] = np.arccos(np.clip(np.max(fhat @ region.T, axis=1), -1.0, 1.0)) <= slack
-            self._within[key] = ok
-            self._partial.pop(key, None)
-            return ok if rows is None else ok & rows
-        if key not in self._partial:
-            self._partial[key] = (np.zeros(len(self.F), bool), np.zeros(len(self.F), bool))
-        asked, ok = self._partial[key]
-        idx = np.flatnonzero(rows & ~asked & self.pushing)
-        if len(idx):
-            ang = np.arccos(np.clip(np.max(self.Fhat[idx] @ region.T, axis=1), -1.0, 1.0))
-            if np.any(np.abs(ang - slack) <= EDGE):
-                return self.force_within(key, region, slack) & rows
-            ok[idx] = ang <= slack
-        asked |= rows
-        return ok & rows
-
-
 def _boundary_normals(part: Partition) -> dict[int, np.ndarray]:
     """For each SP, the outward (scaled) normals of the workspace faces it touches."""
     out: dict[int, list] = {}
@@ -191,12 +108,12 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
 
     by_surfaces = {frozenset(h.surfaces): i for i, h in enumerate(cs.hypotheses)}
     # damper motions per contact hypothesis and its normals (at a configuration of the state)
-    motion: dict[tuple[int, bytes], _Motion] = {}
+    motion: dict[tuple[int, bytes], DamperMotion] = {}
 
-    def dampers(h: int, normals: np.ndarray) -> "_Motion":
+    def dampers(h: int, normals: np.ndarray) -> "DamperMotion":
         key = (h, normals.tobytes())
         if key not in motion:
-            motion[key] = _Motion.of(cs.hypotheses[h], normals, D, by_surfaces, task.friction)
+            motion[key] = DamperMotion.of(cs.hypotheses[h], normals, D, by_surfaces, task.friction)
         return motion[key]
 
     states = {s.name: s for s in part.states}
@@ -226,7 +143,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> Trans
                 sp_normals[(sp, h)] = cs.normals_near(h, q_s)
             return sp_normals[(sp, h)]
 
-        def at(h: int) -> _Motion:
+        def at(h: int) -> DamperMotion:
             return dampers(h, normals(h))
 
         succ: dict[str, np.ndarray] = {}
@@ -359,60 +276,4 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
             hit = dampers(h2).force_within(c.name, rc, slack, todo & geometric)
             out |= hit
             todo &= ~hit
-    return out
-
-
-#: with rotational dofs, the central direction is the least turning one among the directions whose
-#: margin is at least this fraction of the set's largest (:func:`central_direction`)
-TURN_MARGIN_FRACTION = 0.5
-
-
-def central_direction(dirs, mask: np.ndarray, rotational=None) -> tuple[np.ndarray, float]:
-    """The direction of ``mask`` with the largest angular margin to its boundary, and that margin.
-
-    ``rotational`` (n,) bool marks the rotational dofs. When there are any, the direction returned
-    is, among those of the set whose margin is at least :data:`TURN_MARGIN_FRACTION` of the largest,
-    the one with the smallest rotational component (scaled; ties: the larger margin). Every direction
-    of the set is sound for the plan; a command that turns the part less keeps the run nearer the
-    measured orientation the plan was made for, where the widest-margin direction of a set made mostly
-    of turns drives the part into a tilt that the simulated (compliant) contacts let grow past the
-    workspace (BENCHMARKS.md, "Tasks with a rotational dof").
-    """
-    D = dirs.vectors
-    inside = np.flatnonzero(mask)
-    if len(inside) == 0:
-        raise ValueError("empty operator set")
-    outside = np.flatnonzero(~mask)
-    if len(outside) == 0:
-        return D[inside[0]], np.pi
-    cos = np.max(D[inside] @ D[outside].T, axis=1)
-    rotational = np.zeros(D.shape[1], bool) if rotational is None else np.asarray(rotational, bool)
-    if not rotational.any():
-        k = int(np.argmin(cos))
-        return D[inside[k]], float(np.arccos(np.clip(cos[k], -1, 1)))
-    margin = np.arccos(np.clip(cos, -1, 1))
-    cand = np.flatnonzero(margin >= TURN_MARGIN_FRACTION * margin.max() - 1e-12)
-    turn = np.round(np.linalg.norm(D[inside[cand]][:, rotational], axis=1), 3)
-    k = int(cand[np.lexsort((-margin[cand], turn))[0]])
-    return D[inside[k]], float(margin[k])
-
-
-def arcs_deg(dirs, mask: np.ndarray) -> list[tuple[float, float]]:
-    """2 dof: the operator set as arcs ``(from, to)`` in degrees, counter-clockwise."""
-    if dirs.n != 2 or not mask.any():
-        return []
-    ang = dirs.angles_deg()
-    m = len(mask)
-    if mask.all():
-        return [(0.0, 360.0)]
-    start = int(np.flatnonzero(~mask)[0])
-    out, run = [], None
-    for k in range(1, m + 1):
-        i = (start + k) % m
-        if mask[i] and run is None:
-            run = i
-        if run is not None and (not mask[i] or k == m):
-            last = (i - 1) % m if not mask[i] else i
-            out.append((round(float(ang[run]), 2), round(float(ang[last]), 2)))
-            run = None
     return out

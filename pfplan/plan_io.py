@@ -16,7 +16,7 @@ import numpy as np
 from pfplan.control_specs import specs_for
 from pfplan.errors import PlanFileError
 from pfplan.geometry import scale_length
-from pfplan.operators import arcs_deg
+from pfplan.operator_sets import arcs_deg
 from pfplan.pipeline import Analysis
 from pfplan.planner import Solution
 from pfplan.plan_model import (FORMAT, ControlSpecs, MalformedPlan, Plan, PlanFormation, PlanLoop, PlanOperator,

@@ -8,7 +8,7 @@ import numpy as np
 
 from pfplan.geometry import scale_length
 from pfplan.goals import describe
-from pfplan.operators import arcs_deg
+from pfplan.operator_sets import arcs_deg
 from pfplan.pipeline import Analysis
 from pfplan.planner import Solution
 from pfplan.spec import Task

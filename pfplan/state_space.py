@@ -28,7 +28,8 @@ import numpy as np
 from pfplan.cgraph import Frontiers
 from pfplan.friction import friction_damper
 from pfplan.directions import Directions
-from pfplan.operators import TransitionModel, central_direction
+from pfplan.operator_sets import central_direction
+from pfplan.operators import TransitionModel
 from pfplan.pfstates import Partition, PFState
 from pfplan.spec import Task
 

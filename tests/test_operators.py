@@ -107,7 +107,7 @@ def test_with_a_turn_the_central_direction_turns_least_among_the_wide_ones():
     lot; with the dof marked rotational the direction returned keeps at least half that margin and
     turns less, and with no rotational dof the answer is the plain one, bit for bit."""
     from pfplan.directions import candidate_directions
-    from pfplan.operators import TURN_MARGIN_FRACTION, central_direction
+    from pfplan.operator_sets import TURN_MARGIN_FRACTION, central_direction
 
     dirs = candidate_directions(3, 360)
     D = dirs.vectors
@@ -131,7 +131,7 @@ def test_force_within_on_some_rows_answers_as_on_all_rows_there():
     """The operators ask a damper table's force test only on the rows the rest of a rule leaves;
     those rows' answers are the whole product's, also for an angle at the slack itself (decided
     as a whole there)."""
-    from pfplan.operators import _Motion
+    from pfplan.damper_motion import DamperMotion
 
     rng = np.random.default_rng(3)
     M = 400
@@ -146,7 +146,7 @@ def test_force_within_on_some_rows_answers_as_on_all_rows_there():
     F[7] = 2.0 * (np.cos(slack) * region[0] + np.sin(slack) * np.cross(axis, region[0]))
 
     def table():
-        return _Motion(V=np.ones((M, 3)), F=F, vnorm=np.ones(M), fnorm=np.linalg.norm(F, axis=1),
+        return DamperMotion(V=np.ones((M, 3)), F=F, vnorm=np.ones(M), fnorm=np.linalg.norm(F, axis=1),
                        kept_hypothesis=-np.ones(M, int), by_kept={})
 
     whole = table().force_within("c", region, slack)

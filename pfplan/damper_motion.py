@@ -1,0 +1,103 @@
+"""The damper motion of one contact hypothesis under every candidate direction (DESIGN.md §4).
+
+:class:`DamperMotion` is the table the transition rules (:mod:`pfplan.operators`) ask of a
+hypothesis at a configuration: per direction the motion and the reaction of the generalized
+damper with the task's friction (:func:`pfplan.friction.friction_damper`), the contacts it keeps,
+and whether a reaction lies within a slack of a force region (:meth:`DamperMotion.force_within`,
+asked only on the rows a rule leaves, with the same answers bit for bit).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pfplan.friction import friction_damper, widened_damper_many
+
+#: :meth:`DamperMotion.force_within` on some rows: an angle this near (rad) the slack is decided as a whole
+EDGE = 1e-9
+
+
+@dataclass
+class DamperMotion:
+    """The damper motion of one hypothesis under every candidate direction, and what it keeps."""
+
+    V: np.ndarray  #: (M, n) motions
+    F: np.ndarray  #: (M, n) reaction forces
+    vnorm: np.ndarray  #: (M,) |v|
+    fnorm: np.ndarray  #: (M,) |f|
+    kept_hypothesis: np.ndarray  #: (M,) index of the hypothesis of the contacts kept, -1 if none
+    by_kept: dict  #: frozenset of surfaces kept -> indices of the directions that keep them
+    _within: dict = field(default_factory=dict)
+    _partial: dict = field(default_factory=dict)  #: key -> (rows asked so far, their answers), (M,) each
+    _kept_in: dict = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, hyp, normals: np.ndarray, D: np.ndarray, by_surfaces: dict, mu: float = 0.0) -> "DamperMotion":
+        V, F = np.zeros_like(D), np.zeros_like(D)
+        kept_h = np.full(len(D), -1)
+        by_kept: dict = {}
+        if mu > 0.0 and len(normals) == 1:  # one contact: all directions at once
+            V, F, active = widened_damper_many(D, normals[0], mu)
+            kept = frozenset(hyp.surfaces)
+            for key, rows in ((frozenset(), ~active), (kept, active)):
+                if rows.any():
+                    by_kept[key] = list(np.flatnonzero(rows))
+            kept_h[active] = by_surfaces.get(kept, -1)
+        else:
+            for j in range(len(D)):
+                v, f, act = friction_damper(D[j], normals, mu, convex=hyp.convex)
+                V[j], F[j] = v, f
+                kept = frozenset(hyp.surfaces[k] for k in act)
+                by_kept.setdefault(kept, []).append(j)
+                if kept:
+                    kept_h[j] = by_surfaces.get(kept, -1)
+        vnorm = np.linalg.norm(V, axis=1)
+        fnorm = np.linalg.norm(F, axis=1)
+        return cls(V, F, vnorm, fnorm, kept_h, {k: np.array(js) for k, js in by_kept.items()})
+
+    def __post_init__(self):
+        # asked for every (state, neighbour) pair: computed once per motion table
+        self.moving = self.vnorm > 1e-6  #: (M,) the part moves
+        self.Vhat = self.V / np.where(self.vnorm > 0, self.vnorm, 1.0)[:, None]  #: (M, n) unit motions
+        self.pushing = self.fnorm > 1e-9  #: (M,) the reaction is non-zero
+        #: (M, n) unit reactions where pushing (row by row the quotient :meth:`force_within` takes)
+        self.Fhat = self.F / np.where(self.pushing, self.fnorm, 1.0)[:, None]
+
+    def kept_in(self, hypotheses: frozenset) -> np.ndarray:
+        """(M,) whether the contacts kept form one of ``hypotheses`` (indices)."""
+        if hypotheses not in self._kept_in:
+            self._kept_in[hypotheses] = np.isin(self.kept_hypothesis, list(hypotheses))
+        return self._kept_in[hypotheses]
+
+    def force_within(self, key: str, region: np.ndarray, slack: float, rows: np.ndarray | None = None) -> np.ndarray:
+        """(M,) whether the reaction is non-zero and within ``slack`` (rad) of ``region`` (k, n).
+
+        With ``rows`` ((M,) bool) only those directions are asked: the answer holds there and is
+        ``False`` elsewhere (the callers AND it with ``rows``). The rows' angles are then taken from
+        a product of those rows alone, whose last bits may differ from the whole product's; where
+        any lies within :data:`EDGE` of ``slack`` the whole product is taken, as without ``rows``,
+        so the answers are the same bit for bit.
+        """
+        if key in self._within:
+            return self._within[key] if rows is None else self._within[key] & rows
+        if rows is None or 2 * np.count_nonzero(rows) > len(rows):
+            pushing = self.pushing
+            fhat = self.F[pushing] / self.fnorm[pushing][:, None]
+            ok = np.zeros(len(self.F), bool)
+            ok[pushing] = np.arccos(np.clip(np.max(fhat @ region.T, axis=1), -1.0, 1.0)) <= slack
+            self._within[key] = ok
+            self._partial.pop(key, None)
+            return ok if rows is None else ok & rows
+        if key not in self._partial:
+            self._partial[key] = (np.zeros(len(self.F), bool), np.zeros(len(self.F), bool))
+        asked, ok = self._partial[key]
+        idx = np.flatnonzero(rows & ~asked & self.pushing)
+        if len(idx):
+            ang = np.arccos(np.clip(np.max(self.Fhat[idx] @ region.T, axis=1), -1.0, 1.0))
+            if np.any(np.abs(ang - slack) <= EDGE):
+                return self.force_within(key, region, slack) & rows
+            ok[idx] = ang <= slack
+        asked |= rows
+        return ok & rows
