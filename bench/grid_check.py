@@ -20,7 +20,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from pfplan.contact_space import _classify_grid, _reach_box  # noqa: E402
-from pfplan.geometry import Scene  # noqa: E402
+from pfplan.fcl_scene import Scene  # noqa: E402
 from pfplan.spec import load_task  # noqa: E402
 
 

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pfplan.geometry import check_start
+from pfplan.fcl_scene import check_start
 from pfplan.pipeline import analyse, solve
 from pfplan.spec import load_task
 

@@ -14,14 +14,15 @@ from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from pfplan.dofs import ALL_DOFS, world_axes
-from pfplan.geometry import dof_scales, full_configuration, pose_from_q, rot_rpy
+from pfplan.geometry import dof_scales
+from pfplan.kinematics import full_configuration, pose_from_q, rot_rpy
 from pfplan.spec import Task
 
 
 def dof_axes_W(dofs: tuple[str, ...], q: np.ndarray, R_WM: np.ndarray | None = None) -> np.ndarray:
     """The world axis (n, 3) of each dof's joint at ``q``: translations along ``e_x, e_y, e_z``;
     with ``R_WM = Rz Ry Rx`` the rotations turn about ``e_z`` (rz), ``Rz e_y`` (ry) and
-    ``Rz Ry e_x = R_WM e_x`` (rx), the columns of ``pfplan.geometry.point_jacobian``'s rotations.
+    ``Rz Ry e_x = R_WM e_x`` (rx), the columns of ``pfplan.kinematics.point_jacobian``'s rotations.
     ``R_WM``: the part's rotation at ``q`` (``rot_rpy`` of its angles) when the caller has it.
 
     >>> dof_axes_W(("x", "rz", "ry"), np.array([0.1, np.pi / 2, 0.0])).round(12).tolist()
@@ -111,7 +112,7 @@ class ForceTorqueSensor(LeafSystem):
         return self.state_port.Eval(context)[:self._n][self._perm]
 
     def _full(self, q: np.ndarray) -> np.ndarray:
-        """``[x y z rx ry rz]`` (6,) of ``q`` (:func:`pfplan.geometry.full_configuration`)."""
+        """``[x y z rx ry rz]`` (6,) of ``q`` (:func:`pfplan.kinematics.full_configuration`)."""
         c = np.zeros(6)
         c[self._full_index] = q
         return c

@@ -19,7 +19,8 @@ import numpy as np
 
 from models.meshcat_text import text_mesh
 from pfplan.dofs import translation_W
-from pfplan.geometry import pose_from_q, shape_pose
+from pfplan.geometry import shape_pose
+from pfplan.kinematics import pose_from_q
 from pfplan.spec import Task
 
 ROOT = "/pfplan"

@@ -6,7 +6,7 @@ part frame; ``q`` is the pose ``X_WM``, DESIGN.md §2), E_i environment part i.
 The hand is a serial chain world → prismatic x → y → z → revolute rz → ry → rx → hand,
 holding only the task's dofs. The revolute order rz, ry, rx makes the chain's rotation
 ``Rz(rz) @ Ry(ry) @ Rx(rx)``, the fixed-axis roll-pitch-yaw of
-:func:`pfplan.geometry.pose_from_q`, so the joint positions *are* the task configuration
+:func:`pfplan.kinematics.pose_from_q`, so the joint positions *are* the task configuration
 ``q``. The moving part is welded to the hand (``X_HM = I``); the weld's reaction wrench is
 the F/T sensor. Environment parts are welded to the world at :func:`shape_pose`, shifted
 by the trial's true offset ``offset_W``, or displaced by its true pose ``X_WE`` when the

@@ -98,7 +98,7 @@ class _Pickler(pickle.Pickler):
         self._task = task
 
     def persistent_id(self, obj):
-        from pfplan.geometry import Scene
+        from pfplan.fcl_scene import Scene
 
         if obj is self._task:
             return "task"
@@ -117,7 +117,7 @@ class _Unpickler(pickle.Unpickler):
         if pid == "task":
             return self._task
         if pid == "scene":
-            from pfplan.geometry import Scene
+            from pfplan.fcl_scene import Scene
 
             if self._scene is None:
                 self._scene = Scene.from_task(self._task)

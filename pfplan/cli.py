@@ -250,7 +250,7 @@ def analysis_for(args, task, resolution: float | None = None):
 
 def cmd_check(args) -> int:
     from pfplan.errors import UnsupportedTaskError
-    from pfplan.geometry import check_start
+    from pfplan.fcl_scene import check_start
     from pfplan.pipeline import check_supported
     from pfplan.report import describe_meshes, describe_task
     from pfplan.spec import load_task

@@ -36,7 +36,9 @@ from pfplan.dofs import world_axis
 from pfplan.errors import GeometryError
 from pfplan.features import MOVING, BasicContact
 from pfplan.formations import find_formations
-from pfplan.geometry import Scene, dof_scales, full_configurations, part_vertices, rotations_rpy
+from pfplan.fcl_scene import Scene
+from pfplan.geometry import dof_scales, part_vertices
+from pfplan.kinematics import full_configurations, rotations_rpy
 from pfplan.oracle import ContactOracle
 from pfplan.spec import Task
 
@@ -324,7 +326,7 @@ def _reach_box(task: Task, part: int, domain: np.ndarray) -> np.ndarray | None:
 def _jacobian(task: Task, q: np.ndarray, p_W: np.ndarray, eps: float = 1e-7) -> np.ndarray:
     """``J = dp_W/dq`` (3, n) of a point fixed in the moving frame, by central differences.
 
-    :func:`pfplan.geometry.point_jacobian` is the exact one (the basic contacts use it).
+    :func:`pfplan.kinematics.point_jacobian` is the exact one (the basic contacts use it).
     The sampled surface normals still come from this one because the shipped plan files
     carry its rounding: the hybrid specs' force bases are written unrounded, and the
     chamfer task's differ by up to 1e-12 with the exact Jacobian.
@@ -373,7 +375,7 @@ def _classify_grid(oracle: ContactOracle, part: int, axes: list[np.ndarray], rot
 
     The grid is the product of ``axes`` (each evenly spaced); returns a bool array of its
     shape, equal to ``oracle.colliding_many`` at every point. With an oracle that offers
-    ``clearance_many`` and ``motion_radius`` (:class:`~pfplan.geometry.Scene`), the grid is
+    ``clearance_many`` and ``motion_radius`` (:class:`~pfplan.fcl_scene.Scene`), the grid is
     classified coarse to fine: a block of points is asked once, at its centre, and is
     settled when the certified clearance there exceeds how far any point of the moving part
     moves between the centre and the block's corners (``|dq_translations| + radius *
@@ -430,7 +432,7 @@ def build_contact_space(task: Task, resolution: float | None = None,
         Grid cell of measured configurations as a fraction of U (default: the task's
         ``planning.resolution``); the sampling grid's step is ``planning.surface_step``
         of it (default a half).
-    oracle : the collision queries (default: the task's FCL :class:`~pfplan.geometry.Scene`).
+    oracle : the collision queries (default: the task's FCL :class:`~pfplan.fcl_scene.Scene`).
 
     Raises
     ------

@@ -22,8 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pfplan.geometry import point_jacobian, pose_from_q
-from pfplan.kinematics import full_configurations, rotations_rpy
+from pfplan.kinematics import full_configurations, point_jacobian, pose_from_q, rotations_rpy
 
 #: the part index of the moving part in a :class:`Feature` (environment parts count from 0)
 MOVING = -1

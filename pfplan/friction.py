@@ -72,7 +72,7 @@ import numpy as np
 from scipy.optimize import nnls
 
 from pfplan.cones import damper
-from pfplan.geometry import point_jacobian
+from pfplan.kinematics import point_jacobian
 
 #: the reaction is taken to lie in the friction cone when NNLS leaves a residual below this
 STICK_TOL = 1e-9

@@ -24,7 +24,8 @@ import numpy as np
 
 from pfplan.dofs import ROTATIONAL, translation_W
 from pfplan.errors import GeometryError, TaskError
-from pfplan.geometry import Scene, dof_scales, part_vertices
+from pfplan.fcl_scene import Scene
+from pfplan.geometry import dof_scales, part_vertices
 from pfplan.spec import Task
 
 #: bisection tolerance of the first contact (m, scaled)

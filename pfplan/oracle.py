@@ -1,7 +1,7 @@
 """The contact oracle: the collision queries the contact space and the partition make.
 
 :class:`ContactOracle` is what the planner asks of the geometry; the FCL scene
-(:class:`pfplan.geometry.Scene`) implements it, and so does :class:`HalfSpaceOracle`, an
+(:class:`pfplan.fcl_scene.Scene`) implements it, and so does :class:`HalfSpaceOracle`, an
 analytic fake (a moving polytope against planes) with which unit tests check exact
 values fast and without FCL.
 
@@ -18,7 +18,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from pfplan.features import MOVING, Feature, Polytope
-from pfplan.geometry import pose_from_q
+from pfplan.kinematics import pose_from_q
 
 
 @dataclass(frozen=True)
@@ -37,7 +37,7 @@ class ContactOracle(Protocol):
     """Collision and contact queries at configurations of the moving part.
 
     An oracle may also offer ``clearance_many(Q, part)`` (certified clearances, m) and
-    ``motion_radius`` (m), as :class:`pfplan.geometry.Scene` does; with them the contact
+    ``motion_radius`` (m), as :class:`pfplan.fcl_scene.Scene` does; with them the contact
     space classifies its grid coarse to fine under rotation (:func:`pfplan.contact_space._classify_grid`).
     """
 

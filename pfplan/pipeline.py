@@ -16,7 +16,7 @@ import numpy as np
 from pfplan.cgraph import Frontiers, build_cgraph, frontiers
 from pfplan.contact_space import ContactSpace, build_contact_space
 from pfplan.errors import UnknownStateError, UnsupportedTaskError
-from pfplan.geometry import Scene, check_start
+from pfplan.fcl_scene import Scene, check_start
 from pfplan.operators import TransitionModel, build_transitions
 from pfplan.pfstates import Partition, build_partition
 from pfplan.planner import Solution, plan

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pfplan.dofs import present_axes, translation_W
-from pfplan.geometry import full_configuration, pose_from_q, rot_rpy
+from pfplan.kinematics import full_configuration, pose_from_q, rot_rpy
 from pfplan.spec import ALL_DOFS, Task
 
 #: the modes ``pfplan compare`` runs besides the planner's (spec.MODES): what a user without pfplan does
@@ -135,7 +135,7 @@ def environment_pose(task: Task, offset) -> np.ndarray:
 def configuration_of_pose(dofs: tuple[str, ...], X: np.ndarray) -> np.ndarray:
     """The configuration ``q`` (n,) of a pose ``X`` (4, 4) whose rotation the task's dofs can make.
 
-    The inverse of :func:`pfplan.geometry.pose_from_q` (roll-pitch-yaw ``Rz Ry Rx``, away from
+    The inverse of :func:`pfplan.kinematics.pose_from_q` (roll-pitch-yaw ``Rz Ry Rx``, away from
     ``ry = ±90°``); components outside the task's dofs are dropped.
     """
     R = np.asarray(X, float)[:3, :3]

@@ -14,7 +14,7 @@ import copy
 import numpy as np
 
 from pfplan.cones import damper
-from pfplan.geometry import Scene
+from pfplan.fcl_scene import Scene
 
 #: distance (m) the part is lifted off the surfaces it touches before FCL is asked about others
 LIFT = 1e-7

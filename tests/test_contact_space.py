@@ -33,7 +33,7 @@ def test_surfaces_whose_planes_cross_beyond_their_samples_form_no_formation():
     from pfplan.contact_space import Surface
     from pfplan.formations import find_formations
     from pfplan.features import MOVING, BasicContact
-    from pfplan.geometry import Scene
+    from pfplan.fcl_scene import Scene
 
     task = _narrow_slot(0.000275)
     scene = Scene.from_task(task)
@@ -134,7 +134,7 @@ def test_coarse_to_fine_grid_classification_matches_every_point_under_rotation()
     for each part of a rotating task (peg tilted across the rim's corner, the hole, the bottom),
     and the blocks must have saved queries."""
     from pfplan.contact_space import _classify_grid
-    from pfplan.geometry import Scene
+    from pfplan.fcl_scene import Scene
     from pfplan.spec import load_task
 
     task = load_task(ROOT / "tasks" / "peg_hole_3dof.yaml")
@@ -155,7 +155,7 @@ def test_clearance_certificates_hold_for_random_motions():
     """A clearance c > 0 at q (apart by at least c) and c < 0 (overlapping by at least -c) must
     survive every motion that moves no point of the peg by more than |c| (the bound of
     ``Scene.motion_radius``)."""
-    from pfplan.geometry import Scene
+    from pfplan.fcl_scene import Scene
     from pfplan.spec import load_task
 
     task = load_task(ROOT / "tasks" / "peg_hole_3dof.yaml")

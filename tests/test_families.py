@@ -104,7 +104,7 @@ def test_corner_tasks_keep_the_block_outside_the_walls_at_the_start():
     for i in range(6):
         doc = corner_task(np.random.default_rng([3, i]), i)
         task = task_from_dict(doc)
-        from pfplan.geometry import check_start
+        from pfplan.fcl_scene import check_start
 
         check_start(task)  # raises when the start is inside an obstacle
 

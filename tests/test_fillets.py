@@ -14,8 +14,9 @@ import yaml
 from conftest import ROOT
 from pfplan.cli import main
 from pfplan.errors import GeometryError, TaskError
+from pfplan.fcl_scene import Scene
 from pfplan.fillets import sharpen
-from pfplan.geometry import Scene, mesh_info
+from pfplan.geometry import mesh_info
 from pfplan.pipeline import analyse
 from pfplan.spec import load_task
 from test_meshes import _assert_same_states_and_cgraph

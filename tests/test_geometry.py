@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pfplan.features import Polytope
-from pfplan.geometry import point_jacobian, pose_from_q
+from pfplan.kinematics import point_jacobian, pose_from_q
 
 CHAINS = [("x", "y"), ("x", "y", "rz"), ("x", "z", "ry"), ("rx",), ("x", "y", "z", "rx", "ry", "rz"),
           ("rz", "ry", "rx", "x"), ("y", "rx", "rz")]

@@ -13,7 +13,8 @@ import yaml
 from conftest import ROOT
 from pfplan.cli import main
 from pfplan.errors import GeometryError
-from pfplan.geometry import Scene, mesh_decomposition
+from pfplan.fcl_scene import Scene
+from pfplan.geometry import mesh_decomposition
 from pfplan.meshes import decompose, deviation, exact_pieces, mesh_key, read_mesh
 from pfplan.pipeline import analyse
 from pfplan.spec import load_task

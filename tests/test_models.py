@@ -171,7 +171,7 @@ def test_recording_is_self_contained_with_animation(corner, tmp_path):
 
 
 def test_six_dof_chain_matches_pose_from_q_and_all_shapes_build(tmp_path):
-    from pfplan.geometry import pose_from_q
+    from pfplan.kinematics import pose_from_q
 
     obj = tmp_path / "tet.obj"
     obj.write_text("v 0 0 0\nv 0.02 0 0\nv 0 0.02 0\nv 0 0 0.02\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
@@ -201,7 +201,7 @@ def test_six_dof_chain_matches_pose_from_q_and_all_shapes_build(tmp_path):
     assert np.allclose(scene.diagram.GetOutputPort("generalized_force").Eval(ctx), 0.0)
     # the wrench → generalized force map is the rpy Jacobian of DESIGN §2, torques over L:
     # rz turns about e_z, ry about Rz e_y, rx about Rz Ry e_x (fixed axes, x then y then z)
-    from pfplan.geometry import rot_rpy
+    from pfplan.kinematics import rot_rpy
 
     tau_W, f_W = np.array([0.3, -0.2, 0.5]), np.array([1.0, 2.0, -3.0])
     Q = scene.sensor._map(scene.sensor.GetMyContextFromRoot(ctx), tau_W, f_W)

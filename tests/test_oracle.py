@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from conftest import ROOT
+from pfplan.fcl_scene import Scene
 from pfplan.features import MOVING, BasicContact, Feature
-from pfplan.geometry import Scene
 from pfplan.oracle import ContactOracle, HalfSpaceOracle
 from pfplan.spec import load_task
 

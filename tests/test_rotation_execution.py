@@ -24,7 +24,9 @@ from pydrake.systems.analysis import Simulator  # noqa: E402
 from controllers.command import Command, constant_policy  # noqa: E402
 from models.scene import admittance_loop_gain, build_scene  # noqa: E402
 from models.trial import run_trial  # noqa: E402
-from pfplan.geometry import Scene, dof_scales, point_jacobian, pose_from_q  # noqa: E402
+from pfplan.fcl_scene import Scene  # noqa: E402
+from pfplan.geometry import dof_scales  # noqa: E402
+from pfplan.kinematics import point_jacobian, pose_from_q  # noqa: E402
 from pfplan.spec import load_task  # noqa: E402
 from pfplan.trials import configuration_of_pose, draw_trial, environment_pose, true_configuration  # noqa: E402
 

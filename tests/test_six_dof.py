@@ -16,7 +16,9 @@ import numpy as np
 import pytest
 
 from pfplan.cli import main
-from pfplan.geometry import Scene, dof_scales, point_jacobian, pose_from_q, rot_rpy
+from pfplan.fcl_scene import Scene
+from pfplan.geometry import dof_scales
+from pfplan.kinematics import point_jacobian, pose_from_q, rot_rpy
 from pfplan.nominal import nominal_goal
 from pfplan.spec import load_task
 from pfplan.trials import draw_trial, environment_pose, rotation_centre, true_configuration

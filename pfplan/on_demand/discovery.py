@@ -56,7 +56,7 @@ class Discovery:
     Parameters
     ----------
     task : the task (translational or not; the lattice is in dof units).
-    oracle : the collision queries (FCL :class:`~pfplan.geometry.Scene` for a task).
+    oracle : the collision queries (FCL :class:`~pfplan.fcl_scene.Scene` for a task).
     """
 
     def __init__(self, task: Task, oracle: ContactOracle):

@@ -28,7 +28,7 @@ from scipy.spatial import cKDTree
 from pfplan.contact_space import FREE, ContactSpace, Hypothesis, Surface
 from pfplan.directions import candidate_directions
 from pfplan.errors import GeometryError, UnsupportedTaskError
-from pfplan.geometry import Scene
+from pfplan.fcl_scene import Scene
 from pfplan.on_demand.discovery import Discovery, require_contacts
 from pfplan.on_demand.labelling import ContactModel
 from pfplan.on_demand.slices import SliceModel

@@ -14,7 +14,7 @@ import time
 from dataclasses import asdict
 from typing import Callable
 
-from pfplan.geometry import Scene, check_start
+from pfplan.fcl_scene import Scene, check_start
 from pfplan.on_demand.exploration import Exploration, ExplorationStats
 from pfplan.spec import Task
 from pfplan.state_space import DenseStateSpace
