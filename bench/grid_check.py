@@ -3,7 +3,7 @@
     .venv/bin/python bench/grid_check.py tasks/peg_hole_3dof.yaml [--parts 0 1 2]
 
 For each environment part of a task: the contact space's sampling grid (its reach box),
-classified by ``pfplan.contact_space._classify_grid`` (certified clearances, blocks) and by
+classified by ``pfplan.boundary_search.classify_grid`` (certified clearances, blocks) and by
 ``Scene.colliding_many`` at every point; prints the points, the FCL queries each way, and
 the number of points where they differ (it must be 0).
 """
@@ -19,7 +19,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pfplan.contact_space import _classify_grid, _reach_box  # noqa: E402
+from pfplan.boundary_search import classify_grid, reach_box  # noqa: E402
 from pfplan.fcl_scene import Scene  # noqa: E402
 from pfplan.spec import load_task  # noqa: E402
 
@@ -37,12 +37,12 @@ def main(argv=None) -> int:
     step = task.planning.surface_step * task.planning.resolution * U
     bad = 0
     for part in args.parts if args.parts is not None else range(len(task.environment)):
-        box = _reach_box(task, part, domain)
+        box = reach_box(task, part, domain)
         if box is None:
             continue
         axes = [np.arange(lo - step[i], hi + 2 * step[i], step[i]) for i, (lo, hi) in enumerate(box)]
         q0, t0 = scene.queries, time.perf_counter()
-        fast = _classify_grid(scene, part, axes, task.rotational)
+        fast = classify_grid(scene, part, axes, task.rotational)
         q1, t1 = scene.queries, time.perf_counter()
         pts = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
         full = scene.colliding_many(pts, part).reshape(fast.shape)

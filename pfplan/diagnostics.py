@@ -109,7 +109,7 @@ def lost_at(an, finer: float) -> list[str]:
     One sentence per C-surface or formation present at ``finer`` only (matched by part
     and normal), with its number of samples there.
     """
-    from pfplan.contact_space import build_contact_space
+    from pfplan.contact_sampling import build_contact_space
 
     fine = build_contact_space(an.task, finer)
     here_s, here_f = _surface_keys(an.cs), _formation_keys(an.cs)

@@ -38,7 +38,7 @@ class ContactOracle(Protocol):
 
     An oracle may also offer ``clearance_many(Q, part)`` (certified clearances, m) and
     ``motion_radius`` (m), as :class:`pfplan.fcl_scene.Scene` does; with them the contact
-    space classifies its grid coarse to fine under rotation (:func:`pfplan.contact_space._classify_grid`).
+    space classifies its grid coarse to fine under rotation (:func:`pfplan.boundary_search.classify_grid`).
     """
 
     queries: int  #: number of queries answered so far (a cost measure)

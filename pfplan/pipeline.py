@@ -14,7 +14,8 @@ import networkx as nx
 import numpy as np
 
 from pfplan.cgraph import Frontiers, build_cgraph, frontiers
-from pfplan.contact_space import ContactSpace, build_contact_space
+from pfplan.contact_sampling import build_contact_space
+from pfplan.contact_space import ContactSpace
 from pfplan.errors import UnknownStateError, UnsupportedTaskError
 from pfplan.fcl_scene import Scene, check_start
 from pfplan.operators import TransitionModel, build_transitions

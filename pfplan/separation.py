@@ -12,7 +12,7 @@ which hold every face normal of the Minkowski difference; so
   reached along one of its face normals, and no other axis gives less).
 
 The contact space uses these to settle blocks of its sampling grid without asking FCL
-(:func:`pfplan.contact_space._classify_grid`): FCL's unsigned ``distance`` between boxes
+(:func:`pfplan.boundary_search.classify_grid`): FCL's unsigned ``distance`` between boxes
 can overestimate the distance (a peg 2 mm from a rim's corner was reported 9.2 mm away,
 its nearest points 9 mm apart along the boxes' common depth axis), and its penetration
 depth is not exact for ``Convex``, so neither can certify a block.

@@ -6,7 +6,7 @@ import numpy as np
 import yaml
 
 from conftest import ROOT
-from pfplan.contact_space import build_contact_space
+from pfplan.contact_sampling import build_contact_space
 from pfplan.spec import task_from_dict
 
 
@@ -130,10 +130,10 @@ def test_labels_equal_the_query_of_every_hypothesis_on_the_shipped_tasks(shipped
 
 def test_coarse_to_fine_grid_classification_matches_every_point_under_rotation():
     """With a rotational dof the sampling grid is classified by blocks settled from certified
-    clearances (``_classify_grid``); every point must come out as ``colliding_many`` says,
+    clearances (``classify_grid``); every point must come out as ``colliding_many`` says,
     for each part of a rotating task (peg tilted across the rim's corner, the hole, the bottom),
     and the blocks must have saved queries."""
-    from pfplan.contact_space import _classify_grid
+    from pfplan.boundary_search import classify_grid
     from pfplan.fcl_scene import Scene
     from pfplan.spec import load_task
 
@@ -143,7 +143,7 @@ def test_coarse_to_fine_grid_classification_matches_every_point_under_rotation()
     pts = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
     for part in range(len(task.environment)):
         before = scene.queries
-        fast = _classify_grid(scene, part, axes, task.rotational, block=8)
+        fast = classify_grid(scene, part, axes, task.rotational, block=8)
         asked = scene.queries - before
         full = scene.colliding_many(pts, part).reshape(fast.shape)
         assert 0 < full.sum() < full.size  # the grid crosses this part's boundary

@@ -107,7 +107,7 @@ def test_a_rotating_block_on_a_floor_has_one_curved_surface_per_touching_edge():
 
     Turned one way the block stands on one bottom edge, turned the other way on the other;
     each edge on the floor is one C-surface whose generalized normal varies along it."""
-    from pfplan.contact_space import build_contact_space
+    from pfplan.contact_sampling import build_contact_space
     from pfplan.spec import task_from_dict
 
     task = task_from_dict({

@@ -20,7 +20,7 @@ from itertools import product
 
 import numpy as np
 
-from pfplan.contact_space import _classify_grid as classify_grid  # the dense sampling's classification
+from pfplan.boundary_search import classify_grid  # the dense sampling's classification
 from pfplan.errors import GeometryError
 from pfplan.features import MOVING, BasicContact, Feature
 from pfplan.dofs import world_axis
