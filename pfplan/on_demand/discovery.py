@@ -20,7 +20,7 @@ from itertools import product
 
 import numpy as np
 
-from pfplan.contact_space import _classify_grid as classify_grid  # the dense sampling's classification
+from pfplan.boundary_search import classify_grid  # the dense sampling's classification
 from pfplan.errors import GeometryError
 from pfplan.features import MOVING, BasicContact, Feature
 from pfplan.dofs import world_axis
@@ -56,7 +56,7 @@ class Discovery:
     Parameters
     ----------
     task : the task (translational or not; the lattice is in dof units).
-    oracle : the collision queries (FCL :class:`~pfplan.geometry.Scene` for a task).
+    oracle : the collision queries (FCL :class:`~pfplan.fcl_scene.Scene` for a task).
     """
 
     def __init__(self, task: Task, oracle: ContactOracle):
