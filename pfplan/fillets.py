@@ -28,7 +28,7 @@ The sharp part differs from the real one by at most ``tolerance``. The planner a
 (``models.scene``) both use the sharp part (the same convex pieces), as for any mesh.
 
 The tolerance is the mesh part's ``fillet_tolerance`` (task file), by default a tenth of the
-planning grid's smallest translational cell (:func:`pfplan.spec.default_fillet_tolerance`).
+planning grid's smallest translational cell (:func:`pfplan.part_schema.default_fillet_tolerance`).
 
 Units: metres, shape frame.
 """

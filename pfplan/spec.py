@@ -15,34 +15,15 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from pfplan.dofs import ALL_DOFS, ROTATIONAL
 from pfplan.errors import TaskError
+from pfplan.part_schema import Part, default_fillet_tolerance, part_from_dict
 from pfplan.spiral import Spiral, parse_spiral
-from pfplan.task_yaml import parse_yaml, show as _show
+from pfplan.task_checks import fail, mapping, number, string, vector
+from pfplan.task_yaml import parse_yaml
 
-SHAPES = ("box", "cylinder", "convex", "mesh")
 #: the control modes that execute operators (DESIGN.md §6); the plan file has a spec for each
 MODES = ("damping", "stiffness", "hybrid")
-
-
-@dataclass(frozen=True)
-class Part:
-    """A rigid part: its shape and the pose of the shape in the part's frame."""
-
-    name: str  #: unique name, used by ``goal.contacts``
-    shape: str  #: one of :data:`SHAPES`
-    size: tuple[float, ...] = ()  #: box: full sizes (3); cylinder: radius, length
-    position: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: shape origin in the part frame (m)
-    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)  #: shape rotation in the part frame (rad)
-    vertices: tuple[tuple[float, float, float], ...] = ()  #: convex: hull points in the shape frame (m)
-    file: str | None = None  #: mesh: path of an OBJ or STL file, absolute after loading
-    scale: float = 1.0  #: mesh: factor from the file's units to metres (0.001 for millimetres)
-    #: mesh: faces narrower than this (m) round an edge and are merged into it, if the sharp edge stands at
-    #: most this far from the mesh (:mod:`pfplan.fillets`); 0: none. The task resolves it (see
-    #: :func:`default_fillet_tolerance`); ``None`` (a part built outside a task) means 0
-    fillet_tolerance: float | None = None
 
 
 @dataclass(frozen=True)
@@ -144,128 +125,9 @@ class Task:
 # --------------------------------------------------------------------------- readers
 
 
-def _fail(key: str, value: Any, allowed: str) -> TaskError:
-    return TaskError(f"{key}: {allowed}, got {_show(value)}")
-
-
-def _mapping(value: Any, key: str, allowed_keys: tuple[str, ...], required: tuple[str, ...] = ()) -> dict:
-    if not isinstance(value, dict):
-        raise _fail(key, value, "expected a mapping")
-    for k in value:
-        if k not in allowed_keys:
-            name = k if isinstance(k, str) and k.isprintable() and k.strip() == k and k else repr(k)
-            where = f"{key}.{name}" if key else name
-            raise TaskError(f"{where}: unknown key; allowed keys here: {', '.join(allowed_keys)}")
-    for k in required:
-        if k not in value:
-            where = f"{key}.{k}" if key else k
-            raise TaskError(f"{where}: missing (required)")
-    return value
-
-
-def _number(value: Any, key: str, minimum: float | None = None, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise _fail(key, value, "expected a number")
-    if positive and value <= 0:
-        raise _fail(key, value, "expected a positive number")
-    if minimum is not None and value < minimum:
-        raise _fail(key, value, f"expected a number >= {minimum}")
-    return float(value)
-
-
-def _vector(value: Any, key: str, length: int | None, what: str = "numbers", nonneg: bool = False,
-            positive: bool = False) -> tuple[float, ...]:
-    if not isinstance(value, (list, tuple)) or any(
-        isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in value
-    ):
-        raise _fail(key, value, f"expected a list of {length if length else ''} {what}".replace("  ", " "))
-    if length is not None and len(value) != length:
-        raise _fail(key, list(value), f"expected {length} {what}")
-    if positive and any(v <= 0 for v in value):
-        raise _fail(key, list(value), "expected positive numbers")
-    if nonneg and any(v < 0 for v in value):
-        raise _fail(key, list(value), "expected numbers >= 0")
-    return tuple(float(v) for v in value)
-
-
-def _rank(rows: list[list[float]], tol: float = 1e-9) -> int:
-    """Numerical rank of a few 3-vectors."""
-    return int(np.linalg.matrix_rank(np.asarray(rows, dtype=float), tol=tol)) if rows else 0
-
-
-def _string(value: Any, key: str) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise _fail(key, value, "expected a non-empty string")
-    return value
-
-
-_PART_KEYS = ("name", "shape", "size", "position", "rpy", "vertices", "file", "scale", "fillet_tolerance")
-
-
-def _part(value: Any, key: str, base: Path | None) -> Part:
-    d = _mapping(value, key, _PART_KEYS, required=("name", "shape"))
-    name = _string(d["name"], f"{key}.name")
-    shape = d["shape"]
-    if shape not in SHAPES:
-        raise _fail(f"{key}.shape", shape, f"expected one of {', '.join(SHAPES)}")
-    position = _vector(d.get("position", [0, 0, 0]), f"{key}.position", 3)
-    rpy = _vector(d.get("rpy", [0, 0, 0]), f"{key}.rpy", 3)
-    size: tuple[float, ...] = ()
-    vertices: tuple[tuple[float, float, float], ...] = ()
-    file = None
-    scale = 1.0
-    fillet_tolerance = None
-    if shape == "box":
-        if "size" not in d:
-            raise TaskError(f"{key}.size: missing (a box needs its 3 full sizes)")
-        size = _vector(d["size"], f"{key}.size", 3, "numbers for a box", positive=True)
-    elif shape == "cylinder":
-        if "size" not in d:
-            raise TaskError(f"{key}.size: missing (a cylinder needs radius and length)")
-        size = _vector(d["size"], f"{key}.size", 2, "numbers for a cylinder (radius, length)", positive=True)
-    elif shape == "convex":
-        raw = d.get("vertices")
-        if not isinstance(raw, (list, tuple)) or len(raw) < 4:
-            raise _fail(f"{key}.vertices", raw, "expected a list of at least 4 [x, y, z] points")
-        vertices = tuple(_vector(v, f"{key}.vertices[{i}]", 3) for i, v in enumerate(raw))
-        pts = [[c - o for c, o in zip(v, vertices[0])] for v in vertices[1:]]
-        if _rank(pts) < 3:
-            raise _fail(f"{key}.vertices", [list(v) for v in vertices[:4]] + (["..."] if len(vertices) > 4 else []),
-                        "expected points that enclose a volume (these lie in a plane or on a line)")
-    else:  # mesh
-        raw = d.get("file")
-        if not isinstance(raw, str):
-            raise _fail(f"{key}.file", raw, "expected the path of an OBJ or STL file, relative to the task file")
-        path = (base / raw) if base is not None and not Path(raw).is_absolute() else Path(raw)
-        if not path.is_file():
-            raise _fail(f"{key}.file", raw, "expected an existing OBJ or STL file")
-        if path.suffix.lower() not in (".obj", ".stl"):
-            raise _fail(f"{key}.file", raw, "expected an OBJ or STL file (suffix .obj or .stl)")
-        file = str(path.resolve())
-        scale = _number(d.get("scale", 1.0), f"{key}.scale", positive=True)
-        if "fillet_tolerance" in d:
-            fillet_tolerance = _number(d["fillet_tolerance"], f"{key}.fillet_tolerance", minimum=0.0)
-    for k, needed in (("size", ("box", "cylinder")), ("vertices", ("convex",)), ("file", ("mesh",)),
-                      ("scale", ("mesh",)), ("fillet_tolerance", ("mesh",))):
-        if k in d and shape not in needed:
-            raise TaskError(f"{key}.{k}: not used by shape {shape!r} (only by {', '.join(needed)})")
-    return Part(name=name, shape=shape, size=size, position=position, rpy=rpy, vertices=vertices, file=file,
-                scale=scale, fillet_tolerance=fillet_tolerance)
-
-
-def default_fillet_tolerance(planning: Planning, position: tuple[float, ...], rotational: tuple[bool, ...]) -> float:
-    """The fillet tolerance of a mesh part that gives none (m): a tenth of the planning grid's smallest
-    translational cell (``planning.resolution`` x the position uncertainty), and at least
-    ``planning.mesh_tolerance``. Geometry that moves by less than a tenth of a cell moves the
-    C-surfaces by less than the partition resolves; the trials draw the environment's true position
-    within the (ten times larger) uncertainty anyway."""
-    cells = [planning.resolution * u for u, rot in zip(position, rotational) if not rot]
-    return max(planning.mesh_tolerance, min(cells) / 10) if cells else planning.mesh_tolerance
-
-
 def _goal(value: Any, dofs: list[str], env_names: list[str]) -> Goal:
     """``goal: {contacts: [part, ...], region: {dof: [lo, hi], ...}}``, one or both (DESIGN.md §8)."""
-    g = _mapping(value, "goal", ("contacts", "region"))
+    g = mapping(value, "goal", ("contacts", "region"))
     if not g:
         raise TaskError("goal: missing contacts or region (say which parts must be touched, or a box of "
                         "configurations such as region: {z: [-0.012, -0.009]})")
@@ -273,23 +135,23 @@ def _goal(value: Any, dofs: list[str], env_names: list[str]) -> Goal:
     if "contacts" in g:
         contacts = g["contacts"]
         if not isinstance(contacts, list) or not contacts or not all(isinstance(c, str) for c in contacts):
-            raise _fail("goal.contacts", contacts, "expected a non-empty list of environment part names")
+            raise fail("goal.contacts", contacts, "expected a non-empty list of environment part names")
         for c in contacts:
             if c not in env_names:
-                raise _fail("goal.contacts", c, f"unknown part; environment parts: {', '.join(env_names)}")
+                raise fail("goal.contacts", c, f"unknown part; environment parts: {', '.join(env_names)}")
         if len(set(contacts)) != len(contacts):
-            raise _fail("goal.contacts", contacts, "each part once")
+            raise fail("goal.contacts", contacts, "each part once")
     region = None
     if "region" in g:
-        r = _mapping(g["region"], "goal.region", tuple(dofs))
+        r = mapping(g["region"], "goal.region", tuple(dofs))
         if not r:
-            raise _fail("goal.region", {}, f"expected ranges for some of the dofs {', '.join(dofs)}")
+            raise fail("goal.region", {}, f"expected ranges for some of the dofs {', '.join(dofs)}")
         bounds = []
         for x in dofs:
             if x in r:
-                lo, hi = _vector(r[x], f"goal.region.{x}", 2, "numbers [low, high]")
+                lo, hi = vector(r[x], f"goal.region.{x}", 2, "numbers [low, high]")
                 if not lo < hi:
-                    raise _fail(f"goal.region.{x}", [lo, hi], "expected low < high")
+                    raise fail(f"goal.region.{x}", [lo, hi], "expected low < high")
                 bounds.append((lo, hi))
             else:
                 bounds.append((-math.inf, math.inf))
@@ -313,67 +175,67 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
         The first problem found, as one line naming the key.
     """
     base = Path(source).parent if source else None
-    d = _mapping(data, "", _TOP_KEYS, required=("name", "dofs", "moving", "environment", "start", "goal",
+    d = mapping(data, "", _TOP_KEYS, required=("name", "dofs", "moving", "environment", "start", "goal",
                                                  "uncertainty"))
-    name = _string(d["name"], "name")
+    name = string(d["name"], "name")
     summary = d.get("summary", "")
     if not isinstance(summary, str):
-        raise _fail("summary", summary, "expected a string")
+        raise fail("summary", summary, "expected a string")
 
     dofs = d["dofs"]
     if not isinstance(dofs, list) or not all(isinstance(x, str) for x in dofs):
-        raise _fail("dofs", dofs, f"expected a list of dof names from {' '.join(ALL_DOFS)}")
+        raise fail("dofs", dofs, f"expected a list of dof names from {' '.join(ALL_DOFS)}")
     for x in dofs:
         if x not in ALL_DOFS:
-            raise _fail("dofs", x, f"unknown dof; allowed: {' '.join(ALL_DOFS)}")
+            raise fail("dofs", x, f"unknown dof; allowed: {' '.join(ALL_DOFS)}")
     for x in dofs:
         if dofs.count(x) > 1:
-            raise _fail("dofs", dofs, f"dof {x!r} is repeated; list each dof once")
+            raise fail("dofs", dofs, f"dof {x!r} is repeated; list each dof once")
     if not 2 <= len(dofs) <= 6:
-        raise _fail("dofs", dofs, "expected 2 to 6 dofs")
+        raise fail("dofs", dofs, "expected 2 to 6 dofs")
     n = len(dofs)
 
-    moving = _part(d["moving"], "moving", base)
+    moving = part_from_dict(d["moving"], "moving", base)
     env_raw = d["environment"]
     if not isinstance(env_raw, list) or not env_raw:
-        raise _fail("environment", env_raw, "expected a non-empty list of parts")
-    environment = tuple(_part(p, f"environment[{i}]", base) for i, p in enumerate(env_raw))
+        raise fail("environment", env_raw, "expected a non-empty list of parts")
+    environment = tuple(part_from_dict(p, f"environment[{i}]", base) for i, p in enumerate(env_raw))
     names = [moving.name] + [p.name for p in environment]
     for nm in names:
         if names.count(nm) > 1:
-            raise _fail("environment", nm, "part names must be unique (moving part included)")
+            raise fail("environment", nm, "part names must be unique (moving part included)")
 
-    st = _mapping(d["start"], "start", ("configuration", "spread"), required=("configuration",))
+    st = mapping(d["start"], "start", ("configuration", "spread"), required=("configuration",))
     start = Start(
-        configuration=_vector(st["configuration"], "start.configuration", n, f"numbers (one per dof {dofs})"),
-        spread=_vector(st.get("spread", [0.0] * n), "start.spread", n, "numbers >= 0", nonneg=True),
+        configuration=vector(st["configuration"], "start.configuration", n, f"numbers (one per dof {dofs})"),
+        spread=vector(st.get("spread", [0.0] * n), "start.spread", n, "numbers >= 0", nonneg=True),
     )
 
     goal = _goal(d["goal"], dofs, [p.name for p in environment])
 
-    u = _mapping(d["uncertainty"], "uncertainty", ("position", "force_magnitude", "force_angle"),
+    u = mapping(d["uncertainty"], "uncertainty", ("position", "force_magnitude", "force_angle"),
                  required=("position", "force_magnitude", "force_angle"))
     uncertainty = Uncertainty(
-        position=_vector(u["position"], "uncertainty.position", n, "positive numbers"),
-        force_magnitude=_number(u["force_magnitude"], "uncertainty.force_magnitude", minimum=0.0),
-        force_angle=_number(u["force_angle"], "uncertainty.force_angle", minimum=0.0),
+        position=vector(u["position"], "uncertainty.position", n, "positive numbers"),
+        force_magnitude=number(u["force_magnitude"], "uncertainty.force_magnitude", minimum=0.0),
+        force_angle=number(u["force_angle"], "uncertainty.force_angle", minimum=0.0),
     )
     if any(v <= 0 for v in uncertainty.position):
-        raise _fail("uncertainty.position", list(uncertainty.position),
+        raise fail("uncertainty.position", list(uncertainty.position),
                     f"expected positive numbers (a dof known exactly is {_FIXED_DOF})")
     if uncertainty.force_angle >= math.pi / 4:
-        raise _fail("uncertainty.force_angle", uncertainty.force_angle, "expected an angle below pi/4 rad")
+        raise fail("uncertainty.force_angle", uncertainty.force_angle, "expected an angle below pi/4 rad")
 
     ws_raw = d.get("workspace")
     workspace = []
     if ws_raw is None:
         ws_raw = {}
-    ws = _mapping(ws_raw, "workspace", tuple(dofs))
+    ws = mapping(ws_raw, "workspace", tuple(dofs))
     for i, x in enumerate(dofs):
         if x in ws:
-            lo, hi = _vector(ws[x], f"workspace.{x}", 2, "numbers [low, high]")
+            lo, hi = vector(ws[x], f"workspace.{x}", 2, "numbers [low, high]")
             if not lo < hi:
-                raise _fail(f"workspace.{x}", [lo, hi], f"expected low < high (a dof that does not move is "
+                raise fail(f"workspace.{x}", [lo, hi], f"expected low < high (a dof that does not move is "
                             f"{_FIXED_DOF})")
         else:
             c = start.configuration[i]
@@ -384,50 +246,50 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
         lo, hi = workspace[i]
         c, s = start.configuration[i], start.spread[i]
         if not lo <= c - s or not c + s <= hi:
-            raise _fail("start", [c - s, c + s], f"the start region along {x} must lie inside workspace.{x} "
+            raise fail("start", [c - s, c + s], f"the start region along {x} must lie inside workspace.{x} "
                         f"[{lo}, {hi}]")
 
-    friction = _number(d.get("friction", 0.0), "friction", minimum=0.0)
+    friction = number(d.get("friction", 0.0), "friction", minimum=0.0)
     if friction > 2.0:
-        raise _fail("friction", friction, "expected a coefficient between 0 and 2")
+        raise fail("friction", friction, "expected a coefficient between 0 and 2")
     scale_length = d.get("scale_length")
     if scale_length is not None:
-        scale_length = _number(scale_length, "scale_length", positive=True)
+        scale_length = number(scale_length, "scale_length", positive=True)
 
     planning = Planning()
     if "planning" in d:
-        p = _mapping(d["planning"], "planning", ("resolution", "directions", "surface_step", "mesh_tolerance",
+        p = mapping(d["planning"], "planning", ("resolution", "directions", "surface_step", "mesh_tolerance",
                                                  "method"))
-        res = _number(p.get("resolution", planning.resolution), "planning.resolution", positive=True)
+        res = number(p.get("resolution", planning.resolution), "planning.resolution", positive=True)
         if res > 1.0:
-            raise _fail("planning.resolution", res, "expected a fraction of the position uncertainty in (0, 1]")
+            raise fail("planning.resolution", res, "expected a fraction of the position uncertainty in (0, 1]")
         dirs = p.get("directions", planning.directions)
         if isinstance(dirs, bool) or not isinstance(dirs, int) or not 36 <= dirs <= 7200:
-            raise _fail("planning.directions", dirs, "expected an integer from 36 to 7200")
-        step = _number(p.get("surface_step", planning.surface_step), "planning.surface_step", positive=True)
+            raise fail("planning.directions", dirs, "expected an integer from 36 to 7200")
+        step = number(p.get("surface_step", planning.surface_step), "planning.surface_step", positive=True)
         if step > 1.0:
-            raise _fail("planning.surface_step", step, "expected a fraction of the grid cell in (0, 1]")
-        mesh_tol = _number(p.get("mesh_tolerance", planning.mesh_tolerance), "planning.mesh_tolerance", positive=True)
+            raise fail("planning.surface_step", step, "expected a fraction of the grid cell in (0, 1]")
+        mesh_tol = number(p.get("mesh_tolerance", planning.mesh_tolerance), "planning.mesh_tolerance", positive=True)
         method = p.get("method", planning.method)
         if method not in PLANNING_METHODS:
-            raise _fail("planning.method", method, "expected one of " + ", ".join(PLANNING_METHODS))
+            raise fail("planning.method", method, "expected one of " + ", ".join(PLANNING_METHODS))
         planning = Planning(resolution=res, directions=dirs, surface_step=step, mesh_tolerance=mesh_tol,
                             method=method)
 
     control = Control()
     if "control" in d:
         fields = tuple(Control.__dataclass_fields__)
-        c = _mapping(d["control"], "control", fields)
+        c = mapping(d["control"], "control", fields)
         values = {}
         for k, v in c.items():
             if k == "spiral":
                 values[k] = parse_spiral(v, len(dofs))
             elif k == "loop_limit":
                 if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                    raise _fail("control.loop_limit", v, "expected a positive integer")
+                    raise fail("control.loop_limit", v, "expected a positive integer")
                 values[k] = v
             else:
-                values[k] = _number(v, f"control.{k}", positive=True)
+                values[k] = number(v, f"control.{k}", positive=True)
         control = Control(**values)
 
     rotational = tuple(x in ROTATIONAL for x in dofs)
