@@ -27,7 +27,7 @@ def run_task(doc: dict, trials: int, seed: int) -> dict:
     from pfplan.errors import PfplanError
     from pfplan.run_operators import Operators
     from pfplan.pipeline import analyse, solve
-    from pfplan.planner import soundness
+    from pfplan.solution import soundness
     from pfplan.spec import task_from_dict
     from models.runner import run_trials
 

@@ -138,7 +138,7 @@ def main(argv=None) -> int:
     if args.skip_task:
         return 0
     from pfplan.pipeline import analyse, solve
-    from pfplan.planner import soundness
+    from pfplan.solution import soundness
     from pfplan.spec import task_from_dict
 
     t0 = time.perf_counter()

@@ -10,7 +10,7 @@ edges are the same. No assertions: a table on stdout and, with ``--json``, the f
     .venv/bin/python bench/on_demand.py --tasks tests/data/rotation/block_corner_rz.yaml,peg_hole_3dof
 
 A task is a name under ``tasks/`` or a path to a YAML file. The CPU time is the process's over
-analyse and solve; "sound" is :func:`pfplan.planner.soundness` of the plan.
+analyse and solve; "sound" is :func:`pfplan.solution.soundness` of the plan.
     .venv/bin/python bench/on_demand.py --family SEED,SLOTS,CORNERS
 
 ``--family`` compares the two methods on generated tasks instead (:func:`pfplan.families.family`:
@@ -42,7 +42,7 @@ def one(task_name: str, method: str, seed: int) -> dict:
     import numpy as np
 
     from pfplan.pipeline import analyse, solve
-    from pfplan.planner import soundness
+    from pfplan.solution import soundness
     from pfplan.spec import load_task
 
     np.random.seed(seed)

@@ -22,7 +22,7 @@ import networkx as nx
 import numpy as np
 
 from pfplan.pipeline import Analysis
-from pfplan.planner import Solution
+from pfplan.solution import Solution
 
 #: the free SP's colour, and the palette of the others (RGB 0..1)
 FREE_RGB = (0.86, 0.91, 0.97)

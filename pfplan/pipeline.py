@@ -20,7 +20,8 @@ from pfplan.errors import UnknownStateError, UnsupportedTaskError
 from pfplan.fcl_scene import Scene, check_start
 from pfplan.operators import TransitionModel, build_transitions
 from pfplan.pfstates import Partition, build_partition
-from pfplan.planner import Solution, plan
+from pfplan.planner import plan
+from pfplan.solution import Solution
 from pfplan.spec import Task
 from pfplan.state_space import DenseStateSpace, StateSpace
 

@@ -18,7 +18,7 @@ from pfplan.errors import PlanFileError
 from pfplan.geometry import scale_length
 from pfplan.operator_sets import arcs_deg
 from pfplan.pipeline import Analysis
-from pfplan.planner import Solution
+from pfplan.solution import Solution
 from pfplan.plan_model import (FORMAT, ControlSpecs, MalformedPlan, Plan, PlanFormation, PlanLoop, PlanOperator,
                                PlanSolution, PlanState, PlanSurface, PlanUncertainty)
 from pfplan.plan_schema import plan_from_document

@@ -6,8 +6,8 @@
    goal (finite worst-case steps, :func:`pfplan.goal_distance.strong_steps`), only directions whose every
    possible successor is closer in that sense count, so such parts of a plan cannot loop.
 2. **Operators**: for each step the directions that may produce it and neither jam nor
-   leave the workspace; of those, the best ranked by :func:`_choose` (no loop closed,
-   worst-case progress, fewest possible successors, among sets at least ``MIN_WIDTH``
+   leave the workspace; of those, the best ranked by :func:`pfplan.operator_choice.choose` (no loop closed,
+   worst-case progress, fewest possible successors, among sets at least :data:`~pfplan.operator_choice.MIN_WIDTH`
    directions wide), then the widest connected range.
 3. **Filtering**: consecutive operator sets with common directions are intersected.
 4. **Branching**: every possible successor not yet solved is planned from in turn. A
@@ -30,50 +30,18 @@ dense grid and the on-demand method of DESIGN.md §11 plan alike.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
-import networkx as nx
 import numpy as np
 
 from pfplan.errors import NoPlanError
 from pfplan.goals import describe
 from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
-from pfplan.goal_distance import (adjacency, feasible_edges, goal_band, goal_directions, progress, shortest_to,
-                                  steps_to_goal, strong_steps)
+from pfplan.goal_distance import adjacency, feasible_edges, goal_directions, shortest_to, steps_to_goal, strong_steps
+from pfplan.operator_choice import Ranking, choose, step_mask
+from pfplan.solution import Operator, Solution
 from pfplan.state_space import StateSpace
 
-#: narrowest operator set (in candidate directions) the successor-count criterion may pick
-MIN_WIDTH = 4
 #: at most this many re-plans are spent avoiding repetitive loops
 MAX_REPAIRS = 12
-
-
-@dataclass
-class Operator:
-    """A transition operator set: a mask over the candidate directions."""
-
-    mask: np.ndarray  #: (M,) bool
-    central: np.ndarray  #: (n,) the direction with the largest margin
-    margin: float  #: that margin (rad)
-
-
-@dataclass
-class Solution:
-    """SOLGraph with its operators."""
-
-    initial: list[str]
-    states: list[str]
-    transitions: list[tuple[str, str]]
-    operators: dict[str, Operator]
-    loops: list[Loop]
-    common: Operator | None
-    goals: list[str] = field(default_factory=list)
-
-    def graph(self) -> nx.DiGraph:
-        g = nx.DiGraph()
-        g.add_nodes_from(self.states)
-        g.add_edges_from(self.transitions)
-        return g
 
 
 class _Forbidding:
@@ -134,107 +102,6 @@ class _Solved:
         return out
 
 
-class _Ranking:
-    """The measures :func:`_choose` ranks a state's directions by, but the loops they close.
-
-    Per direction: the largest ``strong`` and ``togo`` of its possible successors, the goal
-    band and the number of successors, folded into one integer ``base`` key per state, made
-    once per state for one set of measures (the planner changes them only when a branch is
-    cut off); :meth:`key` adds the loop count, which depends on the states to avoid.
-    """
-
-    def __init__(self, space: StateSpace, togo: dict[str, int], strong: dict[str, float] | None = None,
-                 goalward: dict[str, np.ndarray] | None = None, shared: dict | None = None):
-        self._space = space
-        self._togo, self._strong, self._goalward = togo, strong, goalward
-        self._base: dict[str, tuple[np.ndarray, int]] = {}
-        #: base keys by everything they are made of (the state and its successors' measures), for
-        #: the rankings of the re-plans of one :func:`plan` call (``goalward`` the same for all)
-        self._shared = shared
-
-    def _base_key(self, name: str) -> tuple[np.ndarray, int]:
-        """(M,) the key without loops, and the factor of the loop count."""
-        if name not in self._base:
-            space, togo, strong = self._space, self._togo, self._strong
-            succ = space.successors(name)
-            names = sorted(succ)
-            far = len(space.states) + 1
-            sig = None
-            if self._shared is not None:
-                sig = (name, far, tuple(togo.get(c, far) for c in names),
-                       None if strong is None else tuple(int(min(strong.get(c, np.inf), far)) for c in names),
-                       strong is not None and bool(np.isfinite(strong.get(name, np.inf))))
-                if sig in self._shared:
-                    self._base[name] = self._shared[sig]
-                    return self._base[name]
-            M = len(space.dirs)
-            worst = np.zeros(M, int)
-            worst_strong = np.zeros(M, int)
-            for c in names:
-                worst = np.maximum(worst, np.where(succ[c], togo.get(c, far), 0))
-                v = strong.get(c, np.inf) if strong is not None else 0
-                worst_strong = np.maximum(worst_strong, np.where(succ[c], int(min(v, far)), 0))
-            count = space.successor_count(name)
-            band = goal_band(space, name, strong, self._goalward)
-            bucket = 0 if band is None else band
-            base = ((worst_strong * 3 + bucket) * (far + 1) + worst) * (len(names) + 1) + count
-            self._base[name] = base, (far + 1) * 3 * (far + 1) * (len(names) + 1)
-            if sig is not None:
-                self._shared[sig] = self._base[name]
-        return self._base[name]
-
-    def key(self, name: str, avoid: set[str]) -> np.ndarray:
-        """(M,) integers, lower first: loops closed (successors in ``avoid``), then worst-case
-        progress, goal band, optimistic progress, successor count (:func:`_choose`)."""
-        base, factor = self._base_key(name)
-        succ = self._space.successors(name)
-        looping = [succ[c] for c in sorted(succ) if c in avoid]
-        return np.sum(looping, axis=0) * factor + base if looping else base
-
-
-def _components(space: StateSpace, mask: np.ndarray, memo: dict | None) -> list[np.ndarray]:
-    """``space.dirs.components(mask)``, kept in ``memo`` by the mask's bytes (the re-plans of one
-    :func:`plan` call meet the same sets again)."""
-    if memo is None:
-        return space.dirs.components(mask)
-    memo = memo.setdefault("components", {})
-    key = mask.tobytes()
-    if key not in memo:
-        memo[key] = space.dirs.components(mask)
-    return memo[key]
-
-
-def _choose(space: StateSpace, name: str, mask: np.ndarray, ranking: _Ranking,
-            avoid: set[str] = frozenset(), memo: dict | None = None) -> np.ndarray:
-    """Operator choice: no loops, best worst-case progress, fewest successors, widest range.
-
-    Directions are ranked by how many of their possible successors are in ``avoid`` (the
-    solved states that lead here, so a successor among them closes a loop), then by the
-    largest ``strong`` value of their successors (the worst-case number of transitions to
-    a goal under the best directions, :func:`strong_steps`), then by the largest ``togo``
-    (steps to a goal over the feasible transitions, the optimistic count), then by how
-    many successors they may produce (:class:`_Ranking`); sets narrower than ``MIN_WIDTH``
-    directions are skipped. Where ``strong`` gives no guarantee, directions within 45
-    degrees of ``goalward`` (:func:`goal_directions`) come before the largest ``togo``, and
-    those within 90 degrees before the rest.
-    """
-    key = ranking.key(name, avoid)
-    for k in np.unique(key[mask]):
-        sub = mask & (key == k)
-        if np.count_nonzero(sub) < MIN_WIDTH:  # no component of it can be wide enough
-            continue
-        best = max(_components(space, sub, memo), key=len)
-        if len(best) >= MIN_WIDTH:
-            out = np.zeros_like(mask)
-            out[best] = True
-            return out
-    out = np.zeros_like(mask)
-    out[max(_components(space, mask, memo), key=len)] = True
-    return out
-
-
-def _step_mask(space: StateSpace, s: str, c: str, strong: dict[str, float] | None = None) -> np.ndarray:
-    return space.successors(s)[c] & progress(space, s, strong)
 
 
 def plan(space: StateSpace, initial: list[str] | None = None,
@@ -327,7 +194,7 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
                goalward: dict[str, np.ndarray] | None = None, memo: dict | None = None) -> Solution:
     """One pass of the paper's procedure (module docstring, items 1-4 and 6); ``goalward``
     from :func:`goal_directions` (``None``: the earlier rule); ``memo`` keeps the components of
-    direction sets (:func:`_components`) and the rankings' keys across passes."""
+    direction sets (:func:`pfplan.operator_choice._components`) and the rankings' keys across passes."""
     goals = space.goal_states()
     if not goals:
         raise NoPlanError(f"no PF-state is a goal: no state's hypotheses all satisfy the goal ({describe(space.task)})"
@@ -355,7 +222,7 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
             g = feasible_edges(space, goals, dead, strong, goalward)
             togo = steps_to_goal(g, goals)
             adj = adjacency(g)
-            ranking = _Ranking(space, togo, strong, goalward,
+            ranking = Ranking(space, togo, strong, goalward,
                                None if memo is None else memo.setdefault("base", {}))
             graphs_for = set(dead)
         # avoid closing a loop: first try without the solved states that can reach s0
@@ -374,15 +241,15 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
         # with the run of steps before it when there are any (one command for several steps)
         masks, current = [], None
         for a, b in zip(path[:-1], path[1:]):
-            step = _step_mask(space, a, b, strong)
+            step = step_mask(space, a, b, strong)
             if current is not None and (step & current).any():
-                current = _choose(space, a, step & current, ranking, ancestors, memo)
+                current = choose(space, a, step & current, ranking, ancestors, memo)
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
                         break
                     masks[k] = masks[k] & current
             else:
-                current = _choose(space, a, step, ranking, ancestors, memo)
+                current = choose(space, a, step, ranking, ancestors, memo)
             masks.append(current)
         # a run's sets are its intersection, joined to the set of the solved state reached
         nxt = ops.get(path[-1])
@@ -458,26 +325,3 @@ def _assemble(space: StateSpace, initial: list[str], solved: _Solved, goals: set
         common = Operator(mask=common_mask, central=c, margin=m)
     return Solution(initial=list(initial), states=sorted(reached, key=order.get), transitions=sorted(transitions),
                     operators=operators, loops=loops, common=common, goals=sorted(g for g in goals if g in reached))
-
-
-def soundness(space: StateSpace, sol: Solution) -> list[str]:
-    """Problems with a solution (DESIGN.md §5, 'Soundness'); an empty list when it is sound."""
-    problems = []
-    goals = space.goal_states()
-    states = set(sol.states)
-    g = sol.graph()
-    for s in sol.states:
-        if s in goals:
-            continue
-        op = sol.operators.get(s)
-        if op is None or not op.mask.any():
-            problems.append(f"{s}: no operator")
-            continue
-        if np.any(op.mask & space.bad(s)):
-            problems.append(f"{s}: its operator may jam or leave the workspace")
-        extra = space.successor_set(s, op.mask) - states
-        if extra:
-            problems.append(f"{s}: successors outside SOLGraph: {sorted(extra)}")
-        if not any(nx.has_path(g, s, t) for t in goals & states):
-            problems.append(f"{s}: no goal state reachable")
-    return problems

@@ -10,7 +10,7 @@ from pfplan.geometry import scale_length
 from pfplan.goals import describe
 from pfplan.operator_sets import arcs_deg
 from pfplan.pipeline import Analysis
-from pfplan.planner import Solution
+from pfplan.solution import Solution
 from pfplan.spec import Task
 
 

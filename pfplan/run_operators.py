@@ -1,7 +1,7 @@
 """The operators the executor applies (DESIGN.md §7), and the run-time plans of a campaign.
 
 :class:`Operators` holds, per PF-state, the central direction, the control specs and the set
-(over the candidate directions) of a plan's operator, from a :class:`~pfplan.planner.Solution` or
+(over the candidate directions) of a plan's operator, from a :class:`~pfplan.solution.Solution` or
 a plan file; the executor merges into it the plans made at run time (a state outside the plan)
 and overrides it with those that escape a loop. :class:`ReplanMemo` keeps those run-time plans
 for every trial of a campaign (the planner is deterministic, so the same arguments give the
@@ -18,7 +18,7 @@ from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
 from pfplan.pipeline import Analysis, solve
 from pfplan.plan_model import ControlSpecs, Plan
-from pfplan.planner import Solution
+from pfplan.solution import Solution
 
 
 @dataclass

@@ -17,7 +17,8 @@ from pfplan.errors import PfplanError
 from pfplan.run_operators import Operators
 from pfplan.families import corner_task, family, slot_task
 from pfplan.pipeline import analyse, solve
-from pfplan.planner import plan, soundness
+from pfplan.planner import plan
+from pfplan.solution import soundness
 from pfplan.spec import MODES, task_from_dict
 from pfplan.trials import draw_trial
 

@@ -24,7 +24,7 @@ from pfplan.families import family
 from pfplan.on_demand.exploration import Exploration
 from pfplan.pipeline import analyse, planning_method, solve
 from pfplan.plan_io import read_plan
-from pfplan.planner import soundness
+from pfplan.solution import soundness
 from pfplan.spec import load_task, task_from_dict
 from pfplan.state_space import StateSpace
 from conftest import analysis, on_demand, state_signature

@@ -25,7 +25,7 @@ from pfplan.errors import UnsupportedTaskError
 from pfplan.on_demand.exploration import Exploration
 from pfplan.on_demand.slices import SliceModel
 from pfplan.pipeline import analyse, check_supported, solve
-from pfplan.planner import soundness
+from pfplan.solution import soundness
 from pfplan.spec import load_task
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -8,7 +8,8 @@ from conftest import ROOT, analysis
 from pfplan.pipeline import solve
 from pfplan.plan_io import dumps, plan_document
 from pfplan.goal_distance import goal_directions
-from pfplan.planner import plan, soundness
+from pfplan.planner import plan
+from pfplan.solution import soundness
 
 FIG11_STATES = {"aO", "aA", "abO", "abA", "abB", "abAB"}
 FIG11_TRANSITIONS = {("aO", "aA"), ("aO", "abO"), ("aA", "abA"), ("abO", "abA"), ("abO", "abB"), ("abO", "abAB"),

@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from pfplan.pipeline import analyse, solve
-from pfplan.planner import soundness
+from pfplan.solution import soundness
 from pfplan.spec import task_from_dict
 from test_pfstates import PAPER_EDGES, PAPER_STATES
 

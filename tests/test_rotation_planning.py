@@ -15,7 +15,7 @@ import pytest
 from conftest import ROOT, TASKS, analysis, rotates
 from pfplan.features import BasicContact
 from pfplan.pipeline import solve
-from pfplan.planner import soundness
+from pfplan.solution import soundness
 
 FIXTURE = str(Path(__file__).resolve().parent / "data" / "rotation" / "block_corner_rz.yaml")
 
