@@ -1,4 +1,4 @@
-"""The on-demand labels with a turn among the dofs (pfplan/on_demand/slices.py, DESIGN.md §11).
+"""The on-demand labels with a turn among the dofs (pfplan/on_demand/slices.py and slice_*.py, DESIGN.md §11).
 
 On the rotating fixture tests/data/rotation/block_corner_rz.yaml (x y rz, a 40 mm block in a corner):
 the vectorised constraints equal the one-pose ones and are affine in the translations at a fixed turn;
@@ -202,13 +202,13 @@ def test_parallel_lines_of_two_axes_are_one_where_they_coincide():
     """A face flush on a face carries two contacts of different axes (the peg's corner on the rim's
     face, the rim's corner on the peg's face) whose lines are the same: one line; parallel and apart:
     no set; crossing: both."""
-    from pfplan.on_demand.slices import _distinct_lines
+    from pfplan.on_demand.slice_geometry import distinct_lines
 
     A = np.array([[0.0, 1.0], [0.0, -2.0], [0.0, 1.0], [1.0, 1.0]])
     B = np.array([0.5, -1.0, 0.7, 0.0])
-    assert _distinct_lines(A, B, [0, 1]) == [0]  # y = -0.5 both (antiparallel, scaled)
-    assert _distinct_lines(A, B, [0, 2]) is None  # y = -0.5 and y = -0.7
-    assert _distinct_lines(A, B, [0, 3]) == [0, 3]
+    assert distinct_lines(A, B, [0, 1]) == [0]  # y = -0.5 both (antiparallel, scaled)
+    assert distinct_lines(A, B, [0, 2]) is None  # y = -0.5 and y = -0.7
+    assert distinct_lines(A, B, [0, 3]) == [0, 3]
 
 
 def test_a_box_off_the_lattice_or_past_it_is_labelled_from_slices_of_its_own(turned):

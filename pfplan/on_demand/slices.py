@@ -45,13 +45,12 @@ from scipy.optimize import brentq
 from pfplan.errors import UnsupportedTaskError
 from pfplan.features import MOVING
 from pfplan.on_demand.discovery import Contact, Discovery
+from pfplan.on_demand.slice_geometry import (TOL, crossing_point, distinct_lines, distinct_turns, segment_pieces,
+                                            segments_meet_boxes)
+from pfplan.on_demand.slice_labels import SliceLabels
 
 #: slices per grid cell in the turn
 SUB = 8
-#: slack (m) of the exact inequality checks in a slice
-TOL = 1e-10
-#: slack (in U) of the box tests
-BOX_TOL = 1e-9
 #: the pieces are bounded by the domain widened by this many U (beyond any box a label asks about)
 BOUND = 4.0
 
@@ -69,8 +68,9 @@ class SliceHypothesis:
     axes: frozenset = frozenset()  #: its surfaces' axes (indices into the model's ``axes``)
 
 
-class SliceModel:
-    """The hypotheses of what discovery found, slice by slice in the turn, and the label queries.
+class SliceModel(SliceLabels):
+    """The hypotheses of what discovery found, slice by slice in the turn, and the label queries
+    (:class:`~pfplan.on_demand.slice_labels.SliceLabels`).
 
     Parameters
     ----------
@@ -171,75 +171,14 @@ class SliceModel:
                 continue
             own = [a for a in range(len(self.axes)) if self.axis_part[a] in hyp.parts and a not in hyp.axes]
             others = [p for p in self.parts if p not in hyp.parts]
-            lines = _distinct_lines(A, B, list({int(self.row_axis[k]): k for k in members}.values()))
+            lines = distinct_lines(A, B, list({int(self.row_axis[k]): k for k in members}.values()))
             if lines is None:
                 out.append(None)  # parallel lines apart
             elif len(lines) == 1:
-                out.append(self._segment(A[lines[0]], B[lines[0]], Ax, Bx, own, others, lo_b, hi_b))
+                out.append(segment_pieces(A[lines[0]], B[lines[0]], Ax, Bx, own, others, lo_b, hi_b, self.part_axes))
             else:
-                out.append(self._point(A[lines], B[lines], Ax, Bx, own, others, lo_b, hi_b))
+                out.append(crossing_point(A[lines], B[lines], Ax, Bx, own, others, lo_b, hi_b, self.part_axes))
         return out
-
-    def _segment(self, a, b, Ax, Bx, own, others, lo_b, hi_b):
-        na = float(np.linalg.norm(a))
-        if na < 1e-12:
-            return None
-        t0 = -b * a / na ** 2
-        d = np.array([-a[1], a[0]]) / na
-        lo, hi = -np.inf, np.inf
-        alpha = np.r_[Ax[own] @ d if own else np.zeros(0), d, -d]
-        rhs = np.r_[-(Ax[own] @ t0 + Bx[own]) if own else np.zeros(0), hi_b - t0, t0 - lo_b]
-        flat = np.abs(alpha) < 1e-12
-        if np.any(rhs[flat] < -TOL):
-            return None
-        pos, neg = alpha > 1e-12, alpha < -1e-12
-        if pos.any():
-            hi = float(np.min((rhs[pos] + TOL) / alpha[pos]))
-        if neg.any():
-            lo = float(np.max((rhs[neg] + TOL) / alpha[neg]))
-        if lo > hi:
-            return None
-        pieces = [(lo, hi)]
-        for part in others:  # minus the part's open polygon
-            ax = self.part_axes[part]
-            al, rh = Ax[ax] @ d, -(Ax[ax] @ t0 + Bx[ax])
-            fl = np.abs(al) < 1e-12
-            if np.any(rh[fl] <= TOL):
-                continue  # the line never enters it
-            p, q = al > 1e-12, al < -1e-12
-            olo = float(np.max((rh[q] - TOL) / al[q])) if q.any() else -np.inf
-            ohi = float(np.min((rh[p] - TOL) / al[p])) if p.any() else np.inf
-            if olo >= ohi:
-                continue
-            cut = []
-            for u, v in pieces:
-                if min(v, olo) >= u:
-                    cut.append((u, min(v, olo)))
-                if v >= max(u, ohi):
-                    cut.append((max(u, ohi), v))
-            pieces = cut
-        if not pieces:
-            return None
-        s = np.asarray(pieces)
-        return t0 + s[:, :1] * d, t0 + s[:, 1:] * d
-
-    def _point_ok(self, t, Ax, Bx, own, others, lo_b, hi_b) -> bool:
-        if np.any(t < lo_b) or np.any(t > hi_b):
-            return False
-        if own and np.any(Ax[own] @ t + Bx[own] > TOL):
-            return False
-        return all(np.max(Ax[self.part_axes[p]] @ t + Bx[self.part_axes[p]]) >= -TOL for p in others)
-
-    def _point(self, A2, B2, Ax, Bx, own, others, lo_b, hi_b):
-        """Where two (or three) lines of different axes cross, under the slice's conditions."""
-        if abs(np.linalg.det(A2[:2])) < 1e-9 * np.linalg.norm(A2[0]) * np.linalg.norm(A2[1]):
-            return None  # parallel lines
-        t = np.linalg.solve(A2[:2], -B2[:2])
-        if len(A2) > 2 and np.max(np.abs(A2 @ t + B2)) > TOL:
-            return None  # three lines, not concurrent
-        if not self._point_ok(t, Ax, Bx, own, others, lo_b, hi_b):
-            return None
-        return t[None], t[None]
 
     # ---------------------------------------------------------------- building
 
@@ -319,7 +258,7 @@ class SliceModel:
             elif every[j1].part == every[j2].part:  # two axes of one part turning parallel: faces flush
                 special += self._roots(cross(j1, j2), lattice, A[:, j1, 0] * A[:, j2, 1] - A[:, j1, 1] * A[:, j2, 0])
         # every contact as a candidate surface; keep those with a piece in the domain
-        special = _distinct(special, lattice)
+        special = distinct_turns(special, lattice)
         singles = [self._hyp((j,)) for j in range(len(every))]
         thetas = np.unique(np.r_[lattice, special])
         slices = self._compute(thetas, singles)
@@ -345,7 +284,7 @@ class SliceModel:
 
                 D = np.linalg.det(np.concatenate([A[:, rows], B[:, rows, None]], axis=2))
                 special += self._roots(det, lattice, D)
-        special = _distinct(special, lattice)
+        special = distinct_turns(special, lattice)
         thetas = np.unique(np.r_[lattice, special])
         slices = self._compute(thetas, triples)
         hyps += [h for i, h in enumerate(triples) if self._exists(slices, i)]
@@ -413,176 +352,6 @@ class SliceModel:
         centre, half = 0.5 * (lo + hi)[None], 0.5 * (hi - lo)
         for th, pieces in slices.items():
             if self.domain[self.r, 0] - 1e-12 <= th <= self.domain[self.r, 1] + 1e-12 and pieces[h] is not None:
-                if _segments_meet_boxes(centre, pieces[h][0], pieces[h][1], half)[0]:
+                if segments_meet_boxes(centre, pieces[h][0], pieces[h][1], half)[0]:
                     return True
         return False
-
-    # ---------------------------------------------------------------- queries
-
-    def _stacked(self):
-        """Per hypothesis: the turn of every piece and the pieces' ends, sorted by turn."""
-        if self._stack is None:
-            stack = []
-            thetas = sorted(self.slices)
-            for h in range(len(self.hypotheses)):
-                tt, P0, P1 = [], [], []
-                for th in thetas:
-                    p = self.slices[th][h]
-                    if p is not None:
-                        tt.append(np.full(len(p[0]), th))
-                        P0.append(p[0])
-                        P1.append(p[1])
-                if tt:
-                    stack.append((np.concatenate(tt), np.vstack(P0), np.vstack(P1)))
-                else:
-                    stack.append((np.zeros(0), np.zeros((0, 2)), np.zeros((0, 2))))
-            self._stack = stack
-        return self._stack
-
-    def labels(self, Q: np.ndarray) -> np.ndarray:
-        """(k, H) bool: whether the box ``Q[i] ± U`` meets each hypothesis.
-
-        The slices in the box's turns: the lattice's and the special turns inside it, and its two
-        ends (on the lattice for a grid cell's box; computed for this query otherwise). A box that
-        reaches past the lattice (a measured turn beyond the domain widened by U, at run time) gets
-        slices of its own at the lattice's spacing.
-        """
-        Q = np.atleast_2d(np.asarray(Q, dtype=float))
-        out = np.zeros((len(Q), len(self.hypotheses)), dtype=bool)
-        if not self.hypotheses:
-            return out
-        lo, hi = Q[:, self.r] - self.U[self.r], Q[:, self.r] + self.U[self.r]
-        eps = 1e-9 * self.delta
-        T, Ut = Q[:, self.t], self.U[self.t]
-        stack = self._stacked()
-        groups: dict = {}
-        for i, key in enumerate(zip(np.round(lo, 15).tolist(), np.round(hi, 15).tolist())):
-            groups.setdefault(key, []).append(i)
-        for (a, b), rows in groups.items():
-            rows = np.asarray(rows)
-            if a < self.lattice[0] - eps or b > self.lattice[-1] + eps:  # beyond the lattice: its own slices
-                own = np.linspace(a, b, int(np.ceil((b - a) / self.delta)) + 1)
-                own = [th for th in own if not self.lattice[0] - eps <= th <= self.lattice[-1] + eps]
-            else:
-                own = [th for th in (a, b) if np.min(np.abs(self.lattice - th)) > eps]
-            extra = self._compute(own, self.hypotheses) if own else {}
-            for h, hyp in enumerate(self.hypotheses):
-                tt, P0, P1 = stack[h]
-                i0, i1 = np.searchsorted(tt, a - eps, "left"), np.searchsorted(tt, b + eps, "right")
-                parts = [(P0[i0:i1], P1[i0:i1])] if i1 > i0 else []
-                parts += [extra[th][h] for th in extra if extra[th][h] is not None]
-                if parts:
-                    S0, S1 = np.vstack([p[0] for p in parts]), np.vstack([p[1] for p in parts])
-                    out[rows, h] = _segments_meet_boxes(T[rows], S0, S1, Ut)
-        return out
-
-    def witness(self, q_hat: np.ndarray, h: int) -> np.ndarray | None:
-        """A configuration (n,) of hypothesis ``h``'s set in the box ``q_hat ± U`` on one of its slices
-        (the middle of where a piece crosses the box), or None when the slices hold none."""
-        q_hat = np.asarray(q_hat, dtype=float)
-        lo, hi = q_hat[self.r] - self.U[self.r], q_hat[self.r] + self.U[self.r]
-        Ut, t_hat = self.U[self.t], q_hat[self.t]
-        for th in sorted(self.slices):
-            p = self.slices[th][h]
-            if p is None or not (lo - 1e-9 * self.delta <= th <= hi + 1e-9 * self.delta):
-                continue
-            for a, b in zip(*p):
-                s_lo, s_hi = 0.0, 1.0
-                for i in range(2):
-                    d = (b[i] - a[i]) / Ut[i]
-                    z = (a[i] - t_hat[i]) / Ut[i]
-                    if abs(d) < 1e-15:
-                        if abs(z) > 1.0 + BOX_TOL:
-                            s_lo = np.inf
-                        continue
-                    s1, s2 = sorted(((-1.0 - BOX_TOL - z) / d, (1.0 + BOX_TOL - z) / d))
-                    s_lo, s_hi = max(s_lo, s1), min(s_hi, s2)
-                if s_lo <= s_hi:
-                    q = np.zeros(len(self.U))
-                    q[self.t] = a + 0.5 * (s_lo + s_hi) * (b - a)
-                    q[self.r] = th
-                    return q
-        return None
-
-    def meets(self, q_hat: np.ndarray, h: int) -> bool:
-        """Whether the box ``q_hat ± U`` meets hypothesis ``h``."""
-        return bool(self.labels(np.asarray(q_hat, dtype=float)[None])[0, h])
-
-    # ---------------------------------------------------------------- the hypotheses' points
-
-    def finish(self, step: np.ndarray) -> None:
-        """Fill each hypothesis's ``points`` (configurations of ``C_h`` in the domain: the pieces' ends
-        and points along them at most ``step`` apart, on every other slice of ``SUB / 2`` and on the
-        special turns) and ``middle``."""
-        lo, hi = self.domain[:, 0], self.domain[:, 1]
-        every = max(1, self.sub // 2)
-        thetas = [th for th in sorted(self.slices)
-                  if th in self.special or abs(round((th - self.theta0) / self.delta) % every) < 1e-9]
-        st = float(np.min(step[self.t]))
-        for h, hyp in enumerate(self.hypotheses):
-            rows = []
-            for th in thetas:
-                p = self.slices[th][h]
-                if p is None:
-                    continue
-                for a, b in zip(*p):
-                    m = max(1, int(np.ceil(np.linalg.norm(b - a) / st)))
-                    s = np.linspace(0.0, 1.0, m + 1)[:, None]
-                    q = np.zeros((m + 1, len(self.U)))
-                    q[:, self.t] = a + s * (b - a)
-                    q[:, self.r] = th
-                    rows.append(q)
-            pts = np.vstack(rows) if rows else np.zeros((0, len(self.U)))
-            inside = np.all((pts >= lo - 1e-12) & (pts <= hi + 1e-12), axis=1)
-            hyp.points = pts[inside] if inside.any() else pts
-            hyp.middle = hyp.points[len(hyp.points) // 2] if len(hyp.points) else None
-
-
-def _distinct_lines(A: np.ndarray, B: np.ndarray, rows: list[int]) -> list[int] | None:
-    """The rows of the lines ``A[r] . t + B[r] = 0`` without repeats (two parallel lines within
-    :data:`TOL` of each other are one; a face flush on a face carries both its contacts' lines); None
-    when two are parallel and apart."""
-    out: list[int] = []
-    for r in rows:
-        a, b = A[r] / np.linalg.norm(A[r]), B[r] / np.linalg.norm(A[r])
-        for o in out:
-            ao, bo = A[o] / np.linalg.norm(A[o]), B[o] / np.linalg.norm(A[o])
-            if abs(a[0] * ao[1] - a[1] * ao[0]) < 1e-9:  # parallel
-                sign = 1.0 if a @ ao > 0 else -1.0
-                if abs(b - sign * bo) > TOL:
-                    return None
-                break
-        else:
-            out.append(r)
-    return out
-
-
-def _distinct(thetas: list[float], lattice: np.ndarray, tol: float = 1e-12) -> list[float]:
-    """The turns ``thetas`` without repeats (within ``tol``) and off the lattice's slices."""
-    out: list[float] = []
-    for th in sorted(thetas):
-        if (not out or th - out[-1] > tol) and np.min(np.abs(lattice - th)) > tol:
-            out.append(th)
-    return out
-
-
-def _segments_meet_boxes(T: np.ndarray, P0: np.ndarray, P1: np.ndarray, U: np.ndarray) -> np.ndarray:
-    """(c,) whether each box ``T[i] ± U`` (T (c, d)) meets some segment ``[P0[j], P1[j]]`` (p, d).
-
-    >>> T = np.array([[0.0, 0.0], [3.0, 0.0]])
-    >>> _segments_meet_boxes(T, np.array([[-2.0, 1.5]]), np.array([[2.0, 0.5]]), np.ones(2)).tolist()
-    [True, False]
-    """
-    z0 = (P0[None] - T[:, None]) / U  # (c, p, d)
-    d = ((P1 - P0) / U)[None]
-    lo = np.zeros(z0.shape[:2])
-    hi = np.ones(z0.shape[:2])
-    one = 1.0 + BOX_TOL
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for i in range(z0.shape[2]):
-            zi, di = z0[..., i], np.broadcast_to(d[..., i], z0.shape[:2])
-            flat = np.abs(di) < 1e-15
-            s1, s2 = (-one - zi) / di, (one - zi) / di
-            lo = np.where(flat, np.where(np.abs(zi) <= one, lo, np.inf), np.maximum(lo, np.minimum(s1, s2)))
-            hi = np.where(flat, hi, np.minimum(hi, np.maximum(s1, s2)))
-    return np.any(lo <= hi, axis=1)
