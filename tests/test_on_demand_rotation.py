@@ -235,3 +235,13 @@ def test_a_box_off_the_lattice_or_past_it_is_labelled_from_slices_of_its_own(tur
     assert len(common) >= 6
     for h, k in common:
         assert np.array_equal(mine[:, h], theirs[:, k])
+
+
+def test_the_slice_geometry_examples_hold():
+    """The docstring examples of pfplan/on_demand/slice_geometry.py (one was wrong and unrun before)."""
+    import doctest
+
+    from pfplan.on_demand import slice_geometry
+
+    result = doctest.testmod(slice_geometry)
+    assert result.attempted > 0 and result.failed == 0

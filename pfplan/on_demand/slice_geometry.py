@@ -116,7 +116,7 @@ def distinct_turns(thetas: list[float], lattice: np.ndarray, tol: float = 1e-12)
 def segments_meet_boxes(T: np.ndarray, P0: np.ndarray, P1: np.ndarray, U: np.ndarray) -> np.ndarray:
     """(c,) whether each box ``T[i] ± U`` (T (c, d)) meets some segment ``[P0[j], P1[j]]`` (p, d).
 
-    >>> T = np.array([[0.0, 0.0], [3.0, 0.0]])
+    >>> T = np.array([[0.0, 0.0], [3.5, 0.0]])
     >>> segments_meet_boxes(T, np.array([[-2.0, 1.5]]), np.array([[2.0, 0.5]]), np.ones(2)).tolist()
     [True, False]
     """
