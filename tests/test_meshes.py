@@ -219,14 +219,8 @@ def test_a_short_run_of_the_slot_as_a_mesh_reaches_its_region_goal(tmp_path):
     """Default run: the 2-dof slot as one mesh (its pieces in Drake too), one damping trial, judged
     by the region (the peg's bottom on the floor) in the simulator's true pose."""
     pytest.importorskip("pydrake")
-    import json
-
     _, mesh_file = _slot_tasks(tmp_path)
-    out = tmp_path / "results.json"
-    assert main(["simulate", str(mesh_file), "--mode", "damping", "--trials", "1", "--seed", "3",
-                 "--json", str(out)]) == 0
-    res = json.loads(out.read_text())
-    assert res["successes"] == 1, res["runs"][0]
+    _assert_one_damping_trial_succeeds(mesh_file, tmp_path)
 
 
 @pytest.mark.slow
@@ -294,11 +288,16 @@ def test_a_non_convex_moving_mesh_is_its_pieces_and_plans_as_the_same_peg_withou
 def test_a_short_run_of_a_non_convex_moving_mesh_reaches_its_region_goal(tmp_path):
     """Drake: each convex piece of the stepped peg is a compliant hydroelastic geometry on the one body."""
     pytest.importorskip("pydrake")
+    stepped_file, _ = _stepped_tasks(tmp_path)
+    _assert_one_damping_trial_succeeds(stepped_file, tmp_path)
+
+
+def _assert_one_damping_trial_succeeds(task_file, tmp_path):
+    """``pfplan simulate TASK --mode damping --trials 1 --seed 3`` exits 0 and its trial reaches the goal."""
     import json
 
-    stepped_file, _ = _stepped_tasks(tmp_path)
     out = tmp_path / "results.json"
-    assert main(["simulate", str(stepped_file), "--mode", "damping", "--trials", "1", "--seed", "3",
+    assert main(["simulate", str(task_file), "--mode", "damping", "--trials", "1", "--seed", "3",
                  "--json", str(out)]) == 0
     res = json.loads(out.read_text())
     assert res["successes"] == 1, res["runs"][0]
