@@ -36,7 +36,7 @@ sys.path.insert(0, str(ROOT))
 from controllers.base import CommandController  # noqa: E402
 from controllers.command import Command, constant_policy  # noqa: E402
 from models.baselines import BaselineTarget, SpiralPolicy  # noqa: E402
-from models.bare_plant import run_bare_plant  # noqa: E402
+from models.bare_plant import best_against_bare  # noqa: E402
 from models.scene import TIME_STEP  # noqa: E402
 from models.trial import run_trial  # noqa: E402
 from pfplan.spec import MODES, load_task  # noqa: E402
@@ -107,20 +107,15 @@ def main(argv=None) -> int:
             written: list = []
             log = run(target, mode, draw, args.duration, spy=written)
             desired = desired_per_step(written, draw.q0, log.sim_time)
-            walls, bares, cpus, bare_cpus = [], [], [], []
-            for _ in range(args.repeat):
-                log = run(target, mode, draw, args.duration)
-                walls.append(log.wall_time)
-                cpus.append(log.cpu_time)
-                wall, cpu, q_end = run_bare_plant(task, mode, draw, desired)
-                bares.append(wall)
-                bare_cpus.append(cpu)
-            exact &= bool(np.array_equal(q_end, log.q[-1]))
+            best = best_against_bare(args.repeat, lambda: (None, run(target, mode, draw, args.duration)),
+                                     task, mode, draw, desired)
+            log = best["log"]
+            exact &= best["exact"]
             sim += log.sim_time
-            run_wall += min(walls)
-            bare_wall += min(bares)
-            run_cpu += min(cpus)
-            bare_cpu += min(bare_cpus)
+            run_wall += best["run_wall"]
+            bare_wall += best["bare_wall"]
+            run_cpu += best["run_cpu"]
+            bare_cpu += best["bare_cpu"]
             z = true_configuration(task, log.q[-1], draw.X_WE)[2]
             ends.append(f"{z * 1000:.2f} {'+'.join(log.contacts) or '-'}{' ' + log.fault if log.fault else ''}")
         print(f"{mode:10s} {sim:6.2f} {run_wall:8.3f} {sim / run_wall:7.1f} {bare_wall:9.3f} {sim / bare_wall:8.1f} "

@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 from controllers.base import CommandController  # noqa: E402
 from models.runner import operators_for, run_one  # noqa: E402
-from models.bare_plant import run_bare_plant  # noqa: E402
+from models.bare_plant import best_against_bare  # noqa: E402
 from models.scene import TIME_STEP  # noqa: E402
 from models.trial import TrialLog  # noqa: E402
 from pfplan.cache import analyse_cached  # noqa: E402
@@ -94,20 +94,15 @@ def main(argv=None) -> int:
             for i in range(args.trials):
                 draw = draw_trial(task, args.seed, i)
                 desired, log = desired_per_step(an, ops, mode, draw)
-                walls, bares, cpus, bare_cpus = [], [], [], []
-                for _ in range(args.repeat):
-                    rec, log = run_one(an, ops, mode, draw)
-                    walls.append(log.wall_time)
-                    cpus.append(log.cpu_time)
-                    wall, cpu, q_end = run_bare_plant(an.task, mode, draw, desired)
-                    bares.append(wall)
-                    bare_cpus.append(cpu)
-                exact &= bool(np.array_equal(q_end, log.q[-1]))
+                best = best_against_bare(args.repeat, lambda: run_one(an, ops, mode, draw), an.task, mode, draw,
+                                         desired)
+                rec, log = best["result"], best["log"]
+                exact &= best["exact"]
                 sim += log.sim_time
-                run += min(walls)
-                bare += min(bares)
-                run_cpu += min(cpus)
-                bare_cpu += min(bare_cpus)
+                run += best["run_wall"]
+                bare += best["bare_wall"]
+                run_cpu += best["run_cpu"]
+                bare_cpu += best["bare_cpu"]
                 outcomes.append("ok" if rec["success"] else rec["reason"])
             print(f"{name:16s} {mode:10s} {sim:6.2f} {run:8.3f} {sim / run:7.1f} {bare:9.3f} {sim / bare:8.1f} "
                   f"{run / bare:8.2f} | {sim / run_cpu:11.1f} {sim / bare_cpu:12.1f} {run_cpu / bare_cpu:8.2f} "

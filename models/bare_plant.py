@@ -35,3 +35,20 @@ def run_bare_plant(task, mode: str, draw, desired: list) -> tuple[float, float, 
     sim.AdvanceTo(len(desired) * TIME_STEP)
     wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
     return wall, cpu, plant.GetOutputPort("configuration").Eval(plant.GetMyContextFromRoot(ctx)).copy()
+
+
+def best_against_bare(repeat: int, run, task, mode: str, draw, desired: list) -> dict:
+    """Run the trial (``run()`` returns ``(result, log)``, the log with ``wall_time``, ``cpu_time``
+    and ``q``) and its bare plant ``repeat`` times, interleaved; the best (least) wall and CPU seconds of
+    each, the last result and log, and whether the bare plant ended on the run's last pose bit for bit."""
+    walls, cpus, bare_walls, bare_cpus = [], [], [], []
+    for _ in range(repeat):
+        result, log = run()
+        walls.append(log.wall_time)
+        cpus.append(log.cpu_time)
+        wall, cpu, q_end = run_bare_plant(task, mode, draw, desired)
+        bare_walls.append(wall)
+        bare_cpus.append(cpu)
+    return {"result": result, "log": log, "run_wall": min(walls), "run_cpu": min(cpus),
+            "bare_wall": min(bare_walls), "bare_cpu": min(bare_cpus),
+            "exact": bool(np.array_equal(q_end, log.q[-1]))}
