@@ -154,8 +154,7 @@ class Partition:
             label = self.label_of(q_hat)
         if label == 0:
             return None
-        # the cell (round half to even, as np.round); the answer depends on the label and the cell only
-        k = [round((x - o) / c) for x, o, c in zip(q_hat.tolist(), self.origin.tolist(), self.cell.tolist())]
+        k = self._cell_index(q_hat)  # the answer depends on the label and the cell only
         key = (label, tuple(k))
         if key not in self._sp_of_cell:
             self._sp_of_cell[key] = self._sp_of_cell_search(k, label)
@@ -174,13 +173,17 @@ class Partition:
         same = [sp.index for sp in self.sps if sp.label == label]
         return same[0] if len(same) == 1 else None
 
+    def _cell_index(self, q_hat: np.ndarray) -> list[int]:
+        """The grid cell holding one configuration, as a list of ints: in Python numbers (a run-time
+        query on one point, where numpy's per-call cost dominated); round() rounds half to even as
+        np.round does, so the cell is the same."""
+        return [round((x - o) / c) for x, o, c in zip(q_hat.tolist(), self.origin.tolist(), self.cell.tolist())]
+
     def _interior_sp(self, q_hat: np.ndarray) -> int | None:
         """The SP of the cell holding ``q_hat`` when that cell and its face neighbours all
         belong to it (the point is then well inside it); ``None`` near a frontier."""
-        # in Python numbers (a run-time query on one point: numpy's per-call cost dominated);
-        # round() and np.round both round half to even, so the cell is the same
         grid = self.sp_grid
-        k = [round((x - o) / c) for x, o, c in zip(q_hat.tolist(), self.origin.tolist(), self.cell.tolist())]
+        k = self._cell_index(q_hat)
         if any(a < 1 or a >= s - 1 for a, s in zip(k, grid.shape)):
             return None
         v = int(grid[tuple(k)])
