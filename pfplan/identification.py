@@ -64,12 +64,7 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
         # tells them apart
         if len(rotational):
             turned = [q_hat] if 0.0 in GOAL_TURN else []
-            for frac in (f for f in GOAL_TURN if f > 0):
-                for i in rotational:
-                    for sign in (-1.0, 1.0):
-                        dq = np.zeros(len(U))
-                        dq[i] = sign * frac * U[i]
-                        turned.append(q_hat + dq)
+            turned += _stepped(q_hat, U, [f for f in GOAL_TURN if f > 0], rotational)
             for q in turned:
                 s = pressed_into_goal(an, q, f_hat)
                 if s is not None:
@@ -82,6 +77,7 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
                 if s is not None:
                     return s
     return None
+
 
 def pressed_into_goal(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
     """The goal force state of the SP of ``q_hat`` nearest to the reading, when a reading that no
@@ -122,15 +118,22 @@ def pressed_into_goal(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
     D = part.dirs.vectors
     return max(goals, key=lambda s: float(np.max(D[s.directions] @ d)))
 
-def _classify_stepped(space, q_hat: np.ndarray, f_hat: np.ndarray, U: np.ndarray, fracs, dofs):
-    """The first state ``space`` classifies with ``q_hat`` stepped by ``-/+ frac * U`` along one of
-    ``dofs`` (fractions first, then dofs, then the minus side), or None."""
+
+def _stepped(q_hat: np.ndarray, U: np.ndarray, fracs, dofs):
+    """``q_hat`` stepped by ``-/+ frac * U`` along one of ``dofs`` (fractions first, then dofs, then
+    the minus side), one pose after another."""
     for frac in fracs:
         for i in dofs:
             for sign in (-1.0, 1.0):
                 dq = np.zeros(len(U))
                 dq[i] = sign * frac * U[i]
-                s = space.classify(q_hat + dq, f_hat)
-                if s is not None:
-                    return s
+                yield q_hat + dq
+
+
+def _classify_stepped(space, q_hat: np.ndarray, f_hat: np.ndarray, U: np.ndarray, fracs, dofs):
+    """The first state ``space`` classifies at a pose of :func:`_stepped`, or None."""
+    for q in _stepped(q_hat, U, fracs, dofs):
+        s = space.classify(q, f_hat)
+        if s is not None:
+            return s
     return None
