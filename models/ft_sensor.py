@@ -76,7 +76,7 @@ class ForceTorqueSensor(LeafSystem):
     state input alone, with no plant context of its own.
     """
 
-    def __init__(self, plant: MultibodyPlant, weld_index, part_body, task: Task, moving_geometry,
+    def __init__(self, plant: MultibodyPlant, weld_index, part_body, task: Task, moving_geometries,
                  environment_geometry: dict, perm: np.ndarray):
         super().__init__()
         self._perm = np.asarray(perm)
@@ -88,8 +88,7 @@ class ForceTorqueSensor(LeafSystem):
         self._scale = dof_scales(task)
         self._n = task.n
         # the moving part's geometries: one, or one per convex piece of a non-convex mesh
-        self._moving = frozenset(moving_geometry) if isinstance(moving_geometry, (tuple, list, set, frozenset)) \
-            else frozenset([moving_geometry])
+        self._moving = frozenset(moving_geometries)
         self._env = dict(environment_geometry)
         # translations only: the part never turns, so the map to the dofs is a selection
         self._axes = None if any(task.rotational) else world_axes(task.dofs)

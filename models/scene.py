@@ -352,8 +352,8 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     to_task.set_name("state_in_task_order")
     builder.Connect(plant.get_state_output_port(), to_task.get_input_port())
 
-    sensor = builder.AddSystem(ForceTorqueSensor(plant, weld.index(), part_body, task, tuple(moving_geometries), env_geometry,
-                                                 perm))
+    sensor = builder.AddSystem(ForceTorqueSensor(plant, weld.index(), part_body, task, moving_geometries,
+                                                 env_geometry, perm))
     sensor.set_name("ft_sensor")
     builder.Connect(plant.get_state_output_port(), sensor.state_port)
     builder.Connect(plant.get_reaction_forces_output_port(), sensor.reaction_port)
