@@ -124,7 +124,11 @@ def test_check_prints_what_was_merged_and_what_was_kept(tmp_path, capsys):
     assert out.count("fillets (tolerance 0.025 mm): ") == 2
     assert "4 of 4 merged into sharp edges, 12 triangles left" in out
     assert "8 of 8 merged into sharp edges, 28 triangles left" in out
-    assert out.count("fillet merged into its sharp edge: 8 narrow faces") == 12 and "0.00829 mm off" in out
+    assert out.count("fillet merged into its sharp edge: 8 narrow faces") == 12
+    # a 90 deg fillet of radius r = 0.02 mm: its sharp edge stands r (sqrt 2 - 1) = 0.008284 mm off the
+    # arc (the last digit printed, 0.00828 or 0.00829, depends on the CPU's floating-point kernels)
+    offs = [float(x) for x in re.findall(r"the edge stands ([0-9.]+) mm off", out)]
+    assert len(offs) == 12 and all(abs(x - 0.02 * (2 ** 0.5 - 1)) <= 1e-5 for x in offs)
     assert main(["check", str(_task(tmp_path / "b", 2e-4, 0.0, segments=32))]) == 0
     out = capsys.readouterr().out
     assert "0 of 4 merged" in out and out.count("fillet kept as real geometry") == 4
