@@ -85,7 +85,12 @@ def _bisect_label(part: Partition, a: np.ndarray, b: np.ndarray, label_a: np.nda
     queries: the box distance to a hypothesis changes by at most ``max_i |x_i - y_i| / U_i``
     between two points (it is a distance in that norm), so a hypothesis whose distance is
     farther from 1 than the rest of the bisection can move keeps its bit until the end and
-    is not asked again for that segment.
+    is not asked again for that segment. Between queries the same bound answers too: a
+    distance asked at ``t_q`` decides the bit at a later ``t`` when it is farther from 1 than
+    the segment moves from ``t_q`` to ``t``, and so does the sample found nearest there when
+    its own distance from the new point is within 1 (the box distance is the least over the
+    samples, and this is the value the tree computes for that sample); the tree is asked only
+    where neither decides.
     """
     cs = part.cs
     k = len(a)
@@ -108,6 +113,7 @@ def _bisect_label(part: Partition, a: np.ndarray, b: np.ndarray, label_a: np.nda
         fixed_ok[bit & ~np.isin(np.arange(k), rows)] = False  # out of reach, but in label_a
         if len(rows):
             open_[j] = rows
+    asked: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # hypothesis -> (k,) last distance asked, and its t
     for _ in range(iters):
         t = 0.5 * (lo + hi)
         x = a + t[:, None] * (b - a)
@@ -117,13 +123,28 @@ def _bisect_label(part: Partition, a: np.ndarray, b: np.ndarray, label_a: np.nda
         for j, rows in list(open_.items()):
             rows = rows[fixed_ok[rows]]
             if len(rows):
-                # a distance beyond 1 + left settles its row out of the label: the query needs no
-                # farther bound (a tighter bound prunes the k-d tree search; the answers within it
-                # are the same)
-                d = cs.box_distance(x[rows], j, bound=min(1.5, 1.0 + float(left[rows].max()) + 1e-6))
-                agree = (d <= 1.0) == (((want[rows] >> j) & 1) == 1)
+                d_at, t_at, p_at = asked.setdefault(j, (np.full(k, np.inf), np.full(k, np.nan),
+                                                        np.full((k, x.shape[1]), np.inf)))
+                moved = np.abs(t[rows] - t_at[rows]) * reach[rows] + 1e-9  # from where it was asked (nan: never)
+                inside = np.abs(x[rows] / cs.U - p_at[rows]).max(axis=1) <= 1.0  # the nearest sample found
+                known = inside | (np.abs(d_at[rows] - 1.0) > moved)
+                ask = rows[~known]
+                if len(ask):
+                    # a distance beyond 1 + left settles its row out of the label: the query needs no
+                    # farther bound (a tighter bound prunes the k-d tree search; the answers within it
+                    # are the same)
+                    d_at[ask], idx = cs.box_nearest(x[ask], j, bound=min(1.5, 1.0 + float(left[ask].max()) + 1e-6))
+                    pts = cs.hypotheses[j].points
+                    found = idx < len(pts)
+                    p_at[ask[found]] = pts[idx[found]] / cs.U
+                    p_at[ask[~found]] = np.inf
+                    t_at[ask] = t[ask]
+                    moved[~known] = 1e-9
+                d = d_at[rows]
+                inb = np.where(inside, True, d <= 1.0)
+                agree = inb == (((want[rows] >> j) & 1) == 1)
                 same[rows] &= agree
-                settled = np.abs(d - 1.0) > left[rows]
+                settled = np.abs(d - 1.0) > left[rows] + moved
                 fixed_ok[rows[settled & ~agree]] = False
                 rows = rows[~settled]
             open_[j] = rows

@@ -98,12 +98,16 @@ class ContactSpace:
         A value <= 1 means the uncertainty box of ``q_hat`` meets C_h; values beyond
         ``bound`` are returned as ``inf`` (the query is much faster with a bound).
         """
+        return self.box_nearest(q_hat, h, bound)[0]
+
+    def box_nearest(self, q_hat: np.ndarray, h: int, bound: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`box_distance` (k,) and, per point, the index into ``h``'s points of a sample at that
+        distance (``len(points)`` where the distance is beyond ``bound``; -1 for ``free``)."""
         tree = self._distance_trees[h]
         q_hat = np.atleast_2d(q_hat)
         if tree is None:
-            return np.zeros(len(q_hat))
-        d, _ = tree.query(q_hat / self.U, p=np.inf, distance_upper_bound=bound)
-        return d
+            return np.zeros(len(q_hat)), np.full(len(q_hat), -1)
+        return tree.query(q_hat / self.U, p=np.inf, distance_upper_bound=bound)
 
     def labels(self, q_hat: np.ndarray, free_mask: np.ndarray | None = None) -> np.ndarray:
         """SP labels of measured configurations, as bit masks (bit j: hypothesis j).
