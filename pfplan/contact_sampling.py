@@ -75,6 +75,39 @@ def generalized_normal(task: Task, q: np.ndarray, p_W: np.ndarray, n_W: np.ndarr
     return g / norm if norm > 1e-12 else g
 
 
+def generalized_normals(task: Task, Q: np.ndarray, P_W: np.ndarray, N_W: np.ndarray, scales: np.ndarray,
+                        eps: float = 1e-7) -> np.ndarray:
+    """:func:`generalized_normal` of many samples at once: rows ``Q`` (k, n), ``P_W``, ``N_W`` (k, 3) -> (k, n).
+
+    The same numbers bit for bit: every product is the one :func:`_jacobian` and
+    :func:`generalized_normal` take for one sample (numpy's stacked ``matmul`` multiplies each
+    matrix of the stack as it would alone, with the same memory layout), only the Python loop
+    over the samples is gone.
+    """
+    Q, P_W, N_W = (np.asarray(a, dtype=float) for a in (Q, P_W, N_W))
+    k, n = Q.shape
+    if k == 0:
+        return np.zeros((0, n))
+    step = np.eye(n) * eps
+    rows = np.concatenate([Q[:, None], Q[:, None] + step[None], Q[:, None] - step[None]], axis=1)  # (k, 2n+1, n)
+    full = full_configurations(task.dofs, rows.reshape(-1, n))
+    X = np.zeros((k * (2 * n + 1), 4, 4))
+    X[:, :3, :3] = rotations_rpy(full[:, 3:])
+    X[:, :3, 3] = full[:, :3]
+    X[:, 3, 3] = 1.0
+    X = X.reshape(k, 2 * n + 1, 4, 4)
+    R0 = X[:, 0, :3, :3].transpose(0, 2, 1)  # each one the transposed view _jacobian multiplies by
+    p_M = np.matmul(R0, (P_W - X[:, 0, :3, 3])[:, :, None])  # (k, 3, 1)
+    J = np.zeros((k, 3, n))
+    for i in range(n):
+        Xp, Xm = X[:, 1 + i], X[:, 1 + n + i]
+        J[:, :, i] = ((np.matmul(Xp[:, :3, :3], p_M)[:, :, 0] + Xp[:, :3, 3])
+                      - (np.matmul(Xm[:, :3, :3], p_M)[:, :, 0] + Xm[:, :3, 3])) / (2 * eps)
+    g = np.matmul(J.transpose(0, 2, 1), N_W[:, :, None])[:, :, 0] / scales
+    norm = np.sqrt(np.matmul(g[:, None, :], g[:, :, None])[:, 0, 0])
+    return np.where((norm > 1e-12)[:, None], g / np.where(norm > 1e-12, norm, 1.0)[:, None], g)
+
+
 
 def build_contact_space(task: Task, resolution: float | None = None,
                         oracle: ContactOracle | None = None) -> ContactSpace:
@@ -132,6 +165,7 @@ def build_contact_space(task: Task, resolution: float | None = None,
             if other != part and keep.any():
                 rows = np.flatnonzero(keep)
                 keep[rows[oracle.colliding_many(q_free[rows], other)]] = False
+        found = []  # (k, p_W, n_W, feature pair) of the boundary points kept
         for k in np.flatnonzero(keep):
             probe = q_free[k] + 4.0 * (q_in[k] - q_free[k])
             contacts = oracle.contacts(probe, part)
@@ -144,8 +178,12 @@ def build_contact_space(task: Task, resolution: float | None = None,
                 continue
             p_W = np.mean([c.p_W for c in contacts], axis=0)
             n_W /= np.linalg.norm(n_W)
-            g = generalized_normal(task, q_free[k], p_W, n_W, scales)
-            samples.append((part, q_free[k], g, n_W, pairs.pop()))
+            found.append((k, p_W, n_W, pairs.pop()))
+        if found:
+            rows = [f[0] for f in found]
+            G = generalized_normals(task, q_free[rows], np.array([f[1] for f in found]),
+                                    np.array([f[2] for f in found]), scales)
+            samples.extend((part, q_free[k], g, n_W, pair) for (k, _, n_W, pair), g in zip(found, G))
 
     if not samples:
         raise GeometryError("no C-surface within reach of the workspace: the moving part never touches the "
