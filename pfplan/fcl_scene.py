@@ -120,14 +120,15 @@ class Scene:
             raise GeometryError(f"cannot build the parts' geometry: {first}") from None
         return cls(task=task, moving=moving, environment=env, X_MS=shape_pose(task.moving), polytopes=polytopes)
 
-    def _place(self, q: np.ndarray) -> None:
+    def _place(self, q: np.ndarray, X_WM: np.ndarray | None = None) -> None:
+        """Put the moving objects at ``q`` (``X_WM``: its pose, when the caller has it already)."""
         if self._axes is not None:  # translations only: the rotation never changes
             p = self.X_MS[:3, 3].copy()
             p[self._axes] += q
             for obj in self.moving:
                 obj.setTranslation(p)
             return
-        X = pose_from_q(self.task.dofs, q) @ self.X_MS
+        X = (pose_from_q(self.task.dofs, q) if X_WM is None else X_WM) @ self.X_MS
         for obj in self.moving:
             obj.setTransform(fcl.Transform(X[:3, :3], X[:3, 3]))
 
@@ -264,8 +265,9 @@ class Scene:
         from pfplan.features import MOVING, PiecewisePolytope, contact_features
         from pfplan.oracle import Contact
 
-        self._place(q)
-        R_WM = pose_from_q(self.task.dofs, q)[:3, :3]
+        X_WM = pose_from_q(self.task.dofs, q)
+        self._place(q, X_WM)
+        R_WM = X_WM[:3, :3]
         moving = self.polytopes[MOVING]
         out = []
         for i in range(len(self.environment)) if part is None else [part]:

@@ -19,6 +19,7 @@ its generalized normal ``n(q) = J(q)^T n_W`` follow DESIGN.md §2-§3.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -83,16 +84,20 @@ class Polytope:
         'edge'
         """
         h = self.vertices @ np.asarray(direction, dtype=float)
-        top = set(np.flatnonzero(h >= h.max() - angle_tol * self.diameter).tolist())
+        top = np.flatnonzero(h >= h.max() - angle_tol * self.diameter).tolist()
         if len(top) == 1:
-            return Feature(part, "vertex", top.pop())
-        for i, e in enumerate(self.edges):
-            if top == set(e):
-                return Feature(part, "edge", i)
-        for i, f in enumerate(self.faces):
-            if top == set(f):
-                return Feature(part, "face", i)
-        return None
+            return Feature(part, "vertex", top[0])
+        found = self._feature_of_vertices.get(frozenset(top))
+        return None if found is None else Feature(part, *found)
+
+    @cached_property
+    def _feature_of_vertices(self) -> dict:
+        """The first edge, else the first face, with each vertex set: ``frozenset -> (kind, index)``."""
+        out: dict = {}
+        for kind, features in (("edge", self.edges), ("face", self.faces)):
+            for i, ids in enumerate(features):
+                out.setdefault(frozenset(ids), (kind, i))
+        return out
 
     def point(self, feature: Feature) -> np.ndarray:
         """A point of a feature (its first vertex), part frame (m)."""
