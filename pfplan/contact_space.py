@@ -240,7 +240,8 @@ class ContactSpace:
         _, k = self.trees[h].query(np.asarray(q_hat, dtype=float) / self.U, p=np.inf)
         return hyp.normals_at(hyp.points[k])
 
-    def normals_over(self, h: int, q_hats: np.ndarray, cell: np.ndarray) -> np.ndarray:
+    def normals_over(self, h: int, q_hats: np.ndarray, cell: np.ndarray,
+                     lattice: "CellLattice | None" = None) -> np.ndarray:
         """(m, n) generalized normals spanning hypothesis ``h``'s cone over a region of measured configurations.
 
         DESIGN.md §3: with rotations the normal cone of ``C_h`` is taken near the measured
@@ -250,6 +251,9 @@ class ContactSpace:
         normal ``J(q)^T n`` varies smoothly, so these span its range), rounded to
         :data:`NORMAL_DIGITS` digits and deduplicated so that neighbouring SPs share their
         cones. With translations only the normals are constant and are returned as such.
+        ``lattice``, when ``q_hats`` are the centres of the cells of a :class:`CellLattice`, answers which
+        samples' boxes meet a cell from the lattice's cell counts, and the k-d tree of the centres only
+        where that is too close to call (the same samples).
         """
         hyp = self.hypotheses[h]
         if not hyp.rotates or hyp.is_free:
@@ -260,14 +264,21 @@ class ContactSpace:
         # the samples in the box [lo, hi], in their order: those within it along the first dof
         # (a slice of the samples sorted by it), then the rest of the test
         order, first = self._by_first_dof[h]
-        rows = np.sort(order[np.searchsorted(first, lo[0], "left"):np.searchsorted(first, hi[0], "right")])
+        rows = order[np.searchsorted(first, lo[0], "left"):np.searchsorted(first, hi[0], "right")]
         cand = hyp.points[rows]
-        pts = cand[np.all((cand >= lo) & (cand <= hi), axis=1)]
+        pts = hyp.points[np.sort(rows[np.all((cand >= lo) & (cand <= hi), axis=1)])]
         if len(pts):  # of those in the bounding box, the ones whose box meets a cell's
             half = 0.5 * cell + self.U
-            tree = cKDTree(q_hats / half)
-            d, _ = tree.query(pts / half, p=np.inf, distance_upper_bound=1.0 + 1e-9)
-            pts = pts[d <= 1.0 + 1e-9]
+            x = pts / half
+            if lattice is None:
+                ask, meets = np.ones(len(pts), bool), np.zeros(len(pts), bool)
+            else:
+                meets, ask = lattice.meets(x, half, 1.0 + 1e-9)
+            if ask.any():
+                tree = cKDTree(q_hats / half)
+                d, _ = tree.query(x[ask], p=np.inf, distance_upper_bound=1.0 + 1e-9)
+                meets[ask] = d <= 1.0 + 1e-9
+            pts = pts[meets]
         if len(pts) == 0:
             return self.normals_near(h, q_hats.mean(axis=0))
         mid = q_hats.mean(axis=0)
@@ -282,3 +293,44 @@ class ContactSpace:
     def hypotheses_of(self, mask: int) -> list[int]:
         """Indices of the hypotheses in a label bit mask."""
         return [j for j in range(len(self.hypotheses)) if mask >> j & 1]
+
+
+class CellLattice:
+    """The cells of a regular grid (centres ``origin + index * cell``) where ``mask`` holds, with
+    the number of them in any box of cells (a summed-area table), for :meth:`ContactSpace.normals_over`."""
+
+    def __init__(self, origin: np.ndarray, cell: np.ndarray, mask: np.ndarray):
+        self.origin = np.asarray(origin, dtype=float)
+        self.cell = np.asarray(cell, dtype=float)
+        self.shape = np.array(mask.shape)
+        sat = np.zeros(tuple(self.shape + 1), dtype=np.int64)
+        sat[tuple(slice(1, None) for _ in mask.shape)] = mask
+        for ax in range(mask.ndim):
+            sat = np.cumsum(sat, axis=ax)
+        self._sat = sat
+
+    def count(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """(k,) cells of the mask with index in ``[lo, hi]`` (k, n), inclusive; 0 for an empty box."""
+        lo = np.clip(lo, 0, self.shape)
+        end = np.clip(hi + 1, lo, self.shape)  # one past the box; end == lo: an empty box, counted 0
+        n = len(self.shape)
+        total = np.zeros(len(lo), dtype=np.int64)
+        for corner in range(1 << n):  # inclusion-exclusion over the box's corners
+            take_end = [(corner >> i) & 1 == 1 for i in range(n)]
+            idx = tuple(end[:, i] if take_end[i] else lo[:, i] for i in range(n))
+            total += (-1) ** (n - sum(take_end)) * self._sat[idx]
+        return total
+
+    def meets(self, x: np.ndarray, half: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """For points ``x`` (k, n) in units of ``half`` (n,): whether the centre ``c`` of some cell of the
+        mask has ``max_i |x_i - c_i / half_i| < radius``, as ``(yes, undecided)``, two (k,) bool arrays;
+        undecided where a cell lies within a millionth of a cell of that edge (the answer is then asked
+        of the centres themselves)."""
+        a = (half * (x - radius) - self.origin) / self.cell  # the cells' index range, unrounded
+        b = (half * (x + radius) - self.origin) / self.cell
+        yes = self.count(np.ceil(a + 1e-6).astype(np.int64), np.floor(b - 1e-6).astype(np.int64)) > 0
+        undecided = np.zeros(len(x), bool)
+        rest = np.flatnonzero(~yes)
+        undecided[rest] = self.count(np.ceil(a[rest] - 1e-6).astype(np.int64),
+                                     np.floor(b[rest] + 1e-6).astype(np.int64)) > 0
+        return yes, undecided

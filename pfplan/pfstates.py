@@ -28,7 +28,7 @@ from scipy import ndimage
 
 from pfplan.arrays import getvector
 from pfplan.cones import angle_to_cone, angle_to_cone_all
-from pfplan.contact_space import ContactSpace
+from pfplan.contact_space import CellLattice, ContactSpace
 from pfplan.directions import Directions, candidate_directions
 from pfplan.force_regions import force_regions, shared_cones, witness_directions
 from pfplan.goals import goal_rule
@@ -339,8 +339,10 @@ def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origi
     # the cone of each contact hypothesis of each SP (the same for every SP with translations only)
     generators = {}
     for sp in sps:
-        q_sp = _cell_centres(origin, cell, sp_grid == sp.index)
-        generators[sp.index] = {h: cs.normals_over(h, q_sp, cell) for h in sp.hypotheses if h != 0}
+        mask = sp_grid == sp.index
+        q_sp = _cell_centres(origin, cell, mask)
+        lattice = CellLattice(origin, cell, mask) if any(task.rotational) else None
+        generators[sp.index] = {h: cs.normals_over(h, q_sp, cell, lattice) for h in sp.hypotheses if h != 0}
     exact = shared_cones(list(generators.values()))
     dirs = dirs.extended(witness_directions(list(generators.values()), u_phi, mu_angle))
     H = len(cs.hypotheses)
