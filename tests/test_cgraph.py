@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 
 def test_frontier_normals_point_from_one_sp_into_the_other(shipped):
@@ -40,13 +41,15 @@ def test_contiguity_rules(shipped):
                 assert g.has_edge(null.name, s.name)
 
 
-def test_frontier_bisection_is_the_label_bisection():
-    """``_bisect_label`` skips hypotheses that cannot change along a segment; it must land where
-    bisecting on the full label does, on every face between two SPs of a 3-dof task."""
+@pytest.mark.parametrize("task", ["tasks/block_corner_3d.yaml", "tests/data/rotation/block_corner_rz.yaml"])
+def test_frontier_bisection_is_the_label_bisection(task):
+    """``_bisect_label`` skips hypotheses that cannot change along a segment, and decides a step from
+    a distance asked earlier or the sample found nearest then; it must land where bisecting on the
+    full label does, on every face between two SPs of a 3-dof task, translational or turning."""
     from conftest import ROOT, analysis
     from pfplan.cgraph import _bisect_label
 
-    an = analysis(str(ROOT / "tasks" / "block_corner_3d.yaml"))
+    an = analysis(str(ROOT / task))
     part, cs = an.partition, an.cs
     grid = part.sp_grid
     a_idx, b_idx = [], []

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from conftest import ROOT
 from pfplan.contact_sampling import build_contact_space
@@ -229,3 +231,37 @@ def test_a_label_holds_within_its_certified_margin():
             ring = q + (margin + 0.02) * np.vstack([np.eye(2), -np.eye(2)]) * cs.U
             beyond += int(np.any(cs.labels(ring) != label))
     assert beyond > 10
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(shape=st.tuples(st.integers(1, 7), st.integers(1, 7), st.integers(1, 7)), density=st.floats(0.0, 1.0),
+       seed=st.integers(0, 2**32 - 1))
+def test_a_cell_lattice_counts_and_meets_as_its_cells_do(shape, density, seed):
+    """``CellLattice.count`` is the number of mask cells in an index box; ``meets`` answers, where it
+    decides, what the Chebyshev distance to the nearest mask cell centre says (``< radius``), and
+    leaves undecided only points with a cell centre near that edge."""
+    from pfplan.contact_space import CellLattice
+
+    rng = np.random.default_rng(seed)
+    mask = rng.random(shape) < density
+    origin, cell = rng.uniform(-1, 1, 3), rng.uniform(0.1, 0.5, 3)
+    lat = CellLattice(origin, cell, mask)
+    idx = np.argwhere(mask)
+    lo = rng.integers(-2, np.array(shape) + 2, (50, 3))
+    hi = lo + rng.integers(-1, 5, (50, 3))
+    brute = [int(np.sum(np.all((idx >= a) & (idx <= b), axis=1))) for a, b in zip(lo, hi)]
+    assert lat.count(lo, hi).tolist() == brute
+    half = cell / 2 + rng.uniform(0.0, 1.0, 3)
+    centres = origin + idx * cell
+    x = (origin + rng.uniform(-3, np.array(shape) + 3, (200, 3)) * cell) / half
+    # points exactly at the edge of a centre's box (the case the tolerance is for)
+    if len(idx):
+        x[:20] = centres[rng.integers(0, len(idx), 20)] / half + rng.choice([-1.0, 1.0], (20, 3))
+    yes, undecided = lat.meets(x, half, 1.0 + 1e-9)
+    d = (np.abs(x[:, None] - centres[None] / half).max(axis=2).min(axis=1) if len(idx)
+         else np.full(len(x), np.inf))
+    truth = d < 1.0 + 1e-9
+    decided = ~undecided
+    assert np.array_equal(yes[decided], truth[decided])
+    assert not np.any(yes & undecided)
+    assert np.all(np.abs(d[undecided] - 1.0) < 1e-5)  # undecided only at the edge

@@ -1,0 +1,33 @@
+"""Contact sampling: the batched generalized normals are the per-sample ones, bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from conftest import ROOT
+from pfplan.contact_sampling import generalized_normal, generalized_normals
+from pfplan.geometry import dof_scales
+from pfplan.spec import load_task
+
+TASKS = {name: load_task(ROOT / "tasks" / f"{name}.yaml") for name in ("peg_hole_3dof", "peg_hole_ry", "peg_hole_6dof")}
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(name=st.sampled_from(sorted(TASKS)), k=st.integers(1, 40), seed=st.integers(0, 2**32 - 1))
+def test_batched_generalized_normals_are_the_per_sample_ones_bit_for_bit(name, k, seed):
+    """The plan files carry these normals unrounded (the hybrid specs' force bases), so the batch
+    must give the same bits as one sample at a time, not merely close values."""
+    task = TASKS[name]
+    rng = np.random.default_rng(seed)
+    ws = np.asarray(task.workspace, dtype=float)
+    Q = rng.uniform(ws[:, 0], ws[:, 1], (k, task.n))
+    P_W = rng.uniform(-0.02, 0.02, (k, 3))
+    N_W = rng.normal(size=(k, 3))
+    N_W /= np.linalg.norm(N_W, axis=1, keepdims=True)
+    scales = dof_scales(task)
+    one_by_one = np.array([generalized_normal(task, Q[i], P_W[i], N_W[i], scales) for i in range(k)])
+    batch = generalized_normals(task, Q, P_W, N_W, scales)
+    assert batch.shape == (k, task.n)
+    assert np.array_equal(batch.view(np.int64), one_by_one.view(np.int64))
