@@ -52,13 +52,29 @@ def feasible_graph(space: StateSpace, goals: set[str], dead: set[str],
 
 def feasible_edges(space: StateSpace, goals: set[str], dead: set[str],
                    strong: dict[str, float] | None = None,
-                   goalward: dict[str, np.ndarray] | None = None) -> dict[str, list[tuple[str, float]]]:
-    """:func:`feasible_graph`'s out-edges ``(successor, weight)`` of every state, in its order."""
+                   goalward: dict[str, np.ndarray] | None = None,
+                   memo: dict | None = None) -> dict[str, list[tuple[str, float]]]:
+    """:func:`feasible_graph`'s out-edges ``(successor, weight)`` of every state, in its order.
+
+    ``memo`` (a dict kept by the caller for one ``goalward``) holds each state's out-edges by what
+    they depend on: its failing directions, its ``strong`` value and its successors' (and which of
+    them are dead); the planner's passes, which differ in a few states' forbidden directions, find
+    most states' edges there.
+    """
     force = {s.name: not s.null_force for s in space.states}
     edges: dict[str, list[tuple[str, float]]] = {s.name: [] for s in space.states}
     for s in space.states:
         if s.name in goals or s.name in dead:
             continue
+        key = None
+        if memo is not None:
+            succ = space.successors(s.name)
+            key = (s.name, space.bad(s.name).tobytes(), None if strong is None else strong.get(s.name, np.inf),
+                   None if strong is None else tuple(strong.get(c, np.inf) for c in succ),
+                   tuple(c in dead for c in succ))
+            if key in memo:
+                edges[s.name] = list(memo[key])
+                continue
         ok = progress(space, s.name, strong)
         band = goal_band(space, s.name, strong, goalward)
         out = edges[s.name]
@@ -71,6 +87,8 @@ def feasible_edges(space: StateSpace, goals: set[str], dead: set[str],
                     if band is not None:  # the best band among the directions making it
                         w += (0.0, *AWAY_COST)[int(band[both].min())]
                     out.append((c, w))
+        if key is not None:
+            memo[key] = tuple(out)
     return edges
 
 
@@ -108,21 +126,26 @@ def goal_directions(space: StateSpace, goals: set[str]) -> dict[str, np.ndarray]
     return out
 
 
-def strong_steps(space: StateSpace, goals: set[str], dead: set[str]) -> dict[str, float]:
+def strong_steps(space: StateSpace, goals: set[str], dead: set[str], memo: dict | None = None) -> dict[str, float]:
     """Worst-case transitions to a goal from each state, choosing the best direction there.
 
     AND-OR value iteration: ``V(goal) = 0``, ``V(s) = 1 + min over non-failing directions of
     the max of V over that direction's possible successors``; ``inf`` where no direction
-    guarantees progress (only loops can then reach the goal).
+    guarantees progress (only loops can then reach the goal). ``memo`` (kept by the caller
+    for one state space) holds each state's successor masks between calls.
     """
     names = [s.name for s in space.states]
     V = {n: (0.0 if n in goals else np.inf) for n in names}
+    memo = {} if memo is None else memo
     succ, S, blocked = {}, {}, {}  # per state: its successors, their (K, M) masks, the failing directions
     for s in names:
         if s not in goals and s not in dead and space.successors(s):
-            succ[s] = sorted(space.successors(s))
-            S[s] = np.stack([space.successors(s)[c] for c in succ[s]])
-            blocked[s] = ~S[s].any(axis=0) | space.bad(s)
+            if s not in memo:
+                order = sorted(space.successors(s))
+                masks = np.stack([space.successors(s)[c] for c in order])
+                memo[s] = (order, masks, ~masks.any(axis=0))
+            succ[s], S[s], none = memo[s]
+            blocked[s] = none | space.bad(s)
     # a state is evaluated again only when a successor's value changed since its last turn (its
     # value could not change otherwise): the same updates as every state every sweep
     changed_at = {n: 0 for n in names}

@@ -218,8 +218,9 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
         if s0 in ops or s0 in goals:
             continue
         if graphs_for != dead:  # they change only when a branch is cut off
-            strong = strong_steps(space, goals, dead)
-            g = feasible_edges(space, goals, dead, strong, goalward)
+            strong = strong_steps(space, goals, dead, None if memo is None else memo.setdefault("successors", {}))
+            g = feasible_edges(space, goals, dead, strong, goalward,
+                               None if memo is None else memo.setdefault("edges", {}))
             togo = steps_to_goal(g, goals)
             adj = adjacency(g)
             ranking = Ranking(space, togo, strong, goalward,
