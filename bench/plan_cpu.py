@@ -8,7 +8,8 @@ process: on a shared machine the wall times the pipeline records grow with the l
 times much less). Prints one line: wall and CPU of the whole plan, CPU per stage (contact space,
 partition, frontiers, CGraph, operators, plan), peak RSS, the load average before and after, and
 the sizes. ``-o`` writes the plan document exactly as ``pfplan plan TASK -o PLAN.json`` (seed 0),
-for ``cmp`` against another commit's.
+for ``cmp`` against another commit's. Like ``pfplan plan``, it runs with one OpenBLAS thread
+unless ``OPENBLAS_NUM_THREADS`` is set (``OPENBLAS_NUM_THREADS=2`` for the threaded figure).
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ import resource
 import sys
 import time
 from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as pfplan.cli sets it for ``pfplan plan``
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))

@@ -14,10 +14,16 @@ import argparse
 import os
 import sys
 
-from pfplan.errors import PfplanError, PlanFileError
-from pfplan.outputs import atomic_write, guard_output
-from pfplan.spec import MODES
-from pfplan.trials import BASELINES
+# one BLAS thread unless the user asks for more: set before numpy is first imported (the imports
+# below). The planner's products are small; OpenBLAS's extra threads only spin, which costs CPU
+# time (and wall time on a shared machine) and changes no result (BENCHMARKS.md, "Plan time after
+# the frontier, normals and planner-pass speed-up").
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from pfplan.errors import PfplanError, PlanFileError  # noqa: E402
+from pfplan.outputs import atomic_write, guard_output  # noqa: E402
+from pfplan.spec import MODES  # noqa: E402
+from pfplan.trials import BASELINES  # noqa: E402
 
 #: where to report internal errors
 ISSUES = "the pfplan issue tracker"
