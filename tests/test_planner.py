@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from conftest import ROOT, analysis
 from pfplan.pipeline import solve
@@ -163,3 +165,35 @@ def test_steps_to_goal_over_edge_lists_is_the_graph_breadth_first_count():
         for v, k in nx.single_source_shortest_path_length(rev, gname).items():
             expected[v] = min(expected.get(v, k), k)
     assert togo == expected and max(togo.values()) >= 2
+
+
+@settings(max_examples=15, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_the_memos_kept_across_passes_give_the_fresh_graphs(seed):
+    """``strong_steps`` and ``feasible_edges`` with the memos one ``plan()`` keeps across its passes,
+    asked in turn under different forbidden directions and dead states (as the loop repairs and the
+    cut-off branches change them), give what a fresh call gives each time."""
+    from pfplan.goal_distance import feasible_edges, goal_directions, strong_steps
+    from pfplan.planner import _Forbidding
+
+    an = analysis(str(ROOT / "tasks/peg_hole_2d.yaml"))
+    space, goals = an.space, an.space.goal_states()
+    goalward = goal_directions(space, goals)
+    names = [s.name for s in space.states if s.name not in goals]
+    rng = np.random.default_rng(seed)
+    edge_memo, succ_memo = {}, {}
+    changed = 0
+    for _ in range(4):
+        forbid = {}  # in a few states, the directions that may lead to one of their successors
+        for k in rng.choice(len(names), 6, replace=False):
+            succ = space.successors(names[k])
+            if succ:
+                forbid[names[k]] = succ[sorted(succ)[int(rng.integers(len(succ)))]].copy()
+        dead = {names[k] for k in rng.choice(len(names), int(rng.integers(0, 3)), replace=False)}
+        view = _Forbidding(space, forbid)
+        strong = strong_steps(view, goals, dead, succ_memo)
+        assert strong == strong_steps(view, goals, dead)
+        edges = feasible_edges(view, goals, dead, strong, goalward, edge_memo)
+        assert edges == feasible_edges(view, goals, dead, strong, goalward)
+        changed += edges != feasible_edges(space, goals, set(), strong_steps(space, goals, set()), goalward)
+    assert changed  # the forbids and dead states do change the graphs the memos must follow
