@@ -113,7 +113,9 @@ def _bisect_label(part: Partition, a: np.ndarray, b: np.ndarray, label_a: np.nda
         fixed_ok[bit & ~np.isin(np.arange(k), rows)] = False  # out of reach, but in label_a
         if len(rows):
             open_[j] = rows
-    asked: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # hypothesis -> (k,) last distance asked, and its t
+    # hypothesis -> per row the last distance asked, the t it was asked at, and the nearest sample found
+    # there (in q / U; inf where none within the bound): (k,), (k,), (k, n)
+    asked: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     for _ in range(iters):
         t = 0.5 * (lo + hi)
         x = a + t[:, None] * (b - a)
