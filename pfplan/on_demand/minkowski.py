@@ -88,7 +88,7 @@ def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray) -
         seen.append(n)
         h = pts @ n
         top = h >= h.max() - tol
-        d = -float(np.mean(h[top]))
+        d = -float(h.max())
         env_ids = set(np.flatnonzero(E @ n >= float(np.max(E @ n)) - tol).tolist())
         mov_ids = set(np.flatnonzero(RM @ n <= float(np.min(RM @ n)) + tol).tolist())
         f_env, f_mov = feature_of(env, env_ids, part), feature_of(moving, mov_ids, MOVING)
