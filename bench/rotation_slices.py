@@ -58,6 +58,10 @@ def main() -> None:
     changed = sum(c != f for c, f in zip(coarse, fine))
     print(f"halving: coarse labels within the fine ones: {subset}; pairs added {added} of {total} "
           f"({100 * added / max(total, 1):.1f} %); cells whose label changed {changed}/{len(Q)}")
+    for size, what in ((1, "surfaces"), (2, "pairs"), (3, "triples")):
+        a_k = sum(len({x for x in f - c if len(x) == size}) for c, f in zip(coarse, fine))
+        t_k = sum(len({x for x in f if len(x) == size}) for f in fine)
+        print(f"  {what}: added {a_k} of {t_k} ({100 * a_k / max(t_k, 1):.1f} %)")
     print(f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MiB")
 
 

@@ -178,9 +178,11 @@ def _box_gap(piece, T, U, n=4000):
 
 
 @pytest.mark.slow
-def test_halving_the_rotation_lattice_changes_few_labels(peg, model):
-    """The fine lattice's slices include the coarse one's, so its labels include the coarse labels;
-    the cell-hypothesis pairs it adds are few (measured in BENCHMARKS.md; bounded here at 10 %)."""
+def test_halving_the_rotation_lattice_changes_few_surface_labels(peg, model):
+    """The fine lattice's slices include the coarse one's, so its labels include the coarse labels. The
+    cell-surface pairs it adds are few (2.3 % measured, bounded here at 5 %); formations, whose sets are
+    of lower dimension and move between slices, change more (13 % of pairs, 24 % of triples measured:
+    BENCHMARKS.md), bounded here at 30 % of all pairs."""
     task, scene, origin, cell, shape = peg
     fine = RotationSlices(task, scene.polytopes, origin, cell, sub=2)
     Q = _cells(origin, cell, shape, 300, seed=6, rotation_cells=((2, 2, 2),))
@@ -188,6 +190,47 @@ def test_halving_the_rotation_lattice_changes_few_labels(peg, model):
     as_keys = [{model.keys[h] for h in np.flatnonzero(r)} for r in coarse]
     fine_keys = [{fine.keys[h] for h in np.flatnonzero(r)} for r in dense]
     assert all(a <= b for a, b in zip(as_keys, fine_keys))
-    added = sum(len(b - a) for a, b in zip(as_keys, fine_keys))
-    total = sum(len(b) for b in fine_keys)
-    assert total > 0 and added <= 0.1 * total
+
+    def added(size=None):
+        new = sum(len({k for k in b - a if size is None or len(k) == size}) for a, b in zip(as_keys, fine_keys))
+        total = sum(len({k for k in b if size is None or len(k) == size}) for b in fine_keys)
+        assert total > 0
+        return new / total
+
+    assert added(1) <= 0.05
+    assert added() <= 0.3
+
+
+def test_an_exploration_from_the_start_labels_as_a_fresh_model_does(peg):
+    """On a smaller variant (each turn's workspace +-1 deg: two grid cells, 27 slices), the first 1,500
+    cells explored from the start: each label equals (by contact keys) what a fresh model gives the same
+    cell (slices cached and hypotheses numbered in another order); an empty cell's centre collides;
+    every SP holds one label."""
+    import dataclasses
+
+    from pfplan.on_demand.rotation_explore import explore
+
+    task, scene, *_ = peg
+    narrow = tuple(w if not r else (-0.0175, 0.0175) for w, r in zip(task.workspace, task.rotational))
+    task = dataclasses.replace(task, workspace=narrow)
+    origin, cell, shape = measurement_grid(task, 1.0)
+    model = RotationSlices(task, scene.polytopes, origin, cell)
+    grid = explore(model, scene, origin, cell, shape, max_cells=1500)
+    done = np.argwhere(grid.ids >= 0)
+    assert len(done) >= 1500 and np.any(grid.ids > 0) and np.any(grid.ids == 0) and grid.waves >= 2
+    rots, counts = np.unique(done[:, 3:], axis=0, return_counts=True)
+    same = done[np.all(done[:, 3:] == rots[np.argmax(counts)], axis=1)]  # one rotation cell: few fresh slices
+    pick = same[np.random.default_rng(2).choice(len(same), min(80, len(same)), replace=False)]
+    fresh = RotationSlices(task, scene.polytopes, origin, cell)
+    Q = origin + pick * cell
+    lab = fresh.labels(Q)
+    for i, k in enumerate(pick):
+        lid = grid.ids[tuple(k)]
+        mine = set() if lid <= 0 else {model.keys[h] for h in grid.labels[lid]}
+        assert mine == {fresh.keys[h] for h in np.flatnonzero(lab[i])}
+        if lid == 0:
+            assert scene.colliding_many(Q[i][None])[0]
+    sp, n = grid.sps()
+    assert n >= 1
+    for s in range(n):
+        assert len(np.unique(grid.ids[sp == s])) == 1

@@ -13,6 +13,12 @@ Three steps, one module each, behind the planner's :class:`~pfplan.state_space.S
   them, and builds their PF-states (force states from the normal cones, analytically) and
   the CGraph and transitions over what it explored (:mod:`~pfplan.on_demand.space`).
 
+With all six dofs, :mod:`~pfplan.on_demand.rotation_slices` labels slice by slice in a rotation
+lattice (each part's C-obstacle at a fixed rotation is the exact hull of :mod:`~pfplan.on_demand.minkowski`;
+pieces and box tests in :mod:`~pfplan.on_demand.pieces`) and :mod:`~pfplan.on_demand.rotation_explore`
+explores those labels and their SPs from the start; the PF-states, CGraph and plan are not built on
+them yet (the pipeline refuses six dofs).
+
 Box and convex parts only, and translational dofs or two translations and one turn: each
 part's C-obstacle is then one convex polytope (at each turn), so the labels are exact (with a
 turn, up to the slices' spacing in it).
