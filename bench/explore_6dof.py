@@ -36,6 +36,9 @@ def main() -> None:
     sp, n_sp = grid.sps()
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     ids = grid.ids
+    sizes = np.bincount(sp[sp >= 0].ravel()) if n_sp else np.zeros(0, int)
+    print(f"SP sizes (cells): median {np.median(sizes):.0f}, mean {sizes.mean():.1f}, largest {sizes.max()}, "
+          f"single-cell SPs {int(np.sum(sizes == 1)):,} of {n_sp:,}")
     used = {h for lab in grid.labels[1:] for h in lab}
     print(f"{a.task} resolution {a.resolution}: grid {'x'.join(map(str, shape))} = {ids.size:,} cells; "
           f"labelled {int(np.sum(ids >= 0)):,} in {grid.waves} waves ({int(np.sum(ids > 0)):,} non-empty, "
@@ -49,9 +52,10 @@ def main() -> None:
         for k, lab in enumerate(grid.labels[1:], start=1):
             proj[k] = frozenset(h for h in lab if len(model.keys[h]) <= size)
         names = {v: i + 1 for i, v in enumerate(sorted(set(proj.values()), key=sorted))}
-        ids2 = np.where(ids > 0, 0, ids)
+        lut = np.zeros(len(grid.labels), dtype=np.int64)
         for k, v in proj.items():
-            ids2[ids == k] = names[v]
+            lut[k] = names[v]
+        ids2 = np.where(ids > 0, lut[np.maximum(ids, 0)], ids)
         from pfplan.on_demand.rotation_explore import LabelGrid
         _, n2 = LabelGrid(ids=ids2).sps()
         print(f"labels restricted to {what}: {len(names)} distinct, {n2} SPs, largest "

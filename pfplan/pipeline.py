@@ -78,7 +78,8 @@ def check_supported(task: Task, resolution: float | None = None) -> None:
             raise UnsupportedTaskError(f"dofs: {task.n} dofs ({', '.join(task.dofs)}) with a rotation; on-demand "
                                        "(DESIGN.md section 11) handles "
                                        "rotations as two translations and one turn only so far "
-                                       "(pfplan/on_demand/slices.py)")
+                                       "(pfplan/on_demand/slices.py; six-dof labels exist, "
+                                       "pfplan/on_demand/rotation_slices.py, but no PF-states on them yet)")
         curved = [p.name for p in (task.moving, *task.environment) if p.shape not in ("box", "convex")]
         if curved:
             raise UnsupportedTaskError(f"planning.method: on-demand handles box and convex parts only so far "

@@ -234,3 +234,37 @@ def test_an_exploration_from_the_start_labels_as_a_fresh_model_does(peg):
     assert n >= 1
     for s in range(n):
         assert len(np.unique(grid.ids[sp == s])) == 1
+
+
+def test_the_local_directions_hold_the_normals_tangents_and_goal(peg, model):
+    """DESIGN §11's candidate set from the normals of a label's hypotheses (J^T n at their witnesses):
+    each normal and its negation is in it, each formation's tangents are orthogonal to its normals and
+    the set's directions along it span them, the goal direction is in it, -v is at v's antipode, and it has a few hundred directions."""
+    from pfplan.on_demand.local_directions import formation_tangents, local_directions
+
+    task, scene, origin, cell, shape = peg
+    Q = _cells(origin, cell, shape, 200, seed=3)
+    lab = model.labels(Q)
+    i = int(np.argmax(lab.sum(axis=1)))
+    forms = []
+    for h in np.flatnonzero(lab[i])[:40]:
+        w = model.witness(Q[i], h)
+        forms.append(np.stack([model.contacts[key].normal_at(w) for key in model.keys[h]]))
+    goal = np.r_[0.0, 0.0, -1.0, 0.0, 0.0, 0.0]
+    dirs = local_directions(forms, goal)
+    V = dirs.vectors
+
+    def within(x):
+        return float(np.max(V @ (x / np.linalg.norm(x)))) > 1 - 1e-9
+
+    assert 50 < len(V) < 2000
+    assert np.allclose(V[dirs.antipode], -V)
+    assert within(goal)
+    for N in forms:
+        for x in N:
+            assert within(x) and within(-x)
+        T = formation_tangents(N)
+        assert len(T) == 6 - np.linalg.matrix_rank(N)
+        assert np.allclose(T @ N.T, 0.0, atol=1e-9)
+        tangent = V[np.all(np.abs(V @ N.T) < 1e-9, axis=1)]  # the set's directions along the formation
+        assert len(T) == 0 or np.linalg.matrix_rank(tangent, tol=1e-6) == len(T)
