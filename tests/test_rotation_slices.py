@@ -4,8 +4,10 @@ On tasks/peg_hole_6dof.yaml (a square peg into a chamfered square hole, all six 
 each C-obstacle face's affine form equals the basic contact's exact ``g`` (features.BasicContact) and
 FCL agrees that the face touches (no penetration on it, a collision just inside, none just outside);
 every label of random cells has a witness configuration in the box, on all its contacts, that FCL
-finds free of penetration; the separating-axis box test equals a clipped-piece test; in the slow run,
-halving the rotation lattice's spacing changes few labels (measured, bounded).
+finds free of penetration; the separating-axis box test equals a clipped-piece test; an exploration from
+the start (a narrowed variant) labels as a fresh model does; the local candidate directions hold the
+normals, tangents and goal direction; in the slow run, halving the rotation lattice's spacing changes few
+surface labels (measured, bounded).
 """
 
 from __future__ import annotations

@@ -18,7 +18,8 @@ a piece of ``h`` meeting the translational box. The lattice is ``theta0 + k delt
 so when ``sub / resolution`` is a whole number both ends of every grid cell's rotation box are slices.
 That is the method's one approximation: a set that exists between slices only (a face flush on a face
 holds at isolated rotations; a formation whose piece moves through the box between slices) is missed;
-:func:`pfplan.on_demand.rotation_slices` tests measure it by halving ``delta``. Slices are built when a
+``tests/test_rotation_slices.py`` and ``bench/rotation_slices.py`` measure it by halving ``delta``
+(BENCHMARKS.md: 2 % of surface labels, 13-24 % of formation labels change at one slice per cell). Slices are built when a
 label asks for them and kept. Hypotheses are numbered as they are first met; their names (the sorted
 contact keys) are the same in every slice.
 """
