@@ -49,12 +49,14 @@ from pydrake.multibody.tree import (
     UnitInertia,
 )
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 
 from pfplan.bases import hull_triangles
 from pfplan.geometry import dof_scales, part_pieces, part_vertices, scale_length, shape_pose
 from models.ft_sensor import ForceTorqueSensor
 from pfplan.spec import Part, Task
+
+ALL_TRANSLATIONS = ("x", "y", "z")
 
 #: simulation step (s); the controllers run at their own period (controllers.base.PERIOD)
 TIME_STEP = 4e-3
@@ -233,35 +235,6 @@ class Push:
     direction_W: np.ndarray  #: (3,) unit vector, world frame
 
 
-def _push_source(plant: MultibodyPlant, body, push: Push):
-    """A LeafSystem whose output is the pulse as a list of ``ExternallyAppliedSpatialForce``."""
-    from pydrake.common.value import AbstractValue
-    from pydrake.multibody.math import SpatialForce
-    from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
-    from pydrake.systems.framework import LeafSystem
-
-    Force = ExternallyAppliedSpatialForce_[float]
-    f_W = float(push.newtons) * np.asarray(push.direction_W, float).reshape(3)
-
-    def applied(on: bool):
-        force = Force()
-        force.body_index = body.index()
-        force.p_BoBq_B = np.zeros(3)
-        force.F_Bq_W = SpatialForce(np.zeros(3), f_W if on else np.zeros(3))
-        return [force]
-
-    class PushSource(LeafSystem):
-        def __init__(self):
-            super().__init__()
-            self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make(applied(False)), self._calc)
-
-        def _calc(self, context, output):
-            t = context.get_time()
-            output.set_value(applied(push.start <= t < push.start + push.duration))
-
-    return PushSource()
-
-
 def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mode: str = "damping",
                 gains: ServoGains | None = None, hydroelastic_modulus: float = HYDROELASTIC_MODULUS,
                 discrete_contact_approximation: str = "lagged", push: Push | None = None,
@@ -279,14 +252,18 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     gains : explicit PD gains instead.
     hydroelastic_modulus : of the compliant moving part (Pa).
     discrete_contact_approximation : ``"lagged"`` or ``"sap"``.
-    push : a force pulse on the moving part (a disturbance the robot does not command).
+    push : a force pulse on the moving part (a disturbance the robot does not command), applied as
+        generalized forces on the hand's joints (:func:`_push_pulse`).
 
     Returns
     -------
     SceneHandles
         ``diagram`` has the input ``desired_state`` (2n: ``[q_d, v_d]``) and the outputs
         ``configuration`` (n), ``velocity`` (n), ``state`` (2n), ``generalized_force`` (n,
-        scaled), ``true_generalized_force`` (n, scaled) and ``contact_results``.
+        scaled: the F/T reading without its errors, :func:`_force_outputs`), ``true_generalized_force``
+        (n, scaled: the contact forces alone), ``weld_generalized_force`` (n, scaled: the weld
+        reaction mapped in Python by :class:`ForceTorqueSensor`; for tests, not evaluated in a run)
+        and ``contact_results``.
     """
     if X_WE is None:
         X_WE = np.eye(4)
@@ -346,8 +323,6 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
         raise RuntimeError("joint position and velocity orders differ")
     P = np.zeros((task.n, task.n))
     P[np.arange(task.n), perm] = 1.0  # q_task = P @ q_plant
-    from pydrake.systems.primitives import MatrixGain
-
     to_task = builder.AddSystem(MatrixGain(np.kron(np.eye(2), P)))
     to_task.set_name("state_in_task_order")
     builder.Connect(plant.get_state_output_port(), to_task.get_input_port())
@@ -358,10 +333,14 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     builder.Connect(plant.get_state_output_port(), sensor.state_port)
     builder.Connect(plant.get_reaction_forces_output_port(), sensor.reaction_port)
     builder.Connect(plant.get_contact_results_output_port(), sensor.contact_port)
+    pulse = None
     if push is not None and push.newtons > 0:
-        source = builder.AddSystem(_push_source(plant, part_body, push))
-        source.set_name("push")
-        builder.Connect(source.get_output_port(), plant.get_applied_spatial_force_input_port())
+        pulse = builder.AddSystem(_push_pulse(task, push))  # (n,) in task order, dof units
+        pulse.set_name("push")
+        to_plant = builder.AddSystem(MatrixGain(P.T))
+        builder.Connect(pulse.get_output_port(), to_plant.get_input_port())
+        builder.Connect(to_plant.get_output_port(), plant.get_applied_generalized_force_input_port())
+    true_force, reading = _force_outputs(builder, plant, instance, task, P, pulse)
     zero = builder.AddSystem(ConstantVectorSource(np.zeros(task.n)))
     builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(instance))
 
@@ -373,8 +352,9 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     builder.Connect(to_task.get_output_port(), demux.get_input_port())
     builder.ExportOutput(demux.get_output_port(0), "configuration")
     builder.ExportOutput(demux.get_output_port(1), "velocity")
-    builder.ExportOutput(sensor.GetOutputPort("generalized_force"), "generalized_force")
-    builder.ExportOutput(sensor.GetOutputPort("true_generalized_force"), "true_generalized_force")
+    builder.ExportOutput(reading, "generalized_force")
+    builder.ExportOutput(true_force, "true_generalized_force")
+    builder.ExportOutput(sensor.GetOutputPort("generalized_force"), "weld_generalized_force")
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
 
     visualizer = None
@@ -391,6 +371,60 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
                         joint_names=tuple(j.name() for j in joints), moving_geometry=moving_geometry,
                         environment_geometry=env_geometry, sensor=sensor, visualizer=visualizer,
                         offset_W=offset_W, X_WE=X_WE, perm=perm)
+
+
+def _push_pulse(task: Task, push: Push):
+    """A source of the push as generalized forces (n,) in task order, dof units: the force along each
+    translation (applied at the part's origin, it has no torque about the joints' axes), zero after it.
+    Fed to the plant's applied generalized force, it moves the hand chain as the force on the part would."""
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    f = np.array([float(push.newtons * np.asarray(push.direction_W, float)[ALL_TRANSLATIONS.index(d)])
+                  if d in ALL_TRANSLATIONS else 0.0 for d in task.dofs])
+    zero, end = np.zeros(task.n), push.start + push.duration
+    if push.start > 0:
+        times, values = [0.0, push.start, end, end + 1.0], [zero, f, zero, zero]
+    else:
+        times, values = [0.0, end, end + 1.0], [f, zero, zero]
+    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(values)))
+
+
+def _force_outputs(builder: DiagramBuilder, plant: MultibodyPlant, instance, task: Task, P: np.ndarray,
+                   pulse=None):
+    """The true generalized contact force and the F/T reading (without its errors), both (n,) scaled,
+    from Drake's own ports, evaluated in C++ (no Python at each step).
+
+    The truth is the plant's generalized contact forces on the hand's dofs (``Jᵀ`` of the contact
+    wrenches on the part about its origin: a translation takes the force along its axis, a rotation the
+    torque about its joint's axis). The reading is what the weld hand→part transmits, negated: the
+    contact forces, plus the push (it acts on the part, beyond the sensor), minus the part's own
+    inertial load ``M_part q̈`` (the part's mass on translations, its moment about its origin on
+    rotations; exact with one rotational dof, to first order in the turn's rates with more, the
+    part's inertia being a sphere's). :class:`ForceTorqueSensor` computes the same from the weld's
+    reaction wrench (``weld_generalized_force``; tests compare the two).
+    """
+    from pydrake.systems.primitives import Adder
+
+    scale = dof_scales(task)
+    to_scaled = P / scale[:, None]  # plant order → task order, scaled
+    contact = builder.AddSystem(MatrixGain(to_scaled))
+    contact.set_name("contact_force")
+    builder.Connect(plant.get_generalized_contact_forces_output_port(instance), contact.get_input_port())
+    load = scaled_inertia(task, part_only=True) * scale ** 2  # dof units: kg, or kg m^2 on a rotation
+    inertial = builder.AddSystem(MatrixGain(-load[:, None] * to_scaled))
+    inertial.set_name("part_inertial_load")
+    builder.Connect(plant.get_generalized_acceleration_output_port(instance), inertial.get_input_port())
+    terms = [contact.get_output_port(), inertial.get_output_port()]
+    if pulse is not None:  # the push acts on the part, beyond the sensor: the weld carries it
+        scaled = builder.AddSystem(MatrixGain(np.diag(1.0 / scale)))
+        builder.Connect(pulse.get_output_port(), scaled.get_input_port())
+        terms.append(scaled.get_output_port())
+    total = builder.AddSystem(Adder(len(terms), task.n))
+    total.set_name("ft_reading")
+    for i, port in enumerate(terms):
+        builder.Connect(port, total.get_input_port(i))
+    return contact.get_output_port(), total.get_output_port()
 
 
 def touching_parts(scene: SceneHandles, root_context, min_force: float = 1e-3) -> list[str]:

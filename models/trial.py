@@ -3,8 +3,11 @@
 The measured configuration is the hand's joint position ``q``; the environment is shifted
 by the trial's true offset ``offset_W`` (so the true relative configuration is
 ``q − offset``), or displaced by its true pose ``X_WE`` when the offset has rotations
-(the true configuration is then :func:`pfplan.trials.true_configuration`). The F/T reading the policy sees carries a constant bias and Gaussian
-noise. Logs are taken every :data:`LOG_PERIOD`.
+(the true configuration is then :func:`pfplan.trials.true_configuration`). The F/T reading the
+policy and the law see carries a constant bias and Gaussian noise (:func:`sensor_errors`). The
+loop: the scene, the law (:func:`controllers.law.law_diagram`, C++, each plant step) and the mode's
+controller (the policy, Python, every :data:`controllers.base.DECISION_PERIOD`). Logs are taken
+every :data:`LOG_PERIOD`.
 """
 
 from __future__ import annotations
@@ -17,9 +20,12 @@ from typing import Callable
 import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 
-from controllers.base import ForceSensorModel
+from controllers.base import DECISION_PERIOD, PERIOD
 from controllers.command import Command, Policy
+from controllers.law import law_diagram, set_reference
 from controllers.registry import CONTROLLERS
 from models.scene import TIME_STEP, build_scene, touching_parts
 from pfplan.geometry import dof_scales
@@ -55,6 +61,7 @@ class TrialLog:
     fault: str | None = None  #: why the simulation was cut short (diverged, solver failure, left the workspace)
     push_applied: bool = False  #: whether a push was given and its pulse began before the run ended
     cpu_time: float = 0.0  #: CPU seconds of the process during the simulation loop (less load-dependent than wall)
+    desired: np.ndarray | None = None  #: (steps, 2n) the desired state each plant step took (``record_desired``)
 
     @property
     def real_time_factor(self) -> float:
@@ -67,24 +74,39 @@ class TrialLog:
         return float(np.max(np.linalg.norm(self.f_true, axis=1))) if len(self.t) else 0.0
 
 
+def sensor_errors(bias, std, rng: np.random.Generator, duration: float, n: int):
+    """A source of the F/T reading's errors (n,), scaled N: a constant ``bias`` (n,) plus white Gaussian
+    noise of standard deviation ``std`` (N; scalar or (n,)), one draw per plant step (held over it),
+    drawn from ``rng`` at once for ``duration`` seconds (``standard_normal`` of shape (steps, n):
+    step k's noise is row k). A ``ConstantVectorSource`` of the bias when ``std`` is zero."""
+    bias = np.asarray(bias, float).reshape(n)
+    std = np.asarray(std, float)
+    if not (std > 0).any():
+        return ConstantVectorSource(bias)
+    steps = int(np.ceil(duration / TIME_STEP)) + 2
+    values = bias + rng.standard_normal((steps, n)) * std
+    times = TIME_STEP * np.arange(steps + 1)
+    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, np.vstack([values, values[-1:]]).T))
+
+
 def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), ft_bias=None,
               ft_noise_std: float = 0.0, rng: np.random.Generator | None = None, duration: float | None = None,
               meshcat=None, record: str | Path | None = None,
               stop_fn: Callable[[float, np.ndarray, np.ndarray], bool] | None = None,
               state_names=(), realtime: bool = False, push=None, X_WE: np.ndarray | None = None,
-              single_periods: bool = False) -> TrialLog:
+              policy_period: float = DECISION_PERIOD, record_desired: bool = False) -> TrialLog:
     """Simulate one trial.
 
     Parameters
     ----------
     task : the task.
-    policy : ``policy(t, q_meas, f_meas) -> Command``, called every controller period (controllers.base.PERIOD).
+    policy : ``policy(t, q_meas, f_meas) -> Command``, called every ``policy_period``.
     mode : ``"damping"``, ``"stiffness"`` or ``"hybrid"``: the controller (and its servo gains).
     q0 : shape (n,), start configuration (joint positions, dof units).
     offset_W : shape (3,), the true environment offset (m, world).
     ft_bias : shape (n,), constant F/T bias (scaled N); default zero.
     ft_noise_std : standard deviation of the F/T noise (N), per component and sample.
-    rng : source of the noise (default ``np.random.default_rng(0)``).
+    rng : source of the noise (default ``np.random.default_rng(0)``), drawn once at the start.
     duration : simulated seconds at most (default ``task.control.timeout``).
     meshcat : a ``pydrake.geometry.Meshcat`` to show the run in.
     record : path of a self-contained HTML replay to write (needs ``meshcat``; one is made
@@ -95,9 +117,9 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     push : a :class:`models.scene.Push` pulse on the part (default none).
     X_WE : shape (4, 4), the environment's true pose (:func:`pfplan.trials.environment_pose`),
         when the offset turns it; replaces ``offset_W``.
-    single_periods : one Drake event per controller period instead of one per pair
-        (``plant_step`` of :class:`controllers.base.CommandController`): the same run, slower;
-        for tests.
+    policy_period : the policy's period (s; default :data:`controllers.base.DECISION_PERIOD`).
+    record_desired : log the law's output at every plant step (:attr:`TrialLog.desired`; for the
+        benchmarks' bare plant, :mod:`models.bare_plant`).
 
     A run that diverges is cut short and reported in :attr:`TrialLog.fault`, never raised:
     a non-finite pose or force (``diverged``), the simulator failing (``solver failure``),
@@ -119,18 +141,31 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
 
         meshcat = quiet_meshcat()
 
+    if PERIOD != TIME_STEP:
+        raise RuntimeError(f"the law's period {PERIOD} s must be the plant's step {TIME_STEP} s")
     scene = build_scene(task, offset_W=offset_W, meshcat=meshcat, mode=mode, push=push, X_WE=X_WE)
-    sensor = ForceSensorModel(bias=np.zeros(n) if ft_bias is None else np.asarray(ft_bias, float),
-                              std=float(ft_noise_std), rng=rng)
-    ctrl_cls = CONTROLLERS[mode]
-    controller = ctrl_cls(policy, dof_scales(task), scene.gains.kp, task.control.speed, sensor=sensor, q0=q0,
-                          force_gain=task.control.force_gain, plant_step=None if single_periods else TIME_STEP)
+    scales = dof_scales(task)
+    controller = CONTROLLERS[mode](policy, scales, scene.gains.kp, task.control.speed, q0=q0,
+                                   force_gain=task.control.force_gain, period=policy_period)
     builder = DiagramBuilder()
     sub = builder.AddSystem(scene.diagram)
+    law = builder.AddSystem(law_diagram(scales, PERIOD))
     builder.AddSystem(controller)
-    builder.Connect(sub.GetOutputPort("state"), controller.state_port)
-    builder.Connect(sub.GetOutputPort("generalized_force"), controller.force_port)
-    builder.Connect(controller.GetOutputPort("desired_state"), sub.GetInputPort("desired_state"))
+    errors = builder.AddSystem(sensor_errors(np.zeros(n) if ft_bias is None else ft_bias, ft_noise_std, rng,
+                                             duration, n))
+    reading = builder.AddSystem(Adder(2, n))
+    reading.set_name("ft_reading_with_errors")
+    builder.Connect(sub.GetOutputPort("generalized_force"), reading.get_input_port(0))
+    builder.Connect(errors.get_output_port(), reading.get_input_port(1))
+    for port in (law.GetInputPort("configuration"), controller.configuration_port):
+        builder.Connect(sub.GetOutputPort("configuration"), port)
+    for port in (law.GetInputPort("reading"), controller.reading_port):
+        builder.Connect(reading.get_output_port(), port)
+    builder.Connect(law.GetOutputPort("reference"), controller.reference_port)
+    builder.Connect(controller.GetOutputPort("parameters"), law.GetInputPort("parameters"))
+    builder.Connect(law.GetOutputPort("desired_state"), sub.GetInputPort("desired_state"))
+    # published at the end of each step: the context the next step's updates are computed from
+    desired_sink = LogVectorOutput(law.GetOutputPort("desired_state"), builder, TIME_STEP) if record_desired else None
     diagram = builder.Build()
 
     simulator = Simulator(diagram)
@@ -139,6 +174,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     root = simulator.get_mutable_context()
     scene.set_configuration(root, q0)
     controller.reset(controller.GetMyMutableContextFromRoot(root), q0)
+    set_reference(law, law.GetMyMutableContextFromRoot(root), q0)
     simulator.Initialize()
 
     markers = None
@@ -153,6 +189,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     sub_ctx = sub.GetMyContextFromRoot(root)
     configuration_port = sub.GetOutputPort("configuration")
     true_force_port = sub.GetOutputPort("true_generalized_force")
+    reading_ctx = reading.GetMyContextFromRoot(root)
     t_log, q_log, fm_log, ft_log, st_log, d_log = [], [], [], [], [], []
     outcome = None
     fault = None
@@ -187,7 +224,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
             fault = (f"left the workspace at t = {t:.2f} s ({task.dofs[i]} = {q[i]:.4g}, workspace "
                      f"[{ws[i, 0]:g}, {ws[i, 1]:g}])")
             break
-        f_meas = controller.measured_force(ctrl_ctx)
+        f_meas = reading.get_output_port().Eval(reading_ctx).copy()
         cmd: Command = controller.command(ctrl_ctx)
         d = cmd.direction
         t_log.append(t)
@@ -222,4 +259,5 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
                     f_meas=np.asarray(fm_log).reshape(-1, n), f_true=np.asarray(ft_log).reshape(-1, n),
                     states=st_log, directions=np.asarray(d_log).reshape(-1, n), contacts=contacts,
                     outcome=outcome, sim_time=t, wall_time=wall, offset_W=scene.offset_W, X_WE=scene.X_WE, fault=fault,
-                    push_applied=bool(push is not None and push.newtons > 0 and push.start < t), cpu_time=cpu)
+                    push_applied=bool(push is not None and push.newtons > 0 and push.start < t), cpu_time=cpu,
+                    desired=None if desired_sink is None else desired_sink.FindLog(root).data().T.copy())
