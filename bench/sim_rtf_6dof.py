@@ -36,7 +36,6 @@ sys.path.insert(0, str(ROOT))
 from controllers.command import Command, constant_policy  # noqa: E402
 from models.baselines import BaselineTarget, SpiralPolicy  # noqa: E402
 from models.bare_plant import best_against_bare  # noqa: E402
-from models.scene import TIME_STEP  # noqa: E402
 from models.trial import run_trial  # noqa: E402
 from pfplan.spec import MODES, load_task  # noqa: E402
 from pfplan.trials import draw_trial, true_configuration  # noqa: E402
@@ -82,7 +81,7 @@ def main(argv=None) -> int:
         for i in range(args.trials):
             draw = draw_trial(task, args.seed, i)
             log = run(target, mode, draw, args.duration, record_desired=True)
-            desired = list(log.desired[:int(round(log.sim_time / TIME_STEP))])
+            desired = list(log.desired)
             best = best_against_bare(args.repeat, lambda: (None, run(target, mode, draw, args.duration)),
                                      task, mode, draw, desired)
             log = best["log"]

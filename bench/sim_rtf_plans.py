@@ -31,7 +31,6 @@ sys.path.insert(0, str(ROOT))
 
 from models.runner import operators_for, run_one  # noqa: E402
 from models.bare_plant import best_against_bare  # noqa: E402
-from models.scene import TIME_STEP  # noqa: E402
 from models.trial import TrialLog  # noqa: E402
 from pfplan.cache import analyse_cached  # noqa: E402
 from pfplan.plan_io import plan_resolution, read_plan  # noqa: E402
@@ -45,7 +44,7 @@ def desired_per_step(an, ops, mode: str, draw: TrialDraw) -> tuple[list, TrialLo
     """The trial run once more with the law's output recorded: the desired state (2n,) each plant
     step took, in order, and the run's log."""
     _, log = run_one(an, ops, mode, draw, record_desired=True)
-    return list(log.desired[:int(round(log.sim_time / TIME_STEP))]), log
+    return list(log.desired), log
 
 
 def main(argv=None) -> int:

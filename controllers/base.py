@@ -15,13 +15,13 @@ The law runs at every plant step (:data:`PERIOD`), in C++: one Drake diagram for
 (:mod:`controllers.law`) whose terms are parameters. Python runs only at the policy's rate
 (:data:`DECISION_PERIOD`): :class:`CommandController` calls the policy and, when the command
 changes, writes the new terms. The F/T reading the law and the policy see is ``f + bias +
-noise``, built in the trial's diagram (:func:`models.trial.sensor_errors`).
+noise``, built in the trial's diagram (:func:`models.trial.add_reading`).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import EventStatus, LeafSystem
 
 from controllers.command import Command, Policy
 from controllers.law import pack, stop_parameters
@@ -42,7 +42,7 @@ class CommandController(LeafSystem):
     Output: ``parameters``, the law's terms (:mod:`controllers.law`), a state output (no Python
     runs to evaluate it), for the law diagram's ``parameters`` input.
 
-    State: ``parameters`` and ``status`` ``[holding, command]``; the command is an index into the
+    State: ``parameters`` and ``status`` ``[holding, command]`` (also an output, for logs); the command is an index into the
     controller's table of the :class:`Command` objects the policy has returned, each entered when it
     is not the one before (:meth:`command`). A periodic discrete update calls the policy and writes
     the state only when something changed. At a time both are due the plant steps with the law of
@@ -83,11 +83,20 @@ class CommandController(LeafSystem):
         self._status = self.DeclareDiscreteState([1.0, 0.0])
         self.DeclarePeriodicDiscreteUpdateEvent(float(period), 0.0, self._decide)
         self.DeclareStateOutputPort("parameters", self._parameters)
+        self.DeclareStateOutputPort("status", self._status)
+        #: ``watch(t, q, f, cmd) -> bool``, asked after each decision: True ends the simulation
+        #: (the event returns ``ReachedTermination``); None: never
+        self.watch = None
 
     def reset(self, context, q0: np.ndarray) -> None:
         """Set the controller's state for a start at ``q0`` (stopped, holding ``q0``)."""
         context.get_mutable_discrete_state(self._parameters).SetFromVector(stop_parameters(np.asarray(q0, float)))
         context.get_mutable_discrete_state(self._status).SetFromVector([1.0, 0.0])
+
+    @property
+    def commands(self) -> list:
+        """The policy's commands in turn (``status`` indexes them)."""
+        return self._commands
 
     def command(self, context) -> Command:
         """The latest command of the policy."""
@@ -147,3 +156,6 @@ class CommandController(LeafSystem):
         status = [holding, float(index)]
         if status != context.get_discrete_state(self._status).get_value().tolist():
             discrete_state.set_value(self._status, status)
+        if self.watch is not None and self.watch(context.get_time(), q, f, cmd):
+            return EventStatus.ReachedTermination(self, "the run ended")
+        return EventStatus.Succeeded()
