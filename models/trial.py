@@ -247,7 +247,8 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     t = root.get_time()
     fault, outcome = ended.get("fault"), ended.get("outcome")
     # a decision that ends the run does so after the updates due with it, the plant's step included
-    plant_steps = int(np.floor(t / TIME_STEP + 1e-6)) + 1 if ended and t < duration - 1e-9 else int(round(t / TIME_STEP))
+    early = bool(ended) and t < duration - 1e-9
+    plant_steps = int(np.floor(t / TIME_STEP + 1e-6)) + 1 if early else int(round(t / TIME_STEP))
     wall = time.perf_counter() - wall0
     cpu = time.process_time() - cpu0
     try:
@@ -264,9 +265,11 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
 
     rows = [sink.FindLog(root) for sink in sinks]
     times = rows[0].sample_times()
-    keep = (times > LOG_PERIOD / 2) & (times <= t + 1e-9)
+    # a sample at the time a decision ended the run was taken before that time's updates: replaced
+    # by the state the run ended in
+    keep = (times > LOG_PERIOD / 2) & (times < t - 1e-9 if early else times <= t + 1e-9)
     t_log, (q_log, ft_log, fm_log, index_log) = times[keep], [r.data().T[keep] for r in rows]
-    if fault is None and (not len(t_log) or t_log[-1] < t - 1e-9):  # the state the run ended in
+    if fault is None and (not len(t_log) or t_log[-1] < t - 1e-9):
         t_log = np.append(t_log, t)
         q_log, ft_log, fm_log, index_log = (np.vstack([x, port.Eval(port_context(port)).reshape(1, -1)])
                                             for x, port in zip((q_log, ft_log, fm_log, index_log), ports))
