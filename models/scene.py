@@ -53,10 +53,8 @@ from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 
 from pfplan.bases import hull_triangles
 from pfplan.geometry import dof_scales, part_pieces, part_vertices, scale_length, shape_pose
-from models.ft_sensor import ForceTorqueSensor
+from models.ft_sensor import ForceTorqueSensor, add_force_outputs, part_forces, push_pulse
 from pfplan.spec import Part, Task
-
-ALL_TRANSLATIONS = ("x", "y", "z")
 
 #: simulation step (s); the controllers run at their own period (controllers.base.PERIOD)
 TIME_STEP = 4e-3
@@ -146,11 +144,12 @@ class SceneHandles:
     joint_names: tuple[str, ...]  #: the actuated joints, in task dof order
     moving_geometry: GeometryId  #: the moving part's (first) collision geometry
     environment_geometry: dict  #: GeometryId -> environment part name
-    sensor: "ForceTorqueSensor"
+    sensor: "ForceTorqueSensor | None"  #: the Python weld sensor, with ``weld_sensor`` only
     visualizer: object | None = None  #: MeshcatVisualizer when a meshcat was given
     offset_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
     X_WE: np.ndarray = field(default_factory=lambda: np.eye(4))  #: (4, 4) the environment's true pose
     perm: np.ndarray | None = None  #: plant position index of each task dof
+    moving_geometries: tuple = ()  #: all the moving part's collision geometries (one per convex piece)
 
     def plant_context(self, root_context):
         """The plant's context inside a context of :attr:`diagram` (or of a diagram holding it)."""
@@ -238,7 +237,7 @@ class Push:
 def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mode: str = "damping",
                 gains: ServoGains | None = None, hydroelastic_modulus: float = HYDROELASTIC_MODULUS,
                 discrete_contact_approximation: str = "lagged", push: Push | None = None,
-                X_WE: np.ndarray | None = None) -> SceneHandles:
+                X_WE: np.ndarray | None = None, weld_sensor: bool = False) -> SceneHandles:
     """Build the Drake diagram of a task.
 
     Parameters
@@ -253,17 +252,18 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     hydroelastic_modulus : of the compliant moving part (Pa).
     discrete_contact_approximation : ``"lagged"`` or ``"sap"``.
     push : a force pulse on the moving part (a disturbance the robot does not command), applied as
-        generalized forces on the hand's joints (:func:`_push_pulse`).
+        generalized forces on the hand's joints (:func:`models.ft_sensor.push_pulse`).
+    weld_sensor : add the Python weld sensor (:class:`~models.ft_sensor.ForceTorqueSensor`; tests).
 
     Returns
     -------
     SceneHandles
         ``diagram`` has the input ``desired_state`` (2n: ``[q_d, v_d]``) and the outputs
         ``configuration`` (n), ``velocity`` (n), ``state`` (2n), ``generalized_force`` (n,
-        scaled: the F/T reading without its errors, :func:`_force_outputs`), ``true_generalized_force``
-        (n, scaled: the contact forces alone), ``weld_generalized_force`` (n, scaled: the weld
-        reaction mapped in Python by :class:`ForceTorqueSensor`; for tests, not evaluated in a run)
-        and ``contact_results``.
+        scaled: the F/T reading without its errors, :func:`models.ft_sensor.add_force_outputs`),
+        ``true_generalized_force`` (n, scaled: the contact forces alone), ``contact_results``, and with
+        ``weld_sensor`` ``weld_generalized_force`` (n, scaled: the weld reaction mapped in Python by
+        :class:`~models.ft_sensor.ForceTorqueSensor`, for tests).
     """
     if X_WE is None:
         X_WE = np.eye(4)
@@ -327,20 +327,22 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     to_task.set_name("state_in_task_order")
     builder.Connect(plant.get_state_output_port(), to_task.get_input_port())
 
-    sensor = builder.AddSystem(ForceTorqueSensor(plant, weld.index(), part_body, task, moving_geometries,
-                                                 env_geometry, perm))
-    sensor.set_name("ft_sensor")
-    builder.Connect(plant.get_state_output_port(), sensor.state_port)
-    builder.Connect(plant.get_reaction_forces_output_port(), sensor.reaction_port)
-    builder.Connect(plant.get_contact_results_output_port(), sensor.contact_port)
+    sensor = None
+    if weld_sensor:
+        sensor = builder.AddSystem(ForceTorqueSensor(plant, weld.index(), part_body, task, moving_geometries,
+                                                     env_geometry, perm))
+        sensor.set_name("ft_sensor")
+        builder.Connect(plant.get_state_output_port(), sensor.state_port)
+        builder.Connect(plant.get_reaction_forces_output_port(), sensor.reaction_port)
+        builder.Connect(plant.get_contact_results_output_port(), sensor.contact_port)
     pulse = None
     if push is not None and push.newtons > 0:
-        pulse = builder.AddSystem(_push_pulse(task, push))  # (n,) in task order, dof units
+        pulse = builder.AddSystem(push_pulse(task, push))  # (n,) in task order, dof units
         pulse.set_name("push")
         to_plant = builder.AddSystem(MatrixGain(P.T))
         builder.Connect(pulse.get_output_port(), to_plant.get_input_port())
         builder.Connect(to_plant.get_output_port(), plant.get_applied_generalized_force_input_port())
-    true_force, reading = _force_outputs(builder, plant, instance, task, P, pulse)
+    true_force, reading = add_force_outputs(builder, plant, instance, task, P, pulse)
     zero = builder.AddSystem(ConstantVectorSource(np.zeros(task.n)))
     builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(instance))
 
@@ -354,7 +356,8 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     builder.ExportOutput(demux.get_output_port(1), "velocity")
     builder.ExportOutput(reading, "generalized_force")
     builder.ExportOutput(true_force, "true_generalized_force")
-    builder.ExportOutput(sensor.GetOutputPort("generalized_force"), "weld_generalized_force")
+    if sensor is not None:
+        builder.ExportOutput(sensor.GetOutputPort("generalized_force"), "weld_generalized_force")
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
 
     visualizer = None
@@ -369,62 +372,9 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     diagram.set_name(f"scene:{task.name}")
     return SceneHandles(task=task, diagram=diagram, plant=plant, scene_graph=scene_graph, gains=gains,
                         joint_names=tuple(j.name() for j in joints), moving_geometry=moving_geometry,
+                        moving_geometries=tuple(moving_geometries),
                         environment_geometry=env_geometry, sensor=sensor, visualizer=visualizer,
                         offset_W=offset_W, X_WE=X_WE, perm=perm)
-
-
-def _push_pulse(task: Task, push: Push):
-    """A source of the push as generalized forces (n,) in task order, dof units: the force along each
-    translation (applied at the part's origin, it has no torque about the joints' axes), zero after it.
-    Fed to the plant's applied generalized force, it moves the hand chain as the force on the part would."""
-    from pydrake.systems.primitives import TrajectorySource
-    from pydrake.trajectories import PiecewisePolynomial
-
-    f = np.array([float(push.newtons * np.asarray(push.direction_W, float)[ALL_TRANSLATIONS.index(d)])
-                  if d in ALL_TRANSLATIONS else 0.0 for d in task.dofs])
-    zero, end = np.zeros(task.n), push.start + push.duration
-    if push.start > 0:
-        times, values = [0.0, push.start, end, end + 1.0], [zero, f, zero, zero]
-    else:
-        times, values = [0.0, end, end + 1.0], [f, zero, zero]
-    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(values)))
-
-
-def _force_outputs(builder: DiagramBuilder, plant: MultibodyPlant, instance, task: Task, P: np.ndarray,
-                   pulse=None):
-    """The true generalized contact force and the F/T reading (without its errors), both (n,) scaled,
-    from Drake's own ports, evaluated in C++ (no Python at each step).
-
-    The truth is the plant's generalized contact forces on the hand's dofs (``Jᵀ`` of the contact
-    wrenches on the part about its origin: a translation takes the force along its axis, a rotation the
-    torque about its joint's axis). The reading is what the weld hand→part transmits, negated: the
-    contact forces, plus the push (it acts on the part, beyond the sensor), minus the part's own
-    inertial load ``M_part q̈`` (the part's mass on translations, its moment about its origin on
-    rotations; exact with one rotational dof, to first order in the turn's rates with more, the
-    part's inertia being a sphere's). :class:`ForceTorqueSensor` computes the same from the weld's
-    reaction wrench (``weld_generalized_force``; tests compare the two).
-    """
-    from pydrake.systems.primitives import Adder
-
-    scale = dof_scales(task)
-    to_scaled = P / scale[:, None]  # plant order → task order, scaled
-    contact = builder.AddSystem(MatrixGain(to_scaled))
-    contact.set_name("contact_force")
-    builder.Connect(plant.get_generalized_contact_forces_output_port(instance), contact.get_input_port())
-    load = scaled_inertia(task, part_only=True) * scale ** 2  # dof units: kg, or kg m^2 on a rotation
-    inertial = builder.AddSystem(MatrixGain(-load[:, None] * to_scaled))
-    inertial.set_name("part_inertial_load")
-    builder.Connect(plant.get_generalized_acceleration_output_port(instance), inertial.get_input_port())
-    terms = [contact.get_output_port(), inertial.get_output_port()]
-    if pulse is not None:  # the push acts on the part, beyond the sensor: the weld carries it
-        scaled = builder.AddSystem(MatrixGain(np.diag(1.0 / scale)))
-        builder.Connect(pulse.get_output_port(), scaled.get_input_port())
-        terms.append(scaled.get_output_port())
-    total = builder.AddSystem(Adder(len(terms), task.n))
-    total.set_name("ft_reading")
-    for i, port in enumerate(terms):
-        builder.Connect(port, total.get_input_port(i))
-    return contact.get_output_port(), total.get_output_port()
 
 
 def touching_parts(scene: SceneHandles, root_context, min_force: float = 1e-3) -> list[str]:
@@ -432,6 +382,6 @@ def touching_parts(scene: SceneHandles, root_context, min_force: float = 1e-3) -
 
     A part counts when its contact force on the moving part exceeds ``min_force`` (N).
     """
-    ctx = scene.sensor.GetMyContextFromRoot(root_context)
-    _, _, per_part = scene.sensor.contact_wrench(ctx)
+    results = scene.plant.get_contact_results_output_port().Eval(scene.plant.GetMyContextFromRoot(root_context))
+    per_part = part_forces(results, frozenset(scene.moving_geometries), scene.environment_geometry)
     return sorted(name for name, f in per_part.items() if f > min_force)
