@@ -4,18 +4,24 @@ All three modes (and ``stop``) are one law whose terms are parameters, written b
 command source (:class:`controllers.base.CommandController`) only when the policy decides:
 
     w  = c + G f̂                               velocity (dof units / s), f̂ the F/T reading (scaled N)
+                                                (the mean of this step's and the last step's)
     e  = (r + w·dt − q) ∘ s                     the reference's new lead over the measured pose, scaled
     δ  = min(1, ℓ / |e|) · e / s                the lead bounded in norm by ℓ (dof units)
     r' = q + δ                                  the reference, kept for the next step
     q_d = h + m ∘ q + ρ ∘ δ,   v_d = ν ∘ w      the desired state sent to the plant's PD servos
 
 with ``s`` the dof scales (:func:`pfplan.geometry.dof_scales`) and ``dt`` the law's period (the
-plant's step). The parameter vector is ``[c (n), G (n·n, row-major), ℓ, h (n), m (n), ρ (n), ν (n)]``
+plant's step). The law's ``f̂`` is the mean of the last two readings: the former Python law ran
+every 2 ms, two periods a 4 ms plant step, the first still on the reading of the step before, so it
+integrated that mean; one integration of the newest reading alone doubles the admittance loop's
+gain at high frequency, and a damped push on a floor (tests/test_controllers.py) chattered in a
+three-step limit cycle between 0 and 15 N. The parameter vector is ``[c (n), G (n·n, row-major), ℓ, h (n), m (n), ρ (n), ν (n)]``
 (:data:`parameter_size`); the modes' terms are in :mod:`controllers.damping`,
 :mod:`controllers.stiffness` and :mod:`controllers.hybrid`; ``stop`` is ``c = G = 0``, ``ℓ = 0`` (so
 ``r' = q``), ``h`` the hold point, ``m = ρ = ν = 0``.
 
-Built from Drake primitives (a zero-order hold for ``r``, a ``MatrixGain`` for ``e``) and three small
+Built from Drake primitives (a zero-order hold of ``r`` and the reading, ``MatrixGain`` for ``e`` and
+the mean reading) and three small
 ``SymbolicVectorSystem`` stages (``w``; the clamp factor; the outputs), so that no expression is
 evaluated twice (one symbolic system holding it all evaluates the norm once per output: 3.4× the
 cost at six dofs). The desired state is a direct feedthrough of the measured pose: the plant's step at
@@ -26,8 +32,14 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.symbolic import Variable, if_then_else, sqrt
-from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Demultiplexer, MatrixGain, Multiplexer, SymbolicVectorSystem, ZeroOrderHold
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, BusValue, Diagram, DiagramBuilder
+from pydrake.systems.primitives import (BusCreator, BusSelector, Demultiplexer, MatrixGain, Multiplexer,
+                                        SymbolicVectorSystem, ZeroOrderHold)
+
+
+#: the law's memory, held one step: the reference and the reading
+MEMORY = ("reference", "reading")
 
 
 def parameter_size(n: int) -> int:
@@ -58,8 +70,9 @@ def law_diagram(scales: np.ndarray, dt: float) -> Diagram:
 
     Inputs: ``configuration`` (n, the measured pose ``q``), ``reading`` (n, the F/T reading, scaled),
     ``parameters`` (:func:`parameter_size`). Outputs: ``desired_state`` (2n, ``[q_d, v_d]``) and
-    ``reference`` (n, ``r``, held since the last step). The reference is a discrete state of the
-    subsystem named ``reference`` (a ``ZeroOrderHold``): set it with :func:`set_reference`.
+    ``reference`` (n, ``r``, held since the last step). The reference and the last reading are held
+    by the subsystem ``memory`` (a ``ZeroOrderHold`` of a bus, abstract state): start them with
+    :func:`set_reference`.
     """
     s = np.asarray(scales, float)
     n = len(s)
@@ -83,7 +96,17 @@ def law_diagram(scales: np.ndarray, dt: float) -> Diagram:
         input=e + [k] + q + w + h + m + rho + nu,
         output=[q[i] + delta[i] for i in range(n)] + [h[i] + m[i] * q[i] + rho[i] * delta[i] for i in range(n)]
         + [nu[i] * w[i] for i in range(n)]), "desired")
-    reference = add(ZeroOrderHold(dt, n), "reference")
+    # the memory (r and the reading, held a step): an abstract hold, latched by an unrestricted update
+    # as the plant's step is (a discrete update would be computed after the step, from the new state)
+    latch = add(BusCreator(), "memory_in")
+    for name in MEMORY:
+        latch.DeclareVectorInputPort(name, n)
+    held = add(ZeroOrderHold(dt, AbstractValue.Make(_memory_value(np.zeros(n), np.zeros(n)))), "memory")
+    memory = add(BusSelector(), "memory_out")
+    for name in MEMORY:
+        memory.DeclareVectorOutputPort(name, n)
+    b.Connect(latch.get_output_port(), held.get_input_port())
+    b.Connect(held.get_output_port(), memory.get_input_port())
     lead_gain = add(MatrixGain(np.hstack([np.diag(s), dt * np.diag(s), -np.diag(s)])), "lead")  # (r + w dt − q)∘s
     terms = add(Demultiplexer([n + n * n, 1, 4 * n]), "terms")  # [c, G], ℓ, [h, m, ρ, ν]
     to_velocity = add(Multiplexer([n, n + n * n]), "velocity_in")
@@ -92,13 +115,20 @@ def law_diagram(scales: np.ndarray, dt: float) -> Diagram:
     to_out = add(Multiplexer([n, 1, n, n, 4 * n]), "desired_in")
     new_reference = add(Demultiplexer([n, 2 * n]), "desired_out")
 
+    # the law's f̂: the mean of this step's reading and the last one's (module doc)
+    readings = add(Multiplexer([n, n]), "readings")
+    mean = add(MatrixGain(0.5 * np.hstack([np.eye(n), np.eye(n)])), "mean_reading")
     b.ExportInput(terms.get_input_port(), "parameters")
-    b.ExportInput(to_velocity.get_input_port(0), "reading")
+    b.ExportInput(readings.get_input_port(0), "reading")
+    b.ConnectInput("reading", latch.get_input_port(1))
+    b.Connect(memory.get_output_port(1), readings.get_input_port(1))
+    b.Connect(readings.get_output_port(), mean.get_input_port())
+    b.Connect(mean.get_output_port(), to_velocity.get_input_port(0))
     b.ExportInput(to_lead.get_input_port(2), "configuration")
     b.ConnectInput("configuration", to_out.get_input_port(2))
     b.Connect(terms.get_output_port(0), to_velocity.get_input_port(1))
     b.Connect(to_velocity.get_output_port(), velocity.get_input_port())
-    b.Connect(reference.get_output_port(), to_lead.get_input_port(0))
+    b.Connect(memory.get_output_port(0), to_lead.get_input_port(0))
     b.Connect(velocity.get_output_port(), to_lead.get_input_port(1))
     b.Connect(to_lead.get_output_port(), lead_gain.get_input_port())
     b.Connect(lead_gain.get_output_port(), to_factor.get_input_port(0))
@@ -110,23 +140,32 @@ def law_diagram(scales: np.ndarray, dt: float) -> Diagram:
     b.Connect(terms.get_output_port(2), to_out.get_input_port(4))
     b.Connect(to_out.get_output_port(), out.get_input_port())
     b.Connect(out.get_output_port(), new_reference.get_input_port())
-    b.Connect(new_reference.get_output_port(0), reference.get_input_port())
+    b.Connect(new_reference.get_output_port(0), latch.get_input_port(0))
     b.ExportOutput(new_reference.get_output_port(1), "desired_state")
-    b.ExportOutput(reference.get_output_port(), "reference")
+    b.ExportOutput(memory.get_output_port(0), "reference")
     diagram = b.Build()
     diagram.set_name("law")
     return diagram
 
 
+def _memory_value(r: np.ndarray, reading: np.ndarray) -> BusValue:
+    bus = BusValue()
+    for name, v in zip(MEMORY, (r, reading)):
+        bus.Set(name, AbstractValue.Make(BasicVector(np.asarray(v, float))))
+    return bus
+
+
 def set_reference(law: Diagram, law_context, r: np.ndarray) -> None:
-    """Set the law's reference ``r`` (n,) in its context (at the start of a run)."""
-    hold = law.GetSubsystemByName("reference")
-    law.GetMutableSubsystemContext(hold, law_context).SetDiscreteState(np.asarray(r, float))
+    """Start the law at the reference ``r`` (n,), with no last reading (zero), in its context."""
+    held = law.GetSubsystemByName("memory")
+    context = law.GetMutableSubsystemContext(held, law_context)
+    context.get_mutable_abstract_state(0).set_value(_memory_value(r, np.zeros(len(r))))
 
 
 def evaluate(scales: np.ndarray, dt: float, parameters: np.ndarray, r: np.ndarray, q: np.ndarray,
              f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The law once, in numpy (the formulas of the module doc): ``(r', [q_d, v_d])``; for tests."""
+    """The law once, in numpy (the formulas of the module doc), ``f`` the law's ``f̂`` (the mean
+    reading): ``(r', [q_d, v_d])``; for tests."""
     s = np.asarray(scales, float)
     n = len(s)
     p = np.asarray(parameters, float)
