@@ -3,26 +3,28 @@
 All three modes (and ``stop``) are one law whose terms are parameters, written by the
 command source (:class:`controllers.base.CommandController`) only when the policy decides:
 
-    w  = c + G f̂                               velocity (dof units / s), f̂ the F/T reading (scaled N)
-                                                (the mean of this step's and the last step's)
+    w  = c + G f̂,   w₀ = c + G f               velocities (dof units / s): f the F/T reading (scaled N),
+                                                f̂ the mean of this step's reading and the last one's
     e  = (r + w·dt − q) ∘ s                     the reference's new lead over the measured pose, scaled
     δ  = min(1, ℓ / |e|) · e / s                the lead bounded in norm by ℓ (dof units)
     r' = q + δ                                  the reference, kept for the next step
-    q_d = h + m ∘ q + ρ ∘ δ,   v_d = ν ∘ w      the desired state sent to the plant's PD servos
+    q_d = h + m ∘ q + ρ ∘ δ,   v_d = ν ∘ w₀     the desired state sent to the plant's PD servos
 
 with ``s`` the dof scales (:func:`pfplan.geometry.dof_scales`) and ``dt`` the law's period (the
-plant's step). The law's ``f̂`` is the mean of the last two readings: the former Python law ran
-every 2 ms, two periods a 4 ms plant step, the first still on the reading of the step before, so it
-integrated that mean; one integration of the newest reading alone doubles the admittance loop's
-gain at high frequency, and a damped push on a floor (tests/test_controllers.py) chattered in a
-three-step limit cycle between 0 and 15 N. The parameter vector is ``[c (n), G (n·n, row-major), ℓ, h (n), m (n), ρ (n), ν (n)]``
-(:data:`parameter_size`); the modes' terms are in :mod:`controllers.damping`,
+plant's step). This is what the former Python law did at 2 ms, two periods a 4 ms plant step: the
+first period still on the reading of the step before (so the reference integrates the mean of the
+two), the second on the newest (its velocity is the one sent). Integrating the newest reading alone
+doubles the admittance loop's gain at high frequency: a damped push on a floor
+(tests/test_controllers.py) then chatters between 0 and 15 N in a three-step cycle; sending ``w``
+instead of ``w₀`` makes the same push bounce under 0.05 N of noise.
+
+The parameter vector is ``[c (n), G (n·n, row-major), ℓ, h (n), m (n), ρ (n), ν (n)]``
+(:func:`parameter_size`); the modes' terms are in :mod:`controllers.damping`,
 :mod:`controllers.stiffness` and :mod:`controllers.hybrid`; ``stop`` is ``c = G = 0``, ``ℓ = 0`` (so
 ``r' = q``), ``h`` the hold point, ``m = ρ = ν = 0``.
 
-Built from Drake primitives (a zero-order hold of ``r`` and the reading, ``MatrixGain`` for ``e`` and
-the mean reading) and three small
-``SymbolicVectorSystem`` stages (``w``; the clamp factor; the outputs), so that no expression is
+Built from Drake primitives (a zero-order hold of ``r`` and the reading, a ``MatrixGain`` for ``e``) and
+three small ``SymbolicVectorSystem`` stages (``w`` and ``w₀``; the clamp factor; the outputs), so that no expression is
 evaluated twice (one symbolic system holding it all evaluates the norm once per output: 3.4× the
 cost at six dofs). The desired state is a direct feedthrough of the measured pose: the plant's step at
 ``t`` takes the law evaluated on the state at ``t``.
@@ -82,9 +84,12 @@ def law_diagram(scales: np.ndarray, dt: float) -> Diagram:
         system.set_name(name)
         return b.AddSystem(system)
 
-    f, c, G = _variables("f", n), _variables("c", n), _variables("G", n * n)
+    f, f_last, c, G = _variables("f", n), _variables("f_last", n), _variables("c", n), _variables("G", n * n)
+    mean = [0.5 * (f[j] + f_last[j]) for j in range(n)]
     velocity = add(SymbolicVectorSystem(
-        input=f + c + G, output=[c[i] + sum(G[i * n + j] * f[j] for j in range(n)) for i in range(n)]), "velocity")
+        input=f + f_last + c + G, output=[c[i] + sum(G[i * n + j] * x[j] for j in range(n)) for x in (mean, f)
+                                          for i in range(n)]), "velocity")  # [w (with f̂), w of the newest reading]
+    velocities = add(Demultiplexer([n, n]), "velocities")
     e, lead = _variables("e", n), Variable("lead")
     norm = sqrt(sum(x * x for x in e))
     factor = add(SymbolicVectorSystem(input=e + [lead], output=[if_then_else(norm > lead, lead / norm, 1.0)]),
@@ -109,34 +114,31 @@ def law_diagram(scales: np.ndarray, dt: float) -> Diagram:
     b.Connect(held.get_output_port(), memory.get_input_port())
     lead_gain = add(MatrixGain(np.hstack([np.diag(s), dt * np.diag(s), -np.diag(s)])), "lead")  # (r + w dt − q)∘s
     terms = add(Demultiplexer([n + n * n, 1, 4 * n]), "terms")  # [c, G], ℓ, [h, m, ρ, ν]
-    to_velocity = add(Multiplexer([n, n + n * n]), "velocity_in")
+    to_velocity = add(Multiplexer([n, n, n + n * n]), "velocity_in")
     to_lead = add(Multiplexer([n, n, n]), "lead_in")
     to_factor = add(Multiplexer([n, 1]), "lead_clamp_in")
     to_out = add(Multiplexer([n, 1, n, n, 4 * n]), "desired_in")
     new_reference = add(Demultiplexer([n, 2 * n]), "desired_out")
 
     # the law's f̂: the mean of this step's reading and the last one's (module doc)
-    readings = add(Multiplexer([n, n]), "readings")
-    mean = add(MatrixGain(0.5 * np.hstack([np.eye(n), np.eye(n)])), "mean_reading")
     b.ExportInput(terms.get_input_port(), "parameters")
-    b.ExportInput(readings.get_input_port(0), "reading")
+    b.ExportInput(to_velocity.get_input_port(0), "reading")
     b.ConnectInput("reading", latch.get_input_port(1))
-    b.Connect(memory.get_output_port(1), readings.get_input_port(1))
-    b.Connect(readings.get_output_port(), mean.get_input_port())
-    b.Connect(mean.get_output_port(), to_velocity.get_input_port(0))
+    b.Connect(memory.get_output_port(1), to_velocity.get_input_port(1))
     b.ExportInput(to_lead.get_input_port(2), "configuration")
     b.ConnectInput("configuration", to_out.get_input_port(2))
-    b.Connect(terms.get_output_port(0), to_velocity.get_input_port(1))
+    b.Connect(terms.get_output_port(0), to_velocity.get_input_port(2))
     b.Connect(to_velocity.get_output_port(), velocity.get_input_port())
+    b.Connect(velocity.get_output_port(), velocities.get_input_port())
     b.Connect(memory.get_output_port(0), to_lead.get_input_port(0))
-    b.Connect(velocity.get_output_port(), to_lead.get_input_port(1))
+    b.Connect(velocities.get_output_port(0), to_lead.get_input_port(1))
     b.Connect(to_lead.get_output_port(), lead_gain.get_input_port())
     b.Connect(lead_gain.get_output_port(), to_factor.get_input_port(0))
     b.Connect(terms.get_output_port(1), to_factor.get_input_port(1))
     b.Connect(to_factor.get_output_port(), factor.get_input_port())
     for i, source in enumerate((lead_gain, factor)):
         b.Connect(source.get_output_port(), to_out.get_input_port(i))
-    b.Connect(velocity.get_output_port(), to_out.get_input_port(3))
+    b.Connect(velocities.get_output_port(1), to_out.get_input_port(3))
     b.Connect(terms.get_output_port(2), to_out.get_input_port(4))
     b.Connect(to_out.get_output_port(), out.get_input_port())
     b.Connect(out.get_output_port(), new_reference.get_input_port())
@@ -163,16 +165,15 @@ def set_reference(law: Diagram, law_context, r: np.ndarray) -> None:
 
 
 def evaluate(scales: np.ndarray, dt: float, parameters: np.ndarray, r: np.ndarray, q: np.ndarray,
-             f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The law once, in numpy (the formulas of the module doc), ``f`` the law's ``f̂`` (the mean
-    reading): ``(r', [q_d, v_d])``; for tests."""
+             f: np.ndarray, f_last: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The law once, in numpy (the formulas of the module doc): ``(r', [q_d, v_d])``; for tests."""
     s = np.asarray(scales, float)
     n = len(s)
     p = np.asarray(parameters, float)
     c, G, lead = p[:n], p[n:n + n * n].reshape(n, n), p[n + n * n]
     h, m, rho, nu = p[n + n * n + 1:].reshape(4, n)
-    w = c + G @ f
+    w, w0 = c + G @ (0.5 * (f + f_last)), c + G @ f
     e = (r + w * dt - q) * s
     norm = float(np.sqrt(e @ e))
     delta = (lead / norm if norm > lead else 1.0) * e / s
-    return q + delta, np.concatenate([h + m * q + rho * delta, nu * w])
+    return q + delta, np.concatenate([h + m * q + rho * delta, nu * w0])
