@@ -204,7 +204,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
         if record is not None:
             scene.visualizer.StartRecording(set_transforms_while_recording=False)
 
-    ended: dict = {}  # what ended the run early: "outcome" or "fault"
+    ended: dict = {}  # what ends the run early: "outcome" (and "until" when) or "fault"
     ws = np.asarray(task.workspace, float)
     margin = WORKSPACE_MARGIN * np.asarray(task.uncertainty.position, float)
     low, high = ws[:, 0] - margin, ws[:, 1] + margin
@@ -223,8 +223,11 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
         if markers is not None and abs(t / LOG_PERIOD - round(t / LOG_PERIOD)) < 1e-6:
             markers.update(t, q, cmd.direction, cmd.state, recording=record is not None)
         if cmd.outcome is not None:
+            # held (a verdict holds the reference) until the next log time, as when the loop stepped
+            # by logs: the true contacts are those of the part kept pressed that long
             ended["outcome"] = cmd.outcome
-            return True
+            ended.setdefault("until", (np.floor(t / LOG_PERIOD + 1e-6) + 1) * LOG_PERIOD)
+            return t >= ended["until"] - 1e-9
         if stop_fn is not None and stop_fn(t, q, f):
             ended["outcome"] = Outcome.STOPPED
             return True
@@ -247,7 +250,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     t = root.get_time()
     fault, outcome = ended.get("fault"), ended.get("outcome")
     # a decision that ends the run does so after the updates due with it, the plant's step included
-    early = bool(ended) and t < duration - 1e-9
+    early = ("outcome" in ended or "fault" in ended) and t < duration - 1e-9
     plant_steps = int(np.floor(t / TIME_STEP + 1e-6)) + 1 if early else int(round(t / TIME_STEP))
     wall = time.perf_counter() - wall0
     cpu = time.process_time() - cpu0
