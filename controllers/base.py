@@ -42,11 +42,12 @@ class CommandController(LeafSystem):
     Output: ``parameters``, the law's terms (:mod:`controllers.law`), a state output (no Python
     runs to evaluate it), for the law diagram's ``parameters`` input.
 
-    State: ``parameters`` and ``status`` ``[holding, command]`` (also an output, for logs); the command is an index into the
-    controller's table of the :class:`Command` objects the policy has returned, each entered when it
-    is not the one before (:meth:`command`). A periodic discrete update calls the policy and writes
-    the state only when something changed. At a time both are due the plant steps with the law of
-    the terms before the update.
+    State: ``parameters`` and ``status`` ``[holding, command]`` (also an output, for logs); the
+    command is an index into the controller's table of the :class:`Command` objects the policy has
+    returned, each entered when it is not the one before (:meth:`command`). A periodic discrete
+    update calls the policy and writes the state only when something changed. Drake computes it
+    after the unrestricted updates due at the same time (the plant's step, the law's memory): a
+    decision at a time the plant steps reads the stepped state, and the step took the terms before.
 
     Parameters
     ----------

@@ -24,7 +24,8 @@ The parameter vector is ``[c (n), G (n·n, row-major), ℓ, h (n), m (n), ρ (n)
 ``r' = q``), ``h`` the hold point, ``m = ρ = ν = 0``.
 
 Built from Drake primitives (a zero-order hold of ``r`` and the reading, a ``MatrixGain`` for ``e``) and
-three small ``SymbolicVectorSystem`` stages (``w`` and ``w₀``; the clamp factor; the outputs), so that no expression is
+three small ``SymbolicVectorSystem`` stages (``w`` and ``w₀``; the clamp factor; the outputs), so that
+no expression is
 evaluated twice (one symbolic system holding it all evaluates the norm once per output: 3.4× the
 cost at six dofs). The desired state is a direct feedthrough of the measured pose: the plant's step at
 ``t`` takes the law evaluated on the state at ``t``.

@@ -62,7 +62,8 @@ class TrialLog:
     push_applied: bool = False  #: whether a push was given and its pulse began before the run ended
     cpu_time: float = 0.0  #: CPU seconds of the process during the simulation loop (less load-dependent than wall)
     desired: np.ndarray | None = None  #: (plant_steps, 2n) the desired state each plant step took (``record_desired``)
-    plant_steps: int = 0  #: the plant's steps taken (a run ended by a decision at t has taken the step at t if one was due)
+    #: the plant's steps taken (a run ended by a decision at t has taken the step at t if one was due)
+    plant_steps: int = 0
 
     @property
     def real_time_factor(self) -> float:
