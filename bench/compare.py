@@ -53,6 +53,8 @@ def main() -> int:
     sweep_tasks = set(args.tasks.split(",") if args.sweep_tasks is None else filter(None, args.sweep_tasks.split(",")))
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
                             text=True).stdout.strip() or None
+    if args.figures:
+        Path(args.figures).mkdir(parents=True, exist_ok=True)  # before the first hour of trials, not after
     docs = []
     for task_path in args.tasks.split(","):
         task = load_task(ROOT / task_path)
