@@ -8,7 +8,10 @@ where it runs changes nothing but its wall time. :class:`TrialPool` runs a list 
 * in this process (``jobs=1``);
 * in ``jobs`` worker processes (:class:`concurrent.futures.ProcessPoolExecutor`): the
   campaign (analysis, operators, seed, push) is pickled once to a temporary file that each
-  worker reads once;
+  worker reads once; on Python 3.11 and later a worker is replaced after
+  :data:`TRIALS_PER_WORKER` trials, because pydrake does not free a diagram holding a
+  Python-written system (drake issues 22515, 24162: about 2.3 MB a 2-dof trial, measured), so a
+  long campaign's workers would otherwise grow without bound;
 * on a Dask distributed cluster (``scheduler`` = its address, ``tcp://host:8786``): the
   campaign is scattered to every worker once, and each trial is a task. The workers must
   import ``pfplan``, ``models`` and ``controllers`` (the same code: install pfplan there).
@@ -21,6 +24,7 @@ from __future__ import annotations
 import functools
 import os
 import pickle
+import sys
 import tempfile
 from dataclasses import dataclass
 
@@ -28,6 +32,9 @@ from pfplan.cache import pickle_without_scene, unpickle_with_scene
 from pfplan.errors import DependencyError, PfplanError, UsageError
 from pfplan.run_operators import Operators
 from pfplan.pipeline import Analysis
+
+#: trials a worker process runs before it is replaced (bounds pydrake's leak of each trial's diagram)
+TRIALS_PER_WORKER = 200
 from pfplan.spec import MODES
 from pfplan.trials import draw_trial
 
@@ -118,7 +125,8 @@ class TrialPool:
         elif self.jobs > 1:
             from concurrent.futures import ProcessPoolExecutor
 
-            self._pool = ProcessPoolExecutor(self.jobs)
+            bounded = {"max_tasks_per_child": TRIALS_PER_WORKER} if sys.version_info >= (3, 11) else {}
+            self._pool = ProcessPoolExecutor(self.jobs, **bounded)
         return self
 
     def __exit__(self, *exc) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import pytest
 
@@ -31,6 +32,16 @@ def test_one_process_and_two_give_the_same_document(tmp_path, one):
     two = _run(tmp_path, "two", "--jobs", "2")
     assert one == two
     assert [r["mode"] for r in one["rows"]] == ["hybrid", "position", "spiral"] and len(one["pairs"]) == 3
+
+
+@pytest.mark.skipif(sys.version_info < (3, 11), reason="workers are replaced on Python 3.11 and later")
+def test_workers_replaced_after_every_trial_give_the_same_document(tmp_path, one, monkeypatch):
+    """Each worker runs one trial and is replaced (TRIALS_PER_WORKER = 1): a fresh process reads the
+    campaign again, and the document is the one-process one."""
+    import models.parallel
+
+    monkeypatch.setattr(models.parallel, "TRIALS_PER_WORKER", 1)
+    assert _run(tmp_path, "replaced", "--jobs", "2") == one
 
 
 def test_a_local_dask_cluster_gives_the_same_document(tmp_path, one):
