@@ -10,7 +10,7 @@ where it runs changes nothing but its wall time. :class:`TrialPool` runs a list 
   campaign (analysis, operators, seed, push) is pickled once to a temporary file that each
   worker reads once; on Python 3.11 and later a worker is replaced after
   :data:`TRIALS_PER_WORKER` trials, because pydrake does not free a diagram holding a
-  Python-written system (drake issues 22515, 24162: about 2.3 MB a 2-dof trial, measured), so a
+  Python-written system (drake issues 22515, 24162: about 0.7 MB a 2-dof trial, measured), so a
   long campaign's workers would otherwise grow without bound;
 * on a Dask distributed cluster (``scheduler`` = its address, ``tcp://host:8786``): the
   campaign is scattered to every worker once, and each trial is a task. The workers must
