@@ -44,45 +44,18 @@ from pfplan.oracle import ContactOracle
 from pfplan.spec import Task
 
 
-def _jacobian(task: Task, q: np.ndarray, p_W: np.ndarray, eps: float = 1e-7) -> np.ndarray:
-    """``J = dp_W/dq`` (3, n) of a point fixed in the moving frame, by central differences.
-
-    :func:`pfplan.kinematics.point_jacobian` is the exact one (the basic contacts use it).
-    The sampled surface normals still come from this one because the shipped plan files
-    carry its rounding: the hybrid specs' force bases are written unrounded, and the
-    chamfer task's differ by up to 1e-12 with the exact Jacobian.
-    """
-    n = len(q)
-    step = np.eye(n) * eps
-    # the poses at q, q + eps e_i and q - eps e_i, as 4x4 matrices (the rotations of all at once)
-    full = full_configurations(task.dofs, np.vstack([q[None], q + step, q - step]))
-    X = np.zeros((2 * n + 1, 4, 4))
-    X[:, :3, :3] = rotations_rpy(full[:, 3:])
-    X[:, :3, 3] = full[:, :3]
-    X[:, 3, 3] = 1.0
-    p_M = X[0, :3, :3].T @ (p_W - X[0, :3, 3])
-    J = np.zeros((3, n))
-    for i in range(n):
-        Xp, Xm = X[1 + i], X[1 + n + i]
-        J[:, i] = ((Xp[:3, :3] @ p_M + Xp[:3, 3]) - (Xm[:3, :3] @ p_M + Xm[:3, 3])) / (2 * eps)
-    return J
-
-
-def generalized_normal(task: Task, q: np.ndarray, p_W: np.ndarray, n_W: np.ndarray, scales: np.ndarray):
-    """Unit generalized normal ``J^T n`` in scaled coordinates (DESIGN.md §2)."""
-    g = _jacobian(task, q, p_W).T @ n_W / scales
-    norm = np.linalg.norm(g)
-    return g / norm if norm > 1e-12 else g
-
-
 def generalized_normals(task: Task, Q: np.ndarray, P_W: np.ndarray, N_W: np.ndarray, scales: np.ndarray,
                         eps: float = 1e-7) -> np.ndarray:
-    """:func:`generalized_normal` of many samples at once: rows ``Q`` (k, n), ``P_W``, ``N_W`` (k, 3) -> (k, n).
+    """Unit generalized normals ``J^T n`` in scaled coordinates (DESIGN.md §2) of boundary samples:
+    rows ``Q`` (k, n), contact points ``P_W`` and world normals ``N_W`` (k, 3) -> (k, n).
 
-    The same numbers bit for bit: every product is the one :func:`_jacobian` and
-    :func:`generalized_normal` take for one sample (numpy's stacked ``matmul`` multiplies each
-    matrix of the stack as it would alone, with the same memory layout), only the Python loop
-    over the samples is gone.
+    ``J = dp_W/dq`` of the contact point fixed in the moving frame is taken by central differences
+    (step ``eps``). :func:`pfplan.kinematics.point_jacobian` is the exact one (the basic contacts use
+    it); the sampled surface normals still come from these differences because the shipped plan
+    files carry their rounding: the hybrid specs' force bases are written unrounded, and the chamfer
+    task's differ by up to 1e-12 with the exact Jacobian. The numbers are those of one sample at a
+    time bit for bit (numpy's stacked ``matmul`` multiplies each matrix of the stack as it would
+    alone; tests/test_contact_sampling.py keeps the per-sample computation as the reference).
     """
     Q, P_W, N_W = (np.asarray(a, dtype=float) for a in (Q, P_W, N_W))
     k, n = Q.shape
@@ -96,7 +69,7 @@ def generalized_normals(task: Task, Q: np.ndarray, P_W: np.ndarray, N_W: np.ndar
     X[:, :3, 3] = full[:, :3]
     X[:, 3, 3] = 1.0
     X = X.reshape(k, 2 * n + 1, 4, 4)
-    R0 = X[:, 0, :3, :3].transpose(0, 2, 1)  # each one the transposed view _jacobian multiplies by
+    R0 = X[:, 0, :3, :3].transpose(0, 2, 1)  # the transposed view the per-sample computation multiplies by
     p_M = np.matmul(R0, (P_W - X[:, 0, :3, 3])[:, :, None])  # (k, 3, 1)
     J = np.zeros((k, 3, n))
     for i in range(n):

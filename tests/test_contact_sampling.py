@@ -7,9 +7,34 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from conftest import ROOT
-from pfplan.contact_sampling import generalized_normal, generalized_normals
+from pfplan.contact_sampling import generalized_normals
 from pfplan.geometry import dof_scales
+from pfplan.kinematics import full_configurations, rotations_rpy
 from pfplan.spec import load_task
+
+def _jacobian(task, q: np.ndarray, p_W: np.ndarray, eps: float = 1e-7) -> np.ndarray:
+    """The per-sample central-difference Jacobian the sampling used before the batch (the reference)."""
+    n = len(q)
+    step = np.eye(n) * eps
+    full = full_configurations(task.dofs, np.vstack([q[None], q + step, q - step]))
+    X = np.zeros((2 * n + 1, 4, 4))
+    X[:, :3, :3] = rotations_rpy(full[:, 3:])
+    X[:, :3, 3] = full[:, :3]
+    X[:, 3, 3] = 1.0
+    p_M = X[0, :3, :3].T @ (p_W - X[0, :3, 3])
+    J = np.zeros((3, n))
+    for i in range(n):
+        Xp, Xm = X[1 + i], X[1 + n + i]
+        J[:, i] = ((Xp[:3, :3] @ p_M + Xp[:3, 3]) - (Xm[:3, :3] @ p_M + Xm[:3, 3])) / (2 * eps)
+    return J
+
+
+def generalized_normal(task, q, p_W, n_W, scales):
+    """One sample's unit generalized normal, as the sampling computed it before the batch."""
+    g = _jacobian(task, q, p_W).T @ n_W / scales
+    norm = np.linalg.norm(g)
+    return g / norm if norm > 1e-12 else g
+
 
 TASKS = {name: load_task(ROOT / "tasks" / f"{name}.yaml") for name in ("peg_hole_3dof", "peg_hole_ry", "peg_hole_6dof")}
 
