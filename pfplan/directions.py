@@ -104,11 +104,18 @@ def sphere(n: int, count: int) -> Directions:
         v = rng.normal(size=(half, n))
         v /= np.linalg.norm(v, axis=1, keepdims=True)
         v[v[:, -1] < 0] *= -1
+    return from_half(v)
+
+
+def from_half(v: np.ndarray) -> Directions:
+    """The antipodally symmetric set ``v`` then ``-v`` ((h, n) unit vectors, one of each pair), each
+    direction joined to its ``2n`` nearest (fewer when the set is smaller), and their median angle."""
+    n = v.shape[1]
+    half = len(v)
     vec = np.vstack([v, -v])
     m = len(vec)
-    tree = cKDTree(vec)
-    k = 2 * n
-    _, nb = tree.query(vec, k=k + 1)
+    k = min(2 * n, m - 1)
+    _, nb = cKDTree(vec).query(vec, k=k + 1)
     edges = np.unique(np.sort(np.stack([np.repeat(np.arange(m), k), nb[:, 1:].ravel()], axis=1), axis=1), axis=0)
     spacing = float(np.median(np.arccos(np.clip(np.sum(vec[edges[:, 0]] * vec[edges[:, 1]], axis=1), -1, 1))))
     antipode = np.r_[np.arange(half, m), np.arange(half)]

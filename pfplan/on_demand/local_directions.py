@@ -10,9 +10,8 @@ dropped. A few hundred directions instead of the dense sphere's 40,000 in 6 dof.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from pfplan.directions import Directions, sphere
+from pfplan.directions import Directions, from_half, sphere
 
 
 def _unit_rows(v: np.ndarray) -> np.ndarray:
@@ -67,12 +66,4 @@ def local_directions(formations: list[np.ndarray], goal: np.ndarray | None = Non
     for i in range(1, len(half)):
         if np.min(np.linalg.norm(half[keep] - half[i], axis=1)) > 1e-9:
             keep.append(i)
-    half = half[keep]
-    vec = np.vstack([half, -half])
-    m, h = len(vec), len(half)
-    k = min(2 * n, m - 1)
-    _, nb = cKDTree(vec).query(vec, k=k + 1)
-    edges = np.unique(np.sort(np.stack([np.repeat(np.arange(m), k), nb[:, 1:].ravel()], axis=1), axis=1), axis=0)
-    spacing = float(np.median(np.arccos(np.clip(np.sum(vec[edges[:, 0]] * vec[edges[:, 1]], axis=1), -1, 1))))
-    antipode = np.r_[np.arange(h, m), np.arange(h)]
-    return Directions(vectors=vec, edges=edges, spacing=spacing, antipode=antipode)
+    return from_half(half[keep])
