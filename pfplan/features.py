@@ -85,9 +85,15 @@ class Polytope:
         """
         h = self.vertices @ np.asarray(direction, dtype=float)
         top = np.flatnonzero(h >= h.max() - angle_tol * self.diameter).tolist()
-        if len(top) == 1:
-            return Feature(part, "vertex", top[0])
-        found = self._feature_of_vertices.get(frozenset(top))
+        return self.feature_with_vertices(top, part)
+
+    def feature_with_vertices(self, ids, part: int) -> Feature | None:
+        """The vertex, else the first edge, else the first face whose vertices are exactly ``ids``; None
+        if there is none."""
+        ids = frozenset(ids)
+        if len(ids) == 1:
+            return Feature(part, "vertex", next(iter(ids)))
+        found = self._feature_of_vertices.get(ids)
         return None if found is None else Feature(part, *found)
 
     @cached_property

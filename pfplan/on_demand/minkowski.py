@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from pfplan.features import MOVING, Feature, Polytope
+from pfplan.features import MOVING, Polytope
 
 #: relative slack (of the hull's size) within which points lie on a face and faces are one
 REL_TOL = 1e-9
@@ -33,19 +33,6 @@ class Facet:
     offset: float  #: ``g(t) = normal . t + offset`` (m)
     polygon: np.ndarray  #: (k, 3) the face's corners in order round it (m)
     key: tuple  #: (part, moving feature, environment feature): the contact's name, stable across rotations
-
-
-def feature_of(poly: Polytope, ids: set, part: int) -> Feature | None:
-    """The vertex, edge or face of ``poly`` whose vertices are exactly ``ids``, or None."""
-    if len(ids) == 1:
-        return Feature(part, "vertex", next(iter(ids)))
-    for i, e in enumerate(poly.edges):
-        if set(e) == ids:
-            return Feature(part, "edge", i)
-    for i, f in enumerate(poly.faces):
-        if set(f) == ids:
-            return Feature(part, "face", i)
-    return None
 
 
 def _ordered(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
@@ -91,7 +78,7 @@ def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray) -
         d = -float(h.max())
         env_ids = set(np.flatnonzero(E @ n >= float(np.max(E @ n)) - tol).tolist())
         mov_ids = set(np.flatnonzero(RM @ n <= float(np.min(RM @ n)) + tol).tolist())
-        f_env, f_mov = feature_of(env, env_ids, part), feature_of(moving, mov_ids, MOVING)
+        f_env, f_mov = env.feature_with_vertices(env_ids, part), moving.feature_with_vertices(mov_ids, MOVING)
         if f_env is None or f_mov is None:
             continue  # cannot happen for convex polytopes (kept for safety: no name, no contact)
         facets.append(Facet(part=part, normal=n, offset=d, polygon=_ordered(pts[top], n), key=(part, f_mov, f_env)))
