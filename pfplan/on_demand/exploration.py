@@ -60,6 +60,30 @@ class OnDemandContactSpace(ContactSpace):
         return out
 
 
+def start_cells(task: Task, origin: np.ndarray, cell: np.ndarray, shape: tuple) -> np.ndarray:
+    """(k, n) grid indices of the cells of the start region widened by U (the grid of ``origin``,
+    ``cell``, ``shape``: :func:`pfplan.pfstates.measurement_grid`)."""
+    c = np.asarray(task.start.configuration, dtype=float)
+    half = np.asarray(task.start.spread) + np.asarray(task.uncertainty.position, dtype=float)
+    top = np.array(shape) - 1
+    lo = np.clip(np.floor((c - half - origin) / cell).astype(int), 0, top)
+    hi = np.clip(np.ceil((c + half - origin) / cell).astype(int), 0, top)
+    return np.array(list(product(*[range(a, b + 1) for a, b in zip(lo, hi)])))
+
+
+def next_wave(grid: np.ndarray, grow: np.ndarray) -> np.ndarray:
+    """The face neighbours (k, n) of the cells ``grow`` that are in the grid and not labelled yet
+    (``grid`` < 0), each once."""
+    shape = np.array(grid.shape)
+    steps = np.vstack([np.eye(len(shape), dtype=int), -np.eye(len(shape), dtype=int)])
+    nb = (grow[:, None, :] + steps[None]).reshape(-1, len(shape))
+    nb = nb[np.all((nb >= 0) & (nb < shape), axis=1)]
+    if not len(nb):
+        return nb
+    nb = np.unique(nb, axis=0)
+    return nb[grid[tuple(nb.T)] < 0]
+
+
 @dataclass
 class ExplorationStats:
     """What the exploration cost."""
@@ -105,12 +129,7 @@ class Exploration:
 
     def start_cells(self) -> np.ndarray:
         """(k, n) grid indices of the cells of the start region widened by U."""
-        c = np.asarray(self.task.start.configuration, dtype=float)
-        half = np.asarray(self.task.start.spread) + self.U
-        shape = np.array(self.shape)
-        lo = np.clip(np.floor((c - half - self.origin) / self.cell).astype(int), 0, shape - 1)
-        hi = np.clip(np.ceil((c + half - self.origin) / self.cell).astype(int), 0, shape - 1)
-        return np.array(list(product(*[range(a, b + 1) for a, b in zip(lo, hi)])))
+        return start_cells(self.task, self.origin, self.cell, self.shape)
 
     def _cover(self, Q: np.ndarray) -> None:
         d = self.discovery
@@ -146,18 +165,12 @@ class Exploration:
     def explore(self) -> np.ndarray:
         """The label grid (stable bits) of the cells reachable from the start; -1 where not labelled."""
         grid = -np.ones(self.shape, dtype=np.int64)
-        shape = np.array(self.shape)
         wave = np.unique(self.start_cells(), axis=0)
-        steps = np.vstack([np.eye(len(shape), dtype=int), -np.eye(len(shape), dtype=int)])
         while len(wave):
             self.stats.waves += 1
             lab = self._label(self.origin + wave * self.cell)
             grid[tuple(wave.T)] = lab
-            grow = wave[lab != 0]
-            nb = (grow[:, None, :] + steps[None]).reshape(-1, len(shape))
-            nb = nb[np.all((nb >= 0) & (nb < shape), axis=1)]
-            nb = np.unique(nb, axis=0) if len(nb) else nb
-            wave = nb[grid[tuple(nb.T)] < 0] if len(nb) else nb
+            wave = next_wave(grid, wave[lab != 0])
         self.stats.cells = int(np.sum(grid >= 0))
         return grid
 

@@ -15,13 +15,13 @@ are not built yet (the planner's :class:`~pfplan.pfstates.Partition` keeps label
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from itertools import product
 
 import numpy as np
 from scipy import ndimage
 
-from pfplan.oracle import ContactOracle
+from pfplan.on_demand.exploration import next_wave, start_cells
 from pfplan.on_demand.rotation_slices import RotationSlices
+from pfplan.oracle import ContactOracle
 from pfplan.spec import Task
 
 #: the label of a free cell whose box meets no contact
@@ -50,16 +50,6 @@ class LabelGrid:
         return out, count
 
 
-def start_cells(task: Task, origin: np.ndarray, cell: np.ndarray, shape: tuple) -> np.ndarray:
-    """(k, n) grid indices of the cells of the start region widened by U."""
-    c = np.asarray(task.start.configuration, dtype=float)
-    half = np.asarray(task.start.spread) + np.asarray(task.uncertainty.position, dtype=float)
-    top = np.array(shape) - 1
-    lo = np.clip(np.floor((c - half - origin) / cell).astype(int), 0, top)
-    hi = np.clip(np.ceil((c + half - origin) / cell).astype(int), 0, top)
-    return np.array(list(product(*[range(a, b + 1) for a, b in zip(lo, hi)])))
-
-
 def explore(model: RotationSlices, oracle: ContactOracle, origin: np.ndarray, cell: np.ndarray, shape: tuple,
             max_cells: int | None = None) -> LabelGrid:
     """Label the cells reachable from the start, wave by wave (module docstring); stop after
@@ -67,8 +57,6 @@ def explore(model: RotationSlices, oracle: ContactOracle, origin: np.ndarray, ce
     ids = -np.ones(shape, dtype=np.int64)
     out = LabelGrid(ids=ids, labels=[None])
     number: dict = {}
-    top = np.array(shape)
-    steps = np.vstack([np.eye(len(top), dtype=int), -np.eye(len(top), dtype=int)])
     wave = np.unique(start_cells(model.task, origin, cell, shape), axis=0)
     done = 0
     while len(wave):
@@ -90,9 +78,5 @@ def explore(model: RotationSlices, oracle: ContactOracle, origin: np.ndarray, ce
             lab[i] = number[key]
         ids[tuple(wave.T)] = lab
         done += len(wave)
-        grow = wave[lab != 0]
-        nb = (grow[:, None, :] + steps[None]).reshape(-1, len(top))
-        nb = nb[np.all((nb >= 0) & (nb < top), axis=1)]
-        nb = np.unique(nb, axis=0) if len(nb) else nb
-        wave = nb[ids[tuple(nb.T)] < 0] if len(nb) else nb
+        wave = next_wave(ids, wave[lab != 0])
     return out
