@@ -48,6 +48,18 @@ def clip(piece: np.ndarray, n: np.ndarray, d: float, outside: bool) -> np.ndarra
     return _dedupe(out)
 
 
+def clip_to_box(piece: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The part of ``piece`` (k, 3) inside the box ``[lo, hi]`` (3,), within :data:`TOL`; (0, 3) when
+    nothing is left."""
+    eye = np.eye(3)
+    for i in range(3):
+        if len(piece):
+            piece = clip(piece, eye[i], -hi[i], outside=False)
+        if len(piece):
+            piece = clip(piece, -eye[i], lo[i], outside=False)
+    return piece
+
+
 def _dedupe(points: np.ndarray) -> np.ndarray:
     """Consecutive repeats (within :data:`TOL`) removed from a loop of corners."""
     if len(points) <= 1:

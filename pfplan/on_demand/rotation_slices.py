@@ -36,7 +36,8 @@ from pfplan.features import MOVING, BasicContact
 from pfplan.geometry import dof_scales
 from pfplan.kinematics import rot_rpy
 from pfplan.on_demand.minkowski import obstacle_facets
-from pfplan.on_demand.pieces import TOL, axes_and_extents, boxes_meet, clip, segment_on_plane, subtract
+from pfplan.on_demand.pieces import (TOL, axes_and_extents, boxes_meet, clip, clip_to_box, segment_on_plane,
+                                     subtract)
 from pfplan.spec import Task
 
 #: pieces are kept within the workspace's translations widened by this many U (a box of a measured
@@ -135,14 +136,8 @@ class RotationSlices:
     def _bounded(self, facets: list) -> list:
         """The facets with their polygons clipped to :attr:`bound` (those outside it dropped)."""
         out = []
-        eye = np.eye(3)
         for f in facets:
-            poly = f.polygon
-            for i in range(3):
-                if len(poly):
-                    poly = clip(poly, eye[i], -self.bound[i, 1], outside=False)
-                if len(poly):
-                    poly = clip(poly, -eye[i], self.bound[i, 0], outside=False)
+            poly = clip_to_box(f.polygon, self.bound[:, 0], self.bound[:, 1])
             if len(poly) >= 3:
                 out.append(replace(f, polygon=poly))
         return out
@@ -271,16 +266,10 @@ class RotationSlices:
         q_hat = np.asarray(q_hat, dtype=float)
         ks, _ = self.slices_of(q_hat[None])
         lo, hi = q_hat[self.t] - self.U[self.t], q_hat[self.t] + self.U[self.t]
-        eye = np.eye(3)
         for k in ks:
             sl = self.slice(tuple(k))
             for j in np.flatnonzero(sl.hyp == h):
-                piece = sl.pieces[j]
-                for i in range(3):
-                    if len(piece):
-                        piece = clip(piece, eye[i], -hi[i], outside=False)
-                    if len(piece):
-                        piece = clip(piece, -eye[i], lo[i], outside=False)
+                piece = clip_to_box(sl.pieces[j], lo, hi)
                 if len(piece):
                     return self.configuration(piece.mean(axis=0), sl.rotation)
         return None
