@@ -34,6 +34,9 @@ PLAN_REL, PLAN_ABS = 1e-9, 1e-12
 TIME_TOL = 0.1
 #: a trial's peak forces on another machine (relative)
 FORCE_TOL = 0.25
+#: the numbers of a trial document under these keys, on another machine: (relative, absolute) tolerance
+TRIAL_TOLERANCES = {"time_to_goal": (0.0, TIME_TOL), "time": (0.0, TIME_TOL), "sim_time": (0.0, TIME_TOL),
+                    "peak_force": (FORCE_TOL, 0.0)}
 #: what a trial's record keeps on another machine besides its numbers' tolerances
 RUN_KEYS = ("trial", "success", "reason", "contacts")
 
@@ -135,9 +138,7 @@ def test_trials_of_a_seed_match_golden(task, mode, tmp_path, monkeypatch):
     if same_machine():
         assert ours == expected
     else:
-        tolerances = {"time_to_goal": (0.0, TIME_TOL), "time": (0.0, TIME_TOL), "sim_time": (0.0, TIME_TOL),
-                      "peak_force": (FORCE_TOL, 0.0)}
-        assert first_difference(loosely(ours), loosely(expected), tolerances=tolerances) is None
+        assert first_difference(loosely(ours), loosely(expected), tolerances=TRIAL_TOLERANCES) is None
 
 
 def test_the_same_seed_gives_the_same_trials(tmp_path, monkeypatch):
@@ -148,10 +149,8 @@ def test_the_same_seed_gives_the_same_trials(tmp_path, monkeypatch):
 
 def test_the_loose_comparison_still_sees_a_changed_outcome():
     expected = json.loads((golden.GOLDEN / "peg_hole_2d.damping.results.json").read_text())
-    tolerances = {"time_to_goal": (0.0, TIME_TOL), "time": (0.0, TIME_TOL), "sim_time": (0.0, TIME_TOL),
-                  "peak_force": (FORCE_TOL, 0.0)}
-    assert first_difference(loosely(expected), loosely(expected), tolerances=tolerances) is None
+    assert first_difference(loosely(expected), loosely(expected), tolerances=TRIAL_TOLERANCES) is None
     for key, value in (("success", False), ("reason", "jammed"), ("states", ["OO"]), ("time", 9.0)):
         changed = json.loads(json.dumps(expected))
         changed["runs"][0][key] = value
-        assert first_difference(loosely(changed), loosely(expected), tolerances=tolerances) is not None, key
+        assert first_difference(loosely(changed), loosely(expected), tolerances=TRIAL_TOLERANCES) is not None, key
