@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from pfplan.fcl_scene import Scene
-from pfplan.on_demand.rotation_explore import explore
+from pfplan.on_demand.rotation_explore import LabelGrid, explore
 from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.pfstates import measurement_grid
 from pfplan.spec import load_task
@@ -56,7 +56,6 @@ def main() -> None:
         for k, v in proj.items():
             lut[k] = names[v]
         ids2 = np.where(ids > 0, lut[np.maximum(ids, 0)], ids)
-        from pfplan.on_demand.rotation_explore import LabelGrid
         _, n2 = LabelGrid(ids=ids2).sps()
         print(f"labels restricted to {what}: {len(names)} distinct, {n2} SPs, largest "
               f"{max((len(v) for v in names), default=0)}")
