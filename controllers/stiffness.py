@@ -3,7 +3,7 @@
 A setpoint ``x_d`` advances along ``δ`` at the task's ``control.speed``; its lead over the
 measured pose is bounded by ``ℓ`` (scaled norm), so the contact force stays below about
 ``K·ℓ``. The law ``τ = K (x_d − x) − D ẋ`` is the plant's implicit PD: with the servo built
-for the stiffness mode (:func:`models.scene.servo_gains`, ``Kp = K``, ``Kd = D`` critically
+for the stiffness mode (:func:`models.servo.servo_gains`, ``Kp = K``, ``Kd = D`` critically
 damped) the desired state is ``[x_d, 0]``; a command whose ``K`` differs from ``Kp`` is
 sent as ``q + (K/Kp)(x_d − q)``.
 """

@@ -22,7 +22,8 @@ pytest.importorskip("pydrake")
 from pydrake.systems.analysis import Simulator  # noqa: E402
 
 from controllers.command import Command, constant_policy  # noqa: E402
-from models.scene import admittance_loop_gain, build_scene  # noqa: E402
+from models.scene import build_scene  # noqa: E402
+from models.servo import admittance_loop_gain  # noqa: E402
 from models.trial import run_trial  # noqa: E402
 from pfplan.fcl_scene import Scene  # noqa: E402
 from pfplan.geometry import dof_scales  # noqa: E402

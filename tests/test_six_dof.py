@@ -233,7 +233,7 @@ def test_a_twist_in_the_hole_reads_the_walls_torque_about_z(peg, sim, sign):
     four corners meet the walls (at about 0.025 rad for 0.15 mm a side), sink into them (the compliant
     contact) and stop short of the setpoint.
     The walls' torque about z opposes the twist and balances the servo's; the corners' forces cancel."""
-    from models.scene import servo_gains
+    from models.servo import servo_gains
 
     q0 = np.array([0.0, 0.0, -0.005, 0.0, 0.0, 0.0])
     task, out = _press(peg, sim, q0, delta=[0, 0, 0, 0, 0, sign * 0.05])
@@ -345,7 +345,7 @@ def test_the_admittance_loop_stays_stable_about_every_axis(path):
     gain A·Kd·m_part/M stays below 1 about the rotations too (scaled coordinates), for the peg's
     L = 15 mm and the cube's 69 mm."""
     pytest.importorskip("pydrake")
-    from models.scene import admittance_loop_gain, servo_gains
+    from models.servo import admittance_loop_gain, servo_gains
 
     task = load_task(path)
     g = admittance_loop_gain(task, task.control.admittance)
