@@ -32,12 +32,11 @@ from pfplan.cache import pickle_without_scene, unpickle_with_scene
 from pfplan.errors import DependencyError, PfplanError, UsageError
 from pfplan.run_operators import Operators
 from pfplan.pipeline import Analysis
-
-#: trials a worker process runs before it is replaced (bounds pydrake's leak of each trial's diagram)
-TRIALS_PER_WORKER = 200
 from pfplan.spec import MODES
 from pfplan.trials import draw_trial
 
+#: trials a worker process runs before it is replaced (bounds pydrake's leak of each trial's diagram)
+TRIALS_PER_WORKER = 200
 
 #: the failure reason of a planner mode's trials where the task (a sweep point) has no plan
 NO_PLAN = "no plan"
