@@ -11,8 +11,11 @@ controller commands. At every decision it
    pressed, back along its force by at most 0.8 mm, or its turn back by at most 3 U: contact
    compliance; a pressed reading that no state holds is the goal when every pair of surfaces
    that explains it touches the goal parts, asked at those turns and along the force);
-2. in a goal state ends with ``success`` on a firm reading (``GOAL_FORCE`` times U_M;
-   until then the last command goes on); in a SOLGraph state applies the central
+2. in a goal state ends with ``success`` on a firm reading (``GOAL_FORCE`` times U_M) taken
+   while the part rests on the state's contacts (since the last decision it has moved into none
+   of its hypotheses' contacts faster than ``SETTLED_SPEED`` times the commanded speed: a part
+   still sliding down a wall, its reading turned by the contact's compliance, is not yet on the
+   bottom it seems to press); until then the last command goes on; in a SOLGraph state applies the central
    direction of that state's operator set, its turn guarded (:mod:`pfplan.turn_guard`): with a
    rotational dof, when the measured turn lies outside the goal's turn range
    (:func:`~pfplan.turn_guard.goal_turn_range`) and the direction turns it further out, the turn
@@ -64,6 +67,10 @@ from pfplan.turn_guard import TurnGuard
 GOAL_FORCE = 2.0
 #: loops escaped by re-planning in one run before ``loop limit`` ends it
 MAX_ESCAPES = 5
+#: a goal state is success only while the part approaches none of its contacts faster than
+#: SETTLED_SPEED * control.speed (measured between decisions; slot-015 of the seed-1 family:
+#: false goals approached the bottom at 0.6-1.2 of the speed, true ones at most 0.07)
+SETTLED_SPEED = 0.25
 
 
 @dataclass(frozen=True)
@@ -111,11 +118,13 @@ class Executor:
                                  scales=an.cs.scales)
         self._goalward: dict[str, np.ndarray] | None = None
         self._turn_guard = TurnGuard(an)  #: the turn guard of the commands (:mod:`pfplan.turn_guard`)
+        self._last_pose: tuple[float, np.ndarray] | None = None  #: (time, measured pose) of the last decision
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
+        before, self._last_pose = self._last_pose, (t, np.array(q_hat, dtype=float))
         s = classify_reading(self.an, q_hat, f_hat)
         name = s.name if s is not None else None
         if name is not None and name != self.state:
@@ -128,7 +137,7 @@ class Executor:
         if self.state is None:  # nothing identified yet (outside the uncertain contact subspace)
             return Decision(None, None, None)
         if self.state in self.goals:
-            if self._goal_reached(f_hat):
+            if self._goal_reached(f_hat) and self._settled(before, t, q_hat):
                 return self._end(Outcome.SUCCESS)
             return Decision(self.state, None, None)  # keep pushing until the reading is firm
         if self.outcome is not None:
@@ -270,6 +279,26 @@ class Executor:
         along a wall then reads as pressed into the goal corner), and success is the one
         decision that cannot be taken back."""
         return float(np.linalg.norm(f_hat)) >= GOAL_FORCE * self.an.task.uncertainty.force_magnitude
+
+    def _settled(self, before: tuple[float, np.ndarray] | None, t: float, q_hat: np.ndarray) -> bool:
+        """Whether the part rests on the contacts of the goal state it is in: since the last
+        decision ``before`` (time, pose) it has moved into none of the contacts of the state's
+        hypotheses faster than ``SETTLED_SPEED`` times the commanded speed (``N_k · v``, the
+        generalized normals near ``q_hat``, scaled coordinates; DESIGN.md §2). The measured pose
+        is off the true one by a constant offset, so its velocity is the part's. A part pressed
+        on its goal contacts cannot move into them; one that does is still on its way (sliding
+        down a wall whose compliant edge turns the reaction into the corner's cone, the bottom
+        still ahead: slot-015 of the seed-1 family, "goal not confirmed"). ``False`` without a
+        pose before (the first decision)."""
+        if before is None or t <= before[0]:
+            return False
+        cs = self.an.cs
+        velocity = (np.asarray(q_hat, dtype=float) - before[1]) * cs.scales / (t - before[0])
+        hyps = [h for h in self.an.space.state(self.state).hypotheses if not cs.hypotheses[h].is_free]
+        if not hyps:
+            return True
+        N = np.concatenate([cs.normals_near(h, q_hat) for h in hyps])
+        return float(np.min(N @ velocity)) >= -SETTLED_SPEED * self.an.task.control.speed
 
     def _watch_jam(self, t: float, q_hat: np.ndarray) -> None:
         s = self.an.space.state(self.state)

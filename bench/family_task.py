@@ -1,0 +1,50 @@
+"""Write one member of a generated task family to a YAML task file, to run it from the command line.
+
+    .venv/bin/python bench/family_task.py slot-015 --slots 26 --corners 6 --seed 1 -o /tmp/slot-015.yaml
+    .venv/bin/pfplan simulate /tmp/slot-015.yaml --mode damping --trials 60 --seed 1
+
+The task is ``pfplan.families.family(seed, slots, corners)``'s member of that name (as
+``bench/families.py`` builds and runs it); the file is checked to parse back to the same task.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("name", help="the task's name in the family, e.g. slot-015 or corner-004")
+    ap.add_argument("--slots", type=int, default=26, help="generated slot tasks (default 26)")
+    ap.add_argument("--corners", type=int, default=6, help="generated slanted-corner tasks (default 6)")
+    ap.add_argument("--seed", type=int, default=1, help="family seed (default 1)")
+    ap.add_argument("-o", "--output", required=True, help="the YAML file to write")
+    args = ap.parse_args(argv)
+
+    import yaml
+
+    from pfplan.families import family
+    from pfplan.spec import task_from_dict
+    from pfplan.task_yaml import parse_yaml
+
+    docs = {d["name"]: d for d in family(args.seed, args.slots, args.corners)}
+    if args.name not in docs:
+        print(f"name: {args.name!r} is not in family({args.seed}, {args.slots}, {args.corners}); "
+              f"expected one of {', '.join(docs)}", file=sys.stderr)
+        return 2
+    doc = docs[args.name]
+    text = yaml.safe_dump(doc, sort_keys=False)
+    if task_from_dict(parse_yaml(text)) != task_from_dict(doc):
+        print(f"{args.name}: the YAML does not parse back to the same task", file=sys.stderr)
+        return 1
+    Path(args.output).write_text(text)
+    print(f"{args.name}: {doc['summary']} -> {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
