@@ -69,7 +69,7 @@ GOAL_FORCE = 2.0
 MAX_ESCAPES = 5
 #: a goal state is success only while the part approaches none of its contacts faster than
 #: SETTLED_SPEED * control.speed (measured between decisions; slot-015 of the seed-1 family:
-#: false goals approached the bottom at 0.6-1.2 of the speed, true ones at most 0.07)
+#: false goals approached the bottom at 0.67-1.16 of the speed, claims made on the bottom at most 0.07)
 SETTLED_SPEED = 0.25
 
 
