@@ -41,6 +41,7 @@ def main(argv=None) -> int:
     if task_from_dict(parse_yaml(text)) != task_from_dict(doc):
         print(f"{args.name}: the YAML does not parse back to the same task", file=sys.stderr)
         return 1
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     Path(args.output).write_text(text)
     print(f"{args.name}: {doc['summary']} -> {args.output}")
     return 0

@@ -139,7 +139,7 @@ class Executor:
         if self.state in self.goals:
             if self._goal_reached(f_hat) and self._settled(before, t, q_hat):
                 return self._end(Outcome.SUCCESS)
-            return Decision(self.state, None, None)  # keep pushing until the reading is firm
+            return Decision(self.state, None, None)  # keep pushing until the reading is firm and the part rests
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
         self._watch_jam(t, q_hat)
