@@ -17,6 +17,7 @@ import fcl
 import numpy as np
 
 from pfplan.bases import hull_triangles
+from pfplan.box_overlap import box_pair_decisions
 from pfplan.dofs import world_axes
 from pfplan.errors import GeometryError
 from pfplan.geometry import part_pieces, part_polytope, shape_pose
@@ -65,12 +66,16 @@ class Scene:
     environment: list[list[fcl.CollisionObject]]  #: per environment part: its pieces
     X_MS: np.ndarray  # moving shape in the moving part frame
     polytopes: dict  #: part index (``features.MOVING`` for the moving part) -> its (piecewise) polytope
-    queries: int = 0
+    queries: int = 0  #: FCL calls made
+    decided: int = 0  #: yes/no queries settled without FCL (:mod:`pfplan.box_overlap`)
 
     def __post_init__(self):
         self._bool_request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
         self._axes = None
         self._boxes = None
+        # the side lengths of the parts that are one FCL box (``fcl.Box(*size)``), else None
+        self._moving_side = np.asarray(self.task.moving.size, dtype=float) if self.task.moving.shape == "box" else None
+        self._box_sides = [np.asarray(p.size, dtype=float) if p.shape == "box" else None for p in self.task.environment]
         if not any(self.task.rotational):
             from pfplan.features import PiecewisePolytope
 
@@ -171,30 +176,39 @@ class Scene:
         Q = np.asarray(Q, dtype=float)
         out = np.empty(len(Q), dtype=bool)
         if self._axes is None:
-            R, t = self._shape_poses(Q)
-            objs = [obj for i in (range(len(self.environment)) if part is None else [part])
-                    for obj in self.environment[i]]
-            request, collide, result = self._bool_request, fcl.collide, fcl.CollisionResult
-            pairs = [(mov, obj) for obj in objs for mov in self.moving]
-            asked = 0
-            for k in range(len(Q)):
-                for mov in self.moving:
-                    mov.setRotation(R[k])
-                    mov.setTranslation(t[k])
-                hit = False
-                for mov, obj in pairs:
-                    asked += 1
-                    if collide(mov, obj, request, result()):
-                        hit = True
-                        break
-                out[k] = hit
-            self.queries += asked
-            return out
+            return self._colliding_turned(Q, part)
         near = self._near(Q)
         for k, q in enumerate(Q):
             self._place(q)
             out[k] = self._colliding(part, None if near is None else [[m[k] for m in row] for row in near])
         return out
+
+    def _colliding_turned(self, Q: np.ndarray, part: int | None) -> np.ndarray:
+        """:meth:`colliding_many` with rotations: pair by pair, FCL asked only where a box pair's
+        separating-axis values leave the answer open (:func:`pfplan.box_overlap.box_pair_decisions`;
+        every other pair, e.g. a convex piece, is asked at every configuration not hit yet)."""
+        R, t = self._shape_poses(Q)
+        hit = np.zeros(len(Q), dtype=bool)
+        request, collide, result = self._bool_request, fcl.collide, fcl.CollisionResult
+        for i in range(len(self.environment)) if part is None else [part]:
+            for obj in self.environment[i]:
+                for mov in self.moving:
+                    rows = np.flatnonzero(~hit)
+                    if not len(rows):
+                        return hit
+                    if self._moving_side is not None and self._box_sides[i] is not None:
+                        apart, overlapping = box_pair_decisions(R[rows], t[rows], self._moving_side, obj.getRotation(),
+                                                                obj.getTranslation(), self._box_sides[i])
+                        hit[rows[overlapping]] = True
+                        self.decided += len(rows) - int((~apart & ~overlapping).sum())
+                        rows = rows[~apart & ~overlapping]
+                    self.queries += len(rows)
+                    for k in rows:
+                        mov.setRotation(R[k])
+                        mov.setTranslation(t[k])
+                        if collide(mov, obj, request, result()):
+                            hit[k] = True
+        return hit
 
     def clearance_many(self, Q: np.ndarray, part: int) -> np.ndarray:
         """(k,) a certified clearance (m) of the moving part from environment part ``part`` at each ``Q[i]``.
