@@ -7,17 +7,21 @@ Per task: the stage times (wall), the CPU time of the whole plan (this process; 
 sensitive to a shared machine's load than the wall times), peak memory (max RSS of this process), FCL queries, C-surfaces,
 formations, PF-states, CGraph edges, SOLGraph states; then per mode the success count over
 ``--trials`` trials (draws ``pfplan.trials.draw_trial(task, seed, i)``: offsets in every dof,
-the turn included), the failure reasons and the mean time to the goal.
+the turn included), the failure reasons and the mean time to the goal. Like ``pfplan plan``, it
+plans with one OpenBLAS thread unless ``OPENBLAS_NUM_THREADS`` is set (set before numpy loads).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import sys
 import time
 from collections import Counter
 from pathlib import Path
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as pfplan.cli sets it for ``pfplan plan``
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
