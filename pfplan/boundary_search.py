@@ -102,10 +102,22 @@ def classify_grid(oracle: ContactOracle, part: int, axes: list[np.ndarray], rota
         parent_hi = np.repeat(hi, len(offsets), axis=0)
         lo = children[np.all(children <= parent_hi, axis=1)]
     if len(lo):  # the remaining blocks, point by point
-        hi = np.minimum(lo + size, shape)
-        idx = np.concatenate([np.stack(np.meshgrid(*[np.arange(lo[b, i], hi[b, i]) for i in range(n)],
-                                                    indexing="ij"), axis=-1).reshape(-1, n) for b in range(len(lo))])
+        idx = block_points(lo, size, shape)
         pts = np.stack([axes[i][idx[:, i]] for i in range(n)], axis=1)
         out[tuple(idx.T)] = oracle.colliding_many(pts, part)
     return out
 
+
+def block_points(lo: np.ndarray, size: int, shape: tuple[int, ...]) -> np.ndarray:
+    """Grid indices (p, n) of the points of blocks with first corners ``lo`` (b, n) and ``size``
+    points a side, clipped to the grid ``shape``: block by block, each in ``meshgrid(..., indexing="ij")``
+    order (all blocks at once, through one array of the offsets of a whole block).
+
+    >>> block_points(np.array([[0, 0], [2, 3]]), 2, (3, 4)).tolist()
+    [[0, 0], [0, 1], [1, 0], [1, 1], [2, 3]]
+    """
+    n = len(shape)
+    offsets = np.stack(np.meshgrid(*[np.arange(size)] * n, indexing="ij"), axis=-1).reshape(-1, n)
+    cand = lo[:, None, :] + offsets[None]  # (b, size**n, n)
+    inside = np.all(cand < np.minimum(lo + size, shape)[:, None, :], axis=2)
+    return cand[inside]
