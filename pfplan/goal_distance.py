@@ -194,6 +194,11 @@ def steps_to_goal(g, goals: set[str]) -> dict[str, int]:
     return out_
 
 
+#: how much (in path cost) the search's sums may be off by rounding: :func:`shortest_to` prunes a
+#: node only when its lower bound exceeds the best end found by more than this
+BOUND_SLACK = 1e-6
+
+
 class Adjacency:
     """A graph's out-edges by node number, for :func:`shortest_to` (made once per graph: the
     planner asks for many paths over one graph); from a graph or :func:`feasible_edges`."""
@@ -204,6 +209,36 @@ class Adjacency:
         self.index: dict[str, int] = {v: i for i, v in enumerate(self.names)}
         #: per node, its out-edges ``(successor number, weight)`` in the graph's order
         self.out: list[list[tuple[int, float]]] = [[(self.index[u], w) for u, w in edges[v]] for v in self.names]
+        self._into: list[list[int]] = [[] for _ in self.names]  # per node, the nodes with an edge into it
+        for v, row in enumerate(self.out):
+            for u, _ in row:
+                self._into[u].append(v)
+        weights = [w for row in self.out for _, w in row]
+        self._unit = min(1.0, min(weights, default=1.0))  # no edge costs less; hops times it bound a path's cost
+        self._hops: list[float] = [np.inf] * len(self.names)
+
+    def lower_bounds(self, depth: dict[str, int]) -> list[float]:
+        """Per node, a lower bound of ``min over t of (dist(node, t) + depth[t])`` (t a node of
+        ``depth``): ``unit * min over t of (hops(node, t) + depth[t])``, hops counted along edges
+        and ``unit`` the least edge weight (at most 1). It is consistent (``h(v) <= w(v, u) +
+        h(u)`` on every edge). Kept between calls: when ``depth`` gains an end or lowers one's
+        depth, the change is carried back along the edges; a depth that grows leaves the old,
+        lower, bound (still a lower bound, still consistent)."""
+        H, into, fringe = self._hops, self._into, []
+        for t, d in depth.items():
+            k = self.index.get(t)
+            if k is not None and d < H[k]:
+                H[k] = d
+                heappush(fringe, (d, k))
+        while fringe:  # a Dijkstra backwards with unit steps from the lowered ends
+            d, k = heappop(fringe)
+            if d > H[k]:
+                continue
+            for p in into[k]:
+                if d + 1 < H[p]:
+                    H[p] = d + 1
+                    heappush(fringe, (d + 1, p))
+        return H if self._unit == 1.0 else [self._unit * x for x in H]
 
 
 def adjacency(g) -> Adjacency:
@@ -212,7 +247,7 @@ def adjacency(g) -> Adjacency:
 
 
 def shortest_to(adj: Adjacency, s0: str, depth: dict[str, int],
-                excluded: set[str] = frozenset()) -> list[str] | None:
+                excluded: set[str] = frozenset(), prune: bool = True) -> list[str] | None:
     """Shortest path to a goal, or to a solved state counting its own way to the goal.
 
     Dijkstra from ``s0`` over ``adj`` (:func:`adjacency`) without the ``excluded`` nodes; the
@@ -222,6 +257,14 @@ def shortest_to(adj: Adjacency, s0: str, depth: dict[str, int],
     strictly shorter one is found), so the paths are the ones it gives. As ``depth`` is not
     negative, the search stops once the nearest unsettled node is farther than the best
     ``dist[t] + depth[t]`` found.
+
+    Pruned, with the same result (``prune=False`` searches without): a node from which no end
+    can be reached is not pushed, nor, once an end is found, a node whose distance plus its lower
+    bound ``h`` (:meth:`Adjacency.lower_bounds`, over the whole graph) exceeds the best end's
+    value by more than :data:`BOUND_SLACK`. As ``h``
+    is consistent, a node whose shortest distance comes over an edge from a pruned node is pruned
+    too; so the kept nodes are settled in the same relative order from the same predecessors,
+    and every end as good as the best, with its path, is kept.
     """
     i0 = adj.index.get(s0)
     if i0 is None or s0 in excluded:
@@ -235,10 +278,14 @@ def shortest_to(adj: Adjacency, s0: str, depth: dict[str, int],
     seen = [np.inf] * len(names)
     seen[i0] = 0
     pred = [-1] * len(names)
+    h = adj.lower_bounds(depth) if prune else [0.0] * len(names)
+    if h[i0] == np.inf:  # no end is reached even over the whole graph
+        return None
     pushed = 0  # push order, the fringe's tie-break
     fringe = [(0, 0, i0)]
     best: tuple[float, str] | None = None
     bound = np.inf  # best[0]
+    limit = np.finfo(float).max  # bound + BOUND_SLACK; till an end is found, only nodes that reach none are pruned
     end = -1
     while fringe:
         d, _, v = heappop(fringe)
@@ -252,11 +299,12 @@ def shortest_to(adj: Adjacency, s0: str, depth: dict[str, int],
             cand = (d + depth[name], name)
             if best is None or cand < best:
                 best, bound, end = cand, cand[0], v
+                limit = bound + BOUND_SLACK
         for u, w in out[v]:
             if done[u]:
                 continue
             du = d + w
-            if du < seen[u]:
+            if du < seen[u] and du + h[u] <= limit:
                 seen[u], pred[u] = du, v
                 pushed += 1
                 heappush(fringe, (du, pushed, u))

@@ -147,6 +147,41 @@ def test_shortest_to_gives_networkx_dijkstra_paths_to_the_best_end():
         assert got == paths[min(ends)[1]], trial
 
 
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), low=st.booleans())
+def test_pruned_path_search_equals_the_full_one_over_a_run_of_calls(seed, low):
+    """The pruned search (lower bounds kept on one adjacency across calls while ``depth`` gains
+    ends and changes their depths, up and down, as the planner's passes do) gives, call after call,
+    the path the unpruned search and networkx's Dijkstra give: random graphs with many tied
+    weights (some below 1 with ``low``), random excluded states."""
+    import networkx as nx
+
+    from pfplan.goal_distance import adjacency, shortest_to
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 60))
+    names = [f"s{i:02d}" for i in rng.permutation(n)]
+    g = nx.DiGraph()
+    g.add_nodes_from(names)
+    weights = [0.5, 1.0, 1.001] if low else [1.0, 1.001, 1.5, 2.5, 2.001]
+    for _ in range(int(rng.integers(n, 4 * n))):
+        a, b = rng.choice(n, 2, replace=False)
+        g.add_edge(names[a], names[b], weight=float(rng.choice(weights)))
+    adj = adjacency(g)  # kept over the calls, as in one planner pass
+    depth = {names[k]: 0 for k in rng.choice(n, 1 + n // 10, replace=False)}
+    for call in range(12):
+        s0 = names[int(rng.integers(n))]
+        excluded = {v for v in names if v != s0 and rng.random() < 0.2} if rng.random() < 0.5 else set()
+        got = shortest_to(adj, s0, depth, excluded)
+        assert got == shortest_to(adjacency(g), s0, depth, excluded, prune=False), call
+        sub = g.subgraph([v for v in names if v not in excluded])
+        dist, paths = nx.single_source_dijkstra(sub, s0)
+        ends = [(dist[t] + depth[t], t) for t in dist if t in depth and t != s0]
+        assert got == (paths[min(ends)[1]] if ends else None), call
+        for k in rng.choice(n, int(rng.integers(1, 4)), replace=False):  # new ends, and depths moved
+            depth[names[k]] = int(rng.integers(0, 6))
+
+
 def test_steps_to_goal_over_edge_lists_is_the_graph_breadth_first_count():
     from pfplan.goal_distance import feasible_edges, feasible_graph, steps_to_goal, strong_steps
 
