@@ -216,6 +216,7 @@ class Adjacency:
         weights = [w for row in self.out for _, w in row]
         self._unit = min(1.0, min(weights, default=1.0))  # no edge costs less; hops times it bound a path's cost
         self._hops: list[float] = [np.inf] * len(self.names)
+        self._depth: dict[str, int] = {}  # the depths the bounds were last brought up to
 
     def lower_bounds(self, depth: dict[str, int]) -> list[float]:
         """Per node, a lower bound of ``min over t of (dist(node, t) + depth[t])`` (t a node of
@@ -225,7 +226,8 @@ class Adjacency:
         depth, the change is carried back along the edges; a depth that grows leaves the old,
         lower, bound (still a lower bound, still consistent)."""
         H, into, fringe = self._hops, self._into, []
-        for t, d in depth.items():
+        for t, d in depth.items() - self._depth.items():  # the entries new or changed since the last call
+            self._depth[t] = d
             k = self.index.get(t)
             if k is not None and d < H[k]:
                 H[k] = d
