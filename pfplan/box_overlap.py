@@ -78,12 +78,18 @@ def box_pair_decisions(R1: np.ndarray, T1: np.ndarray, side1: np.ndarray, R2: np
     ], axis=1)
     apart = np.any(face > margin, axis=1)
     overlapping = np.all(face < -margin, axis=1)
+    open_ = np.flatnonzero(~apart)  # the edge axes only where no face axis has decided "apart"
+    pp, R, Q = pp[open_], R[open_], Q[open_]
+    over, edge_apart = overlapping[open_], np.zeros(len(open_), dtype=bool)
     for i, (a, b) in enumerate(_OTHER):
         for j, (c, d) in enumerate(_OTHER):
             tmp = pp[:, b] * R[:, a, j] - pp[:, a] * R[:, b, j]
             radius = A[a] * Q[:, b, j] + A[b] * Q[:, a, j] + B[c] * Q[:, i, d] + B[d] * Q[:, i, c]
             degenerate = (R[:, a, j] == 0.0) & (R[:, b, j] == 0.0)
             s = np.abs(tmp) - radius
-            overlapping &= (s < -margin) | degenerate
-            apart |= s > margin + PAD * (A[a] + A[b] + B[c] + B[d])
-    return apart, overlapping & ~apart
+            over &= (s < -margin) | degenerate
+            edge_apart |= s > margin + PAD * (A[a] + A[b] + B[c] + B[d])
+    apart[open_] = edge_apart
+    overlapping[open_] = over & ~edge_apart
+    overlapping[apart] = False
+    return apart, overlapping
