@@ -171,7 +171,8 @@ class Scene:
 
         A plain yes/no ``collide``, stopping at the first part hit (the fast path for sampling);
         with translations only, pieces whose bounding box is out of reach are not asked. With
-        rotations the poses are computed for all of ``Q`` at once.
+        rotations the poses are computed for all of ``Q`` at once, and a pair of boxes is asked
+        only where its separating-axis values leave FCL's answer open (:meth:`_colliding_turned`).
         """
         Q = np.asarray(Q, dtype=float)
         out = np.empty(len(Q), dtype=bool)
