@@ -145,9 +145,16 @@ def _refined(path: Path, coarse: float | None, fine: float | None):
     return a, b
 
 
+def _counts(an) -> str:
+    return (f"{len(an.partition.states)} states, {an.cgraph.number_of_edges()} edges, {len(an.partition.sps)} SPs, "
+            f"{len(an.cs.hypotheses)} hypotheses")
+
+
 def _assert_unchanged(a, b):
     diff = census_difference(a, b)
-    assert diff == "", f"states that differ (coarse -> fine count):\n{diff}"
+    rows = diff.count("\n") + 1 if diff else 0
+    assert diff == "", (f"coarse {_counts(a)}; fine {_counts(b)}; {rows} census rows differ "
+                        f"(coarse -> fine count):\n{diff}")
     assert same_partition(a, b)
 
 
