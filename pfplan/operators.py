@@ -95,15 +95,20 @@ def _boundary_normals(part: Partition) -> dict[int, np.ndarray]:
     return {k: np.asarray(v) for k, v in out.items()}
 
 
-def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers) -> TransitionModel:
-    """Evaluate the rules of the module docstring for all states and directions."""
+def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
+                      boundary: dict[int, np.ndarray] | None = None) -> TransitionModel:
+    """Evaluate the rules of the module docstring for all states and directions.
+
+    ``boundary`` maps an SP to the outward (scaled) normals of the workspace faces it may leave by
+    (default: every face of the grid it touches).
+    """
     cs = part.cs
     D = part.dirs.vectors
     M = len(D)
     task = part.task
     u_phi = task.uncertainty.force_angle
     slack = u_phi + 0.5 * part.dirs.spacing
-    bnormals = _boundary_normals(part)
+    bnormals = _boundary_normals(part) if boundary is None else boundary
     model = TransitionModel(part=part, cgraph=cgraph, frontiers=fr)
 
     by_surfaces = {frozenset(h.surfaces): i for i, h in enumerate(cs.hypotheses)}

@@ -346,6 +346,7 @@ def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origi
     exact = shared_cones(list(generators.values()))
     dirs = dirs.extended(witness_directions(list(generators.values()), u_phi, mu_angle))
     H = len(cs.hypotheses)
+    n_dofs = task.n
     angles = np.full((H, len(dirs)), np.pi)
     memo = {}
     for h in range(1, H):
@@ -354,7 +355,9 @@ def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origi
             angles[h] = np.maximum(0.0, angle_to_cone(dirs.vectors, g) - mu_angle)
             memo[(g.shape, g.tobytes())] = angles[h] <= u_phi
         else:  # rotations: the cone at the surfaces' first samples (the SPs' own cones label)
-            angles[h] = np.maximum(0.0, angle_to_cone_all(dirs.vectors, g) - mu_angle)
+            many = n_dofs > 3 and len(g) > n_dofs  # past 3 dof: NNLS per direction (see force_regions)
+            angles[h] = np.maximum(0.0, (angle_to_cone(dirs.vectors, g) if many else
+                                         angle_to_cone_all(dirs.vectors, g)) - mu_angle)
     is_goal = goal_rule(task, cs, sp_grid, origin, cell)
 
     states: list[PFState] = []
