@@ -69,17 +69,26 @@ def check_supported(task: Task, resolution: float | None = None) -> None:
     ------
     UnsupportedTaskError
         Dense: more than 3 dofs, or a grid too large. On-demand: rotational dofs other than
-        two translations and one turn (:mod:`pfplan.on_demand.slices`), a mesh or cylinder part (a C-obstacle that
+        two translations and one turn (:mod:`pfplan.on_demand.slices`) or all six
+        (:mod:`pfplan.on_demand.six_dof`: also a ``goal.region``), a mesh or cylinder part (a C-obstacle that
         is not one convex polytope per part), or a grid too large (the explored cells are kept
-        on the dense method's grid).
+        on the dense method's grid; in six dofs a grid of cell 2 U).
     """
+    if planning_method(task, resolution) == "on-demand" and task.n == 6:
+        from pfplan.on_demand.six_dof import CELL_IN_U, check_six_dof
+
+        check_six_dof(task)
+        cells = _grid_cells(task, CELL_IN_U)
+        if cells > MAX_CELLS:
+            raise UnsupportedTaskError(f"workspace: the six-dof grid (cell {CELL_IN_U} U) has {cells:,} cells (at most "
+                                       f"{MAX_CELLS:,}); use a smaller workspace")
+        return
     if planning_method(task, resolution) == "on-demand":
         if any(task.rotational) and (task.n != 3 or sum(task.rotational) != 1):
             raise UnsupportedTaskError(f"dofs: {task.n} dofs ({', '.join(task.dofs)}) with a rotation; on-demand "
                                        "(DESIGN.md section 11) handles "
-                                       "rotations as two translations and one turn only so far "
-                                       "(pfplan/on_demand/slices.py; six-dof labels exist, "
-                                       "pfplan/on_demand/rotation_slices.py, but no PF-states on them yet)")
+                                       "rotations as two translations and one turn, or all six dofs, only so far "
+                                       "(pfplan/on_demand/slices.py, pfplan/on_demand/six_dof.py)")
         curved = [p.name for p in (task.moving, *task.environment) if p.shape not in ("box", "convex")]
         if curved:
             raise UnsupportedTaskError(f"planning.method: on-demand handles box and convex parts only so far "
@@ -113,6 +122,10 @@ def analyse(task: Task, resolution: float | None = None, *,
         The start is inside an obstacle, or nothing can be touched in the workspace.
     """
     check_supported(task, resolution)
+    if planning_method(task, resolution) == "on-demand" and task.n == 6:
+        from pfplan.on_demand.six_dof import analyse_six_dof
+
+        return analyse_six_dof(task, on_stage=on_stage)
     if planning_method(task, resolution) == "on-demand":
         from pfplan.on_demand.space import analyse_on_demand
 

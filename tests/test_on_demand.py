@@ -157,9 +157,22 @@ def test_planning_method_is_read_checked_and_chosen():
         task_from_dict(doc)
 
 
-def test_on_demand_refuses_rotations_past_three_dofs_with_the_reason():
+def test_on_demand_refuses_rotations_other_than_one_turn_or_all_six_with_the_reason():
+    doc = yaml.safe_load((ROOT / "tasks" / "peg_hole_6dof.yaml").read_text())
+    keep = [0, 1, 2, 5]  # x y z rz: four dofs
+    doc["dofs"] = [doc["dofs"][i] for i in keep]
+    for key in ("configuration", "spread"):
+        doc["start"][key] = [doc["start"][key][i] for i in keep]
+    doc["uncertainty"]["position"] = [doc["uncertainty"]["position"][i] for i in keep]
+    doc["workspace"] = {k: v for k, v in doc["workspace"].items() if k in doc["dofs"]}
+    doc["planning"] = {"method": "on-demand"}
+    with pytest.raises(UnsupportedTaskError, match="handles rotations as two translations and one turn, or all six"):
+        analyse(task_from_dict(doc))
+
+
+def test_on_demand_refuses_a_six_dof_goal_region_with_the_reason():
     task = on_demand(load_task(ROOT / "tasks" / "peg_hole_6dof.yaml"))
-    with pytest.raises(UnsupportedTaskError, match="on-demand .* handles rotations as two translations and one turn only"):
+    with pytest.raises(UnsupportedTaskError, match="goal.region: a goal region in six dofs is not supported yet"):
         analyse(task)
 
 

@@ -41,13 +41,18 @@ def peg():
 
 
 @pytest.mark.parametrize("path", [PEG, CUBE], ids=lambda p: p.stem)
-def test_six_dof_tasks_pass_check_and_plan_refuses_them_with_exit_4(path, capsys):
+def test_six_dof_tasks_pass_check(path, capsys):
     assert main(["check", str(path)]) == 0
     out = capsys.readouterr().out
     assert "dofs        x y z rx ry rz" in out and "ok:" in out
-    assert main(["plan", str(path)]) == 4
+
+
+def test_plan_refuses_the_six_dof_peg_for_its_goal_region_with_exit_4(capsys):
+    """The six-dof method (pfplan/on_demand/six_dof.py) takes goals by contacts only so far; the cube
+    plans (tests/test_six_dof_plan.py)."""
+    assert main(["plan", str(PEG)]) == 4
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "dofs: 6 dofs" in err[0]
+    assert len(err) == 1 and "goal.region" in err[0], err
 
 
 def test_the_peg_task_has_the_stated_clearance_chamfer_and_uncertainty(peg):

@@ -55,8 +55,12 @@ from pfplan.spec import Task
 
 #: the merge level the planner works at (:data:`pfplan.on_demand.merged_labels.LEVELS`)
 LEVEL = "parts"
-#: slices per grid cell along each rotation dof, per unit of resolution (both ends of a box are slices)
-SUB_PER_RESOLUTION = 1
+#: the grid cell of the six-dof method in every dof, in U (``planning.resolution`` is not used: at
+#: the dense method's fractions of U a six-dof grid has 10^7-10^9 cells, and the exploration labels
+#: free space too)
+CELL_IN_U = 2.0
+#: slices per grid cell along each rotation dof (at 2 U a cell, slices U apart: 3 per dof in a box)
+SUB = 2
 #: about how many directions the coarse sphere of the candidate set has
 COARSE = 256
 
@@ -299,7 +303,7 @@ def named_by_parts(part: Partition) -> Partition:
     return replace(part, sps=sps, states=states)
 
 
-def explore_six_dof(task: Task, scene: Scene, resolution: float | None = None) -> tuple:
+def explore_six_dof(task: Task, scene: Scene, resolution: float = CELL_IN_U, sub: int = SUB) -> tuple:
     """Label the cells reachable from the start by rotation slices: ``(slices, pairs, origin, cell)``
     (the model, the feature-pair :class:`LabelGrid`, the grid's cell 0 centre and cell size).
 
@@ -309,9 +313,7 @@ def explore_six_dof(task: Task, scene: Scene, resolution: float | None = None) -
         :func:`check_six_dof`.
     """
     check_six_dof(task)
-    res = resolution if resolution is not None else task.planning.resolution
-    origin, cell, shape = measurement_grid(task, res)
-    sub = max(1, int(round(SUB_PER_RESOLUTION * res)))
+    origin, cell, shape = measurement_grid(task, resolution)
     slices = RotationSlices(task, scene.polytopes, origin, cell, sub=sub)
     pairs = explore(slices, scene, origin, cell, shape)
     return slices, pairs, origin, cell
@@ -412,8 +414,9 @@ def graph_stages_six_dof(part: Partition, stage: Callable[[str], None]) -> tuple
     return fr, cg, model, dict(cgraph=t1 - t0, operators=t2 - t1)
 
 
-def analyse_six_dof(task: Task, resolution: float | None = None, *, on_stage: Callable[[str], None] | None = None):
-    """The :class:`~pfplan.pipeline.Analysis` of a six-dof task by the on-demand method (module docstring)."""
+def analyse_six_dof(task: Task, resolution: float = CELL_IN_U, *, on_stage: Callable[[str], None] | None = None):
+    """The :class:`~pfplan.pipeline.Analysis` of a six-dof task by the on-demand method (module docstring);
+    ``resolution``: the grid cell in U (:data:`CELL_IN_U`)."""
     from dataclasses import asdict
 
     from pfplan.on_demand.space import OnDemandStateSpace

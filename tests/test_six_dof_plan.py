@@ -1,0 +1,99 @@
+"""Six-dof plans by the on-demand method (pfplan/on_demand/six_dof.py; DESIGN.md §3, §11; issue 9).
+
+Default run: a reduced cube-in-a-corner (tasks/cube_corner_6dof.yaml with a 16 mm workspace and
+±0.03 rad turns: 216 cells of 2 U) plans soundly; its goal states touch all three walls; a cube resting
+tilted on the floor, measured anywhere within U, is labelled with the floor hypothesis, and its true
+reaction force (one corner's generalized normal) classifies to a force state that holds it. Slow: the
+shipped cube task plans soundly from the CLI.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from pfplan import cli
+from pfplan.kinematics import pose_from_q
+from pfplan.pipeline import analyse, solve
+from pfplan.solution import soundness
+from pfplan.spec import load_task, task_from_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+CUBE = ROOT / "tasks" / "cube_corner_6dof.yaml"
+
+
+def small_cube():
+    doc = yaml.safe_load(CUBE.read_text())
+    doc["workspace"] = {"x": [-0.005, 0.011], "y": [-0.005, 0.011], "z": [-0.005, 0.011],
+                        "rx": [-0.03, 0.03], "ry": [-0.03, 0.03], "rz": [-0.03, 0.03]}
+    doc["start"] = {"configuration": [0.008, 0.008, 0.008, 0.0, 0.0, 0.0],
+                    "spread": [0.001, 0.001, 0.001, 0.005, 0.005, 0.005]}
+    return task_from_dict(doc)
+
+
+@pytest.fixture(scope="module")
+def planned():
+    an = analyse(small_cube())
+    return an, solve(an)
+
+
+def test_the_reduced_cube_plans_soundly_on_demand(planned):
+    an, sol = planned
+    assert an.method == "on-demand"
+    assert soundness(an.space, sol) == []
+    goals = an.space.goal_states()
+    assert goals and goals <= set(sol.states)
+    cs = an.cs
+    for g in goals:  # a goal state: every hypothesis touches the three walls
+        assert all({"floor", "wall", "back"} <= cs.hypotheses[h].parts for h in an.space.state(g).hypotheses)
+    assert len(an.partition.sps) > 1 and an.explored["hypotheses"] <= 7
+
+
+def _resting_on_floor(tilt: tuple) -> np.ndarray:
+    """A cube configuration tilted by ``tilt`` (rx, ry, rz) with its lowest corner on the floor (y = 0), 8 mm
+    from the other walls."""
+    q = np.array([0.008, 0.0, 0.008, *tilt])
+    corners = np.array([[x, y, z] for x in (0, 0.04) for y in (0, 0.04) for z in (0, 0.04)])
+    X = pose_from_q(("x", "y", "z", "rx", "ry", "rz"), q)
+    world = corners @ X[:3, :3].T + X[:3, 3]
+    q[1] -= world[:, 1].min()
+    return q
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.tuples(*[st.floats(-0.02, 0.02)] * 3), st.tuples(*[st.floats(-0.95, 0.95)] * 6))
+def test_a_true_floor_contact_measured_within_U_is_labelled_and_classified_with_the_floor(planned, tilt, error):
+    an, _ = planned
+    cs, part = an.cs, an.partition
+    q = _resting_on_floor(tilt)
+    assert not cs.oracle.colliding_many(q[None] + np.r_[0, 1e-7, 0, 0, 0, 0])[0]
+    q_hat = q + np.asarray(error) * cs.U
+    floor = [h for h, hyp in enumerate(cs.hypotheses) if hyp.parts == frozenset({"floor"})]
+    assert len(floor) == 1
+    label = int(cs.labels(q_hat[None])[0])
+    assert label >> floor[0] & 1, (q_hat, cs.hypotheses_of(label))
+    # the reaction of the corner that touches: its generalized normal at q, 10 N
+    rows = cs.hypotheses[floor[0]].normals_at(q)
+    corners = cs.hypotheses[floor[0]].contacts
+    g = np.array([c.g(q) for c in corners])
+    f = 10.0 * rows[int(np.argmin(np.abs(g)))]
+    state = an.space.classify(q_hat, f)
+    assert state is not None and not state.null_force
+    assert floor[0] in state.hypotheses, (state.name, [cs.hypotheses[h].name for h in state.hypotheses])
+
+
+@pytest.mark.slow
+def test_the_cube_in_the_corner_plans_soundly_from_the_cli(tmp_path, capsys):
+    out = tmp_path / "p.json"
+    assert cli.main(["plan", str(CUBE), "-o", str(out), "--no-cache"]) == 0
+    assert "method: on-demand" in capsys.readouterr().out
+    doc = json.loads(out.read_text())
+    assert doc["solution"]["states"]
+    an = analyse(load_task(CUBE))
+    assert soundness(an.space, solve(an)) == []
