@@ -150,6 +150,8 @@ def read_plan(path: str | Path, task: Task) -> Plan:
 def plan_resolution(task: Task, plan: Plan | None) -> float | None:
     """The resolution a plan file was made at, when it is not the task's (``plan --resolution``),
     so that it is executed on the partition it was planned on; ``None`` for the task's own."""
+    if task.n == 6:
+        return None  # the six-dof method's grid is its own (cell 2 U), whatever planning.resolution says
     if plan is None or abs(plan.resolution - task.planning.resolution) <= 1e-6 * task.planning.resolution:
         return None
     return float(plan.resolution)

@@ -177,7 +177,13 @@ def plan_from_document(doc: dict, n: int) -> Plan:
     _need(isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0, "seed", "expected an integer >= 0")
     _need(_is_positive(doc.get("scale_length")), "scale_length", "expected a positive number")
     res = doc.get("resolution")
-    _need(_is_positive(res) and res <= 1, "resolution", "expected a number in (0, 1]")
+    if n == 6:  # the six-dof method's grid has its own cell (pfplan.on_demand.six_dof.CELL_IN_U)
+        from pfplan.on_demand.six_dof import CELL_IN_U
+
+        _need(_is_positive(res) and (res <= 1 or res == CELL_IN_U), "resolution",
+              f"expected a number in (0, 1] or {CELL_IN_U} (six dofs)")
+    else:
+        _need(_is_positive(res) and res <= 1, "resolution", "expected a number in (0, 1]")
     u = _mapping(doc.get("uncertainty"), "uncertainty")
     for key in ("force_magnitude", "force_angle"):
         _need(_is_positive(u.get(key)), f"uncertainty.{key}", "expected a positive number")

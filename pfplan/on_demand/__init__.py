@@ -16,8 +16,9 @@ Three steps, one module each, behind the planner's :class:`~pfplan.state_space.S
 With all six dofs, :mod:`~pfplan.on_demand.rotation_slices` labels slice by slice in a rotation
 lattice (each part's C-obstacle at a fixed rotation is the exact hull of :mod:`~pfplan.on_demand.minkowski`;
 pieces and box tests in :mod:`~pfplan.on_demand.pieces`) and :mod:`~pfplan.on_demand.rotation_explore`
-explores those labels and their SPs from the start; the PF-states, CGraph and plan are not built on
-them yet (the pipeline refuses six dofs).
+explores those labels and their SPs from the start; :mod:`~pfplan.on_demand.merged_labels` merges their
+feature-pair hypotheses into ones a sensor tells apart, and :mod:`~pfplan.on_demand.six_dof` builds the
+PF-states, CGraph and operators over them (goals by contacts only so far).
 
 Box and convex parts only, and translational dofs or two translations and one turn: each
 part's C-obstacle is then one convex polytope (at each turn), so the labels are exact (with a

@@ -8,8 +8,8 @@ hypotheses (their contact keys), numbered as met: no bit mask, so there is no li
 hypotheses a task meets. A cell whose box meets no contact is free when its centre is (one FCL query),
 else empty (no measurement can fall there). The SPs are the connected regions of one label.
 
-This is the partition's first half (labels and SPs); the force states, CGraph and operators over it
-are not built yet (the planner's :class:`~pfplan.pfstates.Partition` keeps labels as 62-bit masks).
+This is the partition's first half (labels and SPs); :mod:`pfplan.on_demand.six_dof` merges the labels
+(:mod:`pfplan.on_demand.merged_labels`) and builds the force states, CGraph and operators over them.
 """
 
 from __future__ import annotations

@@ -213,7 +213,7 @@ def contact_space(task: Task, scene: Scene, slices: RotationSlices, pairs: Label
         rows_of_pair.append({p: tuple(position[k] for k in vk) for p, vk in per_pair.items()})
         cs_contacts = tuple(built[s][1] for s in surf)
         index_of[j] = len(hyps)
-        hyps.append(Hypothesis(name="", surfaces=surf, points=np.zeros((0, 6)),
+        hyps.append(Hypothesis(name="", surfaces=surf, points=witness_of(slices, pairs, origin, cell, members),
                                normals=np.stack([c.normal_at(q_mid) for c in cs_contacts]), convex=False,
                                parts=frozenset(task.environment[k[0]].name for k in keys), contacts=cs_contacts,
                                rotates=True))
@@ -235,6 +235,25 @@ def contact_space(task: Task, scene: Scene, slices: RotationSlices, pairs: Label
                               oracle=scene, fcl_queries=scene.queries, slices=slices, merged=merged, index_of=index_of,
                               rows_of_pair=tuple(rows_of_pair), pair_grid=pairs.ids, pair_labels=pairs.labels,
                               origin=origin, cell=cell)
+
+
+def witness_of(slices: RotationSlices, pairs: LabelGrid, origin: np.ndarray, cell: np.ndarray,
+               members: np.ndarray) -> np.ndarray:
+    """(1, 6) a configuration of one of the feature-pair hypotheses ``members`` (indices), found in the
+    first explored cell whose label holds one (:meth:`RotationSlices.witness`); (0, 6) if none is found."""
+    members = set(int(m) for m in members)
+    for k, lab in enumerate(pairs.labels):
+        if k == 0 or not members & lab:
+            continue
+        where = np.argwhere(pairs.ids == k)
+        if not len(where):
+            continue
+        q_hat = origin + where[0] * cell
+        for h in sorted(members & lab):
+            w = slices.witness(q_hat, h)
+            if w is not None:
+                return w[None]
+    return np.zeros((0, 6))
 
 
 def vertex_contacts_of(slices: RotationSlices, pair: int) -> frozenset:
