@@ -31,14 +31,15 @@ Goals by ``goal.contacts`` only (a ``goal.region`` needs samples of ``C_h``: ref
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from itertools import product
 from typing import Callable
 
 import numpy as np
 
 from pfplan.cgraph import Frontiers, build_cgraph
-from pfplan.cones import project_cone
+from pfplan.arrays import getvector
+from pfplan.cones import angle_to_cone, project_cone
 from pfplan.contact_space import FREE, ContactSpace, Hypothesis, Surface
 from pfplan.errors import UnsupportedTaskError
 from pfplan.fcl_scene import Scene, check_start
@@ -50,7 +51,7 @@ from pfplan.on_demand.rotation_explore import LabelGrid, explore
 from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.operators import build_transitions
 from pfplan.naming import unique_names
-from pfplan.pfstates import Partition, measurement_grid, partition_from_labels
+from pfplan.pfstates import Partition, PFState, measurement_grid, partition_from_labels
 from pfplan.spec import Task
 
 #: the merge level the planner works at (:data:`pfplan.on_demand.merged_labels.LEVELS`)
@@ -144,6 +145,51 @@ def extreme_rays(G: np.ndarray, tol: float = 1e-6) -> np.ndarray:
         if len(others) and np.linalg.norm(project_cone(G[i], others) - G[i]) <= tol:
             keep[i] = False
     return G[keep]
+
+
+@dataclass
+class SixDofPartition(Partition):
+    """A :class:`~pfplan.pfstates.Partition` whose force states are told apart by the force label itself.
+
+    The dense method takes the force state of the candidate direction nearest a measured force; with a
+    few hundred directions on the 5-sphere the nearest may lie tens of degrees off and in another
+    region. Here the force label of the measured direction is computed from the SP's cones (the
+    generators its force regions were made of, :meth:`SixDofContactSpace.normals_over`), and the state
+    is the SP's force state of that label (of several, the one holding the nearest candidate among
+    theirs); a label no force state has falls back to the nearest candidate.
+    """
+
+    _cones: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def cones(self, sp: int) -> dict:
+        """Hypothesis -> (k, 6) generators of its cone in SP ``sp`` (contact hypotheses of its label)."""
+        if sp not in self._cones:
+            q = self.sp_cells(sp)
+            self._cones[sp] = {h: self.cs.normals_over(h, q, self.cell) for h in self.sps[sp].hypotheses if h != 0}
+        return self._cones[sp]
+
+    def classify(self, q_hat: np.ndarray, f_hat: np.ndarray, exact: bool = False) -> PFState | None:
+        q_hat = getvector(q_hat, self.task.n, "measured configuration")
+        f_hat = getvector(f_hat, self.task.n, "measured force")
+        mag = float(np.linalg.norm(f_hat))
+        if mag <= self.task.uncertainty.force_magnitude:
+            return super().classify(q_hat, f_hat, exact)
+        sp = None if exact else self._interior_sp(q_hat)
+        if sp is None:
+            sp = self.sp_of(q_hat)
+        if sp is None:
+            return None
+        d = f_hat / mag
+        mu_angle = float(np.arctan(self.task.friction))
+        label = frozenset(h for h, g in self.cones(sp).items()
+                          if max(0.0, float(angle_to_cone(d[None], g)[0]) - mu_angle) <= self.task.uncertainty.force_angle)
+        same = [st for st in self.states if st.sp == sp and not st.null_force and frozenset(st.hypotheses) == label]
+        if not same:
+            return super().classify(q_hat, f_hat, exact)
+        if len(same) == 1:
+            return same[0]
+        best = max(same, key=lambda st: float(np.max(self.dirs.vectors[st.directions] @ d)))
+        return best
 
 
 @dataclass
@@ -356,7 +402,8 @@ def partition_six_dof(task: Task, scene: Scene, slices: RotationSlices, pairs: L
     label = label_grid(merged, cs)
     forms = [h.normals for h in cs.hypotheses[1:]]
     dirs = local_directions(forms, goal_direction(task), coarse=COARSE)
-    part = named_by_parts(partition_from_labels(task, cs, label, origin, cell, dirs))
+    dense = named_by_parts(partition_from_labels(task, cs, label, origin, cell, dirs))
+    part = SixDofPartition(**{f.name: getattr(dense, f.name) for f in fields(dense) if f.init})
     stats = SixDofStats(cells=int(np.sum(pairs.ids >= 0)), grid_cells=int(pairs.ids.size), waves=pairs.waves,
                         slices=slices.slices_built, pair_hypotheses=len(slices.keys), pair_labels=len(pairs.labels) - 1,
                         hypotheses=len(used), surfaces=len(cs.surfaces), merged_labels=len(merged.grid.labels) - 1,
