@@ -2,7 +2,7 @@
 
 Default run: a reduced cube-in-a-corner (tasks/cube_corner_6dof.yaml with a 16 mm workspace and
 ±0.03 rad turns: 216 cells of 2 U) plans soundly; its goal states touch all three walls; a cube resting
-tilted on the floor, measured anywhere within U, is labelled with the floor hypothesis, and its true
+tilted on the floor, measured within U (0.5 U in translation: the slices' approximation), is labelled with the floor hypothesis, and its true
 reaction force (one corner's generalized normal) classifies to a force state that holds it. Slow: the
 shipped cube task plans soundly from the CLI.
 """
@@ -67,12 +67,13 @@ def _resting_on_floor(tilt: tuple) -> np.ndarray:
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(st.tuples(*[st.floats(-0.02, 0.02)] * 3), st.tuples(*[st.floats(-0.8, 0.8)] * 3 + [st.floats(-1.0, 1.0)] * 3))
+@given(st.tuples(*[st.floats(-0.02, 0.02)] * 3), st.tuples(*[st.floats(-0.5, 0.5)] * 3 + [st.floats(-1.0, 1.0)] * 3))
 def test_a_true_floor_contact_measured_within_U_is_labelled_and_classified_with_the_floor(planned, tilt, error):
-    """The translation errors stay within 0.8 U: the labels are decided on the rotation lattice's slices
-    (U apart here), and between two slices a corner's contact moves by up to its lever times half a
-    slice (57 mm x 0.0088 rad = 0.5 mm = 0.17 U), the method's one approximation
-    (pfplan/on_demand/rotation_slices.py); at 0.94 U a tilt-free cube on the floor is missed."""
+    """The translation errors stay within 0.5 U: the labels are decided on the rotation lattice's slices
+    (U apart here), the method's one approximation (pfplan/on_demand/rotation_slices.py). A box's nearest
+    slice lies up to U from the true turn about each axis (U/2 for a grid cell's own box), and a corner
+    40 mm from the frame then moves in height by up to 40 mm x 2 x 0.0175 rad = 1.4 mm = 0.47 U; at 0.94 U
+    a tilt-free cube on the floor was missed."""
     an, _ = planned
     cs, part = an.cs, an.partition
     q = _resting_on_floor(tilt)
