@@ -158,9 +158,21 @@ def test_halving_the_slices_leaves_the_labels_unchanged(turned):
 
 
 def test_on_demand_refuses_rotations_it_does_not_handle():
+    import yaml
+
+    from pfplan.spec import task_from_dict
+
     check_supported(on_demand(load_task(FIXTURE)))  # no error
-    with pytest.raises(UnsupportedTaskError, match="two translations and one turn"):
-        check_supported(on_demand(load_task(ROOT / "tasks" / "peg_hole_6dof.yaml")))
+    check_supported(on_demand(load_task(ROOT / "tasks" / "cube_corner_6dof.yaml")))  # six dofs: no error
+    doc = yaml.safe_load((ROOT / "tasks" / "cube_corner_6dof.yaml").read_text())
+    keep = [0, 1, 3, 5]  # x y rx rz: two translations and two turns
+    doc["dofs"] = [doc["dofs"][i] for i in keep]
+    for key in ("configuration", "spread"):
+        doc["start"][key] = [doc["start"][key][i] for i in keep]
+    doc["uncertainty"]["position"] = [doc["uncertainty"]["position"][i] for i in keep]
+    doc["workspace"] = {k: v for k, v in doc["workspace"].items() if k in doc["dofs"]}
+    with pytest.raises(UnsupportedTaskError, match="two translations and one turn, or all six"):
+        check_supported(on_demand(task_from_dict(doc)))
 
 
 _ANALYSES: dict = {}
