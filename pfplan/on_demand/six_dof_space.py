@@ -1,0 +1,278 @@
+"""The contact space and partition of merged six-dof labels (DESIGN.md §3, §11; :mod:`pfplan.on_demand.six_dof`).
+
+:class:`SixDofContactSpace` is a :class:`~pfplan.contact_space.ContactSpace` whose hypotheses are the merged
+ones of :mod:`pfplan.on_demand.merged_labels` (each the formation of all the vertex contacts it merges, one
+*surface* per contact), whose labels come from the rotation slices, and whose cones over an SP are spanned
+by the normals of the contacts that SP's own feature-pair labels hold. :class:`SixDofPartition` tells force
+states apart by the measured force's label; :func:`named_by_parts` names SPs and states by the
+environment parts touched, as the paper names the corner's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from itertools import product
+
+import numpy as np
+
+from pfplan.arrays import getvector
+from pfplan.cones import angle_to_cone, project_cone
+from pfplan.contact_space import FREE, ContactSpace, Hypothesis, Surface
+from pfplan.fcl_scene import Scene
+from pfplan.features import BasicContact
+from pfplan.geometry import dof_scales
+from pfplan.naming import unique_names
+from pfplan.on_demand.merged_labels import MergedLabels, merged_contacts, surface_name, vertex_contacts
+from pfplan.on_demand.rotation_explore import LabelGrid
+from pfplan.on_demand.rotation_slices import RotationSlices
+from pfplan.pfstates import Partition, PFState
+from pfplan.spec import Task
+
+
+@dataclass(frozen=True)
+class SixDofContactSpace(ContactSpace):
+    """A :class:`ContactSpace` over merged six-dof labels (module docstring)."""
+
+    slices: RotationSlices | None = field(default=None, repr=False, compare=False)
+    merged: MergedLabels | None = field(default=None, repr=False, compare=False)
+    #: merged hypothesis index -> its hypothesis index here (free is 0)
+    index_of: dict = field(default_factory=dict, repr=False, compare=False)
+    #: per hypothesis here: feature-pair hypothesis index -> positions (in its ``contacts``) of its vertex contacts
+    rows_of_pair: tuple = field(default=(), repr=False, compare=False)
+    pair_grid: np.ndarray | None = field(default=None, repr=False, compare=False)  #: feature-pair label ids per cell
+    pair_labels: list = field(default_factory=list, repr=False, compare=False)
+    origin: np.ndarray | None = field(default=None, repr=False, compare=False)
+    cell: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    def labels(self, q_hat: np.ndarray, free_mask: np.ndarray | None = None) -> np.ndarray:
+        """SP label bit masks (bit 0 free, bit ``j`` hypothesis ``j``) of measured configurations (k, 6), from
+        the slices (feature-pair hypotheses first met here, not merged into a hypothesis of the
+        partition, are left out)."""
+        q_hat = np.atleast_2d(np.asarray(q_hat, dtype=float))
+        hit = self.slices.labels(q_hat)
+        out = np.zeros(len(q_hat), dtype=np.int64)
+        for h in np.flatnonzero(hit.any(axis=0)):
+            name = merged_contacts(self.slices.keys[h], self.merged.level, self.slices.moving, self.slices.env)
+            j = self._merged_index.get(name)
+            if j is not None:
+                out |= hit[:, h].astype(np.int64) << self.index_of[j]
+        if free_mask is None:
+            free_mask = ~self.oracle.colliding_many(q_hat)
+        return out | ((out != 0) | free_mask).astype(np.int64)
+
+    @property
+    def _merged_index(self) -> dict:
+        return {name: j for j, name in enumerate(self.merged.hypotheses)}
+
+    def label_margin(self, q_hat: np.ndarray) -> tuple[int, float]:
+        """:meth:`labels` of one configuration; no margin is certified (0)."""
+        return int(self.labels(np.asarray(q_hat, dtype=float)[None])[0]), 0.0
+
+    def normals_near(self, h: int, q_hat: np.ndarray) -> np.ndarray:
+        """(m, 6) the normals of all of ``h``'s contacts at ``q_hat`` (one row per surface of ``h``)."""
+        hyp = self.hypotheses[h]
+        return hyp.normals if hyp.is_free else hyp.normals_at(np.asarray(q_hat, dtype=float))
+
+    def normals_over(self, h: int, q_hats: np.ndarray, cell: np.ndarray, lattice=None) -> np.ndarray:
+        """(m, 6) generators of ``h``'s cone over the cells centred at ``q_hats`` (module docstring, 3)."""
+        hyp = self.hypotheses[h]
+        if hyp.is_free:
+            return hyp.normals
+        q_hats = np.atleast_2d(np.asarray(q_hats, dtype=float))
+        k = np.round((q_hats - self.origin) / self.cell).astype(int)
+        ids = np.unique(self.pair_grid[tuple(k.T)])
+        rows: set = set()
+        for i in ids[ids > 0]:
+            for p in self.pair_labels[i]:
+                rows |= set(self.rows_of_pair[h].get(int(p), ()))
+        if not rows:
+            rows = set(range(len(hyp.contacts)))
+        lo = q_hats.min(axis=0) - 0.5 * cell - self.U
+        hi = q_hats.max(axis=0) + 0.5 * cell + self.U
+        corners = np.array([np.where(c, hi, lo) for c in product((False, True), repeat=len(lo))])
+        G = np.vstack([[hyp.contacts[r].normal_at(q) for r in sorted(rows)] for q in corners])
+        G = np.round(G, 3)
+        G /= np.linalg.norm(G, axis=1, keepdims=True)
+        return extreme_rays(np.unique(G, axis=0))
+
+
+def extreme_rays(G: np.ndarray, tol: float = 1e-6) -> np.ndarray:
+    """The rows of ``G`` (k, n) that are not in the cone of the others (the same cone, fewer generators).
+
+    >>> extreme_rays(np.array([[1.0, 0.0], [0.0, 1.0], [0.6, 0.8]])).tolist()
+    [[1.0, 0.0], [0.0, 1.0]]
+    """
+    keep = np.ones(len(G), bool)
+    for i in range(len(G)):
+        others = G[keep & (np.arange(len(G)) != i)]
+        if len(others) and np.linalg.norm(project_cone(G[i], others) - G[i]) <= tol:
+            keep[i] = False
+    return G[keep]
+
+
+@dataclass
+class SixDofPartition(Partition):
+    """A :class:`~pfplan.pfstates.Partition` whose force states are told apart by the force label itself.
+
+    The dense method takes the force state of the candidate direction nearest a measured force; with a
+    few hundred directions on the 5-sphere the nearest may lie tens of degrees off and in another
+    region. Here the force label of the measured direction is computed from the SP's cones (the
+    generators its force regions were made of, :meth:`SixDofContactSpace.normals_over`), and the state
+    is the SP's force state of that label (of several, the one holding the nearest candidate among
+    theirs); a label no force state has falls back to the nearest candidate.
+    """
+
+    _cones: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def cones(self, sp: int) -> dict:
+        """Hypothesis -> (k, 6) generators of its cone in SP ``sp`` (contact hypotheses of its label)."""
+        if sp not in self._cones:
+            q = self.sp_cells(sp)
+            self._cones[sp] = {h: self.cs.normals_over(h, q, self.cell) for h in self.sps[sp].hypotheses if h != 0}
+        return self._cones[sp]
+
+    def classify(self, q_hat: np.ndarray, f_hat: np.ndarray, exact: bool = False) -> PFState | None:
+        q_hat = getvector(q_hat, self.task.n, "measured configuration")
+        f_hat = getvector(f_hat, self.task.n, "measured force")
+        mag = float(np.linalg.norm(f_hat))
+        if mag <= self.task.uncertainty.force_magnitude:
+            return super().classify(q_hat, f_hat, exact)
+        sp = None if exact else self._interior_sp(q_hat)
+        if sp is None:
+            sp = self.sp_of(q_hat)
+        if sp is None:
+            return None
+        d = f_hat / mag
+        mu_angle = float(np.arctan(self.task.friction))
+        label = frozenset(h for h, g in self.cones(sp).items()
+                          if max(0.0, float(angle_to_cone(d[None], g)[0]) - mu_angle) <= self.task.uncertainty.force_angle)
+        same = [st for st in self.states if st.sp == sp and not st.null_force and frozenset(st.hypotheses) == label]
+        if not same:
+            return super().classify(q_hat, f_hat, exact)
+        if len(same) == 1:
+            return same[0]
+        best = max(same, key=lambda st: float(np.max(self.dirs.vectors[st.directions] @ d)))
+        return best
+
+
+def contact_space(task: Task, scene: Scene, slices: RotationSlices, pairs: LabelGrid, merged: MergedLabels,
+                  origin: np.ndarray, cell: np.ndarray) -> SixDofContactSpace:
+    """The :class:`SixDofContactSpace` of merged labels (the hypotheses met in a label, in order)."""
+    used = sorted({j for lab in merged.grid.labels[1:] for j in lab})
+    scales = dof_scales(task)
+    q0 = np.asarray(task.start.configuration, dtype=float)
+    q_mid = np.r_[q0[:3], np.zeros(3)]
+    contacts: dict = {}  # vertex contact key -> surface index
+    built: list = []
+    hyps = [Hypothesis(name=FREE, surfaces=(), points=np.zeros((0, 6)), normals=np.zeros((0, 6)))]
+    index_of, rows_of_pair = {}, [{}]
+    for j in used:
+        members = np.flatnonzero(merged.of_pair == j)
+        keys, per_pair = [], {}
+        for p in members:
+            vk = sorted(vertex_contacts_of(slices, int(p)), key=repr)
+            per_pair[int(p)] = vk
+            keys += [k for k in vk if k not in keys]
+        for key in keys:
+            if key not in contacts:
+                part, f_mov, f_env = key
+                c = BasicContact.from_features(task.dofs, scales, slices.moving, slices.env[part], (f_mov, f_env), q_mid)
+                contacts[key] = len(built)
+                built.append((key, c))
+        surf = tuple(contacts[k] for k in keys)
+        position = {k: i for i, k in enumerate(keys)}
+        rows_of_pair.append({p: tuple(position[k] for k in vk) for p, vk in per_pair.items()})
+        cs_contacts = tuple(built[s][1] for s in surf)
+        index_of[j] = len(hyps)
+        hyps.append(Hypothesis(name="", surfaces=surf, points=witness_of(slices, pairs, origin, cell, members),
+                               normals=np.stack([c.normal_at(q_mid) for c in cs_contacts]), convex=False,
+                               parts=frozenset(task.environment[k[0]].name for k in keys), contacts=cs_contacts,
+                               rotates=True))
+    surfaces = []
+    count: dict = {}
+    for key, c in built:
+        part = key[0]
+        count[part] = count.get(part, 0) + 1
+        n_W, _, _ = c._frame(q_mid)
+        surfaces.append(Surface(letter=f"{surface_name(part)}{count[part]}", part=part, part_name=task.environment[part].name,
+                                normal=c.normal_at(q_mid), points=np.zeros((0, 6)), contact_W=n_W, contact=c))
+    named = [hyps[0]] + [Hypothesis(name=part_letters(task, h.parts), surfaces=h.surfaces,
+                                    points=h.points, normals=h.normals, convex=h.convex, parts=h.parts,
+                                    contacts=h.contacts, rotates=True) for h in hyps[1:]]
+    U = np.asarray(task.uncertainty.position, dtype=float)
+    ws = np.asarray(task.workspace, dtype=float)
+    return SixDofContactSpace(dofs=task.dofs, scales=scales, U=U, domain=np.c_[ws[:, 0] - 1.5 * U, ws[:, 1] + 1.5 * U],
+                              surfaces=tuple(surfaces), hypotheses=tuple(named), step=0.5 * U, trees=(None,) * len(named),
+                              oracle=scene, fcl_queries=scene.queries, slices=slices, merged=merged, index_of=index_of,
+                              rows_of_pair=tuple(rows_of_pair), pair_grid=pairs.ids, pair_labels=pairs.labels,
+                              origin=origin, cell=cell)
+
+
+def witness_of(slices: RotationSlices, pairs: LabelGrid, origin: np.ndarray, cell: np.ndarray,
+               members: np.ndarray) -> np.ndarray:
+    """(1, 6) a configuration of one of the feature-pair hypotheses ``members`` (indices), found in the
+    first explored cell whose label holds one (:meth:`RotationSlices.witness`); (0, 6) if none is found."""
+    members = set(int(m) for m in members)
+    for k, lab in enumerate(pairs.labels):
+        if k == 0 or not members & lab:
+            continue
+        where = np.argwhere(pairs.ids == k)
+        if not len(where):
+            continue
+        q_hat = origin + where[0] * cell
+        for h in sorted(members & lab):
+            w = slices.witness(q_hat, h)
+            if w is not None:
+                return w[None]
+    return np.zeros((0, 6))
+
+
+def vertex_contacts_of(slices: RotationSlices, pair: int) -> frozenset:
+    """The vertex contacts of feature-pair hypothesis ``pair`` (the union over its contact keys)."""
+    return frozenset().union(*(vertex_contacts(k, slices.moving, slices.env) for k in slices.keys[pair]))
+
+
+def label_grid(merged: MergedLabels, cs: SixDofContactSpace) -> np.ndarray:
+    """The bit-mask label of every cell (0: not labelled or empty), for :func:`partition_from_labels`."""
+    lut = np.zeros(len(merged.grid.labels), dtype=np.int64)
+    for k, lab in enumerate(merged.grid.labels):
+        if k == 0:
+            continue
+        mask = np.int64(1)  # free: every box of a contact label touches free space; a free cell is free
+        for j in lab:
+            mask |= np.int64(1) << cs.index_of[j]
+        lut[k] = mask
+    ids = merged.grid.ids
+    return np.where(ids > 0, lut[np.maximum(ids, 0)], 0)
+
+
+def part_letters(task: Task, parts) -> str:
+    """The sorted letters (:func:`surface_name` of the part's index in the task) of environment parts, by name."""
+    index = {p.name: i for i, p in enumerate(task.environment)}
+    return "".join(surface_name(i) for i in sorted(index[p] for p in parts))
+
+
+def named_by_parts(part: Partition) -> Partition:
+    """The partition with its SPs and states named as the paper names them, by the environment parts touched:
+    an SP by the letters of the parts of its label's hypotheses (``a`` the task's first environment part),
+    a force state by the upper-case letters of the one-part hypotheses of its force label (when it has
+    none, of its hypotheses touching fewest parts), a null state by ``O``; repeats get ``_2``, ``_3``."""
+    task, cs = part.task, part.cs
+    parts_of = [h.parts for h in cs.hypotheses]
+    sp_names = [part_letters(task, set().union(*(parts_of[h] for h in sp.hypotheses))) for sp in part.sps]
+    names = []
+    for st in part.states:
+        base = sp_names[st.sp] or "O"
+        if st.null_force:
+            names.append(base + "O")
+            continue
+        hyps = [h for h in st.hypotheses if parts_of[h]]
+        singles = [h for h in hyps if len(parts_of[h]) == 1]
+        if not singles:
+            least = min(len(parts_of[h]) for h in hyps)
+            singles = [h for h in hyps if len(parts_of[h]) == least]
+        names.append(base + part_letters(task, set().union(*(parts_of[h] for h in singles))).upper())
+    names = unique_names(names)
+    sps = [replace(sp, name=name) for sp, name in zip(part.sps, sp_names)]
+    states = [replace(st, name=name) for st, name in zip(part.states, names)]
+    return replace(part, sps=sps, states=states)
