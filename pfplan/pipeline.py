@@ -147,16 +147,21 @@ def analyse(task: Task, resolution: float | None = None, *,
                     space=DenseStateSpace(part, cg, fr, model), timings=t)
 
 
-def graph_stages(part: Partition, stage: Callable[[str], None]) -> tuple:
-    """The stages after the partition, the same for both methods: the frontiers and the CGraph, then
-    the operators' transition model; returns ``(frontiers, cgraph, model, timings)``."""
+def graph_stages(part: Partition, stage: Callable[[str], None], *, frontiers_of: Callable = frontiers,
+                 exits_of: Callable | None = None) -> tuple:
+    """The stages after the partition, the same for every method: the frontiers and the CGraph, then
+    the operators' transition model; returns ``(frontiers, cgraph, model, timings)``.
+
+    ``frontiers_of(part)`` finds the frontiers (default :func:`pfplan.cgraph.frontiers`);
+    ``exits_of(part)``, when given, the workspace faces each SP may leave by
+    (:func:`pfplan.operators.build_transitions`'s ``boundary``; default every face it touches)."""
     t0 = time.perf_counter()
     stage("cgraph")
-    fr = frontiers(part)
+    fr = frontiers_of(part)
     cg = build_cgraph(part, fr)
     t1 = time.perf_counter()
     stage("operators")
-    model = build_transitions(part, cg, fr)
+    model = build_transitions(part, cg, fr, boundary=None if exits_of is None else exits_of(part))
     t2 = time.perf_counter()
     stage("done")
     return fr, cg, model, dict(cgraph=t1 - t0, operators=t2 - t1)

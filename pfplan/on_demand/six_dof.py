@@ -36,7 +36,7 @@ from typing import Callable
 
 import numpy as np
 
-from pfplan.cgraph import Frontiers, build_cgraph
+from pfplan.cgraph import Frontiers
 from pfplan.errors import UnsupportedTaskError
 from pfplan.fcl_scene import Scene, check_start
 from pfplan.on_demand.local_directions import local_directions
@@ -44,7 +44,6 @@ from pfplan.on_demand.merged_labels import merge
 from pfplan.on_demand.rotation_explore import LabelGrid, explore
 from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.on_demand.six_dof_space import SixDofPartition, contact_space, label_grid, named_by_parts
-from pfplan.operators import build_transitions
 from pfplan.pfstates import Partition, measurement_grid, partition_from_labels
 from pfplan.spec import Task
 
@@ -213,16 +212,10 @@ def exit_normals(part: Partition, oracle) -> dict[int, np.ndarray]:
 def graph_stages_six_dof(part: Partition, stage: Callable[[str], None]) -> tuple:
     """:func:`pfplan.pipeline.graph_stages` with the frontiers of :func:`frontiers_on_faces` and the
     workspace exits of :func:`exit_normals`."""
-    t0 = time.perf_counter()
-    stage("cgraph")
-    fr = frontiers_on_faces(part)
-    cg = build_cgraph(part, fr)
-    t1 = time.perf_counter()
-    stage("operators")
-    model = build_transitions(part, cg, fr, boundary=exit_normals(part, part.cs.oracle))
-    t2 = time.perf_counter()
-    stage("done")
-    return fr, cg, model, dict(cgraph=t1 - t0, operators=t2 - t1)
+    from pfplan.pipeline import graph_stages
+
+    return graph_stages(part, stage, frontiers_of=frontiers_on_faces,
+                        exits_of=lambda p: exit_normals(p, p.cs.oracle))
 
 
 def analyse_six_dof(task: Task, resolution: float = CELL_IN_U, *, on_stage: Callable[[str], None] | None = None):
