@@ -38,6 +38,17 @@ class Frontiers:
         return self.faces.get((min(p, c), max(p, c)), 0) >= MIN_FACES
 
 
+def sp_faces(grid: np.ndarray):
+    """Per axis ``ax`` with a face between two SPs: ``(ax, lo, hi, diff)``, the SP grid moved to put
+    ``ax`` first, its cells below and above each face along it, and where the two are different SPs."""
+    for ax in range(grid.ndim):
+        a = np.moveaxis(grid, ax, 0)
+        lo, hi = a[:-1], a[1:]
+        diff = (lo != hi) & (lo >= 0) & (hi >= 0)
+        if diff.any():
+            yield ax, lo, hi, diff
+
+
 def frontiers(part: Partition) -> Frontiers:
     """Find which SPs share a frontier and its normals."""
     cs = part.cs
@@ -45,12 +56,7 @@ def frontiers(part: Partition) -> Frontiers:
     n = grid.ndim
     faces: dict[tuple[int, int], int] = {}
     raw: dict[tuple[int, int], list] = {}
-    for ax in range(n):
-        a = np.moveaxis(grid, ax, 0)
-        lo, hi = a[:-1], a[1:]
-        diff = (lo != hi) & (lo >= 0) & (hi >= 0)
-        if not diff.any():
-            continue
+    for ax, lo, hi, diff in sp_faces(grid):
         where = np.argwhere(diff)
         sp_lo, sp_hi = lo[diff], hi[diff]  # the SPs on either side of each face, in `where` order
         # face midpoints: the lower cell's index (back in dof order) plus half a cell along ax

@@ -36,7 +36,7 @@ from typing import Callable
 
 import numpy as np
 
-from pfplan.cgraph import Frontiers
+from pfplan.cgraph import Frontiers, sp_faces
 from pfplan.errors import UnsupportedTaskError
 from pfplan.fcl_scene import Scene, check_start
 from pfplan.on_demand.local_directions import local_directions
@@ -166,12 +166,7 @@ def frontiers_on_faces(part: Partition) -> Frontiers:
     n = grid.ndim
     faces: dict = {}
     axes: dict = {}
-    for ax in range(n):
-        a = np.moveaxis(grid, ax, 0)
-        lo, hi = a[:-1], a[1:]
-        diff = (lo != hi) & (lo >= 0) & (hi >= 0)
-        if not diff.any():
-            continue
+    for ax, lo, hi, diff in sp_faces(grid):
         pairs, counts = np.unique(np.stack([lo[diff], hi[diff]], axis=1), axis=0, return_counts=True)
         for (p, c), k in zip(pairs.tolist(), counts.tolist()):
             key = (min(p, c), max(p, c))
