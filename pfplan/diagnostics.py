@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pfplan.dofs import ROTATIONAL
 from pfplan.errors import NoPlanError, PfplanError
 
 #: a C-surface with fewer samples than this is reported as barely resolved
@@ -27,6 +28,11 @@ AXIS_COS = 0.99
 
 def _fmt(v) -> str:
     return "(" + ", ".join(f"{x:+.2f}" for x in v) + ")"
+
+
+def _amount(dof: str, x: float) -> str:
+    """A distance along ``dof`` in its user unit: mm for a translation, degrees for a turn."""
+    return f"{np.degrees(x):.2f}°" if dof in ROTATIONAL else f"{x * 1e3:.2f} mm"
 
 
 def _resolution(an) -> float:
@@ -41,7 +47,7 @@ def goal_near_workspace(an) -> list[str]:
     U = np.asarray(task.uncertainty.position, float)
     out, warned = [], set()
     for s in cs.surfaces:
-        if s.part_name not in goal:
+        if s.part_name not in goal or not len(s.points):  # six dofs: surfaces have no samples
             continue
         for i, d in enumerate(task.dofs):
             if abs(s.normal[i]) < AXIS_COS:
@@ -52,12 +58,14 @@ def goal_near_workspace(an) -> list[str]:
                 if gap < U[i]:
                     warned.add((i, side))
                     wider = level - 1.5 * U[i] if side == "low" else level + 1.5 * U[i]
-                    out.append(f"goal surface {s.letter} ({s.part_name}) lies {gap * 1e3:.2f} mm from the workspace "
-                               f"face {d} = {bound:g}, closer than U = {U[i] * 1e3:g} mm: measured poses at the goal "
+                    out.append(f"goal surface {s.letter} ({s.part_name}) lies {_amount(d, gap)} from the workspace "
+                               f"face {d} = {bound:g}, closer than U = {_amount(d, U[i])}: measured poses at the goal "
                                f"fall outside the workspace and the plan may loop; move workspace.{d} {side} "
                                f"to {wider:.4g} or beyond")
     for h in cs.hypotheses:
         if len(h.surfaces) < 2 or not (h.parts & goal) or not len(h.points):
+            continue
+        if task.n == 6:  # a merged six-dof hypothesis carries one witness configuration, not its extent
             continue
         for i, d in enumerate(task.dofs):
             if np.ptp(h.points[:, i]) > U[i]:
@@ -68,8 +76,8 @@ def goal_near_workspace(an) -> list[str]:
                 if gap < U[i] and (i, side) not in warned:
                     warned.add((i, side))
                     wider = level - 1.5 * U[i] if side == "low" else level + 1.5 * U[i]
-                    out.append(f"goal formation {h.name} lies {gap * 1e3:.2f} mm from the workspace face "
-                               f"{d} = {bound:g}, closer than U = {U[i] * 1e3:g} mm: the plan may loop; move "
+                    out.append(f"goal formation {h.name} lies {_amount(d, gap)} from the workspace face "
+                               f"{d} = {bound:g}, closer than U = {_amount(d, U[i])}: the plan may loop; move "
                                f"workspace.{d} {side} to {wider:.4g} or beyond")
     return out
 

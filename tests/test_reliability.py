@@ -6,6 +6,7 @@ import io
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 import yaml
 
@@ -65,6 +66,14 @@ def test_a_goal_surface_within_u_of_the_workspace_is_warned_about(tmp_path, caps
     for task in sorted((ROOT / "tasks").glob("*_2d.yaml")):
         assert main(["plan", str(task)]) == 0
         assert "warning" not in capsys.readouterr().err, task
+
+
+def test_a_workspace_warning_gives_a_turn_in_degrees_and_a_translation_in_mm():
+    from pfplan.diagnostics import _amount
+
+    assert _amount("rz", np.radians(1.5)) == "1.50°"
+    assert _amount("ry", 0.0175) == "1.00°"
+    assert _amount("x", 0.00061) == "0.61 mm"
 
 
 def test_a_coarse_resolution_names_the_lost_surface_and_a_resolution_that_resolves_it(capsys):

@@ -102,3 +102,17 @@ def test_the_cube_in_the_corner_plans_soundly_from_the_cli(tmp_path, capsys):
     assert doc["solution"]["states"]
     an = analyse(load_task(CUBE))
     assert soundness(an.space, solve(an)) == []
+
+
+def test_the_reduced_cube_draws_no_workspace_warning(planned):
+    """Six-dof surfaces have no samples and a merged hypothesis one witness configuration, so
+    ``goal_near_workspace`` has nothing to measure: it says nothing (it took numpy's mean of no samples,
+    and warned of the witness's turn, printed as mm, against the workspace's rotation faces)."""
+    import warnings
+
+    from pfplan.diagnostics import goal_near_workspace
+
+    an, _ = planned
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert goal_near_workspace(an) == []
