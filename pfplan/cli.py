@@ -289,6 +289,12 @@ def cmd_plan(args) -> int:
         if args.output and os.path.abspath(args.output) == os.path.abspath(args.figure):
             raise PlanFileError(f"--figure: {args.figure} is also the -o file; give two names")
     task = load_task(args.task)
+    if task.n == 6 and args.resolution is not None:
+        from pfplan.errors import UsageError
+        from pfplan.on_demand.six_dof import CELL_IN_U
+
+        raise UsageError(f"--resolution: got {args.resolution:g}; six-dof tasks are planned on a fixed grid of "
+                         f"{CELL_IN_U:g} U cells (pfplan/on_demand/six_dof.py), so leave it out")
     check_supported(task, args.resolution)
     an = analysis_for(args, task, args.resolution)
     print(f"method: {an.method}" + (f" (planning.method: {task.planning.method})" if task.planning.method == "auto"
@@ -323,7 +329,12 @@ def _explored(an) -> str:
     e = an.explored
     if not e:
         return ""
-    return (f"; explored {e['cells']:,} of {e['grid_cells']:,} grid cells, {e['blocks']} discovery blocks, "
+    cell = ""
+    if an.task.n == 6:
+        from pfplan.on_demand.six_dof import CELL_IN_U
+
+        cell = f" (cell {CELL_IN_U:g} U in six dofs; planning.resolution is not used)"
+    return (f"; explored {e['cells']:,} of {e['grid_cells']:,} grid cells{cell}, {e['blocks']} discovery blocks, "
             f"{e['lp_solves']} LP solves")
 
 

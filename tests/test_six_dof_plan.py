@@ -116,3 +116,10 @@ def test_the_reduced_cube_draws_no_workspace_warning(planned):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert goal_near_workspace(an) == []
+
+
+def test_a_resolution_given_for_a_six_dof_task_is_refused_in_one_line(capsys):
+    """The six-dof grid's cell is fixed; a --resolution would be ignored, so it is refused, naming the flag."""
+    assert cli.main(["plan", str(CUBE), "--resolution", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("pfplan plan: error: --resolution: got 1;") and "2 U" in err[0], err
