@@ -311,7 +311,9 @@ def cmd_plan(args) -> int:
         raise
     print(describe_solution(an, sol))
     t = an.timings
-    print("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in t.items()) + f" ({an.cs.fcl_queries} FCL queries"
+    decided = getattr(an.cs.oracle, "decided", 0)  # box pairs settled without FCL (pfplan/box_overlap.py)
+    print("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in t.items()) + f" ({an.cs.fcl_queries:,} FCL queries"
+          + (f", {decided:,} box pairs decided by their separating axes" if decided else "")
           + (", analysis read from the cache)" if "cache_load" in t else ")"))
     if args.output:
         atomic_write(args.output, dumps(plan_document(an, sol, seed=args.seed)))
