@@ -17,7 +17,6 @@ import sys
 import time
 from pathlib import Path
 
-import fcl
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -25,20 +24,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from pfplan.contact_sampling import build_contact_space  # noqa: E402
 from pfplan.fcl_scene import Scene  # noqa: E402
 from pfplan.spec import load_task  # noqa: E402
-
-
-def fcl_only(scene: Scene, Q: np.ndarray, part: int | None) -> np.ndarray:
-    """Every pair asked with FCL, in order, stopping at the first hit (main's loop before the decisions)."""
-    R, t = scene._shape_poses(Q)
-    request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
-    objs = [obj for i in (range(len(scene.environment)) if part is None else [part]) for obj in scene.environment[i]]
-    out = np.zeros(len(Q), dtype=bool)
-    for k in range(len(Q)):
-        for mov in scene.moving:
-            mov.setRotation(R[k])
-            mov.setTranslation(t[k])
-        out[k] = any(fcl.collide(mov, obj, request, fcl.CollisionResult()) for obj in objs for mov in scene.moving)
-    return out
 
 
 def main(argv=None) -> int:
@@ -62,7 +47,7 @@ def main(argv=None) -> int:
         build_contact_space(task, oracle=scene)
         t1 = time.perf_counter()
         asked = sum(len(Q) for Q, _, _ in calls)
-        differ = sum(int(np.count_nonzero(fcl_only(scene, Q, part) != out)) for Q, part, out in calls)
+        differ = sum(int(np.count_nonzero(scene.colliding_by_fcl_alone(Q, part) != out)) for Q, part, out in calls)
         bad += differ
         print(f"{task.name}: {asked:,} configurations asked in {len(calls)} calls; {scene.decided:,} pair queries "
               f"decided without FCL, {scene.queries:,} FCL calls in all ({t1 - t0:.1f} s); "

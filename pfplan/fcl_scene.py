@@ -166,6 +166,22 @@ class Scene:
         t = R_WM @ self.X_MS[:3, 3] + full[:, :3]
         return R, t
 
+    def colliding_by_fcl_alone(self, Q: np.ndarray, part: int | None = None) -> np.ndarray:
+        """:meth:`colliding_many` with every pair asked of FCL, in order, stopping at the first hit: the
+        reference the box-pair decisions (:mod:`pfplan.box_overlap`) are checked against. Not counted
+        in :attr:`queries`."""
+        R, t = self._shape_poses(Q)
+        request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
+        envs = range(len(self.environment)) if part is None else [part]
+        objs = [obj for i in envs for obj in self.environment[i]]
+        out = np.zeros(len(Q), dtype=bool)
+        for k in range(len(Q)):
+            for mov in self.moving:
+                mov.setRotation(R[k])
+                mov.setTranslation(t[k])
+            out[k] = any(fcl.collide(m, o, request, fcl.CollisionResult()) for o in objs for m in self.moving)
+        return out
+
     def colliding_many(self, Q: np.ndarray, part: int | None = None) -> np.ndarray:
         """(k,) bool: whether the moving part overlaps any (or one) environment part at each ``Q[i]``.
 

@@ -81,19 +81,6 @@ def test_touching_poses_are_left_to_fcl():
     assert not apart.any() and not overlapping.any()
 
 
-def _plain(scene: Scene, Q: np.ndarray, part) -> np.ndarray:
-    """Every pair with FCL, in order, stopping at the first hit (the loop before the decisions)."""
-    R, t = scene._shape_poses(Q)
-    objs = [o for i in (range(len(scene.environment)) if part is None else [part]) for o in scene.environment[i]]
-    out = np.zeros(len(Q), dtype=bool)
-    for k in range(len(Q)):
-        for mov in scene.moving:
-            mov.setRotation(R[k])
-            mov.setTranslation(t[k])
-        out[k] = any(fcl.collide(m, o, REQUEST, fcl.CollisionResult()) for o in objs for m in scene.moving)
-    return out
-
-
 def test_rotating_scene_queries_equal_plain_fcl():
     """``Scene.colliding_many`` of a shipped rotating task (three boxes) at random
     configurations and at configurations bisected onto each part's boundary equals asking
@@ -111,7 +98,7 @@ def test_rotating_scene_queries_equal_plain_fcl():
         probe = [Q]
         for it in range(50):
             mid = 0.5 * (lo + hi)
-            hit = _plain(scene, mid, part)
+            hit = scene.colliding_by_fcl_alone(mid, part)
             lo[hit], hi[~hit] = mid[hit], mid[~hit]
             if it == 29:
                 probe += [lo.copy(), hi.copy()]
@@ -120,5 +107,5 @@ def test_rotating_scene_queries_equal_plain_fcl():
         before = scene.queries
         fast = scene.colliding_many(probe, part)
         asked = scene.queries - before
-        assert np.array_equal(fast, _plain(scene, probe, part))
+        assert np.array_equal(fast, scene.colliding_by_fcl_alone(probe, part))
         assert 0 < asked < 0.2 * len(probe)
