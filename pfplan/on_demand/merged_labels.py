@@ -124,11 +124,7 @@ class MergedLabels:
     grid: LabelGrid  #: ids over the merged labels (``grid.labels[k]``: frozenset of merged hypothesis indices)
     hypotheses: tuple  #: merged hypothesis index -> its name (frozenset of merged contacts)
     of_pair: np.ndarray  #: (H,) feature-pair hypothesis index -> merged hypothesis index
-    contacts: tuple  #: the merged contacts met, in the order their surface names are given
-
-    def surface_names(self) -> dict:
-        """Merged contact -> its surface name (:func:`surface_name`), in order of first appearance."""
-        return {c: surface_name(i) for i, c in enumerate(self.contacts)}
+    contacts: tuple  #: the merged contacts met, in order of first appearance
 
     def sizes(self) -> np.ndarray:
         """(SPs,) cells of each SP (connected regions of one merged label)."""
