@@ -11,6 +11,7 @@ environment parts touched, as the paper names the corner's.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from itertools import product
 
 import numpy as np
@@ -60,8 +61,10 @@ class SixDofContactSpace(ContactSpace):
             free_mask = ~self.oracle.colliding_many(q_hat)
         return out | ((out != 0) | free_mask).astype(np.int64)
 
-    @property
+    @cached_property
     def _merged_index(self) -> dict:
+        """Merged hypothesis name -> its index in ``merged.hypotheses`` (built once: :meth:`labels` asks it
+        at every call)."""
         return {name: j for j, name in enumerate(self.merged.hypotheses)}
 
     def label_margin(self, q_hat: np.ndarray) -> tuple[int, float]:
@@ -184,10 +187,11 @@ def contact_space(task: Task, scene: Scene, slices: RotationSlices, pairs: Label
         rows_of_pair.append({p: tuple(position[k] for k in vk) for p, vk in per_pair.items()})
         cs_contacts = tuple(built[s][1] for s in surf)
         index_of[j] = len(hyps)
-        hyps.append(Hypothesis(name="", surfaces=surf, points=witness_of(slices, pairs, origin, cell, members),
+        parts = frozenset(task.environment[k[0]].name for k in keys)
+        hyps.append(Hypothesis(name=part_letters(task, parts), surfaces=surf,
+                               points=witness_of(slices, pairs, origin, cell, members),
                                normals=np.stack([c.normal_at(q_mid) for c in cs_contacts]), convex=False,
-                               parts=frozenset(task.environment[k[0]].name for k in keys), contacts=cs_contacts,
-                               rotates=True))
+                               parts=parts, contacts=cs_contacts, rotates=True))
     surfaces = []
     count: dict = {}
     for key, c in built:
@@ -196,13 +200,10 @@ def contact_space(task: Task, scene: Scene, slices: RotationSlices, pairs: Label
         n_W, _, _ = c._frame(q_mid)
         surfaces.append(Surface(letter=f"{surface_name(part)}{count[part]}", part=part, part_name=task.environment[part].name,
                                 normal=c.normal_at(q_mid), points=np.zeros((0, 6)), contact_W=n_W, contact=c))
-    named = [hyps[0]] + [Hypothesis(name=part_letters(task, h.parts), surfaces=h.surfaces,
-                                    points=h.points, normals=h.normals, convex=h.convex, parts=h.parts,
-                                    contacts=h.contacts, rotates=True) for h in hyps[1:]]
     U = np.asarray(task.uncertainty.position, dtype=float)
     ws = np.asarray(task.workspace, dtype=float)
     return SixDofContactSpace(dofs=task.dofs, scales=scales, U=U, domain=np.c_[ws[:, 0] - 1.5 * U, ws[:, 1] + 1.5 * U],
-                              surfaces=tuple(surfaces), hypotheses=tuple(named), step=0.5 * U, trees=(None,) * len(named),
+                              surfaces=tuple(surfaces), hypotheses=tuple(hyps), step=0.5 * U, trees=(None,) * len(hyps),
                               oracle=scene, fcl_queries=scene.queries, slices=slices, merged=merged, index_of=index_of,
                               rows_of_pair=tuple(rows_of_pair), pair_grid=pairs.ids, pair_labels=pairs.labels,
                               origin=origin, cell=cell)
