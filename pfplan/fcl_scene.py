@@ -171,7 +171,7 @@ class Scene:
         reference the box-pair decisions (:mod:`pfplan.box_overlap`) are checked against. Not counted
         in :attr:`queries`."""
         R, t = self._shape_poses(Q)
-        request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
+        request = self._bool_request
         envs = range(len(self.environment)) if part is None else [part]
         objs = [obj for i in envs for obj in self.environment[i]]
         out = np.zeros(len(Q), dtype=bool)
