@@ -57,20 +57,30 @@ def insertion_direction(task: Task) -> np.ndarray:
                 e[i] = 1.0
         e *= scales
     elif task.goal.contacts:
-        p0 = translation_W(task.dofs, q0)
-        toward = np.zeros(3)
-        for name in task.goal.contacts:
-            pts = part_vertices(task.part(name))  # environment part frames are the world's
-            d = np.clip(p0, pts.min(axis=0), pts.max(axis=0)) - p0
-            if np.linalg.norm(d) > 0:
-                toward += d / np.linalg.norm(d)
-        for i, dof in enumerate(task.dofs):
-            if dof not in ROTATIONAL:
-                e[i] = toward["xyz".index(dof)]
+        e = toward_goal_parts(task)
     if np.linalg.norm(e) < 1e-9:
         raise TaskError("control.spiral.direction: the goal gives no insertion direction from the start; "
                         f"give one (a list of {task.n} numbers, scaled dofs)")
     return e / np.linalg.norm(e)
+
+
+def toward_goal_parts(task: Task) -> np.ndarray:
+    """(n,) the sum of the unit vectors from the start's position to the nearest point of each goal
+    part's bounding box (translational dofs; 0 in the turns; not normalised, 0 when the start lies in
+    every box)."""
+    q0 = np.asarray(task.start.configuration, float)
+    p0 = translation_W(task.dofs, q0)
+    toward = np.zeros(3)
+    for name in task.goal.contacts:
+        pts = part_vertices(task.part(name))  # environment part frames are the world's
+        d = np.clip(p0, pts.min(axis=0), pts.max(axis=0)) - p0
+        if np.linalg.norm(d) > 0:
+            toward += d / np.linalg.norm(d)
+    e = np.zeros(task.n)
+    for i, dof in enumerate(task.dofs):
+        if dof not in ROTATIONAL:
+            e[i] = toward["xyz".index(dof)]
+    return e
 
 
 def first_contact(task: Task, e: np.ndarray, scene: Scene | None = None) -> np.ndarray:

@@ -39,6 +39,7 @@ import numpy as np
 from pfplan.cgraph import Frontiers, sp_faces
 from pfplan.errors import UnsupportedTaskError
 from pfplan.fcl_scene import Scene, check_start
+from pfplan.nominal import toward_goal_parts
 from pfplan.on_demand.local_directions import local_directions
 from pfplan.on_demand.merged_labels import merge
 from pfplan.on_demand.rotation_explore import LabelGrid, explore
@@ -98,17 +99,9 @@ def check_six_dof(task: Task) -> None:
 
 
 def goal_direction(task: Task) -> np.ndarray:
-    """(6,) scaled unit direction from the start towards the goal parts (their nearest points, translations only)."""
-    scene_free = np.asarray(task.start.configuration, dtype=float)
-    goal = [p for p in task.environment if p.name in set(task.goal.contacts)]
-    d = np.zeros(6)
-    for p in goal:
-        lo = np.asarray(p.position) - 0.5 * np.asarray(p.size) if p.shape == "box" else np.min(p.vertices, axis=0)
-        hi = np.asarray(p.position) + 0.5 * np.asarray(p.size) if p.shape == "box" else np.max(p.vertices, axis=0)
-        nearest = np.clip(scene_free[:3], lo, hi)
-        v = nearest - scene_free[:3]
-        if np.linalg.norm(v) > 0:
-            d[:3] += v / np.linalg.norm(v)
+    """(6,) scaled unit direction from the start towards the goal parts (their nearest points, translations
+    only: :func:`pfplan.nominal.toward_goal_parts`); straight down when the start lies in every goal part's box."""
+    d = toward_goal_parts(task)
     return d / np.linalg.norm(d) if np.linalg.norm(d) > 0 else np.r_[0.0, 0.0, -1.0, 0.0, 0.0, 0.0]
 
 
