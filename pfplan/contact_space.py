@@ -237,8 +237,20 @@ class ContactSpace:
         hyp = self.hypotheses[h]
         if not hyp.rotates or hyp.is_free:
             return hyp.normals
-        _, k = self.trees[h].query(np.asarray(q_hat, dtype=float) / self.U, p=np.inf)
-        return hyp.normals_at(hyp.points[k])
+        q_hat = np.asarray(q_hat, dtype=float)
+        key = (h, q_hat.shape, q_hat.tobytes())  # the operators and the planner ask again at each SP's configuration
+        found = self._normals_near.get(key)
+        if found is None:
+            _, k = self.trees[h].query(q_hat / self.U, p=np.inf)
+            found = hyp.normals_at(hyp.points[k])
+            found.setflags(write=False)  # shared by every caller that asks the same
+            self._normals_near[key] = found
+        return found
+
+    @cached_property
+    def _normals_near(self) -> dict:
+        """:meth:`normals_near`'s answers so far, by ``(h, q_hat shape, q_hat bytes)``."""
+        return {}
 
     def normals_over(self, h: int, q_hats: np.ndarray, cell: np.ndarray,
                      lattice: "CellLattice | None" = None) -> np.ndarray:

@@ -93,5 +93,17 @@ def point_jacobian(dofs: tuple[str, ...], q: np.ndarray, p_W: np.ndarray) -> np.
     axes = {"rx": Rz @ rot_rpy(0.0, c[4], 0.0) @ eye[0], "ry": Rz @ eye[1], "rz": eye[2]}
     J = np.zeros((3, len(dofs)))
     for i, d in enumerate(dofs):
-        J[:, i] = np.cross(axes[d], lever) if d in axes else eye[world_axis(d)]
+        J[:, i] = cross3(axes[d], lever) if d in axes else eye[world_axis(d)]
     return J
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> list[float]:
+    """The cross product of two 3-vectors, as ``np.cross(a, b)`` computes it bit for bit (each
+    component one rounded product less another, ``a1 b2 - a2 b1``, ...) without its array set-up.
+
+    >>> cross3(np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
+    [0.0, 0.0, 1.0]
+    """
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return [a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0]
