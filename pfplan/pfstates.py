@@ -32,6 +32,7 @@ from pfplan.contact_space import CellLattice, ContactSpace
 from pfplan.directions import Directions, candidate_directions
 from pfplan.force_regions import force_regions, shared_cones, witness_directions
 from pfplan.goals import goal_rule
+from pfplan.grid_labels import grid_labels
 from pfplan.naming import unique_names
 from pfplan.spec import Task
 
@@ -284,11 +285,9 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
     res = resolution if resolution is not None else task.planning.resolution
     dirs = dirs or candidate_directions(task.n, task.planning.directions)
     origin, cell, shape = _grid(task, cs, res)
-    n = task.n
-    idx = np.indices(shape).reshape(n, -1).T
-    centres = origin + idx * cell
-    # contact bits first; free is decided per connected contact-free region (one FCL query each)
-    label = cs.labels(centres, free_mask=np.zeros(len(centres), bool)).reshape(shape)
+    # contact bits first (``cs.labels`` of every cell centre, bit for bit, by :func:`grid_labels`); free
+    # is decided per connected contact-free region (one FCL query each)
+    label = grid_labels(cs, origin, cell, shape)
     nocontact = label == 0
     comp, ncomp = ndimage.label(nocontact)
     for c in range(1, ncomp + 1):
