@@ -19,6 +19,7 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import cKDTree
 
+from pfplan.box_index import BoxIndex
 from pfplan.features import BasicContact
 from pfplan.oracle import ContactOracle
 
@@ -219,14 +220,10 @@ class ContactSpace:
         return lo, hi
 
     @cached_property
-    def _by_first_dof(self) -> tuple:
-        """Per hypothesis its samples' order along the first dof and their sorted first coordinates
-        (for :meth:`normals_over`'s box test)."""
-        out = []
-        for h in self.hypotheses:
-            order = np.argsort(h.points[:, 0], kind="stable")
-            out.append((order, h.points[order, 0]))
-        return tuple(out)
+    def _box_index(self) -> tuple:
+        """Per hypothesis its samples bucketed by U (:class:`~pfplan.box_index.BoxIndex`), for
+        :meth:`normals_over`'s box test."""
+        return tuple(BoxIndex(h.points, self.U) for h in self.hypotheses)
 
     def normals_near(self, h: int, q_hat: np.ndarray) -> np.ndarray:
         """(m, n) generalized normals of hypothesis ``h`` at its sample nearest ``q_hat`` (dof units).
@@ -273,12 +270,8 @@ class ContactSpace:
         q_hats = np.atleast_2d(q_hats)
         lo = q_hats.min(axis=0) - 0.5 * cell - self.U
         hi = q_hats.max(axis=0) + 0.5 * cell + self.U
-        # the samples in the box [lo, hi], in their order: those within it along the first dof
-        # (a slice of the samples sorted by it), then the rest of the test
-        order, first = self._by_first_dof[h]
-        rows = order[np.searchsorted(first, lo[0], "left"):np.searchsorted(first, hi[0], "right")]
-        cand = hyp.points[rows]
-        pts = hyp.points[np.sort(rows[np.all((cand >= lo) & (cand <= hi), axis=1)])]
+        # the samples in the box [lo, hi], in their order (the box test on the samples of the buckets it meets)
+        pts = hyp.points[self._box_index[h].rows_in(lo, hi)]
         if len(pts):  # of those in the bounding box, the ones whose box meets a cell's
             half = 0.5 * cell + self.U
             x = pts / half
