@@ -27,6 +27,7 @@ Steps 1–2 are :mod:`pfplan.boundary_search`; the result is a :class:`~pfplan.c
 
 from __future__ import annotations
 
+import math
 import string
 
 import numpy as np
@@ -80,6 +81,16 @@ def generalized_normals(task: Task, Q: np.ndarray, P_W: np.ndarray, N_W: np.ndar
     norm = np.sqrt(np.matmul(g[:, None, :], g[:, :, None])[:, 0, 0])
     return np.where((norm > 1e-12)[:, None], g / np.where(norm > 1e-12, norm, 1.0)[:, None], g)
 
+
+
+def mean_rows(rows: list[np.ndarray]) -> np.ndarray:
+    """``np.mean(rows, axis=0)`` of a list of vectors, bit for bit (numpy's mean is this sum over the
+    first axis divided by the count), without its wrappers.
+
+    >>> mean_rows([np.array([1.0, 2.0]), np.array([2.0, 4.0])]).tolist()
+    [1.5, 3.0]
+    """
+    return np.add.reduce(np.array(rows), axis=0) / len(rows)
 
 
 def build_contact_space(task: Task, resolution: float | None = None,
@@ -146,11 +157,12 @@ def build_contact_space(task: Task, resolution: float | None = None,
             pairs = {c.features for c in contacts}
             if len(pairs) != 1 or None in pairs:
                 continue
-            n_W = np.mean([c.n_W for c in contacts], axis=0)
-            if np.linalg.norm(n_W) < 1e-9:
+            n_W = mean_rows([c.n_W for c in contacts])
+            size = math.sqrt(n_W.dot(n_W))  # np.linalg.norm of a vector, without its checks
+            if size < 1e-9:
                 continue
-            p_W = np.mean([c.p_W for c in contacts], axis=0)
-            n_W /= np.linalg.norm(n_W)
+            p_W = mean_rows([c.p_W for c in contacts])
+            n_W /= size
             found.append((k, p_W, n_W, pairs.pop()))
         if found:
             rows = [f[0] for f in found]

@@ -71,6 +71,9 @@ class Scene:
 
     def __post_init__(self):
         self._bool_request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
+        # an environment piece's support feature along a contact normal, by (part, piece, normal bytes):
+        # box contacts meet the same few normals again and again (:meth:`contacts`)
+        self._env_support: dict = {}
         self._axes = None
         self._boxes = None
         # the side lengths of the parts that are one FCL box (``fcl.Box(*size)``), else None
@@ -293,7 +296,7 @@ class Scene:
         features are the support features along the normal (:func:`pfplan.features.contact_features`),
         for a mesh found on the piece touched and named as the part's features.
         """
-        from pfplan.features import MOVING, PiecewisePolytope, contact_features
+        from pfplan.features import MOVING, PiecewisePolytope
         from pfplan.oracle import Contact
 
         X_WM = pose_from_q(self.task.dofs, q)
@@ -321,8 +324,13 @@ class Scene:
                                 f_mov = (moving.support_on(m, d_M, MOVING) if isinstance(moving, PiecewisePolytope)
                                          else moving.support(d_M, MOVING))
                                 pairs[key] = None if f_env is None or f_mov is None else (f_mov, f_env)
-                            else:
-                                pairs[key] = contact_features(moving, env, i, R_WM, n_W)
+                            else:  # contact_features(moving, env, i, R_WM, n_W), the environment's side kept
+                                env_key = (i, key)
+                                if env_key not in self._env_support:
+                                    self._env_support[env_key] = env.support(n_W, i)
+                                f_env = self._env_support[env_key]
+                                f_mov = moving.support(R_WM.T @ -n_W, MOVING)
+                                pairs[key] = None if f_env is None or f_mov is None else (f_mov, f_env)
                         out.append(Contact(p_W=np.array(c.pos), n_W=n_W, depth=float(c.penetration_depth), part=i,
                                            features=pairs[key]))
         return out

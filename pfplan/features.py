@@ -84,7 +84,7 @@ class Polytope:
         'edge'
         """
         h = self.vertices @ np.asarray(direction, dtype=float)
-        top = np.flatnonzero(h >= h.max() - angle_tol * self.diameter).tolist()
+        top = (h >= h.max() - angle_tol * self.diameter).nonzero()[0].tolist()
         return self.feature_with_vertices(top, part)
 
     def feature_with_vertices(self, ids, part: int) -> Feature | None:

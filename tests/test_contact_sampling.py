@@ -56,3 +56,14 @@ def test_batched_generalized_normals_are_the_per_sample_ones_bit_for_bit(name, k
     batch = generalized_normals(task, Q, P_W, N_W, scales)
     assert batch.shape == (k, task.n)
     assert np.array_equal(batch.view(np.int64), one_by_one.view(np.int64))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.lists(st.floats(-1.0, 1.0, allow_nan=False), min_size=3, max_size=3), min_size=1, max_size=8))
+def test_mean_rows_is_numpys_mean_bit_for_bit(rows):
+    """The contact space's mean of a sample's contact normals and points equals np.mean(axis=0) exactly
+    (1 to 8 contacts, the most FCL reports there)."""
+    from pfplan.contact_sampling import mean_rows
+
+    rows = [np.array(r) for r in rows]
+    assert mean_rows(rows).tobytes() == np.mean(rows, axis=0).tobytes()
