@@ -199,6 +199,24 @@ def steps_to_goal(g, goals: set[str]) -> dict[str, int]:
 BOUND_SLACK = 1e-6
 
 
+_NONE = object()
+
+
+class Depths(dict):
+    """The planner's ``depth`` (state -> steps to a goal along the plan), a dict that logs every key
+    set with ``d[key] = value`` (:attr:`changed`), so that :meth:`Adjacency.lower_bounds` reads only
+    the entries set since its last call instead of comparing the whole dict (the same entries: one
+    unchanged is skipped either way). Set its entries by item assignment only."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.changed: list = list(self)  #: the keys, in the order they were set (again)
+
+    def __setitem__(self, key, value):
+        super().__setitem__(key, value)
+        self.changed.append(key)
+
+
 class Adjacency:
     """A graph's out-edges by node number, for :func:`shortest_to` (made once per graph: the
     planner asks for many paths over one graph); from a graph or :func:`feasible_edges`."""
@@ -217,6 +235,8 @@ class Adjacency:
         self._unit = min(1.0, min(weights, default=1.0))  # no edge costs less; hops times it bound a path's cost
         self._hops: list[float] = [np.inf] * len(self.names)
         self._depth: dict[str, int] = {}  # the depths the bounds were last brought up to
+        self._log: list | None = None  # the :class:`Depths` log read last, and how far
+        self._cursor = 0
 
     def lower_bounds(self, depth: dict[str, int]) -> list[float]:
         """Per node, a lower bound of ``min over t of (dist(node, t) + depth[t])`` (t a node of
@@ -226,7 +246,14 @@ class Adjacency:
         depth, the change is carried back along the edges; a depth that grows leaves the old,
         lower, bound (still a lower bound, still consistent)."""
         H, into, fringe = self._hops, self._into, []
-        for t, d in depth.items() - self._depth.items():  # the entries new or changed since the last call
+        log = getattr(depth, "changed", None)  # a :class:`Depths` says which keys were set since
+        keys = log[self._cursor:] if log is not None and log is self._log else list(depth)
+        if log is not None:
+            self._log, self._cursor = log, len(log)
+        for t in keys:  # the entries new or changed since the last call
+            d = depth[t]
+            if self._depth.get(t, _NONE) == d:
+                continue
             self._depth[t] = d
             k = self.index.get(t)
             if k is not None and d < H[k]:

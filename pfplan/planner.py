@@ -35,7 +35,7 @@ import numpy as np
 from pfplan.errors import NoPlanError
 from pfplan.goals import describe
 from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
-from pfplan.goal_distance import adjacency, feasible_edges, goal_directions, shortest_to, steps_to_goal, strong_steps
+from pfplan.goal_distance import Depths, adjacency, feasible_edges, goal_directions, shortest_to, steps_to_goal, strong_steps
 from pfplan.operator_choice import Ranking, choose, step_mask
 from pfplan.solution import Operator, Solution
 from pfplan.state_space import StateSpace
@@ -207,7 +207,7 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
     dead: set[str] = set()
     queue = list(initial)
     parents: dict[str, set[str]] = {}
-    depth: dict[str, int] = {gname: 0 for gname in goals}  # steps to a goal along the plan
+    depth = Depths({gname: 0 for gname in goals})  # steps to a goal along the plan
 
     graphs_for = None  # the dead states the graphs below were made for
     while queue:

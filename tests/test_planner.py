@@ -182,6 +182,35 @@ def test_pruned_path_search_equals_the_full_one_over_a_run_of_calls(seed, low):
             depth[names[k]] = int(rng.integers(0, 6))
 
 
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_lower_bounds_from_the_depths_log_equal_those_from_the_whole_dict(seed):
+    """Adjacency.lower_bounds reading only the keys a Depths logged since its last call (the planner's
+    depth) gives, call after call, the bounds it gives when it compares the whole dict: ends added,
+    depths set again to the same value, lowered and raised, between calls or several times in one."""
+    import networkx as nx
+
+    from pfplan.goal_distance import Depths, adjacency
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 40))
+    names = [f"s{i:02d}" for i in range(n)]
+    g = nx.DiGraph()
+    g.add_nodes_from(names)
+    for _ in range(int(rng.integers(n, 4 * n))):
+        a, b = rng.choice(n, 2, replace=False)
+        g.add_edge(names[a], names[b], weight=float(rng.choice([0.5, 1.0, 2.0])))
+    start = {names[k]: 0 for k in rng.choice(n, 1 + n // 10, replace=False)}
+    logged, plain = Depths(start), dict(start)
+    by_log, by_dict = adjacency(g), adjacency(g)
+    for call in range(15):
+        assert by_log.lower_bounds(logged) == by_dict.lower_bounds(plain), call
+        for _ in range(int(rng.integers(0, 5))):
+            k = names[int(rng.integers(n))]
+            v = plain.get(k, 0) if rng.random() < 0.3 else int(rng.integers(0, 8))
+            logged[k] = plain[k] = v
+
+
 def test_steps_to_goal_over_edge_lists_is_the_graph_breadth_first_count():
     from pfplan.goal_distance import feasible_edges, feasible_graph, steps_to_goal, strong_steps
 
