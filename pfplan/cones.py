@@ -36,7 +36,8 @@ def angle_to_cone(d: np.ndarray, generators: np.ndarray) -> np.ndarray:
     return out
 
 
-def angle_to_cone_all(d: np.ndarray, generators: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+def angle_to_cone_all(d: np.ndarray, generators: np.ndarray, tol: float = 1e-12,
+                      subsets: dict | None = None) -> np.ndarray:
     """:func:`angle_to_cone` for many directions at once, by the cone's faces.
 
     The projection of a direction onto ``cone(G)`` is its projection onto the span of some
@@ -44,7 +45,9 @@ def angle_to_cone_all(d: np.ndarray, generators: np.ndarray, tol: float = 1e-12)
     ``d`` that is the feasible subset projection of largest norm, and the angle is
     ``arccos`` of that norm. Every subset of up to ``n`` generators is tried, vectorised
     over ``d``: meant for the few generators of one hypothesis's cone. Equal to
-    :func:`angle_to_cone` up to rounding.
+    :func:`angle_to_cone` up to rounding. ``subsets``, a dict the caller keeps for one ``d`` and
+    ``tol``, holds each subset's feasible directions and their squared norms (cones of neighbouring
+    SPs share generators): the same values, computed once.
     """
     from itertools import combinations
 
@@ -54,14 +57,31 @@ def angle_to_cone_all(d: np.ndarray, generators: np.ndarray, tol: float = 1e-12)
     for k in range(1, min(len(G), d.shape[1]) + 1):
         for subset in combinations(range(len(G)), k):
             S = G[list(subset)]
-            gram = S @ S.T
-            if np.linalg.matrix_rank(gram) < k:
-                continue
-            c = np.linalg.solve(gram, S @ d.T).T  # (k-dim coefficients per direction)
-            ok = np.all(c >= -tol, axis=1)
-            p2 = np.einsum("ij,ij->i", c, d @ S.T)  # |p|^2 = c . (S d)
-            best = np.where(ok & (p2 > best), p2, best)
+            key = S.tobytes() if subsets is not None else None
+            if key is not None and key in subsets:
+                found = subsets[key]
+            else:
+                found = _subset_projection(d, S, k, tol)
+                if key is not None:
+                    subsets[key] = found
+            if found is not None:
+                rows, p2 = found  # best = where(ok & (p2 > best), p2, best) on the feasible rows
+                best[rows] = np.where(p2 > best[rows], p2, best[rows])
     return np.arccos(np.clip(np.sqrt(best), 0.0, 1.0))
+
+
+def _subset_projection(d: np.ndarray, S: np.ndarray, k: int, tol: float):
+    """For :func:`angle_to_cone_all`: the directions (rows of ``d``) whose projection on the span of the
+    ``k`` generators ``S`` has non-negative coefficients, and its squared norm there; ``None`` when
+    ``S`` is degenerate."""
+    gram = S @ S.T
+    if np.linalg.matrix_rank(gram) < k:
+        return None
+    c = np.linalg.solve(gram, S @ d.T).T  # (k-dim coefficients per direction)
+    ok = np.all(c >= -tol, axis=1)
+    p2 = np.einsum("ij,ij->i", c, d @ S.T)  # |p|^2 = c . (S d)
+    rows = np.flatnonzero(ok)
+    return rows, p2[rows]
 
 
 def damper(delta: np.ndarray, normals: np.ndarray, convex: bool = False, tol: float = 1e-9):

@@ -175,7 +175,8 @@ def force_regions(generators: dict[int, np.ndarray], u_phi: float, mu_angle: flo
             out = inside(points, g, u_phi, mu_angle)
         else:  # past 3 dof with many generators the subsets of angle_to_cone_all are too many: NNLS per direction
             many = points.shape[1] > 3 and len(g) > points.shape[1]
-            ang = angle_to_cone(points, g) if many else angle_to_cone_all(points, g)
+            ang = (angle_to_cone(points, g) if many else
+                   angle_to_cone_all(points, g, subsets=memo.setdefault("subsets", {}) if cached else None))
             out = np.maximum(0.0, ang - mu_angle) <= u_phi
         if k is not None:
             memo[k] = out

@@ -57,3 +57,22 @@ def test_convex_formation_slides_off_onto_one_face(a, b, c):
         assert np.allclose(v, delta) and not active
     else:
         assert len(active) == 1
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**31 - 1), n=st.integers(2, 3))
+def test_angle_to_cone_all_with_kept_subsets_equals_it_without(seed, n):
+    """Cones that share generators (as neighbouring SPs' do), asked in turn with one ``subsets`` dict: the
+    angles bit for bit those computed afresh, degenerate (repeated) generators included."""
+    from pfplan.cones import angle_to_cone_all
+
+    rng = np.random.default_rng(seed)
+    pool = rng.normal(size=(6, n))
+    pool /= np.linalg.norm(pool, axis=1, keepdims=True)
+    d = rng.normal(size=(200, n))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    kept: dict = {}
+    for _ in range(8):
+        G = pool[rng.choice(len(pool), int(rng.integers(1, 5)), replace=True)]
+        assert angle_to_cone_all(d, G, subsets=kept).tobytes() == angle_to_cone_all(d, G).tobytes()
+    assert kept  # the subsets were kept, and met again
