@@ -112,3 +112,46 @@ def test_surface_names_are_unique_and_split_back(indices):
     assert split_names("".join(names)) == names
     assert split_names("".join(names).upper()) == [n.upper() for n in names]
     assert len({surface_name(i) for i in range(600)}) == 600
+
+
+PEG = ROOT / "tasks" / "peg_hole_6dof.yaml"
+
+
+def test_an_edge_edge_contact_of_edges_parallel_at_zero_turn_is_the_contacts_at_its_ends():
+    """The peg's vertical edge along the east piece's vertical edge, met at a small tilt: at zero turn the two
+    edges are parallel, no basic contact can be built of the pair (it crashed the six-dof plan of the peg), and
+    it is written as the vertex-face and face-vertex contacts at the ends of its edges, each a basic contact at
+    zero turn; the pair's own normal where it is met lies in the cone of their normals."""
+    from pfplan.cones import project_cone
+    from pfplan.features import BasicContact
+    from pfplan.geometry import dof_scales
+    from pfplan.on_demand.merged_labels import parallel_edges
+
+    task = load_task(PEG)
+    scene = Scene.from_task(task)
+    moving, env = scene.polytopes[MOVING], [scene.polytopes[p] for p in range(len(task.environment))]
+    R = rot_rpy(0.01, 0.01, 0.0)
+    found = [f for f in obstacle_facets(env[0], moving, 0, R) if parallel_edges(f.key, moving, env)]
+    assert found, "the tilt meets an edge-edge pair of edges parallel at zero turn"
+    scales, q0 = dof_scales(task), np.zeros(6)
+    for f in found:
+        _, f_mov, f_env = f.key
+        assert f_mov.kind == f_env.kind == "edge"
+        with pytest.raises(ValueError, match="do not make a basic contact"):
+            BasicContact.from_features(task.dofs, scales, moving, env[0], (f_mov, f_env), q0)
+        ends = vertex_contacts(f.key, moving, env)
+        assert ends and all({k[1].kind, k[2].kind} == {"vertex", "face"} for k in ends)
+        assert {k[1].index for k in ends if k[1].kind == "vertex"} == set(moving.edges[f_mov.index])
+        assert {k[2].index for k in ends if k[2].kind == "vertex"} == set(env[0].edges[f_env.index])
+        normals_W = []
+        for part, a, b in ends:
+            c = BasicContact.from_features(task.dofs, scales, moving, env[part], (a, b), q0)  # no ValueError
+            normals_W.append(c.axis_E if c.kind == "face-env" else -(R @ c.axis_M))
+        # the pair's world normal at the tilt where it was met is a reaction the end contacts can give
+        G = np.array(normals_W)
+        assert np.linalg.norm(project_cone(f.normal, G) - f.normal) < 1e-6, (f.normal, G)
+    # a pair that is not parallel is its own vertex contact
+    crossing = [f for f in obstacle_facets(env[0], moving, 0, R)
+                if f.key[1].kind == f.key[2].kind == "edge" and not parallel_edges(f.key, moving, env)]
+    for f in crossing:
+        assert vertex_contacts(f.key, moving, env) == frozenset({f.key})

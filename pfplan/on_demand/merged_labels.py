@@ -16,7 +16,9 @@ one of four *levels* (each merges more than the last):
     set ``{(part, v, face)}`` of its vertices ``v`` on that face, a moving face on an environment edge or
     vertex the set ``{(part, face, w)}``; a formation is the union of its contacts' sets. A face flush on
     a face (a contact of its own at zero turn) is then one formation with the contacts of its corners
-    (the suggestion of the six-dof section: contacts whose pieces coincide are one).
+    (the suggestion of the six-dof section: contacts whose pieces coincide are one). Two edges that are
+    parallel at zero turn (a degenerate edge-edge pair) are the contacts at their ends
+    (:func:`vertex_contacts`).
 ``features``
     A contact named by the environment feature it touches, ``(part, environment feature)``: which corner,
     edge or face of the moving part touches is not part of the name; a formation is the set of
@@ -85,10 +87,48 @@ def _vertex_ids(poly: Polytope, f: Feature) -> tuple[int, ...]:
     return tuple(poly.edges[f.index]) if f.kind == "edge" else tuple(poly.faces[f.index])
 
 
+#: two unit edge directions whose cross product is shorter than this are parallel (as
+#: :meth:`pfplan.features.BasicContact.from_features` decides that an edge-edge pair does not cross)
+PARALLEL = 1e-9
+
+
+def _faces_at_edge(poly: Polytope, index: int) -> tuple[int, ...]:
+    """The faces of ``poly`` that hold edge ``index`` (its two ends)."""
+    a, b = poly.edges[index]
+    return tuple(i for i, face in enumerate(poly.faces) if a in face and b in face)
+
+
+def parallel_edges(key: tuple, moving: Polytope, env: list[Polytope]) -> bool:
+    """Whether a contact key is an edge-edge pair whose edges are parallel at zero turn (the moving
+    part's frame M aligned with the world): a degenerate contact, see :func:`vertex_contacts`."""
+    part, f_mov, f_env = key
+    if not f_mov.kind == f_env.kind == "edge":
+        return False
+    cross = np.cross(moving.edge_direction(f_mov.index), env[part].edge_direction(f_env.index))
+    return bool(np.linalg.norm(cross) < PARALLEL)
+
+
 def vertex_contacts(key: tuple, moving: Polytope, env: list[Polytope]) -> frozenset:
     """The vertex contacts (a frozenset of keys) of one feature-pair contact ``(part, moving, env)``
-    (the ``vertices`` level of the module docstring)."""
+    (the ``vertices`` level of the module docstring).
+
+    An edge-edge pair whose edges are parallel at zero turn (the peg's bottom edge along a chamfer's
+    edge) is degenerate there: at zero turn the two edges touch along a segment, the pair's normal
+    (perpendicular to both edges) is undefined, and on either side of zero it flips. It is written as
+    the contacts at the ends of that segment: each end vertex of the moving edge on each environment
+    face that holds the environment edge (vertex-face), and each end vertex of the environment edge on
+    each moving face that holds the moving edge (face-vertex). Their normals span every reaction such
+    a line contact can give (the environment edge's normal cone, and the moving edge's, negated); the
+    union with the hypothesis's other contacts drops those already present.
+    """
     part, f_mov, f_env = key
+    if parallel_edges(key, moving, env):
+        ends_mov, ends_env = moving.edges[f_mov.index], env[part].edges[f_env.index]
+        on_env = {(part, Feature(MOVING, "vertex", v), Feature(part, "face", F))
+                  for v in ends_mov for F in _faces_at_edge(env[part], f_env.index)}
+        on_mov = {(part, Feature(MOVING, "face", G), Feature(part, "vertex", w))
+                  for w in ends_env for G in _faces_at_edge(moving, f_mov.index)}
+        return frozenset(on_env | on_mov)
     if f_env.kind == "face" and f_mov.kind != "vertex":
         return frozenset((part, Feature(MOVING, "vertex", v), f_env) for v in _vertex_ids(moving, f_mov))
     if f_mov.kind == "face" and f_env.kind != "vertex":
