@@ -22,6 +22,7 @@ A name met twice gets a suffix ``_2``, ``_3``, … in grid order.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 from scipy import ndimage
@@ -299,7 +300,7 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
 
 
 def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origin: np.ndarray, cell: np.ndarray,
-                          dirs: Directions) -> Partition:
+                          dirs: Directions, goal_rule_of: Callable = goal_rule) -> Partition:
     """The PF-states of a grid of SP labels: its SPs (connected regions of one non-empty label)
     and their null and force states (the second half of :func:`build_partition`).
 
@@ -310,6 +311,8 @@ def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origi
         outside the uncertain contact subspace or not explored).
     origin, cell : (n,) centre of cell 0 and the cell size (dof units).
     dirs : the candidate directions before the force regions' witness directions.
+    goal_rule_of : builds the goal rule, as :func:`pfplan.goals.goal_rule` (the default) does; six dofs
+        give theirs (:func:`pfplan.on_demand.six_dof_goals.six_dof_goal_rule`).
     """
     shape = label.shape
     sp_grid = -np.ones(shape, dtype=int)
@@ -358,7 +361,7 @@ def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origi
             many = n_dofs > 3 and len(g) > n_dofs  # past 3 dof: NNLS per direction (see force_regions)
             angles[h] = np.maximum(0.0, (angle_to_cone(dirs.vectors, g) if many else
                                          angle_to_cone_all(dirs.vectors, g)) - mu_angle)
-    is_goal = goal_rule(task, cs, sp_grid, origin, cell)
+    is_goal = goal_rule_of(task, cs, sp_grid, origin, cell)
 
     states: list[PFState] = []
     force_labels: dict[int, np.ndarray] = {}

@@ -170,10 +170,13 @@ def test_on_demand_refuses_rotations_other_than_one_turn_or_all_six_with_the_rea
         analyse(task_from_dict(doc))
 
 
-def test_on_demand_refuses_a_six_dof_goal_region_with_the_reason():
-    task = on_demand(load_task(ROOT / "tasks" / "peg_hole_6dof.yaml"))
-    with pytest.raises(UnsupportedTaskError, match="goal.region: a goal region in six dofs is not supported yet"):
-        analyse(task)
+def test_on_demand_refuses_a_six_dof_cylinder_with_the_reason():
+    """Six dofs take box and convex parts (one C-obstacle polytope per part); a goal region is planned
+    (pfplan/on_demand/six_dof_goals.py), a cylinder peg is refused, naming it."""
+    doc = yaml.safe_load((ROOT / "tasks" / "peg_hole_6dof.yaml").read_text())
+    doc["moving"] = {"name": "pin", "shape": "cylinder", "size": [0.006, 0.025], "position": [0.0, 0.0, 0.0125]}
+    with pytest.raises(UnsupportedTaskError, match=r"handles box and convex parts only \(pin\)"):
+        analyse(task_from_dict(doc))
 
 
 def test_plan_prints_the_method_and_writes_it_to_the_plan(tmp_path, capsys):

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from pfplan.cli import main
 from pfplan.fcl_scene import Scene
@@ -47,12 +48,21 @@ def test_six_dof_tasks_pass_check(path, capsys):
     assert "dofs        x y z rx ry rz" in out and "ok:" in out
 
 
-def test_plan_refuses_the_six_dof_peg_for_its_goal_region_with_exit_4(capsys):
-    """The six-dof method (pfplan/on_demand/six_dof.py) takes goals by contacts only so far; the cube
-    plans (tests/test_six_dof_plan.py)."""
-    assert main(["plan", str(PEG)]) == 4
+def _dense(path: Path, tmp_path: Path) -> Path:
+    """The task at ``path`` with ``planning.method: dense``, which refuses six dofs."""
+    doc = yaml.safe_load(path.read_text())
+    doc["planning"] = {"method": "dense"}
+    out = tmp_path / path.name
+    out.write_text(yaml.safe_dump(doc))
+    return out
+
+
+def test_plan_refuses_the_six_dof_peg_by_the_dense_method_with_exit_4(tmp_path, capsys):
+    """Six dofs plan on demand (pfplan/on_demand/six_dof.py; the peg with its goal region, the cube:
+    tests/test_six_dof_plan.py); the dense partition handles up to 3 dofs and says so in one line."""
+    assert main(["plan", str(_dense(PEG, tmp_path))]) == 4
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "goal.region" in err[0], err
+    assert len(err) == 1 and "planning.method: dense" in err[0] and "up to 3" in err[0], err
 
 
 def test_the_peg_task_has_the_stated_clearance_chamfer_and_uncertainty(peg):
@@ -362,19 +372,21 @@ def test_the_admittance_loop_stays_stable_about_every_axis(path):
 
 
 def test_compare_runs_the_baselines_alone_on_a_task_the_planner_refuses(tmp_path, capsys):
-    """`pfplan compare --modes spiral,position` on the 6-dof peg: no analysis, the baselines on the
-    task's geometry, the usual document; a planner mode among them is refused (exit 4) with the hint."""
+    """`pfplan compare --modes spiral,position` on the 6-dof peg under the dense method (which refuses six
+    dofs): no analysis, the baselines on the task's geometry, the usual document; a planner mode among them
+    is refused (exit 4) with the hint."""
     pytest.importorskip("pydrake")
     import json
 
     out = tmp_path / "cmp.json"
-    assert main(["compare", str(PEG), "--modes", "spiral,position", "--trials", "1", "--seed", "1", "--jobs", "1",
+    refused = _dense(PEG, tmp_path)
+    assert main(["compare", str(refused), "--modes", "spiral,position", "--trials", "1", "--seed", "1", "--jobs", "1",
                  "--json", str(out), "--quiet"]) == 0
     doc = json.loads(out.read_text())
     rows = {r["mode"]: r for r in doc["rows"]}
     assert set(rows) == {"spiral", "position"} and doc["no_plan"] == []
     assert rows["spiral"]["successes"] == 1  # trial 0 of seed 1: the spiral finds the hole 0.9 mm off
     capsys.readouterr()
-    assert main(["compare", str(PEG), "--modes", "damping,spiral", "--trials", "1", "--quiet"]) == 4
+    assert main(["compare", str(refused), "--modes", "damping,spiral", "--trials", "1", "--quiet"]) == 4
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--modes position,spiral runs the baselines alone" in err[0]

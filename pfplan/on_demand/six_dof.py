@@ -25,7 +25,8 @@ The stages, each the existing one where it can be:
    carry no configuration samples, so the frontier bisection keeps each frontier point at the lower
    cell's centre and the frontier normals are fitted to those (:mod:`pfplan.cgraph`).
 
-Goals by ``goal.contacts`` only (a ``goal.region`` needs samples of ``C_h``: refused).
+Goals by ``goal.contacts`` and ``goal.region``: a region is decided on the hypotheses' pieces in the
+rotation slices of each SP's cells (:mod:`pfplan.on_demand.six_dof_goals`).
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ from pfplan.on_demand.local_directions import local_directions
 from pfplan.on_demand.merged_labels import merge
 from pfplan.on_demand.rotation_explore import LabelGrid, explore
 from pfplan.on_demand.rotation_slices import RotationSlices
+from pfplan.on_demand.six_dof_goals import six_dof_goal_rule
 from pfplan.on_demand.six_dof_space import SixDofPartition, contact_space, label_grid, named_by_parts
 from pfplan.pfstates import Partition, measurement_grid, partition_from_labels
 from pfplan.spec import Task
@@ -85,7 +87,7 @@ def check_six_dof(task: Task) -> None:
     Raises
     ------
     UnsupportedTaskError
-        Not all six dofs, a part other than a box or a convex polytope, or a ``goal.region``.
+        Not all six dofs, or a part other than a box or a convex polytope.
     """
     if task.n != 6:
         raise UnsupportedTaskError(f"dofs: {list(task.dofs)}; the six-dof method needs all six")
@@ -93,9 +95,6 @@ def check_six_dof(task: Task) -> None:
     if curved:
         raise UnsupportedTaskError(f"planning.method: on-demand in six dofs handles box and convex parts only "
                                    f"({', '.join(curved)})")
-    if task.goal.region is not None:
-        raise UnsupportedTaskError("goal.region: a goal region in six dofs is not supported yet (the merged "
-                                   "hypotheses carry no samples of their sets); goal.contacts is")
 
 
 def goal_direction(task: Task) -> np.ndarray:
@@ -139,7 +138,7 @@ def partition_six_dof(task: Task, scene: Scene, slices: RotationSlices, pairs: L
     label = label_grid(merged, cs)
     forms = [h.normals for h in cs.hypotheses[1:]]
     dirs = local_directions(forms, goal_direction(task), coarse=COARSE)
-    dense = named_by_parts(partition_from_labels(task, cs, label, origin, cell, dirs))
+    dense = named_by_parts(partition_from_labels(task, cs, label, origin, cell, dirs, goal_rule_of=six_dof_goal_rule))
     part = SixDofPartition(**{f.name: getattr(dense, f.name) for f in fields(dense) if f.init})
     stats = SixDofStats(cells=int(np.sum(pairs.ids >= 0)), grid_cells=int(pairs.ids.size), waves=pairs.waves,
                         slices=slices.slices_built, pair_hypotheses=len(slices.keys), pair_labels=len(pairs.labels) - 1,
