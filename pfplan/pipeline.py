@@ -70,7 +70,7 @@ def check_supported(task: Task, resolution: float | None = None) -> None:
     UnsupportedTaskError
         Dense: more than 3 dofs, or a grid too large. On-demand: rotational dofs other than
         two translations and one turn (:mod:`pfplan.on_demand.slices`) or all six
-        (:mod:`pfplan.on_demand.six_dof`: also a ``goal.region``), a mesh or cylinder part (a C-obstacle that
+        (:mod:`pfplan.on_demand.six_dof`), a mesh or cylinder part (a C-obstacle that
         is not one convex polytope per part), or a grid too large (the explored cells are kept
         on the dense method's grid; in six dofs a grid of cell 2 U).
     """

@@ -93,6 +93,64 @@ def test_a_true_floor_contact_measured_within_U_is_labelled_and_classified_with_
     assert floor[0] in state.hypotheses, (state.name, [cs.hypotheses[h].name for h in state.hypotheses])
 
 
+def _witnesses(cs, part, sp: int, h: int) -> np.ndarray:
+    """(k, 6) configurations of merged hypothesis ``h`` in the boxes of SP ``sp``'s cells: one per cell and
+    feature-pair hypothesis merged into ``h`` that the cell's label holds (:meth:`RotationSlices.witness`)."""
+    out = []
+    for q_hat in part.sp_cells(sp):
+        k = tuple(np.round((q_hat - cs.origin) / cs.cell).astype(int))
+        for p in cs.pair_labels[int(cs.pair_grid[k])] if cs.pair_grid[k] > 0 else ():
+            if int(p) in cs.rows_of_pair[h]:
+                w = cs.slices.witness(q_hat, int(p))
+                if w is not None:
+                    out.append(w)
+    return np.array(out).reshape(-1, 6)
+
+
+def test_a_goal_region_in_six_dofs_holds_every_configuration_its_hypotheses_allow(planned):
+    """pfplan/on_demand/six_dof_goals.py on the reduced cube, its goal the three walls plus a region on x (the
+    wall's normal). An unbounded region changes no goal; with ``x <= hi``, a force state is a goal only when
+    every witness configuration of its hypotheses (one per cell and merged feature-pair hypothesis, found in
+    the cells' boxes by the slices, not by the rule) has ``x <= hi``, and one with a witness past ``hi`` is
+    not; a wider region loses no goal."""
+    from dataclasses import replace
+
+    from pfplan.on_demand.six_dof_goals import six_dof_goal_rule
+    from pfplan.spec import Goal
+
+    an, _ = planned
+    cs, part, task = an.cs, an.partition, an.task
+    force = [s for s in part.states if not s.null_force]
+
+    def rule(hi: float):
+        region = ((-np.inf, hi),) + ((-np.inf, np.inf),) * 5
+        t = replace(task, goal=Goal(contacts=task.goal.contacts, region=region))
+        return six_dof_goal_rule(t, cs, part.sp_grid, part.origin, part.cell)
+
+    unbounded = rule(np.inf)
+    assert [unbounded(s.sp, s.hypotheses) for s in force] == [s.goal for s in force]
+    goals = [s for s in force if s.goal]
+    assert goals
+    x_max = {s.name: max(float(_witnesses(cs, part, s.sp, h)[:, 0].max()) for h in s.hypotheses) for s in goals}
+    values = sorted(set(x_max.values()))
+    # a bound below some state's witness (the middle of the values met, or below them all when they are one)
+    hi = 0.5 * (values[0] + values[-1]) if len(values) > 1 else values[0] - 1e-6
+    tight, wide, roomy = rule(hi), rule(hi + 0.002), rule(1.0)
+    rejected = 0
+    for s in goals:
+        ok = tight(s.sp, s.hypotheses)
+        if x_max[s.name] > hi:
+            assert not ok, s.name
+            rejected += 1
+        if ok:
+            assert x_max[s.name] <= hi and wide(s.sp, s.hypotheses), s.name
+        assert roomy(s.sp, s.hypotheses), s.name  # a finite region holding the whole workspace loses no goal
+    assert rejected > 0
+    for s in force:
+        if not s.goal:
+            assert not tight(s.sp, s.hypotheses) and not roomy(s.sp, s.hypotheses)
+
+
 @pytest.mark.slow
 def test_the_cube_in_the_corner_plans_soundly_from_the_cli(tmp_path, capsys):
     out = tmp_path / "p.json"
@@ -123,3 +181,27 @@ def test_a_resolution_given_for_a_six_dof_task_is_refused_in_one_line(capsys):
     assert cli.main(["plan", str(CUBE), "--resolution", "1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("pfplan plan: error: --resolution: got 1;") and "2 U" in err[0], err
+
+
+@pytest.mark.slow
+def test_the_peg_in_the_hole_plans_soundly_from_the_cli_with_its_goal_region(tmp_path, capsys):
+    """tasks/peg_hole_6dof.yaml (goal: the floor touched, the tip at least 8 mm in): a sound plan whose goal
+    states all touch the floor, with every configuration their hypotheses allow inside the region."""
+    from pfplan.on_demand.six_dof_goals import region_allows
+
+    peg = ROOT / "tasks" / "peg_hole_6dof.yaml"
+    out = tmp_path / "p.json"
+    assert cli.main(["plan", str(peg), "-o", str(out), "--no-cache"]) == 0
+    assert "method: on-demand" in capsys.readouterr().out
+    doc = json.loads(out.read_text())
+    assert doc["solution"]["states"]
+    an = analyse(load_task(peg))
+    sol = solve(an)
+    assert soundness(an.space, sol) == []
+    cs, part = an.cs, an.partition
+    region = np.asarray(an.task.goal.region)
+    goals = [s for s in part.states if s.goal]
+    assert goals and {g.name for g in goals} & set(sol.states)
+    for g in goals:
+        assert all("floor" in cs.hypotheses[h].parts for h in g.hypotheses)
+        assert all(region_allows(cs, h, part.sp_cells(g.sp), region) for h in g.hypotheses)
