@@ -5,7 +5,11 @@
 # 12 x 12 x 25 mm, its frame at the centre of its bottom face, so its rotations turn it about its
 # tip. The hole's pose is known to +-1 mm (over three times the clearance) and +-1 deg about each
 # axis; friction 0.3 (steel on steel, dry). The peg starts 2 mm above the hole's mouth. Goal: the
-# peg on the floor of the hole (its tip at z = -0.010), at least 8 mm in.
+# peg on the floor of the hole (its tip at z = -0.010), at least 8 mm in (the floor is reachable only
+# inside the hole, so touching it implies the depth). Planned in six dofs on demand
+# (pfplan/on_demand/six_dof.py, the region by six_dof_goals.py): a sound plan of 1,026 PF-states; its
+# operators turn the peg, and in Drake it reaches the goal in 17/20 damping, 5/5 stiffness and 0/5 hybrid
+# trials (BENCHMARKS.md, "the peg in the hole planned").
 name: peg-hole-6dof
 summary: 12 mm square peg into a 12.3 mm chamfered square hole, pose known to +-1 mm and +-1 deg, six dofs, friction 0.3
 dofs: [x, y, z, rx, ry, rz]
