@@ -11,7 +11,7 @@ start) and a fixed policy per mode, since the planner does not plan six dofs yet
 There is no executor (no PF-state classification), so the extra cost measured is the controller,
 the F/T sensor and the logging. The bare plant is the same scene (the trial's environment pose,
 the mode's servo gains) with no controller: its PD servos fed, each plant step, the desired state
-the controller gave that step (a zero-order-hold source, as in bench/sim_rtf_plans.py), so it
+the law gave that step (a zero-order-hold source, as in bench/sim_rtf_plans.py), so it
 takes the same steps (``exact``: its last pose equals the run's bit for bit). Times are the
 simulation loop, best of ``--repeat``, run and bare interleaved: wall (``perf_counter``) and CPU
 (``process_time``, which a loaded machine inflates less) real-time factors.
@@ -33,11 +33,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 
-from controllers.base import CommandController  # noqa: E402
 from controllers.command import Command, constant_policy  # noqa: E402
 from models.baselines import BaselineTarget, SpiralPolicy  # noqa: E402
 from models.bare_plant import best_against_bare  # noqa: E402
-from models.scene import TIME_STEP  # noqa: E402
 from models.trial import run_trial  # noqa: E402
 from pfplan.spec import MODES, load_task  # noqa: E402
 from pfplan.trials import draw_trial, true_configuration  # noqa: E402
@@ -56,33 +54,11 @@ def policy_for(target: BaselineTarget, mode: str, q0: np.ndarray):
     return SpiralPolicy(target, q0)
 
 
-def run(target: BaselineTarget, mode: str, draw, duration: float, spy: list | None = None):
-    """One run of the mode's policy on the draw; with ``spy``, the controller's writes are appended to it."""
-    write = CommandController._write
-    if spy is not None:
-        def recording(self, context, state, memory, desired, reading):
-            write(self, context, state, memory, desired, reading)
-            spy.append((context.get_time(), desired.copy()))
-
-        CommandController._write = recording
-    try:
-        return run_trial(target.task, policy_for(target, mode, draw.q0), mode, draw.q0, X_WE=draw.X_WE,
-                         ft_bias=draw.ft_bias, ft_noise_std=draw.ft_noise_std,
-                         rng=np.random.default_rng([draw.index, 7]), duration=duration)
-    finally:
-        CommandController._write = write
-
-
-def desired_per_step(written: list, q0: np.ndarray, sim_time: float) -> list:
-    """The desired state each plant step took (as :func:`sim_rtf_plans.desired_per_step`)."""
-    n = len(q0)
-    desired, i, last = [], 0, np.concatenate([q0, np.zeros(n)])
-    for k in range(int(round(sim_time / TIME_STEP))):
-        while i < len(written) and written[i][0] < k * TIME_STEP:
-            last = written[i][1]
-            i += 1
-        desired.append(last)
-    return desired
+def run(target: BaselineTarget, mode: str, draw, duration: float, record_desired: bool = False):
+    """One run of the mode's policy on the draw (``record_desired``: :func:`models.trial.run_trial`)."""
+    return run_trial(target.task, policy_for(target, mode, draw.q0), mode, draw.q0, X_WE=draw.X_WE,
+                     ft_bias=draw.ft_bias, ft_noise_std=draw.ft_noise_std,
+                     rng=np.random.default_rng([draw.index, 7]), duration=duration, record_desired=record_desired)
 
 
 def main(argv=None) -> int:
@@ -104,9 +80,8 @@ def main(argv=None) -> int:
         exact, ends = True, []
         for i in range(args.trials):
             draw = draw_trial(task, args.seed, i)
-            written: list = []
-            log = run(target, mode, draw, args.duration, spy=written)
-            desired = desired_per_step(written, draw.q0, log.sim_time)
+            log = run(target, mode, draw, args.duration, record_desired=True)
+            desired = list(log.desired)
             best = best_against_bare(args.repeat, lambda: (None, run(target, mode, draw, args.duration)),
                                      task, mode, draw, desired)
             log = best["log"]

@@ -1,7 +1,7 @@
 """Real-time factor of plans executed in Drake, per task and mode, against the bare plant of the same run.
 
 Each trial of a plan (the executor as the controller's policy, :func:`models.runner.run_one`)
-is run once more with the controller's output recorded, and the bare plant is then the
+is run once more with the law's output recorded (``record_desired``), and the bare plant is then the
 trial's scene (its environment offset, the mode's servo gains) with no controller, no
 executor, no F/T sensor and no logging: its PD servos are fed, at each plant step, the
 desired state the controller gave that step (a zero-order-hold trajectory source), so it takes the very same steps (the
@@ -29,10 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 
-from controllers.base import CommandController  # noqa: E402
 from models.runner import operators_for, run_one  # noqa: E402
 from models.bare_plant import best_against_bare  # noqa: E402
-from models.scene import TIME_STEP  # noqa: E402
 from models.trial import TrialLog  # noqa: E402
 from pfplan.cache import analyse_cached  # noqa: E402
 from pfplan.plan_io import plan_resolution, read_plan  # noqa: E402
@@ -43,32 +41,10 @@ TASKS = ("peg_hole_2d", "chamfer_slot_2d")
 
 
 def desired_per_step(an, ops, mode: str, draw: TrialDraw) -> tuple[list, TrialLog]:
-    """The trial run once more with the controller's output recorded: the desired state
-    (2n,) each plant step took, in order, and the run's log."""
-    written = []  # (time of the controller's update, desired state written)
-    write = CommandController._write
-
-    def spy(self, context, state, memory, desired, reading):
-        write(self, context, state, memory, desired, reading)
-        written.append((context.get_time(), desired.copy()))
-
-    CommandController._write = spy
-    try:
-        _, log = run_one(an, ops, mode, draw)
-    finally:
-        CommandController._write = write
-    n = an.task.n
-    steps = int(round(log.sim_time / TIME_STEP))
-    # the plant steps as an unrestricted update too, from the same context as a controller
-    # update due with it: its step at t takes the output of the last controller update
-    # before t (at 0, the controller's initial output); the run's poses are then reproduced exactly
-    desired, i, last = [], 0, np.concatenate([draw.q0, np.zeros(n)])
-    for k in range(steps):
-        while i < len(written) and written[i][0] < k * TIME_STEP:
-            last = written[i][1]
-            i += 1
-        desired.append(last)
-    return desired, log
+    """The trial run once more with the law's output recorded: the desired state (2n,) each plant
+    step took, in order, and the run's log."""
+    _, log = run_one(an, ops, mode, draw, record_desired=True)
+    return list(log.desired), log
 
 
 def main(argv=None) -> int:

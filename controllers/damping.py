@@ -11,7 +11,6 @@ from __future__ import annotations
 import numpy as np
 
 from controllers.base import CommandController
-from controllers.command import Command
 
 
 class DampingController(CommandController):
@@ -19,9 +18,6 @@ class DampingController(CommandController):
 
     MODE = "damping"
 
-    def prepare(self, spec):
-        return spec.speed * np.asarray(spec.direction, float)  # s·δ
-
-    def law(self, cmd: Command, q, v, f, r, dt):
-        v_ref = self.constants(cmd) + cmd.spec.admittance * f
-        return self.velocity_reference(r, q, v_ref, dt)
+    def parameters(self, spec):
+        # v_ref = s·δ + A·f̂
+        return self.velocity_terms(spec.speed * np.asarray(spec.direction, float), spec.admittance * np.eye(self._n))

@@ -6,6 +6,7 @@ pointing out of the environment onto the part), the measured force is regulated 
 ``control.force_gain``, m/s/N); along the complement the part moves at ``s·P⊥δ_t``.
 The velocity reference is integrated by the servo (:mod:`controllers.base`), so the
 force loop has integral action: the steady force along each ``b`` is ``F_d``.
+Written as the law's terms: ``v_ref = (s·P⊥δ_t − k_f F_d Σ b) + k_f BᵀB f̂``.
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ from __future__ import annotations
 import numpy as np
 
 from controllers.base import CommandController
-from controllers.command import Command
 from pfplan.bases import orthonormal_basis
 
 
@@ -22,15 +22,13 @@ class HybridController(CommandController):
 
     MODE = "hybrid"
 
-    def prepare(self, spec):
-        B = orthonormal_basis(spec.force_basis, len(self._scales))
+    def parameters(self, spec):
+        n = self._n
+        B = orthonormal_basis(spec.force_basis, n)
         delta = np.asarray(spec.velocity_direction, float)
-        return B, spec.speed * (delta - B.T @ (B @ delta))  # the basis, and s·P⊥δ
-
-    def law(self, cmd: Command, q, v, f, r, dt):
-        B, v_ref = self.constants(cmd)
-        if B.shape[0]:
-            # each basis vector b: the force along b is f·b; drive it to F_d
-            err = cmd.spec.force - B @ f
-            v_ref = v_ref - self._force_gain * (B.T @ err)
-        return self.velocity_reference(r, q, v_ref, dt)
+        v = spec.speed * (delta - B.T @ (B @ delta))  # s·P⊥δ
+        if not B.shape[0]:
+            return self.velocity_terms(v, np.zeros((n, n)))
+        # each basis vector b: −k_f (F_d − f̂·b) b
+        k = self._force_gain
+        return self.velocity_terms(v - k * spec.force * B.sum(axis=0), k * (B.T @ B))

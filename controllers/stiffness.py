@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from controllers.base import CommandController
-from controllers.command import Command
+from controllers.law import pack
 
 
 class StiffnessController(CommandController):
@@ -21,12 +21,7 @@ class StiffnessController(CommandController):
 
     MODE = "stiffness"
 
-    def prepare(self, spec):
-        velocity = self.to_dofs(self._speed * np.asarray(spec.direction, float))
-        return velocity, spec.stiffness / (self._kp / self._scales ** 2)  # setpoint velocity, K/Kp
-
-    def law(self, cmd: Command, q, v, f, r, dt):
-        velocity, ratio = self.constants(cmd)
-        x_d = self.clamp_lead(r + velocity * dt, q, cmd.spec.lead)
-        q_d = q + ratio * (x_d - q)
-        return q_d, self._zeros, x_d
+    def parameters(self, spec):
+        velocity = self.to_dofs(self._speed * np.asarray(spec.direction, float))  # the setpoint's
+        ratio = spec.stiffness / (self._kp / self._scales ** 2)  # K/Kp
+        return pack(self._n, c=velocity, lead=spec.lead, m=np.ones(self._n), rho=ratio)

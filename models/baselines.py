@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from controllers.command import Command
+from controllers.base import PERIOD
 from models.trial import TrialLog, run_trial
 from pfplan.dofs import ROTATIONAL
 from pfplan.errors import PfplanError
@@ -105,6 +106,11 @@ class BaselineTarget:
                    insertion=insertion_direction(source))
 
 
+#: the baselines' policies run at every plant step (their guarded moves and force thresholds react
+#: within a step; at the executor's 10 ms the spiral lost one of 20 trials on each 6-dof task)
+BASELINE_PERIOD = PERIOD
+
+
 def _push(draw: TrialDraw):
     from models.scene import Push
 
@@ -116,7 +122,8 @@ def _push(draw: TrialDraw):
 
 def _simulate(an: "Analysis | BaselineTarget", policy, mode: str, draw: TrialDraw) -> TrialLog:
     return run_trial(an.task, policy, mode, draw.q0, offset_W=draw.offset_W, X_WE=draw.X_WE, ft_bias=draw.ft_bias,
-                     ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]), push=_push(draw))
+                     ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]), push=_push(draw),
+                     policy_period=BASELINE_PERIOD)
 
 
 def _record(an: "Analysis | BaselineTarget", draw: TrialDraw, log: TrialLog, outcome) -> dict:

@@ -1,8 +1,11 @@
 """The F/T sensor of the weld hand→part, as a generalized force of the task dofs (DESIGN.md §2, §7).
 
-The weld's reaction wrench, negated (the environment's wrench on the part in quasi-static
-contact), mapped through the part's spatial velocity Jacobian and scaled; and, for logs
-and tests, the true contact wrench summed from the plant's contact results.
+In a run, the reading and the truth are Drake's own ports (:func:`add_force_outputs`, C++: the
+plant's generalized contact forces, the push, and the part's inertial load). The Python
+:class:`ForceTorqueSensor` computes the same from the weld's reaction wrench, negated (the
+environment's wrench on the part in quasi-static contact), mapped through the part's spatial
+velocity Jacobian and scaled, and the true contact wrench from the plant's contact results; tests
+compare the two. :func:`part_forces` gives the true contacts per environment part.
 """
 
 from __future__ import annotations
@@ -12,8 +15,11 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ContactResults, MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.primitives import MatrixGain
 
 from pfplan.dofs import ALL_DOFS, world_axes
+
+ALL_TRANSLATIONS = ("x", "y", "z")
 from pfplan.geometry import dof_scales
 from pfplan.kinematics import full_configuration, pose_from_q, rot_rpy
 from pfplan.spec import Task
@@ -188,3 +194,80 @@ class ForceTorqueSensor(LeafSystem):
     def _calc_true(self, context, output: BasicVector) -> None:
         tau, force, _ = self.contact_wrench(context, parts=False)
         output.SetFromVector(self._map(context, tau, force))
+
+
+def part_forces(results: ContactResults, moving: frozenset, environment: dict) -> dict[str, float]:
+    """The contact force magnitude (N) on the moving part (geometries ``moving``) from each environment
+    part (``environment``: GeometryId → name), summed over the contacts in ``results``."""
+    per_part: dict[str, float] = {}
+    for i in range(results.num_hydroelastic_contacts()):
+        info = results.hydroelastic_contact_info(i)
+        surf = info.contact_surface()
+        ids = (surf.id_M(), surf.id_N())
+        other = ids[1] if ids[0] in moving else ids[0] if ids[1] in moving else None
+        name = environment.get(other)
+        if name is not None:
+            per_part[name] = per_part.get(name, 0.0) + float(np.linalg.norm(info.F_Ac_W().translational()))
+    for i in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(i)
+        pair = info.point_pair()
+        other = pair.id_A if pair.id_B in moving else pair.id_B if pair.id_A in moving else None
+        name = environment.get(other)
+        if name is not None:
+            per_part[name] = per_part.get(name, 0.0) + float(np.linalg.norm(info.contact_force()))
+    return per_part
+
+
+def push_pulse(task: Task, push):
+    """A source of the push as generalized forces (n,) in task order, dof units: the force along each
+    translation (applied at the part's origin, it has no torque about the joints' axes), zero after it.
+    Fed to the plant's applied generalized force, it moves the hand chain as the force on the part would."""
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    f = np.array([float(push.newtons * np.asarray(push.direction_W, float)[ALL_TRANSLATIONS.index(d)])
+                  if d in ALL_TRANSLATIONS else 0.0 for d in task.dofs])
+    zero, end = np.zeros(task.n), push.start + push.duration
+    if push.start > 0:
+        times, values = [0.0, push.start, end, end + 1.0], [zero, f, zero, zero]
+    else:
+        times, values = [0.0, end, end + 1.0], [f, zero, zero]
+    return TrajectorySource(PiecewisePolynomial.ZeroOrderHold(times, np.column_stack(values)))
+
+
+def add_force_outputs(builder, plant: MultibodyPlant, instance, task: Task, P: np.ndarray, pulse=None):
+    """The true generalized contact force and the F/T reading (without its errors), both (n,) scaled,
+    from Drake's own ports, evaluated in C++ (no Python at each step).
+
+    The truth is the plant's generalized contact forces on the hand's dofs (``Jᵀ`` of the contact
+    wrenches on the part about its origin: a translation takes the force along its axis, a rotation the
+    torque about its joint's axis). The reading is what the weld hand→part transmits, negated: the
+    contact forces, plus the push (it acts on the part, beyond the sensor), minus the part's own
+    inertial load ``M_part q̈`` (the part's mass on translations, its moment about its origin on
+    rotations; exact with one rotational dof, to first order in the turn's rates with more, the
+    part's inertia being a sphere's). :class:`ForceTorqueSensor` computes the same from the weld's
+    reaction wrench (``weld_generalized_force``; tests compare the two).
+    """
+    from pydrake.systems.primitives import Adder
+
+    scale = dof_scales(task)
+    to_scaled = P / scale[:, None]  # plant order → task order, scaled
+    contact = builder.AddSystem(MatrixGain(to_scaled))
+    contact.set_name("contact_force")
+    builder.Connect(plant.get_generalized_contact_forces_output_port(instance), contact.get_input_port())
+    from models.scene import scaled_inertia
+
+    load = scaled_inertia(task, part_only=True) * scale ** 2  # dof units: kg, or kg m^2 on a rotation
+    inertial = builder.AddSystem(MatrixGain(-load[:, None] * to_scaled))
+    inertial.set_name("part_inertial_load")
+    builder.Connect(plant.get_generalized_acceleration_output_port(instance), inertial.get_input_port())
+    terms = [contact.get_output_port(), inertial.get_output_port()]
+    if pulse is not None:  # the push acts on the part, beyond the sensor: the weld carries it
+        scaled = builder.AddSystem(MatrixGain(np.diag(1.0 / scale)))
+        builder.Connect(pulse.get_output_port(), scaled.get_input_port())
+        terms.append(scaled.get_output_port())
+    total = builder.AddSystem(Adder(len(terms), task.n))
+    total.set_name("ft_reading")
+    for i, port in enumerate(terms):
+        builder.Connect(port, total.get_input_port(i))
+    return contact.get_output_port(), total.get_output_port()

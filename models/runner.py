@@ -26,23 +26,16 @@ from pfplan.run_operators import Operators
 from pfplan.spec import Task
 from pfplan.trials import PUSH_DURATION, TrialDraw, draw_trial, summarise
 
-#: the executor decides every this many controller periods (controllers.base.PERIOD each)
-DECISION_EVERY = 5
-
-
 class ExecutorPolicy:
-    """Adapter: the pure executor as a ``policy(t, q, f) -> Command`` for the controllers."""
+    """Adapter: the pure executor as a ``policy(t, q, f) -> Command`` for the controllers, which
+    call it every :data:`controllers.base.DECISION_PERIOD`."""
 
     def __init__(self, executor: Executor):
         self.ex = executor
         self._cmd = Command.stop()
-        self._k = 0
         self.goal_time: float | None = None
 
     def __call__(self, t: float, q: np.ndarray, f: np.ndarray) -> Command:
-        self._k += 1
-        if self._k % DECISION_EVERY != 1 and self._cmd.outcome is None:
-            return self._cmd
         d = self.ex.decide(t, q, f)
         last = self._cmd
         if d.outcome is not None:
@@ -83,16 +76,17 @@ def push_of(draw: TrialDraw) -> Push | None:
 
 
 def run_one(an: Analysis, ops: Operators, mode: str, draw: TrialDraw, meshcat=None, record=None,
-            realtime: bool = False) -> tuple[dict, TrialLog]:
+            realtime: bool = False, record_desired: bool = False) -> tuple[dict, TrialLog]:
     """One trial of the plan under one control mode, with the draw's push if it has one; a
-    run that diverges is a failed trial whose reason is the fault."""
+    run that diverges is a failed trial whose reason is the fault. ``record_desired``: see
+    :func:`models.trial.run_trial`."""
     task = an.task
     ex = Executor(an, ops.copy(), mode)
     policy = ExecutorPolicy(ex)
     log = run_trial(task, policy, mode, draw.q0, offset_W=draw.offset_W, X_WE=draw.X_WE, ft_bias=draw.ft_bias,
                     ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]),
                     meshcat=meshcat, record=record, state_names=an.partition.names, realtime=realtime,
-                    push=push_of(draw))
+                    push=push_of(draw), record_desired=record_desired)
     if log.fault is not None:
         ok, reason = False, log.fault.split(" at t = ")[0]
     else:

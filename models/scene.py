@@ -49,11 +49,11 @@ from pydrake.multibody.tree import (
     UnitInertia,
 )
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 
 from pfplan.bases import hull_triangles
-from pfplan.geometry import part_pieces, part_vertices, scale_length, shape_pose
-from models.ft_sensor import ForceTorqueSensor
+from pfplan.geometry import dof_scales, part_pieces, part_vertices, scale_length, shape_pose
+from models.ft_sensor import ForceTorqueSensor, add_force_outputs, part_forces, push_pulse
 from models.servo import HAND_MASS, PART_MASS, ServoGains, servo_gains
 from pfplan.spec import Part, Task
 
@@ -88,11 +88,12 @@ class SceneHandles:
     joint_names: tuple[str, ...]  #: the actuated joints, in task dof order
     moving_geometry: GeometryId  #: the moving part's (first) collision geometry
     environment_geometry: dict  #: GeometryId -> environment part name
-    sensor: "ForceTorqueSensor"
+    sensor: "ForceTorqueSensor | None"  #: the Python weld sensor, with ``weld_sensor`` only
     visualizer: object | None = None  #: MeshcatVisualizer when a meshcat was given
     offset_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
     X_WE: np.ndarray = field(default_factory=lambda: np.eye(4))  #: (4, 4) the environment's true pose
     perm: np.ndarray | None = None  #: plant position index of each task dof
+    moving_geometries: tuple = ()  #: all the moving part's collision geometries (one per convex piece)
 
     def plant_context(self, root_context):
         """The plant's context inside a context of :attr:`diagram` (or of a diagram holding it)."""
@@ -177,39 +178,10 @@ class Push:
     direction_W: np.ndarray  #: (3,) unit vector, world frame
 
 
-def _push_source(plant: MultibodyPlant, body, push: Push):
-    """A LeafSystem whose output is the pulse as a list of ``ExternallyAppliedSpatialForce``."""
-    from pydrake.common.value import AbstractValue
-    from pydrake.multibody.math import SpatialForce
-    from pydrake.multibody.plant import ExternallyAppliedSpatialForce_
-    from pydrake.systems.framework import LeafSystem
-
-    Force = ExternallyAppliedSpatialForce_[float]
-    f_W = float(push.newtons) * np.asarray(push.direction_W, float).reshape(3)
-
-    def applied(on: bool):
-        force = Force()
-        force.body_index = body.index()
-        force.p_BoBq_B = np.zeros(3)
-        force.F_Bq_W = SpatialForce(np.zeros(3), f_W if on else np.zeros(3))
-        return [force]
-
-    class PushSource(LeafSystem):
-        def __init__(self):
-            super().__init__()
-            self.DeclareAbstractOutputPort("spatial_forces", lambda: AbstractValue.Make(applied(False)), self._calc)
-
-        def _calc(self, context, output):
-            t = context.get_time()
-            output.set_value(applied(push.start <= t < push.start + push.duration))
-
-    return PushSource()
-
-
 def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mode: str = "damping",
                 gains: ServoGains | None = None, hydroelastic_modulus: float = HYDROELASTIC_MODULUS,
                 discrete_contact_approximation: str = "lagged", push: Push | None = None,
-                X_WE: np.ndarray | None = None) -> SceneHandles:
+                X_WE: np.ndarray | None = None, weld_sensor: bool = False) -> SceneHandles:
     """Build the Drake diagram of a task.
 
     Parameters
@@ -223,14 +195,19 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     gains : explicit PD gains instead.
     hydroelastic_modulus : of the compliant moving part (Pa).
     discrete_contact_approximation : ``"lagged"`` or ``"sap"``.
-    push : a force pulse on the moving part (a disturbance the robot does not command).
+    push : a force pulse on the moving part (a disturbance the robot does not command), applied as
+        generalized forces on the hand's joints (:func:`models.ft_sensor.push_pulse`).
+    weld_sensor : add the Python weld sensor (:class:`~models.ft_sensor.ForceTorqueSensor`; tests).
 
     Returns
     -------
     SceneHandles
         ``diagram`` has the input ``desired_state`` (2n: ``[q_d, v_d]``) and the outputs
         ``configuration`` (n), ``velocity`` (n), ``state`` (2n), ``generalized_force`` (n,
-        scaled), ``true_generalized_force`` (n, scaled) and ``contact_results``.
+        scaled: the F/T reading without its errors, :func:`models.ft_sensor.add_force_outputs`),
+        ``true_generalized_force`` (n, scaled: the contact forces alone), ``contact_results``, and with
+        ``weld_sensor`` ``weld_generalized_force`` (n, scaled: the weld reaction mapped in Python by
+        :class:`~models.ft_sensor.ForceTorqueSensor`, for tests).
     """
     if X_WE is None:
         X_WE = np.eye(4)
@@ -290,22 +267,26 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
         raise RuntimeError("joint position and velocity orders differ")
     P = np.zeros((task.n, task.n))
     P[np.arange(task.n), perm] = 1.0  # q_task = P @ q_plant
-    from pydrake.systems.primitives import MatrixGain
-
     to_task = builder.AddSystem(MatrixGain(np.kron(np.eye(2), P)))
     to_task.set_name("state_in_task_order")
     builder.Connect(plant.get_state_output_port(), to_task.get_input_port())
 
-    sensor = builder.AddSystem(ForceTorqueSensor(plant, weld.index(), part_body, task, moving_geometries,
-                                                 env_geometry, perm))
-    sensor.set_name("ft_sensor")
-    builder.Connect(plant.get_state_output_port(), sensor.state_port)
-    builder.Connect(plant.get_reaction_forces_output_port(), sensor.reaction_port)
-    builder.Connect(plant.get_contact_results_output_port(), sensor.contact_port)
+    sensor = None
+    if weld_sensor:
+        sensor = builder.AddSystem(ForceTorqueSensor(plant, weld.index(), part_body, task, moving_geometries,
+                                                     env_geometry, perm))
+        sensor.set_name("ft_sensor")
+        builder.Connect(plant.get_state_output_port(), sensor.state_port)
+        builder.Connect(plant.get_reaction_forces_output_port(), sensor.reaction_port)
+        builder.Connect(plant.get_contact_results_output_port(), sensor.contact_port)
+    pulse = None
     if push is not None and push.newtons > 0:
-        source = builder.AddSystem(_push_source(plant, part_body, push))
-        source.set_name("push")
-        builder.Connect(source.get_output_port(), plant.get_applied_spatial_force_input_port())
+        pulse = builder.AddSystem(push_pulse(task, push))  # (n,) in task order, dof units
+        pulse.set_name("push")
+        to_plant = builder.AddSystem(MatrixGain(P.T))
+        builder.Connect(pulse.get_output_port(), to_plant.get_input_port())
+        builder.Connect(to_plant.get_output_port(), plant.get_applied_generalized_force_input_port())
+    true_force, reading = add_force_outputs(builder, plant, instance, task, P, pulse)
     zero = builder.AddSystem(ConstantVectorSource(np.zeros(task.n)))
     builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(instance))
 
@@ -317,8 +298,10 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     builder.Connect(to_task.get_output_port(), demux.get_input_port())
     builder.ExportOutput(demux.get_output_port(0), "configuration")
     builder.ExportOutput(demux.get_output_port(1), "velocity")
-    builder.ExportOutput(sensor.GetOutputPort("generalized_force"), "generalized_force")
-    builder.ExportOutput(sensor.GetOutputPort("true_generalized_force"), "true_generalized_force")
+    builder.ExportOutput(reading, "generalized_force")
+    builder.ExportOutput(true_force, "true_generalized_force")
+    if sensor is not None:
+        builder.ExportOutput(sensor.GetOutputPort("generalized_force"), "weld_generalized_force")
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
 
     visualizer = None
@@ -333,6 +316,7 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     diagram.set_name(f"scene:{task.name}")
     return SceneHandles(task=task, diagram=diagram, plant=plant, scene_graph=scene_graph, gains=gains,
                         joint_names=tuple(j.name() for j in joints), moving_geometry=moving_geometry,
+                        moving_geometries=tuple(moving_geometries),
                         environment_geometry=env_geometry, sensor=sensor, visualizer=visualizer,
                         offset_W=offset_W, X_WE=X_WE, perm=perm)
 
@@ -342,6 +326,6 @@ def touching_parts(scene: SceneHandles, root_context, min_force: float = 1e-3) -
 
     A part counts when its contact force on the moving part exceeds ``min_force`` (N).
     """
-    ctx = scene.sensor.GetMyContextFromRoot(root_context)
-    _, _, per_part = scene.sensor.contact_wrench(ctx)
+    results = scene.plant.get_contact_results_output_port().Eval(scene.plant.GetMyContextFromRoot(root_context))
+    per_part = part_forces(results, frozenset(scene.moving_geometries), scene.environment_geometry)
     return sorted(name for name, f in per_part.items() if f > min_force)

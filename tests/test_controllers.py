@@ -30,20 +30,25 @@ def corner():
 # ----------------------------------------------------------------------------- units
 
 
-@pytest.mark.parametrize("std", [0.05, [0.0, 0.2, 0.1]])
-def test_force_sensor_noise_is_one_draw_per_reading_in_order(std):
-    """The F/T errors are drawn in blocks, yet reading k gets the k-th draw of the generator (a
-    trial's noise is its seed's, whatever the block size), across block boundaries."""
-    from controllers.base import NOISE_BLOCK, ForceSensorModel
-
-    bias = np.array([0.1, -0.2, 0.3])
-    sensor = ForceSensorModel(bias=bias, std=std, rng=np.random.default_rng([4, 7]))
-    rng = np.random.default_rng([4, 7])
-    forces = np.random.default_rng(0).normal(size=(2 * NOISE_BLOCK + 5, 3))
-    for f in forces:
-        assert np.array_equal(sensor(f), f + bias + rng.standard_normal(3) * np.asarray(std))
-    quiet = ForceSensorModel(bias=bias, std=0.0, rng=np.random.default_rng(1))
-    assert np.array_equal(quiet(forces[0]), forces[0] + bias)
+def test_force_sensor_errors_are_the_bias_and_seeded_noise(corner):
+    """Held still in free space (no contact, no acceleration), the reading is the bias plus white
+    noise of the given deviation per component (none where it is zero), the same for the same
+    seed and another for another."""
+    bias = np.array([0.1, -0.2])
+    runs = [run_trial(corner, constant_policy(Command.stop()), "damping", [0.10, 0.03], ft_bias=bias,
+                      ft_noise_std=std, rng=np.random.default_rng(seed), duration=4.0).f_meas
+            for std in (0.05, [0.0, 0.2]) for seed in ([4, 7], [4, 7], [5, 7])]
+    for k, std in enumerate((np.array([0.05, 0.05]), np.array([0.0, 0.2]))):
+        same, again, other = runs[3 * k:3 * k + 3]
+        assert np.array_equal(same, again) and not np.array_equal(same, other)
+        noise = same - bias
+        assert noise.shape == (200, 2)
+        for i in range(2):
+            if std[i] == 0:
+                assert np.all(noise[:, i] == 0)
+            else:  # 200 samples: the deviation within 25 %, the mean within 4 standard errors
+                assert np.std(noise[:, i]) == pytest.approx(std[i], rel=0.25)
+                assert abs(noise[:, i].mean()) < 4 * std[i] / np.sqrt(200)
 
 
 def test_command_checks_its_spec():
@@ -153,33 +158,3 @@ def test_offset_environment_is_unknown_to_the_robot(corner):
                     [0.03, 0.02], offset_W=offset, duration=4.0, stop_fn=_settled(0.2))
     assert log.contacts == ["floor", "wall"]
     assert log.q[-1] == pytest.approx(offset[:2], abs=1e-4)
-
-
-@pytest.mark.parametrize("mode", ["damping", "stiffness", "hybrid"])
-def test_paired_periods_run_as_one_event_a_period(mode):
-    """The controller's periods run in pairs (one Drake event every two, the plant stepping every
-    two): the run of an executed plan is the same, bit for bit, as with one event a period."""
-    from models.runner import ExecutorPolicy, operators_for
-    from pfplan.executor import Executor
-    from pfplan.plan_io import plan_resolution, read_plan
-    from pfplan.trials import draw_trial
-    from conftest import analysis
-
-    path = TASKS / "chamfer_slot_2d.yaml"
-    task = load_task(path)
-    plan = read_plan(TASKS.parent / "tests" / "data" / "golden" / "chamfer_slot_2d.plan.json", task)
-    an = analysis(str(path), plan_resolution(task, plan))
-    draw = draw_trial(task, 3, 1)
-    logs, executors = [], []
-    for single in (True, False):
-        ex = Executor(an, operators_for(an, plan), mode)
-        logs.append(run_trial(task, ExecutorPolicy(ex), mode, draw.q0, offset_W=draw.offset_W, ft_bias=draw.ft_bias,
-                              ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]),
-                              duration=0.6, single_periods=single))
-        executors.append(ex)
-    one, paired = logs
-    for name in ("t", "q", "f_meas", "f_true", "directions"):
-        assert np.array_equal(getattr(one, name), getattr(paired, name), equal_nan=True), name
-    assert one.states == paired.states and one.outcome == paired.outcome and one.contacts == paired.contacts
-    assert executors[0].sequence == executors[1].sequence
-    assert len(one.t) == 30 and one.states[-1] is not None  # it ran, and the executor identified states

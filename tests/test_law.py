@@ -1,0 +1,172 @@
+"""The control law as one Drake diagram (controllers/law.py): its formulas, the modes' terms, the F/T reading."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+pytest.importorskip("pydrake")
+
+from controllers.law import _memory_value, evaluate, law_diagram, pack, parameter_size, stop_parameters  # noqa: E402
+
+TASKS = Path(__file__).resolve().parents[1] / "tasks"
+DT = 4e-3
+_DIAGRAMS: dict = {}
+
+
+def _law(scales: tuple):
+    if scales not in _DIAGRAMS:
+        _DIAGRAMS[scales] = law_diagram(np.array(scales), DT)
+    return _DIAGRAMS[scales]
+
+
+def _drake_law(scales, parameters, r, q, f, f_last) -> np.ndarray:
+    """The diagram's desired state for these inputs and memory."""
+    law = _law(tuple(scales))
+    ctx = law.CreateDefaultContext()
+    law.GetInputPort("configuration").FixValue(ctx, q)
+    law.GetInputPort("reading").FixValue(ctx, f)
+    law.GetInputPort("parameters").FixValue(ctx, parameters)
+    memory = law.GetSubsystemByName("memory")
+    law.GetMutableSubsystemContext(memory, ctx).get_mutable_abstract_state(0).set_value(_memory_value(r, f_last))
+    assert np.array_equal(law.GetOutputPort("reference").Eval(ctx), r)
+    return law.GetOutputPort("desired_state").Eval(ctx).copy()
+
+
+def _vectors(n, scale=1.0):
+    return st.lists(st.floats(-1.0, 1.0), min_size=n, max_size=n).map(lambda v: scale * np.array(v))
+
+
+@st.composite
+def _cases(draw):
+    n = draw(st.integers(1, 6))
+    scales = draw(st.lists(st.sampled_from([1.0, 0.004, 0.02]), min_size=n, max_size=n))
+    p = pack(n, c=draw(_vectors(n, 0.05)), G=draw(_vectors(n * n, 0.01)), lead=draw(st.sampled_from([0.0, 1e-4, 5e-3])),
+             hold=draw(_vectors(n, 0.01)), m=draw(_vectors(n)), rho=draw(_vectors(n)), nu=draw(_vectors(n)))
+    r, q = draw(_vectors(n, 0.01)), draw(_vectors(n, 0.01))
+    return scales, p, r, q, draw(_vectors(n, 10.0)), draw(_vectors(n, 10.0))
+
+
+@settings(max_examples=40, deadline=None)
+@given(_cases())
+def test_the_diagram_computes_the_documented_law(case):
+    """Whatever the terms (the lead clamped or not, ℓ = 0 included), the C++ diagram gives the
+    module doc's formulas, as numpy computes them, to round-off."""
+    scales, p, r, q, f, f_last = case
+    assert len(p) == parameter_size(len(scales))
+    _, want = evaluate(scales, DT, p, r, q, f, f_last)
+    assert _drake_law(scales, p, r, q, f, f_last) == pytest.approx(want, rel=1e-9, abs=1e-12)
+
+
+def _clamp(r, q, bound, s):
+    """The former Python law's lead clamp: ``r`` moved towards ``q`` until ``|(r − q)∘s| ≤ bound``."""
+    d = (r - q) * s
+    norm = np.sqrt(d @ d)
+    return q + (d * bound / norm if norm > bound else d) / s
+
+
+def _controller(mode, scales, kp):
+    from controllers.registry import CONTROLLERS
+
+    return CONTROLLERS[mode](lambda t, q, f: None, scales, kp, 0.01, force_gain=0.002)
+
+
+SCALES = np.array([1.0, 1.0, 0.02])  # x, z and a turn of L = 2 cm
+KP = 1e4 * SCALES ** 2
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_modes_terms_give_the_former_laws(seed):
+    """With the same reading this step and the last, each mode's terms (controllers/*.py) give the
+    former Python law of one 4 ms period: damping ``v = (s·δ + A f̂)/s``, hybrid ``v = (s·P⊥δ −
+    k_f Bᵀ(F_d − B f̂))/s``, each as ``[clamp(r + v dt), v]``; stiffness ``[q + (K/Kp)(x_d − q), 0]``
+    with ``x_d = clamp(r + speed·δ/s dt)``; stop ``[hold, 0]`` with the reference following ``q``."""
+    from pfplan.bases import orthonormal_basis
+    from controllers.command import Command
+
+    rng = np.random.default_rng(seed)
+    r, q, f = rng.normal(0, 2e-3, 3), rng.normal(0, 2e-3, 3), rng.normal(0, 5.0, 3)
+    delta = rng.normal(size=3)
+    lead = 0.005
+    cmd = Command.damping(delta, 0.01, 0.004)
+    d = np.asarray(cmd.spec.direction)
+    v = (0.01 * d + 0.004 * f) / SCALES
+    want = np.concatenate([_clamp(r + v * DT, q, lead, SCALES), v])
+    got = evaluate(SCALES, DT, _controller("damping", SCALES, KP).terms(cmd.spec), r, q, f, f)[1]
+    assert got == pytest.approx(want, rel=1e-9, abs=1e-15)
+
+    cmd = Command.hybrid([rng.normal(size=3)], 3.0, delta, 0.01)
+    B = orthonormal_basis(cmd.spec.force_basis, 3)
+    d = np.asarray(cmd.spec.velocity_direction)
+    v = (0.01 * (d - B.T @ (B @ d)) - 0.002 * (B.T @ (3.0 - B @ f))) / SCALES
+    want = np.concatenate([_clamp(r + v * DT, q, lead, SCALES), v])
+    got = evaluate(SCALES, DT, _controller("hybrid", SCALES, KP).terms(cmd.spec), r, q, f, f)[1]
+    assert got == pytest.approx(want, rel=1e-9, abs=1e-15)
+
+    cmd = Command.stiffness(delta, 500.0, 0.002)
+    d = np.asarray(cmd.spec.direction)
+    x_d = _clamp(r + 0.01 * d / SCALES * DT, q, 0.002, SCALES)
+    want = np.concatenate([q + 500.0 / (KP / SCALES ** 2) * (x_d - q), np.zeros(3)])
+    got = evaluate(SCALES, DT, _controller("stiffness", SCALES, KP).terms(cmd.spec), r, q, f, f)[1]
+    assert got == pytest.approx(want, rel=1e-9, abs=1e-15)
+
+    hold = rng.normal(0, 1e-3, 3)
+    r_new, got = evaluate(SCALES, DT, stop_parameters(hold), r, q, f, f)
+    assert np.array_equal(r_new, q) and np.array_equal(got, np.concatenate([hold, np.zeros(3)]))
+
+
+@pytest.mark.parametrize("name", ["block_corner_2d", "peg_hole_ry"])
+def test_the_drake_reading_is_the_weld_reaction(name):
+    """The F/T reading built from Drake's ports (contact forces, minus the part's inertial load) is the
+    weld's reaction mapped in Python (models.ft_sensor.ForceTorqueSensor), step by step, while the
+    part is driven into contact, accelerating and pressing: on translations exactly; with a turn, the
+    torque exactly, while the weld's translations then differ from the contact force by up to 2 N
+    under 120 N pressing (our reading stays within 1.6 N of it; not traced: the reaction wrench is
+    expressed in the part's frame of the step's start, the weld map rotates it by the pose after)."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import TrajectorySource
+    from pydrake.trajectories import PiecewisePolynomial
+
+    from models.scene import TIME_STEP, build_scene
+    from pfplan.spec import load_task
+
+    task = load_task(TASKS / f"{name}.yaml")
+    scene = build_scene(task, weld_sensor=True)
+    q0 = np.asarray(task.start.configuration, float)
+    down = np.zeros(task.n)
+    down[task.dofs.index("y" if "y" in task.dofs else "z")] = -1.0
+    if "ry" in task.dofs:
+        down[task.dofs.index("ry")] = 0.05
+    times = np.array([0.0, 0.5, 1.0])
+    targets = np.column_stack([np.concatenate([q0, np.zeros(task.n)]),
+                               np.concatenate([q0 + 0.05 * down, np.zeros(task.n)]),
+                               np.concatenate([q0 + 0.05 * down, np.zeros(task.n)])])
+    builder = DiagramBuilder()
+    sub = builder.AddSystem(scene.diagram)
+    source = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, targets)))
+    builder.Connect(source.get_output_port(), sub.GetInputPort("desired_state"))
+    sim = Simulator(builder.Build())
+    scene.set_configuration(sim.get_mutable_context(), q0)
+    ctx = sub.GetMyContextFromRoot(sim.get_context())
+    ours, weld, true = [], [], []
+    for k in range(1, 200):
+        sim.AdvanceTo(k * TIME_STEP)
+        for out, port in ((ours, "generalized_force"), (weld, "weld_generalized_force"), (true, "true_generalized_force")):
+            out.append(sub.GetOutputPort(port).Eval(ctx).copy())
+    ours, weld, true = np.array(ours), np.array(weld), np.array(true)
+    touching = np.abs(true).max(axis=1) > 0
+    assert touching.sum() > 20  # it pressed for a while
+    # free (accelerating, decelerating): the inertial loads agree (to 2 % of the largest with a turn)
+    free_scale = 0.02 * np.abs(weld[~touching]).max() if any(task.rotational) else 1e-9
+    assert ours[~touching] == pytest.approx(weld[~touching], rel=1e-6, abs=free_scale)
+    if not any(task.rotational):
+        assert ours == pytest.approx(weld, rel=1e-9, abs=1e-9)
+    else:
+        turn = np.array(task.rotational)
+        assert ours[:, turn] == pytest.approx(weld[:, turn], rel=1e-9, abs=1e-9)
+        assert np.abs(ours - weld)[:, ~turn].max() <= 0.02 * np.abs(true).max()
