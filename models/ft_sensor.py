@@ -255,7 +255,7 @@ def add_force_outputs(builder, plant: MultibodyPlant, instance, task: Task, P: n
     contact = builder.AddSystem(MatrixGain(to_scaled))
     contact.set_name("contact_force")
     builder.Connect(plant.get_generalized_contact_forces_output_port(instance), contact.get_input_port())
-    from models.scene import scaled_inertia
+    from models.servo import scaled_inertia
 
     load = scaled_inertia(task, part_only=True) * scale ** 2  # dof units: kg, or kg m^2 on a rotation
     inertial = builder.AddSystem(MatrixGain(-load[:, None] * to_scaled))
