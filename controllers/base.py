@@ -37,10 +37,11 @@ VELOCITY_LEAD = 0.005
 class CommandController(LeafSystem):
     """Base of the mode controllers: the policy's side of the loop, at :data:`DECISION_PERIOD`.
 
-    Inputs: ``configuration`` (n, the measured pose ``q``), ``reading`` (n, the F/T reading given
-    to the policy, scaled) and ``reference`` (n, the law's reference ``r``, held by a verdict).
-    Output: ``parameters``, the law's terms (:mod:`controllers.law`), a state output (no Python
-    runs to evaluate it), for the law diagram's ``parameters`` input.
+    Input: ``observation`` (3n): ``[q, f, r]``, the measured pose, the F/T reading given to the
+    policy (scaled) and the law's reference (held by a verdict), one port so that a decision reads
+    its inputs in one call (:func:`observation_input`). Output: ``parameters``, the law's terms
+    (:mod:`controllers.law`), a state output (no Python runs to evaluate it), for the law
+    diagram's ``parameters`` input.
 
     State: ``parameters`` and ``status`` ``[holding, command]`` (also an output, for logs); the
     command is an index into the controller's table of the :class:`Command` objects the policy has
@@ -48,6 +49,9 @@ class CommandController(LeafSystem):
     update calls the policy and writes the state only when something changed. Drake computes it
     after the unrestricted updates due at the same time (the plant's step, the law's memory): a
     decision at a time the plant steps reads the stepped state, and the step took the terms before.
+    The decision keeps its own copy of ``status`` (it writes every change, and :meth:`reset`
+    sets both), so it reads no state from the context: one controller serves one simulation at a
+    time.
 
     Parameters
     ----------
@@ -75,13 +79,12 @@ class CommandController(LeafSystem):
         self._lead = float(velocity_lead)
         n = self._n = len(self._scales)
         q0 = np.zeros(n) if q0 is None else np.asarray(q0, float)
-        self.configuration_port = self.DeclareVectorInputPort("configuration", n)
-        self.reading_port = self.DeclareVectorInputPort("reading", n)
-        self.reference_port = self.DeclareVectorInputPort("reference", n)
+        self.observation_port = self.DeclareVectorInputPort("observation", 3 * n)
         self._commands: list[Command] = [Command.stop()]  #: the policy's commands in turn; ``status`` indexes it
         self._terms: dict = {}  #: memo of :meth:`terms`, by spec
         self._parameters = self.DeclareDiscreteState(stop_parameters(q0))
         self._status = self.DeclareDiscreteState([1.0, 0.0])
+        self._status_now = [1.0, 0]  #: the decision's copy of ``status``: [holding, command index]
         self.DeclarePeriodicDiscreteUpdateEvent(float(period), 0.0, self._decide)
         self.DeclareStateOutputPort("parameters", self._parameters)
         self.DeclareStateOutputPort("status", self._status)
@@ -93,6 +96,7 @@ class CommandController(LeafSystem):
         """Set the controller's state for a start at ``q0`` (stopped, holding ``q0``)."""
         context.get_mutable_discrete_state(self._parameters).SetFromVector(stop_parameters(np.asarray(q0, float)))
         context.get_mutable_discrete_state(self._status).SetFromVector([1.0, 0.0])
+        self._status_now = [1.0, 0]
 
     @property
     def commands(self) -> list:
@@ -129,12 +133,13 @@ class CommandController(LeafSystem):
     # ------------------------------------------------------------------ Drake callback
     def _decide(self, context, discrete_state) -> None:
         """One decision at the context's time: the policy's command, and the law's terms when they change."""
-        q = self.configuration_port.Eval(context).copy()
-        f = self.reading_port.Eval(context).copy()
-        holding, index = context.get_discrete_state(self._status).get_value().tolist()
-        index = int(index)
+        n = self._n
+        observed = self.observation_port.Eval(context)
+        q, f = observed[:n].copy(), observed[n:2 * n].copy()
+        holding, index = self._status_now
         prev = self._commands[index]
-        cmd = self._policy(context.get_time(), q, f)
+        t = context.get_time()
+        cmd = self._policy(t, q, f)
         if cmd is not prev:
             if not isinstance(cmd, Command):
                 raise TypeError(f"policy must return a Command, got {type(cmd).__name__}")
@@ -144,7 +149,7 @@ class CommandController(LeafSystem):
             if holding < 0.5:
                 # a plain stop holds the measured pose; a verdict holds the reference, so a part
                 # pressed into its goal stays pressed (and its true contacts can be checked)
-                hold = self.reference_port.Eval(context).copy() if cmd.outcome is not None else q
+                hold = observed[2 * n:].copy() if cmd.outcome is not None else q
                 discrete_state.set_value(self._parameters, stop_parameters(hold))
                 holding = 1.0
         else:
@@ -154,9 +159,22 @@ class CommandController(LeafSystem):
             if holding > 0.5 or cmd.spec is not prev.spec:
                 discrete_state.set_value(self._parameters, self.terms(cmd.spec))
             holding = 0.0
-        status = [holding, float(index)]
-        if status != context.get_discrete_state(self._status).get_value().tolist():
-            discrete_state.set_value(self._status, status)
-        if self.watch is not None and self.watch(context.get_time(), q, f, cmd):
+        if [holding, index] != self._status_now:
+            self._status_now = [holding, index]
+            discrete_state.set_value(self._status, [holding, float(index)])
+        if self.watch is not None and self.watch(t, q, f, cmd):
             return EventStatus.ReachedTermination(self, "the run ended")
         return EventStatus.Succeeded()
+
+
+def observation_input(builder, controller: CommandController, configuration, reading, reference) -> None:
+    """Connect ``[q, f, r]`` (three output ports of n each) to the controller's ``observation``
+    input, through a ``Multiplexer`` (C++, evaluated only when a decision reads it)."""
+    from pydrake.systems.primitives import Multiplexer
+
+    n = controller._n
+    mux = builder.AddSystem(Multiplexer([n, n, n]))
+    mux.set_name("observation")
+    for i, port in enumerate((configuration, reading, reference)):
+        builder.Connect(port, mux.get_input_port(i))
+    builder.Connect(mux.get_output_port(), controller.observation_port)

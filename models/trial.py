@@ -23,7 +23,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.common import RandomDistribution, RandomGenerator
 from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, MatrixGain, RandomSource
 
-from controllers.base import DECISION_PERIOD, PERIOD
+from controllers.base import DECISION_PERIOD, PERIOD, observation_input
 from controllers.command import Command, Policy
 from controllers.law import law_diagram, set_reference
 from controllers.registry import CONTROLLERS
@@ -170,11 +170,10 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     builder.AddSystem(controller)
     reading, noise = add_reading(builder, sub.GetOutputPort("generalized_force"),
                                  np.zeros(n) if ft_bias is None else ft_bias, ft_noise_std, n)
-    for port in (law.GetInputPort("configuration"), controller.configuration_port):
-        builder.Connect(sub.GetOutputPort("configuration"), port)
-    for port in (law.GetInputPort("reading"), controller.reading_port):
-        builder.Connect(reading.get_output_port(), port)
-    builder.Connect(law.GetOutputPort("reference"), controller.reference_port)
+    builder.Connect(sub.GetOutputPort("configuration"), law.GetInputPort("configuration"))
+    builder.Connect(reading.get_output_port(), law.GetInputPort("reading"))
+    observation_input(builder, controller, sub.GetOutputPort("configuration"), reading.get_output_port(),
+                      law.GetOutputPort("reference"))
     builder.Connect(controller.GetOutputPort("parameters"), law.GetInputPort("parameters"))
     builder.Connect(law.GetOutputPort("desired_state"), sub.GetInputPort("desired_state"))
     # published at the end of each step: the context the next step's updates are computed from
@@ -212,11 +211,12 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
 
     def watch(t: float, q: np.ndarray, f: np.ndarray, cmd: Command) -> bool:
         """At each decision: whether the run ends (a verdict, ``stop_fn``, a fault)."""
-        if not (np.isfinite(q).all() and np.isfinite(f).all()):
-            ended["fault"] = f"diverged at t = {t:.2f} s (non-finite pose or force)"
-            return True
-        out = (q < low) | (q > high)
-        if out.any():
+        inside = ((q >= low) & (q <= high)).all()  # False on a NaN too
+        if not (inside and np.isfinite(f).all()):
+            if not (np.isfinite(q).all() and np.isfinite(f).all()):
+                ended["fault"] = f"diverged at t = {t:.2f} s (non-finite pose or force)"
+                return True
+            out = (q < low) | (q > high)
             i = int(np.argmax(out))
             ended["fault"] = (f"left the workspace at t = {t:.2f} s ({task.dofs[i]} = {q[i]:.4g}, workspace "
                               f"[{ws[i, 0]:g}, {ws[i, 1]:g}])")
