@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -22,6 +24,12 @@ def getvector(value, dim: int | None = None, name: str = "value") -> np.ndarray:
     ValueError
         ``"<name>: expected shape (dim,), got (k,)"``.
     """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (dim,):
+        # the run-time path (a measured pose or force, 100 times a second): numpy's reductions
+        # cost more than the check on so few numbers
+        if not all(map(math.isfinite, value.tolist())):
+            raise ValueError(f"{name}: expected finite numbers, got {value.tolist()}")
+        return value
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
         arr = arr.reshape(1)

@@ -35,7 +35,7 @@ class Directions:
 
     def nearest(self, v: np.ndarray) -> np.ndarray:
         """Index of the direction nearest to each row of ``v`` (any length, non-zero)."""
-        v = np.atleast_2d(v)
+        v = v[None] if type(v) is np.ndarray and v.ndim == 1 else np.atleast_2d(v)
         return np.argmax(v @ self.vectors.T, axis=1)
 
     def angles_deg(self) -> np.ndarray:

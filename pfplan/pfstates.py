@@ -23,6 +23,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 from scipy import ndimage
 
@@ -226,7 +228,7 @@ class Partition:
             sp = self.sp_of(q_hat)
         if sp is None:
             return None
-        mag = float(np.linalg.norm(f_hat))
+        mag = math.sqrt(f_hat.dot(f_hat))  # np.linalg.norm's own sum and root, without its dispatch
         if mag <= self.task.uncertainty.force_magnitude:
             return self.states[self.null_of[sp]]
         j = int(self.dirs.nearest(f_hat / mag)[0])
