@@ -21,7 +21,8 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.common import RandomDistribution, RandomGenerator
-from pydrake.systems.primitives import Adder, ConstantVectorSource, LogVectorOutput, MatrixGain, RandomSource
+from pydrake.systems.primitives import (Adder, ConstantVectorSource, LogVectorOutput, MatrixGain, Multiplexer,
+                                        RandomSource)
 
 from controllers.base import DECISION_PERIOD, PERIOD, observation_input
 from controllers.command import Command, Policy
@@ -180,7 +181,13 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     desired_sink = LogVectorOutput(law.GetOutputPort("desired_state"), builder, TIME_STEP) if record_desired else None
     ports = (sub.GetOutputPort("configuration"), sub.GetOutputPort("true_generalized_force"), reading.get_output_port(),
              controller.GetOutputPort("status"))
-    sinks = [LogVectorOutput(port, builder, LOG_PERIOD) for port in ports]
+    # one sink for the four (one periodic event instead of four), split again after the run
+    widths = [port.size() for port in ports]
+    logged = builder.AddSystem(Multiplexer(widths))
+    logged.set_name("logged")
+    for i, port in enumerate(ports):
+        builder.Connect(port, logged.get_input_port(i))
+    sink = LogVectorOutput(logged.get_output_port(), builder, LOG_PERIOD)
     diagram = builder.Build()
 
     simulator = Simulator(diagram)
@@ -267,12 +274,13 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
         scene.visualizer.PublishRecording()
         save_static_html(meshcat, record)
 
-    rows = [sink.FindLog(root) for sink in sinks]
-    times = rows[0].sample_times()
+    found = sink.FindLog(root)
+    times, data = found.sample_times(), found.data()
+    split = np.cumsum(widths)[:-1]
     # a sample at the time a decision ended the run was taken before that time's updates: replaced
     # by the state the run ended in
     keep = (times > LOG_PERIOD / 2) & (times < t - 1e-9 if early else times <= t + 1e-9)
-    t_log, (q_log, ft_log, fm_log, index_log) = times[keep], [r.data().T[keep] for r in rows]
+    t_log, (q_log, ft_log, fm_log, index_log) = times[keep], [x.T[keep] for x in np.split(data, split)]
     if fault is None and (not len(t_log) or t_log[-1] < t - 1e-9):
         t_log = np.append(t_log, t)
         q_log, ft_log, fm_log, index_log = (np.vstack([x, port.Eval(port_context(port)).reshape(1, -1)])
