@@ -1,0 +1,76 @@
+"""The executor's run-time shortcuts give numpy's values bit for bit (issue 11, item 7).
+
+At each decision the executor checks and measures one pose and one force; the shortcuts skip
+numpy's per-call dispatch (``getvector``'s check on a float vector, the force's norm as
+``math.sqrt`` of the same dot product, ``Directions.nearest`` on one vector). Each is compared here
+with the numpy expression it replaced, on random vectors, NaN and infinities included.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from pfplan.arrays import getvector
+from pfplan.directions import Directions, sphere
+
+FLOATS = st.floats(allow_nan=True, allow_infinity=True, width=64)
+FINITE = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinity=False, width=64)
+
+
+def _slow_getvector(value, dim, name):
+    """``getvector`` as it was before its fast path: numpy's conversion and reductions."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = arr.reshape(1)
+    if arr.ndim != 1:
+        raise ValueError(f"{name}: expected a vector, got shape {arr.shape}")
+    if dim is not None and arr.shape[0] != dim:
+        raise ValueError(f"{name}: expected shape ({dim},), got ({arr.shape[0]},)")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name}: expected finite numbers, got {arr.tolist()}")
+    return arr
+
+
+def _outcome(fn, *args):
+    try:
+        return "ok", fn(*args).tolist()
+    except ValueError as exc:
+        return "error", str(exc)
+
+
+@settings(max_examples=300, deadline=None)
+@given(arrays(np.float64, st.integers(1, 6), elements=FLOATS), st.integers(1, 6))
+def test_getvector_fast_path_equals_numpy(value, dim):
+    assert _outcome(getvector, value, dim, "measured force") == _outcome(_slow_getvector, value, dim,
+                                                                         "measured force")
+
+
+def test_getvector_fast_path_refuses_a_nan_in_one_line():
+    with pytest.raises(ValueError, match=r"^measured configuration: expected finite numbers, got \[0.0, nan\]$"):
+        getvector(np.array([0.0, np.nan]), 2, "measured configuration")
+
+
+@settings(max_examples=500, deadline=None)
+@given(arrays(np.float64, st.integers(1, 6), elements=FINITE))
+def test_norm_as_sqrt_of_dot_is_numpy_norm_bit_for_bit(f):
+    assert math.sqrt(f.dot(f)) == float(np.linalg.norm(f))
+
+
+@pytest.mark.parametrize("n", [2, 3, 6])
+def test_nearest_of_one_vector_is_the_old_expression(n):
+    dirs: Directions = sphere(n, 400 if n == 6 else 64)
+    rng = np.random.default_rng(5)
+    v = rng.standard_normal((200, n))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    for row in v:
+        got = dirs.nearest(row)
+        assert got.shape == (1,)
+        assert int(got[0]) == int(np.argmax(np.atleast_2d(row) @ dirs.vectors.T, axis=1)[0])
+        assert int(got[0]) == int(np.argmax(dirs.vectors @ row))  # the best cosine
+    assert np.array_equal(dirs.nearest(v[:3]), np.argmax(v[:3] @ dirs.vectors.T, axis=1))  # rows unchanged
