@@ -134,8 +134,8 @@ class CommandController(LeafSystem):
     def _decide(self, context, discrete_state) -> None:
         """One decision at the context's time: the policy's command, and the law's terms when they change."""
         n = self._n
-        observed = self.observation_port.Eval(context)
-        q, f = observed[:n].copy(), observed[n:2 * n].copy()
+        observed = self.observation_port.Eval(context)  # a new array at each call
+        q, f = observed[:n], observed[n:2 * n]
         holding, index = self._status_now
         prev = self._commands[index]
         t = context.get_time()

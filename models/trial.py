@@ -12,6 +12,7 @@ every :data:`LOG_PERIOD`.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -215,11 +216,14 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     ws = np.asarray(task.workspace, float)
     margin = WORKSPACE_MARGIN * np.asarray(task.uncertainty.position, float)
     low, high = ws[:, 0] - margin, ws[:, 1] + margin
+    low_list, high_list = low.tolist(), high.tolist()
 
     def watch(t: float, q: np.ndarray, f: np.ndarray, cmd: Command) -> bool:
         """At each decision: whether the run ends (a verdict, ``stop_fn``, a fault)."""
-        inside = ((q >= low) & (q <= high)).all()  # False on a NaN too
-        if not (inside and np.isfinite(f).all()):
+        # the common path in Python numbers (numpy's per-call cost exceeds the work on n numbers);
+        # a comparison with NaN is False, so a non-finite pose is not inside
+        inside = all(a <= x <= b for a, x, b in zip(low_list, q.tolist(), high_list))
+        if not (inside and all(map(math.isfinite, f.tolist()))):
             if not (np.isfinite(q).all() and np.isfinite(f).all()):
                 ended["fault"] = f"diverged at t = {t:.2f} s (non-finite pose or force)"
                 return True
