@@ -58,7 +58,7 @@ def run(target: BaselineTarget, mode: str, draw, duration: float, record_desired
     """One run of the mode's policy on the draw (``record_desired``: :func:`models.trial.run_trial`)."""
     return run_trial(target.task, policy_for(target, mode, draw.q0), mode, draw.q0, X_WE=draw.X_WE,
                      ft_bias=draw.ft_bias, ft_noise_std=draw.ft_noise_std,
-                     rng=np.random.default_rng([draw.index, 7]), duration=duration, record_desired=record_desired)
+                     rng=draw.noise_rng(), duration=duration, record_desired=record_desired)
 
 
 def main(argv=None) -> int:

@@ -122,7 +122,7 @@ def _push(draw: TrialDraw):
 
 def _simulate(an: "Analysis | BaselineTarget", policy, mode: str, draw: TrialDraw) -> TrialLog:
     return run_trial(an.task, policy, mode, draw.q0, offset_W=draw.offset_W, X_WE=draw.X_WE, ft_bias=draw.ft_bias,
-                     ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]), push=_push(draw),
+                     ft_noise_std=draw.ft_noise_std, rng=draw.noise_rng(), push=_push(draw),
                      policy_period=BASELINE_PERIOD)
 
 

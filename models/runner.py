@@ -84,7 +84,7 @@ def run_one(an: Analysis, ops: Operators, mode: str, draw: TrialDraw, meshcat=No
     ex = Executor(an, ops.copy(), mode)
     policy = ExecutorPolicy(ex)
     log = run_trial(task, policy, mode, draw.q0, offset_W=draw.offset_W, X_WE=draw.X_WE, ft_bias=draw.ft_bias,
-                    ft_noise_std=draw.ft_noise_std, rng=np.random.default_rng([draw.index, 7]),
+                    ft_noise_std=draw.ft_noise_std, rng=draw.noise_rng(),
                     meshcat=meshcat, record=record, state_names=an.partition.names, realtime=realtime,
                     push=push_of(draw), record_desired=record_desired)
     if log.fault is not None:

@@ -66,6 +66,12 @@ class TrialDraw:
     #: (4, 4) the environment's true pose (:func:`environment_pose`) when the task has a
     #: rotational dof; None: the translation ``offset_W`` alone
     X_WE: np.ndarray | None = None
+    seed: int = 0  #: the run's seed (:func:`draw_trial`)
+
+    def noise_rng(self) -> np.random.Generator:
+        """The source of the trial's F/T noise seed: ``default_rng([seed, index, 7])``, so that the
+        noise, like every other draw, changes with the run's seed and is the same whatever the jobs."""
+        return np.random.default_rng([self.seed, self.index, 7])
 
 
 def draw_trial(task: Task, seed: int, index: int, push: float = 0.0, offset_scale: float = 1.0) -> TrialDraw:
@@ -94,7 +100,7 @@ def draw_trial(task: Task, seed: int, index: int, push: float = 0.0, offset_scal
     return TrialDraw(index=index, q0=q0, offset=offset, offset_W=offset_W, ft_bias=b,
                      ft_noise_std=NOISE_FRACTION * um, push_newtons=float(push), push_time=push_time,
                      push_direction_W=u,
-                     X_WE=environment_pose(task, offset) if any(task.rotational) else None)
+                     X_WE=environment_pose(task, offset) if any(task.rotational) else None, seed=int(seed))
 
 
 def rotation_centre(task: Task) -> np.ndarray:

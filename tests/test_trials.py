@@ -24,6 +24,16 @@ def test_draws_are_reproducible_and_inside_the_stated_uncertainty():
     assert np.all(bias <= BIAS_FRACTION * task.uncertainty.force_magnitude + 1e-12)
 
 
+def test_the_noise_seed_follows_the_runs_seed_and_the_trial():
+    """The F/T noise, like every other draw, changes with the user's seed (it once depended on the
+    trial's index alone) and is the same for the same seed and trial (the modes' pairing)."""
+    task = load_task(ROOT / "tasks" / "peg_hole_2d.yaml")
+    first = lambda seed, i: int(draw_trial(task, seed, i).noise_rng().integers(2 ** 32))  # noqa: E731
+    assert first(5, 0) == first(5, 0)
+    assert first(5, 0) != first(6, 0)
+    assert first(5, 0) != first(5, 1)
+
+
 def test_summary_counts_failures_by_reason():
     task = load_task(ROOT / "tasks" / "block_corner_2d.yaml")
     recs = [{"success": True, "reason": None, "time": 1.0, "peak_force": 5.0, "replans": 0, "sim_time": 1.0,
