@@ -24,17 +24,9 @@ FINITE = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False, allow_infinit
 
 
 def _slow_getvector(value, dim, name):
-    """``getvector`` as it was before its fast path: numpy's conversion and reductions."""
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim == 0:
-        arr = arr.reshape(1)
-    if arr.ndim != 1:
-        raise ValueError(f"{name}: expected a vector, got shape {arr.shape}")
-    if dim is not None and arr.shape[0] != dim:
-        raise ValueError(f"{name}: expected shape ({dim},), got ({arr.shape[0]},)")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: expected finite numbers, got {arr.tolist()}")
-    return arr
+    """``getvector`` by its general path (numpy's conversion and reductions): a list is not an array,
+    so the run-time shortcut does not apply."""
+    return getvector(list(value), dim, name)
 
 
 def _outcome(fn, *args):

@@ -153,13 +153,20 @@ def test_a_goal_region_in_six_dofs_holds_every_configuration_its_hypotheses_allo
 
 @pytest.mark.slow
 def test_the_cube_in_the_corner_plans_soundly_from_the_cli(tmp_path, capsys):
+    _plans_soundly_from_the_cli(CUBE, tmp_path, capsys)
+
+
+def _plans_soundly_from_the_cli(path, tmp_path, capsys):
+    """``pfplan plan`` writes a plan with states by the on-demand method, and the analysis of the same
+    task has a sound solution: ``(analysis, solution)``."""
     out = tmp_path / "p.json"
-    assert cli.main(["plan", str(CUBE), "-o", str(out), "--no-cache"]) == 0
+    assert cli.main(["plan", str(path), "-o", str(out), "--no-cache"]) == 0
     assert "method: on-demand" in capsys.readouterr().out
-    doc = json.loads(out.read_text())
-    assert doc["solution"]["states"]
-    an = analyse(load_task(CUBE))
-    assert soundness(an.space, solve(an)) == []
+    assert json.loads(out.read_text())["solution"]["states"]
+    an = analyse(load_task(path))
+    sol = solve(an)
+    assert soundness(an.space, sol) == []
+    return an, sol
 
 
 def test_the_reduced_cube_draws_no_workspace_warning(planned):
@@ -189,15 +196,7 @@ def test_the_peg_in_the_hole_plans_soundly_from_the_cli_with_its_goal_region(tmp
     states all touch the floor, with every configuration their hypotheses allow inside the region."""
     from pfplan.on_demand.six_dof_goals import region_allows
 
-    peg = ROOT / "tasks" / "peg_hole_6dof.yaml"
-    out = tmp_path / "p.json"
-    assert cli.main(["plan", str(peg), "-o", str(out), "--no-cache"]) == 0
-    assert "method: on-demand" in capsys.readouterr().out
-    doc = json.loads(out.read_text())
-    assert doc["solution"]["states"]
-    an = analyse(load_task(peg))
-    sol = solve(an)
-    assert soundness(an.space, sol) == []
+    an, sol = _plans_soundly_from_the_cli(ROOT / "tasks" / "peg_hole_6dof.yaml", tmp_path, capsys)
     cs, part = an.cs, an.partition
     region = np.asarray(an.task.goal.region)
     goals = [s for s in part.states if s.goal]
