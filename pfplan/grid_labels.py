@@ -52,22 +52,23 @@ def grid_labels(cs: ContactSpace, origin: np.ndarray, cell: np.ndarray, shape: t
 def _first_within(x: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Per value of ``p`` (m,), the number of ``x`` (sorted, (L,)) with ``x - p < -1`` (rounded): the first
     index where ``x - p >= -1``."""
-    k = np.searchsorted(x, p - 1.0, side="left")
-    while True:  # the search is off by rounding only (a step, or none); each step moves towards the end
-        down = (k > 0) & ~(x[np.maximum(k - 1, 0)] - p < -1.0)
-        up = (k < len(x)) & (x[np.minimum(k, len(x) - 1)] - p < -1.0)
-        if not (down.any() or up.any()):
-            return k
-        k = k - down + up
+    return _count_leading(x, p, np.searchsorted(x, p - 1.0, side="left"), lambda d: d < -1.0)
 
 
 def _end_within(x: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Per value of ``p`` (m,), the number of ``x`` (sorted, (L,)) with ``x - p <= 1`` (rounded): one past
     the last index where it holds."""
-    k = np.searchsorted(x, p + 1.0, side="right")
+    return _count_leading(x, p, np.searchsorted(x, p + 1.0, side="right"), lambda d: d <= 1.0)
+
+
+def _count_leading(x: np.ndarray, p: np.ndarray, k: np.ndarray, holds) -> np.ndarray:
+    """Per value of ``p``, the number of leading ``x`` for which ``holds(x - p)`` (rounded; it holds for
+    a prefix of the sorted ``x``), from the guess ``k`` of a search on the unrounded bound: the search is
+    off by rounding only (a step, or none), and each step moves towards the count."""
+    last = len(x) - 1
     while True:
-        down = (k > 0) & ~(x[np.maximum(k - 1, 0)] - p <= 1.0)
-        up = (k < len(x)) & (x[np.minimum(k, len(x) - 1)] - p <= 1.0)
+        down = (k > 0) & ~holds(x[np.maximum(k - 1, 0)] - p)
+        up = (k <= last) & holds(x[np.minimum(k, last)] - p)
         if not (down.any() or up.any()):
             return k
         k = k - down + up
