@@ -41,3 +41,13 @@ def getvector(value, dim: int | None = None, name: str = "value") -> np.ndarray:
         raise ValueError(f"{name}: expected finite numbers, got {arr.tolist()}")
     return arr
 
+
+
+def norm(v: np.ndarray) -> float:
+    """``np.linalg.norm`` of a float vector, the same bits (the root of its dot product with itself),
+    without numpy's dispatch: for the run-time paths that take it at every decision.
+
+    >>> norm(np.array([3.0, 4.0]))
+    5.0
+    """
+    return math.sqrt(v.dot(v))

@@ -27,12 +27,12 @@ Steps 1–2 are :mod:`pfplan.boundary_search`; the result is a :class:`~pfplan.c
 
 from __future__ import annotations
 
-import math
 import string
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from pfplan.arrays import norm
 from pfplan.boundary_search import bisect_segments, classify_grid, reach_box
 from pfplan.contact_space import FREE, ContactSpace, Hypothesis, Surface
 from pfplan.errors import GeometryError
@@ -158,7 +158,7 @@ def build_contact_space(task: Task, resolution: float | None = None,
             if len(pairs) != 1 or None in pairs:
                 continue
             n_W = mean_rows([c.n_W for c in contacts])
-            size = math.sqrt(n_W.dot(n_W))  # np.linalg.norm of a vector, without its checks
+            size = norm(n_W)
             if size < 1e-9:
                 continue
             p_W = mean_rows([c.p_W for c in contacts])

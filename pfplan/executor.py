@@ -47,11 +47,11 @@ A run that ends without an outcome has timed out; the trial runner says so.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from pfplan.arrays import norm
 from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
 from pfplan.goal_distance import goal_directions
@@ -279,8 +279,7 @@ class Executor:
         above U_M the F/T bias can turn a light reading's direction past U_phi (a part sliding
         along a wall then reads as pressed into the goal corner), and success is the one
         decision that cannot be taken back."""
-        f = np.asarray(f_hat, dtype=float)
-        return math.sqrt(f.dot(f)) >= GOAL_FORCE * self.an.task.uncertainty.force_magnitude  # np.linalg.norm's arithmetic
+        return norm(np.asarray(f_hat, dtype=float)) >= GOAL_FORCE * self.an.task.uncertainty.force_magnitude
 
     def _settled(self, before: tuple[float, np.ndarray] | None, t: float, q_hat: np.ndarray) -> bool:
         """Whether the part rests on the contacts of the goal state it is in: since the last

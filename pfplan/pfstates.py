@@ -24,12 +24,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
-import math
-
 import numpy as np
 from scipy import ndimage
 
-from pfplan.arrays import getvector
+from pfplan.arrays import getvector, norm
 from pfplan.cones import angle_to_cone, angle_to_cone_all
 from pfplan.contact_space import CellLattice, ContactSpace
 from pfplan.directions import Directions, candidate_directions
@@ -230,7 +228,7 @@ class Partition:
             sp = self.sp_of(q_hat)
         if sp is None:
             return None
-        mag = math.sqrt(f_hat.dot(f_hat))  # np.linalg.norm's own sum and root, without its dispatch
+        mag = norm(f_hat)
         if mag <= self.task.uncertainty.force_magnitude:
             return self.states[self.null_of[sp]]
         j = int(self.dirs.nearest(f_hat / mag)[0])

@@ -1,14 +1,12 @@
 """The executor's run-time shortcuts give numpy's values bit for bit (issue 11, item 7).
 
 At each decision the executor checks and measures one pose and one force; the shortcuts skip
-numpy's per-call dispatch (``getvector``'s check on a float vector, the force's norm as
-``math.sqrt`` of the same dot product, ``Directions.nearest`` on one vector). Each is compared here
+numpy's per-call dispatch (``getvector``'s check on a float vector, the force's norm
+(:func:`pfplan.arrays.norm`), ``Directions.nearest`` on one vector). Each is compared here
 with the numpy expression it replaced, on random vectors, NaN and infinities included.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
@@ -16,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from pfplan.arrays import getvector
+from pfplan.arrays import getvector, norm
 from pfplan.directions import Directions, sphere
 
 FLOATS = st.floats(allow_nan=True, allow_infinity=True, width=64)
@@ -50,8 +48,8 @@ def test_getvector_fast_path_refuses_a_nan_in_one_line():
 
 @settings(max_examples=500, deadline=None)
 @given(arrays(np.float64, st.integers(1, 6), elements=FINITE))
-def test_norm_as_sqrt_of_dot_is_numpy_norm_bit_for_bit(f):
-    assert math.sqrt(f.dot(f)) == float(np.linalg.norm(f))
+def test_norm_is_numpy_norm_bit_for_bit(f):
+    assert norm(f) == float(np.linalg.norm(f))
 
 
 @pytest.mark.parametrize("n", [2, 3, 6])
