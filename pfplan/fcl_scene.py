@@ -71,7 +71,7 @@ class Scene:
 
     def __post_init__(self):
         self._bool_request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
-        # an environment piece's support feature along a contact normal, by (part, piece, normal bytes):
+        # an environment part's support feature along a contact normal, by (part, normal bytes):
         # box contacts meet the same few normals again and again (:meth:`contacts`)
         self._env_support: dict = {}
         self._axes = None
@@ -293,7 +293,8 @@ class Scene:
 
         FCL's normal points from the first object (moving) to the second; it is flipped here
         so that it points out of the environment, onto the moving part (DESIGN.md §2). The
-        features are the support features along the normal (:func:`pfplan.features.contact_features`),
+        features are the support features along the normal (``Polytope.support`` of each side, the moving
+        part's along the normal turned into its frame),
         for a mesh found on the piece touched and named as the part's features.
         """
         from pfplan.features import MOVING, PiecewisePolytope
@@ -317,20 +318,16 @@ class Scene:
                         n_W = -np.array(c.normal)
                         key = n_W.tobytes()
                         if key not in pairs:
-                            if isinstance(env, PiecewisePolytope) or isinstance(moving, PiecewisePolytope):
-                                f_env = (env.support_on(j, n_W, i) if isinstance(env, PiecewisePolytope)
-                                         else env.support(n_W, i))
-                                d_M = R_WM.T @ -n_W
-                                f_mov = (moving.support_on(m, d_M, MOVING) if isinstance(moving, PiecewisePolytope)
-                                         else moving.support(d_M, MOVING))
-                                pairs[key] = None if f_env is None or f_mov is None else (f_mov, f_env)
-                            else:  # contact_features(moving, env, i, R_WM, n_W), the environment's side kept
-                                env_key = (i, key)
-                                if env_key not in self._env_support:
-                                    self._env_support[env_key] = env.support(n_W, i)
-                                f_env = self._env_support[env_key]
-                                f_mov = moving.support(R_WM.T @ -n_W, MOVING)
-                                pairs[key] = None if f_env is None or f_mov is None else (f_mov, f_env)
+                            d_M = R_WM.T @ -n_W
+                            if isinstance(env, PiecewisePolytope):
+                                f_env = env.support_on(j, n_W, i)
+                            else:  # kept: box contacts meet the same few normals again and again
+                                if (i, key) not in self._env_support:
+                                    self._env_support[(i, key)] = env.support(n_W, i)
+                                f_env = self._env_support[(i, key)]
+                            f_mov = (moving.support_on(m, d_M, MOVING) if isinstance(moving, PiecewisePolytope)
+                                     else moving.support(d_M, MOVING))
+                            pairs[key] = None if f_env is None or f_mov is None else (f_mov, f_env)
                         out.append(Contact(p_W=np.array(c.pos), n_W=n_W, depth=float(c.penetration_depth), part=i,
                                            features=pairs[key]))
         return out

@@ -215,20 +215,6 @@ class PiecewisePolytope:
     edge_direction = Polytope.edge_direction
 
 
-def contact_features(moving: Polytope, env: Polytope, part: int, R_WM: np.ndarray, n_W: np.ndarray,
-                     angle_tol: float = 1e-6) -> tuple[Feature, Feature] | None:
-    """The (moving, environment) support features of a contact with normal ``n_W``.
-
-    ``R_WM`` is the moving polytope's orientation in the world; the environment polytope is
-    in world orientation. ``None`` when a side has no feature within the tolerance.
-    """
-    f_env = env.support(n_W, part, angle_tol)
-    f_mov = moving.support(R_WM.T @ -np.asarray(n_W), MOVING, angle_tol)
-    if f_env is None or f_mov is None:
-        return None
-    return f_mov, f_env
-
-
 @dataclass(frozen=True)
 class BasicContact:
     """A basic contact: a pair of features that can touch, with its constraint and normal.
