@@ -5,8 +5,10 @@ from the cache when an entry for the same key exists. The key is the SHA-256 of
 
 * the task file's bytes and the bytes of every mesh file it names,
 * the effective resolution (the flag's, or the task's ``planning.resolution``),
-* the source of every module of the ``pfplan`` package (any code change invalidates the
-  cache) and the versions of Python, numpy, scipy, networkx and python-fcl.
+* the source of every ``pfplan`` module the analysis imports (:func:`analysis_modules`: the
+  import closure of :mod:`pfplan.pipeline`, so a change to the planner invalidates the cache and
+  one to the executor, the command line or the reports does not) and the versions of Python,
+  numpy, scipy, networkx and python-fcl.
 
 Where: ``$PFPLAN_CACHE`` if set, else ``$XDG_CACHE_HOME/pfplan``, else ``~/.cache/pfplan``;
 one file ``<key>.pickle`` per entry. An entry is a header line (format, key, SHA-256 of
@@ -23,6 +25,7 @@ does not pickle, is rebuilt from it.
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import io
 import os
@@ -48,11 +51,45 @@ def cache_dir() -> Path:
     return (Path(xdg).expanduser() if xdg else Path.home() / ".cache") / "pfplan"
 
 
+def analysis_modules(root: Path = _PACKAGE, start: str = "pipeline") -> list[Path]:
+    """The source files of package ``root`` that module ``start`` imports, directly or through others.
+
+    Every ``import``/``from ... import`` of the package is followed, those inside functions
+    included, and a package's ``__init__`` with each of its modules; ``from pkg import name``
+    counts ``pkg.name`` when that is a module. Sorted by path.
+    """
+    name = root.name
+
+    def source(module: str) -> Path | None:
+        p = root.joinpath(*module.split(".")[1:])
+        for f in (p / "__init__.py", p.with_suffix(".py")):
+            if f.is_file():
+                return f
+        return None
+
+    seen: set[Path] = set()
+    todo = [f"{name}.{start}"]
+    while todo:
+        module = todo.pop()
+        f = source(module)
+        if f is None or f in seen:
+            continue
+        seen.add(f)
+        parts = module.split(".")
+        todo += [".".join(parts[:i]) for i in range(1, len(parts))]
+        for node in ast.walk(ast.parse(f.read_bytes())):
+            if isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").split(".")[0] == name:
+                todo += [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                todo += [a.name for a in node.names if a.name.split(".")[0] == name]
+    return sorted(seen)
+
+
 @lru_cache(maxsize=1)
 def code_version() -> str:
-    """SHA-256 over the ``pfplan`` package's source files and the numeric libraries' versions."""
+    """SHA-256 over the analysis's source files (:func:`analysis_modules`) and the numeric libraries' versions."""
     h = hashlib.sha256()
-    for path in sorted(_PACKAGE.rglob("*.py")):
+    for path in analysis_modules():
         h.update(str(path.relative_to(_PACKAGE)).encode() + b"\0" + path.read_bytes() + b"\0")
     import fcl
     import networkx

@@ -61,6 +61,49 @@ def test_the_key_follows_the_task_bytes_the_resolution_and_the_code(tmp_path, mo
     assert cache_key(task, None) != k
 
 
+def test_the_code_in_the_key_is_the_import_closure_of_the_pipeline(tmp_path):
+    """Imports at the top, inside functions, of a module through its package, and a package's
+    ``__init__``; a module nothing imports is left out."""
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    files = {
+        "__init__.py": "",
+        "pipeline.py": "import os\nfrom pkg.a import f\n\ndef g():\n    from pkg.sub.b import h\n",
+        "a.py": "from pkg import d\n",
+        "d.py": "import pkg.e\n",
+        "e.py": "",
+        "sub/__init__.py": "",
+        "sub/b.py": "",
+        "unused.py": "import pkg.pipeline\n",
+    }
+    for name, text in files.items():
+        (pkg / name).write_text(text)
+    got = {str(f.relative_to(pkg)) for f in cache.analysis_modules(pkg, "pipeline")}
+    assert got == set(files) - {"unused.py"}
+
+
+def test_every_class_an_analysis_pickles_is_in_the_key_and_the_executor_is_not():
+    """A change to a class the cached analysis holds must invalidate the entry; a change to the
+    run-time code (executor, turn guard, command line) need not."""
+    import pickletools
+
+    from pfplan.pipeline import analyse
+
+    task = load_task(CORNER)
+    data = cache.pickle_without_scene(analyse(task), task)
+    names, modules = [], set()
+    for op, arg, _ in pickletools.genops(data):
+        if isinstance(arg, str):
+            names.append(arg)
+        if op.name == "STACK_GLOBAL" and len(names) >= 2 and names[-2].startswith("pfplan."):
+            modules.add(names[-2])
+    assert "pfplan.pfstates" in modules  # the test sees the analysis's classes
+    hashed = {".".join(f.relative_to(cache._PACKAGE.parent).with_suffix("").parts) for f in cache.analysis_modules()}
+    hashed |= {m.removesuffix(".__init__") for m in hashed}
+    assert modules <= hashed
+    assert not {"pfplan.executor", "pfplan.turn_guard", "pfplan.cli", "pfplan.plan_io"} & hashed
+
+
 @pytest.mark.parametrize("damage", ["truncate", "garbage", "other key", "flip a byte"])
 def test_a_corrupt_or_stale_entry_is_detected_and_rebuilt(own_cache, damage):
     task = load_task(CORNER)
