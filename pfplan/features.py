@@ -23,7 +23,7 @@ from functools import cached_property
 
 import numpy as np
 
-from pfplan.kinematics import full_configurations, point_jacobian, pose_from_q, rotations_rpy
+from pfplan.kinematics import Chain, full_configurations, point_jacobian, pose_from_q, rotations_rpy
 
 #: the part index of the moving part in a :class:`Feature` (environment parts count from 0)
 MOVING = -1
@@ -263,9 +263,11 @@ class BasicContact:
         raise ValueError(f"features {f_mov} and {f_env} do not make a basic contact (no face, not two edges "
                          "that cross)")
 
-    def _frame(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """World contact normal ``n_W`` (out of the environment), contact point, moving point."""
-        X = pose_from_q(self.dofs, q)
+    def _frame(self, q: np.ndarray, X: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World contact normal ``n_W`` (out of the environment), contact point, moving point; ``X`` the
+        pose at ``q`` if known (:func:`pfplan.kinematics.pose_from_q`)."""
+        if X is None:
+            X = pose_from_q(self.dofs, q)
         R, t = X[:3, :3], X[:3, 3]
         p_mov = R @ self.p_M + t
         if self.kind == "face-env":
@@ -313,14 +315,20 @@ class BasicContact:
             n = n / np.linalg.norm(n, axis=1, keepdims=True)
         return np.einsum("ki,ki->k", n, p_mov - self.p_E)
 
-    def normal_at(self, q: np.ndarray) -> np.ndarray:
+    def normal_at(self, q: np.ndarray, chain: Chain | None = None) -> np.ndarray:
         """Unit generalized normal ``J(q)^T n_W`` in scaled coordinates (DESIGN.md §2), shape (n,).
 
         ``J`` is taken at the contact point (the moving vertex, the environment's vertex for
         a face of the moving part, the closest point of two edges); this is the direction of
-        the gradient of :meth:`g`.
+        the gradient of :meth:`g`. ``chain``: :meth:`pfplan.kinematics.Chain.at` ``q``, when the
+        caller asks many contacts at one ``q`` (the same bits).
         """
-        n_W, p_contact, _ = self._frame(q)
-        v = point_jacobian(self.dofs, q, p_contact).T @ n_W / self.scales
+        if chain is None:
+            n_W, p_contact, _ = self._frame(q)
+            J = point_jacobian(self.dofs, q, p_contact)
+        else:
+            n_W, p_contact, _ = self._frame(q, chain.pose)
+            J = chain.jacobian(p_contact)
+        v = J.T @ n_W / self.scales
         norm = np.linalg.norm(v)
         return v / norm if norm > 1e-12 else v

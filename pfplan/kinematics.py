@@ -97,6 +97,39 @@ def point_jacobian(dofs: tuple[str, ...], q: np.ndarray, p_W: np.ndarray) -> np.
     return J
 
 
+class Chain:
+    """The dof chain at one configuration: its pose (:func:`pose_from_q`) and the world axes of its turns,
+    computed once for the Jacobians of many points (:meth:`jacobian` is :func:`point_jacobian`, the same
+    bits)."""
+
+    __slots__ = ("dofs", "full", "pose", "axes")
+
+    def __init__(self, dofs: tuple[str, ...], full: np.ndarray, pose: np.ndarray, axes: dict):
+        self.dofs, self.full, self.pose, self.axes = dofs, full, pose, axes
+
+    @classmethod
+    def at(cls, dofs: tuple[str, ...], q: np.ndarray) -> "Chain":
+        c = full_configuration(dofs, q)
+        X = np.eye(4)
+        X[:3, :3] = rot_rpy(*c[3:])
+        X[:3, 3] = c[:3]
+        eye = np.eye(3)
+        Rz = rot_rpy(0.0, 0.0, c[5])
+        axes = {"rx": Rz @ rot_rpy(0.0, c[4], 0.0) @ eye[0], "ry": Rz @ eye[1], "rz": eye[2]}
+        return cls(dofs, c, X, axes)
+
+    def jacobian(self, p_W: np.ndarray) -> np.ndarray:
+        """:func:`point_jacobian` of the point ``p_W`` (3,) at this configuration."""
+        lever = np.asarray(p_W, dtype=float) - self.full[:3]
+        J = np.zeros((3, len(self.dofs)))
+        for i, d in enumerate(self.dofs):
+            J[:, i] = cross3(self.axes[d], lever) if d in self.axes else _EYE[world_axis(d)]
+        return J
+
+
+_EYE = np.eye(3)
+
+
 def cross3(a: np.ndarray, b: np.ndarray) -> list[float]:
     """The cross product of two 3-vectors, as ``np.cross(a, b)`` computes it bit for bit (each
     component one rounded product less another, ``a1 b2 - a2 b1``, ...) without its array set-up.

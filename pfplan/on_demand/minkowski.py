@@ -18,7 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from pfplan.arrays import norm
 from pfplan.features import MOVING, Polytope
+from pfplan.on_demand.pieces import cross_rows
 
 #: relative slack (of the hull's size) within which points lie on a face and faces are one
 REL_TOL = 1e-9
@@ -37,16 +39,37 @@ class Facet:
 
 def _ordered(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """The corners of coplanar points (k, 3) in order round them (their 2-D convex hull)."""
-    u = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
-    u /= np.linalg.norm(u)
-    v = np.cross(normal, u)
-    flat = np.c_[points @ u, points @ v]
+    u = cross_rows(normal, _X if abs(normal[0]) < 0.9 else _Y)
+    u /= norm(u)
+    v = cross_rows(normal, u)
+    flat = np.empty((len(points), 2))
+    flat[:, 0], flat[:, 1] = points @ u, points @ v
     if len(points) == 3:
+        (x0, y0), (x1, y1), (x2, y2) = flat.tolist()
         idx = np.arange(3)
-        if np.cross(flat[1] - flat[0], flat[2] - flat[0]) < 0:
+        if (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0) < 0:  # np.cross of the 2-D edges, the same number
             idx = idx[::-1]
         return points[idx]
     return points[ConvexHull(flat).vertices]
+
+
+_X, _Y = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+
+
+#: two unit normals with a dot product above this are one face's
+_SAME_FACE = 1.0 - 1e-12
+#: dot products this near :data:`_SAME_FACE` are decided one by one, as ``float(n @ m)``
+_NEAR_SAME = 1e-9
+
+
+def _parallel_to_one(n: np.ndarray, seen: np.ndarray) -> bool:
+    """Whether ``float(n @ m) > _SAME_FACE`` for some row ``m`` of ``seen`` (k, 3): all rows in one product,
+    whose last bits may differ from the one-by-one products; where one lies within :data:`_NEAR_SAME` of the
+    threshold they are taken one by one, so the answer is the same."""
+    dots = seen @ n
+    if (np.abs(dots - _SAME_FACE) <= _NEAR_SAME).any():
+        return any(float(n @ m) > _SAME_FACE for m in seen)
+    return bool((dots > _SAME_FACE).any())
 
 
 def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray) -> list[Facet]:
@@ -67,17 +90,21 @@ def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray) -
     size = float(np.max(np.ptp(pts, axis=0)))
     tol = REL_TOL * size
     facets: list[Facet] = []
-    seen: list[np.ndarray] = []
+    seen = np.empty((len(hull.equations), 3))  # the unit normals kept so far, ``seen[:count]``
+    count = 0
     for eq in hull.equations:
-        n = eq[:3] / np.linalg.norm(eq[:3])
-        if any(float(n @ m) > 1.0 - 1e-12 for m in seen):
+        n = eq[:3] / norm(eq[:3])
+        if count and _parallel_to_one(n, seen[:count]):
             continue
-        seen.append(n)
+        seen[count] = n
+        count += 1
         h = pts @ n
-        top = h >= h.max() - tol
-        d = -float(h.max())
-        env_ids = set(np.flatnonzero(E @ n >= float(np.max(E @ n)) - tol).tolist())
-        mov_ids = set(np.flatnonzero(RM @ n <= float(np.min(RM @ n)) + tol).tolist())
+        top_h = h.max()
+        top = h >= top_h - tol
+        d = -float(top_h)
+        e_n, m_n = E @ n, RM @ n
+        env_ids = set(np.flatnonzero(e_n >= float(e_n.max()) - tol).tolist())
+        mov_ids = set(np.flatnonzero(m_n <= float(m_n.min()) + tol).tolist())
         f_env, f_mov = env.feature_with_vertices(env_ids, part), moving.feature_with_vertices(mov_ids, MOVING)
         if f_env is None or f_mov is None:
             continue  # cannot happen for convex polytopes (kept for safety: no name, no contact)

@@ -13,10 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from pfplan.arrays import norm as vector_norm
+
 #: slack (m) of the clipping and of the box tests
 TOL = 1e-10
 #: axes per piece in the padded arrays (3 box axes, a normal, 3 per edge of up to 8 edges)
 MAX_AXES = 28
+_EYE = np.eye(3)
+_MINUS_EYE = -np.eye(3)
 
 
 def clip(piece: np.ndarray, n: np.ndarray, d: float, outside: bool) -> np.ndarray:
@@ -24,25 +28,27 @@ def clip(piece: np.ndarray, n: np.ndarray, d: float, outside: bool) -> np.ndarra
     (0, 3) when nothing is left."""
     s = -1.0 if outside else 1.0
     v = s * (piece @ n + d)
-    if np.all(v <= TOL):
+    if (v <= TOL).all():
         return piece
-    if np.all(v > TOL):
+    if (v > TOL).all():
         return piece[:0]
     k = len(piece)
     if k == 1:
         return piece[:0]
+    vl = v.tolist()  # the corners' values as Python floats: the same arithmetic, without numpy's scalars
     if k == 2:
         a, b = piece
-        x = a + (v[0] / (v[0] - v[1])) * (b - a)
-        return np.vstack([a if v[0] <= TOL else b, x])
+        x = a + (vl[0] / (vl[0] - vl[1])) * (b - a)
+        return np.vstack([a if vl[0] <= TOL else b, x])
     out = []
     for i in range(k):
         j = (i + 1) % k
-        if v[i] <= TOL:
+        vi, vj = vl[i], vl[j]
+        if vi <= TOL:
             out.append(piece[i])
-        if (v[i] <= TOL) != (v[j] <= TOL) and abs(v[i] - v[j]) > 0:
-            x = piece[i] + (v[i] / (v[i] - v[j])) * (piece[j] - piece[i])
-            if v[i] < -TOL or v[j] < -TOL:
+        if (vi <= TOL) != (vj <= TOL) and abs(vi - vj) > 0:
+            x = piece[i] + (vi / (vi - vj)) * (piece[j] - piece[i])
+            if vi < -TOL or vj < -TOL:
                 out.append(x)
     out = np.asarray(out)
     return _dedupe(out)
@@ -51,12 +57,11 @@ def clip(piece: np.ndarray, n: np.ndarray, d: float, outside: bool) -> np.ndarra
 def clip_to_box(piece: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """The part of ``piece`` (k, 3) inside the box ``[lo, hi]`` (3,), within :data:`TOL`; (0, 3) when
     nothing is left."""
-    eye = np.eye(3)
     for i in range(3):
         if len(piece):
-            piece = clip(piece, eye[i], -hi[i], outside=False)
+            piece = clip(piece, _EYE[i], -hi[i], outside=False)
         if len(piece):
-            piece = clip(piece, -eye[i], lo[i], outside=False)
+            piece = clip(piece, _MINUS_EYE[i], lo[i], outside=False)
     return piece
 
 
@@ -64,21 +69,39 @@ def _dedupe(points: np.ndarray) -> np.ndarray:
     """Consecutive repeats (within :data:`TOL`) removed from a loop of corners."""
     if len(points) <= 1:
         return points
+    rows = points.tolist()
     keep = [0]
-    for i in range(1, len(points)):
-        if np.max(np.abs(points[i] - points[keep[-1]])) > TOL:
+    for i in range(1, len(rows)):
+        if _chebyshev(rows[i], rows[keep[-1]]) > TOL:
             keep.append(i)
-    if len(keep) > 1 and np.max(np.abs(points[keep[-1]] - points[keep[0]])) <= TOL:
+    if len(keep) > 1 and _chebyshev(rows[keep[-1]], rows[keep[0]]) <= TOL:
         keep.pop()
     out = points[keep]
     if len(out) >= 3:
         rel = out[1:] - out[0]
-        area = 0.5 * np.linalg.norm(np.cross(rel[:-1], rel[1:]).sum(axis=0))
-        if area <= TOL * np.max(np.ptp(out, axis=0)):  # collinear: the segment of its extremes
+        area = 0.5 * vector_norm(cross_rows(rel[:-1], rel[1:]).sum(axis=0))
+        if area <= TOL * (out.max(axis=0) - out.min(axis=0)).max():  # collinear: the segment of its extremes
             d = out[np.argmax(np.linalg.norm(out - out[0], axis=1))] - out[0]
             s = (out - out[0]) @ d
             out = out[[int(np.argmin(s)), int(np.argmax(s))]]
     return out
+
+
+def _chebyshev(a: list, b: list) -> float:
+    """``np.max(np.abs(a - b))`` of two corners given as lists (the same number)."""
+    return max(abs(x - y) for x, y in zip(a, b))
+
+
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of (..., 3) arrays (broadcast), by the same products and differences in the same order
+    (the same bits), without its axis handling: asked for every corner loop of every slice.
+
+    >>> cross_rows(np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])).tolist()
+    [0.0, 0.0, 1.0]
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def subtract(pieces: list[np.ndarray], normals: np.ndarray, offsets: np.ndarray) -> list[np.ndarray]:
@@ -86,11 +109,11 @@ def subtract(pieces: list[np.ndarray], normals: np.ndarray, offsets: np.ndarray)
     out = []
     for piece in pieces:
         g = piece @ normals.T + offsets  # (k, f)
-        if np.any(np.all(g >= -TOL, axis=0)):
+        if (g >= -TOL).all(axis=0).any():
             out.append(piece)  # apart from it, or on its boundary
             continue
         rest = piece
-        for j in np.flatnonzero(np.any(g > TOL, axis=0)):
+        for j in np.flatnonzero((g > TOL).any(axis=0)):
             part = clip(rest, normals[j], offsets[j], outside=True)
             if len(part):
                 out.append(part)
@@ -104,14 +127,16 @@ def segment_on_plane(polygon: np.ndarray, n: np.ndarray, d: float) -> np.ndarray
     """Where a convex polygon (k, 3) crosses the plane ``n . x + d = 0``: a segment (2, 3), a point
     (1, 3) or nothing (0, 3)."""
     v = polygon @ n + d
-    if np.all(v > TOL) or np.all(v < -TOL):
+    if (v > TOL).all() or (v < -TOL).all():
         return polygon[:0]
-    pts = [polygon[i] for i in np.flatnonzero(np.abs(v) <= TOL)]
+    vl = v.tolist()
+    pts = [polygon[i] for i, x in enumerate(vl) if abs(x) <= TOL]
     k = len(polygon)
     for i in range(k):
         j = (i + 1) % k
-        if (v[i] < -TOL and v[j] > TOL) or (v[i] > TOL and v[j] < -TOL):
-            pts.append(polygon[i] + (v[i] / (v[i] - v[j])) * (polygon[j] - polygon[i]))
+        vi, vj = vl[i], vl[j]
+        if (vi < -TOL and vj > TOL) or (vi > TOL and vj < -TOL):
+            pts.append(polygon[i] + (vi / (vi - vj)) * (polygon[j] - polygon[i]))
     pts = np.asarray(pts)
     if len(pts) == 1:
         return pts
@@ -119,20 +144,20 @@ def segment_on_plane(polygon: np.ndarray, n: np.ndarray, d: float) -> np.ndarray
     dirn = pts[far] - pts[0]
     s = (pts - pts[0]) @ dirn
     seg = pts[[int(np.argmin(s)), int(np.argmax(s))]]
-    return seg[:1] if np.max(np.abs(seg[1] - seg[0])) <= TOL else seg
+    return seg[:1] if _chebyshev(seg[1].tolist(), seg[0].tolist()) <= TOL else seg
 
 
 def axes_and_extents(piece: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The separating axes of a piece against axis-aligned boxes, padded to :data:`MAX_AXES` (unused
     rows 0 with infinite extents): axes (A, 3), and the piece's least and greatest projection (A,)."""
-    eye = np.eye(3)
+    eye = _EYE
     rows = [eye]
     if len(piece) >= 2:
         edges = np.roll(piece, -1, axis=0) - piece if len(piece) > 2 else piece[1:] - piece[:1]
         if len(piece) > 2:
-            n = np.cross(piece[1] - piece[0], piece[2] - piece[0])
-            rows.append(n[None] / max(np.linalg.norm(n), 1e-300))
-        rows.append(np.cross(edges[:, None, :], eye[None]).reshape(-1, 3))
+            n = cross_rows(piece[1] - piece[0], piece[2] - piece[0])
+            rows.append(n[None] / max(vector_norm(n), 1e-300))
+        rows.append(cross_rows(edges[:, None, :], eye[None]).reshape(-1, 3))
     ax = np.vstack(rows)
     norm = np.linalg.norm(ax, axis=1)
     ax = ax[norm > 1e-12] / norm[norm > 1e-12, None]

@@ -152,14 +152,18 @@ class RotationSlices:
         hull_hi = [np.max(np.vstack([f.polygon for f in fs]), axis=0) for fs in facets]
         parts = range(len(facets))
 
+        reach_lo = [lo - TOL for lo in hull_lo]
+        reach_hi = [hi + TOL for hi in hull_hi]
+
         def minus_others(pieces, mine):
             for p in parts:
                 if p in mine or not pieces:
                     continue
-                near = [x for x in pieces if np.all(x.max(axis=0) >= hull_lo[p] - TOL)
-                        and np.all(x.min(axis=0) <= hull_hi[p] + TOL)]
-                far = [x for x in pieces if not any(x is y for y in near)]
-                pieces = far + subtract(near, N[p], D[p])
+                near, far = [], []  # the pieces whose bounding box meets part p's hull's, and the others, in order
+                for x in pieces:
+                    (near if (x.max(axis=0) >= reach_lo[p]).all() and (x.min(axis=0) <= reach_hi[p]).all()
+                     else far).append(x)
+                pieces = far + subtract(near, N[p], D[p]) if near else far
             return pieces
 
         found: list[tuple[tuple, np.ndarray]] = []  # (contact keys, piece)
