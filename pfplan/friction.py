@@ -169,10 +169,68 @@ def in_friction_cone(force: np.ndarray, normals: np.ndarray, mu: float, tangents
     if tangents is None and len(normals) == 1:
         along = float(normals[0] @ force)
         return along > 0 and np.sqrt(max(0.0, size ** 2 - along ** 2)) <= mu * along + STICK_TOL * size
-    rays = _cached_generators(np.ascontiguousarray(normals, float).tobytes(), len(force), mu,
-                              None if tangents is None else np.ascontiguousarray(tangents, float).tobytes())
-    _, res = nnls(rays.T, force / size)
-    return res <= 1e-7
+    rays, lam = _cached_cone(np.ascontiguousarray(normals, float).tobytes(), len(force), mu,
+                             None if tangents is None else np.ascontiguousarray(tangents, float).tobytes())
+    unit = force / size
+    if len(rays) > _FEW_RAYS:
+        verdict = _cone_certificate(rays, lam, unit)
+        if verdict is not None:
+            return verdict
+    _, res = nnls(rays.T, unit)
+    return res <= CONE_TOL
+
+
+#: :func:`in_friction_cone`: a unit force whose NNLS residual on the cone's rays is at most this is inside
+CONE_TOL = 1e-7
+#: cones of more rays than this are first asked of :func:`_cone_certificate` (six dofs: 50 rays a contact)
+_FEW_RAYS = 96
+#: :func:`_cone_certificate`: rays of the first subset, rounds, and rays added per round
+_FIRST, _ROUNDS, _ADDED = 24, 4, 12
+#: a cone with no bound on its coefficients (its rays not all on one side of their mean direction) is
+#: certified outside when no ray has ``ray . r`` above this (rounding) and ``f`` is this many
+#: :data:`CONE_TOL` away (where the certificate takes ``eps`` as 0: no bound ``lam`` to weigh it by)
+_KKT, _FAR = 1e-12, 100.0
+
+
+@functools.lru_cache(maxsize=4096)
+def _cached_cone(normals: bytes, n: int, mu: float, tangents: bytes | None) -> tuple[np.ndarray, float]:
+    """The rays of :func:`_cached_generators` and a bound on the sum of the coefficients of a point of
+    their cone of norm at most 1 (``1 / min_j ray_j . c`` for ``c`` their mean direction; infinite
+    when some ray is not clearly on its positive side)."""
+    rays = _cached_generators(normals, n, mu, tangents)
+    c = rays.sum(axis=0)
+    size = np.linalg.norm(c)
+    least = float((rays @ (c / size)).min()) if size > 0 else 0.0
+    return rays, (1.0 / least if least > 1e-6 else float(np.inf))
+
+
+def _cone_certificate(rays: np.ndarray, lam: float, f: np.ndarray) -> bool | None:
+    """Whether the unit force ``f`` is within :data:`CONE_TOL` of ``cone(rays)`` as one NNLS over all the
+    rays says, when a certificate shows it, else None (then that NNLS decides).
+
+    ``f`` is projected on the cone of a subset of the rays (those nearest it, then those its residual
+    ``r`` points towards most). Within ``CONE_TOL / 2`` of the smaller cone it is within ``CONE_TOL`` of
+    the whole one (inside). If no ray has ``ray . r`` above ``eps``, the distance to the whole cone is at
+    least ``sqrt(|r|^2 - 2 |r . p| - 2 eps lam)`` (``p`` the projection, ``lam`` the bound of
+    :func:`_cached_cone`); above ``2 CONE_TOL`` it is outside."""
+    sub = np.argpartition(-(rays @ f), _FIRST)[:_FIRST]
+    for _ in range(_ROUNDS):
+        S = rays[sub]
+        x, _ = nnls(S.T, f)
+        p = S.T @ x
+        r = f - p
+        d2 = float(r @ r)
+        if d2 <= (0.5 * CONE_TOL) ** 2:
+            return True
+        along = rays @ r
+        eps = max(float(along.max()), 0.0)
+        if lam < np.inf:
+            if d2 - 2.0 * abs(float(r @ p)) - 2.0 * eps * lam > (2.0 * CONE_TOL) ** 2:
+                return False
+        elif eps <= _KKT and d2 - 2.0 * abs(float(r @ p)) > (_FAR * CONE_TOL) ** 2:
+            return False  # p is the projection on the whole cone up to rounding (its optimality conditions)
+        sub = np.union1d(sub, np.argpartition(-along, _ADDED)[:_ADDED])
+    return None
 
 
 def sticks(delta: np.ndarray, normals: np.ndarray, mu: float, tangents=None, convex: bool = False) -> bool:

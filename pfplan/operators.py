@@ -122,6 +122,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
         return motion[key]
 
     states = {s.name: s for s in part.states}
+    made: dict = {}  # (SP, h, h2) -> what _making finds
     # the normals of a hypothesis at the configuration of an SP, asked for every pair of states
     # and hypothesis: found once per (SP, hypothesis)
     sp_normals: dict[tuple[int, int], np.ndarray] = {}
@@ -156,7 +157,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
         reach = reach_of(s) if not s.null_force else None
         for cname in cgraph.neighbors(s.name):
             c = states[cname]
-            succ[cname] = _rule(part, model, s, c, reach, D, at, normals, by_surfaces, slack, reach_of)
+            succ[cname] = _rule(part, model, s, c, reach, D, at, normals, by_surfaces, slack, reach_of, made)
         model.successors[s.name] = succ
         if s.null_force:
             model.jam[s.name] = np.zeros(M, bool)
@@ -214,17 +215,18 @@ def _jam(part: Partition, states: dict, s: PFState, reach, dampers, slack: float
 
 
 def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach, D, dampers, normals,
-          by_surfaces, slack, reach_of=None) -> np.ndarray:
+          by_surfaces, slack, reach_of=None, made: dict | None = None) -> np.ndarray:
     """Directions of ``D`` that may take ``s`` to ``c``; ``dampers(h)`` and ``normals(h)`` give the
     damper motions and the normals of hypothesis ``h`` at a configuration of ``s``; ``reach_of(c)``
-    the least and the largest ``delta . d`` over the region of force state ``c``."""
+    the least and the largest ``delta . d`` over the region of force state ``c``; ``made``, a dict the
+    caller keeps over all the pairs of states, what :func:`_making` found for each (SP, h, h2)."""
     M = len(D)
     fr = model.frontiers
     cs = part.cs
     if s.null_force:
         if c.sp != s.sp:  # null -> null across a frontier
             nrm = fr.normals.get((s.sp, c.sp))
-            return np.any(D @ nrm.T >= -TOL, axis=1) if nrm is not None else np.zeros(M, bool)
+            return (D @ nrm.T >= -TOL).any(axis=1) if nrm is not None else np.zeros(M, bool)
         # null -> force, same SP: pushing against a possible normal
         least = reach_of(c)[0] if reach_of is not None else np.min(D @ D[c.directions].T, axis=1)
         return least <= TOL
@@ -248,7 +250,7 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
         # the reaction lies within slack of R_c: asked where the rest of each rule holds
         if c.sp != s.sp:
             if nrm is not None:
-                along = np.any(dh.Vhat @ nrm.T >= -TOL, axis=1)
+                along = (dh.Vhat @ nrm.T >= -TOL).any(axis=1)
                 rest = push & dh.moving & kept_in_c & along
                 out |= dh.force_within(c.name, rc, slack, rest)
             continue
@@ -257,28 +259,48 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
         kept = dh.moving & kept_in_c  # contacts kept or some broken, force within reach of R_c
         out |= dh.force_within(c.name, rc, slack, resting | kept)
         todo = dh.moving & ~out
-        hyp_surfaces = frozenset(cs.hypotheses[h].surfaces)
         for h2 in c.hypotheses:
             if not todo.any():
                 break
-            s2 = frozenset(cs.hypotheses[h2].surfaces)
-            if h2 == h or not s2:
+            if h2 == h:
                 continue
-            if len(s2) == 1 and len(hyp_surfaces) == 1:
-                # over a convex edge, from one surface onto the other of a formation in the label
-                joint = by_surfaces.get(hyp_surfaces | s2)
-                if joint is None or joint not in label_hyps or not cs.hypotheses[joint].convex:
-                    continue
-                nq = normals(h2)[0]
-                geometric = (dh.V @ nq < -TOL) & (D @ nq <= TOL)
+            key = (s.sp, h, h2)  # the same for every pair of states of the SP: found once
+            if made is None or key not in made:
+                geometric = _making(cs, dh, h, h2, D, normals, by_surfaces, label_hyps)
+                if made is not None:
+                    made[key] = geometric
             else:
-                geometric = np.zeros(M, bool)
-                for kept, js in dh.by_kept.items():  # a contact is made on top of those kept
-                    if not kept < s2:
-                        continue
-                    made = normals(h2)[[i for i, k in enumerate(cs.hypotheses[h2].surfaces) if k not in kept]]
-                    geometric[js] = np.any(dh.V[js] @ made.T < -TOL, axis=1)
+                geometric = made[key]
+            if geometric is None:
+                continue
             hit = dampers(h2).force_within(c.name, rc, slack, todo & geometric)
             out |= hit
             todo &= ~hit
     return out
+
+
+def _making(cs, dh, h: int, h2: int, D: np.ndarray, normals, by_surfaces: dict, label_hyps: set) -> np.ndarray | None:
+    """For :func:`_rule`, same SP, force -> force: (M,) the directions whose damper motion ``dh`` of ``h``
+    makes the contacts of ``h2`` on top of those it keeps (or, for two single surfaces, slides over the
+    convex edge of their formation onto ``h2``); None when ``h2`` has no surfaces, or the two surfaces
+    make no convex formation of the label."""
+    s2 = frozenset(cs.hypotheses[h2].surfaces)
+    if not s2:
+        return None
+    M = len(D)
+    hyp_surfaces = frozenset(cs.hypotheses[h].surfaces)
+    if len(s2) == 1 and len(hyp_surfaces) == 1:
+        # over a convex edge, from one surface onto the other of a formation in the label
+        joint = by_surfaces.get(hyp_surfaces | s2)
+        if joint is None or joint not in label_hyps or not cs.hypotheses[joint].convex:
+            return None
+        nq = normals(h2)[0]
+        return (dh.V @ nq < -TOL) & (D @ nq <= TOL)
+    geometric = np.zeros(M, bool)
+    surfaces2 = cs.hypotheses[h2].surfaces
+    for kept, js in dh.by_kept.items():  # a contact is made on top of those kept
+        if not kept < s2:
+            continue
+        made = normals(h2)[[i for i, k in enumerate(surfaces2) if k not in kept]]
+        geometric[js] = (dh.V[js] @ made.T < -TOL).any(axis=1)
+    return geometric
