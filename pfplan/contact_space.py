@@ -21,6 +21,7 @@ from scipy.spatial import cKDTree
 
 from pfplan.box_index import BoxIndex
 from pfplan.features import BasicContact
+from pfplan.kinematics import Chain
 from pfplan.oracle import ContactOracle
 
 FREE = "free"
@@ -71,7 +72,8 @@ class Hypothesis:
         """
         if not self.rotates or not self.contacts:
             return self.normals
-        return np.stack([c.normal_at(q) for c in self.contacts])
+        chain = Chain.at(self.contacts[0].dofs, q)  # the pose and turn axes at q, once for every contact
+        return np.stack([c.normal_at(q, chain) for c in self.contacts])
 
 
 @dataclass(frozen=True)

@@ -116,6 +116,7 @@ class DenseStateSpace:
         self._centres: dict[int, np.ndarray] | None = None
         self._central: dict[bytes, tuple[np.ndarray, float]] = {}
         self._rest: dict[tuple[str, bytes], bool] = {}
+        self._sp_normals: dict[tuple[int, int], np.ndarray] = {}  #: (SP, hypothesis) -> its normals there
 
     @property
     def states(self) -> Sequence[PFState]:
@@ -166,7 +167,9 @@ class DenseStateSpace:
             q_s = self.part.sp_configuration(s.sp)
             rest = False
             for h in s.hypotheses:
-                v, _, _ = friction_damper(direction, cs.normals_near(h, q_s), self.task.friction,
+                if (s.sp, h) not in self._sp_normals:  # asked for every direction of every state of the SP
+                    self._sp_normals[(s.sp, h)] = cs.normals_near(h, q_s)
+                v, _, _ = friction_damper(direction, self._sp_normals[(s.sp, h)], self.task.friction,
                                           convex=cs.hypotheses[h].convex)
                 rest |= bool(np.linalg.norm(v) < 1e-6)
             self._rest[key] = rest

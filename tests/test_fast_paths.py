@@ -155,17 +155,18 @@ def _cone_rows(seed: int, clusters: int, per: int, spread: float, inside: int, o
     """Rows like those of :meth:`SixDofContactSpace.normals_over`: ``clusters`` directions within 60 degrees
     of one axis, each with ``per`` perturbed copies, rounded to 3 decimals, unit, unique; then ``inside``
     non-negative combinations of them (within the cone) and as many rows ``outside`` (in angle) past one
-    of them, away from the cone's axis."""
+    of them, away from the cone's axis (these two unrounded)."""
     rng = np.random.default_rng(seed)
     axis = np.eye(6)[2]
     base = axis + rng.uniform(-0.8, 0.8, size=(clusters, 6)) * (1 - axis)
     rows = np.repeat(base, per, axis=0) + rng.normal(scale=spread, size=(clusters * per, 6))
     rows /= np.linalg.norm(rows, axis=1, keepdims=True)
+    rows = np.round(rows, 3)
+    rows /= np.linalg.norm(rows, axis=1, keepdims=True)
     combos = rng.dirichlet(np.ones(len(rows)) * 0.3, size=inside) @ rows
     past = rows[rng.integers(0, len(rows), inside)]
-    past = past + outside * (past - axis)
+    past = past + outside * (past - axis)  # not rounded: some within the tolerance of the cone, some just past
     G = np.vstack([rows, combos, past])
-    G = np.round(G, 3)
     G /= np.linalg.norm(G, axis=1, keepdims=True)
     return np.unique(G, axis=0)
 
@@ -208,3 +209,74 @@ def test_a_normal_with_the_chain_once_is_normal_at(peg, offset):
     with np.errstate(all="ignore"):  # an edge-edge contact of edges parallel at q has no normal: nan both ways
         for contact in slices.contacts.values():
             assert same(contact.normal_at(q, chain), contact.normal_at(q))
+
+
+def _contacts(seed: int, count: int, spread: float) -> np.ndarray:
+    """``count`` unit generalized normals in six dofs about a few directions (like a part's contacts on
+    several walls: ``spread`` 1 puts some on opposite sides, a cone with no bound on its coefficients)."""
+    rng = np.random.default_rng(seed)
+    axis = np.eye(6)[2]
+    N = axis + spread * rng.uniform(-1.0, 1.0, size=(count, 6))
+    return N / np.linalg.norm(N, axis=1, keepdims=True)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(3, 30), st.sampled_from([0.2, 0.6, 1.5]),
+       st.sampled_from([0.1, 0.3, 0.6]), st.integers(0, 2**31 - 1))
+def test_the_friction_cone_certificates_give_the_nnls_answer(seed, count, spread, mu, force_seed):
+    """``in_friction_cone`` on cones of more rays than the certificates' threshold equals one NNLS over all
+    the rays, for forces inside, outside and near the cone's boundary (a ray plus a small push out)."""
+    import pfplan.friction as friction
+
+    normals = _contacts(seed, count, spread)
+    rays, _ = friction._cached_cone(np.ascontiguousarray(normals).tobytes(), 6, mu, None)
+    assert len(rays) > friction._FEW_RAYS
+    rng = np.random.default_rng(force_seed)
+    forces = [rng.normal(size=6), rng.dirichlet(np.ones(len(rays))) @ rays]
+    forces += [rays[rng.integers(len(rays))] + eps * rng.normal(size=6) for eps in (1e-9, 1e-7, 1e-5, 1e-2)]
+    for f in forces:
+        unit = f / np.linalg.norm(f)
+        _, res = friction.nnls(rays.T, unit)
+        assert friction.in_friction_cone(f, normals, mu) == (res <= friction.CONE_TOL)
+
+
+def test_the_friction_cone_certificates_decide_most_forces(monkeypatch):
+    """The fast path answers most forces without the NNLS over every ray (else it would be no faster)."""
+    import pfplan.friction as friction
+
+    normals = _contacts(5, 24, 0.6)
+    rng = np.random.default_rng(1)
+    decided = []
+    real = friction._cone_certificate
+    monkeypatch.setattr(friction, "_cone_certificate", lambda *a: decided.append(real(*a)) or decided[-1])
+    for _ in range(200):
+        friction.in_friction_cone(rng.normal(size=6), normals, 0.3)
+    assert len(decided) == 200 and sum(v is not None for v in decided) >= 150
+
+
+@pytest.mark.slow  # two analyses of the reduced cube: about 35 s under load
+def test_the_operators_memo_of_made_contacts_changes_no_transition(monkeypatch):
+    """The transition model of the reduced cube (tests/test_six_dof_plan.py's) with the contacts a damper
+    motion makes found once per (SP, h, h2) equals the model found afresh for every pair of states."""
+    import pfplan.operators as operators
+    from test_six_dof_plan import small_cube
+
+    from pfplan.pipeline import analyse
+
+    an = analyse(small_cube())
+    real = operators._rule
+    monkeypatch.setattr(operators, "_rule", lambda *a: real(*a[:-1], None))  # no memo
+    fresh = operators.build_transitions(an.partition, an.cgraph, an.frontiers,
+                                        boundary=six_dof_exits(an.partition))
+    monkeypatch.undo()
+    assert list(fresh.successors) == list(an.model.successors)
+    for s, succ in an.model.successors.items():
+        assert list(succ) == list(fresh.successors[s])
+        assert all(same(m, fresh.successors[s][c]) for c, m in succ.items())
+        assert same(an.model.jam[s], fresh.jam[s]) and same(an.model.exit[s], fresh.exit[s])
+
+
+def six_dof_exits(part):
+    from pfplan.on_demand.six_dof import exit_normals
+
+    return exit_normals(part, part.cs.oracle)
