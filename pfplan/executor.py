@@ -59,8 +59,9 @@ from pfplan.identification import classify_reading
 from pfplan.loops import ways_into, with_forbidden
 from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis
-from pfplan.plan_model import ControlSpecs, ModeSpec
+from pfplan.plan_model import ControlSpecs, HybridSpec, ModeSpec
 from pfplan.run_operators import Operators
+from pfplan.six_dof_hybrid import hybrid_spec, is_six_dof
 from pfplan.stillness import StillWatch
 from pfplan.turn_guard import TurnGuard
 
@@ -120,6 +121,10 @@ class Executor:
         self._goalward: dict[str, np.ndarray] | None = None
         self._turn_guard = TurnGuard(an)  #: the turn guard of the commands (:mod:`pfplan.turn_guard`)
         self._last_pose: tuple[float, np.ndarray] | None = None  #: (time, measured pose) of the last decision
+        #: six dofs in hybrid: the plan's hybrid specs force-control every dof, so the run's are built here
+        #: (:mod:`pfplan.six_dof_hybrid`)
+        self._six_dof_hybrid = mode == "hybrid" and is_six_dof(an)
+        self._hybrid_specs: dict[tuple, HybridSpec] = {}
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -157,9 +162,21 @@ class Executor:
         workspace in ``name``; else as planned."""
         d = self.ops.central[name]
         guarded = self._turn_guard.command(name, d, q_hat)
-        if guarded is None:
-            return Decision(name, self.ops.specs[name].of(self.mode), d)
-        return Decision(name, guarded[1].of(self.mode), guarded[0])
+        if guarded is not None:
+            d = guarded[0]
+        if self._six_dof_hybrid:
+            return Decision(name, self._hybrid_spec(name, d), d)
+        spec = (self.ops.specs[name] if guarded is None else guarded[1]).of(self.mode)
+        return Decision(name, spec, d)
+
+    def _hybrid_spec(self, name: str, d: np.ndarray) -> HybridSpec:
+        """Six dofs, hybrid: the run-time spec of :func:`pfplan.six_dof_hybrid.hybrid_spec` (force along the
+        state's parts' normals), found once per state and direction."""
+        key = (name, d.tobytes())
+        spec = self._hybrid_specs.get(key)
+        if spec is None:
+            spec = self._hybrid_specs[key] = hybrid_spec(self.an, name, d)
+        return spec
 
     def _enter(self, t: float, name: str) -> None:
         self.state = name

@@ -12,8 +12,10 @@ from __future__ import annotations
 import numpy as np
 
 from pfplan.control_specs import specs_for
+from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import ControlSpecs
+from pfplan.six_dof_turns import six_dof_turn_range
 
 #: guard the commanded turn by the goal's turn range (:meth:`TurnGuard.command`, :func:`goal_turn_range`)
 TURN_GUARD = True
@@ -22,7 +24,10 @@ TURN_GUARD = True
 def goal_turn_range(an: Analysis):
     """``(dofs, lo, hi)``: the rotational dofs and, per dof, the range of turns (rad) of the sampled
     configurations of the hypotheses that touch every goal part, narrowed to the goal region where
-    it bounds that dof; ``None`` without a rotational dof or without such a hypothesis.
+    it bounds that dof; ``None`` without a rotational dof or without such a hypothesis. A six-dof
+    analysis gets the range its rotation slices give (:func:`pfplan.six_dof_turns.six_dof_turn_range`):
+    its merged hypotheses carry one witness configuration each, not samples, and their min/max was
+    a range of almost no width (the reduced cube's: one turn, -0.0119 rad about each axis).
 
     A part measured outside this range (by more than U) cannot be at the goal, and a tilt past it is
     what wedges a peg in its hole (Whitney: beyond c/mu); commanding the turn further out only loads
@@ -31,6 +36,8 @@ def goal_turn_range(an: Analysis):
     rot = np.flatnonzero(task.rotational)
     if not len(rot) or not task.goal.contacts:
         return None
+    if isinstance(getattr(cs, "slices", None), RotationSlices):
+        return six_dof_turn_range(an)  # merged six-dof hypotheses: one witness each, not samples; the slices
     need = set(task.goal.contacts)
     pts = [h.points for h in cs.hypotheses if h.surfaces and need <= set(h.parts) and len(h.points)]
     if not pts:

@@ -4,7 +4,9 @@ Default run: a reduced cube-in-a-corner (tasks/cube_corner_6dof.yaml with a 16 m
 ±0.03 rad turns: 216 cells of 2 U) plans soundly; its goal states touch all three walls; a cube resting
 tilted on the floor, measured within U (0.5 U in translation: the slices' approximation), is labelled with the floor hypothesis, and its true
 reaction force (one corner's generalized normal) classifies to a force state that holds it. Slow: the
-shipped cube task plans soundly from the CLI.
+shipped cube task plans soundly from the CLI. The turn guard's range in six dofs is the rotation slices'
+(pfplan/six_dof_turns.py), a reading turned past it gets a command that turns back, and the run-time
+hybrid specs (pfplan/six_dof_hybrid.py) force-control only the parts a state surely presses.
 """
 
 from __future__ import annotations
@@ -204,3 +206,72 @@ def test_the_peg_in_the_hole_plans_soundly_from_the_cli_with_its_goal_region(tmp
     for g in goals:
         assert all("floor" in cs.hypotheses[h].parts for h in g.hypotheses)
         assert all(region_allows(cs, h, part.sp_cells(g.sp), region) for h in g.hypotheses)
+
+
+def test_the_six_dof_guard_takes_its_range_from_the_slices(planned):
+    """The guard's range of a six-dof analysis is the slices' (a corner is touched at every turn, so the whole
+    reach past the workspace), not the min/max of the merged hypotheses' witnesses (one turn each: no width)."""
+    from pfplan.six_dof_turns import slice_turn_range
+    from pfplan.turn_guard import goal_turn_range
+
+    an, _ = planned
+    rot, lo, hi = goal_turn_range(an)
+    assert list(rot) == [3, 4, 5]
+    found = slice_turn_range(an)
+    assert np.array_equal(lo, found[0]) and np.array_equal(hi, found[1])
+    assert np.all(lo < -0.03) and np.all(hi > 0.03)  # beyond the reduced workspace's +-0.03
+
+
+def test_a_six_dof_reading_turned_past_the_range_gets_a_command_that_turns_back(planned, monkeypatch):
+    """With the measured turn about x past the range and the planned direction turning it further, the command
+    turns it back (the translation and the other turns kept), in every mode; inside the range, as planned."""
+    import pfplan.executor as executor
+    from pfplan.run_operators import Operators
+
+    an, sol = planned
+    name = next(s for s in sol.states if s in sol.operators and not an.partition.state(s).goal)
+    out = np.array([-0.6, -0.6, -0.4, 0.3, 0.1, 0.0])
+    out /= np.linalg.norm(out)
+    monkeypatch.setattr(an.space, "bad", lambda s: np.zeros(len(an.partition.dirs), bool))
+    for mode in ("damping", "stiffness", "hybrid"):
+        ops = Operators.from_solution(an, sol)
+        ops.central[name] = out
+        ex = executor.Executor(an, ops, mode)
+        monkeypatch.setattr(ex._turn_guard, "range", (np.array([3, 4, 5]), np.full(3, -0.01), np.full(3, 0.01)))
+        q = np.array([0.008, 0.008, 0.008, 0.02, 0.0, 0.0])
+        d = ex._command(name, q)
+        assert d.direction[3] < 0 and np.allclose(d.direction[[0, 1, 2, 4, 5]], out[[0, 1, 2, 4, 5]]), mode
+        q[3] = 0.0
+        assert np.array_equal(ex._command(name, q).direction, out), mode
+
+
+def test_six_dof_hybrid_specs_force_control_only_the_parts_surely_pressed(planned):
+    """The plan's hybrid basis of a six-dof state takes every contact's normal (no merged hypothesis has one
+    surface); the run-time spec has one row per part every hypothesis of the state's label touches, each with
+    the translational part of that part's wall normal, and moves along the direction's part off them."""
+    from pfplan.run_operators import Operators
+    from pfplan.six_dof_hybrid import hybrid_spec, part_normals
+
+    an, sol = planned
+    cs, part = an.cs, an.partition
+    ops = Operators.from_solution(an, sol)
+    wall_axis = {"floor": 1, "wall": 0, "back": 2}  # the cube's corner: floor y = 0, wall x = 0, back z = 0
+    checked = 0
+    for name in ops.central:
+        s = part.state(name)
+        if s.null_force:
+            continue
+        hyps = [h for h in s.hypotheses if not cs.hypotheses[h].is_free]
+        common = frozenset.intersection(*(cs.hypotheses[h].parts for h in hyps))
+        d = np.asarray(ops.central[name])
+        spec = hybrid_spec(an, name, d)
+        B = np.array(spec.force_basis).reshape(-1, 6)
+        assert len(B) == len(common) <= 3, name
+        for p, row in zip([p.name for p in an.task.environment if p.name in common], part_normals(an, name)):
+            assert np.argmax(np.abs(row[:3])) == wall_axis[p] and row[wall_axis[p]] > 0, (name, p, row)
+        v = np.array(spec.velocity_direction)
+        assert np.allclose(B @ v, 0.0, atol=1e-9) and np.allclose(v + B.T @ (B @ d), d), name
+        checked += 1
+    assert checked
+    spans = [len(ops.specs[n].hybrid.force_basis) for n in ops.central if not part.state(n).null_force]
+    assert max(spans) > 3  # the plan's own bases span more dofs than there are parts to press
