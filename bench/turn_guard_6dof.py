@@ -35,6 +35,8 @@ def main(argv=None) -> int:
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--no-guard", action="store_true", help="the turn guard off (pfplan.turn_guard.TURN_GUARD)")
     p.add_argument("--json")
+    p.add_argument("--trace", metavar="DIR", help="write each trial's log (t, q, readings, states, directions) "
+                   "as DIR/<mode>-<k>.npz")
     args = p.parse_args(argv)
 
     import pfplan.turn_guard as turn_guard
@@ -66,8 +68,14 @@ def main(argv=None) -> int:
     records = []
     for k in args.trials:
         guarded["n"] = 0
-        rec, _ = run_one(an, ops, args.mode, draw_trial(task, args.seed, k))
+        rec, log = run_one(an, ops, args.mode, draw_trial(task, args.seed, k))
         rec["guarded"] = guarded["n"]
+        rec["last_pose"] = log.q[-1].tolist() if len(log.q) else None
+        if args.trace:
+            import numpy as np
+
+            np.savez(f"{args.trace}/{args.mode}-{k}.npz", t=log.t, q=log.q, f=log.f_meas, f_true=log.f_true,
+                     d=log.directions, states=np.array([s or "" for s in log.states]))
         records.append(rec)
         print(f"trial {k}: {'ok' if rec['success'] else rec['reason']} t={rec['time']:.2f} s "
               f"wall={rec['wall_time']:.0f} s guarded={rec['guarded']} replans={rec['replans']} "

@@ -61,7 +61,8 @@ from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import ControlSpecs, HybridSpec, ModeSpec
 from pfplan.run_operators import Operators
-from pfplan.six_dof_hybrid import hybrid_spec, is_six_dof
+from pfplan.six_dof_hybrid import hybrid_spec
+from pfplan.six_dof_turns import is_six_dof
 from pfplan.stillness import StillWatch
 from pfplan.turn_guard import TurnGuard
 

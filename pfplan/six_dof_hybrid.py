@@ -64,10 +64,3 @@ def hybrid_spec(an: Analysis, name: str, direction: np.ndarray) -> HybridSpec:
     v = d - (B.T @ (B @ d) if len(B) else 0.0)
     return HybridSpec(force_basis=tuple(tuple(float(x) for x in b) for b in B), force=float(c.force),
                       velocity_direction=tuple(float(x) for x in v), speed=float(c.speed))
-
-
-def is_six_dof(an: Analysis) -> bool:
-    """Whether ``an`` is a six-dof analysis on merged hypotheses (its contact space has rotation slices)."""
-    from pfplan.on_demand.rotation_slices import RotationSlices
-
-    return isinstance(getattr(an.cs, "slices", None), RotationSlices)

@@ -37,6 +37,13 @@ REACH = 3.0
 _RANGES: dict[int, tuple] = {}  #: id(contact space) -> (the contact space, its range): computed once per analysis
 
 
+def is_six_dof(an) -> bool:
+    """Whether ``an`` is a six-dof analysis on merged hypotheses (its contact space has rotation slices)."""
+    from pfplan.on_demand.rotation_slices import RotationSlices
+
+    return isinstance(getattr(an.cs, "slices", None), RotationSlices)
+
+
 def _probe(slices):
     """A copy of ``slices`` that builds slices without touching the original's kept slices and hypotheses."""
     probe = copy.copy(slices)

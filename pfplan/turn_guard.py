@@ -12,10 +12,9 @@ from __future__ import annotations
 import numpy as np
 
 from pfplan.control_specs import specs_for
-from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import ControlSpecs
-from pfplan.six_dof_turns import six_dof_turn_range
+from pfplan.six_dof_turns import is_six_dof, six_dof_turn_range
 
 #: guard the commanded turn by the goal's turn range (:meth:`TurnGuard.command`, :func:`goal_turn_range`)
 TURN_GUARD = True
@@ -36,7 +35,7 @@ def goal_turn_range(an: Analysis):
     rot = np.flatnonzero(task.rotational)
     if not len(rot) or not task.goal.contacts:
         return None
-    if isinstance(getattr(cs, "slices", None), RotationSlices):
+    if is_six_dof(an):
         return six_dof_turn_range(an)  # merged six-dof hypotheses: one witness each, not samples; the slices
     need = set(task.goal.contacts)
     pts = [h.points for h in cs.hypotheses if h.surfaces and need <= set(h.parts) and len(h.points)]
@@ -56,6 +55,12 @@ class TurnGuard:
     def __init__(self, an: Analysis):
         self.an = an
         self.range = goal_turn_range(an)  #: ``(dofs, lo, hi)`` or None (:func:`goal_turn_range`)
+        #: six dofs: a turn further out is never applied; where the model has both the reversed and the
+        #: zeroed turn jam or leave the workspace, the zeroed one is (the merged hypotheses' model calls
+        #: many directions of the peg's states in the hole bad: hybrid trials 0 and 1 of seed 1 turned out
+        #: of the workspace past the range, the guard standing aside; a jam may be escaped by a replan,
+        #: leaving the workspace ends the run)
+        self.hard = is_six_dof(an)
         self._guarded: dict[tuple, tuple | None] = {}  #: (state, dofs turned back) -> guarded command
 
     def command(self, name: str, d: np.ndarray, q_hat: np.ndarray):
@@ -71,16 +76,18 @@ class TurnGuard:
         away = ((q < lo) & (turn < 0)) | ((q > hi) & (turn > 0))
         if not away.any():
             return None
-        key = (name, away.tobytes())
+        key = (name, away.tobytes(), d.tobytes())  # d: a replan or loop escape changes a state's command
         if key not in self._guarded:
             self._guarded[key] = self._turned_back(name, d, rot[away])
         return self._guarded[key]
 
     def _turned_back(self, name: str, d: np.ndarray, dofs: np.ndarray):
         """``(direction, specs)``: ``d`` with its turn along ``dofs`` reversed, else zeroed; the first
-        the planner's model neither jams nor leaves the workspace with in ``name``; None if neither."""
+        the planner's model neither jams nor leaves the workspace with in ``name``; None if neither,
+        except in six dofs (:attr:`hard`), where it is then the zeroed one."""
         part, space = self.an.partition, self.an.space
         bad = space.bad(name)
+        zeroed = None
         for factor in (-1.0, 0.0):
             g = d.copy()
             g[dofs] *= factor
@@ -88,7 +95,11 @@ class TurnGuard:
             if norm < 1e-9:
                 continue
             g = g / norm
+            if factor == 0.0:
+                zeroed = g
             if bad[int(part.dirs.nearest(g)[0])]:
                 continue
             return g, ControlSpecs.from_dict(specs_for(part, part.state(name), g))
+        if self.hard and zeroed is not None:
+            return zeroed, ControlSpecs.from_dict(specs_for(part, part.state(name), zeroed))
         return None

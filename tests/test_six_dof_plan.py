@@ -224,25 +224,43 @@ def test_the_six_dof_guard_takes_its_range_from_the_slices(planned):
 
 def test_a_six_dof_reading_turned_past_the_range_gets_a_command_that_turns_back(planned, monkeypatch):
     """With the measured turn about x past the range and the planned direction turning it further, the command
-    turns it back (the translation and the other turns kept), in every mode; inside the range, as planned."""
+    turns it back (the translation and the other turns kept), in every mode; where the model has the
+    reversed direction jam or leave the workspace, the turn is zeroed, and in six dofs it is zeroed even
+    where the model has that bad too (the guard never applies a turn further out); inside the range, as
+    planned. ``TURN_GUARD = False``: as planned."""
     import pfplan.executor as executor
+    import pfplan.turn_guard as turn_guard
     from pfplan.run_operators import Operators
 
     an, sol = planned
     name = next(s for s in sol.states if s in sol.operators and not an.partition.state(s).goal)
     out = np.array([-0.6, -0.6, -0.4, 0.3, 0.1, 0.0])
     out /= np.linalg.norm(out)
-    monkeypatch.setattr(an.space, "bad", lambda s: np.zeros(len(an.partition.dirs), bool))
-    for mode in ("damping", "stiffness", "hybrid"):
+    zeroed = out * np.r_[1, 1, 1, 0, 1, 1] / np.linalg.norm(out * np.r_[1, 1, 1, 0, 1, 1])
+    dirs = an.partition.dirs
+
+    def command(mode, q, bad_dirs=(), everything_bad=False):
+        bad = np.full(len(dirs), everything_bad)
+        for d in bad_dirs:
+            bad[dirs.nearest(d)] = True
+        monkeypatch.setattr(an.space, "bad", lambda s: bad)
         ops = Operators.from_solution(an, sol)
         ops.central[name] = out
         ex = executor.Executor(an, ops, mode)
         monkeypatch.setattr(ex._turn_guard, "range", (np.array([3, 4, 5]), np.full(3, -0.01), np.full(3, 0.01)))
-        q = np.array([0.008, 0.008, 0.008, 0.02, 0.0, 0.0])
-        d = ex._command(name, q)
+        return ex._command(name, q)
+
+    past, inside = np.array([0.008, 0.008, 0.008, 0.02, 0.0, 0.0]), np.array([0.008, 0.008, 0.008, 0.0, 0.0, 0.0])
+    for mode in ("damping", "stiffness", "hybrid"):
+        d = command(mode, past)
         assert d.direction[3] < 0 and np.allclose(d.direction[[0, 1, 2, 4, 5]], out[[0, 1, 2, 4, 5]]), mode
-        q[3] = 0.0
-        assert np.array_equal(ex._command(name, q).direction, out), mode
+        if mode != "hybrid":
+            assert np.allclose(d.spec.direction, d.direction), mode
+        assert np.allclose(command(mode, past, bad_dirs=[d.direction]).direction, zeroed), mode
+        assert np.allclose(command(mode, past, everything_bad=True).direction, zeroed), mode
+        assert np.array_equal(command(mode, inside).direction, out), mode
+    monkeypatch.setattr(turn_guard, "TURN_GUARD", False)
+    assert np.array_equal(command("damping", past).direction, out)
 
 
 def test_six_dof_hybrid_specs_force_control_only_the_parts_surely_pressed(planned):
