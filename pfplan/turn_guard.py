@@ -76,7 +76,9 @@ class TurnGuard:
         away = ((q < lo) & (turn < 0)) | ((q > hi) & (turn > 0))
         if not away.any():
             return None
-        key = (name, away.tobytes(), d.tobytes())  # d: a replan or loop escape changes a state's command
+        key = (name, away.tobytes())
+        if self.hard:  # a replan or loop escape changes a state's command (the 3-dof key is left as it was)
+            key += (d.tobytes(),)
         if key not in self._guarded:
             self._guarded[key] = self._turned_back(name, d, rot[away])
         return self._guarded[key]
