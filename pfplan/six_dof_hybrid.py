@@ -12,11 +12,16 @@ every hybrid trial left the workspace by a turn (BENCHMARKS.md).
 
 What a force state surely presses is the environment parts that every hypothesis of its force label
 touches (``abcdAB_13``'s label ``ab``, ``abc``: the parts a and b), so here each such part gets one force
-direction, its normal: the unit mean of the generalized normals of the label's contacts on that part at
-the state's SP configuration (the torques of contacts either side of the part's centre cancel; a wall's
-mean is its inward normal tilted by its chamfer and rim). The spec regulates ``F_d`` along an orthonormal
-basis of these and moves along the rest as :func:`~pfplan.control_specs.specs_for` does; a label with no
-part in common presses nothing surely and is moved along its direction alone.
+direction, its normal: the translational part of the mean of the generalized normals of the label's
+contacts on that part at the state's SP configuration (a wall's mean is its inward normal tilted by its
+chamfer and rim). Its torque part is left out: a basis vector with a rotational part turns the motion
+off it (the complement's projection) where the direction does not turn at all: ``abcdBD_7``'s direction
+(0, -0.93, 0, 0, 0, 0.37) moved at (0.01, -0.13, 0, -0.33, -0.01, 0.36) and turned the peg out about x
+(hybrid trial 1 of seed 1), beyond what the turn guard sees (it guards the direction). So the force loop
+regulates forces, the turns follow the direction alone, and the turn guard bounds them. The spec
+regulates ``F_d`` along an orthonormal basis of these and moves along the rest as
+:func:`~pfplan.control_specs.specs_for` does; a label with no part in common presses nothing surely and
+is moved along its direction alone.
 """
 
 from __future__ import annotations
@@ -31,9 +36,9 @@ from pfplan.plan_model import HybridSpec
 
 def part_normals(an: Analysis, name: str) -> np.ndarray:
     """(k, n) one unit normal per environment part that every hypothesis of state ``name``'s force label
-    touches (the parts it surely presses, in the task's order): the mean of the generalized normals
-    (scaled) of the label's contacts on that part, at the state's SP configuration (module docstring);
-    (0, n) for a null-force state or a label with no part in common."""
+    touches (the parts it surely presses, in the task's order): the translational part of the sum of the
+    generalized normals (scaled) of the label's contacts on that part, at the state's SP configuration
+    (module docstring); (0, n) for a null-force state or a label with no part in common."""
     cs, part = an.cs, an.partition
     s = part.state(name)
     hyps = [h for h in s.hypotheses if not cs.hypotheses[h].is_free]
@@ -47,8 +52,13 @@ def part_normals(an: Analysis, name: str) -> np.ndarray:
             p = cs.surfaces[k].part_name
             if p in sums:
                 sums[p] += nrm
-    rows = [sums[p.name] / norm(sums[p.name]) for p in an.task.environment
-            if p.name in sums and norm(sums[p.name]) > 1e-9]
+    rot = np.asarray(an.task.rotational)
+    rows = []
+    for p in an.task.environment:
+        if p.name in sums:
+            v = np.where(rot, 0.0, sums[p.name])  # its force, not its torque (module docstring)
+            if norm(v) > 1e-9:
+                rows.append(v / norm(v))
     return np.array(rows).reshape(-1, an.task.n)
 
 

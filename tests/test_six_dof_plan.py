@@ -265,8 +265,9 @@ def test_a_six_dof_reading_turned_past_the_range_gets_a_command_that_turns_back(
 
 def test_six_dof_hybrid_specs_force_control_only_the_parts_surely_pressed(planned):
     """The plan's hybrid basis of a six-dof state takes every contact's normal (no merged hypothesis has one
-    surface); the run-time spec has one row per part every hypothesis of the state's label touches, each with
-    the translational part of that part's wall normal, and moves along the direction's part off them."""
+    surface); the run-time spec has one row per part every hypothesis of the state's label touches, each
+    the part's wall normal, a force without torque, and moves along the direction's part off them, its
+    turns those of the direction (what the turn guard bounds)."""
     from pfplan.run_operators import Operators
     from pfplan.six_dof_hybrid import hybrid_spec, part_normals
 
@@ -287,8 +288,10 @@ def test_six_dof_hybrid_specs_force_control_only_the_parts_surely_pressed(planne
         assert len(B) == len(common) <= 3, name
         for p, row in zip([p.name for p in an.task.environment if p.name in common], part_normals(an, name)):
             assert np.argmax(np.abs(row[:3])) == wall_axis[p] and row[wall_axis[p]] > 0, (name, p, row)
+            assert np.allclose(row[3:], 0.0), (name, p, row)
         v = np.array(spec.velocity_direction)
         assert np.allclose(B @ v, 0.0, atol=1e-9) and np.allclose(v + B.T @ (B @ d), d), name
+        assert np.allclose(v[3:], d[3:]), name
         checked += 1
     assert checked
     spans = [len(ops.specs[n].hybrid.force_basis) for n in ops.central if not part.state(n).null_force]
