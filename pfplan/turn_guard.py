@@ -5,6 +5,8 @@ With a rotational dof, when the measured turn lies outside the goal's turn range
 (else left compliant, zeroed) where the model has that neither jam nor leave the workspace
 (rotation first: a peg tilted past c/mu wedges, or pressed at the bottom turns further than the
 rigid parts allow and no state holds it). :class:`TurnGuard` answers for the executor's commands.
+In six dofs the range comes from the rotation slices (:mod:`pfplan.six_dof_turns`) and a turn further
+out is never applied: where the model has both the reversed and the zeroed turn bad, the zeroed one is.
 """
 
 from __future__ import annotations
