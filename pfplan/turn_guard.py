@@ -5,6 +5,8 @@ With a rotational dof, when the measured turn lies outside the goal's turn range
 (else left compliant, zeroed) where the model has that neither jam nor leave the workspace
 (rotation first: a peg tilted past c/mu wedges, or pressed at the bottom turns further than the
 rigid parts allow and no state holds it). :class:`TurnGuard` answers for the executor's commands.
+In six dofs the range comes from the rotation slices (:mod:`pfplan.six_dof_turns`) and a turn further
+out is never applied: where the model has both the reversed and the zeroed turn bad, the zeroed one is.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import numpy as np
 from pfplan.control_specs import specs_for
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import ControlSpecs
+from pfplan.six_dof_turns import is_six_dof, six_dof_turn_range
 
 #: guard the commanded turn by the goal's turn range (:meth:`TurnGuard.command`, :func:`goal_turn_range`)
 TURN_GUARD = True
@@ -22,7 +25,10 @@ TURN_GUARD = True
 def goal_turn_range(an: Analysis):
     """``(dofs, lo, hi)``: the rotational dofs and, per dof, the range of turns (rad) of the sampled
     configurations of the hypotheses that touch every goal part, narrowed to the goal region where
-    it bounds that dof; ``None`` without a rotational dof or without such a hypothesis.
+    it bounds that dof; ``None`` without a rotational dof or without such a hypothesis. A six-dof
+    analysis gets the range its rotation slices give (:func:`pfplan.six_dof_turns.six_dof_turn_range`):
+    its merged hypotheses carry one witness configuration each, not samples, and their min/max was
+    a range of almost no width (the reduced cube's: one turn, -0.0119 rad about each axis).
 
     A part measured outside this range (by more than U) cannot be at the goal, and a tilt past it is
     what wedges a peg in its hole (Whitney: beyond c/mu); commanding the turn further out only loads
@@ -31,6 +37,8 @@ def goal_turn_range(an: Analysis):
     rot = np.flatnonzero(task.rotational)
     if not len(rot) or not task.goal.contacts:
         return None
+    if is_six_dof(an):
+        return six_dof_turn_range(an)  # merged six-dof hypotheses: one witness each, not samples; the slices
     need = set(task.goal.contacts)
     pts = [h.points for h in cs.hypotheses if h.surfaces and need <= set(h.parts) and len(h.points)]
     if not pts:
@@ -49,6 +57,12 @@ class TurnGuard:
     def __init__(self, an: Analysis):
         self.an = an
         self.range = goal_turn_range(an)  #: ``(dofs, lo, hi)`` or None (:func:`goal_turn_range`)
+        #: six dofs: a turn further out is never applied; where the model has both the reversed and the
+        #: zeroed turn jam or leave the workspace, the zeroed one is (the merged hypotheses' model calls
+        #: many directions of the peg's states in the hole bad: hybrid trials 0 and 1 of seed 1 turned out
+        #: of the workspace past the range, the guard standing aside; a jam may be escaped by a replan,
+        #: leaving the workspace ends the run)
+        self.hard = is_six_dof(an)
         self._guarded: dict[tuple, tuple | None] = {}  #: (state, dofs turned back) -> guarded command
 
     def command(self, name: str, d: np.ndarray, q_hat: np.ndarray):
@@ -65,15 +79,19 @@ class TurnGuard:
         if not away.any():
             return None
         key = (name, away.tobytes())
+        if self.hard:  # a replan or loop escape changes a state's command (the 3-dof key is left as it was)
+            key += (d.tobytes(),)
         if key not in self._guarded:
             self._guarded[key] = self._turned_back(name, d, rot[away])
         return self._guarded[key]
 
     def _turned_back(self, name: str, d: np.ndarray, dofs: np.ndarray):
         """``(direction, specs)``: ``d`` with its turn along ``dofs`` reversed, else zeroed; the first
-        the planner's model neither jams nor leaves the workspace with in ``name``; None if neither."""
+        the planner's model neither jams nor leaves the workspace with in ``name``; None if neither,
+        except in six dofs (:attr:`hard`), where it is then the zeroed one."""
         part, space = self.an.partition, self.an.space
         bad = space.bad(name)
+        zeroed = None
         for factor in (-1.0, 0.0):
             g = d.copy()
             g[dofs] *= factor
@@ -81,7 +99,11 @@ class TurnGuard:
             if norm < 1e-9:
                 continue
             g = g / norm
+            if factor == 0.0:
+                zeroed = g
             if bad[int(part.dirs.nearest(g)[0])]:
                 continue
             return g, ControlSpecs.from_dict(specs_for(part, part.state(name), g))
+        if self.hard and zeroed is not None:
+            return zeroed, ControlSpecs.from_dict(specs_for(part, part.state(name), zeroed))
         return None
