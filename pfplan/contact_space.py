@@ -20,7 +20,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pfplan.box_index import BoxIndex
-from pfplan.features import BasicContact
+from pfplan.features import BasicContact, normals_at
 from pfplan.oracle import ContactOracle
 
 FREE = "free"
@@ -71,7 +71,7 @@ class Hypothesis:
         """
         if not self.rotates or not self.contacts:
             return self.normals
-        return np.stack([c.normal_at(q) for c in self.contacts])
+        return normals_at(self.contacts, q)
 
 
 @dataclass(frozen=True)

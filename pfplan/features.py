@@ -23,7 +23,7 @@ from functools import cached_property
 
 import numpy as np
 
-from pfplan.kinematics import full_configurations, point_jacobian, pose_from_q, rotations_rpy
+from pfplan.kinematics import ChainAt, chain_at, full_configurations, point_jacobian, pose_from_q, rotations_rpy
 
 #: the part index of the moving part in a :class:`Feature` (environment parts count from 0)
 MOVING = -1
@@ -263,9 +263,11 @@ class BasicContact:
         raise ValueError(f"features {f_mov} and {f_env} do not make a basic contact (no face, not two edges "
                          "that cross)")
 
-    def _frame(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """World contact normal ``n_W`` (out of the environment), contact point, moving point."""
-        X = pose_from_q(self.dofs, q)
+    def _frame(self, q: np.ndarray, X: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World contact normal ``n_W`` (out of the environment), contact point, moving point (``X``:
+        ``pose_from_q(dofs, q)`` when the caller has it)."""
+        if X is None:
+            X = pose_from_q(self.dofs, q)
         R, t = X[:3, :3], X[:3, 3]
         p_mov = R @ self.p_M + t
         if self.kind == "face-env":
@@ -313,14 +315,23 @@ class BasicContact:
             n = n / np.linalg.norm(n, axis=1, keepdims=True)
         return np.einsum("ki,ki->k", n, p_mov - self.p_E)
 
-    def normal_at(self, q: np.ndarray) -> np.ndarray:
+    def normal_at(self, q: np.ndarray, chain: ChainAt | None = None) -> np.ndarray:
         """Unit generalized normal ``J(q)^T n_W`` in scaled coordinates (DESIGN.md §2), shape (n,).
 
         ``J`` is taken at the contact point (the moving vertex, the environment's vertex for
         a face of the moving part, the closest point of two edges); this is the direction of
-        the gradient of :meth:`g`.
+        the gradient of :meth:`g`. ``chain``: ``chain_at(dofs, q)`` when the caller has it (the
+        same value, bit for bit; :func:`normals_at`).
         """
-        n_W, p_contact, _ = self._frame(q)
-        v = point_jacobian(self.dofs, q, p_contact).T @ n_W / self.scales
+        n_W, p_contact, _ = self._frame(q, None if chain is None else chain.X)
+        v = point_jacobian(self.dofs, q, p_contact, chain).T @ n_W / self.scales
         norm = np.linalg.norm(v)
         return v / norm if norm > 1e-12 else v
+
+
+def normals_at(contacts, q: np.ndarray) -> np.ndarray:
+    """(m, n) the :meth:`BasicContact.normal_at` of each of ``contacts`` (of one task) at one configuration
+    ``q``, the pose and the chain's axes computed once for all of them (:func:`pfplan.kinematics.chain_at`):
+    the same rows, bit for bit, as ``np.stack([c.normal_at(q) for c in contacts])``."""
+    chain = chain_at(contacts[0].dofs, q)
+    return np.stack([c.normal_at(q, chain) for c in contacts])

@@ -7,6 +7,8 @@ in the world W: translation ``x y z`` and roll-pitch-yaw ``rx ry rz`` about fixe
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from pfplan.dofs import world_axis
@@ -64,7 +66,33 @@ def pose_from_q(dofs: tuple[str, ...], q: np.ndarray) -> np.ndarray:
     return X
 
 
-def point_jacobian(dofs: tuple[str, ...], q: np.ndarray, p_W: np.ndarray) -> np.ndarray:
+@dataclass(frozen=True)
+class ChainAt:
+    """What the pose and the point Jacobians of the dof chain take from a configuration alone, computed
+    once for the many points asked at one configuration (:func:`chain_at`; a hypothesis's normals at
+    one ``q``: :func:`pfplan.features.normals_at`). :func:`pose_from_q` and :func:`point_jacobian` give
+    the same values, bit for bit, with it and without it."""
+
+    X: np.ndarray  #: (4, 4) ``X_WM`` (:func:`pose_from_q`)
+    origin: np.ndarray  #: (3,) ``p_WM``, the frame's origin (m)
+    axes: dict  #: rotational dof name -> its world axis at ``q`` (3,)
+
+
+def chain_at(dofs: tuple[str, ...], q: np.ndarray) -> ChainAt:
+    """The :class:`ChainAt` of configuration ``q`` (dof units).
+
+    >>> c = chain_at(("x", "rz"), np.array([0.1, 0.5]))
+    >>> bool(np.array_equal(c.X, pose_from_q(("x", "rz"), np.array([0.1, 0.5])))), c.origin.tolist()
+    (True, [0.1, 0.0, 0.0])
+    """
+    c = full_configuration(dofs, q)
+    eye = np.eye(3)
+    Rz = rot_rpy(0.0, 0.0, c[5])
+    axes = {"rx": Rz @ rot_rpy(0.0, c[4], 0.0) @ eye[0], "ry": Rz @ eye[1], "rz": eye[2]}
+    return ChainAt(X=pose_from_q(dofs, q), origin=c[:3], axes=axes)
+
+
+def point_jacobian(dofs: tuple[str, ...], q: np.ndarray, p_W: np.ndarray, chain: ChainAt | None = None) -> np.ndarray:
     """``J = dp_W/dq`` (3, n) of a point fixed in the moving frame, analytic.
 
     A translational dof moves the point along its world axis. A rotational dof turns it
@@ -77,6 +105,7 @@ def point_jacobian(dofs: tuple[str, ...], q: np.ndarray, p_W: np.ndarray) -> np.
     dofs : the task's dof names, in order.
     q : (n,) configuration (dof units: m, rad).
     p_W : (3,) the point in the world frame at ``q`` (m).
+    chain : ``chain_at(dofs, q)``, when the caller has it (the same result, without recomputing it).
 
     Returns
     -------
@@ -86,15 +115,23 @@ def point_jacobian(dofs: tuple[str, ...], q: np.ndarray, p_W: np.ndarray) -> np.
     >>> J.round(12).tolist()
     [[1.0, -0.2], [0.0, 0.0], [0.0, 0.0]]
     """
-    c = full_configuration(dofs, q)
-    lever = np.asarray(p_W, dtype=float) - c[:3]
-    eye = np.eye(3)
-    Rz = rot_rpy(0.0, 0.0, c[5])
-    axes = {"rx": Rz @ rot_rpy(0.0, c[4], 0.0) @ eye[0], "ry": Rz @ eye[1], "rz": eye[2]}
+    if chain is None:
+        c = full_configuration(dofs, q)
+        origin = c[:3]
+        Rz = rot_rpy(0.0, 0.0, c[5])
+        eye = np.eye(3)
+        axes = {"rx": Rz @ rot_rpy(0.0, c[4], 0.0) @ eye[0], "ry": Rz @ eye[1], "rz": eye[2]}
+    else:
+        origin, axes, eye = chain.origin, chain.axes, _EYE
+    lever = np.asarray(p_W, dtype=float) - origin
     J = np.zeros((3, len(dofs)))
     for i, d in enumerate(dofs):
         J[:, i] = cross3(axes[d], lever) if d in axes else eye[world_axis(d)]
     return J
+
+
+_EYE = np.eye(3)
+_EYE.setflags(write=False)
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> list[float]:

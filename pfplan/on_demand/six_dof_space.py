@@ -20,7 +20,7 @@ from pfplan.arrays import getvector
 from pfplan.cones import angle_to_cone, project_cone
 from pfplan.contact_space import FREE, ContactSpace, Hypothesis, Surface
 from pfplan.fcl_scene import Scene
-from pfplan.features import BasicContact
+from pfplan.features import BasicContact, normals_at
 from pfplan.geometry import dof_scales
 from pfplan.naming import unique_names
 from pfplan.on_demand.merged_labels import MergedLabels, merged_contacts, surface_name, vertex_contacts
@@ -28,6 +28,9 @@ from pfplan.on_demand.rotation_explore import LabelGrid
 from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.pfstates import Partition, PFState
 from pfplan.spec import Task
+
+#: answers :meth:`SixDofContactSpace.normals_near` keeps (about 2 kB each)
+NORMALS_KEPT = 20_000
 
 
 @dataclass(frozen=True)
@@ -72,9 +75,25 @@ class SixDofContactSpace(ContactSpace):
         return int(self.labels(np.asarray(q_hat, dtype=float)[None])[0]), 0.0
 
     def normals_near(self, h: int, q_hat: np.ndarray) -> np.ndarray:
-        """(m, 6) the normals of all of ``h``'s contacts at ``q_hat`` (one row per surface of ``h``)."""
+        """(m, 6) the normals of all of ``h``'s contacts at ``q_hat`` (one row per surface of ``h``), read-only.
+
+        Kept by ``(h, q_hat)``: the operators, the planner and the executor's re-plans ask them again at
+        each SP's configuration (:meth:`~pfplan.pfstates.Partition.sp_configuration`); the memo is emptied
+        when it holds :data:`NORMALS_KEPT` answers (the executor also asks at every measured pose)."""
         hyp = self.hypotheses[h]
-        return hyp.normals if hyp.is_free else hyp.normals_at(np.asarray(q_hat, dtype=float))
+        if hyp.is_free:
+            return hyp.normals
+        q_hat = np.asarray(q_hat, dtype=float)
+        key = (h, q_hat.shape, q_hat.tobytes())
+        memo = self._normals_near
+        found = memo.get(key)
+        if found is None:
+            found = hyp.normals_at(q_hat)
+            found.setflags(write=False)  # shared by every caller that asks the same
+            if len(memo) >= NORMALS_KEPT:
+                memo.clear()
+            memo[key] = found
+        return found
 
     def normals_over(self, h: int, q_hats: np.ndarray, cell: np.ndarray, lattice=None) -> np.ndarray:
         """(m, 6) generators of ``h``'s cone over the cells centred at ``q_hats`` (module docstring, 3)."""
@@ -93,7 +112,8 @@ class SixDofContactSpace(ContactSpace):
         lo = q_hats.min(axis=0) - 0.5 * cell - self.U
         hi = q_hats.max(axis=0) + 0.5 * cell + self.U
         corners = np.array([np.where(c, hi, lo) for c in product((False, True), repeat=len(lo))])
-        G = np.vstack([[hyp.contacts[r].normal_at(q) for r in sorted(rows)] for q in corners])
+        mine = [hyp.contacts[r] for r in sorted(rows)]
+        G = np.vstack([normals_at(mine, q) for q in corners])
         G = np.round(G, 3)
         G /= np.linalg.norm(G, axis=1, keepdims=True)
         return extreme_rays(np.unique(G, axis=0))

@@ -1,0 +1,93 @@
+"""Wall and CPU time per trial of the executor on a 6-dof plan, with the decisions' share (issue 9, issue 11 item 7).
+
+Runs trials ``0 .. --trials-1`` of ``--seed`` (the draws of ``pfplan simulate``) of a plan in one process, in
+order, as :func:`models.campaign.run_campaign` runs them (the run-time memos, the re-plans and the slices
+built at run time carry over from one trial to the next, as in a campaign), and prints per trial: the
+simulated seconds, the wall (``perf_counter``) and CPU (``process_time``) seconds of the trial, their
+real-time factors, and the CPU seconds spent in the executor's decisions (:meth:`pfplan.executor.Executor.decide`).
+``--json`` writes the results document of ``pfplan simulate --json`` (the same records; compare two of
+them with ``wall_time`` left out to check that two builds decide alike) with the timings added as
+``timing``.
+
+    PYTHONPATH=. .venv/bin/python bench/executor_6dof.py tasks/peg_hole_6dof.yaml --plan P --mode damping \\
+        --trials 3 [--seed 1] [--json OUT]
+
+With ``PYTHONPATH`` set to another checkout, that checkout's ``pfplan``, ``models`` and ``controllers`` are
+timed (the A/B of BENCHMARKS.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+try:
+    import pfplan  # noqa: F401  (the checkout on PYTHONPATH, when one is given)
+except ImportError:
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+
+def main(argv=None) -> int:
+    from models.runner import operators_for, run_one
+    from pfplan.cache import analyse_cached
+    from pfplan.executor import Executor
+    from pfplan.plan_io import plan_resolution, read_plan
+    from pfplan.spec import load_task
+    from pfplan.trials import draw_trial, summarise
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("task")
+    ap.add_argument("--plan", required=True)
+    ap.add_argument("--mode", default="damping")
+    ap.add_argument("--trials", type=int, default=3)
+    ap.add_argument("--first", type=int, default=0, help="the first trial's index")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    task = load_task(args.task)
+    plan = read_plan(args.plan, task)
+    an, _ = analyse_cached(task, plan_resolution(task, plan))
+    ops = operators_for(an, plan, args.plan)
+
+    decide_cpu = [0.0]
+    original = Executor.decide
+
+    def timed(self, t, q_hat, f_hat):
+        c0 = time.process_time()
+        try:
+            return original(self, t, q_hat, f_hat)
+        finally:
+            decide_cpu[0] += time.process_time() - c0
+
+    Executor.decide = timed
+    print(f"{'trial':>5s} {'ok':>3s} {'sim s':>6s} {'wall s':>8s} {'cpu s':>8s} {'RTF wall':>8s} {'RTF cpu':>8s} "
+          f"{'decide cpu s':>12s} {'states':>6s}", flush=True)
+    records, timing = [], []
+    for i in range(args.first, args.first + args.trials):
+        decide_cpu[0] = 0.0
+        w0, c0 = time.perf_counter(), time.process_time()
+        rec, _ = run_one(an, ops, args.mode, draw_trial(task, args.seed, i))
+        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+        records.append(rec)
+        sim = rec["sim_time"]
+        timing.append({"trial": i, "sim": sim, "wall": wall, "cpu": cpu, "decide_cpu": decide_cpu[0]})
+        print(f"{i:5d} {'yes' if rec['success'] else 'no':>3s} {sim:6.2f} {wall:8.1f} {cpu:8.1f} {sim / wall:8.3f} "
+              f"{sim / cpu:8.3f} {decide_cpu[0]:12.1f} {len(rec['states']):6d}", flush=True)
+    sim = sum(t["sim"] for t in timing)
+    wall = sum(t["wall"] for t in timing)
+    cpu = sum(t["cpu"] for t in timing)
+    dec = sum(t["decide_cpu"] for t in timing)
+    print(f"{'all':>5s} {sum(r['success'] for r in records):3d} {sim:6.2f} {wall:8.1f} {cpu:8.1f} {sim / wall:8.3f} "
+          f"{sim / cpu:8.3f} {dec:12.1f}", flush=True)
+    if args.json:
+        doc = summarise(task, args.mode, args.seed, records)
+        doc["timing"] = timing
+        Path(args.json).write_text(json.dumps(doc, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
