@@ -204,3 +204,47 @@ def test_the_peg_in_the_hole_plans_soundly_from_the_cli_with_its_goal_region(tmp
     for g in goals:
         assert all("floor" in cs.hypotheses[h].parts for h in g.hypotheses)
         assert all(region_allows(cs, h, part.sp_cells(g.sp), region) for h in g.hypotheses)
+
+
+def _labels_by_the_loop(cs, Q: np.ndarray) -> np.ndarray:
+    """:meth:`SixDofContactSpace.labels` as it was first written: a loop over the slice hypotheses met, each
+    merged by name at every call (the slow path of its per-hypothesis bits)."""
+    from pfplan.on_demand.merged_labels import merged_contacts
+
+    hit = cs.slices.labels(Q)
+    out = np.zeros(len(Q), dtype=np.int64)
+    for h in np.flatnonzero(hit.any(axis=0)):
+        name = merged_contacts(cs.slices.keys[h], cs.merged.level, cs.slices.moving, cs.slices.env)
+        j = cs._merged_index.get(name)
+        if j is not None:
+            out |= hit[:, h].astype(np.int64) << cs.index_of[j]
+    free = ~cs.oracle.colliding_many(Q)
+    return out | ((out != 0) | free).astype(np.int64)
+
+
+def test_six_dof_labels_and_kept_answers_equal_the_slow_paths(planned):
+    """The executor's run-time paths (issue 9): the labels with each slice hypothesis's bit found once, the
+    last labels kept by configuration, and the normals kept by (hypothesis, configuration), against the
+    computations they replaced, on measured poses around the SPs' cells (several of them in contact)."""
+    from pfplan.on_demand.six_dof_space import LABELS_KEPT
+
+    an, _ = planned
+    cs, part = an.cs, an.partition
+    rng = np.random.default_rng(3)
+    cells = np.vstack([part.sp_cells(sp)[:4] for sp in range(len(part.sps))])
+    Q = cells + rng.uniform(-0.5, 0.5, cells.shape) * part.cell
+    labels = cs.labels(Q)
+    assert labels.tolist() == _labels_by_the_loop(cs, Q).tolist()
+    assert len({int(v) for v in labels}) > 2  # poses of several labels, contacts among them
+    for q, expected in zip(np.vstack([Q, Q[::-1]]), np.concatenate([labels, labels[::-1]])):
+        assert cs.label_margin(q) == (int(expected), 0.0)  # asked again, from the kept ones or afresh
+    assert len(cs._labels_kept) <= LABELS_KEPT
+    for sp in range(len(part.sps)):
+        q_s = part.sp_configuration(sp)
+        for h in part.sps[sp].hypotheses:
+            if cs.hypotheses[h].is_free:
+                continue
+            first, again = cs.normals_near(h, q_s), cs.normals_near(h, q_s.copy())
+            assert again is first and not first.flags.writeable
+            fresh = np.stack([c.normal_at(q_s) for c in cs.hypotheses[h].contacts])
+            assert first.tobytes() == fresh.tobytes()

@@ -31,6 +31,8 @@ from pfplan.spec import Task
 
 #: answers :meth:`SixDofContactSpace.normals_near` keeps (about 2 kB each)
 NORMALS_KEPT = 20_000
+#: configurations :meth:`SixDofContactSpace.label_margin` keeps with their labels
+LABELS_KEPT = 16
 
 
 @dataclass(frozen=True)
@@ -55,11 +57,10 @@ class SixDofContactSpace(ContactSpace):
         q_hat = np.atleast_2d(np.asarray(q_hat, dtype=float))
         hit = self.slices.labels(q_hat)
         out = np.zeros(len(q_hat), dtype=np.int64)
-        for h in np.flatnonzero(hit.any(axis=0)):
-            name = merged_contacts(self.slices.keys[h], self.merged.level, self.slices.moving, self.slices.env)
-            j = self._merged_index.get(name)
-            if j is not None:
-                out |= hit[:, h].astype(np.int64) << self.index_of[j]
+        met = np.flatnonzero(hit.any(axis=0))
+        if len(met):
+            bits = np.array([self._bit_of(int(h)) for h in met], dtype=np.int64)
+            out = np.bitwise_or.reduce(np.where(hit[:, met], bits, np.int64(0)), axis=1)
         if free_mask is None:
             free_mask = ~self.oracle.colliding_many(q_hat)
         return out | ((out != 0) | free_mask).astype(np.int64)
@@ -70,9 +71,41 @@ class SixDofContactSpace(ContactSpace):
         at every call)."""
         return {name: j for j, name in enumerate(self.merged.hypotheses)}
 
+    def _bit_of(self, h: int) -> int:
+        """The bit of the hypothesis here that slice hypothesis ``h`` is merged into (0: none, a feature-pair
+        hypothesis first met at run time and merged into no hypothesis of the partition); found once per
+        ``h`` (its contact keys do not change)."""
+        memo = self._bits
+        if h not in memo:
+            name = merged_contacts(self.slices.keys[h], self.merged.level, self.slices.moving, self.slices.env)
+            j = self._merged_index.get(name)
+            memo[h] = 0 if j is None else 1 << self.index_of[j]
+        return memo[h]
+
+    @cached_property
+    def _bits(self) -> dict:
+        """:meth:`_bit_of`'s answers so far."""
+        return {}
+
     def label_margin(self, q_hat: np.ndarray) -> tuple[int, float]:
-        """:meth:`labels` of one configuration; no margin is certified (0)."""
-        return int(self.labels(np.asarray(q_hat, dtype=float)[None])[0]), 0.0
+        """:meth:`labels` of one configuration; no margin is certified (0). The last :data:`LABELS_KEPT`
+        configurations asked are kept with their labels (the executor's identification asks the same
+        pose again when a force state falls back to the nearest direction's)."""
+        q_hat = np.asarray(q_hat, dtype=float)
+        key = q_hat.tobytes()
+        memo = self._labels_kept
+        label = memo.get(key)
+        if label is None:
+            label = int(self.labels(q_hat[None])[0])
+            if len(memo) >= LABELS_KEPT:
+                del memo[next(iter(memo))]  # the oldest
+            memo[key] = label
+        return label, 0.0
+
+    @cached_property
+    def _labels_kept(self) -> dict:
+        """:meth:`label_margin`'s last answers, by the configuration's bytes, oldest first."""
+        return {}
 
     def normals_near(self, h: int, q_hat: np.ndarray) -> np.ndarray:
         """(m, 6) the normals of all of ``h``'s contacts at ``q_hat`` (one row per surface of ``h``), read-only.
