@@ -84,6 +84,9 @@ class Partition:
     #: pairs (i < j) of force states of one SP whose direction regions share a boundary
     #: (:attr:`pfplan.force_regions.ForceRegions.contiguous`)
     force_contiguous: frozenset[tuple[int, int]] = frozenset()
+    #: per SP: hypothesis -> (k, n) generators of its cone over the SP's cells, those its force regions were
+    #: made of (:meth:`ContactSpace.normals_over`); kept for the run-time identification of six dofs
+    generators: dict = field(default_factory=dict, repr=False, compare=False)
     #: (SPs, M) index of the force state holding each direction, -1 for none (from ``states``)
     force_table: np.ndarray = field(init=False, repr=False)
     #: run-time memos of :meth:`sp_of` (exact: same answers): the last labels asked, each with its
@@ -382,7 +385,7 @@ def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origi
     states = _unique_names(states)
     return Partition(task=task, cs=cs, dirs=dirs, origin=origin, cell=cell, sp_grid=sp_grid, label_grid=label,
                      sps=sps, states=states, force_labels=force_labels, null_of=null_of, angles=angles,
-                     force_contiguous=frozenset(contiguous))
+                     force_contiguous=frozenset(contiguous), generators=generators)
 
 
 def _unique_names(states: list[PFState]) -> list[PFState]:

@@ -248,3 +248,19 @@ def test_six_dof_labels_and_kept_answers_equal_the_slow_paths(planned):
             assert again is first and not first.flags.writeable
             fresh = np.stack([c.normal_at(q_s) for c in cs.hypotheses[h].contacts])
             assert first.tobytes() == fresh.tobytes()
+
+
+def test_the_cones_kept_by_the_partition_are_those_the_identification_computed(planned):
+    """The force states' cones the executor's identification reads (:meth:`SixDofPartition.cones`) are those
+    the partition made its force regions of, kept at analysis time: equal, bit for bit, to
+    :meth:`SixDofContactSpace.normals_over` over each SP's cells, as it computed them at every first visit."""
+    an, _ = planned
+    cs, part = an.cs, an.partition
+    assert set(part.generators) == set(range(len(part.sps)))
+    for sp in range(len(part.sps)):
+        q = part.sp_cells(sp)
+        fresh = {h: cs.normals_over(h, q, part.cell) for h in part.sps[sp].hypotheses if h != 0}
+        cones = part.cones(sp)
+        assert list(cones) == list(fresh)
+        for h, g in fresh.items():
+            assert cones[h].shape == g.shape and cones[h].tobytes() == g.tobytes()

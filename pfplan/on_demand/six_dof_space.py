@@ -181,10 +181,14 @@ class SixDofPartition(Partition):
     _cones: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def cones(self, sp: int) -> dict:
-        """Hypothesis -> (k, 6) generators of its cone in SP ``sp`` (contact hypotheses of its label)."""
+        """Hypothesis -> (k, 6) generators of its cone in SP ``sp`` (contact hypotheses of its label): those the
+        partition made its force regions of (:attr:`generators`), else computed the same way."""
         if sp not in self._cones:
-            q = self.sp_cells(sp)
-            self._cones[sp] = {h: self.cs.normals_over(h, q, self.cell) for h in self.sps[sp].hypotheses if h != 0}
+            kept = self.generators.get(sp)
+            if kept is None:
+                q = self.sp_cells(sp)
+                kept = {h: self.cs.normals_over(h, q, self.cell) for h in self.sps[sp].hypotheses if h != 0}
+            self._cones[sp] = kept
         return self._cones[sp]
 
     def classify(self, q_hat: np.ndarray, f_hat: np.ndarray, exact: bool = False) -> PFState | None:
