@@ -144,6 +144,12 @@ class ContactSpace:
         out |= ((out != 0) | free_mask).astype(np.int64)  # bit 0: free
         return out
 
+    def keep_labels(self, Q: np.ndarray) -> None:
+        """Configurations (k, n) whose labels :meth:`label_margin` is about to be asked one by one (the
+        executor's identification steps a pose round an impossible reading): a contact space that
+        labels many configurations at once for less than one by one computes and keeps them here.
+        This one does not (its :meth:`label_margin` is the fast path)."""
+
     def label_margin(self, q_hat: np.ndarray) -> tuple[int, float]:
         """The label of one measured configuration ``q_hat`` (n,), as :meth:`labels` gives it, and a
         margin: every configuration ``q`` with ``max_i |q_i - q_hat_i| / U_i < margin`` has the

@@ -40,21 +40,23 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
     if s is not None:
         return s
     U = an.cs.U
-    s = _classify_stepped(space, q_hat, f_hat, U, SNAP, range(len(U)))
+    s = _classify_stepped(an, q_hat, f_hat, U, SNAP, range(len(U)))
     if s is not None:
         return s
     mag = float(np.linalg.norm(f_hat))
     if mag > an.task.uncertainty.force_magnitude:
         out = f_hat / mag / an.cs.scales  # the reaction's direction, in dof units
-        for depth in COMPLIANCE:
-            s = space.classify(q_hat + depth * out, f_hat)
+        along = [q_hat + depth * out for depth in COMPLIANCE]
+        an.partition.cs.keep_labels(along)
+        for q in along:
+            s = space.classify(q, f_hat)
             if s is not None:
                 return s
         # a pressed part tilts by the sinking of its contacts over their lever (a few mm): its
         # measured turn can lie beyond what the rigid parts allow by more than U, though the
         # pose moved back along the force barely turns; try the turn moved back alone
         rotational = np.flatnonzero(an.task.rotational)
-        s = _classify_stepped(space, q_hat, f_hat, U, TURN_COMPLIANCE, rotational)
+        s = _classify_stepped(an, q_hat, f_hat, U, TURN_COMPLIANCE, rotational)
         if s is not None:
             return s
         # a turn moved back by 2-3 U also makes a peg wedged short of the bottom on its rim and
@@ -65,6 +67,8 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
         if len(rotational):
             turned = [q_hat] if 0.0 in GOAL_TURN else []
             turned += _stepped(q_hat, U, [f for f in GOAL_TURN if f > 0], rotational)
+            if an.task.goal.region is None and an.task.goal.contacts:  # else pressed_into_goal asks no label
+                an.partition.cs.keep_labels(turned + along)
             for q in turned:
                 s = pressed_into_goal(an, q, f_hat)
                 if s is not None:
@@ -72,8 +76,8 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
             # a part pressed into a corner of the goal sinks into both faces: its measured pose can
             # lie outside every SP (peg_tilt_3dof damping trial 56: 0.06 mm past the box in x, in
             # the bottom's corner with the shoulder); ask the goal allowance along the force too
-            for depth in COMPLIANCE:
-                s = pressed_into_goal(an, q_hat + depth * out, f_hat)
+            for q in along:
+                s = pressed_into_goal(an, q, f_hat)
                 if s is not None:
                     return s
     return None
@@ -130,10 +134,16 @@ def _stepped(q_hat: np.ndarray, U: np.ndarray, fracs, dofs):
                 yield q_hat + dq
 
 
-def _classify_stepped(space, q_hat: np.ndarray, f_hat: np.ndarray, U: np.ndarray, fracs, dofs):
-    """The first state ``space`` classifies at a pose of :func:`_stepped`, or None."""
-    for q in _stepped(q_hat, U, fracs, dofs):
-        s = space.classify(q, f_hat)
+def _classify_stepped(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray, U: np.ndarray, fracs, dofs):
+    """The first state ``an.space`` classifies at a pose of :func:`_stepped`, or None. The poses' labels are
+    computed at once first where the contact space does that faster
+    (:meth:`~pfplan.contact_space.ContactSpace.keep_labels`: six dofs)."""
+    poses = list(_stepped(q_hat, U, fracs, dofs))
+    if not poses:
+        return None
+    an.partition.cs.keep_labels(poses)
+    for q in poses:
+        s = an.space.classify(q, f_hat)
         if s is not None:
             return s
     return None

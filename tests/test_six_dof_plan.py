@@ -236,6 +236,11 @@ def test_six_dof_labels_and_kept_answers_equal_the_slow_paths(planned):
     labels = cs.labels(Q)
     assert labels.tolist() == _labels_by_the_loop(cs, Q).tolist()
     assert len({int(v) for v in labels}) > 2  # poses of several labels, contacts among them
+    # a row's label does not depend on the rows asked with it (keep_labels asks many poses at once)
+    assert [int(cs.labels(q[None])[0]) for q in Q] == labels.tolist()
+    cs._labels_kept.clear()
+    cs.keep_labels(Q[:40])
+    assert [cs._labels_kept[q.tobytes()] for q in Q[:40]] == labels[:40].tolist()
     for q, expected in zip(np.vstack([Q, Q[::-1]]), np.concatenate([labels, labels[::-1]])):
         assert cs.label_margin(q) == (int(expected), 0.0)  # asked again, from the kept ones or afresh
     assert len(cs._labels_kept) <= LABELS_KEPT
@@ -264,3 +269,27 @@ def test_the_cones_kept_by_the_partition_are_those_the_identification_computed(p
         assert list(cones) == list(fresh)
         for h, g in fresh.items():
             assert cones[h].shape == g.shape and cones[h].tobytes() == g.tobytes()
+
+
+def test_the_identification_with_labels_asked_at_once_names_the_states_it_named_pose_by_pose(planned, monkeypatch):
+    """:func:`pfplan.identification.classify_reading` hands the poses it steps round an impossible reading to
+    :meth:`SixDofContactSpace.keep_labels` first; without that (each pose labelled when classified) it must
+    name the same state for every reading: poses off the SPs' cells, forces pressed and light."""
+    from pfplan.identification import classify_reading
+
+    an, _ = planned
+    cs, part = an.cs, an.partition
+    rng = np.random.default_rng(11)
+    cells = np.vstack([part.sp_cells(sp)[:1] for sp in range(len(part.sps))])
+    Q = cells + rng.uniform(-1.5, 1.5, cells.shape) * part.cell
+    F = rng.standard_normal(Q.shape) * rng.choice([0.05, 5.0], size=(len(Q), 1))
+
+    def names():
+        cs._labels_kept.clear()
+        return [getattr(classify_reading(an, q, f), "name", None) for q, f in zip(Q, F)]
+
+    fast = names()
+    monkeypatch.setattr(type(cs), "keep_labels", lambda self, poses: None)
+    slow = names()
+    assert fast == slow
+    assert len(set(fast)) > 3 and None in fast  # several states, and readings no state holds (every pose stepped)

@@ -31,8 +31,9 @@ from pfplan.spec import Task
 
 #: answers :meth:`SixDofContactSpace.normals_near` keeps (about 2 kB each)
 NORMALS_KEPT = 20_000
-#: configurations :meth:`SixDofContactSpace.label_margin` keeps with their labels
-LABELS_KEPT = 16
+#: configurations :meth:`SixDofContactSpace.label_margin` keeps with their labels (more than one call of
+#: :func:`pfplan.identification.classify_reading` asks)
+LABELS_KEPT = 256
 
 
 @dataclass(frozen=True)
@@ -89,8 +90,8 @@ class SixDofContactSpace(ContactSpace):
 
     def label_margin(self, q_hat: np.ndarray) -> tuple[int, float]:
         """:meth:`labels` of one configuration; no margin is certified (0). The last :data:`LABELS_KEPT`
-        configurations asked are kept with their labels (the executor's identification asks the same
-        pose again when a force state falls back to the nearest direction's)."""
+        configurations asked (or given to :meth:`keep_labels`) are kept with their labels (the executor's
+        identification asks the same pose again when a force state falls back to the nearest direction's)."""
         q_hat = np.asarray(q_hat, dtype=float)
         key = q_hat.tobytes()
         memo = self._labels_kept
@@ -101,6 +102,20 @@ class SixDofContactSpace(ContactSpace):
                 del memo[next(iter(memo))]  # the oldest
             memo[key] = label
         return label, 0.0
+
+    def keep_labels(self, Q: np.ndarray) -> None:
+        """The labels of configurations ``Q`` (k, 6) not kept yet, computed in one :meth:`labels` call (a row's
+        label does not depend on the others asked with it) and kept for :meth:`label_margin`."""
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        memo = self._labels_kept
+        keys = [q.tobytes() for q in Q]
+        new = [i for i, key in enumerate(keys) if key not in memo]
+        if not new:
+            return
+        for i, label in zip(new, self.labels(Q[new]).tolist()):
+            if len(memo) >= LABELS_KEPT:
+                del memo[next(iter(memo))]
+            memo[keys[i]] = int(label)
 
     @cached_property
     def _labels_kept(self) -> dict:
