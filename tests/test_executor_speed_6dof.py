@@ -65,3 +65,13 @@ def test_a_chain_of_another_configuration_gives_other_normals():
     q = np.array([0.0, 0.0, 0.0, 0.1, -0.2, 0.3])
     other = chain_at(dofs, q + np.r_[0, 0, 0, 0, 0.05, 0])
     assert not np.array_equal(c.normal_at(q, other), c.normal_at(q))
+
+
+def test_the_kinematics_and_features_examples_hold():
+    import doctest
+
+    import pfplan.features
+    import pfplan.kinematics
+
+    assert doctest.testmod(pfplan.kinematics).failed == 0
+    assert doctest.testmod(pfplan.features).failed == 0
