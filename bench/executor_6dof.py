@@ -4,7 +4,9 @@ Runs trials ``0 .. --trials-1`` of ``--seed`` (the draws of ``pfplan simulate``)
 order, as :func:`models.campaign.run_campaign` runs them (the run-time memos, the re-plans and the slices
 built at run time carry over from one trial to the next, as in a campaign), and prints per trial: the
 simulated seconds, the wall (``perf_counter``) and CPU (``process_time``) seconds of the trial, their
-real-time factors, and the CPU seconds spent in the executor's decisions (:meth:`pfplan.executor.Executor.decide`).
+real-time factors, the CPU seconds spent in the executor's decisions (:meth:`pfplan.executor.Executor.decide`)
+and, of those, in its re-plans (:meth:`pfplan.run_operators.ReplanMemo.operators`, a plan from a state met at
+run time or a loop's escape; kept for the later trials).
 ``--json`` writes the results document of ``pfplan simulate --json`` (the same records; compare two of
 them with ``wall_time`` left out to check that two builds decide alike) with the timings added as
 ``timing``.
@@ -35,6 +37,7 @@ def main(argv=None) -> int:
     from pfplan.cache import analyse_cached
     from pfplan.executor import Executor
     from pfplan.plan_io import plan_resolution, read_plan
+    from pfplan.run_operators import ReplanMemo
     from pfplan.spec import load_task
     from pfplan.trials import draw_trial, summarise
 
@@ -63,25 +66,38 @@ def main(argv=None) -> int:
             decide_cpu[0] += time.process_time() - c0
 
     Executor.decide = timed
+    replan_cpu = [0.0]
+    replan = ReplanMemo.operators
+
+    def timed_replan(self, *a, **k):
+        c0 = time.process_time()
+        try:
+            return replan(self, *a, **k)
+        finally:
+            replan_cpu[0] += time.process_time() - c0
+
+    ReplanMemo.operators = timed_replan
     print(f"{'trial':>5s} {'ok':>3s} {'sim s':>6s} {'wall s':>8s} {'cpu s':>8s} {'RTF wall':>8s} {'RTF cpu':>8s} "
-          f"{'decide cpu s':>12s} {'states':>6s}", flush=True)
+          f"{'decide cpu s':>12s} {'replan cpu s':>12s} {'states':>6s}", flush=True)
     records, timing = [], []
     for i in range(args.first, args.first + args.trials):
-        decide_cpu[0] = 0.0
+        decide_cpu[0] = replan_cpu[0] = 0.0
         w0, c0 = time.perf_counter(), time.process_time()
         rec, _ = run_one(an, ops, args.mode, draw_trial(task, args.seed, i))
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
         records.append(rec)
         sim = rec["sim_time"]
-        timing.append({"trial": i, "sim": sim, "wall": wall, "cpu": cpu, "decide_cpu": decide_cpu[0]})
+        timing.append({"trial": i, "sim": sim, "wall": wall, "cpu": cpu, "decide_cpu": decide_cpu[0],
+                       "replan_cpu": replan_cpu[0]})
         print(f"{i:5d} {'yes' if rec['success'] else 'no':>3s} {sim:6.2f} {wall:8.1f} {cpu:8.1f} {sim / wall:8.3f} "
-              f"{sim / cpu:8.3f} {decide_cpu[0]:12.1f} {len(rec['states']):6d}", flush=True)
+              f"{sim / cpu:8.3f} {decide_cpu[0]:12.1f} {replan_cpu[0]:12.1f} {len(rec['states']):6d}", flush=True)
     sim = sum(t["sim"] for t in timing)
     wall = sum(t["wall"] for t in timing)
     cpu = sum(t["cpu"] for t in timing)
     dec = sum(t["decide_cpu"] for t in timing)
+    rep = sum(t["replan_cpu"] for t in timing)
     print(f"{'all':>5s} {sum(r['success'] for r in records):3d} {sim:6.2f} {wall:8.1f} {cpu:8.1f} {sim / wall:8.3f} "
-          f"{sim / cpu:8.3f} {dec:12.1f}", flush=True)
+          f"{sim / cpu:8.3f} {dec:12.1f} {rep:12.1f}", flush=True)
     if args.json:
         doc = summarise(task, args.mode, args.seed, records)
         doc["timing"] = timing
