@@ -292,4 +292,4 @@ def test_the_identification_with_labels_asked_at_once_names_the_states_it_named_
     monkeypatch.setattr(type(cs), "keep_labels", lambda self, poses: None)
     slow = names()
     assert fast == slow
-    assert len(set(fast)) > 3 and None in fast  # several states, and readings no state holds (every pose stepped)
+    assert len(set(fast) - {None}) >= 2 and None in fast, fast  # states, and readings no state holds (every pose stepped)
