@@ -20,8 +20,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pfplan.box_index import BoxIndex
-from pfplan.features import BasicContact
-from pfplan.kinematics import Chain
+from pfplan.features import BasicContact, normals_at
 from pfplan.oracle import ContactOracle
 
 FREE = "free"
@@ -72,8 +71,7 @@ class Hypothesis:
         """
         if not self.rotates or not self.contacts:
             return self.normals
-        chain = Chain.at(self.contacts[0].dofs, q)  # the pose and turn axes at q, once for every contact
-        return np.stack([c.normal_at(q, chain) for c in self.contacts])
+        return normals_at(self.contacts, q)
 
 
 @dataclass(frozen=True)
@@ -145,6 +143,12 @@ class ContactSpace:
                 free_mask[unknown] = ~self.oracle.colliding_many(q_hat[unknown])
         out |= ((out != 0) | free_mask).astype(np.int64)  # bit 0: free
         return out
+
+    def keep_labels(self, Q: np.ndarray) -> None:
+        """Configurations (k, n) whose labels :meth:`label_margin` is about to be asked one by one (the
+        executor's identification steps a pose round an impossible reading): a contact space that
+        labels many configurations at once for less than one by one computes and keeps them here.
+        This one does not (its :meth:`label_margin` is the fast path)."""
 
     def label_margin(self, q_hat: np.ndarray) -> tuple[int, float]:
         """The label of one measured configuration ``q_hat`` (n,), as :meth:`labels` gives it, and a

@@ -7,7 +7,7 @@
 * ``extreme_rays`` (certificates, then NNLS where none applies) against ``extreme_rays_by_nnls`` (one NNLS
   per row), on cones like those of the six-dof partition (clusters of normals rounded to 3 decimals) and
   on cones built to hold rows within and just outside the tolerance;
-* a contact's normal with the chain computed once per configuration (``Chain``) against ``normal_at``.
+* a contact's normal with the chain computed once per configuration (``chain_at``) against ``normal_at``.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import slow_slices.minkowski as slow_minkowski
 import slow_slices.pieces as slow_pieces
 from pfplan.fcl_scene import Scene
 from pfplan.features import MOVING
-from pfplan.kinematics import Chain, rot_rpy
+from pfplan.kinematics import chain_at, rot_rpy
 from pfplan.on_demand import minkowski, pieces
 from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.on_demand.six_dof_space import extreme_rays, extreme_rays_by_nnls
@@ -205,7 +205,7 @@ def test_a_normal_with_the_chain_once_is_normal_at(peg, offset):
     slices = RotationSlices(task, scene.polytopes, origin, cell, sub=2)
     slices.slice((3, 3, 3))
     q = np.asarray(task.start.configuration, dtype=float) + np.asarray(offset) * np.asarray(task.uncertainty.position)
-    chain = Chain.at(task.dofs, q)
+    chain = chain_at(task.dofs, q)
     with np.errstate(all="ignore"):  # an edge-edge contact of edges parallel at q has no normal: nan both ways
         for contact in slices.contacts.values():
             assert same(contact.normal_at(q, chain), contact.normal_at(q))

@@ -296,3 +296,92 @@ def test_six_dof_hybrid_specs_force_control_only_the_parts_surely_pressed(planne
     assert checked
     spans = [len(ops.specs[n].hybrid.force_basis) for n in ops.central if not part.state(n).null_force]
     assert max(spans) > 3  # the plan's own bases span more dofs than there are parts to press
+
+
+def _labels_by_the_loop(cs, Q: np.ndarray) -> np.ndarray:
+    """:meth:`SixDofContactSpace.labels` as it was first written: a loop over the slice hypotheses met, each
+    merged by name at every call (the slow path of its per-hypothesis bits)."""
+    from pfplan.on_demand.merged_labels import merged_contacts
+
+    hit = cs.slices.labels(Q)
+    out = np.zeros(len(Q), dtype=np.int64)
+    for h in np.flatnonzero(hit.any(axis=0)):
+        name = merged_contacts(cs.slices.keys[h], cs.merged.level, cs.slices.moving, cs.slices.env)
+        j = cs._merged_index.get(name)
+        if j is not None:
+            out |= hit[:, h].astype(np.int64) << cs.index_of[j]
+    free = ~cs.oracle.colliding_many(Q)
+    return out | ((out != 0) | free).astype(np.int64)
+
+
+def test_six_dof_labels_and_kept_answers_equal_the_slow_paths(planned):
+    """The executor's run-time paths (issue 9): the labels with each slice hypothesis's bit found once, the
+    last labels kept by configuration, and the normals kept by (hypothesis, configuration), against the
+    computations they replaced, on measured poses around the SPs' cells (several of them in contact)."""
+    from pfplan.on_demand.six_dof_space import LABELS_KEPT
+
+    an, _ = planned
+    cs, part = an.cs, an.partition
+    rng = np.random.default_rng(3)
+    cells = np.vstack([part.sp_cells(sp)[:4] for sp in range(len(part.sps))])
+    Q = cells + rng.uniform(-0.5, 0.5, cells.shape) * part.cell
+    labels = cs.labels(Q)
+    assert labels.tolist() == _labels_by_the_loop(cs, Q).tolist()
+    assert len({int(v) for v in labels}) > 2  # poses of several labels, contacts among them
+    # a row's label does not depend on the rows asked with it (keep_labels asks many poses at once)
+    assert [int(cs.labels(q[None])[0]) for q in Q] == labels.tolist()
+    cs._labels_kept.clear()
+    cs.keep_labels(Q[:40])
+    assert [cs._labels_kept[q.tobytes()] for q in Q[:40]] == labels[:40].tolist()
+    for q, expected in zip(np.vstack([Q, Q[::-1]]), np.concatenate([labels, labels[::-1]])):
+        assert cs.label_margin(q) == (int(expected), 0.0)  # asked again, from the kept ones or afresh
+    assert len(cs._labels_kept) <= LABELS_KEPT
+    for sp in range(len(part.sps)):
+        q_s = part.sp_configuration(sp)
+        for h in part.sps[sp].hypotheses:
+            if cs.hypotheses[h].is_free:
+                continue
+            first, again = cs.normals_near(h, q_s), cs.normals_near(h, q_s.copy())
+            assert again is first and not first.flags.writeable
+            fresh = np.stack([c.normal_at(q_s) for c in cs.hypotheses[h].contacts])
+            assert first.tobytes() == fresh.tobytes()
+
+
+def test_the_cones_kept_by_the_partition_are_those_the_identification_computed(planned):
+    """The force states' cones the executor's identification reads (:meth:`SixDofPartition.cones`) are those
+    the partition made its force regions of, kept at analysis time: equal, bit for bit, to
+    :meth:`SixDofContactSpace.normals_over` over each SP's cells, as it computed them at every first visit."""
+    an, _ = planned
+    cs, part = an.cs, an.partition
+    assert set(part.generators) == set(range(len(part.sps)))
+    for sp in range(len(part.sps)):
+        q = part.sp_cells(sp)
+        fresh = {h: cs.normals_over(h, q, part.cell) for h in part.sps[sp].hypotheses if h != 0}
+        cones = part.cones(sp)
+        assert list(cones) == list(fresh)
+        for h, g in fresh.items():
+            assert cones[h].shape == g.shape and cones[h].tobytes() == g.tobytes()
+
+
+def test_the_identification_with_labels_asked_at_once_names_the_states_it_named_pose_by_pose(planned, monkeypatch):
+    """:func:`pfplan.identification.classify_reading` hands the poses it steps round an impossible reading to
+    :meth:`SixDofContactSpace.keep_labels` first; without that (each pose labelled when classified) it must
+    name the same state for every reading: poses off the SPs' cells, forces pressed and light."""
+    from pfplan.identification import classify_reading
+
+    an, _ = planned
+    cs, part = an.cs, an.partition
+    rng = np.random.default_rng(11)
+    cells = np.vstack([part.sp_cells(sp)[:1] for sp in range(len(part.sps))])
+    Q = cells + rng.uniform(-1.5, 1.5, cells.shape) * part.cell
+    F = rng.standard_normal(Q.shape) * rng.choice([0.05, 5.0], size=(len(Q), 1))
+
+    def names():
+        cs._labels_kept.clear()
+        return [getattr(classify_reading(an, q, f), "name", None) for q, f in zip(Q, F)]
+
+    fast = names()
+    monkeypatch.setattr(type(cs), "keep_labels", lambda self, poses: None)
+    slow = names()
+    assert fast == slow
+    assert len(set(fast) - {None}) >= 2 and None in fast, fast  # states, and readings no state holds (every pose stepped)

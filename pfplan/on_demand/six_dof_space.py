@@ -20,15 +20,20 @@ from pfplan.arrays import getvector
 from pfplan.cones import angle_to_cone, project_cone
 from pfplan.contact_space import FREE, ContactSpace, Hypothesis, Surface
 from pfplan.fcl_scene import Scene
-from pfplan.features import BasicContact
+from pfplan.features import BasicContact, normals_at
 from pfplan.geometry import dof_scales
-from pfplan.kinematics import Chain
 from pfplan.naming import unique_names
 from pfplan.on_demand.merged_labels import MergedLabels, merged_contacts, surface_name, vertex_contacts
 from pfplan.on_demand.rotation_explore import LabelGrid
 from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.pfstates import Partition, PFState
 from pfplan.spec import Task
+
+#: answers :meth:`SixDofContactSpace.normals_near` keeps (about 2 kB each)
+NORMALS_KEPT = 20_000
+#: configurations :meth:`SixDofContactSpace.label_margin` keeps with their labels (more than one call of
+#: :func:`pfplan.identification.classify_reading` asks)
+LABELS_KEPT = 256
 
 
 @dataclass(frozen=True)
@@ -53,11 +58,10 @@ class SixDofContactSpace(ContactSpace):
         q_hat = np.atleast_2d(np.asarray(q_hat, dtype=float))
         hit = self.slices.labels(q_hat)
         out = np.zeros(len(q_hat), dtype=np.int64)
-        for h in np.flatnonzero(hit.any(axis=0)):
-            name = merged_contacts(self.slices.keys[h], self.merged.level, self.slices.moving, self.slices.env)
-            j = self._merged_index.get(name)
-            if j is not None:
-                out |= hit[:, h].astype(np.int64) << self.index_of[j]
+        met = np.flatnonzero(hit.any(axis=0))
+        if len(met):
+            bits = np.array([self._bit_of(int(h)) for h in met], dtype=np.int64)
+            out = np.bitwise_or.reduce(np.where(hit[:, met], bits, np.int64(0)), axis=1)
         if free_mask is None:
             free_mask = ~self.oracle.colliding_many(q_hat)
         return out | ((out != 0) | free_mask).astype(np.int64)
@@ -68,14 +72,76 @@ class SixDofContactSpace(ContactSpace):
         at every call)."""
         return {name: j for j, name in enumerate(self.merged.hypotheses)}
 
+    def _bit_of(self, h: int) -> int:
+        """The bit of the hypothesis here that slice hypothesis ``h`` is merged into (0: none, a feature-pair
+        hypothesis first met at run time and merged into no hypothesis of the partition); found once per
+        ``h`` (its contact keys do not change)."""
+        memo = self._bits
+        if h not in memo:
+            name = merged_contacts(self.slices.keys[h], self.merged.level, self.slices.moving, self.slices.env)
+            j = self._merged_index.get(name)
+            memo[h] = 0 if j is None else 1 << self.index_of[j]
+        return memo[h]
+
+    @cached_property
+    def _bits(self) -> dict:
+        """:meth:`_bit_of`'s answers so far."""
+        return {}
+
     def label_margin(self, q_hat: np.ndarray) -> tuple[int, float]:
-        """:meth:`labels` of one configuration; no margin is certified (0)."""
-        return int(self.labels(np.asarray(q_hat, dtype=float)[None])[0]), 0.0
+        """:meth:`labels` of one configuration; no margin is certified (0). The last :data:`LABELS_KEPT`
+        configurations asked (or given to :meth:`keep_labels`) are kept with their labels (the executor's
+        identification asks the same pose again when a force state falls back to the nearest direction's)."""
+        q_hat = np.asarray(q_hat, dtype=float)
+        key = q_hat.tobytes()
+        memo = self._labels_kept
+        label = memo.get(key)
+        if label is None:
+            label = int(self.labels(q_hat[None])[0])
+            if len(memo) >= LABELS_KEPT:
+                del memo[next(iter(memo))]  # the oldest
+            memo[key] = label
+        return label, 0.0
+
+    def keep_labels(self, Q: np.ndarray) -> None:
+        """The labels of configurations ``Q`` (k, 6) not kept yet, computed in one :meth:`labels` call (a row's
+        label does not depend on the others asked with it) and kept for :meth:`label_margin`."""
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        memo = self._labels_kept
+        keys = [q.tobytes() for q in Q]
+        new = [i for i, key in enumerate(keys) if key not in memo]
+        if not new:
+            return
+        for i, label in zip(new, self.labels(Q[new]).tolist()):
+            if len(memo) >= LABELS_KEPT:
+                del memo[next(iter(memo))]
+            memo[keys[i]] = int(label)
+
+    @cached_property
+    def _labels_kept(self) -> dict:
+        """:meth:`label_margin`'s last answers, by the configuration's bytes, oldest first."""
+        return {}
 
     def normals_near(self, h: int, q_hat: np.ndarray) -> np.ndarray:
-        """(m, 6) the normals of all of ``h``'s contacts at ``q_hat`` (one row per surface of ``h``)."""
+        """(m, 6) the normals of all of ``h``'s contacts at ``q_hat`` (one row per surface of ``h``), read-only.
+
+        Kept by ``(h, q_hat)``: the operators, the planner and the executor's re-plans ask them again at
+        each SP's configuration (:meth:`~pfplan.pfstates.Partition.sp_configuration`); the memo is emptied
+        when it holds :data:`NORMALS_KEPT` answers (the executor also asks at every measured pose)."""
         hyp = self.hypotheses[h]
-        return hyp.normals if hyp.is_free else hyp.normals_at(np.asarray(q_hat, dtype=float))
+        if hyp.is_free:
+            return hyp.normals
+        q_hat = np.asarray(q_hat, dtype=float)
+        key = (h, q_hat.shape, q_hat.tobytes())
+        memo = self._normals_near
+        found = memo.get(key)
+        if found is None:
+            found = hyp.normals_at(q_hat)
+            found.setflags(write=False)  # shared by every caller that asks the same
+            if len(memo) >= NORMALS_KEPT:
+                memo.clear()
+            memo[key] = found
+        return found
 
     def normals_over(self, h: int, q_hats: np.ndarray, cell: np.ndarray, lattice=None) -> np.ndarray:
         """(m, 6) generators of ``h``'s cone over the cells centred at ``q_hats`` (module docstring, 3)."""
@@ -94,8 +160,8 @@ class SixDofContactSpace(ContactSpace):
         lo = q_hats.min(axis=0) - 0.5 * cell - self.U
         hi = q_hats.max(axis=0) + 0.5 * cell + self.U
         corners = np.array([np.where(c, hi, lo) for c in product((False, True), repeat=len(lo))])
-        chains = [Chain.at(self.dofs, q) for q in corners]  # one pose per corner for all the contacts
-        G = np.vstack([[hyp.contacts[r].normal_at(q, chain) for r in sorted(rows)] for q, chain in zip(corners, chains)])
+        mine = [hyp.contacts[r] for r in sorted(rows)]
+        G = np.vstack([normals_at(mine, q) for q in corners])
         G = np.round(G, 3)
         G /= np.linalg.norm(G, axis=1, keepdims=True)
         return extreme_rays(np.unique(G, axis=0))
@@ -221,10 +287,14 @@ class SixDofPartition(Partition):
     _cones: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def cones(self, sp: int) -> dict:
-        """Hypothesis -> (k, 6) generators of its cone in SP ``sp`` (contact hypotheses of its label)."""
+        """Hypothesis -> (k, 6) generators of its cone in SP ``sp`` (contact hypotheses of its label): those the
+        partition made its force regions of (:attr:`generators`), else computed the same way."""
         if sp not in self._cones:
-            q = self.sp_cells(sp)
-            self._cones[sp] = {h: self.cs.normals_over(h, q, self.cell) for h in self.sps[sp].hypotheses if h != 0}
+            kept = self.generators.get(sp)
+            if kept is None:
+                q = self.sp_cells(sp)
+                kept = {h: self.cs.normals_over(h, q, self.cell) for h in self.sps[sp].hypotheses if h != 0}
+            self._cones[sp] = kept
         return self._cones[sp]
 
     def classify(self, q_hat: np.ndarray, f_hat: np.ndarray, exact: bool = False) -> PFState | None:
