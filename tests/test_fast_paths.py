@@ -19,7 +19,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import pfplan.on_demand.six_dof_space as six_dof_space
+import pfplan.on_demand.cone_rays as cone_rays
 import slow_slices.minkowski as slow_minkowski
 import slow_slices.pieces as slow_pieces
 from pfplan.fcl_scene import Scene
@@ -27,7 +27,7 @@ from pfplan.features import MOVING
 from pfplan.kinematics import chain_at, rot_rpy
 from pfplan.on_demand import minkowski, pieces
 from pfplan.on_demand.rotation_slices import RotationSlices
-from pfplan.on_demand.six_dof_space import extreme_rays, extreme_rays_by_nnls
+from pfplan.on_demand.cone_rays import extreme_rays, extreme_rays_by_nnls
 from pfplan.pfstates import measurement_grid
 from pfplan.spec import load_task
 from slow_slices.rotation_slices import RotationSlices as SlowRotationSlices
@@ -184,13 +184,13 @@ def test_extreme_rays_decide_most_rows_by_certificates(monkeypatch):
     still gives its answer."""
     G = _cone_rows(3, 6, 100, 1e-2, 0, 0.0)
     asked = []
-    real = six_dof_space.project_cone
+    real = cone_rays.project_cone
 
     def counting(v, generators):
         asked.append(len(generators))
         return real(v, generators)
 
-    monkeypatch.setattr(six_dof_space, "project_cone", counting)
+    monkeypatch.setattr(cone_rays, "project_cone", counting)
     got = extreme_rays(G)
     full = sum(1 for n in asked if n >= len(got) - 1 and n > 200)  # projections on (nearly) all the rows
     monkeypatch.undo()
@@ -280,3 +280,10 @@ def six_dof_exits(part):
     from pfplan.on_demand.six_dof import exit_normals
 
     return exit_normals(part, part.cs.oracle)
+
+
+def test_the_cone_rays_examples_hold():
+    import doctest
+
+    result = doctest.testmod(cone_rays)
+    assert result.attempted >= 2 and result.failed == 0
