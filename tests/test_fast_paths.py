@@ -1,13 +1,16 @@
-"""The six-dof planner's fast paths against the slow code they replaced, bit for bit (issue 9, plan time).
+"""The six-dof planner's fast paths against the slow paths they replaced (issue 9, plan time).
 
-* the rotation slices' geometry (pfplan/on_demand/pieces.py, minkowski.py, rotation_slices.py) against the
-  copies of main's code in tests/slow_slices/: every clip, subtraction, plane cut, corner loop, separating
-  axis and C-obstacle face, and whole slices of tasks/peg_hole_6dof.yaml, equal in their bytes;
-* ``cross_rows`` against ``np.cross``;
+* ``cross_rows`` against ``np.cross``, bit for bit;
 * ``extreme_rays`` (certificates, then NNLS where none applies) against ``extreme_rays_by_nnls`` (one NNLS
   per row), on cones like those of the six-dof partition (clusters of normals rounded to 3 decimals) and
   on cones built to hold rows within and just outside the tolerance;
-* a contact's normal with the chain computed once per configuration (``chain_at``) against ``normal_at``.
+* a contact's normal with the chain computed once per configuration (``chain_at``) against ``normal_at``;
+* the friction cone's certificates against its NNLS, and the operators' memo of made contacts.
+
+The rotation slices' arithmetic without numpy's small-array overhead (pieces.py, minkowski.py,
+rotation_slices.py) was checked bit for bit against copies of the former code on branch ``peg6p`` and by
+the peg's plan file (``cmp``, BENCHMARKS.md); the copies are not kept, and tests/test_rotation_slices.py
+tests the slices' geometry itself.
 """
 
 from __future__ import annotations
@@ -20,17 +23,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import pfplan.on_demand.cone_rays as cone_rays
-import slow_slices.minkowski as slow_minkowski
-import slow_slices.pieces as slow_pieces
 from pfplan.fcl_scene import Scene
-from pfplan.features import MOVING
-from pfplan.kinematics import chain_at, rot_rpy
-from pfplan.on_demand import minkowski, pieces
+from pfplan.kinematics import chain_at
+from pfplan.on_demand import pieces
 from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.on_demand.cone_rays import extreme_rays, extreme_rays_by_nnls
 from pfplan.pfstates import measurement_grid
 from pfplan.spec import load_task
-from slow_slices.rotation_slices import RotationSlices as SlowRotationSlices
 
 ROOT = Path(__file__).resolve().parents[1]
 TASK = ROOT / "tasks" / "peg_hole_6dof.yaml"
@@ -54,26 +53,6 @@ coords = st.floats(-2.0, 2.0, allow_nan=False, width=64)
 vec3 = st.tuples(coords, coords, coords).map(lambda t: np.array(t, dtype=float))
 
 
-def _polygon(points: list, tilt: float) -> np.ndarray:
-    """A convex polygon in order (a 2-D hull of the points' x, y, lifted to the plane z = tilt x + 0.1 y),
-    or the first one or two points when the hull is degenerate."""
-    from scipy.spatial import ConvexHull
-
-    pts = np.asarray(points, dtype=float)
-    if len(pts) < 3:
-        return pts
-    try:
-        order = ConvexHull(pts[:, :2]).vertices
-    except Exception:
-        return pts[:2]
-    flat = pts[order, :2]
-    return np.c_[flat, tilt * flat[:, 0] + 0.1 * flat[:, 1]]
-
-
-pieces_st = st.builds(_polygon, st.lists(st.tuples(coords, coords, coords), min_size=1, max_size=7),
-                      st.floats(-1.0, 1.0, allow_nan=False))
-
-
 @settings(max_examples=200, deadline=None)
 @given(st.lists(vec3, min_size=1, max_size=6), st.lists(vec3, min_size=1, max_size=6))
 def test_cross_rows_is_nps_cross_bit_for_bit(a, b):
@@ -82,73 +61,7 @@ def test_cross_rows_is_nps_cross_bit_for_bit(a, b):
     assert same(pieces.cross_rows(A[:, None, :], B[None]), np.cross(A[:, None, :], B[None]))
 
 
-@settings(max_examples=300, deadline=None)
-@given(pieces_st, vec3, st.floats(-1.5, 1.5, allow_nan=False), st.booleans())
-def test_clip_and_plane_cuts_equal_the_slow_code(piece, n, d, outside):
-    """clip, segment_on_plane, axes_and_extents, clip_to_box and subtract give the bytes main's code gives."""
-    if not np.linalg.norm(n):
-        n = np.array([0.0, 0.0, 1.0])
-    n = n / np.linalg.norm(n)
-    assert same(pieces.clip(piece, n, d, outside), slow_pieces.clip(piece, n, d, outside))
-    for got, want in zip(pieces.axes_and_extents(piece), slow_pieces.axes_and_extents(piece)):
-        assert same(got, want)
-    if len(piece) >= 3:
-        assert same(pieces.segment_on_plane(piece, n, d), slow_pieces.segment_on_plane(piece, n, d))
-    lo, hi = -np.abs(n) - 0.2, np.abs(n) * 0.5 + d * 0.1
-    assert same(pieces.clip_to_box(piece, lo, hi), slow_pieces.clip_to_box(piece, lo, hi))
-    normals = np.stack([n, -np.roll(n, 1), np.roll(n, 2)])
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    offsets = np.array([d, 0.3, -0.2])
-    got, want = pieces.subtract([piece], normals, offsets), slow_pieces.subtract([piece], normals, offsets)
-    assert len(got) == len(want) and all(same(x, y) for x, y in zip(got, want))
-
-
-@settings(max_examples=100, deadline=None)
-@given(st.lists(vec3, min_size=2, max_size=8), st.integers(0, 3))
-def test_dedupe_equals_the_slow_code(points, repeats):
-    """Corner loops with repeats (a corner repeated ``repeats`` times, within the tolerance) and collinear runs."""
-    pts = np.stack(points)
-    pts = np.insert(pts, 1, np.repeat(pts[:1] + 1e-12, repeats, axis=0), axis=0)
-    line = np.outer(np.linspace(0.0, 1.0, len(pts)), pts[-1] - pts[0]) + pts[0]
-    for loop in (pts, line):
-        assert same(pieces._dedupe(loop), slow_pieces._dedupe(loop))
-
-
 rotations = st.tuples(*[st.floats(-0.06, 0.06, allow_nan=False)] * 3)
-
-
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(rotations, st.sampled_from([0.0, 0.05]))
-def test_c_obstacle_faces_equal_the_slow_code(peg, rot, snap):
-    """Every face of every part's C-obstacle: normal, offset, polygon and feature pair (``snap`` 0.05 puts
-    the turn on a multiple of 0.05 rad half the time, where faces are flush)."""
-    task, scene, *_ = peg
-    r = np.round(np.asarray(rot) / snap) * snap if snap else np.asarray(rot)
-    R = rot_rpy(*r)
-    mov = scene.polytopes[MOVING]
-    for p in range(len(task.environment)):
-        got = minkowski.obstacle_facets(scene.polytopes[p], mov, p, R)
-        want = slow_minkowski.obstacle_facets(scene.polytopes[p], mov, p, R)
-        assert len(got) == len(want)
-        for f, g in zip(got, want):
-            assert f.key == g.key and f.part == g.part and f.offset == g.offset
-            assert same(f.normal, g.normal) and same(f.polygon, g.polygon)
-
-
-@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(st.tuples(*[st.integers(0, 6)] * 3))
-def test_a_rotation_slice_equals_the_slow_codes(peg, k):
-    """A whole lattice slice of the peg (every piece, hypothesis, axis, extent and bounding box) and the
-    hypotheses and contacts met, as main built them."""
-    task, scene, origin, cell = peg
-    fast = RotationSlices(task, scene.polytopes, origin, cell, sub=2)
-    slow = SlowRotationSlices(task, scene.polytopes, origin, cell, sub=2)
-    a, b = fast.slice(k), slow.slice(k)
-    assert fast.keys == slow.keys and list(fast.contacts) == list(slow.contacts)
-    for name in ("rotation", "hyp", "axes", "lo", "hi", "box_lo", "box_hi"):
-        assert same(getattr(a, name), getattr(b, name)), name
-    assert len(a.pieces) == len(b.pieces) and all(same(x, y) for x, y in zip(a.pieces, b.pieces))
-    assert len(a.pieces) > 0
 
 
 def _cone_rows(seed: int, clusters: int, per: int, spread: float, inside: int, outside: float) -> np.ndarray:
