@@ -86,10 +86,15 @@ def chain_at(dofs: tuple[str, ...], q: np.ndarray) -> ChainAt:
     (True, [0.1, 0.0, 0.0])
     """
     c = full_configuration(dofs, q)
+    return ChainAt(X=pose_from_q(dofs, q), origin=c[:3], axes=_turn_axes(c))
+
+
+def _turn_axes(c: np.ndarray) -> dict:
+    """The world axes of the turns at the full configuration ``c`` (6,): with ``R_WM = Rz Ry Rx``,
+    ``Rz Ry e_x`` for ``rx``, ``Rz e_y`` for ``ry``, ``e_z`` for ``rz``."""
     eye = np.eye(3)
     Rz = rot_rpy(0.0, 0.0, c[5])
-    axes = {"rx": Rz @ rot_rpy(0.0, c[4], 0.0) @ eye[0], "ry": Rz @ eye[1], "rz": eye[2]}
-    return ChainAt(X=pose_from_q(dofs, q), origin=c[:3], axes=axes)
+    return {"rx": Rz @ rot_rpy(0.0, c[4], 0.0) @ eye[0], "ry": Rz @ eye[1], "rz": eye[2]}
 
 
 def point_jacobian(dofs: tuple[str, ...], q: np.ndarray, p_W: np.ndarray, chain: ChainAt | None = None) -> np.ndarray:
@@ -117,16 +122,13 @@ def point_jacobian(dofs: tuple[str, ...], q: np.ndarray, p_W: np.ndarray, chain:
     """
     if chain is None:
         c = full_configuration(dofs, q)
-        origin = c[:3]
-        Rz = rot_rpy(0.0, 0.0, c[5])
-        eye = np.eye(3)
-        axes = {"rx": Rz @ rot_rpy(0.0, c[4], 0.0) @ eye[0], "ry": Rz @ eye[1], "rz": eye[2]}
+        origin, axes = c[:3], _turn_axes(c)
     else:
-        origin, axes, eye = chain.origin, chain.axes, _EYE
+        origin, axes = chain.origin, chain.axes
     lever = np.asarray(p_W, dtype=float) - origin
     J = np.zeros((3, len(dofs)))
     for i, d in enumerate(dofs):
-        J[:, i] = cross3(axes[d], lever) if d in axes else eye[world_axis(d)]
+        J[:, i] = cross3(axes[d], lever) if d in axes else _EYE[world_axis(d)]
     return J
 
 
