@@ -52,7 +52,7 @@ def goal_turn_range(an: Analysis):
 
 
 class TurnGuard:
-    """The guarded commands of one trial: per state and dofs turned back, found once."""
+    """The guarded commands of one trial: per state, planned direction and dofs turned back, found once."""
 
     def __init__(self, an: Analysis):
         self.an = an
@@ -63,7 +63,7 @@ class TurnGuard:
         #: of the workspace past the range, the guard standing aside; a jam may be escaped by a replan,
         #: leaving the workspace ends the run)
         self.hard = is_six_dof(an)
-        self._guarded: dict[tuple, tuple | None] = {}  #: (state, dofs turned back) -> guarded command
+        self._guarded: dict[tuple, tuple | None] = {}  #: (state, dofs turned back, direction) -> guarded command
 
     def command(self, name: str, d: np.ndarray, q_hat: np.ndarray):
         """``(direction, specs)`` for the planned direction ``d`` of ``name`` at the measured
@@ -78,9 +78,7 @@ class TurnGuard:
         away = ((q < lo) & (turn < 0)) | ((q > hi) & (turn > 0))
         if not away.any():
             return None
-        key = (name, away.tobytes())
-        if self.hard:  # a replan or loop escape changes a state's command (the 3-dof key is left as it was)
-            key += (d.tobytes(),)
+        key = (name, away.tobytes(), d.tobytes())  # a replan or loop escape changes a state's command
         if key not in self._guarded:
             self._guarded[key] = self._turned_back(name, d, rot[away])
         return self._guarded[key]

@@ -218,3 +218,21 @@ def test_a_command_never_turns_the_part_further_outside_the_goal_turn(turned, mo
     assert np.array_equal(executor_with([rev, flat])._command(name, q_out).direction, out_turn)
     monkeypatch.setattr(turn_guard, "TURN_GUARD", False)
     assert np.array_equal(executor_with([])._command(name, q_out).direction, out_turn)
+
+
+def test_a_replanned_direction_is_guarded_afresh_not_from_the_memo(turned, monkeypatch):
+    """The guard's memo is per state, dofs turned back *and* planned direction: after a replan or a
+    loop escape gives the state another direction that turns out the same way, the guarded command is
+    that direction's (its translation kept), not the earlier direction's."""
+    import pfplan.turn_guard as turn_guard
+
+    monkeypatch.setattr(turned.space, "bad", lambda s: np.zeros(len(turned.partition.dirs), bool))
+    guard = turn_guard.TurnGuard(turned)
+    guard.range = (np.array([2]), np.array([-0.01]), np.array([0.01]))
+    q_out = np.array([0.02, 0.02, 0.02])
+    first = np.array([-0.6, -0.6, 0.52915])
+    second = np.array([0.6, -0.6, 0.52915])  # another translation, the same turn out
+    g1, _ = guard.command("OO", first, q_out)
+    g2, _ = guard.command("OO", second, q_out)
+    assert np.allclose(g1, first * [1, 1, -1])
+    assert np.allclose(g2, second * [1, 1, -1])
