@@ -20,6 +20,9 @@ from pfplan.six_dof_turns import is_six_dof, six_dof_turn_range
 
 #: guard the commanded turn by the goal's turn range (:meth:`TurnGuard.command`, :func:`goal_turn_range`)
 TURN_GUARD = True
+#: six dofs: the least turn back (share of the unit direction, before it is normalised again) commanded along a
+#: rotational dof measured outside the goal's turn range (:meth:`TurnGuard._six_dof_command`)
+TURN_BACK = 0.5
 
 
 def goal_turn_range(an: Analysis):
@@ -75,14 +78,38 @@ class TurnGuard:
             return None
         rot, lo, hi = self.range
         turn, q = d[rot], q_hat[rot]
+        if self.hard:
+            return self._six_dof_command(name, d, rot, np.where(q > hi, -1, np.where(q < lo, 1, 0)))
         away = ((q < lo) & (turn < 0)) | ((q > hi) & (turn > 0))
         if not away.any():
             return None
         key = (name, away.tobytes())
-        if self.hard:  # a replan or loop escape changes a state's command (the 3-dof key is left as it was)
-            key += (d.tobytes(),)
         if key not in self._guarded:
             self._guarded[key] = self._turned_back(name, d, rot[away])
+        return self._guarded[key]
+
+    def _six_dof_command(self, name: str, d: np.ndarray, rot: np.ndarray, toward: np.ndarray):
+        """Six dofs: ``(direction, specs)`` with every rotational dof measured outside the range (``toward``
+        +1 below it, -1 above, 0 inside) turned back towards it by at least :data:`TURN_BACK` (the planned
+        turn reversed where it turns further out and is larger), the translation and the other turns as
+        planned; ``None`` where every such dof already turns back by that much (or none is outside).
+
+        A command that does not turn (or turns back by a little) leaves the rotational dofs compliant, and in
+        damping or stiffness the contact's torque about the part's frame then turns the part on: the peg
+        pushed along y onto a chamfer, its bottom edge 6 mm from the tip with 1-3 N up, turned about x at
+        0.2-0.3 rad/s past the range and out of the workspace in 0.5 s (damping trials 20, 26, 64, 84, 90 of
+        seed 1). The turn back outweighs that torque's share (``A |tau| <= 0.3 s`` at up to 1.5 N scaled)."""
+        back = toward != 0
+        short = back & (toward * d[rot] < TURN_BACK)
+        if not short.any():
+            return None
+        key = (name, toward.astype(np.int8).tobytes(), d.tobytes())  # a replan or escape changes the command
+        if key not in self._guarded:
+            g = d.copy()
+            g[rot[short]] = toward[short] * np.maximum(np.abs(d[rot[short]]), TURN_BACK)
+            g = g / float(np.linalg.norm(g))
+            part = self.an.partition
+            self._guarded[key] = g, ControlSpecs.from_dict(specs_for(part, part.state(name), g))
         return self._guarded[key]
 
     def _turned_back(self, name: str, d: np.ndarray, dofs: np.ndarray):
