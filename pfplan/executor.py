@@ -22,8 +22,8 @@ controller commands. At every decision it
    is reversed (else left compliant, zeroed) where the model has that neither jam nor leave the
    workspace (rotation first: a peg tilted past
    c/mu wedges, or pressed at the bottom turns further than the rigid parts allow and no
-   state holds it; in six dofs the range is the rotation slices' and a turn further out is never
-   applied, and hybrid specs are built at run time, force along the parts a state surely presses:
+   state holds it; in six dofs the range is the rotation slices' and a turn outside it is always turned back, a
+   zero planned turn included; and hybrid specs are built at run time, force along the parts a state surely presses:
    :mod:`pfplan.six_dof_hybrid`); in a state outside SOLGraph replans from it (``replan failed`` when no
    plan exists from there);
 3. watches for loops (DESIGN.md §5.5): when a state is entered more than the task's

@@ -5,8 +5,11 @@ With a rotational dof, when the measured turn lies outside the goal's turn range
 (else left compliant, zeroed) where the model has that neither jam nor leave the workspace
 (rotation first: a peg tilted past c/mu wedges, or pressed at the bottom turns further than the
 rigid parts allow and no state holds it). :class:`TurnGuard` answers for the executor's commands.
-In six dofs the range comes from the rotation slices (:mod:`pfplan.six_dof_turns`) and a turn further
-out is never applied: where the model has both the reversed and the zeroed turn bad, the zeroed one is.
+In six dofs the range comes from the rotation slices (:mod:`pfplan.six_dof_turns`), and every rotational dof
+measured outside it is turned back, whatever the planned direction turns (a zero turn included) and whatever
+the model says of the result: a turn left compliant is turned on by the contact's torque (damping trials 20,
+26, 64, 84, 90 of seed 1 on the peg left the workspace so, under commands that did not turn), and the
+merged hypotheses' model calls most directions of the peg's states in the hole bad.
 """
 
 from __future__ import annotations
@@ -60,20 +63,21 @@ class TurnGuard:
     def __init__(self, an: Analysis):
         self.an = an
         self.range = goal_turn_range(an)  #: ``(dofs, lo, hi)`` or None (:func:`goal_turn_range`)
-        #: six dofs: a turn further out is never applied; where the model has both the reversed and the
-        #: zeroed turn jam or leave the workspace, the zeroed one is (the merged hypotheses' model calls
-        #: many directions of the peg's states in the hole bad: hybrid trials 0 and 1 of seed 1 turned out
-        #: of the workspace past the range, the guard standing aside; a jam may be escaped by a replan,
-        #: leaving the workspace ends the run)
+        #: six dofs: a dof outside the range is always turned back (:meth:`_six_dof_command`; the merged
+        #: hypotheses' model calls many directions of the peg's states in the hole bad: hybrid trials 0 and 1
+        #: of seed 1 turned out of the workspace past the range, the guard standing aside; a jam may be
+        #: escaped by a replan, leaving the workspace ends the run)
         self.hard = is_six_dof(an)
-        self._guarded: dict[tuple, tuple | None] = {}  #: (state, dofs turned back) -> guarded command
+        #: (state, dofs turned back[, sides, direction in six dofs]) -> guarded command
+        self._guarded: dict[tuple, tuple | None] = {}
 
     def command(self, name: str, d: np.ndarray, q_hat: np.ndarray):
         """``(direction, specs)`` for the planned direction ``d`` of ``name`` at the measured
         ``q_hat``: with the measured turn outside the goal's turn range and ``d`` turning it further
         out, ``d`` with that turn reversed, else zeroed (:meth:`_turned_back`); ``None``: as planned
         (inside the range, turning back, no rotational dof, :data:`TURN_GUARD` off, or no guarded
-        direction that the model has neither jam nor leave the workspace)."""
+        direction that the model has neither jam nor leave the workspace). Six dofs: see
+        :meth:`_six_dof_command`."""
         if self.range is None or not TURN_GUARD:
             return None
         rot, lo, hi = self.range
@@ -114,11 +118,9 @@ class TurnGuard:
 
     def _turned_back(self, name: str, d: np.ndarray, dofs: np.ndarray):
         """``(direction, specs)``: ``d`` with its turn along ``dofs`` reversed, else zeroed; the first
-        the planner's model neither jams nor leaves the workspace with in ``name``; None if neither,
-        except in six dofs (:attr:`hard`), where it is then the zeroed one."""
+        the planner's model neither jams nor leaves the workspace with in ``name``; None if neither."""
         part, space = self.an.partition, self.an.space
         bad = space.bad(name)
-        zeroed = None
         for factor in (-1.0, 0.0):
             g = d.copy()
             g[dofs] *= factor
@@ -126,11 +128,7 @@ class TurnGuard:
             if norm < 1e-9:
                 continue
             g = g / norm
-            if factor == 0.0:
-                zeroed = g
             if bad[int(part.dirs.nearest(g)[0])]:
                 continue
             return g, ControlSpecs.from_dict(specs_for(part, part.state(name), g))
-        if self.hard and zeroed is not None:
-            return zeroed, ControlSpecs.from_dict(specs_for(part, part.state(name), zeroed))
         return None

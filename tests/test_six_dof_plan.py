@@ -5,7 +5,8 @@ Default run: a reduced cube-in-a-corner (tasks/cube_corner_6dof.yaml with a 16 m
 tilted on the floor, measured within U (0.5 U in translation: the slices' approximation), is labelled with the floor hypothesis, and its true
 reaction force (one corner's generalized normal) classifies to a force state that holds it. Slow: the
 shipped cube task plans soundly from the CLI. The turn guard's range in six dofs is the rotation slices'
-(pfplan/six_dof_turns.py), a reading turned past it gets a command that turns back, and the run-time
+(pfplan/six_dof_turns.py), a reading turned past it gets a command that turns back (a planned direction
+that does not turn included), and the run-time
 hybrid specs (pfplan/six_dof_hybrid.py) force-control only the parts a state surely presses.
 """
 
@@ -222,45 +223,88 @@ def test_the_six_dof_guard_takes_its_range_from_the_slices(planned):
     assert np.all(lo < -0.03) and np.all(hi > 0.03)  # beyond the reduced workspace's +-0.03
 
 
+def _guarded_command(an, sol, monkeypatch, mode, name, planned, q, bad_dirs=(), everything_bad=False):
+    """The executor's command in ``name`` for the planned direction ``planned`` at the measured ``q``, the turn
+    range set to +-0.01 rad about each axis, the model's bad directions as given."""
+    import pfplan.executor as executor
+    from pfplan.run_operators import Operators
+
+    dirs = an.partition.dirs
+    bad = np.full(len(dirs), everything_bad)
+    for d in bad_dirs:
+        bad[dirs.nearest(d)] = True
+    monkeypatch.setattr(an.space, "bad", lambda s: bad)
+    ops = Operators.from_solution(an, sol)
+    ops.central[name] = planned
+    ex = executor.Executor(an, ops, mode)
+    monkeypatch.setattr(ex._turn_guard, "range", (np.array([3, 4, 5]), np.full(3, -0.01), np.full(3, 0.01)))
+    return ex._command(name, q)
+
+
 def test_a_six_dof_reading_turned_past_the_range_gets_a_command_that_turns_back(planned, monkeypatch):
     """With the measured turn about x past the range and the planned direction turning it further, the command
-    turns it back (the translation and the other turns kept), in every mode; where the model has the
-    reversed direction jam or leave the workspace, the turn is zeroed, and in six dofs it is zeroed even
-    where the model has that bad too (the guard never applies a turn further out); inside the range, as
+    turns it back by at least TURN_BACK (the translation and the other turns kept, in proportion), in every
+    mode, even where the model has the turned-back direction jam or leave the workspace (or everything: the
+    zeroed turn of the first six-dof guard left the turn to the contact's torque); inside the range, as
     planned. ``TURN_GUARD = False``: as planned."""
-    import pfplan.executor as executor
     import pfplan.turn_guard as turn_guard
-    from pfplan.run_operators import Operators
 
     an, sol = planned
     name = next(s for s in sol.states if s in sol.operators and not an.partition.state(s).goal)
     out = np.array([-0.6, -0.6, -0.4, 0.3, 0.1, 0.0])
     out /= np.linalg.norm(out)
-    zeroed = out * np.r_[1, 1, 1, 0, 1, 1] / np.linalg.norm(out * np.r_[1, 1, 1, 0, 1, 1])
-    dirs = an.partition.dirs
+    back = out * np.r_[1, 1, 1, 0, 1, 1]
+    back[3] = -turn_guard.TURN_BACK
+    back /= np.linalg.norm(back)
 
-    def command(mode, q, bad_dirs=(), everything_bad=False):
-        bad = np.full(len(dirs), everything_bad)
-        for d in bad_dirs:
-            bad[dirs.nearest(d)] = True
-        monkeypatch.setattr(an.space, "bad", lambda s: bad)
-        ops = Operators.from_solution(an, sol)
-        ops.central[name] = out
-        ex = executor.Executor(an, ops, mode)
-        monkeypatch.setattr(ex._turn_guard, "range", (np.array([3, 4, 5]), np.full(3, -0.01), np.full(3, 0.01)))
-        return ex._command(name, q)
+    def command(*a, **k):
+        return _guarded_command(an, sol, monkeypatch, *a, **k)
 
     past, inside = np.array([0.008, 0.008, 0.008, 0.02, 0.0, 0.0]), np.array([0.008, 0.008, 0.008, 0.0, 0.0, 0.0])
     for mode in ("damping", "stiffness", "hybrid"):
-        d = command(mode, past)
-        assert d.direction[3] < 0 and np.allclose(d.direction[[0, 1, 2, 4, 5]], out[[0, 1, 2, 4, 5]]), mode
+        d = command(mode, name, out, past)
+        assert np.allclose(d.direction, back), mode
         if mode != "hybrid":
             assert np.allclose(d.spec.direction, d.direction), mode
-        assert np.allclose(command(mode, past, bad_dirs=[d.direction]).direction, zeroed), mode
-        assert np.allclose(command(mode, past, everything_bad=True).direction, zeroed), mode
-        assert np.array_equal(command(mode, inside).direction, out), mode
+        assert np.allclose(command(mode, name, out, past, bad_dirs=[back]).direction, back), mode
+        assert np.allclose(command(mode, name, out, past, everything_bad=True).direction, back), mode
+        assert np.array_equal(command(mode, name, out, inside).direction, out), mode
     monkeypatch.setattr(turn_guard, "TURN_GUARD", False)
-    assert np.array_equal(command("damping", past).direction, out)
+    assert np.array_equal(command("damping", name, out, past).direction, out)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.tuples(*[st.floats(-1.0, 1.0)] * 6).filter(lambda v: np.linalg.norm(v[:3]) > 0.1),
+       st.tuples(*[st.sampled_from([-0.03, -0.015, 0.0, 0.015, 0.03])] * 3),
+       st.sampled_from(["damping", "stiffness", "hybrid"]))
+def test_a_six_dof_command_turns_back_every_dof_measured_outside_the_range(planned, monkeypatch, planned_dir,
+                                                                           turn, mode):
+    """Whatever the planned direction turns (a pure translation included: the damped peg on the chamfer was
+    turned out of the workspace by the contact's torque under such commands, trials 20, 26, 64, 84, 90 of seed
+    1), the command turns every rotational dof measured outside the range back towards it by at least
+    TURN_BACK / |the direction before normalising|, is a unit vector, keeps the planned translation's direction
+    and the turns of the dofs inside the range in proportion to it, and is the planned one when no dof is
+    outside the range or each already turns back by TURN_BACK. Fails on the first six-dof guard, which left
+    a zero or back-turning planned turn as planned."""
+    import pfplan.turn_guard as turn_guard
+
+    an, sol = planned
+    name = next(s for s in sol.states if s in sol.operators and not an.partition.state(s).goal)
+    d = np.array(planned_dir)
+    d /= np.linalg.norm(d)
+    q = np.array([0.008, 0.008, 0.008, *turn])
+    got = _guarded_command(an, sol, monkeypatch, mode, name, d, q).direction
+    toward = -np.sign(q[3:])  # +-0.015 and +-0.03 lie outside +-0.01
+    short = (toward != 0) & (toward * d[3:] < turn_guard.TURN_BACK)
+    if not short.any():
+        assert np.array_equal(got, d)
+        return
+    assert np.isclose(np.linalg.norm(got), 1.0)
+    raw = d.copy()
+    raw[3:][short] = toward[short] * np.maximum(np.abs(d[3:][short]), turn_guard.TURN_BACK)
+    scale = 1.0 / np.linalg.norm(raw)
+    assert np.all(toward[short] * got[3:][short] >= turn_guard.TURN_BACK * scale - 1e-12)
+    assert np.allclose(got[:3], scale * d[:3]) and np.allclose(got[3:][~short], scale * d[3:][~short])
 
 
 def test_six_dof_hybrid_specs_force_control_only_the_parts_surely_pressed(planned):
