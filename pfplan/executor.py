@@ -15,7 +15,9 @@ controller commands. At every decision it
    while the part rests on the state's contacts (since the last decision it has moved into none
    of its hypotheses' contacts faster than ``SETTLED_SPEED`` times the commanded speed: a part
    still sliding down a wall, its reading turned by the contact's compliance, is not yet on the
-   bottom it seems to press); until then the last command goes on; in a SOLGraph state applies the central
+   bottom it seems to press); until then the last command goes on (six dofs, damping and stiffness: the
+   state presses straight onto the goal parts and the reading must be taken once that press has acted
+   for ``PRESS_TIME``, :mod:`pfplan.goal_claim`); in a SOLGraph state applies the central
    direction of that state's operator set, its turn guarded (:mod:`pfplan.turn_guard`): with a
    rotational dof, when the measured turn lies outside the goal's turn range
    (:func:`~pfplan.turn_guard.goal_turn_range`) and the direction turns it further out, the turn
@@ -56,6 +58,7 @@ import numpy as np
 from pfplan.arrays import norm
 from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
+from pfplan.goal_claim import PRESS_TIME, press_direction
 from pfplan.goal_distance import goal_directions
 from pfplan.identification import classify_reading
 from pfplan.loops import ways_into, with_forbidden
@@ -128,6 +131,11 @@ class Executor:
         #: (:mod:`pfplan.six_dof_hybrid`)
         self._six_dof_hybrid = mode == "hybrid" and is_six_dof(an)
         self._hybrid_specs: dict[tuple, HybridSpec] = {}
+        #: six dofs, damping and stiffness: a goal state presses onto the goal parts before a claim
+        #: (:mod:`pfplan.goal_claim`); the time that press began (None: not pressing)
+        self._press_goal = is_six_dof(an) and mode != "hybrid"
+        self._pressed_since: float | None = None
+        self._press_specs: dict[tuple, ControlSpecs] = {}
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -145,6 +153,8 @@ class Executor:
             self._candidate, self._seen = None, 0
         if self.state is None:  # nothing identified yet (outside the uncertain contact subspace)
             return Decision(None, None, None)
+        if self.state in self.goals and self._press_goal:
+            return self._pressed_goal(t, before, q_hat, f_hat)
         if self.state in self.goals:
             if self._goal_reached(f_hat) and self._settled(before, t, q_hat):
                 return self._end(Outcome.SUCCESS)
@@ -172,6 +182,31 @@ class Executor:
         spec = (self.ops.specs[name] if guarded is None else guarded[1]).of(self.mode)
         return Decision(name, spec, d)
 
+    def _pressed_goal(self, t: float, before, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
+        """Six dofs (damping, stiffness), in a goal state: press straight onto the goal parts
+        (:func:`pfplan.goal_claim.press_direction`, its turn guarded) and end with ``success`` on a firm reading
+        taken while the part rests once the press has acted for :data:`~pfplan.goal_claim.PRESS_TIME`; a state
+        with no goal contact to press keeps the last command and is claimed as in fewer dofs."""
+        name = self.state
+        d = press_direction(self.an, name)
+        if d is None:
+            if self._goal_reached(f_hat) and self._settled(before, t, q_hat):
+                return self._end(Outcome.SUCCESS)
+            return Decision(name, None, None)
+        if self._pressed_since is None:
+            self._pressed_since = t
+        elif (t - self._pressed_since >= PRESS_TIME - 1e-9 and self._goal_reached(f_hat)
+              and self._settled(before, t, q_hat)):
+            return self._end(Outcome.SUCCESS)
+        guarded = self._turn_guard.command(name, d, q_hat)
+        if guarded is not None:
+            return Decision(name, guarded[1].of(self.mode), guarded[0])
+        key = (name, d.tobytes())
+        if key not in self._press_specs:
+            part = self.an.partition
+            self._press_specs[key] = ControlSpecs.from_dict(specs_for(part, part.state(name), d))
+        return Decision(name, self._press_specs[key].of(self.mode), d)
+
     def _hybrid_spec(self, name: str, d: np.ndarray) -> HybridSpec:
         """Six dofs, hybrid: the run-time spec of :func:`pfplan.six_dof_hybrid.hybrid_spec` (force along the
         state's parts' normals), found once per state and direction."""
@@ -183,6 +218,8 @@ class Executor:
 
     def _enter(self, t: float, name: str) -> None:
         self.state = name
+        if name not in self.goals:
+            self._pressed_since = None  # a press onto the goal goes on from one goal state to the next
         self._candidate, self._seen = None, 0
         self._still.reset()
         before = self.sequence[-1][1] if self.sequence else None
