@@ -102,7 +102,8 @@ class TurnGuard:
         damping or stiffness the contact's torque about the part's frame then turns the part on: the peg
         pushed along y onto a chamfer, its bottom edge 6 mm from the tip with 1-3 N up, turned about x at
         0.2-0.3 rad/s past the range and out of the workspace in 0.5 s (damping trials 20, 26, 64, 84, 90 of
-        seed 1). The turn back outweighs that torque's share (``A |tau| <= 0.3 s`` at up to 1.5 N scaled)."""
+        seed 1; torques of 0.5-1.3 N scaled, so ``A |tau| <= 0.26 s``). A direction that does not turn gets a turn back
+        of ``0.5 / sqrt(1.25) = 0.45`` of the speed about one axis, and it kept the peg's turn at the range there."""
         back = toward != 0
         short = back & (toward * d[rot] < TURN_BACK)
         if not short.any():
