@@ -5,8 +5,11 @@ With a rotational dof, when the measured turn lies outside the goal's turn range
 (else left compliant, zeroed) where the model has that neither jam nor leave the workspace
 (rotation first: a peg tilted past c/mu wedges, or pressed at the bottom turns further than the
 rigid parts allow and no state holds it). :class:`TurnGuard` answers for the executor's commands.
-In six dofs the range comes from the rotation slices (:mod:`pfplan.six_dof_turns`) and a turn further
-out is never applied: where the model has both the reversed and the zeroed turn bad, the zeroed one is.
+In six dofs the range comes from the rotation slices (:mod:`pfplan.six_dof_turns`), and every rotational dof
+measured outside it is turned back, whatever the planned direction turns (a zero turn included) and whatever
+the model says of the result: a turn left compliant is turned on by the contact's torque (damping trials 20,
+26, 64, 84, 90 of seed 1 on the peg left the workspace so, under commands that did not turn), and the
+merged hypotheses' model calls most directions of the peg's states in the hole bad.
 """
 
 from __future__ import annotations
@@ -20,6 +23,9 @@ from pfplan.six_dof_turns import is_six_dof, six_dof_turn_range
 
 #: guard the commanded turn by the goal's turn range (:meth:`TurnGuard.command`, :func:`goal_turn_range`)
 TURN_GUARD = True
+#: six dofs: the least turn back (share of the unit direction, before it is normalised again) commanded along a
+#: rotational dof measured outside the goal's turn range (:meth:`TurnGuard._six_dof_command`)
+TURN_BACK = 0.5
 
 
 def goal_turn_range(an: Analysis):
@@ -57,24 +63,27 @@ class TurnGuard:
     def __init__(self, an: Analysis):
         self.an = an
         self.range = goal_turn_range(an)  #: ``(dofs, lo, hi)`` or None (:func:`goal_turn_range`)
-        #: six dofs: a turn further out is never applied; where the model has both the reversed and the
-        #: zeroed turn jam or leave the workspace, the zeroed one is (the merged hypotheses' model calls
-        #: many directions of the peg's states in the hole bad: hybrid trials 0 and 1 of seed 1 turned out
-        #: of the workspace past the range, the guard standing aside; a jam may be escaped by a replan,
-        #: leaving the workspace ends the run)
+        #: six dofs: a dof outside the range is always turned back (:meth:`_six_dof_command`; the merged
+        #: hypotheses' model calls many directions of the peg's states in the hole bad: hybrid trials 0 and 1
+        #: of seed 1 turned out of the workspace past the range, the guard standing aside; a jam may be
+        #: escaped by a replan, leaving the workspace ends the run)
         self.hard = is_six_dof(an)
-        self._guarded: dict[tuple, tuple | None] = {}  #: (state, dofs turned back, direction) -> guarded command
+        #: (state, dofs turned back, direction; six dofs: state, sides, direction) -> guarded command
+        self._guarded: dict[tuple, tuple | None] = {}
 
     def command(self, name: str, d: np.ndarray, q_hat: np.ndarray):
         """``(direction, specs)`` for the planned direction ``d`` of ``name`` at the measured
         ``q_hat``: with the measured turn outside the goal's turn range and ``d`` turning it further
         out, ``d`` with that turn reversed, else zeroed (:meth:`_turned_back`); ``None``: as planned
         (inside the range, turning back, no rotational dof, :data:`TURN_GUARD` off, or no guarded
-        direction that the model has neither jam nor leave the workspace)."""
+        direction that the model has neither jam nor leave the workspace). Six dofs: see
+        :meth:`_six_dof_command`."""
         if self.range is None or not TURN_GUARD:
             return None
         rot, lo, hi = self.range
         turn, q = d[rot], q_hat[rot]
+        if self.hard:
+            return self._six_dof_command(name, d, rot, np.where(q > hi, -1, np.where(q < lo, 1, 0)))
         away = ((q < lo) & (turn < 0)) | ((q > hi) & (turn > 0))
         if not away.any():
             return None
@@ -83,13 +92,36 @@ class TurnGuard:
             self._guarded[key] = self._turned_back(name, d, rot[away])
         return self._guarded[key]
 
+    def _six_dof_command(self, name: str, d: np.ndarray, rot: np.ndarray, toward: np.ndarray):
+        """Six dofs: ``(direction, specs)`` with every rotational dof measured outside the range (``toward``
+        +1 below it, -1 above, 0 inside) turned back towards it by at least :data:`TURN_BACK` (the planned
+        turn reversed where it turns further out and is larger), the translation and the other turns as
+        planned; ``None`` where every such dof already turns back by that much (or none is outside).
+
+        A command that does not turn (or turns back by a little) leaves the rotational dofs compliant, and in
+        damping or stiffness the contact's torque about the part's frame then turns the part on: the peg
+        pushed along y onto a chamfer, its bottom edge 6 mm from the tip with 1-3 N up, turned about x at
+        0.2-0.3 rad/s past the range and out of the workspace in 0.5 s (damping trials 20, 26, 64, 84, 90 of
+        seed 1; torques of 0.5-1.3 N scaled, so ``A |tau| <= 0.26 s``). A direction that does not turn gets a turn back
+        of ``0.5 / sqrt(1.25) = 0.45`` of the speed about one axis, and it kept the peg's turn at the range there."""
+        back = toward != 0
+        short = back & (toward * d[rot] < TURN_BACK)
+        if not short.any():
+            return None
+        key = (name, toward.astype(np.int8).tobytes(), d.tobytes())  # a replan or escape changes the command
+        if key not in self._guarded:
+            g = d.copy()
+            g[rot[short]] = toward[short] * np.maximum(np.abs(d[rot[short]]), TURN_BACK)
+            g = g / float(np.linalg.norm(g))
+            part = self.an.partition
+            self._guarded[key] = g, ControlSpecs.from_dict(specs_for(part, part.state(name), g))
+        return self._guarded[key]
+
     def _turned_back(self, name: str, d: np.ndarray, dofs: np.ndarray):
         """``(direction, specs)``: ``d`` with its turn along ``dofs`` reversed, else zeroed; the first
-        the planner's model neither jams nor leaves the workspace with in ``name``; None if neither,
-        except in six dofs (:attr:`hard`), where it is then the zeroed one."""
+        the planner's model neither jams nor leaves the workspace with in ``name``; None if neither."""
         part, space = self.an.partition, self.an.space
         bad = space.bad(name)
-        zeroed = None
         for factor in (-1.0, 0.0):
             g = d.copy()
             g[dofs] *= factor
@@ -97,11 +129,7 @@ class TurnGuard:
             if norm < 1e-9:
                 continue
             g = g / norm
-            if factor == 0.0:
-                zeroed = g
             if bad[int(part.dirs.nearest(g)[0])]:
                 continue
             return g, ControlSpecs.from_dict(specs_for(part, part.state(name), g))
-        if self.hard and zeroed is not None:
-            return zeroed, ControlSpecs.from_dict(specs_for(part, part.state(name), zeroed))
         return None
