@@ -58,6 +58,14 @@ class HybridSpec:
     speed: float  #: m/s (scaled)
 
 
+@dataclass(frozen=True)
+class AccommodatingHybridSpec(HybridSpec):
+    """A run-time hybrid spec (six dofs, :mod:`pfplan.six_dof_hybrid`) whose motion subspace also yields to
+    the reading: ``v += admittance * P⊥ f̂`` off ``force_basis``. Never written to a plan file."""
+
+    admittance: float = 0.0  #: m/s/N along the motion subspace (the damping law's A)
+
+
 ModeSpec = DampingSpec | StiffnessSpec | HybridSpec
 #: the spec class of each control mode
 SPEC_TYPES: dict[str, type] = {"damping": DampingSpec, "stiffness": StiffnessSpec, "hybrid": HybridSpec}

@@ -31,7 +31,7 @@ import numpy as np
 from pfplan.arrays import norm
 from pfplan.bases import orthonormal_basis
 from pfplan.pipeline import Analysis
-from pfplan.plan_model import HybridSpec
+from pfplan.plan_model import AccommodatingHybridSpec
 
 
 def part_normals(an: Analysis, name: str) -> np.ndarray:
@@ -62,7 +62,7 @@ def part_normals(an: Analysis, name: str) -> np.ndarray:
     return np.array(rows).reshape(-1, an.task.n)
 
 
-def hybrid_spec(an: Analysis, name: str, direction: np.ndarray) -> HybridSpec:
+def hybrid_spec(an: Analysis, name: str, direction: np.ndarray) -> AccommodatingHybridSpec:
     """The hybrid spec of moving along ``direction`` (scaled, unit) in state ``name`` of a six-dof analysis:
     ``F_d`` along the basis of :func:`part_normals`, the motion along the direction's part off it, not
     rescaled: a direction mostly along the basis is mostly force control (rescaling its remainder to the
@@ -72,5 +72,6 @@ def hybrid_spec(an: Analysis, name: str, direction: np.ndarray) -> HybridSpec:
     d = np.asarray(direction, dtype=float)
     B = orthonormal_basis(part_normals(an, name), an.task.n)
     v = d - (B.T @ (B @ d) if len(B) else 0.0)
-    return HybridSpec(force_basis=tuple(tuple(float(x) for x in b) for b in B), force=float(c.force),
-                      velocity_direction=tuple(float(x) for x in v), speed=float(c.speed))
+    return AccommodatingHybridSpec(force_basis=tuple(tuple(float(x) for x in b) for b in B), force=float(c.force),
+                                   velocity_direction=tuple(float(x) for x in v), speed=float(c.speed),
+                                   admittance=float(c.admittance))
