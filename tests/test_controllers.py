@@ -158,3 +158,24 @@ def test_offset_environment_is_unknown_to_the_robot(corner):
                     [0.03, 0.02], offset_W=offset, duration=4.0, stop_fn=_settled(0.2))
     assert log.contacts == ["floor", "wall"]
     assert log.q[-1] == pytest.approx(offset[:2], abs=1e-4)
+
+
+def test_accommodating_hybrid_yields_to_a_contact_its_basis_does_not_hold(corner):
+    """Force control on the wall alone (basis x), the motion along 225° off it runs into the floor, which the
+    basis does not hold: the plan's spec presses the floor up to the servo's lead bound, the run-time
+    (six-dof) spec's motion subspace yields as the damping law does, so the floor's force settles at
+    ``s·|P⊥δ|/A`` and the wall's at ``F_d`` (3 %, exact equilibria)."""
+    from pfplan.plan_model import AccommodatingHybridSpec, HybridSpec
+
+    c = corner.control
+    plain = HybridSpec(((1.0, 0.0),), c.force, tuple(INTO_CORNER), c.speed)
+    yielding = AccommodatingHybridSpec(((1.0, 0.0),), c.force, tuple(INTO_CORNER), c.speed, admittance=c.admittance)
+    floor = {}
+    for name, spec in (("plain", plain), ("yielding", yielding)):
+        log = run_trial(corner, constant_policy(Command("hybrid", spec)), "hybrid", [0.002, 0.01], duration=8.0,
+                        stop_fn=_settled(0.5))
+        assert log.outcome == "stopped" and log.contacts == ["floor", "wall"], name
+        floor[name] = log.f_true[-1, 1]
+        if name == "yielding":
+            assert log.f_true[-1] == pytest.approx([c.force, c.speed * np.sqrt(0.5) / c.admittance], rel=0.03)
+    assert floor["plain"] > 3 * floor["yielding"]
