@@ -34,6 +34,8 @@ class HybridController(CommandController):
         # an accommodating spec (six dofs at run time) also yields along the motion subspace: A·P⊥f̂
         A = spec.admittance if isinstance(spec, AccommodatingHybridSpec) else 0.0
         yielding = A * (np.eye(n) - B.T @ B) if A else np.zeros((n, n))
+        if A and spec.held:
+            yielding[list(spec.held)] = 0.0  # these dofs' velocity does not yield to the reading
         if not B.shape[0]:
             return self.velocity_terms(v, yielding)
         # each basis vector b: −k_f (F_d − f̂·b) b

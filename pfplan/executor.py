@@ -180,18 +180,30 @@ class Executor:
         if guarded is not None:
             d = guarded[0]
         if self._six_dof_hybrid:
-            return Decision(name, self._hybrid_spec(name, d), d)
+            return Decision(name, self._hybrid_spec(name, d, self._turns_past_range(q_hat)), d)
         spec = (self.ops.specs[name] if guarded is None else guarded[1]).of(self.mode)
         return Decision(name, spec, d)
 
-    def _hybrid_spec(self, name: str, d: np.ndarray) -> HybridSpec:
+    def _hybrid_spec(self, name: str, d: np.ndarray, held: tuple = ()) -> HybridSpec:
         """Six dofs, hybrid: the run-time spec of :func:`pfplan.six_dof_hybrid.hybrid_spec` (force along the
-        state's parts' normals), found once per state and direction."""
-        key = (name, d.tobytes())
+        state's parts' normals, the motion yielding to the reading but along ``held``), found once per state,
+        direction and held dofs."""
+        key = (name, d.tobytes(), held)
         spec = self._hybrid_specs.get(key)
         if spec is None:
-            spec = self._hybrid_specs[key] = hybrid_spec(self.an, name, d)
+            spec = self._hybrid_specs[key] = hybrid_spec(self.an, name, d, held)
         return spec
+
+    def _turns_past_range(self, q_hat: np.ndarray) -> tuple:
+        """The rotational dofs whose measured turn lies past the goal's turn range (the turn guard's): there
+        the hybrid motion does not yield to the torques, which turned a peg pushed on a wall out of the
+        workspace at 0.25 rad/s (hybrid trial 63 of seed 1), the command making no progress."""
+        rng = self._turn_guard.range
+        if rng is None:
+            return ()
+        rot, lo, hi = rng
+        q = np.asarray(q_hat, dtype=float)[rot]
+        return tuple(int(i) for i in rot[(q < lo) | (q > hi)])
 
     def _enter(self, t: float, name: str) -> None:
         self.state = name

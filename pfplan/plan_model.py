@@ -64,6 +64,7 @@ class AccommodatingHybridSpec(HybridSpec):
     the reading: ``v += admittance * P⊥ f̂`` off ``force_basis``. Never written to a plan file."""
 
     admittance: float = 0.0  #: m/s/N along the motion subspace (the damping law's A)
+    held: tuple[int, ...] = ()  #: dofs that do not yield (turns measured past the goal's turn range)
 
 
 ModeSpec = DampingSpec | StiffnessSpec | HybridSpec

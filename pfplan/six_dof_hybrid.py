@@ -68,7 +68,7 @@ def pressed_parts(an: Analysis, name: str) -> dict[str, np.ndarray]:
     return rows
 
 
-def hybrid_spec(an: Analysis, name: str, direction: np.ndarray) -> AccommodatingHybridSpec:
+def hybrid_spec(an: Analysis, name: str, direction: np.ndarray, held: tuple = ()) -> AccommodatingHybridSpec:
     """The hybrid spec of moving along ``direction`` (scaled, unit) in state ``name`` of a six-dof analysis:
     ``F_d`` along the basis of :func:`part_normals`, the motion along the direction's part off it, not
     rescaled: a direction mostly along the basis is mostly force control (rescaling its remainder to the
@@ -80,4 +80,4 @@ def hybrid_spec(an: Analysis, name: str, direction: np.ndarray) -> Accommodating
     v = d - (B.T @ (B @ d) if len(B) else 0.0)
     return AccommodatingHybridSpec(force_basis=tuple(tuple(float(x) for x in b) for b in B), force=float(c.force),
                                    velocity_direction=tuple(float(x) for x in v), speed=float(c.speed),
-                                   admittance=float(c.admittance))
+                                   admittance=float(c.admittance), held=tuple(int(i) for i in held))

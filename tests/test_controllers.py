@@ -164,14 +164,16 @@ def test_accommodating_hybrid_yields_to_a_contact_its_basis_does_not_hold(corner
     """Force control on the wall alone (basis x), the motion along 225° off it runs into the floor, which the
     basis does not hold: the plan's spec presses the floor up to the servo's lead bound, the run-time
     (six-dof) spec's motion subspace yields as the damping law does, so the floor's force settles at
-    ``s·|P⊥δ|/A`` and the wall's at ``F_d`` (3 %, exact equilibria)."""
+    ``s·|P⊥δ|/A`` and the wall's at ``F_d`` (3 %, exact equilibria); with y held it does not yield there."""
     from pfplan.plan_model import AccommodatingHybridSpec, HybridSpec
 
     c = corner.control
     plain = HybridSpec(((1.0, 0.0),), c.force, tuple(INTO_CORNER), c.speed)
     yielding = AccommodatingHybridSpec(((1.0, 0.0),), c.force, tuple(INTO_CORNER), c.speed, admittance=c.admittance)
+    held = AccommodatingHybridSpec(((1.0, 0.0),), c.force, tuple(INTO_CORNER), c.speed, admittance=c.admittance,
+                                   held=(1,))
     floor = {}
-    for name, spec in (("plain", plain), ("yielding", yielding)):
+    for name, spec in (("plain", plain), ("yielding", yielding), ("held", held)):
         log = run_trial(corner, constant_policy(Command("hybrid", spec)), "hybrid", [0.002, 0.01], duration=8.0,
                         stop_fn=_settled(0.5))
         assert log.outcome == "stopped" and log.contacts == ["floor", "wall"], name
@@ -179,3 +181,4 @@ def test_accommodating_hybrid_yields_to_a_contact_its_basis_does_not_hold(corner
         if name == "yielding":
             assert log.f_true[-1] == pytest.approx([c.force, c.speed * np.sqrt(0.5) / c.admittance], rel=0.03)
     assert floor["plain"] > 3 * floor["yielding"]
+    assert floor["held"] > 3 * floor["yielding"]  # a held dof does not yield: y pressed as by the plan's spec

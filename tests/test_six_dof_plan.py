@@ -426,3 +426,22 @@ def test_a_six_dof_hybrid_goal_claim_needs_the_goal_parts_pressed_and_the_part_a
     assert t is not None and 0.2 < t <= 0.2 + executor.REST_WINDOW + 1e-9  # not while it slid
     assert run("damping", 1.5, 0.2, 20) < 0.05
     assert run("hybrid", 1.5, 0.0, 0) == pytest.approx(executor.REST_WINDOW)
+
+
+def test_a_six_dof_hybrid_turn_measured_past_the_range_does_not_yield_to_the_torques(planned, monkeypatch):
+    """The run-time hybrid spec yields to the reading in every dof (``admittance`` the task's A) but the turns
+    measured past the goal's turn range, which it holds (a wall's torque turned a peg pushed on it out of
+    the workspace); inside the range nothing is held."""
+    import pfplan.executor as executor
+    from pfplan.run_operators import Operators
+
+    an, sol = planned
+    ops = Operators.from_solution(an, sol)
+    name = next(s for s in sol.states if s in ops.central and not an.partition.state(s).goal)
+    ex = executor.Executor(an, ops, "hybrid")
+    monkeypatch.setattr(ex._turn_guard, "range", (np.array([3, 4, 5]), np.full(3, -0.01), np.full(3, 0.01)))
+    past = np.array([0.008, 0.008, 0.008, 0.02, 0.0, -0.03])
+    inside = np.array([0.008, 0.008, 0.008, 0.005, 0.0, -0.005])
+    for q, held in ((past, (3, 5)), (inside, ())):
+        spec = ex._command(name, q).spec
+        assert spec.admittance == an.task.control.admittance and spec.held == held, (q, spec.held)
