@@ -15,7 +15,9 @@ controller commands. At every decision it
    while the part rests on the state's contacts (since the last decision it has moved into none
    of its hypotheses' contacts faster than ``SETTLED_SPEED`` times the commanded speed: a part
    still sliding down a wall, its reading turned by the contact's compliance, is not yet on the
-   bottom it seems to press); until then the last command goes on; in a SOLGraph state applies the central
+   bottom it seems to press; in six-dof hybrid runs also over the last ``REST_WINDOW`` at
+   ``REST_SPEED``, with the firm force carried by each goal part itself); until then the last
+   command goes on; in a SOLGraph state applies the central
    direction of that state's operator set, its turn guarded (:mod:`pfplan.turn_guard`): with a
    rotational dof, when the measured turn lies outside the goal's turn range
    (:func:`~pfplan.turn_guard.goal_turn_range`) and the direction turns it further out, the turn

@@ -22,6 +22,14 @@ regulates forces, the turns follow the direction alone, and the turn guard bound
 regulates ``F_d`` along an orthonormal basis of these and moves along the rest as
 :func:`~pfplan.control_specs.specs_for` does; a label with no part in common presses nothing surely and
 is moved along its direction alone.
+
+The motion subspace also yields to the reading, ``A·P⊥f̂`` with the damping law's admittance ``A``
+(:class:`~pfplan.plan_model.AccommodatingHybridSpec`): the label's rows are the parts it surely presses, not
+all it touches, and a velocity-controlled motion into a contact the rows do not hold (the floor under a
+tilted peg read as ``abcdAD_7``) pressed it at the servo's lead bound, 28-53 N, until the turn crept out of
+the workspace (9 hybrid trials of 100 on main); yielding, it stops near ``s/A`` (5 N), and the turns comply
+with the walls' torques, which rights a peg tilted in the hole. A turn measured past the goal's turn range
+does not yield (``held``): a wall's torque then turned a peg pushed on it further out, 0.25 rad/s.
 """
 
 from __future__ import annotations
