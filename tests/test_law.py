@@ -170,3 +170,28 @@ def test_the_drake_reading_is_the_weld_reaction(name):
         turn = np.array(task.rotational)
         assert ours[:, turn] == pytest.approx(weld[:, turn], rel=1e-9, abs=1e-9)
         assert np.abs(ours - weld)[:, ~turn].max() <= 0.02 * np.abs(true).max()
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_the_accommodating_hybrid_terms_add_the_admittance_off_the_basis_but_along_held_dofs(seed):
+    """An AccommodatingHybridSpec's terms give the hybrid law plus ``A·D·P⊥f̂``, ``D`` the identity with the held
+    dofs' rows zeroed: ``v = (s·P⊥δ − k_f Bᵀ(F_d − B f̂) + A·D·P⊥f̂)/s``."""
+    from pfplan.bases import orthonormal_basis
+    from pfplan.plan_model import AccommodatingHybridSpec
+
+    rng = np.random.default_rng(seed)
+    r, q, f = rng.normal(0, 2e-3, 3), rng.normal(0, 2e-3, 3), rng.normal(0, 5.0, 3)
+    delta = rng.normal(size=3)
+    delta /= np.linalg.norm(delta)
+    basis = rng.normal(size=3)
+    basis /= np.linalg.norm(basis)
+    for held in ((), (2,)):
+        spec = AccommodatingHybridSpec((tuple(basis),), 3.0, tuple(delta), 0.01, admittance=0.004, held=held)
+        B = orthonormal_basis(spec.force_basis, 3)
+        P = np.eye(3) - B.T @ B
+        D = np.eye(3)
+        D[list(held)] = 0.0
+        v = (0.01 * (P @ delta) - 0.002 * (B.T @ (3.0 - B @ f)) + 0.004 * D @ P @ f) / SCALES
+        want = np.concatenate([_clamp(r + v * DT, q, 0.005, SCALES), v])
+        got = evaluate(SCALES, DT, _controller("hybrid", SCALES, KP).terms(spec), r, q, f, f)[1]
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-15), held
