@@ -15,9 +15,7 @@ controller commands. At every decision it
    while the part rests on the state's contacts (since the last decision it has moved into none
    of its hypotheses' contacts faster than ``SETTLED_SPEED`` times the commanded speed: a part
    still sliding down a wall, its reading turned by the contact's compliance, is not yet on the
-   bottom it seems to press; in six-dof hybrid runs also over the last ``REST_WINDOW`` at
-   ``REST_SPEED``, with the firm force carried by each goal part itself); until then the last
-   command goes on; in a SOLGraph state applies the central
+   bottom it seems to press); until then the last command goes on; in a SOLGraph state applies the central
    direction of that state's operator set, its turn guarded (:mod:`pfplan.turn_guard`): with a
    rotational dof, when the measured turn lies outside the goal's turn range
    (:func:`~pfplan.turn_guard.goal_turn_range`) and the direction turns it further out, the turn
@@ -51,7 +49,6 @@ A run that ends without an outcome has timed out; the trial runner says so.
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,7 +63,7 @@ from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import ControlSpecs, HybridSpec, ModeSpec
 from pfplan.run_operators import Operators
-from pfplan.six_dof_hybrid import hybrid_spec, pressed_parts
+from pfplan.six_dof_hybrid import hybrid_spec
 from pfplan.six_dof_turns import is_six_dof
 from pfplan.stillness import StillWatch
 from pfplan.turn_guard import TurnGuard
@@ -79,11 +76,6 @@ MAX_ESCAPES = 5
 #: SETTLED_SPEED * control.speed (measured between decisions; slot-015 of the seed-1 family:
 #: false goals approached the bottom at 0.67-1.16 of the speed, claims made on the bottom at most 0.07)
 SETTLED_SPEED = 0.25
-#: six dofs, hybrid: the goal-at-rest check holds over the last REST_WINDOW s at REST_SPEED times the speed:
-#: a peg sliding down the walls still turned from its wedge moved at 0.1-0.17 of the speed in each of the
-#: decisions of its claim (hybrid trial 12 of seed 1, "goal not confirmed"), one pressed on the floor is still
-REST_WINDOW = 0.1
-REST_SPEED = 0.05
 
 
 @dataclass(frozen=True)
@@ -136,18 +128,12 @@ class Executor:
         #: (:mod:`pfplan.six_dof_hybrid`)
         self._six_dof_hybrid = mode == "hybrid" and is_six_dof(an)
         self._hybrid_specs: dict[tuple, HybridSpec] = {}
-        #: six dofs, hybrid: the (time, measured pose) of the decisions of the last REST_WINDOW (:meth:`_at_rest`)
-        self._recent: deque | None = deque() if self._six_dof_hybrid else None
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
         before, self._last_pose = self._last_pose, (t, np.array(q_hat, dtype=float))
-        if self._recent is not None:
-            self._recent.append(self._last_pose)
-            while len(self._recent) > 1 and self._recent[1][0] <= t - REST_WINDOW:
-                self._recent.popleft()
         s = classify_reading(self.an, q_hat, f_hat)
         name = s.name if s is not None else None
         if name is not None and name != self.state:
@@ -160,7 +146,7 @@ class Executor:
         if self.state is None:  # nothing identified yet (outside the uncertain contact subspace)
             return Decision(None, None, None)
         if self.state in self.goals:
-            if self._goal_reached(f_hat) and self._settled(before, t, q_hat) and self._at_rest(t, q_hat):
+            if self._goal_reached(f_hat) and self._settled(before, t, q_hat):
                 return self._end(Outcome.SUCCESS)
             return Decision(self.state, None, None)  # keep pushing until the reading is firm and the part rests
         if self.outcome is not None:
@@ -324,26 +310,10 @@ class Executor:
         """A goal state is success only on a firm reading, ``|f| >= GOAL_FORCE * U_M``: just
         above U_M the F/T bias can turn a light reading's direction past U_phi (a part sliding
         along a wall then reads as pressed into the goal corner), and success is the one
-        decision that cannot be taken back.
+        decision that cannot be taken back."""
+        return norm(np.asarray(f_hat, dtype=float)) >= GOAL_FORCE * self.an.task.uncertainty.force_magnitude
 
-        In six dofs (hybrid) the goal parts must each carry that firm force themselves: the reading along each goal
-        part's normal (:func:`pfplan.six_dof_hybrid.pressed_parts`, translational) is at least as large.
-        A peg wedged tilted between the walls short of the floor reads in a goal state's cone (its rim
-        contacts' torques look like the floor's under its corners) with the floor's share no more than the
-        walls' friction gives (0.7 of 1.4 N in hybrid trial 12 of seed 1, "goal not confirmed"); a peg on
-        the floor is pushed onto it at F_d or s/A (2.0-3.8 N in the trials that reached it)."""
-        f_hat = np.asarray(f_hat, dtype=float)
-        firm = GOAL_FORCE * self.an.task.uncertainty.force_magnitude
-        if norm(f_hat) < firm:
-            return False
-        if not self._six_dof_hybrid:  # measured in six-dof hybrid trials only
-            return True
-        rows = pressed_parts(self.an, self.state)
-        goal_rows = [rows.get(p) for p in self.an.task.goal.contacts]
-        return all(row is not None and float(f_hat @ row) >= firm for row in goal_rows)
-
-    def _settled(self, before: tuple[float, np.ndarray] | None, t: float, q_hat: np.ndarray,
-                 speed: float = SETTLED_SPEED) -> bool:
+    def _settled(self, before: tuple[float, np.ndarray] | None, t: float, q_hat: np.ndarray) -> bool:
         """Whether the part rests on the contacts of the goal state it is in: since the last
         decision ``before`` (time, pose) it has moved into none of the contacts of the state's
         hypotheses faster than ``SETTLED_SPEED`` times the commanded speed (``N_k · v``, the
@@ -361,15 +331,7 @@ class Executor:
         if not hyps:
             return True
         N = np.concatenate([cs.normals_near(h, q_hat) for h in hyps])
-        return float(np.min(N @ velocity)) >= -speed * self.an.task.control.speed
-
-    def _at_rest(self, t: float, q_hat: np.ndarray) -> bool:
-        """Six dofs, hybrid: :meth:`_settled` at :data:`REST_SPEED` over the last :data:`REST_WINDOW` (from the
-        newest decision at least that old; ``False`` while the run is younger); ``True`` otherwise."""
-        if self._recent is None:
-            return True
-        start = self._recent[0]
-        return start[0] <= t - REST_WINDOW and self._settled(start, t, q_hat, REST_SPEED)
+        return float(np.min(N @ velocity)) >= -SETTLED_SPEED * self.an.task.control.speed
 
     def _watch_jam(self, t: float, q_hat: np.ndarray) -> None:
         s = self.an.space.state(self.state)

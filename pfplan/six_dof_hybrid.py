@@ -47,17 +47,11 @@ def part_normals(an: Analysis, name: str) -> np.ndarray:
     touches (the parts it surely presses, in the task's order): the translational part of the sum of the
     generalized normals (scaled) of the label's contacts on that part, at the state's SP configuration
     (module docstring); (0, n) for a null-force state or a label with no part in common."""
-    rows = pressed_parts(an, name)
-    return np.array(list(rows.values())).reshape(-1, an.task.n)
-
-
-def pressed_parts(an: Analysis, name: str) -> dict[str, np.ndarray]:
-    """The rows of :func:`part_normals` by part name (in the task's order)."""
     cs, part = an.cs, an.partition
     s = part.state(name)
     hyps = [h for h in s.hypotheses if not cs.hypotheses[h].is_free]
     if s.null_force or not hyps:
-        return {}
+        return np.zeros((0, an.task.n))
     common = frozenset.intersection(*(cs.hypotheses[h].parts for h in hyps))
     q = part.sp_configuration(s.sp)
     sums = {p: np.zeros(an.task.n) for p in common}
@@ -67,13 +61,13 @@ def pressed_parts(an: Analysis, name: str) -> dict[str, np.ndarray]:
             if p in sums:
                 sums[p] += nrm
     rot = np.asarray(an.task.rotational)
-    rows = {}
+    rows = []
     for p in an.task.environment:
         if p.name in sums:
             v = np.where(rot, 0.0, sums[p.name])  # its force, not its torque (module docstring)
             if norm(v) > 1e-9:
-                rows[p.name] = v / norm(v)
-    return rows
+                rows.append(v / norm(v))
+    return np.array(rows).reshape(-1, an.task.n)
 
 
 def hybrid_spec(an: Analysis, name: str, direction: np.ndarray, held: tuple = ()) -> AccommodatingHybridSpec:

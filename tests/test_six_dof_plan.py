@@ -387,47 +387,6 @@ def test_the_identification_with_labels_asked_at_once_names_the_states_it_named_
     assert len(set(fast) - {None}) >= 2 and None in fast, fast  # states, and readings no state holds (every pose stepped)
 
 
-def test_a_six_dof_hybrid_goal_claim_needs_the_goal_parts_pressed_and_the_part_at_rest(planned, monkeypatch):
-    """In a goal force state, a firm reading (|f| >= GOAL_FORCE U_M) whose share along one goal part's normal is
-    below that firm force is no success in six-dof hybrid (a peg wedged on the walls short of the floor reads
-    so); nor is a firm reading while the part still approaches the floor at 0.2 of the speed, under the
-    one-decision check's 0.25 (it was still sliding down the walls); once it has rested for REST_WINDOW it
-    is (within REST_WINDOW of stopping). Damping keeps the former check: the sliding part is claimed there."""
-    import pfplan.executor as executor
-    from pfplan.outcomes import Outcome
-    from pfplan.run_operators import Operators
-    from pfplan.six_dof_hybrid import pressed_parts
-
-    an, sol = planned
-    part = an.partition
-    goal = next(s for s in sorted(an.space.goal_states()) if not part.state(s).null_force)
-    monkeypatch.setattr(executor, "classify_reading", lambda an_, q, f: part.state(goal))
-    rows = pressed_parts(an, goal)
-    assert set(an.task.goal.contacts) <= set(rows)
-    firm = executor.GOAL_FORCE * an.task.uncertainty.force_magnitude
-    q0 = part.sp_configuration(part.state(goal).sp)
-    s = an.task.control.speed
-
-    def run(mode, share, speed, steps):
-        """Decisions every 10 ms at pose q0 moving along -y (into the floor) at ``speed`` x s for ``steps`` decisions,
-        then still; the floor's share of the reading ``share`` x firm. The time of success, or None."""
-        ex = executor.Executor(an, Operators.from_solution(an, sol), mode)
-        f = sum(1.5 * firm * rows[p] * (share / 1.5 if p == "floor" else 1.0) for p in an.task.goal.contacts)
-        for k in range(60):
-            t = 0.01 * k
-            q = q0 - np.r_[0, speed * s * 0.01 * min(k, steps), 0, 0, 0, 0]
-            if ex.decide(t, q, f).outcome == Outcome.SUCCESS:
-                return t
-        return None
-
-    assert run("hybrid", 0.5, 0.0, 0) is None  # the floor's share too small
-    assert run("damping", 0.5, 0.0, 0) is not None
-    t = run("hybrid", 1.5, 0.2, 20)  # sliding for 0.2 s, then at rest
-    assert t is not None and 0.2 < t <= 0.2 + executor.REST_WINDOW + 1e-9  # not while it slid
-    assert run("damping", 1.5, 0.2, 20) < 0.05
-    assert run("hybrid", 1.5, 0.0, 0) == pytest.approx(executor.REST_WINDOW)
-
-
 def test_a_six_dof_hybrid_turn_measured_past_the_range_does_not_yield_to_the_torques(planned, monkeypatch):
     """The run-time hybrid spec yields to the reading in every dof (``admittance`` the task's A) but the turns
     measured past the goal's turn range, which it holds (a wall's torque turned a peg pushed on it out of
