@@ -22,6 +22,14 @@ regulates forces, the turns follow the direction alone, and the turn guard bound
 regulates ``F_d`` along an orthonormal basis of these and moves along the rest as
 :func:`~pfplan.control_specs.specs_for` does; a label with no part in common presses nothing surely and
 is moved along its direction alone.
+
+The motion subspace also yields to the reading, ``A·P⊥f̂`` with the damping law's admittance ``A``
+(:class:`~pfplan.plan_model.AccommodatingHybridSpec`): the label's rows are the parts it surely presses, not
+all it touches, and a velocity-controlled motion into a contact the rows do not hold (the floor under a
+tilted peg read as ``abcdAD_7``) pressed it at the servo's lead bound, 28-53 N, until the turn crept out of
+the workspace (9 hybrid trials of 100 on main); yielding, it stops near ``s/A`` (5 N), and the turns comply
+with the walls' torques, which rights a peg tilted in the hole. A turn measured past the goal's turn range
+does not yield (``held``): a wall's torque then turned a peg pushed on it further out, 0.25 rad/s.
 """
 
 from __future__ import annotations
@@ -31,7 +39,7 @@ import numpy as np
 from pfplan.arrays import norm
 from pfplan.bases import orthonormal_basis
 from pfplan.pipeline import Analysis
-from pfplan.plan_model import HybridSpec
+from pfplan.plan_model import AccommodatingHybridSpec
 
 
 def part_normals(an: Analysis, name: str) -> np.ndarray:
@@ -62,7 +70,7 @@ def part_normals(an: Analysis, name: str) -> np.ndarray:
     return np.array(rows).reshape(-1, an.task.n)
 
 
-def hybrid_spec(an: Analysis, name: str, direction: np.ndarray) -> HybridSpec:
+def hybrid_spec(an: Analysis, name: str, direction: np.ndarray, held: tuple = ()) -> AccommodatingHybridSpec:
     """The hybrid spec of moving along ``direction`` (scaled, unit) in state ``name`` of a six-dof analysis:
     ``F_d`` along the basis of :func:`part_normals`, the motion along the direction's part off it, not
     rescaled: a direction mostly along the basis is mostly force control (rescaling its remainder to the
@@ -72,5 +80,6 @@ def hybrid_spec(an: Analysis, name: str, direction: np.ndarray) -> HybridSpec:
     d = np.asarray(direction, dtype=float)
     B = orthonormal_basis(part_normals(an, name), an.task.n)
     v = d - (B.T @ (B @ d) if len(B) else 0.0)
-    return HybridSpec(force_basis=tuple(tuple(float(x) for x in b) for b in B), force=float(c.force),
-                      velocity_direction=tuple(float(x) for x in v), speed=float(c.speed))
+    return AccommodatingHybridSpec(force_basis=tuple(tuple(float(x) for x in b) for b in B), force=float(c.force),
+                                   velocity_direction=tuple(float(x) for x in v), speed=float(c.speed),
+                                   admittance=float(c.admittance), held=tuple(int(i) for i in held))
