@@ -135,7 +135,7 @@ class Executor:
         #: (:mod:`pfplan.goal_claim`); the time that press began (None: not pressing)
         self._press_goal = is_six_dof(an) and mode != "hybrid"
         self._pressed_since: float | None = None
-        self._press_specs: dict[tuple, ControlSpecs] = {}
+        self._press: dict[str, tuple | None] = {}  #: state -> (press direction, its specs), None: nothing to press
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -187,8 +187,12 @@ class Executor:
         taken while the part rests once the press has acted for :data:`~pfplan.goal_claim.PRESS_TIME`; a state
         with no goal contact to press keeps the last command and is claimed as in fewer dofs."""
         name = self.state
-        d = press_direction(self.an, name)
-        if d is None:
+        if name not in self._press:
+            d, part = press_direction(self.an, name), self.an.partition
+            self._press[name] = None if d is None else (d, ControlSpecs.from_dict(
+                specs_for(part, part.state(name), d)))
+        press = self._press[name]
+        if press is None:
             if self._goal_reached(f_hat) and self._settled(before, t, q_hat):
                 return self._end(Outcome.SUCCESS)
             return Decision(name, None, None)
@@ -197,14 +201,11 @@ class Executor:
         elif (t - self._pressed_since >= PRESS_TIME - 1e-9 and self._goal_reached(f_hat)
               and self._settled(before, t, q_hat)):
             return self._end(Outcome.SUCCESS)
+        d, specs = press
         guarded = self._turn_guard.command(name, d, q_hat)
         if guarded is not None:
-            return Decision(name, guarded[1].of(self.mode), guarded[0])
-        key = (name, d.tobytes())
-        if key not in self._press_specs:
-            part = self.an.partition
-            self._press_specs[key] = ControlSpecs.from_dict(specs_for(part, part.state(name), d))
-        return Decision(name, self._press_specs[key].of(self.mode), d)
+            d, specs = guarded
+        return Decision(name, specs.of(self.mode), d)
 
     def _hybrid_spec(self, name: str, d: np.ndarray, held: tuple = ()) -> HybridSpec:
         """Six dofs, hybrid: the run-time spec of :func:`pfplan.six_dof_hybrid.hybrid_spec` (force along the
@@ -220,12 +221,10 @@ class Executor:
         """The rotational dofs whose measured turn lies past the goal's turn range (the turn guard's): there
         the hybrid motion does not yield to the torques, which turned a peg pushed on a wall out of the
         workspace at 0.25 rad/s (hybrid trial 63 of seed 1), the command making no progress."""
-        rng = self._turn_guard.range
-        if rng is None:
+        if self._turn_guard.range is None:
             return ()
-        rot, lo, hi = rng
-        q = np.asarray(q_hat, dtype=float)[rot]
-        return tuple(int(i) for i in rot[(q < lo) | (q > hi)])
+        rot, toward = self._turn_guard.toward(q_hat)
+        return tuple(int(i) for i in rot[toward != 0])
 
     def _enter(self, t: float, name: str) -> None:
         self.state = name

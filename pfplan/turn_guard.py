@@ -80,10 +80,10 @@ class TurnGuard:
         :meth:`_six_dof_command`."""
         if self.range is None or not TURN_GUARD:
             return None
+        if self.hard:
+            return self._six_dof_command(name, d, *self.toward(q_hat))
         rot, lo, hi = self.range
         turn, q = d[rot], q_hat[rot]
-        if self.hard:
-            return self._six_dof_command(name, d, rot, np.where(q > hi, -1, np.where(q < lo, 1, 0)))
         away = ((q < lo) & (turn < 0)) | ((q > hi) & (turn > 0))
         if not away.any():
             return None
@@ -91,6 +91,13 @@ class TurnGuard:
         if key not in self._guarded:
             self._guarded[key] = self._turned_back(name, d, rot[away])
         return self._guarded[key]
+
+    def toward(self, q_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(dofs, toward)``: the range's rotational dofs and, per dof, the way back into the range of the
+        measured turn (+1 below it, -1 above, 0 inside); requires :attr:`range`."""
+        rot, lo, hi = self.range
+        q = np.asarray(q_hat, dtype=float)[rot]
+        return rot, np.where(q > hi, -1, np.where(q < lo, 1, 0))
 
     def _six_dof_command(self, name: str, d: np.ndarray, rot: np.ndarray, toward: np.ndarray):
         """Six dofs: ``(direction, specs)`` with every rotational dof measured outside the range (``toward``

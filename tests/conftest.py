@@ -97,3 +97,25 @@ def state_signature(an, names=None):
             g.add_node(s.name, null=s.null_force, goal=s.goal, hyps=tuple(sorted(part.hypothesis_names(s))))
     g.add_edges_from((a, b) for a, b in an.cgraph.edges() if a in g and b in g)
     return g
+
+
+def small_cube():
+    """tasks/cube_corner_6dof.yaml reduced: a 16 mm workspace and +-0.03 rad turns (216 cells of 2 U)."""
+    from pfplan.spec import task_from_dict
+
+    doc = yaml.safe_load((ROOT / "tasks" / "cube_corner_6dof.yaml").read_text())
+    doc["workspace"] = {"x": [-0.005, 0.011], "y": [-0.005, 0.011], "z": [-0.005, 0.011],
+                        "rx": [-0.03, 0.03], "ry": [-0.03, 0.03], "rz": [-0.03, 0.03]}
+    doc["start"] = {"configuration": [0.008, 0.008, 0.008, 0.0, 0.0, 0.0],
+                    "spread": [0.001, 0.001, 0.001, 0.005, 0.005, 0.005]}
+    return task_from_dict(doc)
+
+
+@pytest.fixture(scope="session")
+def reduced_cube_plan():
+    """``(analysis, solution)`` of :func:`small_cube`, made once per session for the six-dof tests (read only;
+    tests that change it do so through ``monkeypatch``)."""
+    from pfplan.pipeline import analyse, solve
+
+    an = analyse(small_cube())
+    return an, solve(an)

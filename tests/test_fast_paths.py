@@ -167,16 +167,13 @@ def test_the_friction_cone_certificates_decide_most_forces(monkeypatch):
     assert len(decided) == 200 and sum(v is not None for v in decided) >= 150
 
 
-@pytest.mark.slow  # two analyses of the reduced cube: about 35 s under load
-def test_the_operators_memo_of_made_contacts_changes_no_transition(monkeypatch):
-    """The transition model of the reduced cube (tests/test_six_dof_plan.py's) with the contacts a damper
+@pytest.mark.slow  # the transitions of the reduced cube found afresh
+def test_the_operators_memo_of_made_contacts_changes_no_transition(monkeypatch, reduced_cube_plan):
+    """The transition model of the reduced cube (tests/conftest.py's) with the contacts a damper
     motion makes found once per (SP, h, h2) equals the model found afresh for every pair of states."""
     import pfplan.operators as operators
-    from test_six_dof_plan import small_cube
 
-    from pfplan.pipeline import analyse
-
-    an = analyse(small_cube())
+    an = reduced_cube_plan[0]
     real = operators._rule
     monkeypatch.setattr(operators, "_rule", lambda *a: real(*a[:-1], None))  # no memo
     fresh = operators.build_transitions(an.partition, an.cgraph, an.frontiers,

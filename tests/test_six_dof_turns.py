@@ -4,7 +4,7 @@ The goal's turn range of tasks/peg_hole_6dof.yaml, from its rotation slices alon
 are the task's geometry): about each tilt axis the peg can rest on the floor up to the clearance over the
 straight wall's height, about its axis up to what a square 12 mm turned in a 12.3 mm square allows; a turn
 inside the range has a slice touching the floor and one outside has none. The guard and the hybrid specs
-on the reduced cube's analysis are tested in tests/test_six_dof_plan.py (its fixture).
+on the reduced cube's analysis are tested in tests/test_six_dof_runtime.py (tests/conftest.py's fixture).
 """
 
 from __future__ import annotations
