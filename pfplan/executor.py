@@ -15,9 +15,9 @@ controller commands. At every decision it
    while the part rests on the state's contacts (since the last decision it has moved into none
    of its hypotheses' contacts faster than ``SETTLED_SPEED`` times the commanded speed: a part
    still sliding down a wall, its reading turned by the contact's compliance, is not yet on the
-   bottom it seems to press); until then the last command goes on (six dofs, damping and stiffness: the
-   state presses straight onto the goal parts and the reading must be taken once that press has acted
-   for ``PRESS_TIME``, :mod:`pfplan.goal_claim`); in a SOLGraph state applies the central
+   bottom it seems to press); until then the last command goes on (six dofs: the state presses
+   straight onto the goal parts and the reading must be taken once that press has acted for
+   ``PRESS_TIME``, :mod:`pfplan.goal_claim`); in a SOLGraph state applies the central
    direction of that state's operator set, its turn guarded (:mod:`pfplan.turn_guard`): with a
    rotational dof, when the measured turn lies outside the goal's turn range
    (:func:`~pfplan.turn_guard.goal_turn_range`) and the direction turns it further out, the turn
@@ -131,9 +131,9 @@ class Executor:
         #: (:mod:`pfplan.six_dof_hybrid`)
         self._six_dof_hybrid = mode == "hybrid" and is_six_dof(an)
         self._hybrid_specs: dict[tuple, HybridSpec] = {}
-        #: six dofs, damping and stiffness: a goal state presses onto the goal parts before a claim
+        #: six dofs: a goal state presses onto the goal parts before a claim (hybrid too, since 2026-12-24)
         #: (:mod:`pfplan.goal_claim`); the time that press began (None: not pressing)
-        self._press_goal = is_six_dof(an) and mode != "hybrid"
+        self._press_goal = is_six_dof(an)
         self._pressed_since: float | None = None
         self._press: dict[str, tuple | None] = {}  #: state -> (press direction, its specs), None: nothing to press
 
@@ -182,8 +182,9 @@ class Executor:
         return Decision(name, spec, d)
 
     def _pressed_goal(self, t: float, before, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
-        """Six dofs (damping, stiffness), in a goal state: press straight onto the goal parts
-        (:func:`pfplan.goal_claim.press_direction`, its turn guarded) and end with ``success`` on a firm reading
+        """Six dofs, in a goal state: press straight onto the goal parts
+        (:func:`pfplan.goal_claim.press_direction`, its turn guarded; in hybrid the run-time spec of that
+        direction, :meth:`_hybrid_spec`) and end with ``success`` on a firm reading
         taken while the part rests once the press has acted for :data:`~pfplan.goal_claim.PRESS_TIME`; a state
         with no goal contact to press keeps the last command and is claimed as in fewer dofs."""
         name = self.state
@@ -205,6 +206,8 @@ class Executor:
         guarded = self._turn_guard.command(name, d, q_hat)
         if guarded is not None:
             d, specs = guarded
+        if self._six_dof_hybrid:
+            return Decision(name, self._hybrid_spec(name, d, self._turns_past_range(q_hat)), d)
         return Decision(name, specs.of(self.mode), d)
 
     def _hybrid_spec(self, name: str, d: np.ndarray, held: tuple = ()) -> HybridSpec:

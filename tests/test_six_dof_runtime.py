@@ -1,8 +1,8 @@
 """Six dofs at run time, on the reduced cube's plan (tests/conftest.py's ``reduced_cube_plan``; issue 9).
 
 The turn guard's range in six dofs is the rotation slices' (pfplan/six_dof_turns.py), a reading turned past it
-gets a command that turns back (a planned direction that does not turn included); in damping and stiffness a
-goal is claimed only under a press onto the goal parts (pfplan/goal_claim.py); the run-time hybrid specs
+gets a command that turns back (a planned direction that does not turn included); a goal is claimed only
+under a press onto the goal parts (pfplan/goal_claim.py); the run-time hybrid specs
 (pfplan/six_dof_hybrid.py) force-control only the parts a state surely presses and hold the turns measured
 past the goal's range.
 """
@@ -119,15 +119,16 @@ def test_a_six_dof_command_turns_back_every_dof_measured_outside_the_range(plann
 
 
 def test_a_six_dof_goal_is_claimed_only_under_a_press_onto_the_goal_parts(planned, monkeypatch):
-    """In damping and stiffness, a goal state's command presses straight onto the goal parts (into the cube's
-    corner: every translation negative, no turn) and a firm reading of a resting part ends the run only once
-    that press has acted for PRESS_TIME (the peg held on two walls by the friction of a sideways push read as
-    pressed on the floor: "goal not confirmed"); hybrid claims as before, on the second such reading. Fails
-    without the press: the run ended on the second reading, under the last operator's command."""
+    """In every mode a goal state's command presses straight onto the goal parts (into the cube's corner: every
+    translation negative; measured at the middle of the turn range, no turn) and a firm reading of a resting
+    part ends the run only once that press has acted for PRESS_TIME (the peg held on two walls by the friction
+    of a sideways push read as pressed on the floor: "goal not confirmed"). Fails without the press: the run
+    ended on the second reading, under the last operator's command."""
     import pfplan.executor as executor
     from pfplan.goal_claim import PRESS_TIME, press_direction
     from pfplan.outcomes import Outcome
     from pfplan.run_operators import Operators
+    from pfplan.turn_guard import goal_turn_range
 
     an, sol = planned
     part = an.partition
@@ -136,9 +137,11 @@ def test_a_six_dof_goal_is_claimed_only_under_a_press_onto_the_goal_parts(planne
     assert press is not None and np.isclose(np.linalg.norm(press), 1.0)
     assert np.all(press[:3] < -0.3) and np.all(press[3:] == 0.0)
     monkeypatch.setattr(executor, "classify_reading", lambda an_, q, f: goal)
-    q = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    rot, lo, hi = goal_turn_range(an)
+    q = np.zeros(6)
+    q[rot] = 0.5 * (lo + hi)
     f = -5.0 * press  # a firm reading (10 U_M), the part at rest
-    for mode in ("damping", "stiffness"):
+    for mode in ("damping", "stiffness", "hybrid"):
         ex = executor.Executor(an, Operators.from_solution(an, sol), mode)
         times = np.arange(0.0, 0.2, 0.01)
         decisions = [ex.decide(float(t), q, f) for t in times]
@@ -146,9 +149,12 @@ def test_a_six_dof_goal_is_claimed_only_under_a_press_onto_the_goal_parts(planne
         assert ended and ended[0] >= PRESS_TIME - 1e-9 and decisions[-1].outcome == Outcome.SUCCESS, mode
         first = decisions[0]
         assert first.outcome is None and np.allclose(first.direction, press), mode
-        assert np.allclose(first.spec.direction, press), mode
-    ex = executor.Executor(an, Operators.from_solution(an, sol), "hybrid")
-    assert ex.decide(0.0, q, f).outcome is None and ex.decide(0.01, q, f).outcome == Outcome.SUCCESS
+        if mode == "hybrid":  # the run-time spec of the press (pfplan/six_dof_hybrid.py), not the last command's
+            from pfplan.six_dof_hybrid import hybrid_spec
+
+            assert first.spec == hybrid_spec(an, goal.name, press, ()), mode
+        else:
+            assert np.allclose(first.spec.direction, press), mode
 
 
 def test_six_dof_hybrid_specs_force_control_only_the_parts_surely_pressed(planned):
