@@ -63,6 +63,49 @@ def _corner_cells(ex, lo, hi, k: int, seed: int) -> np.ndarray:
     return ex.origin + idx * ex.cell
 
 
+def _feature_names(ex, model) -> list[str]:
+    """The model's lettered C-surfaces (its ``order``) by feature pair, ``part:moving-env``."""
+    out = []
+    for k in model.order:
+        part, mov, env = model.surfaces[k].key
+        out.append(f"{ex.task.environment[part].name}:{mov.kind}{mov.index}-{env.kind}{env.index}")
+    return out
+
+
+def _closed_form_order(domain: np.ndarray) -> list[str]:
+    """The fixture's C-surfaces in the documented order (DESIGN.md §3: by part, then the mean configuration of
+    the set in the domain, first dof first, a tie left to the next dof), from ``CLOSED_FORM``: each set is the
+    other translation's range ``[max(lower(t), domain), domain]`` at each turn t, weighted by its length."""
+    from test_rotation_partition import CLOSED_FORM
+
+    t_all = np.linspace(domain[2, 0], domain[2, 1], 20001)
+    rows = []
+    for key, (axis, sign, fixed, lower) in CLOSED_FORM.items():
+        t = np.array([0.0]) if sign == 0 else t_all[np.sign(t_all) == sign]
+        free, held = (0, 1) if axis == "x" else (1, 0)
+        lo, hi = np.maximum(lower(t), domain[free, 0]), np.full(len(t), domain[free, 1])
+        w = np.maximum(hi - lo, 0.0)
+        mean = np.zeros(3)
+        mean[free], mean[held], mean[2] = (np.average(v, weights=w) for v in (0.5 * (lo + hi), fixed(t), t))
+        rows.append((key.split(":")[0] != "floor", *np.round(mean, 9), key))
+    return [r[-1] for r in sorted(rows)]
+
+
+def test_the_surfaces_are_lettered_by_their_sets_in_the_domain(turned):
+    """The letters follow the documented order over each C-surface's set in the domain (as the closed form
+    has it), not over the samples discovery happened to take (it samples blocks past the domain, and only
+    those the exploration asked for: here the corner's 40 %, then the whole workspace). By those samples the
+    whole workspace's letters began with the floor's lower-right corner, not its flush face."""
+    ex, model, lo, hi = turned
+    expected = _closed_form_order(model.domain)
+    assert _feature_names(ex, model) == expected
+    whole = _explorer()  # discovery over the whole workspace (and 3 U round it), as a full exploration has it
+    ws = np.asarray(whole.task.workspace)
+    whole.discovery.cover(ws[:, 0] - 3 * whole.U, ws[:, 1] + 3 * whole.U)
+    whole.model.refresh()
+    assert _feature_names(whole, whole.model) == expected
+
+
 def test_g_many_equals_g_at_every_pose(turned):
     ex, model, lo, hi = turned
     rng = np.random.default_rng(3)

@@ -133,3 +133,53 @@ def segments_meet_boxes(T: np.ndarray, P0: np.ndarray, P1: np.ndarray, U: np.nda
             lo = np.where(flat, np.where(np.abs(zi) <= one, lo, np.inf), np.maximum(lo, np.minimum(s1, s2)))
             hi = np.where(flat, hi, np.minimum(hi, np.maximum(s1, s2)))
     return np.any(lo <= hi, axis=1)
+
+
+def clipped_mean(pieces: list, lo: np.ndarray, hi: np.ndarray) -> np.ndarray | None:
+    """The mean ``(t, theta)`` (3,) of segments clipped to the box ``[lo, hi]`` in the translations, each
+    weighted by its clipped length (points, when every clipped piece is one, by count); ``pieces`` holds
+    ``(theta, P0, P1)`` per slice, P0 and P1 (p, 2) segment ends. None when nothing lies in the box.
+
+    >>> ends = lambda *p: np.array([p])
+    >>> clipped_mean([(0.0, ends(-1.0, 0.0), ends(3.0, 0.0)), (1.0, ends(0.0, 0.0), ends(1.0, 0.0))],
+    ...              np.zeros(2), np.array([2.0, 1.0])).tolist()
+    [0.8333333333333334, 0.0, 0.3333333333333333]
+    """
+    mids, weights = [], []
+    for theta, P0, P1 in pieces:
+        d = P1 - P0
+        s_lo, s_hi = np.zeros(len(P0)), np.ones(len(P0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for i in range(2):
+                flat = np.abs(d[:, i]) < 1e-15
+                a, b = (lo[i] - P0[:, i]) / d[:, i], (hi[i] - P0[:, i]) / d[:, i]
+                inside = (P0[:, i] >= lo[i] - TOL) & (P0[:, i] <= hi[i] + TOL)
+                s_lo = np.where(flat, np.where(inside, s_lo, np.inf), np.maximum(s_lo, np.minimum(a, b)))
+                s_hi = np.where(flat, s_hi, np.minimum(s_hi, np.maximum(a, b)))
+        keep = s_lo <= s_hi
+        for p0, dd, u, v in zip(P0[keep], d[keep], s_lo[keep], s_hi[keep]):
+            mids.append(np.r_[p0 + 0.5 * (u + v) * dd, theta])
+            weights.append(float(np.linalg.norm((v - u) * dd)))
+    if not mids:
+        return None
+    w = np.asarray(weights)
+    w = w if w.sum() > 0 else np.ones(len(w))
+    return np.average(np.asarray(mids), axis=0, weights=w)
+
+
+def lexicographic_order(keys: list[tuple], tol: float) -> list[int]:
+    """Indices that sort ``keys`` (tuples of floats) lexicographically, two entries within ``tol`` counting
+    as equal (the next entry decides: a tie in exact terms is not left to rounding).
+
+    >>> lexicographic_order([(1.0, 2.0), (1.0 + 1e-15, 1.0), (0.5, 9.0)], 1e-9)
+    [2, 1, 0]
+    """
+    from functools import cmp_to_key
+
+    def cmp(i: int, j: int) -> int:
+        for a, b in zip(keys[i], keys[j]):
+            if abs(a - b) > tol:
+                return -1 if a < b else 1
+        return 0
+
+    return sorted(range(len(keys)), key=cmp_to_key(cmp))

@@ -45,14 +45,16 @@ from scipy.optimize import brentq
 from pfplan.errors import UnsupportedTaskError
 from pfplan.features import MOVING
 from pfplan.on_demand.discovery import Contact, Discovery
-from pfplan.on_demand.slice_geometry import (TOL, crossing_point, distinct_lines, distinct_turns, segment_pieces,
-                                            segments_meet_boxes)
+from pfplan.on_demand.slice_geometry import (TOL, clipped_mean, crossing_point, distinct_lines, distinct_turns,
+                                            lexicographic_order, segment_pieces, segments_meet_boxes)
 from pfplan.on_demand.slice_labels import SliceLabels
 
 #: slices per grid cell in the turn
 SUB = 8
 #: the pieces are bounded by the domain widened by this many U (beyond any box a label asks about)
 BOUND = 4.0
+#: two surfaces' mean configurations within this (m, rad) in one dof tie there; the next dof orders them
+TIE = 1e-9
 
 
 @dataclass
@@ -259,12 +261,13 @@ class SliceModel(SliceLabels):
                 special += self._roots(cross(j1, j2), lattice, A[:, j1, 0] * A[:, j2, 1] - A[:, j1, 1] * A[:, j2, 0])
         # every contact as a candidate surface; keep those with a piece in the domain
         special = distinct_turns(special, lattice)
+        self.special_set = set(special)
         singles = [self._hyp((j,)) for j in range(len(every))]
         thetas = np.unique(np.r_[lattice, special])
         slices = self._compute(thetas, singles)
         keep = [j for j in range(len(every)) if self._exists(slices, j)]
-        mean = {j: np.mean(np.asarray(every[j].samples), axis=0) for j in keep}
-        order = sorted(keep, key=lambda j: (every[j].part, *mean[j]))
+        means = [(every[j].part, *self._set_mean(slices, j)) for j in keep]
+        order = [keep[i] for i in lexicographic_order(means, TIE)]
         self.order_of = {j: i for i, j in enumerate(order)}
         hyps = [self._hyp((j,)) for j in order]
         pairs = [self._hyp((order[i], order[j])) for i, j in combinations(range(len(order)), 2)]
@@ -345,6 +348,20 @@ class SliceModel(SliceLabels):
         return SliceHypothesis(surfaces=tuple(members), keys=tuple(self.surfaces[k].key for k in members),
                                parts=frozenset(self.surfaces[k].part for k in members),
                                axes=frozenset(int(self.row_axis[k]) for k in members))
+
+    def _set_mean(self, slices: dict, h: int) -> np.ndarray:
+        """The mean configuration (n,) of hypothesis ``h``'s set in the domain (DESIGN.md §3's lettering: the
+        dense method's is the mean of its samples there): over the lattice slices, or the special turns
+        where it has none (a flush face), each segment weighted by its length in the domain."""
+        lo, hi = self.domain[self.t, 0], self.domain[self.t, 1]
+        inside = [th for th in sorted(slices) if slices[th][h] is not None
+                  and self.domain[self.r, 0] - 1e-12 <= th <= self.domain[self.r, 1] + 1e-12]
+        on_lattice = [th for th in inside if th not in self.special_set]
+        pieces = [(th, *slices[th][h]) for th in (on_lattice or inside)]
+        m = clipped_mean(pieces, lo, hi)
+        out = np.zeros(len(self.U))
+        out[self.t], out[self.r] = m[:2], m[2]
+        return out
 
     def _exists(self, slices: dict, h: int) -> bool:
         """Whether hypothesis ``h`` has a piece in the domain in some slice of it."""
