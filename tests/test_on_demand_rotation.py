@@ -200,6 +200,54 @@ def test_halving_the_slices_leaves_the_labels_unchanged(turned):
     assert np.array_equal(fine.labels(Q), model.labels(Q))
 
 
+def test_every_cell_has_its_exact_label_on_demand():
+    """Each grid cell's on-demand SP label against the label from the C-surfaces in closed form
+    (``CLOSED_FORM`` of tests/test_rotation_partition.py; the formations: the flush lines at turn 0, the
+    corner q = 0, the two turned corners' curves): every cell, a cell not explored (or of empty label) with none. Cells
+    whose closed-form box distance is within 2e-3 of 1 are not judged (the closed form samples the turn)."""
+    from test_rotation_partition import CLOSED_FORM, _box_distance, _curve_distance
+
+    an = _analysis(FIXTURE)
+    cs, part = an.cs, an.partition
+    U = cs.U
+    t_all = np.linspace(*cs.domain[2], 4901)
+    tn, tp = t_all[t_all < 0], t_all[t_all > 0]
+    curves = {("floor:edge8-face4", "wall:edge0-face2"): np.c_[0 * tn, -0.04 * np.sin(tn), tn],
+              ("floor:edge0-face4", "wall:edge5-face2"): np.c_[0.04 * np.sin(tp), 0 * tp, tp]}
+    names = [_feature_names_of(cs, h) for h in cs.hypotheses[1:]]
+    assert sorted(len(m) for m in names) == [1, 1, 1, 1, 2, 2, 3, 3, 6]  # the fixture's nine sets
+    centres = part.centres()
+    label = part.label_grid.ravel()
+    checked = 0
+    for j, members in enumerate(names, start=1):
+        parts = {m.split(":")[0] for m in members}
+        if len(members) == 1:
+            axis, sign, fixed, lower = CLOSED_FORM[members[0]]
+            t = t_all[np.sign(t_all) == sign]
+            d = _box_distance(centres, U, t, fixed, lower, axis)
+        elif tuple(sorted(members)) in curves:
+            near = np.flatnonzero(np.all(np.abs(centres[:, :2]) < 3 * U[:2], axis=1))
+            d = np.full(len(centres), np.inf)
+            d[near] = _curve_distance(centres[near], U, curves[tuple(sorted(members))])
+        elif len(parts) == 1:  # a face flush on its part: the line at turn 0
+            axis, _, fixed, lower = CLOSED_FORM["floor:face1-face4" if parts == {"floor"} else "wall:face3-face2"]
+            d = _box_distance(centres, U, np.array([0.0]), fixed, lower, axis)
+        else:  # flush in the corner: q = 0
+            d = np.max(np.abs(centres) / U, axis=1)
+        clear = np.abs(d - 1.0) > 2e-3
+        mine = (label >> j & 1).astype(bool)
+        wrong = clear & (mine != (d <= 1.0))
+        assert not wrong.any(), (f"{'+'.join(members)}: {wrong.sum()} cells, e.g. q = {centres[wrong][0]} "
+                                 f"(closed-form box distance {d[wrong][0]:.3f})")
+        checked += clear.sum()
+    assert checked > 0.99 * len(centres) * len(names)
+
+
+def _feature_names_of(cs, h) -> list[str]:
+    return [f"{cs.surfaces[i].part_name}:{cs.surfaces[i].contact.moving.kind}{cs.surfaces[i].contact.moving.index}-"
+            f"{cs.surfaces[i].contact.env.kind}{cs.surfaces[i].contact.env.index}" for i in h.surfaces]
+
+
 def test_on_demand_refuses_rotations_it_does_not_handle():
     import yaml
 
