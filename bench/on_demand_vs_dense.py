@@ -42,7 +42,8 @@ from importlib.util import module_from_spec, spec_from_file_location
 from pathlib import Path
 
 # this branch's census module, by path: the analyses may come from another branch's package (PYTHONPATH)
-_spec = spec_from_file_location("partition_census", Path(__file__).resolve().parents[1] / "pfplan" / "partition_census.py")
+_spec = spec_from_file_location("partition_census",
+                                Path(__file__).resolve().parents[1] / "pfplan" / "partition_census.py")
 census = module_from_spec(_spec)
 _spec.loader.exec_module(census)
 quotient, same_graph, summary = census.quotient, census.same_graph, census.summary

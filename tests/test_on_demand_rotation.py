@@ -15,12 +15,11 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-import networkx as nx
 import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from conftest import on_demand, state_signature
+from conftest import on_demand
 from pfplan.errors import UnsupportedTaskError
 from pfplan.on_demand.exploration import Exploration
 from pfplan.on_demand.slices import SliceModel
@@ -288,17 +287,50 @@ def test_a_rotating_task_plans_soundly_on_demand(path):
     assert set(sol.initial) == set(mine.space.initial_states()) <= set(sol.states)
 
 
+def _census_graphs(closure: bool):
+    """The fixture's CGraph by the dense and the on-demand method, by feature-pair names
+    (:mod:`pfplan.partition_census`), the states of one SP and one force label as one node."""
+    from pfplan.partition_census import quotient, summary
+
+    dense, mine = analyse(load_task(FIXTURE)), _analysis(FIXTURE)
+    ours = quotient(summary(mine, closure))
+    assert ours.number_of_nodes() == len(mine.partition.states)  # on demand, every state is its own node
+    return quotient(summary(dense, closure)), ours
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the dense method's formations with a turn are what its samples show "
-                   "(at the corner ce and cef, not the other pairs and triples that hold at q = 0; a flush face "
-                   "as a surface of its own with three pairs on one line), the exact ones differ: BENCHMARKS.md")
+@pytest.mark.xfail(strict=True, reason="as measured on 2026-12-24 (bench/on_demand_vs_dense.py, BENCHMARKS.md): "
+                   "on-demand 51 states / 157 edges; main's dense 79 / 269, its formations projected on flat planes; "
+                   "the exact formations of branch ref8d give 65 / 226 with the same 13 SP labels, but 33 of their "
+                   "40 hypotheses lie on 2 sets (every pair and triple of the block flush in the corner at q = 0, "
+                   "the flush floor's and wall's pairs on their lines) with partial normal cones, which split the "
+                   "corner SP's 5 force states into 19; one hypothesis per set they are isomorphic (the next test)")
 def test_on_demand_states_equal_the_dense_ones_with_a_rotation():
-    task = load_task(FIXTURE)
-    dense, mine = analyse(task), _analysis(FIXTURE)
-    explored = {s.name for s in mine.partition.states}
-    ours, theirs = state_signature(mine), state_signature(dense, explored)
+    """The acceptance test of issue 9 with a turn: the two methods' states and CGraphs isomorphic, every state
+    with the same SP label and force label by feature pairs (the letters differ where two surfaces' means tie)."""
+    from pfplan.partition_census import same_graph
+
+    theirs, ours = _census_graphs(closure=False)
     assert (len(ours), ours.number_of_edges()) == (len(theirs), theirs.number_of_edges())
-    assert nx.is_isomorphic(ours, theirs, node_match=lambda a, b: a == b)
+    assert same_graph(ours, theirs)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="main's dense formations are projected on flat planes and miss the turned "
+                   "corners' formation (lower-right on the floor, lower-left on the wall) in 3 SP labels "
+                   "(tests/test_rotation_partition.py): 75 states / 248 edges one per set, against 51 / 157. With the "
+                   "exact formations of branch ref8d it passes (51 / 157, isomorphic; bench/on_demand_vs_dense.py "
+                   "--closure, 2026-12-24): when they land, this expected failure goes")
+def test_on_demand_states_equal_the_dense_ones_one_hypothesis_per_set():
+    """As the test above with every hypothesis named by the contacts that hold on all of its set
+    (:func:`pfplan.partition_census.closures`) and the dense states of one SP and one such force label as one
+    state: what the dense method's separate hypotheses of one set (each with part of the set's normals) add
+    is left out, the rest must agree."""
+    from pfplan.partition_census import same_graph
+
+    theirs, ours = _census_graphs(closure=True)
+    assert (len(ours), ours.number_of_edges()) == (len(theirs), theirs.number_of_edges())
+    assert same_graph(ours, theirs)
 
 
 def test_parallel_lines_of_two_axes_are_one_where_they_coincide():
