@@ -5,9 +5,10 @@ the vectorised constraints equal the one-pose ones and are affine in the transla
 the contact formations found are the ones the geometry has (the block flush on the floor, flush on the
 wall, flush in the corner, and turned with one corner on each); every configuration the slices hold
 touches without penetrating, as FCL says; a label's witness lies in the box and on its surfaces; halving
-the slices' spacing leaves the labels unchanged. In the slow run: the fixture and the shipped rotating
-tasks plan soundly on demand, and the comparison with the dense method's states (they differ: see
-``test_on_demand_states_equal_the_dense_ones_with_a_rotation``).
+the slices' spacing leaves the labels unchanged; the surfaces are lettered by their sets in the domain and
+every cell has the label the closed form gives. In the slow run: the fixture and the shipped rotating
+tasks plan soundly on demand, and the comparison with the dense method's states and CGraph by feature
+pairs (they differ: see ``test_on_demand_states_equal_the_dense_ones_with_a_rotation`` and the next test).
 """
 
 from __future__ import annotations
