@@ -109,6 +109,7 @@ class SliceModel(SliceLabels):
         self.hypotheses: list[SliceHypothesis] = []
         self.order: list[int] = []
         self.special: list[float] = []  #: turns off the lattice where some hypothesis exists only
+        self.special_set: set = set()  #: the turns of a flush contact or two contacts of one axis (found first)
 
     # ---------------------------------------------------------------- forms and axes
 
@@ -359,6 +360,8 @@ class SliceModel(SliceLabels):
         on_lattice = [th for th in inside if th not in self.special_set]
         pieces = [(th, *slices[th][h]) for th in (on_lattice or inside)]
         m = clipped_mean(pieces, lo, hi)
+        if m is None:  # its pieces only touch the domain's edge: their unclipped mean
+            m = clipped_mean(pieces, np.full(2, -np.inf), np.full(2, np.inf))
         out = np.zeros(len(self.U))
         out[self.t], out[self.r] = m[:2], m[2]
         return out
