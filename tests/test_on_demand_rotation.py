@@ -177,6 +177,32 @@ def test_every_configuration_of_the_slices_touches_and_fcl_agrees(turned):
             assert not ex.oracle.colliding_many(off[None])[0]
 
 
+def test_a_peg_turned_over_the_hole_is_not_inside_the_rim():
+    """tasks/peg_hole_3dof.yaml with discovery round the start only: discovery finds the peg's lower-left
+    corner on the rim's top face but never its lower-right corner there (over the hole), so an axis's
+    separation taken over the contacts found put the corner's set at every turn, 0.35 mm deep in the rim where
+    the peg turns the other way. Over every vertex of the other side (the separating axis theorem), every
+    configuration of every hypothesis where discovery sampled 2 U round it touches without penetrating, as
+    FCL says (farther off, a part discovery never touched, the hole's bottom, is not known)."""
+    task = on_demand(load_task(ROOT / "tasks" / "peg_hole_3dof.yaml"))
+    task = dataclasses.replace(task, planning=dataclasses.replace(task.planning, surface_step=1.0))
+    ex = Exploration(task)
+    c = np.asarray(task.start.configuration, dtype=float)
+    ws = np.asarray(task.workspace, dtype=float)
+    ex.discovery.cover(np.r_[c[:2] - 6 * ex.U[:2], ws[2, 0]], np.r_[c[:2] + 6 * ex.U[:2], ws[2, 1]])
+    ex.model.refresh()
+    ex.model.finish(ex.discovery.step)
+    assert len(ex.model.hypotheses) >= 8
+    checked = 0
+    for hyp in ex.model.hypotheses:
+        pts = hyp.points[np.all(np.abs(hyp.points[:, :2] - c[:2]) <= 4 * ex.U[:2], axis=1)]
+        pts = pts[:: max(1, len(pts) // 200)]
+        if len(pts):
+            assert np.max(ex.oracle.penetration_many(pts)) < 1e-9, hyp.keys
+            checked += 1
+    assert checked >= 6
+
+
 def test_a_label_has_a_witness_in_the_box_on_its_surfaces(turned):
     ex, model, lo, hi = turned
     Q = _corner_cells(ex, lo, hi, 60, seed=5)

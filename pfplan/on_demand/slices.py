@@ -148,6 +148,21 @@ class SliceModel(SliceLabels):
         ids = poly.edges[feat.index] if feat.kind == "edge" else poly.faces[feat.index]
         return [replace(bc, **{field: poly.vertices[i]}) for i in ids]
 
+    def _axis_vertex_rows(self, every: list[Contact], keys: list[tuple]) -> list[tuple]:
+        """``(contact, axis)`` for every vertex of the other side of each face axis (a face of a part: the
+        moving part's vertices; a face of the moving part: the part's): an axis's separation ``G_a`` is the
+        least ``g`` over all of them, also over the vertices of which discovery found no contact (the peg's
+        far corner below the rim's top face, over the hole, when the peg turns)."""
+        out = []
+        for a, key in enumerate(self.axes):
+            if key[1] == "edges":
+                continue
+            c = every[keys.index(key)]
+            side, field = ((self.discovery.oracle.polytope(MOVING), "p_M") if key[1] == "env"
+                           else (self.discovery.oracle.polytope(c.part), "p_E"))
+            out += [(replace(c.contact, **{field: v}), a) for v in side.vertices]
+        return out
+
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lo = self.domain[self.t, 0] - BOUND * self.U[self.t]
         hi = self.domain[self.t, 1] + BOUND * self.U[self.t]
@@ -228,6 +243,9 @@ class SliceModel(SliceLabels):
                 self.flush[j] = [j] + list(range(len(self.rows), len(self.rows) + len(vs)))
                 self.rows += vs
                 row_axis += [row_axis[j]] * len(vs)
+        extra = self._axis_vertex_rows(every, keys)
+        self.rows += [r for r, _ in extra]
+        row_axis += [a for _, a in extra]
         self.row_axis = np.array(row_axis, dtype=int)
         self.axis_part = [a[0] for a in self.axes]
         self.parts = sorted(set(self.axis_part))
