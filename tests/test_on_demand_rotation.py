@@ -233,8 +233,8 @@ def test_every_cell_has_its_exact_label_on_demand():
     whose closed-form box distance is within 2e-3 of 1 are not judged (the closed form samples the turn)."""
     from test_rotation_partition import CLOSED_FORM, _box_distance, _curve_distance
 
-    an = _analysis(FIXTURE)
-    cs, part = an.cs, an.partition
+    part = Exploration(on_demand(load_task(FIXTURE))).partition()  # the SPs and their labels: no CGraph
+    cs = part.cs
     U = cs.U
     t_all = np.linspace(*cs.domain[2], 4901)
     tn, tp = t_all[t_all < 0], t_all[t_all > 0]
