@@ -5,9 +5,10 @@ the vectorised constraints equal the one-pose ones and are affine in the transla
 the contact formations found are the ones the geometry has (the block flush on the floor, flush on the
 wall, flush in the corner, and turned with one corner on each); every configuration the slices hold
 touches without penetrating, as FCL says; a label's witness lies in the box and on its surfaces; halving
-the slices' spacing leaves the labels unchanged. In the slow run: the fixture and the shipped rotating
-tasks plan soundly on demand, and the comparison with the dense method's states (they differ: see
-``test_on_demand_states_equal_the_dense_ones_with_a_rotation``).
+the slices' spacing leaves the labels unchanged; the surfaces are lettered by their sets in the domain and
+every cell has the label the closed form gives. In the slow run: the fixture and the shipped rotating
+tasks plan soundly on demand, and the comparison with the dense method's states and CGraph by feature
+pairs (they differ: see ``test_on_demand_states_equal_the_dense_ones_with_a_rotation`` and the next test).
 """
 
 from __future__ import annotations
@@ -15,12 +16,11 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-import networkx as nx
 import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from conftest import on_demand, state_signature
+from conftest import on_demand
 from pfplan.errors import UnsupportedTaskError
 from pfplan.on_demand.exploration import Exploration
 from pfplan.on_demand.slices import SliceModel
@@ -61,6 +61,49 @@ def _corner_cells(ex, lo, hi, k: int, seed: int) -> np.ndarray:
     idx_hi = np.floor((hi - ex.origin) / ex.cell).astype(int)
     idx = rng.integers(idx_lo, idx_hi + 1, size=(k, 3))
     return ex.origin + idx * ex.cell
+
+
+def _feature_names(ex, model) -> list[str]:
+    """The model's lettered C-surfaces (its ``order``) by feature pair, ``part:moving-env``."""
+    out = []
+    for k in model.order:
+        part, mov, env = model.surfaces[k].key
+        out.append(f"{ex.task.environment[part].name}:{mov.kind}{mov.index}-{env.kind}{env.index}")
+    return out
+
+
+def _closed_form_order(domain: np.ndarray) -> list[str]:
+    """The fixture's C-surfaces in the documented order (DESIGN.md §3: by part, then the mean configuration of
+    the set in the domain, first dof first, a tie left to the next dof), from ``CLOSED_FORM``: each set is the
+    other translation's range ``[max(lower(t), domain), domain]`` at each turn t, weighted by its length."""
+    from test_rotation_partition import CLOSED_FORM
+
+    t_all = np.linspace(domain[2, 0], domain[2, 1], 20001)
+    rows = []
+    for key, (axis, sign, fixed, lower) in CLOSED_FORM.items():
+        t = np.array([0.0]) if sign == 0 else t_all[np.sign(t_all) == sign]
+        free, held = (0, 1) if axis == "x" else (1, 0)
+        lo, hi = np.maximum(lower(t), domain[free, 0]), np.full(len(t), domain[free, 1])
+        w = np.maximum(hi - lo, 0.0)
+        mean = np.zeros(3)
+        mean[free], mean[held], mean[2] = (np.average(v, weights=w) for v in (0.5 * (lo + hi), fixed(t), t))
+        rows.append((key.split(":")[0] != "floor", *np.round(mean, 9), key))
+    return [r[-1] for r in sorted(rows)]
+
+
+def test_the_surfaces_are_lettered_by_their_sets_in_the_domain(turned):
+    """The letters follow the documented order over each C-surface's set in the domain (as the closed form
+    has it), not over the samples discovery happened to take (it samples blocks past the domain, and only
+    those the exploration asked for: here the corner's 40 %, then the whole workspace). By those samples the
+    whole workspace's letters began with the floor's lower-right corner, not its flush face."""
+    ex, model, lo, hi = turned
+    expected = _closed_form_order(model.domain)
+    assert _feature_names(ex, model) == expected
+    whole = _explorer()  # discovery over the whole workspace (and 3 U round it), as a full exploration has it
+    ws = np.asarray(whole.task.workspace)
+    whole.discovery.cover(ws[:, 0] - 3 * whole.U, ws[:, 1] + 3 * whole.U)
+    whole.model.refresh()
+    assert _feature_names(whole, whole.model) == expected
 
 
 def test_g_many_equals_g_at_every_pose(turned):
@@ -134,6 +177,32 @@ def test_every_configuration_of_the_slices_touches_and_fcl_agrees(turned):
             assert not ex.oracle.colliding_many(off[None])[0]
 
 
+def test_a_peg_turned_over_the_hole_is_not_inside_the_rim():
+    """tasks/peg_hole_3dof.yaml with discovery round the start only: discovery finds the peg's lower-left
+    corner on the rim's top face but never its lower-right corner there (over the hole), so an axis's
+    separation taken over the contacts found put the corner's set at every turn, 0.35 mm deep in the rim where
+    the peg turns the other way. Over every vertex of the other side (the separating axis theorem), every
+    configuration of every hypothesis where discovery sampled 2 U round it touches without penetrating, as
+    FCL says (farther off, a part discovery never touched, the hole's bottom, is not known)."""
+    task = on_demand(load_task(ROOT / "tasks" / "peg_hole_3dof.yaml"))
+    task = dataclasses.replace(task, planning=dataclasses.replace(task.planning, surface_step=1.0))
+    ex = Exploration(task)
+    c = np.asarray(task.start.configuration, dtype=float)
+    ws = np.asarray(task.workspace, dtype=float)
+    ex.discovery.cover(np.r_[c[:2] - 6 * ex.U[:2], ws[2, 0]], np.r_[c[:2] + 6 * ex.U[:2], ws[2, 1]])
+    ex.model.refresh()
+    ex.model.finish(ex.discovery.step)
+    assert len(ex.model.hypotheses) >= 8
+    checked = 0
+    for hyp in ex.model.hypotheses:
+        pts = hyp.points[np.all(np.abs(hyp.points[:, :2] - c[:2]) <= 4 * ex.U[:2], axis=1)]
+        pts = pts[:: max(1, len(pts) // 200)]
+        if len(pts):
+            assert np.max(ex.oracle.penetration_many(pts)) < 1e-9, hyp.keys
+            checked += 1
+    assert checked >= 6
+
+
 def test_a_label_has_a_witness_in_the_box_on_its_surfaces(turned):
     ex, model, lo, hi = turned
     Q = _corner_cells(ex, lo, hi, 60, seed=5)
@@ -155,6 +224,54 @@ def test_halving_the_slices_leaves_the_labels_unchanged(turned):
     assert [h.keys for h in fine.hypotheses] == [h.keys for h in model.hypotheses]
     Q = _corner_cells(ex, lo, hi, 400, seed=6)
     assert np.array_equal(fine.labels(Q), model.labels(Q))
+
+
+def test_every_cell_has_its_exact_label_on_demand():
+    """Each grid cell's on-demand SP label against the label from the C-surfaces in closed form
+    (``CLOSED_FORM`` of tests/test_rotation_partition.py; the formations: the flush lines at turn 0, the
+    corner q = 0, the two turned corners' curves): every cell, a cell not explored (or of empty label) with none. Cells
+    whose closed-form box distance is within 2e-3 of 1 are not judged (the closed form samples the turn)."""
+    from test_rotation_partition import CLOSED_FORM, _box_distance, _curve_distance
+
+    part = Exploration(on_demand(load_task(FIXTURE))).partition()  # the SPs and their labels: no CGraph
+    cs = part.cs
+    U = cs.U
+    t_all = np.linspace(*cs.domain[2], 4901)
+    tn, tp = t_all[t_all < 0], t_all[t_all > 0]
+    curves = {("floor:edge8-face4", "wall:edge0-face2"): np.c_[0 * tn, -0.04 * np.sin(tn), tn],
+              ("floor:edge0-face4", "wall:edge5-face2"): np.c_[0.04 * np.sin(tp), 0 * tp, tp]}
+    names = [_feature_names_of(cs, h) for h in cs.hypotheses[1:]]
+    assert sorted(len(m) for m in names) == [1, 1, 1, 1, 2, 2, 3, 3, 6]  # the fixture's nine sets
+    centres = part.centres()
+    label = part.label_grid.ravel()
+    checked = 0
+    for j, members in enumerate(names, start=1):
+        parts = {m.split(":")[0] for m in members}
+        if len(members) == 1:
+            axis, sign, fixed, lower = CLOSED_FORM[members[0]]
+            t = t_all[np.sign(t_all) == sign]
+            d = _box_distance(centres, U, t, fixed, lower, axis)
+        elif tuple(sorted(members)) in curves:
+            near = np.flatnonzero(np.all(np.abs(centres[:, :2]) < 3 * U[:2], axis=1))
+            d = np.full(len(centres), np.inf)
+            d[near] = _curve_distance(centres[near], U, curves[tuple(sorted(members))])
+        elif len(parts) == 1:  # a face flush on its part: the line at turn 0
+            axis, _, fixed, lower = CLOSED_FORM["floor:face1-face4" if parts == {"floor"} else "wall:face3-face2"]
+            d = _box_distance(centres, U, np.array([0.0]), fixed, lower, axis)
+        else:  # flush in the corner: q = 0
+            d = np.max(np.abs(centres) / U, axis=1)
+        clear = np.abs(d - 1.0) > 2e-3
+        mine = (label >> j & 1).astype(bool)
+        wrong = clear & (mine != (d <= 1.0))
+        assert not wrong.any(), (f"{'+'.join(members)}: {wrong.sum()} cells, e.g. q = {centres[wrong][0]} "
+                                 f"(closed-form box distance {d[wrong][0]:.3f})")
+        checked += clear.sum()
+    assert checked > 0.99 * len(centres) * len(names)
+
+
+def _feature_names_of(cs, h) -> list[str]:
+    return [f"{cs.surfaces[i].part_name}:{cs.surfaces[i].contact.moving.kind}{cs.surfaces[i].contact.moving.index}-"
+            f"{cs.surfaces[i].contact.env.kind}{cs.surfaces[i].contact.env.index}" for i in h.surfaces]
 
 
 def test_on_demand_refuses_rotations_it_does_not_handle():
@@ -197,17 +314,50 @@ def test_a_rotating_task_plans_soundly_on_demand(path):
     assert set(sol.initial) == set(mine.space.initial_states()) <= set(sol.states)
 
 
+def _census_graphs(closure: bool):
+    """The fixture's CGraph by the dense and the on-demand method, by feature-pair names
+    (:mod:`pfplan.partition_census`), the states of one SP and one force label as one node."""
+    from pfplan.partition_census import quotient, summary
+
+    dense, mine = analyse(load_task(FIXTURE)), _analysis(FIXTURE)
+    ours = quotient(summary(mine, closure))
+    assert ours.number_of_nodes() == len(mine.partition.states)  # on demand, every state is its own node
+    return quotient(summary(dense, closure)), ours
+
+
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the dense method's formations with a turn are what its samples show "
-                   "(at the corner ce and cef, not the other pairs and triples that hold at q = 0; a flush face "
-                   "as a surface of its own with three pairs on one line), the exact ones differ: BENCHMARKS.md")
+@pytest.mark.xfail(strict=True, reason="as measured on 2026-12-24 (bench/on_demand_vs_dense.py, BENCHMARKS.md): "
+                   "on-demand 51 states / 157 edges; main's dense 79 / 269, its formations projected on flat planes; "
+                   "the exact formations of branch ref8d give 65 / 226 with the same 13 SP labels, but 33 of their "
+                   "40 hypotheses lie on 2 sets (every pair and triple of the block flush in the corner at q = 0, "
+                   "the flush floor's and wall's pairs on their lines) with partial normal cones, which split the "
+                   "corner SP's 5 force states into 19; one hypothesis per set they are isomorphic (the next test)")
 def test_on_demand_states_equal_the_dense_ones_with_a_rotation():
-    task = load_task(FIXTURE)
-    dense, mine = analyse(task), _analysis(FIXTURE)
-    explored = {s.name for s in mine.partition.states}
-    ours, theirs = state_signature(mine), state_signature(dense, explored)
+    """The acceptance test of issue 9 with a turn: the two methods' states and CGraphs isomorphic, every state
+    with the same SP label and force label by feature pairs (the letters differ where two surfaces' means tie)."""
+    from pfplan.partition_census import same_graph
+
+    theirs, ours = _census_graphs(closure=False)
     assert (len(ours), ours.number_of_edges()) == (len(theirs), theirs.number_of_edges())
-    assert nx.is_isomorphic(ours, theirs, node_match=lambda a, b: a == b)
+    assert same_graph(ours, theirs)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="main's dense formations are projected on flat planes and miss the turned "
+                   "corners' formation (lower-right on the floor, lower-left on the wall) in 3 SP labels "
+                   "(tests/test_rotation_partition.py): 75 states / 248 edges one per set, against 51 / 157. With the "
+                   "exact formations of branch ref8d it passes (51 / 157, isomorphic; bench/on_demand_vs_dense.py "
+                   "--closure, 2026-12-24): when they land, this expected failure goes")
+def test_on_demand_states_equal_the_dense_ones_one_hypothesis_per_set():
+    """As the test above with every hypothesis named by the contacts that hold on all of its set
+    (:func:`pfplan.partition_census.closures`) and the dense states of one SP and one such force label as one
+    state: what the dense method's separate hypotheses of one set (each with part of the set's normals) add
+    is left out, the rest must agree."""
+    from pfplan.partition_census import same_graph
+
+    theirs, ours = _census_graphs(closure=True)
+    assert (len(ours), ours.number_of_edges()) == (len(theirs), theirs.number_of_edges())
+    assert same_graph(ours, theirs)
 
 
 def test_parallel_lines_of_two_axes_are_one_where_they_coincide():

@@ -45,14 +45,16 @@ from scipy.optimize import brentq
 from pfplan.errors import UnsupportedTaskError
 from pfplan.features import MOVING
 from pfplan.on_demand.discovery import Contact, Discovery
-from pfplan.on_demand.slice_geometry import (TOL, crossing_point, distinct_lines, distinct_turns, segment_pieces,
-                                            segments_meet_boxes)
+from pfplan.on_demand.slice_geometry import (TOL, clipped_mean, crossing_point, distinct_lines, distinct_turns,
+                                            lexicographic_order, segment_pieces, segments_meet_boxes)
 from pfplan.on_demand.slice_labels import SliceLabels
 
 #: slices per grid cell in the turn
 SUB = 8
 #: the pieces are bounded by the domain widened by this many U (beyond any box a label asks about)
 BOUND = 4.0
+#: two surfaces' mean configurations within this (m, rad) in one dof tie there; the next dof orders them
+TIE = 1e-9
 
 
 @dataclass
@@ -107,6 +109,7 @@ class SliceModel(SliceLabels):
         self.hypotheses: list[SliceHypothesis] = []
         self.order: list[int] = []
         self.special: list[float] = []  #: turns off the lattice where some hypothesis exists only
+        self.special_set: set = set()  #: the turns of a flush contact or two contacts of one axis (found first)
 
     # ---------------------------------------------------------------- forms and axes
 
@@ -144,6 +147,21 @@ class SliceModel(SliceLabels):
             return []
         ids = poly.edges[feat.index] if feat.kind == "edge" else poly.faces[feat.index]
         return [replace(bc, **{field: poly.vertices[i]}) for i in ids]
+
+    def _axis_vertex_rows(self, every: list[Contact], keys: list[tuple]) -> list[tuple]:
+        """``(contact, axis)`` for every vertex of the other side of each face axis (a face of a part: the
+        moving part's vertices; a face of the moving part: the part's): an axis's separation ``G_a`` is the
+        least ``g`` over all of them, also over the vertices of which discovery found no contact (the peg's
+        far corner below the rim's top face, over the hole, when the peg turns)."""
+        out = []
+        for a, key in enumerate(self.axes):
+            if key[1] == "edges":
+                continue
+            c = every[keys.index(key)]
+            side, field = ((self.discovery.oracle.polytope(MOVING), "p_M") if key[1] == "env"
+                           else (self.discovery.oracle.polytope(c.part), "p_E"))
+            out += [(replace(c.contact, **{field: v}), a) for v in side.vertices]
+        return out
 
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         lo = self.domain[self.t, 0] - BOUND * self.U[self.t]
@@ -225,6 +243,9 @@ class SliceModel(SliceLabels):
                 self.flush[j] = [j] + list(range(len(self.rows), len(self.rows) + len(vs)))
                 self.rows += vs
                 row_axis += [row_axis[j]] * len(vs)
+        extra = self._axis_vertex_rows(every, keys)
+        self.rows += [r for r, _ in extra]
+        row_axis += [a for _, a in extra]
         self.row_axis = np.array(row_axis, dtype=int)
         self.axis_part = [a[0] for a in self.axes]
         self.parts = sorted(set(self.axis_part))
@@ -259,12 +280,13 @@ class SliceModel(SliceLabels):
                 special += self._roots(cross(j1, j2), lattice, A[:, j1, 0] * A[:, j2, 1] - A[:, j1, 1] * A[:, j2, 0])
         # every contact as a candidate surface; keep those with a piece in the domain
         special = distinct_turns(special, lattice)
+        self.special_set = set(special)
         singles = [self._hyp((j,)) for j in range(len(every))]
         thetas = np.unique(np.r_[lattice, special])
         slices = self._compute(thetas, singles)
         keep = [j for j in range(len(every)) if self._exists(slices, j)]
-        mean = {j: np.mean(np.asarray(every[j].samples), axis=0) for j in keep}
-        order = sorted(keep, key=lambda j: (every[j].part, *mean[j]))
+        means = [(every[j].part, *self._set_mean(slices, j)) for j in keep]
+        order = [keep[i] for i in lexicographic_order(means, TIE)]
         self.order_of = {j: i for i, j in enumerate(order)}
         hyps = [self._hyp((j,)) for j in order]
         pairs = [self._hyp((order[i], order[j])) for i, j in combinations(range(len(order)), 2)]
@@ -345,6 +367,22 @@ class SliceModel(SliceLabels):
         return SliceHypothesis(surfaces=tuple(members), keys=tuple(self.surfaces[k].key for k in members),
                                parts=frozenset(self.surfaces[k].part for k in members),
                                axes=frozenset(int(self.row_axis[k]) for k in members))
+
+    def _set_mean(self, slices: dict, h: int) -> np.ndarray:
+        """The mean configuration (n,) of hypothesis ``h``'s set in the domain (DESIGN.md §3's lettering: the
+        dense method's is the mean of its samples there): over the lattice slices, or the special turns
+        where it has none (a flush face), each segment weighted by its length in the domain."""
+        lo, hi = self.domain[self.t, 0], self.domain[self.t, 1]
+        inside = [th for th in sorted(slices) if slices[th][h] is not None
+                  and self.domain[self.r, 0] - 1e-12 <= th <= self.domain[self.r, 1] + 1e-12]
+        on_lattice = [th for th in inside if th not in self.special_set]
+        pieces = [(th, *slices[th][h]) for th in (on_lattice or inside)]
+        m = clipped_mean(pieces, lo, hi)
+        if m is None:  # its pieces only touch the domain's edge: their unclipped mean
+            m = clipped_mean(pieces, np.full(2, -np.inf), np.full(2, np.inf))
+        out = np.zeros(len(self.U))
+        out[self.t], out[self.r] = m[:2], m[2]
+        return out
 
     def _exists(self, slices: dict, h: int) -> bool:
         """Whether hypothesis ``h`` has a piece in the domain in some slice of it."""
