@@ -6,9 +6,8 @@ the contact formations found are the ones the geometry has (the block flush on t
 wall, flush in the corner, and turned with one corner on each); every configuration the slices hold
 touches without penetrating, as FCL says; a label's witness lies in the box and on its surfaces; halving
 the slices' spacing leaves the labels unchanged; the surfaces are lettered by their sets in the domain and
-every cell has the label the closed form gives. In the slow run: the fixture and the shipped rotating
-tasks plan soundly on demand, and the comparison with the dense method's states and CGraph by feature
-pairs (they differ: see ``test_on_demand_states_equal_the_dense_ones_with_a_rotation`` and the next test).
+every cell has the label the closed form gives. The rotating tasks planned on demand and the comparison
+with the dense method's states: tests/test_on_demand_rotation_plans.py.
 """
 
 from __future__ import annotations
@@ -24,8 +23,7 @@ from conftest import on_demand
 from pfplan.errors import UnsupportedTaskError
 from pfplan.on_demand.exploration import Exploration
 from pfplan.on_demand.slices import SliceModel
-from pfplan.pipeline import analyse, check_supported, solve
-from pfplan.solution import soundness
+from pfplan.pipeline import check_supported
 from pfplan.spec import load_task
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -290,74 +288,6 @@ def test_on_demand_refuses_rotations_it_does_not_handle():
     doc["workspace"] = {k: v for k, v in doc["workspace"].items() if k in doc["dofs"]}
     with pytest.raises(UnsupportedTaskError, match="two translations and one turn, or all six"):
         check_supported(on_demand(task_from_dict(doc)))
-
-
-_ANALYSES: dict = {}
-
-
-def _analysis(path: Path):
-    if path not in _ANALYSES:
-        _ANALYSES[path] = analyse(on_demand(load_task(path)))
-    return _ANALYSES[path]
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("path", [FIXTURE] + [ROOT / "tasks" / f"{n}.yaml"
-                                             for n in ("peg_hole_3dof", "peg_hole_ry", "peg_tilt_3dof")],
-                         ids=lambda p: p.stem)
-def test_a_rotating_task_plans_soundly_on_demand(path):
-    mine = _analysis(path)
-    assert mine.method == "on-demand"
-    sol = solve(mine)
-    assert soundness(mine.space, sol) == []
-    assert set(sol.goals) and set(sol.goals) <= mine.space.goal_states()
-    assert set(sol.initial) == set(mine.space.initial_states()) <= set(sol.states)
-
-
-def _census_graphs(closure: bool):
-    """The fixture's CGraph by the dense and the on-demand method, by feature-pair names
-    (:mod:`pfplan.partition_census`), the states of one SP and one force label as one node."""
-    from pfplan.partition_census import quotient, summary
-
-    dense, mine = analyse(load_task(FIXTURE)), _analysis(FIXTURE)
-    ours = quotient(summary(mine, closure))
-    assert ours.number_of_nodes() == len(mine.partition.states)  # on demand, every state is its own node
-    return quotient(summary(dense, closure)), ours
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="as measured on 2026-12-24 (bench/on_demand_vs_dense.py, BENCHMARKS.md): "
-                   "on-demand 51 states / 157 edges; main's dense 79 / 269, its formations projected on flat planes; "
-                   "the exact formations of branch ref8d give 65 / 226 with the same 13 SP labels, but 33 of their "
-                   "40 hypotheses lie on 2 sets (every pair and triple of the block flush in the corner at q = 0, "
-                   "the flush floor's and wall's pairs on their lines) with partial normal cones, which split the "
-                   "corner SP's 5 force states into 19; one hypothesis per set they are isomorphic (the next test)")
-def test_on_demand_states_equal_the_dense_ones_with_a_rotation():
-    """The acceptance test of issue 9 with a turn: the two methods' states and CGraphs isomorphic, every state
-    with the same SP label and force label by feature pairs (the letters differ where two surfaces' means tie)."""
-    from pfplan.partition_census import same_graph
-
-    theirs, ours = _census_graphs(closure=False)
-    assert (len(ours), ours.number_of_edges()) == (len(theirs), theirs.number_of_edges())
-    assert same_graph(ours, theirs)
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="main's dense formations are projected on flat planes and miss the turned "
-                   "corners' formation (lower-right on the floor, lower-left on the wall) in 3 SP labels "
-                   "(tests/test_rotation_partition.py): 75 states / 248 edges one per set, against 51 / 157. With the "
-                   "exact formations of branch ref8d it passes (51 / 157, isomorphic; bench/on_demand_vs_dense.py "
-                   "--closure, 2026-12-24): when they land, this expected failure goes")
-def test_on_demand_states_equal_the_dense_ones_one_hypothesis_per_set():
-    """As the test above with every hypothesis named by the contacts that hold on all of its set
-    (:func:`pfplan.partition_census.closures`) and the dense states of one SP and one such force label as one
-    state: what the dense method's separate hypotheses of one set (each with part of the set's normals) add
-    is left out, the rest must agree."""
-    from pfplan.partition_census import same_graph
-
-    theirs, ours = _census_graphs(closure=True)
-    assert (len(ours), ours.number_of_edges()) == (len(theirs), theirs.number_of_edges())
-    assert same_graph(ours, theirs)
 
 
 def test_parallel_lines_of_two_axes_are_one_where_they_coincide():
