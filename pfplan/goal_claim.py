@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from pfplan.pipeline import Analysis
+from pfplan.six_dof_hybrid import part_normal_sums
 
 #: seconds a press onto the goal acts before a reading under it may end the run (module docstring)
 PRESS_TIME = 0.1
@@ -30,18 +31,8 @@ def press_direction(an: Analysis, state: str) -> np.ndarray | None:
     """(n,) unit, scaled: the direction that presses the part straight onto the goal parts in ``state``, minus
     the translational part of the sum of the generalized normals of the state's contacts on the goal parts at
     its SP configuration (the peg's: (0, 0, -1), onto the floor); ``None`` when the state has none."""
-    task, part, cs = an.task, an.partition, an.cs
-    need = set(task.goal.contacts)
-    s = part.state(state)
-    q = part.sp_configuration(s.sp)
-    total = np.zeros(task.n)
-    for h in s.hypotheses:
-        hyp = cs.hypotheses[h]
-        if hyp.is_free:
-            continue
-        for k, normal in zip(hyp.surfaces, cs.normals_near(h, q)):
-            if cs.surfaces[k].part_name in need:
-                total += normal
+    task = an.task
+    total = sum(part_normal_sums(an, state, task.goal.contacts).values(), np.zeros(task.n))
     total[np.asarray(task.rotational, dtype=bool)] = 0.0
     size = float(np.linalg.norm(total))
     return None if size < 1e-9 else -total / size

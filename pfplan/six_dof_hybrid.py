@@ -52,14 +52,7 @@ def part_normals(an: Analysis, name: str) -> np.ndarray:
     hyps = [h for h in s.hypotheses if not cs.hypotheses[h].is_free]
     if s.null_force or not hyps:
         return np.zeros((0, an.task.n))
-    common = frozenset.intersection(*(cs.hypotheses[h].parts for h in hyps))
-    q = part.sp_configuration(s.sp)
-    sums = {p: np.zeros(an.task.n) for p in common}
-    for h in hyps:
-        for k, nrm in zip(cs.hypotheses[h].surfaces, cs.normals_near(h, q)):
-            p = cs.surfaces[k].part_name
-            if p in sums:
-                sums[p] += nrm
+    sums = part_normal_sums(an, name, frozenset.intersection(*(cs.hypotheses[h].parts for h in hyps)))
     rot = np.asarray(an.task.rotational)
     rows = []
     for p in an.task.environment:
@@ -68,6 +61,23 @@ def part_normals(an: Analysis, name: str) -> np.ndarray:
             if norm(v) > 1e-9:
                 rows.append(v / norm(v))
     return np.array(rows).reshape(-1, an.task.n)
+
+
+def part_normal_sums(an: Analysis, name: str, parts) -> dict[str, np.ndarray]:
+    """Part name -> (n,) the sum of the generalized normals (scaled) of state ``name``'s contacts on that part, at
+    the state's SP configuration, for each of ``parts`` (zero for a part no contact of the state touches)."""
+    cs, part = an.cs, an.partition
+    s = part.state(name)
+    q = part.sp_configuration(s.sp)
+    sums = {p: np.zeros(an.task.n) for p in parts}
+    for h in s.hypotheses:
+        if cs.hypotheses[h].is_free:
+            continue
+        for k, nrm in zip(cs.hypotheses[h].surfaces, cs.normals_near(h, q)):
+            p = cs.surfaces[k].part_name
+            if p in sums:
+                sums[p] += nrm
+    return sums
 
 
 def hybrid_spec(an: Analysis, name: str, direction: np.ndarray, held: tuple = ()) -> AccommodatingHybridSpec:
