@@ -13,6 +13,11 @@ moves both alike, so the ratio ``run/bare`` is the figure to compare (issue 11: 
 executor and controllers add at most 50 %, run/bare ≤ 1.5; RTF ≥ 15× on the 2-dof tasks).
 
     .venv/bin/python bench/sim_rtf_plans.py [--tasks peg_hole_2d,chamfer_slot_2d] [--trials 2] [--seed 3] [--repeat 3]
+        [--contact-model point]
+
+``--contact-model point`` runs trial and bare plant with Drake's point contact instead of the scene's
+hydroelastic contact (``models.scene.CONTACT_MODEL``), to see what the contact model costs; the trials'
+outcomes may then differ from the shipped ones.
 
 Plans are read from tests/data/golden/<task>.plan.json when there is one, else planned now.
 """
@@ -54,7 +59,13 @@ def main(argv=None) -> int:
     ap.add_argument("--trials", type=int, default=2)
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--repeat", type=int, default=3, help="best of N wall times, per trial")
+    ap.add_argument("--contact-model", choices=("hydroelastic_with_fallback", "point"), default=None,
+                    help="override the scene's contact model (default: the scene's, hydroelastic)")
     args = ap.parse_args(argv)
+    if args.contact_model is not None:
+        import models.scene
+
+        models.scene.CONTACT_MODEL = args.contact_model
     print(f"{'task':16s} {'mode':10s} {'sim s':>6s} {'run wall':>8s} {'run RTF':>7s} {'bare wall':>9s} "
           f"{'bare RTF':>8s} {'run/bare':>8s} | {'run cpu RTF':>11s} {'bare cpu RTF':>12s} {'run/bare':>8s} "
           f"{'exact':>5s}  outcomes")
