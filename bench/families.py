@@ -32,14 +32,15 @@ def run_task(doc: dict, trials: int, seed: int) -> dict:
     from models.runner import run_trials
 
     out = {"name": doc["name"], "summary": doc["summary"]}
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         an = analyse(task_from_dict(doc))
         sol = solve(an)
     except PfplanError as exc:
-        out.update(refused=str(exc), plan_time=time.perf_counter() - t0)
+        out.update(refused=str(exc), plan_time=time.perf_counter() - t0, plan_cpu=time.process_time() - c0)
         return out
     out["plan_time"] = time.perf_counter() - t0
+    out["plan_cpu"] = time.process_time() - c0
     out["states"] = len(an.partition.states)
     out["solgraph"] = len(sol.states)
     out["problems"] = soundness(an.space, sol)
@@ -51,8 +52,47 @@ def run_task(doc: dict, trials: int, seed: int) -> dict:
         out["modes"][mode] = {"successes": res["successes"], "trials": res["trials"], "failures": res["failures"],
                               "replans": res["replans"],
                               "loop_escapes": sum(r.get("loop_escapes", 0) for r in res["runs"]),
+                              "failed_trials": [[r["trial"], r["reason"], list(r["states"][-6:])] for r in res["runs"]
+                                                if not r["success"]],
                               "realtime_factor": res["realtime_factor"]}
     return out
+
+
+def report(results: list[dict], seed: int, trials: int, wall: float) -> None:
+    """Print the family's table per mode (successes over all, the worst task, loop counts), the
+    refusals with their reasons, the unsound plans and each task's failure reasons."""
+    from pfplan.report import table
+
+    planned = [r for r in results if "modes" in r]
+    refused = [r for r in results if "refused" in r]
+    rows = []
+    for mode in MODES if planned else ():
+        ok = sum(r["modes"][mode]["successes"] for r in planned)
+        n = sum(r["modes"][mode]["trials"] for r in planned)
+        worst = min(planned, key=lambda r: r["modes"][mode]["successes"] / r["modes"][mode]["trials"])
+        wm = worst["modes"][mode]
+        bad_loops = sum(r["modes"][mode]["failures"].get("loop limit", 0) for r in planned
+                        if r["unavoidable_loops"] == 0)
+        esc = sum(r["modes"][mode]["loop_escapes"] for r in planned)
+        rows.append([mode, f"{ok}/{n}", f"{100 * ok / n:.1f}%", f"{worst['name']} {wm['successes']}/{wm['trials']}",
+                     str(bad_loops), str(esc)])
+    print(f"{len(results)} generated tasks (seed {seed}): {len(planned)} planned, {len(refused)} refused; "
+          f"{sum(not r['problems'] for r in planned)} sound of {len(planned)}; "
+          f"{sum(r['unavoidable_loops'] > 0 for r in planned)} with a repetitive loop the planner could not avoid; "
+          f"{trials} trials per task and mode; {wall:.0f} s")
+    print(table(rows, ["mode", "success", "rate", "worst task", "loop limit w/o reported loop", "loop escapes"]))
+    for r in refused:
+        print(f"refused: {r['name']}: {r['refused']}")
+    unsound = [r for r in planned if r["problems"]]
+    for r in unsound:
+        print(f"UNSOUND: {r['name']}: {r['problems']}")
+    lines = []
+    for r in planned:
+        fails = {m: r["modes"][m]["failures"] for m in MODES if r["modes"][m]["failures"]}
+        if fails:
+            lines.append([r["name"], r["summary"], json.dumps(fails)])
+    if lines:
+        print(table(lines, ["task", "summary", "failures"]))
 
 
 def main(argv=None) -> int:
@@ -68,7 +108,6 @@ def main(argv=None) -> int:
     from tqdm import tqdm
 
     from pfplan.families import family
-    from pfplan.report import table
 
     docs = family(args.seed, args.slots, args.corners)
     t0 = time.perf_counter()
@@ -79,36 +118,7 @@ def main(argv=None) -> int:
             results.append(f.result())
     wall = time.perf_counter() - t0
 
-    planned = [r for r in results if "modes" in r]
-    refused = [r for r in results if "refused" in r]
-    rows = []
-    for mode in MODES:
-        ok = sum(r["modes"][mode]["successes"] for r in planned)
-        n = sum(r["modes"][mode]["trials"] for r in planned)
-        worst = min(planned, key=lambda r: r["modes"][mode]["successes"] / r["modes"][mode]["trials"])
-        wm = worst["modes"][mode]
-        bad_loops = sum(r["modes"][mode]["failures"].get("loop limit", 0) for r in planned
-                        if r["unavoidable_loops"] == 0)
-        esc = sum(r["modes"][mode]["loop_escapes"] for r in planned)
-        rows.append([mode, f"{ok}/{n}", f"{100 * ok / n:.1f}%", f"{worst['name']} {wm['successes']}/{wm['trials']}",
-                     str(bad_loops), str(esc)])
-    print(f"{len(docs)} generated tasks (seed {args.seed}): {len(planned)} planned, {len(refused)} refused; "
-          f"{sum(not r['problems'] for r in planned)} sound of {len(planned)}; "
-          f"{sum(r['unavoidable_loops'] > 0 for r in planned)} with a repetitive loop the planner could not avoid; "
-          f"{args.trials} trials per task and mode; {wall:.0f} s")
-    print(table(rows, ["mode", "success", "rate", "worst task", "loop limit w/o reported loop", "loop escapes"]))
-    for r in refused:
-        print(f"refused: {r['name']}: {r['refused']}")
-    unsound = [r for r in planned if r["problems"]]
-    for r in unsound:
-        print(f"UNSOUND: {r['name']}: {r['problems']}")
-    lines = []
-    for r in planned:
-        fails = {m: r["modes"][m]["failures"] for m in MODES if r["modes"][m]["failures"]}
-        if fails:
-            lines.append([r["name"], r["summary"], json.dumps(fails)])
-    if lines:
-        print(table(lines, ["task", "summary", "failures"]))
+    report(results, args.seed, args.trials, wall)
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps({"seed": args.seed, "trials": args.trials, "tasks": results},
