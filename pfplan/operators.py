@@ -27,8 +27,18 @@ jam in force state ``s``    the damper with friction may stop the part with a re
                             reaction lies within ``U_phi`` of no force region of the SP holding ``h``
 leaving the workspace       the SP of ``s`` touches the workspace boundary and the motion
                             (``delta``, or ``v_h`` in a force state) points out of it by more
-                            than ``EXIT_TOLERANCE_DEG``
+                            than ``EXIT_TOLERANCE_DEG``; in a state where that leaves no
+                            direction, by more than the candidate set's axis gap
+                            (:func:`axis_gap_deg`)
 ==========================  =========================================================
+
+The axis gap: an SP that touches the faces on both sides of every axis but one (free space
+between two workspace walls and below its ceiling) can stay inside only by moving along that
+axis. The ring of 2 dof has a direction within 0.01 degrees of each axis, but the golden-spiral
+sphere of 3 dof has none within 1 degree (1.2-1.9 degrees on the 2,578 directions of
+``directions: 360``), so the 1-degree test alone leaves such a state no direction at all. (Up to 3 dof: the six-dof
+candidate sets, built from the normals (:mod:`pfplan.on_demand.local_directions`), keep the
+1-degree test everywhere.)
 
 The damper motions the rules ask are tables of :mod:`pfplan.damper_motion`; the central direction
 of an operator set is :func:`pfplan.operator_sets.central_direction`.
@@ -48,6 +58,18 @@ from pfplan.pfstates import Partition, PFState
 TOL = 1e-9
 #: motion within this angle of a workspace face is taken to stay inside the workspace (deg)
 EXIT_TOLERANCE_DEG = 1.0
+
+
+def axis_gap_deg(D: np.ndarray) -> float:
+    """The largest angle (deg) between a coordinate axis direction ``±e_i`` and its nearest
+    candidate among the rows of ``D`` ((M, n) unit vectors).
+
+    >>> round(axis_gap_deg(np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])), 6)
+    0.0
+    """
+    n = D.shape[1]
+    axes = np.vstack([np.eye(n), -np.eye(n)])
+    return float(np.degrees(np.arccos(np.clip((axes @ D.T).max(axis=1), -1.0, 1.0))).max())
 
 
 @dataclass
@@ -109,6 +131,11 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
     u_phi = task.uncertainty.force_angle
     slack = u_phi + 0.5 * part.dirs.spacing
     bnormals = _boundary_normals(part) if boundary is None else boundary
+    out_tol = np.sin(np.radians(EXIT_TOLERANCE_DEG))
+    # a hair over the gap, so the candidate nearest the worst axis passes; up to 3 dof (the dense
+    # sets of pfplan.directions); the six-dof sets are built from the normals and were not checked
+    gap = axis_gap_deg(D) + 1e-3 if task.n <= 3 else 0.0
+    wide_tol = np.sin(np.radians(max(EXIT_TOLERANCE_DEG, gap)))
     model = TransitionModel(part=part, cgraph=cgraph, frontiers=fr)
 
     by_surfaces = {frozenset(h.surfaces): i for i, h in enumerate(cs.hypotheses)}
@@ -163,18 +190,28 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
             model.jam[s.name] = np.zeros(M, bool)
         else:
             model.jam[s.name] = _jam(part, states, s, reach, at, slack, task.friction)
-        ex = np.zeros(M, bool)
-        out_tol = np.sin(np.radians(EXIT_TOLERANCE_DEG))
         outward = bnormals.get(s.sp)
-        if outward is not None:
-            if s.null_force:
-                ex = np.any(D @ outward.T > out_tol, axis=1)
-            else:
-                for h in s.hypotheses:
-                    V = at(h).V
-                    ex |= np.any(V @ outward.T > out_tol * np.linalg.norm(V, axis=1, keepdims=True), axis=1)
+        ex = _leaving(s, outward, D, at, out_tol)
+        if outward is not None and wide_tol > out_tol and (ex | model.jam[s.name]).all():
+            ex = _leaving(s, outward, D, at, wide_tol)  # the module docstring: the axis gap
         model.exit[s.name] = ex
     return model
+
+
+def _leaving(s: PFState, outward: np.ndarray | None, D: np.ndarray, at, tol: float) -> np.ndarray:
+    """(M,) the directions under which ``s`` may leave the workspace through a face of outward
+    normals ``outward`` ((k, n); None: it touches none), a motion counting as leaving when it points
+    out by more than the angle of sine ``tol``: ``delta`` in a null state, the damper motion of
+    some hypothesis (``at(h).V``) in a force state."""
+    ex = np.zeros(len(D), bool)
+    if outward is None:
+        return ex
+    if s.null_force:
+        return np.any(D @ outward.T > tol, axis=1)
+    for h in s.hypotheses:
+        V = at(h).V
+        ex |= np.any(V @ outward.T > tol * np.linalg.norm(V, axis=1, keepdims=True), axis=1)
+    return ex
 
 
 def _jam(part: Partition, states: dict, s: PFState, reach, dampers, slack: float,
