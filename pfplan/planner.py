@@ -233,8 +233,10 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
             path = shortest_to(adj, s0, depth)
         if path is None:
             if s0 in initial:
+                names = sorted(goals)
+                shown = ", ".join(names[:8]) + (f" and {len(names) - 8} more" if len(names) > 8 else "")
                 raise NoPlanError(f"no plan from initial state {s0}: every operator jams, leaves the workspace, or "
-                                  f"leads to states that cannot reach a goal state ({', '.join(sorted(goals))})")
+                                  f"leads to states that cannot reach a goal state (the goal states: {shown})")
             dead.add(s0)
             _cut(space, solved, parents, s0)
             continue

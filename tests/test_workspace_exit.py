@@ -64,3 +64,25 @@ def test_the_fallback_changes_only_states_the_one_degree_rule_left_no_direction(
     for name in changed:
         assert narrow.bad(name).all()  # no direction at all under the 1-degree rule
         assert not (an.model.exit[name] & ~narrow.exit[name]).any()  # the fallback only narrows the exits
+
+
+def test_a_refusal_names_the_goal_states_as_the_goal_states(box_over_floor, monkeypatch):
+    """Without the fallback the task has no plan, and the message says which states are the goals
+    (it once listed them bare after "states that cannot reach a goal state", as if they were those)."""
+    import dataclasses
+
+    from pfplan.errors import NoPlanError
+    from pfplan.state_space import DenseStateSpace
+
+    an = box_over_floor
+    monkeypatch.setattr(operators, "axis_gap_deg", lambda D: 0.0)
+    narrow = operators.build_transitions(an.partition, an.cgraph, an.frontiers)
+    refused = dataclasses.replace(an, model=narrow,
+                                  space=DenseStateSpace(an.partition, an.cgraph, an.frontiers, narrow))
+    with pytest.raises(NoPlanError) as err:
+        solve(refused)
+    message = str(err.value)
+    assert message.startswith("no plan from initial state OO")
+    listed = message.split("(the goal states: ")[1].rstrip(")").split(" and ")[0].split(", ")
+    goals = sorted(an.space.goal_states())
+    assert goals and listed == goals[:8]
