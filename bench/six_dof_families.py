@@ -14,7 +14,7 @@ trials ``0 .. --trials-1`` of ``--seed`` in every mode (:func:`pfplan.trials.dra
 every mode has the same offsets, start and sensor errors), in one fresh process per member and in order,
 as ``bench/executor_6dof.py`` runs them (:func:`models.runner.run_one`). The table lists per mode the
 successes over all trials and the worst member; then each failure's member, mode, trial, reason and last
-PF-state. ``--write NAME -o FILE`` writes one member's task file for ``pfplan plan`` / ``pfplan simulate``.
+PF-state (each member's results also go to ``--dir/NAME.trials-SEED-TRIALS.json`` as it ends). ``--write NAME -o FILE`` writes one member's task file for ``pfplan plan`` / ``pfplan simulate``.
 """
 
 from __future__ import annotations
@@ -136,6 +136,7 @@ def run_member(doc: dict, folder: Path, trials: int, seed: int, replan: bool, mo
         out["modes"] = _fresh(trials_member, str(task_path), str(plan_path), trials, seed, modes)
         print(f"{name}: " + ", ".join(f"{m} {r['successes']}/{r['trials']}" for m, r in out["modes"].items()),
               file=sys.stderr, flush=True)
+        (folder / f"{name}.trials-{seed}-{trials}.json").write_text(json.dumps(out, indent=1, default=str) + "\n")
     return out
 
 
