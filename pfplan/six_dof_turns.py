@@ -95,7 +95,10 @@ def slice_turn_range(an) -> tuple[np.ndarray, np.ndarray] | None:
 def six_dof_turn_range(an):
     """``(dofs, lo, hi)`` for :class:`pfplan.turn_guard.TurnGuard`: the rotational dofs and the goal's turn
     range along each (:func:`slice_turn_range`), narrowed to the goal region where it bounds a turn, else
-    the workspace's rotation range narrowed by :data:`MARGIN`; computed once per analysis."""
+    the workspace's rotation range narrowed by :data:`MARGIN`; in every case within the workspace's rotation
+    range (a goal that tilts further than the workspace, square-peg-002 of ``pfplan.six_dof_families``
+    with seed 1: +-0.087 rad in +-0.042, had the guard act only where the run ends); computed once per
+    analysis."""
     cs = an.cs
     kept = _RANGES.get(id(cs))
     if kept is not None and kept[0] is cs:
@@ -115,6 +118,9 @@ def six_dof_turn_range(an):
     if task.goal.region is not None:
         region = np.asarray(task.goal.region, dtype=float)
         lo, hi = np.maximum(lo, region[rot, 0]), np.minimum(hi, region[rot, 1])
+    # a turn measured past the workspace is outside every state the plan has (and the bisection reaches to the
+    # run's exit, REACH U past it: a range found there would let the guard act only as the run ends)
+    lo, hi = np.maximum(lo, ws[:, 0]), np.minimum(hi, ws[:, 1])
     result = (rot, lo, hi)
     _RANGES[id(cs)] = (cs, result)
     return result

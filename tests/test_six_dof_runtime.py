@@ -20,9 +20,12 @@ def planned(reduced_cube_plan):
     return reduced_cube_plan
 
 
-def test_the_six_dof_guard_takes_its_range_from_the_slices(planned):
+def test_the_six_dof_guard_takes_its_range_from_the_slices_within_the_workspace(planned):
     """The guard's range of a six-dof analysis is the slices' (a corner is touched at every turn, so the whole
-    reach past the workspace), not the min/max of the merged hypotheses' witnesses (one turn each: no width)."""
+    reach past the workspace), not the min/max of the merged hypotheses' witnesses (one turn each: no width),
+    narrowed to the workspace's rotation range: a range reaching the run's exit let the guard act only as the
+    run ended (family member square-peg-002 of seed 1, goal tilt +-0.087 rad in a +-0.042 rad workspace, left
+    the workspace in 25 of 45 trials; BENCHMARKS.md)."""
     from pfplan.six_dof_turns import slice_turn_range
     from pfplan.turn_guard import goal_turn_range
 
@@ -30,8 +33,10 @@ def test_the_six_dof_guard_takes_its_range_from_the_slices(planned):
     rot, lo, hi = goal_turn_range(an)
     assert list(rot) == [3, 4, 5]
     found = slice_turn_range(an)
-    assert np.array_equal(lo, found[0]) and np.array_equal(hi, found[1])
-    assert np.all(lo < -0.03) and np.all(hi > 0.03)  # beyond the reduced workspace's +-0.03
+    ws = np.asarray(an.task.workspace)[rot]
+    assert np.all(found[0] < ws[:, 0]) and np.all(found[1] > ws[:, 1])  # the slices reach past the workspace
+    assert np.array_equal(lo, np.maximum(found[0], ws[:, 0])) and np.array_equal(hi, np.minimum(found[1], ws[:, 1]))
+    assert np.array_equal(lo, ws[:, 0]) and np.array_equal(hi, ws[:, 1])
 
 
 def _guarded_command(an, sol, monkeypatch, mode, name, planned, q, bad_dirs=(), everything_bad=False):
