@@ -78,7 +78,8 @@ def test_a_turn_inside_the_range_touches_the_floor_and_one_outside_does_not(peg,
 
 @pytest.mark.xfail(strict=True, raises=ValueError, reason="nearly coplanar C-obstacle faces at a tilt of 1e-9 to "
                    "1e-6 rad: minkowski.obstacle_facets merges them by normal (within 1.4e-6 rad) but keeps the "
-                   "points of the first one only, and the floor's piece of the slice is lost")
+                   "points of the first one only, and the floor's piece of the slice is lost; both fixes tried "
+                   "change the shipped peg's plan (BENCHMARKS.md, 'Nearly coplanar C-obstacle faces')")
 def test_a_slice_at_a_tilt_of_a_few_nanoradians_still_has_the_floor(peg):
     """Found by the test above (``inside`` = 1.19e-7 of the range, a tilt of 4e-9 rad about x): the floor's
     C-obstacle then has a top face 12 mm wide instead of 52 mm, clipped away, and building the slice fails."""
