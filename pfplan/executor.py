@@ -135,7 +135,8 @@ class Executor:
         #: (:mod:`pfplan.goal_claim`); the time that press began (None: not pressing)
         self._press_goal = is_six_dof(an)
         self._pressed_since: float | None = None
-        self._press: dict[str, tuple | None] = {}  #: state -> (press direction, its specs), None: nothing to press
+        #: state -> (press direction, its specs: None in hybrid), None: nothing to press
+        self._press: dict[str, tuple | None] = {}
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -190,8 +191,10 @@ class Executor:
         name = self.state
         if name not in self._press:
             d, part = press_direction(self.an, name), self.an.partition
-            self._press[name] = None if d is None else (d, ControlSpecs.from_dict(
-                specs_for(part, part.state(name), d)))
+            # hybrid commands the press by its run-time spec (below), so it needs no planned specs
+            specs = None if d is None or self._six_dof_hybrid else ControlSpecs.from_dict(
+                specs_for(part, part.state(name), d))
+            self._press[name] = None if d is None else (d, specs)
         press = self._press[name]
         if press is None:
             if self._goal_reached(f_hat) and self._settled(before, t, q_hat):
