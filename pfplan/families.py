@@ -31,19 +31,20 @@ DEPTH = 0.03
 CHAMFERS = (None, 45.0, 30.0)
 
 
-def _rng(seed) -> np.random.Generator:
+def rng_of(seed) -> np.random.Generator:
+    """``seed`` itself when it is a ``numpy.random.Generator``, else a generator seeded with it."""
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
 
-def _r(x: float) -> float:
+def rounded(x: float) -> float:
     """Round to a micrometre fraction so documents print as short numbers."""
     return round(float(x), 7)
 
 
 def prism(points_xy, name: str) -> dict:
     """A convex part: the polygon ``points_xy`` (m, in the world xy plane) extruded along z,
-    its vertices rounded by :func:`_r`."""
-    verts = [[_r(x), _r(y), _r(z)] for x, y in points_xy for z in (-DEPTH / 2, DEPTH / 2)]
+    its vertices rounded by :func:`rounded`."""
+    verts = [[rounded(x), rounded(y), rounded(z)] for x, y in points_xy for z in (-DEPTH / 2, DEPTH / 2)]
     return {"name": name, "shape": "convex", "vertices": verts}
 
 
@@ -78,7 +79,7 @@ def slot_document(*, width: float, clearance: float, depth: float, chamfer_left:
         pts += [(half, rim_r)]
     env.append(prism(pts, "right"))
     env.append({"name": "bottom", "shape": "box", "size": [2 * outer, 0.02, DEPTH],
-                "position": [0.0, _r(-depth - 0.01), 0.0]})
+                "position": [0.0, rounded(-depth - 0.01), 0.0]})
     peg_h = 0.03
     margin = 3 * u + 0.001
     lo_x = min(start_dx, 0.0) - half - margin
@@ -90,13 +91,13 @@ def slot_document(*, width: float, clearance: float, depth: float, chamfer_left:
                     f"{depth * 1e3:.1f} mm deep, chamfers {chamfer_left}/{chamfer_right} deg, step "
                     f"{step * 1e3:.1f} mm, position known to +-{u * 1e3:.2f} mm"),
         "dofs": ["x", "y"],
-        "moving": {"name": "peg", "shape": "box", "size": [_r(width), peg_h, DEPTH],
+        "moving": {"name": "peg", "shape": "box", "size": [rounded(width), peg_h, DEPTH],
                    "position": [0.0, peg_h / 2, 0.0]},
         "environment": env,
-        "workspace": {"x": [_r(lo_x), _r(hi_x)], "y": [_r(-depth - margin), _r(top + margin)]},
-        "start": {"configuration": [_r(start_dx), _r(top)], "spread": [_r(0.5 * u), _r(0.5 * u)]},
+        "workspace": {"x": [rounded(lo_x), rounded(hi_x)], "y": [rounded(-depth - margin), rounded(top + margin)]},
+        "start": {"configuration": [rounded(start_dx), rounded(top)], "spread": [rounded(0.5 * u), rounded(0.5 * u)]},
         "goal": {"contacts": ["bottom"]},
-        "uncertainty": {"position": [_r(u), _r(u)], "force_magnitude": 0.5, "force_angle": force_angle},
+        "uncertainty": {"position": [rounded(u), rounded(u)], "force_magnitude": 0.5, "force_angle": force_angle},
         "friction": 0.0,
     }
     # the C-obstacle sampling must resolve the slot: at least 3 samples across the clearance
@@ -110,15 +111,16 @@ def slot_document(*, width: float, clearance: float, depth: float, chamfer_left:
 MAX_FAMILY_CELLS = 250_000
 
 
-def _cells(doc: dict) -> int:
-    u = doc["uncertainty"]["position"][0]
-    span = [hi - lo for lo, hi in doc["workspace"].values()]
-    return int(np.prod([math.ceil(s / (0.25 * u)) for s in span]))
+def grid_cells(doc: dict) -> int:
+    """The dense method's grid size for a document: cells of a quarter U per dof (its default resolution)."""
+    U = doc["uncertainty"]["position"]
+    spans = [hi - lo for lo, hi in doc["workspace"].values()]
+    return int(np.prod([math.ceil(s / (0.25 * u)) for s, u in zip(spans, U)]))
 
 
 def slot_task(seed, index: int = 0) -> dict:
     """A random slot task (see the module docstring); ``index`` names it."""
-    rng = _rng(seed)
+    rng = rng_of(seed)
     width = rng.uniform(0.006, 0.016)
     clearance = float(np.exp(rng.uniform(np.log(1e-4), np.log(2e-3))))
     depth = rng.uniform(0.004, 0.012)
@@ -139,7 +141,7 @@ def slot_task(seed, index: int = 0) -> dict:
                              force_angle=phi, name=f"slot-{index:03d}")
 
     doc = make(u)
-    while _cells(doc) > MAX_FAMILY_CELLS:
+    while grid_cells(doc) > MAX_FAMILY_CELLS:
         u *= 1.25
         doc = make(u)
     return doc
@@ -147,7 +149,7 @@ def slot_task(seed, index: int = 0) -> dict:
 
 def corner_task(seed, index: int = 0) -> dict:
     """A square block into a corner whose floor and wall are slanted (up to 15 degrees)."""
-    rng = _rng(seed)
+    rng = rng_of(seed)
     side = rng.uniform(0.02, 0.05)
     a_floor = math.radians(rng.uniform(-15, 15))  # floor slope (positive: rising to the right)
     a_wall = math.radians(rng.uniform(-15, 15))  # wall lean from the vertical (positive: leaning right)
@@ -163,14 +165,15 @@ def corner_task(seed, index: int = 0) -> dict:
         "summary": f"{side * 1e3:.0f} mm block into a corner, floor {math.degrees(a_floor):+.1f} deg, wall "
                    f"{math.degrees(a_wall):+.1f} deg, position known to +-{u * 1e3:.1f} mm",
         "dofs": ["x", "y"],
-        "moving": {"name": "block", "shape": "box", "size": [_r(side)] * 3, "position": [_r(side / 2), _r(side / 2), 0]},
+        "moving": {"name": "block", "shape": "box", "size": [rounded(side)] * 3,
+                   "position": [rounded(side / 2), rounded(side / 2), 0]},
         "environment": [prism(floor, "floor"), prism(wall, "wall")],
         "workspace": {"x": [-0.012, 0.12], "y": [-0.012, 0.12]},
-        "start": {"configuration": [_r(x0), _r(x0 * math.tan(a_floor) + rng.uniform(0.02, 0.04))],
+        "start": {"configuration": [rounded(x0), rounded(x0 * math.tan(a_floor) + rng.uniform(0.02, 0.04))],
                   "spread": [0.004, 0.004]},
         "goal": {"contacts": ["floor", "wall"]},
-        "uncertainty": {"position": [_r(u), _r(u)], "force_magnitude": 0.5,
-                        "force_angle": _r(rng.uniform(0.1, 0.25))},
+        "uncertainty": {"position": [rounded(u), rounded(u)], "force_magnitude": 0.5,
+                        "force_angle": rounded(rng.uniform(0.1, 0.25))},
         "friction": 0.0,
     }
     return doc

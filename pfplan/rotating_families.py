@@ -42,6 +42,8 @@ import math
 
 import numpy as np
 
+from pfplan.families import grid_cells, rng_of, rounded
+
 #: the peg's length (m), as the shipped pegs
 PEG_LENGTH = 0.020
 #: the extrusion depth of every environment prism (m): deeper than the widest peg
@@ -66,16 +68,11 @@ FORCE_ANGLE = (0.1, 0.2)
 CELL_IN_U = 0.25
 
 
-def _r(x: float) -> float:
-    """Round to a tenth of a micrometre (or microradian) so documents print as short numbers."""
-    return round(float(x), 7)
-
-
 def _to_3d(kind: str, across: float, along: float, depth: float) -> list[float]:
     """A point of the task's plane (``across`` the hole, ``along`` the insertion's axis, up) with
     the extrusion coordinate ``depth``, in world coordinates: rz kind (x, y, depth), ry kind
     (x, depth, z)."""
-    return [_r(across), _r(along), _r(depth)] if kind == "rz" else [_r(across), _r(depth), _r(along)]
+    return [rounded(across), rounded(along), rounded(depth)] if kind == "rz" else [rounded(across), rounded(depth), rounded(along)]
 
 
 def plane_prism(kind: str, points, name: str) -> dict:
@@ -87,7 +84,7 @@ def plane_prism(kind: str, points, name: str) -> dict:
 
 def _box(kind: str, name: str, across: float, up: float, centre_across: float, centre_up: float) -> dict:
     size = [across, up, DEPTH] if kind == "rz" else [across, DEPTH, up]
-    return {"name": name, "shape": "box", "size": [_r(s) for s in size],
+    return {"name": name, "shape": "box", "size": [rounded(s) for s in size],
             "position": _to_3d(kind, centre_across, centre_up, 0.0)}
 
 
@@ -141,16 +138,16 @@ def peg_hole_document(kind: str, *, width: float, clearance: float, depth: float
                     f"({chamfer_size * 1e3:.2f} mm), shoulder {shoulder * 1e3:.1f} mm, position known to "
                     f"+-{u * 1e3:.2f} mm{note} and +-{math.degrees(u_turn):.2f} deg, friction {friction:.2f}"),
         "dofs": list(dofs),
-        "moving": {"name": "peg", "shape": "box", "size": [_r(s) for s in peg_size],
+        "moving": {"name": "peg", "shape": "box", "size": [rounded(s) for s in peg_size],
                    "position": _to_3d(kind, 0.0, PEG_LENGTH / 2, 0.0)},
         "environment": env,
-        "workspace": {dofs[0]: [_r(lo), _r(hi)], dofs[1]: [_r(-depth - 2 * u), _r(top)],
-                      dofs[2]: [_r(-3 * u_turn), _r(3 * u_turn)]},
-        "start": {"configuration": [_r(start_across), _r(start_up), _r(start_turn)], "spread": [_r(s) for s in spread]},
+        "workspace": {dofs[0]: [rounded(lo), rounded(hi)], dofs[1]: [rounded(-depth - 2 * u), rounded(top)],
+                      dofs[2]: [rounded(-3 * u_turn), rounded(3 * u_turn)]},
+        "start": {"configuration": [rounded(start_across), rounded(start_up), rounded(start_turn)], "spread": [rounded(s) for s in spread]},
         "goal": {"contacts": ["bottom"]},
-        "uncertainty": {"position": [_r(u), _r(u), _r(u_turn)], "force_magnitude": 0.5,
-                        "force_angle": _r(force_angle)},
-        "friction": _r(friction),
+        "uncertainty": {"position": [rounded(u), rounded(u), rounded(u_turn)], "force_magnitude": 0.5,
+                        "force_angle": rounded(force_angle)},
+        "friction": rounded(friction),
         "scale_length": PEG_LENGTH,
         "planning": {"directions": 360},
     }
@@ -160,13 +157,6 @@ def peg_hole_document(kind: str, *, width: float, clearance: float, depth: float
     return doc
 
 
-def grid_cells(doc: dict) -> int:
-    """The dense method's grid size for a document (cells of ``CELL_IN_U`` times U per dof)."""
-    U = doc["uncertainty"]["position"]
-    spans = [hi - lo for lo, hi in doc["workspace"].values()]
-    return int(np.prod([math.ceil(s / (CELL_IN_U * u)) for s, u in zip(spans, U)]))
-
-
 def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
     return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
 
@@ -174,7 +164,7 @@ def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
 def peg_hole_task(kind: str, seed, index: int = 0) -> dict:
     """A random member of kind ``rz`` or ``ry`` (the module docstring) from ``seed`` (an int or a
     ``numpy.random.Generator``); ``index`` names it ``peg-rz-003`` and so on."""
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    rng = rng_of(seed)
     width = rng.uniform(*WIDTH)
     clearance = _log_uniform(rng, *CLEARANCE)
     depth = rng.uniform(*HOLE_DEPTH)

@@ -32,6 +32,8 @@ import math
 
 import numpy as np
 
+from pfplan.families import rng_of, rounded
+
 #: the largest position uncertainty a member draws (m), whatever its clearance
 MAX_POSITION_U = 0.001
 #: the chance that a member's hole has no chamfer
@@ -46,11 +48,6 @@ SPREAD_TURN_IN_U = 0.005 / 0.0175
 WALLS = (("east", 0, 1.0), ("north", 1, 1.0), ("west", 0, -1.0), ("south", 1, -1.0))
 
 
-def _r(x: float) -> float:
-    """Round to a tenth of a micrometre so documents print as short numbers."""
-    return round(float(x), 7)
-
-
 def wall_piece(name: str, axis: int, sign: float, half_width: float, chamfer: float, depth: float,
                outer: float) -> dict:
     """One mitred wall piece of the block, a ``convex`` part (vertices in the world frame, m).
@@ -62,9 +59,9 @@ def wall_piece(name: str, axis: int, sign: float, half_width: float, chamfer: fl
     """
     def point(u: float, v: float, z: float) -> list[float]:
         # u along the piece's axis (outward), v across it
-        p = [0.0, 0.0, _r(z)]
-        p[axis] = _r(sign * u)
-        p[1 - axis] = _r(v)
+        p = [0.0, 0.0, rounded(z)]
+        p[axis] = rounded(sign * u)
+        p[1 - axis] = rounded(v)
         return p
 
     rim = half_width + chamfer
@@ -87,8 +84,8 @@ def square_peg_document(*, side: float, length: float, clearance: float, depth: 
     turn = TURN_RANGE_IN_U * ur
     floor_thickness = 0.005
     env = [wall_piece(n, axis, sign, half, chamfer, depth, outer) for n, axis, sign in WALLS]
-    env.append({"name": "floor", "shape": "box", "size": [_r(2 * outer), _r(2 * outer), floor_thickness],
-                "position": [0.0, 0.0, _r(-depth - floor_thickness / 2)]})
+    env.append({"name": "floor", "shape": "box", "size": [rounded(2 * outer), rounded(2 * outer), floor_thickness],
+                "position": [0.0, 0.0, rounded(-depth - floor_thickness / 2)]})
     z_lo = -depth - 0.5 * u
     radius = math.sqrt(2 * (side / 2) ** 2 + (length / 2) ** 2)
     chamfer_text = f"a {chamfer * 1e3:.2f} mm chamfered" if chamfer > 0 else "an unchamfered"
@@ -98,17 +95,17 @@ def square_peg_document(*, side: float, length: float, clearance: float, depth: 
                     f"{(side + clearance) * 1e3:.2f} mm square hole {depth * 1e3:.1f} mm deep, pose known to "
                     f"+-{u * 1e3:.2f} mm and +-{math.degrees(ur):.2f} deg, friction {friction:.2f}, six dofs"),
         "dofs": ["x", "y", "z", "rx", "ry", "rz"],
-        "moving": {"name": "peg", "shape": "box", "size": [_r(side), _r(side), _r(length)],
-                   "position": [0.0, 0.0, _r(length / 2)]},
+        "moving": {"name": "peg", "shape": "box", "size": [rounded(side), rounded(side), rounded(length)],
+                   "position": [0.0, 0.0, rounded(length / 2)]},
         "environment": env,
-        "workspace": {"x": [_r(-3 * u), _r(3 * u)], "y": [_r(-3 * u), _r(3 * u)],
-                      "z": [_r(z_lo), _r(start_height + 2 * u)],
-                      "rx": [_r(-turn), _r(turn)], "ry": [_r(-turn), _r(turn)], "rz": [_r(-turn), _r(turn)]},
-        "start": {"configuration": [0.0, 0.0, _r(start_height), 0.0, 0.0, 0.0],
-                  "spread": [_r(0.3 * u)] * 3 + [_r(SPREAD_TURN_IN_U * ur)] * 3},
-        "goal": {"contacts": ["floor"], "region": {"z": [_r(z_lo), _r(-2 * depth / 3)]}},
-        "uncertainty": {"position": [_r(u)] * 3 + [_r(ur)] * 3, "force_magnitude": 0.5, "force_angle": 0.17},
-        "friction": _r(friction),
+        "workspace": {"x": [rounded(-3 * u), rounded(3 * u)], "y": [rounded(-3 * u), rounded(3 * u)],
+                      "z": [rounded(z_lo), rounded(start_height + 2 * u)],
+                      "rx": [rounded(-turn), rounded(turn)], "ry": [rounded(-turn), rounded(turn)], "rz": [rounded(-turn), rounded(turn)]},
+        "start": {"configuration": [0.0, 0.0, rounded(start_height), 0.0, 0.0, 0.0],
+                  "spread": [rounded(0.3 * u)] * 3 + [rounded(SPREAD_TURN_IN_U * ur)] * 3},
+        "goal": {"contacts": ["floor"], "region": {"z": [rounded(z_lo), rounded(-2 * depth / 3)]}},
+        "uncertainty": {"position": [rounded(u)] * 3 + [rounded(ur)] * 3, "force_magnitude": 0.5, "force_angle": 0.17},
+        "friction": rounded(friction),
         "scale_length": round(radius, 4),
     }
 
@@ -116,7 +113,7 @@ def square_peg_document(*, side: float, length: float, clearance: float, depth: 
 def square_peg_task(seed, index: int = 0) -> dict:
     """Member ``index`` of the family, drawn from ``seed`` (an int, a sequence of ints, or a
     ``numpy.random.Generator``); :func:`family` passes the member's own stream."""
-    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    rng = rng_of(seed)
     side = rng.uniform(0.008, 0.016)
     length = rng.uniform(0.015, 0.030)
     clearance = float(np.exp(rng.uniform(np.log(1e-4), np.log(5e-4))))
