@@ -95,6 +95,18 @@ def report(results: list[dict], seed: int, trials: int, wall: float) -> None:
         print(table(lines, ["task", "summary", "failures"]))
 
 
+def run_family(docs: list[dict], trials: int, seed: int, jobs: int, desc: str = "tasks") -> tuple[list[dict], float]:
+    """:func:`run_task` on every document in ``jobs`` worker processes, with a progress bar: the results in
+    the documents' order and the wall seconds."""
+    from tqdm import tqdm
+
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(jobs) as pool:
+        futs = [pool.submit(run_task, d, trials, seed) for d in docs]
+        results = [f.result() for f in tqdm(futs, desc=desc, file=sys.stderr)]
+    return results, time.perf_counter() - t0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--slots", type=int, default=26, help="generated slot tasks (default 26)")
@@ -105,19 +117,9 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="write every task's results here")
     args = ap.parse_args(argv)
 
-    from tqdm import tqdm
-
     from pfplan.families import family
 
-    docs = family(args.seed, args.slots, args.corners)
-    t0 = time.perf_counter()
-    results = []
-    with ProcessPoolExecutor(args.jobs) as pool:
-        futs = [pool.submit(run_task, d, args.trials, args.seed) for d in docs]
-        for f in tqdm(futs, desc="tasks", file=sys.stderr):
-            results.append(f.result())
-    wall = time.perf_counter() - t0
-
+    results, wall = run_family(family(args.seed, args.slots, args.corners), args.trials, args.seed, args.jobs)
     report(results, args.seed, args.trials, wall)
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)

@@ -19,6 +19,20 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
+def document_yaml(doc: dict) -> str:
+    """A generated task document as the text of a task file, checked to parse back to the same task
+    (``ValueError`` if not)."""
+    import yaml
+
+    from pfplan.spec import task_from_dict
+    from pfplan.task_yaml import parse_yaml
+
+    text = yaml.safe_dump(doc, sort_keys=False)
+    if task_from_dict(parse_yaml(text)) != task_from_dict(doc):
+        raise ValueError(f"{doc['name']}: the YAML does not parse back to the same task")
+    return text
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("name", help="the task's name in the family, e.g. slot-015 or corner-004")
@@ -30,12 +44,8 @@ def main(argv=None) -> int:
     ap.add_argument("-o", "--output", required=True, help="the YAML file to write")
     args = ap.parse_args(argv)
 
-    import yaml
-
     from pfplan.families import family
     from pfplan.rotating_families import rotating_family
-    from pfplan.spec import task_from_dict
-    from pfplan.task_yaml import parse_yaml
 
     if args.name.startswith("peg-"):
         docs = {d["name"]: d for d in rotating_family(args.seed, args.rz, args.ry)}
@@ -47,9 +57,10 @@ def main(argv=None) -> int:
         print(f"name: {args.name!r} is not in {source}; expected one of {', '.join(docs)}", file=sys.stderr)
         return 2
     doc = docs[args.name]
-    text = yaml.safe_dump(doc, sort_keys=False)
-    if task_from_dict(parse_yaml(text)) != task_from_dict(doc):
-        print(f"{args.name}: the YAML does not parse back to the same task", file=sys.stderr)
+    try:
+        text = document_yaml(doc)
+    except ValueError as exc:
+        print(exc, file=sys.stderr)
         return 1
     Path(args.output).parent.mkdir(parents=True, exist_ok=True)
     Path(args.output).write_text(text)

@@ -18,8 +18,6 @@ import argparse
 import json
 import os
 import sys
-import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as pfplan.cli sets it for ``pfplan plan``
@@ -27,7 +25,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as pfplan.cli sets it for 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from families import report, run_task  # noqa: E402  (bench/families.py)
+from families import report, run_family  # noqa: E402  (bench/families.py)
 from pfplan.spec import MODES  # noqa: E402
 
 
@@ -55,8 +53,6 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="write every member's results here")
     args = ap.parse_args(argv)
 
-    from tqdm import tqdm
-
     from pfplan.report import table
     from pfplan.rotating_families import rotating_family
 
@@ -70,13 +66,7 @@ def main(argv=None) -> int:
                   f"expected names from {', '.join(sorted(names))}", file=sys.stderr)
             return 2
         docs = [d for d in docs if d["name"] in wanted]
-    t0 = time.perf_counter()
-    results = []
-    with ProcessPoolExecutor(args.jobs) as pool:
-        futs = [pool.submit(run_task, d, args.trials, args.seed) for d in docs]
-        for f in tqdm(futs, desc="members", file=sys.stderr):
-            results.append(f.result())
-    wall = time.perf_counter() - t0
+    results, wall = run_family(docs, args.trials, args.seed, args.jobs, desc="members")
     print(table(member_rows(results), ["member", "plan CPU (s)", "PF-states", "SOLGraph", "sound", *MODES]))
     report(results, args.seed, args.trials, wall)
     if args.json:

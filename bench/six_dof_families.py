@@ -29,20 +29,18 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from family_task import document_yaml  # noqa: E402  (bench/family_task.py)
 from pfplan.spec import MODES  # noqa: E402
 
 
 def write_member(doc: dict, path: Path) -> None:
-    """Write ``doc`` as a task file, checked to parse back to the same task."""
-    import yaml
-
-    from pfplan.spec import task_from_dict
-    from pfplan.task_yaml import parse_yaml
-
-    text = yaml.safe_dump(doc, sort_keys=False)
-    if task_from_dict(parse_yaml(text)) != task_from_dict(doc):
-        raise SystemExit(f"{doc['name']}: the YAML does not parse back to the same task")
+    """Write ``doc`` as a task file (:func:`family_task.document_yaml`), leaving an identical file untouched."""
+    try:
+        text = document_yaml(doc)
+    except ValueError as exc:
+        raise SystemExit(str(exc)) from None
     path.parent.mkdir(parents=True, exist_ok=True)
     if not path.exists() or path.read_text() != text:
         path.write_text(text)
@@ -121,9 +119,9 @@ def run_member(doc: dict, folder: Path, trials: int, seed: int, replan: bool, mo
     task_path, plan_path, stats_path = folder / f"{name}.yaml", folder / f"{name}.plan.json", folder / f"{name}.plan-stats.json"
     write_member(doc, task_path)
     out = {"name": name, "summary": doc["summary"]}
-    fresh = stats_path.exists() and not replan and json.loads(stats_path.read_text()).get("task") == task_path.read_text()
-    if fresh and ("refused" in json.loads(stats_path.read_text()) or plan_path.exists()):
-        out.update(json.loads(stats_path.read_text())["stats"])
+    kept = json.loads(stats_path.read_text()) if stats_path.exists() and not replan else {}
+    if kept.get("task") == task_path.read_text() and plan_path.exists():  # a refused member is planned again
+        out.update(kept["stats"])
         out["plan_reused"] = True
     else:
         stats = _fresh(plan_member, str(task_path), str(plan_path))
