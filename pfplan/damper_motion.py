@@ -34,13 +34,18 @@ class DamperMotion:
     _kept_in: dict = field(default_factory=dict)
 
     @classmethod
-    def of(cls, hyp, normals: np.ndarray, D: np.ndarray, by_surfaces: dict, mu: float = 0.0) -> "DamperMotion":
+    def of(cls, hyp, normals: np.ndarray, D: np.ndarray, by_surfaces: dict, mu: float = 0.0,
+           surfaces: tuple | None = None) -> "DamperMotion":
+        """The motions under every direction of ``D`` (M, n) of hypothesis ``hyp`` with contact normals ``normals``
+        (rows: ``surfaces``, default ``hyp.surfaces``); ``by_surfaces`` names the hypothesis of a set of kept
+        surfaces."""
+        surfaces = hyp.surfaces if surfaces is None else surfaces
         V, F = np.zeros_like(D), np.zeros_like(D)
         kept_h = np.full(len(D), -1)
         by_kept: dict = {}
         if mu > 0.0 and len(normals) == 1:  # one contact: all directions at once
             V, F, active = widened_damper_many(D, normals[0], mu)
-            kept = frozenset(hyp.surfaces)
+            kept = frozenset(surfaces)
             for key, rows in ((frozenset(), ~active), (kept, active)):
                 if rows.any():
                     by_kept[key] = list(np.flatnonzero(rows))
@@ -49,7 +54,7 @@ class DamperMotion:
             for j in range(len(D)):
                 v, f, act = friction_damper(D[j], normals, mu, convex=hyp.convex)
                 V[j], F[j] = v, f
-                kept = frozenset(hyp.surfaces[k] for k in act)
+                kept = frozenset(surfaces[k] for k in act)
                 by_kept.setdefault(kept, []).append(j)
                 if kept:
                     kept_h[j] = by_surfaces.get(kept, -1)

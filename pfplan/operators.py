@@ -142,10 +142,37 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
     # damper motions per contact hypothesis and its normals (at a configuration of the state)
     motion: dict[tuple[int, bytes], DamperMotion] = {}
 
-    def dampers(h: int, normals: np.ndarray) -> "DamperMotion":
-        key = (h, normals.tobytes())
+    # the contacts of a hypothesis an SP's cells may meet (None: all of them; pfplan.pfstates.Partition.contacts_held)
+    held: dict[tuple[int, int], list | None] = {}
+
+    def held_rows(h: int, sp: int) -> list | None:
+        if (sp, h) not in held:
+            held[(sp, h)] = part.contacts_held(sp, h)
+        return held[(sp, h)]
+
+    def surfaces_in(h: int, sp: int) -> tuple:
+        rows, surfaces = held_rows(h, sp), cs.hypotheses[h].surfaces
+        return surfaces if rows is None else tuple(surfaces[r] for r in rows)
+
+    # per SP whose hypotheses are cut down to the contacts its cells hold: the contacts kept name the
+    # hypothesis whose held contacts they are, as they name a whole hypothesis's elsewhere
+    sp_by_surfaces: dict[int, dict] = {}
+
+    def by_surfaces_in(sp: int) -> dict:
+        if sp not in sp_by_surfaces:
+            found = dict(by_surfaces)
+            for h in part.sps[sp].hypotheses:
+                if held_rows(h, sp) is not None:
+                    found.setdefault(frozenset(surfaces_in(h, sp)), h)
+            sp_by_surfaces[sp] = found
+        return sp_by_surfaces[sp]
+
+    def dampers(h: int, normals: np.ndarray, sp: int) -> "DamperMotion":
+        cut = held_rows(h, sp) is not None
+        key = (h, sp, normals.tobytes()) if cut else (h, normals.tobytes())
         if key not in motion:
-            motion[key] = DamperMotion.of(cs.hypotheses[h], normals, D, by_surfaces, task.friction)
+            motion[key] = DamperMotion.of(cs.hypotheses[h], normals, D, by_surfaces_in(sp) if cut else by_surfaces,
+                                          task.friction, surfaces=surfaces_in(h, sp))
         return motion[key]
 
     states = {s.name: s for s in part.states}
@@ -173,18 +200,24 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
 
         def normals(h: int, q_s=q_s, sp=s.sp) -> np.ndarray:
             if (sp, h) not in sp_normals:
-                sp_normals[(sp, h)] = cs.normals_near(h, q_s)
+                rows = held_rows(h, sp)
+                found = cs.normals_near(h, q_s)
+                sp_normals[(sp, h)] = found if rows is None else found[rows]
             return sp_normals[(sp, h)]
 
-        def at(h: int) -> DamperMotion:
-            return dampers(h, normals(h))
+        def at(h: int, sp=s.sp) -> DamperMotion:
+            return dampers(h, normals(h), sp)
+
+        def surfaces(h: int, sp=s.sp) -> tuple:
+            return surfaces_in(h, sp)
 
         succ: dict[str, np.ndarray] = {}
         # per direction delta: the least and the largest delta . d over the force region of s
         reach = reach_of(s) if not s.null_force else None
         for cname in cgraph.neighbors(s.name):
             c = states[cname]
-            succ[cname] = _rule(part, model, s, c, reach, D, at, normals, by_surfaces, slack, reach_of, made)
+            succ[cname] = _rule(part, model, s, c, reach, D, at, normals, by_surfaces_in(s.sp), slack, reach_of, made,
+                                surfaces)
         model.successors[s.name] = succ
         if s.null_force:
             model.jam[s.name] = np.zeros(M, bool)
@@ -252,9 +285,10 @@ def _jam(part: Partition, states: dict, s: PFState, reach, dampers, slack: float
 
 
 def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach, D, dampers, normals,
-          by_surfaces, slack, reach_of=None, made: dict | None = None) -> np.ndarray:
-    """Directions of ``D`` that may take ``s`` to ``c``; ``dampers(h)`` and ``normals(h)`` give the
-    damper motions and the normals of hypothesis ``h`` at a configuration of ``s``; ``reach_of(c)``
+          by_surfaces, slack, reach_of=None, made: dict | None = None, surfaces=None) -> np.ndarray:
+    """Directions of ``D`` that may take ``s`` to ``c``; ``dampers(h)``, ``normals(h)`` and ``surfaces(h)`` give
+    the damper motions, the normals and the surfaces of hypothesis ``h`` at a configuration of ``s`` (the
+    surfaces: those of the normals' rows; default all of ``h``'s); ``reach_of(c)``
     the least and the largest ``delta . d`` over the region of force state ``c``; ``made``, a dict the
     caller keeps over all the pairs of states, what :func:`_making` found for each (SP, h, h2)."""
     M = len(D)
@@ -303,7 +337,7 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
                 continue
             key = (s.sp, h, h2)  # the same for every pair of states of the SP: found once
             if made is None or key not in made:
-                geometric = _making(cs, dh, h, h2, D, normals, by_surfaces, label_hyps)
+                geometric = _making(cs, dh, h, h2, D, normals, by_surfaces, label_hyps, surfaces)
                 if made is not None:
                     made[key] = geometric
             else:
@@ -316,16 +350,21 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
     return out
 
 
-def _making(cs, dh, h: int, h2: int, D: np.ndarray, normals, by_surfaces: dict, label_hyps: set) -> np.ndarray | None:
+def _making(cs, dh, h: int, h2: int, D: np.ndarray, normals, by_surfaces: dict, label_hyps: set,
+            surfaces=None) -> np.ndarray | None:
     """For :func:`_rule`, same SP, force -> force: (M,) the directions whose damper motion ``dh`` of ``h``
     makes the contacts of ``h2`` on top of those it keeps (or, for two single surfaces, slides over the
     convex edge of their formation onto ``h2``); None when ``h2`` has no surfaces, or the two surfaces
-    make no convex formation of the label."""
-    s2 = frozenset(cs.hypotheses[h2].surfaces)
+    make no convex formation of the label. ``surfaces(h)``: the surfaces of ``normals(h)``'s rows."""
+    if surfaces is None:
+        def surfaces(k: int) -> tuple:
+            return cs.hypotheses[k].surfaces
+    surfaces2 = surfaces(h2)
+    s2 = frozenset(surfaces2)
     if not s2:
         return None
     M = len(D)
-    hyp_surfaces = frozenset(cs.hypotheses[h].surfaces)
+    hyp_surfaces = frozenset(surfaces(h))
     if len(s2) == 1 and len(hyp_surfaces) == 1:
         # over a convex edge, from one surface onto the other of a formation in the label
         joint = by_surfaces.get(hyp_surfaces | s2)
@@ -334,7 +373,6 @@ def _making(cs, dh, h: int, h2: int, D: np.ndarray, normals, by_surfaces: dict, 
         nq = normals(h2)[0]
         return (dh.V @ nq < -TOL) & (D @ nq <= TOL)
     geometric = np.zeros(M, bool)
-    surfaces2 = cs.hypotheses[h2].surfaces
     for kept, js in dh.by_kept.items():  # a contact is made on top of those kept
         if not kept < s2:
             continue

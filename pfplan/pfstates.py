@@ -116,6 +116,11 @@ class Partition:
         k = int(np.argmax(self.sp_grid.ravel() == sp))
         return self.origin + np.array(np.unravel_index(k, self.sp_grid.shape)) * self.cell
 
+    def contacts_held(self, sp: int, h: int) -> list[int] | None:
+        """The positions (in hypothesis ``h``'s surfaces) of the contacts ``h`` may make in SP ``sp``; None: all
+        of them (here always; a six-dof merged hypothesis holds contacts only some of its SPs meet)."""
+        return None
+
     def state(self, name: str) -> PFState:
         """The state called ``name``.
 

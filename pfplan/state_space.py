@@ -168,7 +168,9 @@ class DenseStateSpace:
             rest = False
             for h in s.hypotheses:
                 if (s.sp, h) not in self._sp_normals:  # asked for every direction of every state of the SP
-                    self._sp_normals[(s.sp, h)] = cs.normals_near(h, q_s)
+                    rows = self.part.contacts_held(s.sp, h)
+                    found = cs.normals_near(h, q_s)
+                    self._sp_normals[(s.sp, h)] = found if rows is None else found[rows]
                 v, _, _ = friction_damper(direction, self._sp_normals[(s.sp, h)], self.task.friction,
                                           convex=cs.hypotheses[h].convex)
                 rest |= bool(np.linalg.norm(v) < 1e-6)

@@ -144,24 +144,31 @@ class SixDofContactSpace(ContactSpace):
             memo[key] = found
         return found
 
+    def rows_held(self, h: int, q_hats: np.ndarray) -> list[int]:
+        """The positions (in ``h``'s contacts, sorted) of the vertex contacts that the feature-pair labels of
+        the cells centred at ``q_hats`` (k, 6) hold for ``h``: the contacts ``h`` may make there. A merged
+        hypothesis holds the contacts of every formation merged into it, of the peg twisted one way and the
+        other among them; a cell's boxes meet only some. All of them when the cells hold none (a
+        hypothesis met at run time)."""
+        k = np.round((np.atleast_2d(q_hats) - self.origin) / self.cell).astype(int)
+        ids = np.unique(self.pair_grid[tuple(k.T)])
+        rows: set = set()
+        for i in ids[ids > 0]:
+            for p in self.pair_labels[i]:
+                rows |= set(self.rows_of_pair[h].get(int(p), ()))
+        return sorted(rows) if rows else list(range(len(self.hypotheses[h].contacts)))
+
     def normals_over(self, h: int, q_hats: np.ndarray, cell: np.ndarray, lattice=None) -> np.ndarray:
         """(m, 6) generators of ``h``'s cone over the cells centred at ``q_hats`` (module docstring, 3)."""
         hyp = self.hypotheses[h]
         if hyp.is_free:
             return hyp.normals
         q_hats = np.atleast_2d(np.asarray(q_hats, dtype=float))
-        k = np.round((q_hats - self.origin) / self.cell).astype(int)
-        ids = np.unique(self.pair_grid[tuple(k.T)])
-        rows: set = set()
-        for i in ids[ids > 0]:
-            for p in self.pair_labels[i]:
-                rows |= set(self.rows_of_pair[h].get(int(p), ()))
-        if not rows:
-            rows = set(range(len(hyp.contacts)))
+        rows = self.rows_held(h, q_hats)
         lo = q_hats.min(axis=0) - 0.5 * cell - self.U
         hi = q_hats.max(axis=0) + 0.5 * cell + self.U
         corners = np.array([np.where(c, hi, lo) for c in product((False, True), repeat=len(lo))])
-        mine = [hyp.contacts[r] for r in sorted(rows)]
+        mine = [hyp.contacts[r] for r in rows]
         G = np.vstack([normals_at(mine, q) for q in corners])
         G = np.round(G, 3)
         G /= np.linalg.norm(G, axis=1, keepdims=True)
@@ -192,6 +199,14 @@ class SixDofPartition(Partition):
                 kept = {h: self.cs.normals_over(h, q, self.cell) for h in self.sps[sp].hypotheses if h != 0}
             self._cones[sp] = kept
         return self._cones[sp]
+
+    def contacts_held(self, sp: int, h: int) -> list[int] | None:
+        """The contacts of ``h`` that the feature-pair labels of SP ``sp``'s cells hold
+        (:meth:`SixDofContactSpace.rows_held`): the operators' dampers take only those, as the cones do. A
+        merged hypothesis of two opposite walls holds the contacts of the peg twisted either way, and
+        their friction cones together hold every push; in one SP the peg is twisted one way."""
+        rows = self.cs.rows_held(h, self.sp_cells(sp))
+        return None if len(rows) == len(self.cs.hypotheses[h].contacts) else rows
 
     def classify(self, q_hat: np.ndarray, f_hat: np.ndarray, exact: bool = False) -> PFState | None:
         q_hat = getvector(q_hat, self.task.n, "measured configuration")
