@@ -102,3 +102,29 @@ def test_members_come_from_their_own_streams():
     assert family(1, 2) == family(1, 2)
     assert family(1, 2)[1] != family(2, 2)[1]
     assert family(1, 1)[0] == square_peg_task(np.random.default_rng([1, 2, 0]), 0)
+
+
+@pytest.mark.slow
+def test_the_twisted_peg_member_plans_soundly():
+    """square-peg-003 of the seed-1 family (a 13.4 mm peg, 0.115 mm a side, U 0.68 mm and 0.86°): its peg can
+    twist in the hole onto opposite walls at diagonal corners. The merged two-wall hypothesis holds the
+    contacts of both twist senses; their friction cones together stick every push, so the planner found
+    every direction jamming there and refused the task. The operators now take only the contacts the SP's
+    own cells hold (:meth:`pfplan.on_demand.six_dof_space.SixDofPartition.contacts_held`): it plans, soundly,
+    and the twisted states' operators exist."""
+    from pfplan.pipeline import analyse, solve
+    from pfplan.solution import soundness
+
+    doc = family(1, 4)[3]
+    assert doc["name"] == "square-peg-003"
+    an = analyse(task_from_dict(doc))
+    part, cs = an.partition, an.cs
+    cut = [(sp, h) for sp in range(len(part.sps)) for h in part.sps[sp].hypotheses
+           if part.contacts_held(sp, h) is not None]
+    assert cut  # some SP holds only some of a hypothesis's contacts
+    for sp, h in cut:
+        rows = part.contacts_held(sp, h)
+        assert rows == sorted(set(rows)) and 0 < len(rows) < len(cs.hypotheses[h].contacts)
+    sol = solve(an)
+    assert soundness(an.space, sol) == []
+    assert an.space.goal_states() & set(sol.states)

@@ -284,3 +284,36 @@ def test_the_identification_with_labels_asked_at_once_names_the_states_it_named_
     slow = names()
     assert fast == slow
     assert len(set(fast) - {None}) >= 2 and None in fast, fast  # states, and readings no state holds (every pose stepped)
+
+
+def test_the_operators_take_only_the_contacts_an_sp_holds(planned, monkeypatch):
+    """The operators' dampers of a hypothesis in an SP take the contacts the SP's cells hold
+    (:meth:`SixDofPartition.contacts_held`; on the reduced cube every SP holds all of them). Made to hold
+    only the first contact of every hypothesis, a force state jams only where its reading region holds
+    the reaction or where that first contact alone sticks (the frictional damper of one normal), and the
+    transition model is not the one of all the contacts."""
+    from pfplan.friction import friction_damper
+    from pfplan.on_demand.six_dof import exit_normals
+    from pfplan.operators import TOL, build_transitions
+
+    an, _ = planned
+    part, cs = an.partition, an.cs
+    assert all(part.contacts_held(sp, h) is None for sp in range(len(part.sps)) for h in part.sps[sp].hypotheses)
+    monkeypatch.setattr(type(part), "contacts_held",
+                        lambda self, sp, h: [0] if len(self.cs.hypotheses[h].contacts) > 1 else None)
+    model = build_transitions(part, an.cgraph, an.frontiers, boundary=exit_normals(part, cs.oracle))
+    D, mu = part.dirs.vectors, part.task.friction
+    changed = 0
+    for s in part.states:
+        if s.null_force:
+            continue
+        read = -np.min(D @ D[s.directions].T, axis=1) >= np.cos(0.5 * part.dirs.spacing) - TOL
+        q = part.sp_configuration(s.sp)
+        stuck = np.zeros(len(D), bool)
+        for h in s.hypotheses:
+            first = cs.normals_near(h, q)[:1]
+            stuck |= [np.linalg.norm(friction_damper(d, first, mu)[0]) <= 1e-6 for d in D]
+        assert not (model.jam[s.name] & ~read & ~stuck).any(), s.name
+        changed += int((an.model.jam[s.name] != model.jam[s.name]).sum())
+        changed += sum(int((an.model.successors[s.name][c] != m).sum()) for c, m in model.successors[s.name].items())
+    assert changed > 0  # the cut changed the model: the dampers took it
