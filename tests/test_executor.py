@@ -249,3 +249,43 @@ def test_run_time_plans_are_made_once_for_all_copies_of_the_operators(corner, mo
     assert "bB" not in ops.specs  # the trials' replans did not leak into the plan
     assert np.allclose(centrals[0], centrals[1])
     assert np.allclose(centrals[0], Operators.from_solution(corner, solve(corner, "bB")).central["bB"])
+
+
+def test_a_turning_task_in_hybrid_gets_the_run_time_spec_of_its_planned_one():
+    """With a rotational dof (up to three dofs) hybrid commands the plan's basis and force with the
+    direction's part off the basis, yielding by the damping admittance
+    (:func:`pfplan.control_specs.yielding_hybrid_spec`), a turn measured past the goal's range held; the
+    other modes, and hybrid without a rotational dof (test above), get the plan's spec as it is."""
+    from conftest import ROOT, analysis
+    from pfplan.plan_model import AccommodatingHybridSpec
+
+    an = analysis(str(ROOT / "tests" / "data" / "rotation" / "block_corner_rz.yaml"))
+    ops = Operators.from_solution(an, solve(an))
+    part, c = an.partition, an.task.control
+    checked = 0
+    for name, specs in ops.specs.items():
+        s = part.state(name)
+        if s.null_force or not specs.hybrid.force_basis:
+            continue
+        q = part.sp_configuration(s.sp)
+        d = ops.central[name]
+        hybrid = Executor(an, ops.copy(), "hybrid")._command(name, q)
+        damping = Executor(an, ops.copy(), "damping")._command(name, q)
+        if not np.allclose(hybrid.direction, d):
+            continue  # the turn guard changed the command here
+        assert damping.spec == specs.damping
+        assert isinstance(hybrid.spec, AccommodatingHybridSpec) and hybrid.spec.admittance == c.admittance
+        B = np.asarray(specs.hybrid.force_basis)
+        assert hybrid.spec.force_basis == specs.hybrid.force_basis
+        free = d - B.T @ (B @ d)
+        if np.linalg.norm(free) > 1e-6:
+            assert np.allclose(hybrid.spec.velocity_direction, free)
+        checked += 1
+    assert checked >= 5
+    # a turn measured past the goal's turn range does not yield
+    ex = Executor(an, ops.copy(), "hybrid")
+    rot, lo, hi = ex._turn_guard.range
+    name = next(n for n in ops.specs if not part.state(n).null_force)
+    q = part.sp_configuration(part.state(name).sp).copy()
+    q[rot[0]] = hi[0] + 0.01
+    assert ex._command(name, q).spec.held == (int(rot[0]),)
