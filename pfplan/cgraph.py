@@ -6,7 +6,8 @@ Two PF-states are contiguous when their common frontier in PF-space has dimensio
   regions share a boundary on the sphere of directions (``Partition.force_contiguous``,
   from :mod:`pfplan.force_regions`: an arc in 3 dof, a common end in 2 dof);
 * SPs sharing a frontier of dimension n-1 (on the grid: at least ``MIN_FACES`` shared cell
-  faces, so SPs meeting at a corner point are not contiguous): null with null, and force
+  faces, so SPs meeting at a corner point are not contiguous, or every face an SP of fewer
+  cells can share: a one-cell SP, whose every frontier is one face): null with null, and force
   with force when their direction regions share directions (a non-empty interior).
 
 The frontier normals ``n_sc`` the operator rules need are estimated at each shared cell
@@ -16,7 +17,7 @@ label there (in scaled coordinates, pointing from ``s`` into ``c``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import networkx as nx
 import numpy as np
@@ -33,9 +34,17 @@ class Frontiers:
 
     faces: dict[tuple[int, int], int]  #: (p, c) with p < c -> number of shared cell faces
     normals: dict[tuple[int, int], np.ndarray]  #: (p, c) ordered -> (k, n) unit normals from p into c
+    #: SP -> its number of grid cells, for the SPs of fewer than ``MIN_FACES`` cells (the rest: none given)
+    small: dict[int, int] = field(default_factory=dict)
 
     def adjacent(self, p: int, c: int) -> bool:
-        return self.faces.get((min(p, c), max(p, c)), 0) >= MIN_FACES
+        """Whether SPs ``p`` and ``c`` share a frontier of dimension n-1: at least ``MIN_FACES`` cell faces, or
+        at least as many as the smaller one has cells. A one-cell SP shares one face with each neighbour, so
+        the ``MIN_FACES`` rule alone left it no neighbour: an island whose states lead only to each other
+        (peg-rz-002 and peg-ry-000 of the seed-1 rotating family: the one-cell SPs ``cdel`` and ``cdk``
+        within the start region, so no plan from their null states ``cdelO`` and ``cdkO_2``)."""
+        need = min(MIN_FACES, self.small.get(p, MIN_FACES), self.small.get(c, MIN_FACES))
+        return self.faces.get((min(p, c), max(p, c)), 0) >= need
 
 
 def sp_faces(grid: np.ndarray):
@@ -81,7 +90,13 @@ def frontiers(part: Partition) -> Frontiers:
         nr /= np.linalg.norm(nr, axis=1, keepdims=True)
         normals[(p, c)] = nr
         normals[(c, p)] = -nr
-    return Frontiers(faces=faces, normals=normals)
+    return Frontiers(faces=faces, normals=normals, small=small_sps(grid))
+
+
+def small_sps(grid: np.ndarray) -> dict[int, int]:
+    """SP -> its number of cells in the SP grid (-1: no SP), for the SPs of fewer than ``MIN_FACES`` cells."""
+    counts = np.bincount(grid[grid >= 0].ravel())
+    return {int(p): int(k) for p, k in enumerate(counts) if 0 < k < MIN_FACES}
 
 
 def _bisect_label(part: Partition, a: np.ndarray, b: np.ndarray, label_a: np.ndarray, iters: int = 20):

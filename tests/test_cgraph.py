@@ -73,3 +73,31 @@ def test_frontier_bisection_is_the_label_bisection(task):
         lo, hi = np.where(same, t, lo), np.where(same, hi, t)
     expected = a + (0.5 * (lo + hi))[:, None] * (b - a)
     assert np.array_equal(_bisect_label(part, a, b, label_a), expected)
+
+
+def test_a_one_cell_sp_is_contiguous_with_each_sp_it_shares_a_face_with():
+    """An SP of one grid cell shares one face with each neighbour; at ``MIN_FACES`` faces it had no neighbour
+    at all, an island whose states led only to each other (peg-rz-002 and peg-ry-000 of the seed-1 rotating
+    family were refused so). SPs of more cells still need ``MIN_FACES`` faces (a corner meeting is no frontier)."""
+    from pfplan.cgraph import MIN_FACES, Frontiers, small_sps
+
+    assert MIN_FACES == 2
+    grid = np.zeros((4, 4, 4), int)
+    grid[2:] = 1
+    grid[1, 1, 1] = 2  # one cell inside SP 0
+    grid[3, 3, 3] = 3  # one cell in a corner of SP 1
+    grid[0, 0, 0] = -1  # no SP
+    assert small_sps(grid) == {2: 1, 3: 1}
+    fr = Frontiers(faces={(0, 2): 1, (1, 3): 1, (0, 1): 1, (0, 3): 3}, normals={}, small=small_sps(grid))
+    assert fr.adjacent(0, 2) and fr.adjacent(2, 0) and fr.adjacent(1, 3) and fr.adjacent(0, 3)
+    assert not fr.adjacent(0, 1)  # two SPs of many cells meeting at one face
+    assert not fr.adjacent(2, 3)  # no face at all
+    assert not Frontiers(faces={(0, 1): 1}, normals={}).adjacent(0, 1)  # no small SP given: MIN_FACES
+
+
+def test_no_sp_is_an_island_when_it_shares_faces_with_others(shipped):
+    """Every SP that shares a cell face with another SP is contiguous with at least one of them."""
+    fr, part = shipped.frontiers, shipped.partition
+    sharing = {p for key in fr.faces for p in key}
+    adjacent = {p for (p, c) in fr.faces if fr.adjacent(p, c)} | {c for (p, c) in fr.faces if fr.adjacent(p, c)}
+    assert sharing <= adjacent, sorted(part.sps[p].name for p in sharing - adjacent)
