@@ -60,12 +60,11 @@ def specs_for(part: Partition, s: PFState, central: np.ndarray) -> dict:
     }
 
 
-def yielding_hybrid_spec(planned, direction: np.ndarray, admittance: float, held: tuple = (), rotational=None):
-    """The run-time hybrid spec of a planned one (tasks of up to three dofs with a rotational dof), as six dofs
-    build theirs (:mod:`pfplan.six_dof_hybrid`): ``F_d`` along the plan's force basis with its rows' turns
-    (``rotational``, a mask of the dofs; None: kept) left out, the motion along ``direction``'s part off that
-    basis, not rescaled to the full speed, and yielding to the reading along the motion subspace by
-    ``admittance`` but along ``held`` (the turns measured past the goal's turn range).
+def yielding_hybrid_spec(planned, direction: np.ndarray, admittance: float, held: tuple = ()):
+    """The run-time hybrid spec of a planned one (tasks of up to three dofs with a rotational dof): the plan's
+    force basis and ``F_d``, the motion along ``direction``'s part off the basis, not rescaled to the full
+    speed, and yielding to the reading along the motion subspace by ``admittance`` but along ``held`` (the
+    turns measured past the goal's turn range), as six dofs do (:mod:`pfplan.six_dof_hybrid`).
 
     The plan's spec rescales the direction's remainder off the basis to the full speed, and moves along it
     rigidly. A direction mostly along the basis with a small turn then turns at most of the speed: on
@@ -74,18 +73,12 @@ def yielding_hybrid_spec(planned, direction: np.ndarray, admittance: float, held
     left the workspace (hybrid trials 13 and 15); and a planned turn (peg-rz-007's ``bcfiI``, 0.58 of the
     speed) pressed on through a contact that resisted it (5 N) and out of the workspace (hybrid trial 3),
     where damping yields to the torque. A turn past the goal's range does not yield: there the turn guard
-    turns it back and a wall's torque must not turn it on. And a state whose basis spans every dof
-    (peg-rz-003's ``bdfhijlHIJL``: one of four surfaces, their normals' Gram-Schmidt rows) left nothing to move
-    along; ``F_d`` held along a row mostly about z that no contact pushed drifted the turn at ``k_f F_d``,
-    0.2 rad/s, out of the workspace (hybrid trial 4 with the two changes above); with the rows' turns left out
-    the basis is at most the translations, and the turn follows the direction, yielding to the torques."""
+    turns it back and a wall's torque must not turn it on."""
     B = np.asarray(planned.force_basis, dtype=float).reshape(-1, len(direction))
-    if rotational is not None and len(B):  # the force loop regulates forces, not torques (docstring)
-        B = orthonormal_basis([np.where(rotational, 0.0, b) for b in B], len(direction))
     d = np.asarray(direction, dtype=float)
     v = d - (B.T @ (B @ d) if len(B) else 0.0)
     if float(np.linalg.norm(v)) < 1e-6:
         v = d  # along the basis alone: the controller only regulates force (its projection of ``d`` is zero)
-    return AccommodatingHybridSpec(force_basis=tuple(tuple(float(x) for x in b) for b in B), force=planned.force,
+    return AccommodatingHybridSpec(force_basis=planned.force_basis, force=planned.force,
                                    velocity_direction=tuple(float(x) for x in v), speed=planned.speed,
                                    admittance=float(admittance), held=tuple(int(i) for i in held))

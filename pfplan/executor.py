@@ -193,8 +193,7 @@ class Executor:
         key = (planned, d.tobytes(), held)
         spec = self._hybrid_specs.get(key)
         if spec is None:
-            spec = self._hybrid_specs[key] = yielding_hybrid_spec(planned, d, self.an.task.control.admittance, held,
-                                                                     np.asarray(self.an.task.rotational))
+            spec = self._hybrid_specs[key] = yielding_hybrid_spec(planned, d, self.an.task.control.admittance, held)
         return spec
 
     def _pressed_goal(self, t: float, before, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from dataclasses import replace
-
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
@@ -58,19 +56,6 @@ def test_a_yielding_hybrid_spec_moves_along_the_directions_part_off_its_basis_no
     B = orthonormal_basis(list(rows), 3)
     planned = HybridSpec(tuple(tuple(map(float, b)) for b in B), 2.0, (1.0, 0.0, 0.0), 0.03)
     spec = yielding_hybrid_spec(planned, d, 0.006, tuple(held))
-    _check_yielding(spec, planned, d, held, B)
-    # with the turn (dof 2) marked rotational, the rows' turns are left out: at most the two translations
-    turn = np.array([False, False, True])
-    spec = yielding_hybrid_spec(planned, d, 0.006, tuple(held), turn)
-    Bt = np.asarray(spec.force_basis).reshape(-1, 3)
-    assert np.allclose(Bt[:, 2], 0.0) and np.allclose(Bt @ Bt.T, np.eye(len(Bt)))
-    P = np.diag([1.0, 1.0, 0.0])
-    assert np.linalg.matrix_rank(np.vstack([Bt, (B @ P).reshape(-1, 3)]), tol=1e-6) == len(Bt)  # the same span
-    assert np.linalg.matrix_rank((B @ P).reshape(-1, 3), tol=1e-6) == len(Bt)
-    _check_yielding(spec, replace(planned, force_basis=spec.force_basis), d, held, Bt)
-
-
-def _check_yielding(spec, planned, d, held, B):
     assert isinstance(spec, AccommodatingHybridSpec)
     assert spec.force_basis == planned.force_basis and spec.force == 2.0 and spec.speed == 0.03
     assert spec.admittance == 0.006 and spec.held == tuple(held)
@@ -87,13 +72,11 @@ def _check_yielding(spec, planned, d, held, B):
 def test_a_push_along_the_normals_with_a_small_turn_turns_at_the_directions_own_rate():
     """The case behind the rule (peg-rz-006 of the seed-1 rotating family, ``cdjmCD``): the direction
     (0.00, 0.99, 0.12) pressed on the rim (normal (0.03, 0.94, -0.33)) and a wall (1, -0.03, 0); the plan's spec
-    turned at 0.94 of the speed along the one free direction, the run-time spec turns at the direction's own
-    0.12 (the rows' turns left out), or 0.42 with the rows kept whole (the motion off them not rescaled)."""
+    turned at 0.94 of the speed along the one free direction, the run-time spec at the direction's own 0.42."""
     B = orthonormal_basis([np.array([0.0273, 0.9436, -0.3299]), np.array([0.9996, -0.0289, 0.0])], 3)
     d = np.array([0.001, 0.993, 0.118]) / np.linalg.norm([0.001, 0.993, 0.118])
     free = d - B.T @ (B @ d)
     planned = HybridSpec(tuple(tuple(b) for b in B), 2.0, tuple(free / np.linalg.norm(free)), 0.03)
+    spec = yielding_hybrid_spec(planned, d, 0.006)
     assert abs(planned.velocity_direction[2]) > 0.9
-    assert 0.3 < abs(yielding_hybrid_spec(planned, d, 0.006).velocity_direction[2]) < 0.5
-    spec = yielding_hybrid_spec(planned, d, 0.006, rotational=np.array([False, False, True]))
-    assert np.allclose(spec.velocity_direction, [0.0, 0.0, d[2]], atol=1e-3)
+    assert 0.3 < abs(spec.velocity_direction[2]) < 0.5

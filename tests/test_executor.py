@@ -275,11 +275,8 @@ def test_a_turning_task_in_hybrid_gets_the_run_time_spec_of_its_planned_one():
             continue  # the turn guard changed the command here
         assert damping.spec == specs.damping
         assert isinstance(hybrid.spec, AccommodatingHybridSpec) and hybrid.spec.admittance == c.admittance
-        # the plan's basis with its rows' turns left out: the same span as the rows' translations
-        B = np.asarray(hybrid.spec.force_basis).reshape(-1, an.task.n)
-        rot = np.asarray(an.task.rotational)
-        planned_t = np.asarray(specs.hybrid.force_basis)[:, ~rot]
-        assert np.allclose(B[:, rot], 0.0) and len(B) == np.linalg.matrix_rank(planned_t, tol=1e-6)
+        B = np.asarray(specs.hybrid.force_basis)
+        assert hybrid.spec.force_basis == specs.hybrid.force_basis
         free = d - B.T @ (B @ d)
         if np.linalg.norm(free) > 1e-6:
             assert np.allclose(hybrid.spec.velocity_direction, free)
