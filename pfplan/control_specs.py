@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from pfplan.bases import orthonormal_basis
+
 from pfplan.pfstates import Partition, PFState
-from pfplan.plan_model import AccommodatingHybridSpec
 
 
 def force_basis(part: Partition, s: PFState) -> np.ndarray:
@@ -58,27 +58,3 @@ def specs_for(part: Partition, s: PFState, central: np.ndarray) -> dict:
         "hybrid": {"force_basis": B.tolist(), "force": c.force, "velocity_direction": vdir,
                    "speed": c.speed},
     }
-
-
-def yielding_hybrid_spec(planned, direction: np.ndarray, admittance: float, held: tuple = ()):
-    """The run-time hybrid spec of a planned one (tasks of up to three dofs with a rotational dof): the plan's
-    force basis and ``F_d``, the motion along ``direction``'s part off the basis, not rescaled to the full
-    speed, and yielding to the reading along the motion subspace by ``admittance`` but along ``held`` (the
-    turns measured past the goal's turn range), as six dofs do (:mod:`pfplan.six_dof_hybrid`).
-
-    The plan's spec rescales the direction's remainder off the basis to the full speed, and moves along it
-    rigidly. A direction mostly along the basis with a small turn then turns at most of the speed: on
-    peg-rz-006 of the seed-1 rotating family ``cdjmCD``'s direction (0.00, 0.99, 0.12) turned at 0.94 of it,
-    1.4 rad/s about z, and the peg resting turned on the rim swung +-0.04 rad from state to state until it
-    left the workspace (hybrid trials 13 and 15); and a planned turn (peg-rz-007's ``bcfiI``, 0.58 of the
-    speed) pressed on through a contact that resisted it (5 N) and out of the workspace (hybrid trial 3),
-    where damping yields to the torque. A turn past the goal's range does not yield: there the turn guard
-    turns it back and a wall's torque must not turn it on."""
-    B = np.asarray(planned.force_basis, dtype=float).reshape(-1, len(direction))
-    d = np.asarray(direction, dtype=float)
-    v = d - (B.T @ (B @ d) if len(B) else 0.0)
-    if float(np.linalg.norm(v)) < 1e-6:
-        v = d  # along the basis alone: the controller only regulates force (its projection of ``d`` is zero)
-    return AccommodatingHybridSpec(force_basis=planned.force_basis, force=planned.force,
-                                   velocity_direction=tuple(float(x) for x in v), speed=planned.speed,
-                                   admittance=float(admittance), held=tuple(int(i) for i in held))

@@ -56,7 +56,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pfplan.arrays import norm
-from pfplan.control_specs import specs_for, yielding_hybrid_spec
+from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
 from pfplan.goal_claim import PRESS_TIME, press_direction
 from pfplan.goal_distance import goal_directions
@@ -131,9 +131,6 @@ class Executor:
         #: (:mod:`pfplan.six_dof_hybrid`)
         self._six_dof_hybrid = mode == "hybrid" and is_six_dof(an)
         self._hybrid_specs: dict[tuple, HybridSpec] = {}
-        #: up to three dofs with a rotational dof, in hybrid: the plan's spec moved along the direction's part
-        #: off its basis and yielding to the reading (:func:`pfplan.control_specs.yielding_hybrid_spec`)
-        self._turning_hybrid = mode == "hybrid" and not self._six_dof_hybrid and any(an.task.rotational)
         #: six dofs: a goal state presses onto the goal parts before a claim (hybrid too, since 2026-12-24)
         #: (:mod:`pfplan.goal_claim`); the time that press began (None: not pressing)
         self._press_goal = is_six_dof(an)
@@ -183,18 +180,7 @@ class Executor:
         if self._six_dof_hybrid:
             return Decision(name, self._hybrid_spec(name, d, self._turns_past_range(q_hat)), d)
         spec = (self.ops.specs[name] if guarded is None else guarded[1]).of(self.mode)
-        if self._turning_hybrid:
-            spec = self._yielding_spec(spec, d, self._turns_past_range(q_hat))
         return Decision(name, spec, d)
-
-    def _yielding_spec(self, planned: HybridSpec, d: np.ndarray, held: tuple) -> HybridSpec:
-        """Up to three dofs with a rotational dof, hybrid: :func:`pfplan.control_specs.yielding_hybrid_spec` of
-        the planned spec, found once per spec, direction and held dofs."""
-        key = (planned, d.tobytes(), held)
-        spec = self._hybrid_specs.get(key)
-        if spec is None:
-            spec = self._hybrid_specs[key] = yielding_hybrid_spec(planned, d, self.an.task.control.admittance, held)
-        return spec
 
     def _pressed_goal(self, t: float, before, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """Six dofs, in a goal state: press straight onto the goal parts
