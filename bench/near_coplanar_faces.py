@@ -3,11 +3,13 @@
     .venv/bin/python bench/near_coplanar_faces.py tasks/peg_hole_6dof.yaml [--reach 3]
 
 ``obstacle_facets`` takes two hull facets as one face when their unit normals' dot product exceeds
-``_SAME_FACE`` (within about 1.4e-6 rad) but takes the face's polygon from the points within ``REL_TOL``
-of the first facet's plane only. This lists, per environment part, the lattice slices (indices -reach..reach
-on each rotation axis) where a facet merged into a face has corners farther than that tolerance from the
-first facet's plane (those corners are left out of the face's polygon): the slice, how far (m) and the angle
-between the normals (rad).
+``_SAME_FACE`` (within about 1.4e-6 rad). This groups the hull's facets the same way (on its own) and lists,
+per environment part, the lattice slices (indices -reach..reach on each rotation axis) where a merged facet
+has corners farther than ``REL_TOL`` from the first facet's plane (nearly coplanar faces): the slice, how far
+(m) and the angle between the normals (rad); and, of those, the faces *lossy* in ``obstacle_facets``'s
+output: a merged facet's corner outside the face's polygon (by more than that tolerance, in the face's
+plane). Before the fix of 2026-12-24 every nearly coplanar face was lossy (its polygon had the points near
+the first facet's plane only); after it none should be.
 """
 
 from __future__ import annotations
@@ -57,20 +59,42 @@ def main(argv=None) -> int:
                     groups.append([(n, simplex)])
                 else:
                     groups[j].append((n, simplex))
+            faces = minkowski.obstacle_facets(env, slices.moving, p, rot_rpy(*slices.rotation(k)))
             for group in groups:
                 n0 = group[0][0]
                 h = pts @ n0
                 off = max(float(h.max() - h[simplex].min()) for _, simplex in group)
                 if off > tol:
                     angle = max(float(np.linalg.norm(np.cross(n, n0))) for n, _ in group)
-                    found.setdefault(names[p], []).append((k, off, angle))
+                    face = max(faces, key=lambda f: float(f.normal @ n0))
+                    corners = pts[np.unique(np.concatenate([simplex for _, simplex in group]))]
+                    lossy = _outside(corners, face.polygon, n0) > tol
+                    found.setdefault(names[p], []).append((k, off, angle, lossy))
     print(f"{len(lattice)} lattice slices of {task.name}")
+    lossy_total = 0
     for name, rows in found.items():
-        print(f"{name}: {len(rows)} faces lose corners, e.g. " + "; ".join(
-            f"slice {k}: {off:.2e} m off, normals {angle:.2e} rad apart" for k, off, angle in rows[:3]))
-    if not found:
-        print("no merged face loses a corner")
+        lossy = sum(row[3] for row in rows)
+        lossy_total += lossy
+        print(f"{name}: {len(rows)} nearly coplanar faces (corners up to {max(r[1] for r in rows):.2e} m off the "
+              f"kept plane), {lossy} lossy, e.g. " + "; ".join(
+                  f"slice {k}: {off:.2e} m off, normals {angle:.2e} rad apart" for k, off, angle, _ in rows[:3]))
+    print(f"lossy faces: {lossy_total}")
     return 0
+
+
+def _outside(points: np.ndarray, polygon: np.ndarray, n: np.ndarray) -> float:
+    """How far (m) the farthest of ``points`` (k, 3) lies past an edge of the convex ``polygon`` (m, 3, in order
+    round it), both projected on the plane of normal ``n``; 0 or less when all are inside."""
+    u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(n, u)
+    P, Q = np.c_[polygon @ u, polygon @ v], np.c_[points @ u, points @ v]
+    edges = np.roll(P, -1, axis=0) - P
+    outward = np.c_[edges[:, 1], -edges[:, 0]]
+    outward /= np.linalg.norm(outward, axis=1)[:, None]
+    if np.mean(((P.mean(axis=0) - P) * outward).sum(axis=1)) > 0:  # clockwise: flip
+        outward = -outward
+    return float(((Q[:, None, :] - P[None]) * outward[None]).sum(axis=2).max())
 
 
 if __name__ == "__main__":

@@ -62,14 +62,33 @@ _SAME_FACE = 1.0 - 1e-12
 _NEAR_SAME = 1e-9
 
 
-def _parallel_to_one(n: np.ndarray, seen: np.ndarray) -> bool:
-    """Whether ``float(n @ m) > _SAME_FACE`` for some row ``m`` of ``seen`` (k, 3): all rows in one product,
-    whose last bits may differ from the one-by-one products; where one lies within :data:`_NEAR_SAME` of the
-    threshold they are taken one by one, so the answer is the same."""
+def _parallel_to_one(n: np.ndarray, seen: np.ndarray) -> int | None:
+    """The first row ``m`` of ``seen`` (k, 3) with ``float(n @ m) > _SAME_FACE``, or None: all rows in one
+    product, whose last bits may differ from the one-by-one products; where one lies within
+    :data:`_NEAR_SAME` of the threshold they are taken one by one, so the answer is the same."""
     dots = seen @ n
     if (np.abs(dots - _SAME_FACE) <= _NEAR_SAME).any():
-        return any(float(n @ m) > _SAME_FACE for m in seen)
-    return bool((dots > _SAME_FACE).any())
+        return next((j for j, m in enumerate(seen) if float(n @ m) > _SAME_FACE), None)
+    hits = np.flatnonzero(dots > _SAME_FACE)
+    return int(hits[0]) if len(hits) else None
+
+
+def _faces(hull: ConvexHull) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The hull's facets grouped into faces: (f, 3) unit normals, each the first of its group's facets in
+    qhull's order, and per face the point indices of the corners of every facet in the group (a facet joins
+    the first kept face whose normal it is parallel to, :data:`_SAME_FACE`)."""
+    seen = np.empty((len(hull.equations), 3))  # the unit normals kept so far, ``seen[:count]``
+    corners: list[list] = []
+    count = 0
+    for eq, simplex in zip(hull.equations, hull.simplices):
+        n = eq[:3] / norm(eq[:3])
+        j = _parallel_to_one(n, seen[:count]) if count else None
+        if j is None:
+            seen[count], j = n, count
+            count += 1
+            corners.append([])
+        corners[j].extend(simplex.tolist())
+    return seen[:count], [np.unique(c) for c in corners]
 
 
 def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray) -> list[Facet]:
@@ -89,18 +108,16 @@ def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray) -
     hull = ConvexHull(pts)
     size = float(np.max(np.ptp(pts, axis=0)))
     tol = REL_TOL * size
+    normals, corners = _faces(hull)
     facets: list[Facet] = []
-    seen = np.empty((len(hull.equations), 3))  # the unit normals kept so far, ``seen[:count]``
-    count = 0
-    for eq in hull.equations:
-        n = eq[:3] / norm(eq[:3])
-        if count and _parallel_to_one(n, seen[:count]):
-            continue
-        seen[count] = n
-        count += 1
+    for n, own in zip(normals, corners):
         h = pts @ n
         top_h = h.max()
         top = h >= top_h - tol
+        # nearly coplanar facets (normals within 1.4e-6 rad: a part tilted by 1e-9 to 1e-6 rad) are one face;
+        # its polygon has the corners of all of them, not only those within ``tol`` of the first one's plane,
+        # left where they are (up to 7e-8 m inside that plane, on their neighbouring faces' planes)
+        top[own] = True
         d = -float(top_h)
         e_n, m_n = E @ n, RM @ n
         env_ids = set(np.flatnonzero(e_n >= float(e_n.max()) - tol).tolist())
