@@ -60,11 +60,12 @@ def test_the_peg_rests_on_the_floor_up_to_the_turns_its_clearance_allows(peg):
 
 
 @settings(max_examples=8, deadline=None)
-@given(st.integers(0, 2), st.sampled_from([-1.0, 1.0]), st.one_of(st.just(0.0), st.floats(1e-3, 0.9)),
+@given(st.integers(0, 2), st.sampled_from([-1.0, 1.0]), st.one_of(st.floats(0.0, 0.9), st.floats(-9.0, -5.0).map(lambda e: 10.0 ** e)),
        st.floats(1.15, 2.0))
 def test_a_turn_inside_the_range_touches_the_floor_and_one_outside_does_not(peg, axis, sign, inside, outside):
-    """The slice at a turn about one axis inside the range has a piece on the floor; past it, none. (Turns of
-    1e-9 to 1e-6 rad are left out: there the slice builder fails, the next test.)"""
+    """The slice at a turn about one axis inside the range has a piece on the floor; past it, none. ``inside`` is
+    drawn from the whole range and, as often, from 1e-9 to 1e-5 of it (turns of about 3e-11 to 3e-7 rad, where
+    the C-obstacles' flush faces are nearly coplanar hull facets: the next test)."""
     an, (lo, hi) = peg
     probe = _probe(an.cs.slices)
     floor = {[p.name for p in an.task.environment].index("floor")}
@@ -76,13 +77,11 @@ def test_a_turn_inside_the_range_touches_the_floor_and_one_outside_does_not(peg,
     assert not _touches_goal(probe, floor, at)
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError, reason="nearly coplanar C-obstacle faces at a tilt of 1e-9 to "
-                   "1e-6 rad: minkowski.obstacle_facets merges them by normal (within 1.4e-6 rad) but keeps the "
-                   "points of the first one only, and the floor's piece of the slice is lost; both fixes tried "
-                   "change the shipped peg's plan (BENCHMARKS.md, 'Nearly coplanar C-obstacle faces')")
 def test_a_slice_at_a_tilt_of_a_few_nanoradians_still_has_the_floor(peg):
-    """Found by the test above (``inside`` = 1.19e-7 of the range, a tilt of 4e-9 rad about x): the floor's
-    C-obstacle then has a top face 12 mm wide instead of 52 mm, clipped away, and building the slice fails."""
+    """Found by the test above (``inside`` = 1.19e-7 of the range, a tilt of 4e-9 rad about x): before the fix
+    in minkowski.obstacle_facets (nearly coplanar faces kept the first facet's points only) the floor's
+    C-obstacle had a top face 12 mm wide instead of 52 mm, clipped away, and building the slice raised
+    ValueError (tests/test_minkowski.py checks the faces themselves)."""
     an, _ = peg
     probe = _probe(an.cs.slices)
     floor = {[p.name for p in an.task.environment].index("floor")}

@@ -19,7 +19,7 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from pfplan.arrays import norm
-from pfplan.features import MOVING, Polytope
+from pfplan.features import MOVING, Feature, Polytope
 from pfplan.on_demand.pieces import cross_rows
 
 #: relative slack (of the hull's size) within which points lie on a face and faces are one
@@ -62,33 +62,51 @@ _SAME_FACE = 1.0 - 1e-12
 _NEAR_SAME = 1e-9
 
 
-def _parallel_to_one(n: np.ndarray, seen: np.ndarray) -> int | None:
-    """The first row ``m`` of ``seen`` (k, 3) with ``float(n @ m) > _SAME_FACE``, or None: all rows in one
-    product, whose last bits may differ from the one-by-one products; where one lies within
-    :data:`_NEAR_SAME` of the threshold they are taken one by one, so the answer is the same."""
+def _parallel_rows(n: np.ndarray, seen: np.ndarray) -> np.ndarray:
+    """The rows ``m`` of ``seen`` (k, 3) with ``float(n @ m) > _SAME_FACE`` (indices): all rows in one product,
+    whose last bits may differ from the one-by-one products; where one lies within :data:`_NEAR_SAME` of the
+    threshold they are taken one by one, so the answer is the same."""
     dots = seen @ n
     if (np.abs(dots - _SAME_FACE) <= _NEAR_SAME).any():
-        return next((j for j, m in enumerate(seen) if float(n @ m) > _SAME_FACE), None)
-    hits = np.flatnonzero(dots > _SAME_FACE)
-    return int(hits[0]) if len(hits) else None
+        return np.array([j for j, m in enumerate(seen) if float(n @ m) > _SAME_FACE], dtype=int)
+    return np.flatnonzero(dots > _SAME_FACE)
 
 
 def _faces(hull: ConvexHull) -> tuple[np.ndarray, list[np.ndarray]]:
     """The hull's facets grouped into faces: (f, 3) unit normals, each the first of its group's facets in
-    qhull's order, and per face the point indices of the corners of every facet in the group (a facet joins
-    the first kept face whose normal it is parallel to, :data:`_SAME_FACE`)."""
-    seen = np.empty((len(hull.equations), 3))  # the unit normals kept so far, ``seen[:count]``
-    corners: list[list] = []
-    count = 0
-    for eq, simplex in zip(hull.equations, hull.simplices):
+    qhull's order, and per face the point indices (sorted) of the corners of every facet in the group.
+
+    Two facets are one face's when their normals are parallel (:data:`_SAME_FACE`), and so, by a chain of
+    such facets, are all the facets linked to them: a facet parallel to two faces' facets joins the two. (A
+    facet joining only the first face with a facet parallel to it, a 1e-6 rad turn about y split the peg's
+    wall's underside, three facets 1.0e-12 apart in their normals' dot product, into overlapping faces.)
+    """
+    group = np.empty(len(hull.equations), dtype=int)  # each facet's group, relabelled on joins
+    normals = np.empty((len(hull.equations), 3))
+    for i, eq in enumerate(hull.equations):
         n = eq[:3] / norm(eq[:3])
-        j = _parallel_to_one(n, seen[:count]) if count else None
-        if j is None:
-            seen[count], j = n, count
-            count += 1
-            corners.append([])
-        corners[j].extend(simplex.tolist())
-    return seen[:count], [np.unique(c) for c in corners]
+        linked = _parallel_rows(n, normals[:i])
+        if len(linked):
+            first = int(group[linked].min())
+            group[:i][np.isin(group[:i], group[linked])] = first
+            group[i] = first
+        else:
+            group[i] = i
+        normals[i] = n
+    firsts = np.unique(group)  # a group's label is its first facet's index
+    return normals[firsts], [np.unique(hull.simplices[group == g]) for g in firsts]
+
+
+def _feature_holding(poly: Polytope, ids: set, part: int) -> Feature | None:
+    """The feature whose vertices are exactly ``ids``, else the smallest edge or face holding them all (first
+    in the polytope's order), else None. A support set within the tolerance can be part of a face: a face
+    tilted by a few nanoradians has its corners within ``tol`` of the support and one just past it."""
+    found = poly.feature_with_vertices(ids, part)
+    if found is not None:
+        return found
+    holding = [(len(vs), kind, i) for kind, features in (("edge", poly.edges), ("face", poly.faces))
+               for i, vs in enumerate(features) if ids <= set(vs)]
+    return Feature(part, *min(holding, key=lambda c: c[0])[1:]) if holding else None
 
 
 def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray) -> list[Facet]:
@@ -111,19 +129,15 @@ def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray) -
     normals, corners = _faces(hull)
     facets: list[Facet] = []
     for n, own in zip(normals, corners):
-        h = pts @ n
-        top_h = h.max()
-        top = h >= top_h - tol
-        # nearly coplanar facets (normals within 1.4e-6 rad: a part tilted by 1e-9 to 1e-6 rad) are one face;
-        # its polygon has the corners of all of them, not only those within ``tol`` of the first one's plane,
-        # left where they are (up to 7e-8 m inside that plane, on their neighbouring faces' planes)
-        top[own] = True
-        d = -float(top_h)
+        # the face's polygon: the corners of all its hull facets (nearly coplanar ones included, up to 7e-8 m
+        # inside the first one's plane, left where they are: on their neighbouring faces' planes); points near
+        # the plane but not on these facets are on neighbouring faces (or inside this one) and are left out
+        d = -float((pts @ n).max())  # the support plane: no hull point outside it
         e_n, m_n = E @ n, RM @ n
         env_ids = set(np.flatnonzero(e_n >= float(e_n.max()) - tol).tolist())
         mov_ids = set(np.flatnonzero(m_n <= float(m_n.min()) + tol).tolist())
-        f_env, f_mov = env.feature_with_vertices(env_ids, part), moving.feature_with_vertices(mov_ids, MOVING)
+        f_env, f_mov = _feature_holding(env, env_ids, part), _feature_holding(moving, mov_ids, MOVING)
         if f_env is None or f_mov is None:
             continue  # cannot happen for convex polytopes (kept for safety: no name, no contact)
-        facets.append(Facet(part=part, normal=n, offset=d, polygon=_ordered(pts[top], n), key=(part, f_mov, f_env)))
+        facets.append(Facet(part=part, normal=n, offset=d, polygon=_ordered(pts[own], n), key=(part, f_mov, f_env)))
     return facets
