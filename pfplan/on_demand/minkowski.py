@@ -9,6 +9,14 @@ apart, the same number as :meth:`pfplan.features.BasicContact.g` at that rotatio
 pair is named by the support features along ``n`` (environment) and ``-R^T n`` (moving): one moving
 vertex and an environment face (vertex-face), a moving face and one environment vertex (face-vertex),
 two edges (edge-edge); more vertices on both sides where faces are flush. Pure numpy and qhull.
+
+Hull facets whose normals are parallel to within about 1.4e-6 rad (:data:`_SAME_FACE`; linked in chains)
+are one face: the triangles qhull makes of a flat face, and, at a turn of 1e-9 to 1e-6 rad, the nearly
+coplanar faces a flush pair splits into. The face is named, and its plane taken, by the first of them in
+qhull's order (the support plane along that normal: no hull point outside it); its polygon has the corners
+of all of them, up to about 1e-7 m inside that plane (tests/test_minkowski.py). Where the merged facets
+do not make a convex region, the polygon (their corners' 2-D hull) overlaps nearly coplanar neighbours by up
+to the same distance off the hull.
 """
 
 from __future__ import annotations
