@@ -24,6 +24,7 @@ from pfplan.fcl_scene import Scene
 from pfplan.features import MOVING
 from pfplan.kinematics import rot_rpy
 from pfplan.on_demand.minkowski import REL_TOL, obstacle_facets
+from pfplan.spec import load_task
 
 ROOT = Path(__file__).resolve().parents[1]
 TASKS = ("peg_hole_6dof", "cube_corner_6dof")
@@ -32,7 +33,6 @@ TASKS = ("peg_hole_6dof", "cube_corner_6dof")
 @lru_cache(maxsize=None)
 def _parts(name: str):
     """The moving part's polytope and the environment parts' (part, polytope) of a shipped six-dof task."""
-    from pfplan.spec import load_task
     task = load_task(ROOT / "tasks" / f"{name}.yaml")
     scene = Scene.from_task(task)
     return scene.polytope(MOVING), [(p, scene.polytope(p)) for p in range(len(task.environment))]
