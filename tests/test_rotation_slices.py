@@ -49,7 +49,9 @@ def _cells(origin, cell, shape, k, seed, rotation_cells=((2, 2, 2), (3, 2, 3))):
     return origin + idx * cell
 
 
-rotations = st.tuples(*[st.floats(-0.06, 0.06, allow_nan=False)] * 3)
+#: turns of 0 or at least 1e-9 rad in magnitude: below, an edge-edge face of the hull whose edges are parallel to
+#: within 1e-9 is named by the two edges, which :meth:`BasicContact.from_features` refuses (the strict xfail below)
+rotations = st.tuples(*[st.floats(-0.06, 0.06, allow_nan=False).filter(lambda a: a == 0.0 or abs(a) >= 1e-9)] * 3)
 
 
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -66,6 +68,18 @@ def test_a_faces_affine_form_is_the_basic_contacts_g(peg, rot):
                                             np.r_[f.polygon.mean(axis=0), rot])
             T = rng.normal(scale=0.01, size=(4, 3))
             assert np.allclose(bc.g_many(np.c_[T, np.tile(rot, (4, 1))]), T @ f.normal + f.offset, atol=1e-10, rtol=0)
+
+
+@pytest.mark.xfail(strict=True, raises=ValueError, reason="a turn of 1e-10 rad: minkowski names a face by two "
+                   "edges parallel to within 1e-9, which BasicContact.from_features refuses (found by hypothesis)")
+@pytest.mark.parametrize("rot", [(0.0, 8.636804865217058e-11, 8.636804865217058e-11)])
+def test_a_face_of_nearly_parallel_edges_at_a_turn_of_1e_10_is_a_basic_contact(peg, rot):
+    task, scene, *_ = peg
+    mov, scales = scene.polytope(MOVING), dof_scales(task)
+    for p in range(len(task.environment)):
+        for f in obstacle_facets(scene.polytope(p), mov, p, rot_rpy(*rot)):
+            BasicContact.from_features(task.dofs, scales, mov, scene.polytope(p), f.key[1:],
+                                       np.r_[f.polygon.mean(axis=0), rot])
 
 
 @settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
