@@ -36,6 +36,11 @@ def rng_of(seed) -> np.random.Generator:
     return seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
 
 
+def log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
+    """A draw from ``rng`` uniform in ``log`` between ``lo`` and ``hi`` (clearances, uncertainty ratios)."""
+    return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
+
+
 def rounded(x: float) -> float:
     """Round to a micrometre fraction so documents print as short numbers."""
     return round(float(x), 7)
@@ -122,14 +127,14 @@ def slot_task(seed, index: int = 0) -> dict:
     """A random slot task (see the module docstring); ``index`` names it."""
     rng = rng_of(seed)
     width = rng.uniform(0.006, 0.016)
-    clearance = float(np.exp(rng.uniform(np.log(1e-4), np.log(2e-3))))
+    clearance = log_uniform(rng, 1e-4, 2e-3)
     depth = rng.uniform(0.004, 0.012)
     kind = rng.integers(0, 5)  # 0 none, 1 both 45, 2 both 30, 3 left only, 4 right only
     size = rng.uniform(0.0005, 0.002)
     ang = float(rng.choice([45.0, 30.0]))
     cl, cr = {0: (None, None), 1: (45.0, 45.0), 2: (30.0, 30.0), 3: (ang, None), 4: (None, ang)}[int(kind)]
     step = float(rng.choice([0.0, rng.uniform(0.001, 0.006)]))
-    u = clearance * float(np.exp(rng.uniform(np.log(0.5), np.log(5.0))))
+    u = clearance * log_uniform(rng, 0.5, 5.0)
     u = max(u, 1.5e-4)
     side = float(rng.choice([-1.0, 1.0])) if step == 0.0 else -1.0  # with a step, start on the low side
     start_dx = side * rng.uniform(0.002, 0.008)

@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 
-from pfplan.families import grid_cells, rng_of, rounded
+from pfplan.families import grid_cells, log_uniform, rng_of, rounded
 
 #: the peg's length (m), as the shipped pegs
 PEG_LENGTH = 0.020
@@ -157,16 +157,12 @@ def peg_hole_document(kind: str, *, width: float, clearance: float, depth: float
     return doc
 
 
-def _log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
-    return float(np.exp(rng.uniform(np.log(lo), np.log(hi))))
-
-
 def peg_hole_task(kind: str, seed, index: int = 0) -> dict:
     """A random member of kind ``rz`` or ``ry`` (the module docstring) from ``seed`` (an int or a
     ``numpy.random.Generator``); ``index`` names it ``peg-rz-003`` and so on."""
     rng = rng_of(seed)
     width = rng.uniform(*WIDTH)
-    clearance = _log_uniform(rng, *CLEARANCE)
+    clearance = log_uniform(rng, *CLEARANCE)
     depth = rng.uniform(*HOLE_DEPTH)
     chamfers = int(rng.integers(0, 5))  # 0 none, 1 both 45, 2 both 30, 3 near only, 4 far only
     angle = float(rng.choice([45.0, 30.0]))
@@ -175,7 +171,7 @@ def peg_hole_task(kind: str, seed, index: int = 0) -> dict:
     steepest = min([a for a in (near, far) if a] or [90.0])
     size = min(size, CHAMFER_DEPTH_SHARE * depth * math.tan(math.radians(steepest)))
     shoulder = rng.uniform(*SHOULDER) if rng.uniform() < 0.5 else 0.0
-    u = clearance * _log_uniform(rng, *U_OVER_CLEARANCE)
+    u = clearance * log_uniform(rng, *U_OVER_CLEARANCE)
     u_turn = math.radians(rng.uniform(*U_ROTATION_DEG))
     friction = rng.uniform(*FRICTION)
     force_angle = rng.uniform(*FORCE_ANGLE)

@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from pfplan.families import rng_of, rounded
+from pfplan.families import log_uniform, rng_of, rounded
 
 #: the largest position uncertainty a member draws (m), whatever its clearance
 MAX_POSITION_U = 0.001
@@ -116,7 +116,7 @@ def square_peg_task(seed, index: int = 0) -> dict:
     rng = rng_of(seed)
     side = rng.uniform(0.008, 0.016)
     length = rng.uniform(0.015, 0.030)
-    clearance = float(np.exp(rng.uniform(np.log(1e-4), np.log(5e-4))))
+    clearance = log_uniform(rng, 1e-4, 5e-4)
     depth = rng.uniform(0.006, 0.012)
     chamfer = rng.uniform(0.0005, 0.0015)
     if rng.random() < NO_CHAMFER:
