@@ -80,11 +80,10 @@ def plan_member(task_path: str, plan_path: str) -> dict:
 
 def trials_member(task_path: str, plan_path: str, trials: int, seed: int, modes: list[str]) -> dict:
     """Paired trials ``0 .. trials-1`` of ``seed`` of one planned member in each mode (in its own process)."""
-    from models.runner import operators_for, run_one
+    from models.runner import operators_for, run_trials
     from pfplan.cache import analyse_cached
     from pfplan.plan_io import plan_resolution, read_plan
     from pfplan.spec import load_task
-    from pfplan.trials import draw_trial, summarise
 
     task = load_task(task_path)
     plan = read_plan(plan_path, task)
@@ -93,11 +92,8 @@ def trials_member(task_path: str, plan_path: str, trials: int, seed: int, modes:
     out = {}
     for mode in modes:
         w0 = time.perf_counter()
-        records = []
-        for i in range(trials):
-            rec, _ = run_one(an, ops, mode, draw_trial(task, seed, i))
-            records.append(rec)
-        doc = summarise(task, mode, seed, records)
+        doc = run_trials(an, ops, mode, trials, seed, progress=False)
+        records = doc["runs"]
         out[mode] = {"successes": doc["successes"], "trials": doc["trials"], "failures": doc["failures"],
                      "time_to_goal": doc["time_to_goal"], "peak_force": doc["peak_force"], "replans": doc["replans"],
                      "wall": time.perf_counter() - w0,
