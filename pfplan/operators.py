@@ -142,18 +142,6 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
     # damper motions per contact hypothesis and its normals (at a configuration of the state)
     motion: dict[tuple[int, bytes], DamperMotion] = {}
 
-    # the contacts of a hypothesis an SP's cells may meet (None: all of them; pfplan.pfstates.Partition.contacts_held)
-    held: dict[tuple[int, int], list | None] = {}
-
-    def held_rows(h: int, sp: int) -> list | None:
-        if (sp, h) not in held:
-            held[(sp, h)] = part.contacts_held(sp, h)
-        return held[(sp, h)]
-
-    def surfaces_in(h: int, sp: int) -> tuple:
-        rows, surfaces = held_rows(h, sp), cs.hypotheses[h].surfaces
-        return surfaces if rows is None else tuple(surfaces[r] for r in rows)
-
     # per SP whose hypotheses are cut down to the contacts its cells hold: the contacts kept name the
     # hypothesis whose held contacts they are, as they name a whole hypothesis's elsewhere
     sp_by_surfaces: dict[int, dict] = {}
@@ -162,17 +150,17 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
         if sp not in sp_by_surfaces:
             found = dict(by_surfaces)
             for h in part.sps[sp].hypotheses:
-                if held_rows(h, sp) is not None:
-                    found.setdefault(frozenset(surfaces_in(h, sp)), h)
+                if part.contacts_held(sp, h) is not None:
+                    found.setdefault(frozenset(held_surfaces(part, sp, h)), h)
             sp_by_surfaces[sp] = found
         return sp_by_surfaces[sp]
 
     def dampers(h: int, normals: np.ndarray, sp: int) -> "DamperMotion":
-        cut = held_rows(h, sp) is not None
+        cut = part.contacts_held(sp, h) is not None
         key = (h, sp, normals.tobytes()) if cut else (h, normals.tobytes())
         if key not in motion:
             motion[key] = DamperMotion.of(cs.hypotheses[h], normals, D, by_surfaces_in(sp) if cut else by_surfaces,
-                                          task.friction, surfaces=surfaces_in(h, sp))
+                                          task.friction, surfaces=held_surfaces(part, sp, h))
         return motion[key]
 
     states = {s.name: s for s in part.states}
@@ -200,16 +188,14 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
 
         def normals(h: int, q_s=q_s, sp=s.sp) -> np.ndarray:
             if (sp, h) not in sp_normals:
-                rows = held_rows(h, sp)
-                found = cs.normals_near(h, q_s)
-                sp_normals[(sp, h)] = found if rows is None else found[rows]
+                sp_normals[(sp, h)] = held_normals(part, sp, h, q_s)
             return sp_normals[(sp, h)]
 
         def at(h: int, sp=s.sp) -> DamperMotion:
             return dampers(h, normals(h), sp)
 
         def surfaces(h: int, sp=s.sp) -> tuple:
-            return surfaces_in(h, sp)
+            return held_surfaces(part, sp, h)
 
         succ: dict[str, np.ndarray] = {}
         # per direction delta: the least and the largest delta . d over the force region of s
@@ -229,6 +215,20 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
             ex = _leaving(s, outward, D, at, wide_tol)  # the module docstring: the axis gap
         model.exit[s.name] = ex
     return model
+
+
+def held_normals(part: Partition, sp: int, h: int, q_s: np.ndarray) -> np.ndarray:
+    """(m, n) the normals of hypothesis ``h`` at ``q_s`` (SP ``sp``'s configuration), one row per contact the SP
+    holds (:meth:`~pfplan.pfstates.Partition.contacts_held`; all of ``h``'s but in six dofs)."""
+    found = part.cs.normals_near(h, q_s)
+    rows = part.contacts_held(sp, h)
+    return found if rows is None else found[rows]
+
+
+def held_surfaces(part: Partition, sp: int, h: int) -> tuple:
+    """The surfaces of :func:`held_normals`'s rows."""
+    surfaces, rows = part.cs.hypotheses[h].surfaces, part.contacts_held(sp, h)
+    return surfaces if rows is None else tuple(surfaces[r] for r in rows)
 
 
 def _leaving(s: PFState, outward: np.ndarray | None, D: np.ndarray, at, tol: float) -> np.ndarray:
@@ -285,10 +285,10 @@ def _jam(part: Partition, states: dict, s: PFState, reach, dampers, slack: float
 
 
 def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach, D, dampers, normals,
-          by_surfaces, slack, reach_of=None, made: dict | None = None, surfaces=None) -> np.ndarray:
+          by_surfaces, slack, reach_of, made: dict, surfaces) -> np.ndarray:
     """Directions of ``D`` that may take ``s`` to ``c``; ``dampers(h)``, ``normals(h)`` and ``surfaces(h)`` give
     the damper motions, the normals and the surfaces of hypothesis ``h`` at a configuration of ``s`` (the
-    surfaces: those of the normals' rows; default all of ``h``'s); ``reach_of(c)``
+    surfaces: those of the normals' rows, :func:`held_surfaces`); ``reach_of(c)``
     the least and the largest ``delta . d`` over the region of force state ``c``; ``made``, a dict the
     caller keeps over all the pairs of states, what :func:`_making` found for each (SP, h, h2)."""
     M = len(D)
@@ -299,8 +299,7 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
             nrm = fr.normals.get((s.sp, c.sp))
             return (D @ nrm.T >= -TOL).any(axis=1) if nrm is not None else np.zeros(M, bool)
         # null -> force, same SP: pushing against a possible normal
-        least = reach_of(c)[0] if reach_of is not None else np.min(D @ D[c.directions].T, axis=1)
-        return least <= TOL
+        return reach_of(c)[0] <= TOL
     # from a force state
     if c.null_force:
         if c.sp != s.sp:
@@ -336,12 +335,9 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
             if h2 == h:
                 continue
             key = (s.sp, h, h2)  # the same for every pair of states of the SP: found once
-            if made is None or key not in made:
-                geometric = _making(cs, dh, h, h2, D, normals, by_surfaces, label_hyps, surfaces)
-                if made is not None:
-                    made[key] = geometric
-            else:
-                geometric = made[key]
+            if key not in made:
+                made[key] = _making(cs, dh, h, h2, D, normals, by_surfaces, label_hyps, surfaces)
+            geometric = made[key]
             if geometric is None:
                 continue
             hit = dampers(h2).force_within(c.name, rc, slack, todo & geometric)
@@ -351,14 +347,11 @@ def _rule(part: Partition, model: TransitionModel, s: PFState, c: PFState, reach
 
 
 def _making(cs, dh, h: int, h2: int, D: np.ndarray, normals, by_surfaces: dict, label_hyps: set,
-            surfaces=None) -> np.ndarray | None:
+            surfaces) -> np.ndarray | None:
     """For :func:`_rule`, same SP, force -> force: (M,) the directions whose damper motion ``dh`` of ``h``
     makes the contacts of ``h2`` on top of those it keeps (or, for two single surfaces, slides over the
     convex edge of their formation onto ``h2``); None when ``h2`` has no surfaces, or the two surfaces
     make no convex formation of the label. ``surfaces(h)``: the surfaces of ``normals(h)``'s rows."""
-    if surfaces is None:
-        def surfaces(k: int) -> tuple:
-            return cs.hypotheses[k].surfaces
     surfaces2 = surfaces(h2)
     s2 = frozenset(surfaces2)
     if not s2:

@@ -29,7 +29,7 @@ from pfplan.cgraph import Frontiers
 from pfplan.friction import friction_damper
 from pfplan.directions import Directions
 from pfplan.operator_sets import central_direction
-from pfplan.operators import TransitionModel
+from pfplan.operators import TransitionModel, held_normals
 from pfplan.pfstates import Partition, PFState
 from pfplan.spec import Task
 
@@ -168,9 +168,7 @@ class DenseStateSpace:
             rest = False
             for h in s.hypotheses:
                 if (s.sp, h) not in self._sp_normals:  # asked for every direction of every state of the SP
-                    rows = self.part.contacts_held(s.sp, h)
-                    found = cs.normals_near(h, q_s)
-                    self._sp_normals[(s.sp, h)] = found if rows is None else found[rows]
+                    self._sp_normals[(s.sp, h)] = held_normals(self.part, s.sp, h, q_s)
                 v, _, _ = friction_damper(direction, self._sp_normals[(s.sp, h)], self.task.friction,
                                           convex=cs.hypotheses[h].convex)
                 rest |= bool(np.linalg.norm(v) < 1e-6)

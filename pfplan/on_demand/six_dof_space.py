@@ -188,6 +188,7 @@ class SixDofPartition(Partition):
     """
 
     _cones: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _held: dict = field(default_factory=dict, init=False, repr=False, compare=False)  #: (sp, h) -> contacts_held
 
     def cones(self, sp: int) -> dict:
         """Hypothesis -> (k, 6) generators of its cone in SP ``sp`` (contact hypotheses of its label): those the
@@ -205,8 +206,10 @@ class SixDofPartition(Partition):
         (:meth:`SixDofContactSpace.rows_held`): the operators' dampers take only those, as the cones do. A
         merged hypothesis of two opposite walls holds the contacts of the peg twisted either way, and
         their friction cones together hold every push; in one SP the peg is twisted one way."""
-        rows = self.cs.rows_held(h, self.sp_cells(sp))
-        return None if len(rows) == len(self.cs.hypotheses[h].contacts) else rows
+        if (sp, h) not in self._held:  # asked for every damper, state and neighbour of the SP
+            rows = self.cs.rows_held(h, self.sp_cells(sp))
+            self._held[(sp, h)] = None if len(rows) == len(self.cs.hypotheses[h].contacts) else rows
+        return self._held[(sp, h)]
 
     def classify(self, q_hat: np.ndarray, f_hat: np.ndarray, exact: bool = False) -> PFState | None:
         q_hat = getvector(q_hat, self.task.n, "measured configuration")
