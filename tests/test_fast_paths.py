@@ -5,7 +5,8 @@
   per row), on cones like those of the six-dof partition (clusters of normals rounded to 3 decimals) and
   on cones built to hold rows within and just outside the tolerance;
 * a contact's normal with the chain computed once per configuration (``chain_at``) against ``normal_at``;
-* the friction cone's certificates against its NNLS, and the operators' memo of made contacts.
+* the friction cone's certificates against its NNLS, and the operators' memo of made contacts;
+* the slices' labels over all kept pieces at once against the loop over one slice at a time they replaced.
 
 The rotation slices' arithmetic without numpy's small-array overhead (pieces.py, minkowski.py,
 rotation_slices.py) was checked bit for bit against copies of the former code on branch ``peg6p`` and by
@@ -23,6 +24,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import pfplan.on_demand.cone_rays as cone_rays
+import pfplan.on_demand.rotation_slices as rotation_slices
 from pfplan.fcl_scene import Scene
 from pfplan.kinematics import chain_at
 from pfplan.on_demand import pieces
@@ -197,3 +199,49 @@ def test_the_cone_rays_examples_hold():
 
     result = doctest.testmod(cone_rays)
     assert result.attempted >= 2 and result.failed == 0
+
+
+def _labels_slice_by_slice(slices: RotationSlices, Q: np.ndarray) -> np.ndarray:
+    """:meth:`RotationSlices.labels` as it was: a Python loop over the boxes' slices, each slice's pieces
+    against the boxes in it."""
+    ks, rows = slices.slices_of(Q)
+    uniq, inv = np.unique(ks, axis=0, return_inverse=True)
+    out = np.zeros((len(Q), len(slices.keys)), dtype=bool)
+    Ut, T = slices.U[slices.t], Q[:, slices.t]
+    for s, k in enumerate(uniq):
+        sl = slices.slice(tuple(k))
+        cells = rows[np.ravel(inv) == s]
+        if not len(sl.hyp) or not len(cells):
+            continue
+        Tc = T[cells]
+        near = np.all((Tc[:, None] + Ut >= sl.box_lo[None] - pieces.TOL)
+                      & (Tc[:, None] - Ut <= sl.box_hi[None] + pieces.TOL), axis=2)
+        ii, jj = np.nonzero(near)
+        hit = pieces.boxes_meet(Tc[ii], Ut, sl.axes[jj], sl.lo[jj], sl.hi[jj])
+        out[cells[ii[hit]], sl.hyp[jj[hit]]] = True
+    return out
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.integers(0, 2**31 - 1), st.sampled_from([1, 7, 40]), st.sampled_from([None, 50, 3000]))
+def test_the_labels_over_all_pieces_at_once_are_the_slice_by_slice_labels(peg, monkeypatch, seed, count, chunk):
+    """Boxes about the start (some past the lattice built so far, so slices are built during the call), one
+    and many at a time, in one group of pairs or many (a small ``CHUNK``); the slices built by one call are
+    kept for the next (the store grows)."""
+    task, scene, origin, cell = peg
+    if chunk is not None:
+        monkeypatch.setattr(rotation_slices, "CHUNK", chunk)
+    slices = RotationSlices(task, scene.polytopes, origin, cell)
+    rng = np.random.default_rng(seed)
+    U = np.asarray(task.uncertainty.position, dtype=float)
+    start = np.asarray(task.start.configuration, dtype=float)
+    met = 0
+    for spread in (1.0, 3.0):
+        Q = start + rng.uniform(-spread, spread, size=(count, 6)) * U
+        Q[:, 2] -= rng.uniform(0.0, 4.0, size=count) * U[2]  # down onto the rim and into the chamfer
+        got = slices.labels(Q)
+        assert got.shape == (count, len(slices.keys))
+        assert np.array_equal(got, _labels_slice_by_slice(slices, Q))
+        met += int(got.sum())
+    monkeypatch.undo()
+    assert met > 0  # the draws meet contacts

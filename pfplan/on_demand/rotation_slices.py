@@ -43,8 +43,8 @@ from pfplan.spec import Task
 #: pieces are kept within the workspace's translations widened by this many U (a box of a measured
 #: configuration up to 1.5 U outside the workspace reaches 2.5 U)
 BOUND = 3.0
-#: cells tested against one slice at a time (bounds the (cells, pieces) prefilter's memory)
-CHUNK = 20_000
+#: (box, piece) pairs tested at once by :meth:`RotationSlices.labels` (bounds its prefilter's memory)
+CHUNK = 100_000
 
 
 @dataclass
@@ -100,6 +100,13 @@ class RotationSlices:
         self.index: dict[tuple, int] = {}
         self.contacts: dict[tuple, BasicContact] = {}  #: contact key -> its constraint and normal
         self.slices_built = 0
+
+    def __getstate__(self) -> dict:
+        """Pickled without the pieces kept end to end (:meth:`_store`: the slices' own arrays again), which
+        :meth:`labels` builds again on first use."""
+        state = dict(self.__dict__)
+        state.pop("_pieces", None)
+        return state
 
     # ---------------------------------------------------------------- one slice
 
@@ -239,30 +246,51 @@ class RotationSlices:
 
     def labels(self, Q: np.ndarray) -> np.ndarray:
         """(k, H) bool: whether the box ``Q[i] ± U`` meets each hypothesis (H: those met so far, in the
-        order :attr:`keys` numbers them) in some lattice slice inside its rotations."""
+        order :attr:`keys` numbers them) in some lattice slice inside its rotations.
+
+        Every (box, piece of one of its slices) pair is tested at once, over the pieces of all slices kept
+        end to end (:meth:`_store`), in groups of at most :data:`CHUNK` pairs: the same comparisons, pair by
+        pair, as one slice at a time, without a Python loop over the slices."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         ks, rows = self.slices_of(Q)
-        uniq, inv = np.unique(ks, axis=0, return_inverse=True) if len(ks) else (ks, rows)
-        inv = np.ravel(inv)
-        for k in uniq:
-            self.slice(tuple(k))
+        if len(ks):
+            for k in np.unique(ks, axis=0):
+                self.slice(tuple(k))
         out = np.zeros((len(Q), len(self.keys)), dtype=bool)
+        store = self._store()
+        if not store.n:
+            return out
+        span = store.span
+        starts = np.fromiter((span[(int(a), int(b), int(c))][0] for a, b, c in ks), dtype=np.int64, count=len(ks))
+        counts = np.fromiter((span[(int(a), int(b), int(c))][1] for a, b, c in ks), dtype=np.int64,
+                             count=len(ks)) - starts
         Ut = self.U[self.t]
         T = Q[:, self.t]
-        for s, k in enumerate(uniq):
-            sl = self.slices[tuple(int(v) for v in k)]
-            if not len(sl.hyp):
-                continue
-            cells = rows[inv == s]
-            for c0 in range(0, len(cells), CHUNK):
-                cs = cells[c0:c0 + CHUNK]
-                Tc = T[cs]
-                near = np.all((Tc[:, None] + Ut >= sl.box_lo[None] - TOL) & (Tc[:, None] - Ut <= sl.box_hi[None] + TOL),
-                              axis=2)
-                ii, jj = np.nonzero(near)
-                hit = boxes_meet(Tc[ii], Ut, sl.axes[jj], sl.lo[jj], sl.hi[jj])
-                out[cs[ii[hit]], sl.hyp[jj[hit]]] = True
+        box_lo, box_hi, axes, lo, hi, hyp = (store.rows(name) for name in _PieceStore.FIELDS)
+        ends = np.cumsum(counts)
+        p0 = 0
+        while p0 < len(ks):  # pairs p0 .. p1-1: at most CHUNK pieces in all (or one pair's)
+            p1 = max(int(np.searchsorted(ends, (ends[p0 - 1] if p0 else 0) + CHUNK, side="right")), p0 + 1)
+            c = counts[p0:p1]
+            first = np.cumsum(c) - c
+            piece = np.repeat(starts[p0:p1] - first, c) + np.arange(int(c.sum()))
+            row = np.repeat(rows[p0:p1], c)
+            Tr = T[row]
+            near = np.all((Tr + Ut >= box_lo[piece] - TOL) & (Tr - Ut <= box_hi[piece] + TOL), axis=1)
+            piece, row = piece[near], row[near]
+            hit = boxes_meet(T[row], Ut, axes[piece], lo[piece], hi[piece])
+            out[row[hit], hyp[piece[hit]]] = True
+            p0 = p1
         return out
+
+    def _store(self) -> "_PieceStore":
+        """The pieces of every slice built so far, end to end (extended as slices are built)."""
+        store = self.__dict__.get("_pieces")
+        if store is None:
+            store = self.__dict__["_pieces"] = _PieceStore()
+        if len(store.span) < len(self.slices):
+            store.extend([(k, sl) for k, sl in self.slices.items() if k not in store.span])
+        return store
 
     def witness(self, q_hat: np.ndarray, h: int) -> np.ndarray | None:
         """A configuration (6,) of hypothesis ``h`` in the box ``q_hat ± U`` on one of its lattice slices
@@ -277,3 +305,35 @@ class RotationSlices:
                 if len(piece):
                     return self.configuration(piece.mean(axis=0), sl.rotation)
         return None
+
+
+class _PieceStore:
+    """The pieces of many slices as one set of arrays (each array grown by doubling); ``span[k]`` is slice
+    ``k``'s rows, ``(start, end)``."""
+
+    FIELDS = ("box_lo", "box_hi", "axes", "lo", "hi", "hyp")
+
+    def __init__(self) -> None:
+        self.span: dict[tuple, tuple[int, int]] = {}
+        self.n = 0
+        self._buf: dict[str, np.ndarray] = {}
+
+    def extend(self, slices: list) -> None:
+        for k, sl in slices:
+            m = len(sl.hyp)
+            if m:
+                for name in self.FIELDS:
+                    a = getattr(sl, name)
+                    buf = self._buf.get(name)
+                    if buf is None or len(buf) < self.n + m:
+                        grown = np.empty((max(2 * (self.n + m), 1024),) + a.shape[1:], dtype=a.dtype)
+                        if buf is not None:
+                            grown[:self.n] = buf[:self.n]
+                        self._buf[name] = buf = grown
+                    buf[self.n:self.n + m] = a
+            self.span[k] = (self.n, self.n + m)
+            self.n += m
+
+    def rows(self, name: str) -> np.ndarray:
+        """The kept rows of field ``name`` (one of :attr:`FIELDS`)."""
+        return self._buf[name][:self.n]
