@@ -223,10 +223,10 @@ def _labels_slice_by_slice(slices: RotationSlices, Q: np.ndarray) -> np.ndarray:
 
 
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(st.integers(0, 2**31 - 1), st.sampled_from([1, 7, 40]), st.sampled_from([None, 50, 3000]))
+@given(st.integers(0, 2**31 - 1), st.sampled_from([1, 7, 40]), st.sampled_from([None, 1, 7]))
 def test_the_labels_over_all_pieces_at_once_are_the_slice_by_slice_labels(peg, monkeypatch, seed, count, chunk):
     """Boxes about the start (some past the lattice built so far, so slices are built during the call), one
-    and many at a time, in one group of pairs or many (a small ``CHUNK``); the slices built by one call are
+    and many at a time, in one group of (box, slice) pairs or many (a small ``CHUNK``); the slices built by one call are
     kept for the next (the store grows)."""
     task, scene, origin, cell = peg
     if chunk is not None:
@@ -245,3 +245,47 @@ def test_the_labels_over_all_pieces_at_once_are_the_slice_by_slice_labels(peg, m
         met += int(got.sum())
     monkeypatch.undo()
     assert met > 0  # the draws meet contacts
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([1e-3, 2.5e-4]), st.booleans())
+def test_the_piece_index_lists_every_piece_a_box_is_near(seed, u, on_borders):
+    """Random bounding boxes of pieces in two slices (some on the grid's cell borders, some flat, some wide)
+    and boxes (some outside the bound): every (box, piece of its slice) pair that passes the box test's
+    prefilter is among the index's candidates."""
+    from types import SimpleNamespace
+
+    from pfplan.on_demand.piece_index import PieceIndex
+
+    rng = np.random.default_rng(seed)
+    U = np.full(3, u)
+    bound = np.array([[-0.01, 0.01], [-0.01, 0.01], [-0.02, 0.005]])
+    index = PieceIndex(U, bound)
+    slices = []
+    for k in range(2):
+        m = 40
+        a = rng.uniform(bound[:, 0], bound[:, 1], size=(m, 3))
+        if on_borders:  # on cell borders, to the last bit
+            a = index.origin + np.round((a - index.origin) / index.size) * index.size
+        width = rng.choice([0.0, u / 3, 4 * u, 0.02], size=(m, 3))
+        b = np.minimum(a + width, bound[:, 1])
+        sl = SimpleNamespace(box_lo=a, box_hi=b, axes=np.zeros((m, 2, 3)), lo=np.zeros((m, 2)), hi=np.zeros((m, 2)),
+                             hyp=np.arange(m))
+        slices.append(((k, 0, 0), sl))
+    index.extend(slices[:1])
+    index.extend(slices[1:])  # a second extension: the keys stay sorted
+    assert np.all(np.diff(index._keys) >= 0)
+    T = rng.uniform(bound[:, 0] - 3 * u, bound[:, 1] + 3 * u, size=(30, 3))
+    if on_borders:
+        T[:10] = index.origin + np.round((T[:10] - index.origin) / index.size) * index.size + U
+    serials = np.repeat([0, 1], len(T))
+    rows = np.tile(np.arange(len(T)), 2)
+    row, piece = index.pairs(serials, rows, T, U)
+    got = set(zip(row.tolist(), piece.tolist()))
+    lo, hi = index.rows("box_lo"), index.rows("box_hi")
+    for s, (start, (_, sl)) in enumerate(zip((0, 40), slices)):
+        for i, t in enumerate(T):
+            near = np.all((t + U >= lo[start:start + 40] - pieces.TOL) & (t - U <= hi[start:start + 40] + pieces.TOL),
+                          axis=1)
+            for j in np.flatnonzero(near):
+                assert (i, start + j) in got

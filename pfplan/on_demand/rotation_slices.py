@@ -36,6 +36,7 @@ from pfplan.features import MOVING, BasicContact
 from pfplan.geometry import dof_scales
 from pfplan.kinematics import rot_rpy
 from pfplan.on_demand.minkowski import obstacle_facets
+from pfplan.on_demand.piece_index import PieceIndex
 from pfplan.on_demand.pieces import (TOL, axes_and_extents, boxes_meet, clip, clip_to_box, segment_on_plane,
                                      subtract)
 from pfplan.spec import Task
@@ -43,8 +44,8 @@ from pfplan.spec import Task
 #: pieces are kept within the workspace's translations widened by this many U (a box of a measured
 #: configuration up to 1.5 U outside the workspace reaches 2.5 U)
 BOUND = 3.0
-#: (box, piece) pairs tested at once by :meth:`RotationSlices.labels` (bounds its prefilter's memory)
-CHUNK = 100_000
+#: (box, slice) pairs whose candidate pieces :meth:`RotationSlices.labels` tests at once (bounds their memory)
+CHUNK = 2_000
 
 
 @dataclass
@@ -102,7 +103,7 @@ class RotationSlices:
         self.slices_built = 0
 
     def __getstate__(self) -> dict:
-        """Pickled without the pieces kept end to end (:meth:`_store`: the slices' own arrays again), which
+        """Pickled without the pieces kept end to end (:meth:`_index`: the slices' own arrays again), which
         :meth:`labels` builds again on first use."""
         state = dict(self.__dict__)
         state.pop("_pieces", None)
@@ -248,49 +249,41 @@ class RotationSlices:
         """(k, H) bool: whether the box ``Q[i] ± U`` meets each hypothesis (H: those met so far, in the
         order :attr:`keys` numbers them) in some lattice slice inside its rotations.
 
-        Every (box, piece of one of its slices) pair is tested at once, over the pieces of all slices kept
-        end to end (:meth:`_store`), in groups of at most :data:`CHUNK` pairs: the same comparisons, pair by
-        pair, as one slice at a time, without a Python loop over the slices."""
+        The pieces a box may meet in its slices are found at once for all boxes from the slices' bucket grid
+        (:class:`~pfplan.on_demand.piece_index.PieceIndex`, which loses none), and tested, in groups of at most
+        :data:`CHUNK` (box, slice) pairs, by the same comparisons as one slice at a time."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         ks, rows = self.slices_of(Q)
-        if len(ks):
-            for k in np.unique(ks, axis=0):
-                self.slice(tuple(k))
+        if not len(ks):
+            return np.zeros((len(Q), len(self.keys)), dtype=bool)
+        uniq, inv = np.unique(ks, axis=0, return_inverse=True)
+        for k in uniq:
+            self.slice(tuple(k))
         out = np.zeros((len(Q), len(self.keys)), dtype=bool)
-        store = self._store()
-        if not store.n:
+        index = self._index()
+        if not index.n:
             return out
-        span = store.span
-        starts = np.fromiter((span[(int(a), int(b), int(c))][0] for a, b, c in ks), dtype=np.int64, count=len(ks))
-        counts = np.fromiter((span[(int(a), int(b), int(c))][1] for a, b, c in ks), dtype=np.int64,
-                             count=len(ks)) - starts
+        serials = np.array([index.serial[tuple(int(v) for v in k)] for k in uniq], dtype=np.int64)[np.ravel(inv)]
         Ut = self.U[self.t]
         T = Q[:, self.t]
-        box_lo, box_hi, axes, lo, hi, hyp = (store.rows(name) for name in _PieceStore.FIELDS)
-        ends = np.cumsum(counts)
-        p0 = 0
-        while p0 < len(ks):  # pairs p0 .. p1-1: at most CHUNK pieces in all (or one pair's)
-            p1 = max(int(np.searchsorted(ends, (ends[p0 - 1] if p0 else 0) + CHUNK, side="right")), p0 + 1)
-            c = counts[p0:p1]
-            first = np.cumsum(c) - c
-            piece = np.repeat(starts[p0:p1] - first, c) + np.arange(int(c.sum()))
-            row = np.repeat(rows[p0:p1], c)
+        box_lo, box_hi, axes, lo, hi, hyp = (index.rows(name) for name in index.FIELDS)
+        for p0 in range(0, len(ks), CHUNK):
+            row, piece = index.pairs(serials[p0:p0 + CHUNK], rows[p0:p0 + CHUNK], T, Ut)
             Tr = T[row]
             near = np.all((Tr + Ut >= box_lo[piece] - TOL) & (Tr - Ut <= box_hi[piece] + TOL), axis=1)
             piece, row = piece[near], row[near]
             hit = boxes_meet(T[row], Ut, axes[piece], lo[piece], hi[piece])
             out[row[hit], hyp[piece[hit]]] = True
-            p0 = p1
         return out
 
-    def _store(self) -> "_PieceStore":
-        """The pieces of every slice built so far, end to end (extended as slices are built)."""
-        store = self.__dict__.get("_pieces")
-        if store is None:
-            store = self.__dict__["_pieces"] = _PieceStore()
-        if len(store.span) < len(self.slices):
-            store.extend([(k, sl) for k, sl in self.slices.items() if k not in store.span])
-        return store
+    def _index(self) -> PieceIndex:
+        """The pieces of every slice built so far (extended as slices are built)."""
+        index = self.__dict__.get("_pieces")
+        if index is None:
+            index = self.__dict__["_pieces"] = PieceIndex(self.U[self.t], self.bound)
+        if len(index) < len(self.slices):
+            index.extend([(k, sl) for k, sl in self.slices.items() if k not in index.serial])
+        return index
 
     def witness(self, q_hat: np.ndarray, h: int) -> np.ndarray | None:
         """A configuration (6,) of hypothesis ``h`` in the box ``q_hat ± U`` on one of its lattice slices
@@ -306,34 +299,3 @@ class RotationSlices:
                     return self.configuration(piece.mean(axis=0), sl.rotation)
         return None
 
-
-class _PieceStore:
-    """The pieces of many slices as one set of arrays (each array grown by doubling); ``span[k]`` is slice
-    ``k``'s rows, ``(start, end)``."""
-
-    FIELDS = ("box_lo", "box_hi", "axes", "lo", "hi", "hyp")
-
-    def __init__(self) -> None:
-        self.span: dict[tuple, tuple[int, int]] = {}
-        self.n = 0
-        self._buf: dict[str, np.ndarray] = {}
-
-    def extend(self, slices: list) -> None:
-        for k, sl in slices:
-            m = len(sl.hyp)
-            if m:
-                for name in self.FIELDS:
-                    a = getattr(sl, name)
-                    buf = self._buf.get(name)
-                    if buf is None or len(buf) < self.n + m:
-                        grown = np.empty((max(2 * (self.n + m), 1024),) + a.shape[1:], dtype=a.dtype)
-                        if buf is not None:
-                            grown[:self.n] = buf[:self.n]
-                        self._buf[name] = buf = grown
-                    buf[self.n:self.n + m] = a
-            self.span[k] = (self.n, self.n + m)
-            self.n += m
-
-    def rows(self, name: str) -> np.ndarray:
-        """The kept rows of field ``name`` (one of :attr:`FIELDS`)."""
-        return self._buf[name][:self.n]
