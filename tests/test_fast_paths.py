@@ -6,7 +6,7 @@
   on cones built to hold rows within and just outside the tolerance;
 * a contact's normal with the chain computed once per configuration (``chain_at``) against ``normal_at``;
 * the friction cone's certificates against its NNLS, and the operators' memo of made contacts;
-* the slices' labels over all kept pieces at once against the loop over one slice at a time they replaced.
+* the slices' labels by the piece index, and slice by slice in groups, against the former loop over the slices.
 
 The rotation slices' arithmetic without numpy's small-array overhead (pieces.py, minkowski.py,
 rotation_slices.py) was checked bit for bit against copies of the former code on branch ``peg6p`` and by
@@ -202,8 +202,8 @@ def test_the_cone_rays_examples_hold():
 
 
 def _labels_slice_by_slice(slices: RotationSlices, Q: np.ndarray) -> np.ndarray:
-    """:meth:`RotationSlices.labels` as it was: a Python loop over the boxes' slices, each slice's pieces
-    against the boxes in it."""
+    """:meth:`RotationSlices.labels` as it was before the piece index: a Python loop over the boxes' slices,
+    each slice's pieces against all the boxes in it."""
     ks, rows = slices.slices_of(Q)
     uniq, inv = np.unique(ks, axis=0, return_inverse=True)
     out = np.zeros((len(Q), len(slices.keys)), dtype=bool)
@@ -223,14 +223,19 @@ def _labels_slice_by_slice(slices: RotationSlices, Q: np.ndarray) -> np.ndarray:
 
 
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(st.integers(0, 2**31 - 1), st.sampled_from([1, 7, 40]), st.sampled_from([None, 1, 7]))
-def test_the_labels_over_all_pieces_at_once_are_the_slice_by_slice_labels(peg, monkeypatch, seed, count, chunk):
+@given(st.integers(0, 2**31 - 1), st.sampled_from([1, 7, 40]), st.sampled_from([None, 1, 7]),
+       st.sampled_from(["index", "slice by slice"]))
+def test_the_labels_by_the_piece_index_or_slice_by_slice_are_the_slice_loops_labels(peg, monkeypatch, seed, count,
+                                                                                   at_once, path):
     """Boxes about the start (some past the lattice built so far, so slices are built during the call), one
-    and many at a time, in one group of (box, slice) pairs or many (a small ``CHUNK``); the slices built by one call are
-    kept for the next (the store grows)."""
+    and many at a time, by either of the two ways :meth:`RotationSlices.labels` takes (forced), in one group
+    or many (small ``PAIRS_AT_ONCE`` / ``CELLS_AT_ONCE``); the slices built by one call are kept for the next
+    (the piece index grows)."""
     task, scene, origin, cell = peg
-    if chunk is not None:
-        monkeypatch.setattr(rotation_slices, "CHUNK", chunk)
+    monkeypatch.setattr(rotation_slices, "BOXES_PER_SLICE", 10**9 if path == "index" else 0)
+    if at_once is not None:
+        monkeypatch.setattr(rotation_slices, "PAIRS_AT_ONCE", at_once)
+        monkeypatch.setattr(rotation_slices, "CELLS_AT_ONCE", at_once)
     slices = RotationSlices(task, scene.polytopes, origin, cell)
     rng = np.random.default_rng(seed)
     U = np.asarray(task.uncertainty.position, dtype=float)

@@ -44,8 +44,12 @@ from pfplan.spec import Task
 #: pieces are kept within the workspace's translations widened by this many U (a box of a measured
 #: configuration up to 1.5 U outside the workspace reaches 2.5 U)
 BOUND = 3.0
-#: (box, slice) pairs whose candidate pieces :meth:`RotationSlices.labels` tests at once (bounds their memory)
-CHUNK = 2_000
+#: boxes per slice asked from which :meth:`RotationSlices.labels` tests slice by slice (below, by the piece index)
+BOXES_PER_SLICE = 32
+#: boxes tested against one slice at a time (bounds the (boxes, pieces) prefilter's memory)
+CELLS_AT_ONCE = 20_000
+#: (box, slice) pairs whose candidate pieces from the piece index are tested at once (bounds their memory)
+PAIRS_AT_ONCE = 2_000
 
 
 @dataclass
@@ -249,9 +253,11 @@ class RotationSlices:
         """(k, H) bool: whether the box ``Q[i] ± U`` meets each hypothesis (H: those met so far, in the
         order :attr:`keys` numbers them) in some lattice slice inside its rotations.
 
-        The pieces a box may meet in its slices are found at once for all boxes from the slices' bucket grid
-        (:class:`~pfplan.on_demand.piece_index.PieceIndex`, which loses none), and tested, in groups of at most
-        :data:`CHUNK` (box, slice) pairs, by the same comparisons as one slice at a time."""
+        Where the boxes are few for their slices (the executor's poses), the pieces a box may meet in its slices
+        are found at once for all boxes from the slices' bucket grid (:class:`~pfplan.on_demand.piece_index.
+        PieceIndex`, which loses none) and tested in groups of :data:`PAIRS_AT_ONCE` (box, slice) pairs; where
+        they are many (:data:`BOXES_PER_SLICE`: an exploration's wave), each slice's pieces are tested against
+        its boxes. Both make the same comparisons, pair by pair."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         ks, rows = self.slices_of(Q)
         if not len(ks):
@@ -260,15 +266,29 @@ class RotationSlices:
         for k in uniq:
             self.slice(tuple(k))
         out = np.zeros((len(Q), len(self.keys)), dtype=bool)
+        Ut = self.U[self.t]
+        T = Q[:, self.t]
+        if len(ks) >= BOXES_PER_SLICE * len(uniq):  # many boxes per slice (an exploration's wave): slice by slice
+            inv = np.ravel(inv)
+            for s, k in enumerate(uniq):
+                sl = self.slices[tuple(int(v) for v in k)]
+                cells = rows[inv == s]
+                for c0 in range(0, len(cells) if len(sl.hyp) else 0, CELLS_AT_ONCE):
+                    cs = cells[c0:c0 + CELLS_AT_ONCE]
+                    Tc = T[cs]
+                    near = np.all((Tc[:, None] + Ut >= sl.box_lo[None] - TOL)
+                                  & (Tc[:, None] - Ut <= sl.box_hi[None] + TOL), axis=2)
+                    ii, jj = np.nonzero(near)
+                    hit = boxes_meet(Tc[ii], Ut, sl.axes[jj], sl.lo[jj], sl.hi[jj])
+                    out[cs[ii[hit]], sl.hyp[jj[hit]]] = True
+            return out
         index = self._index()
         if not index.n:
             return out
         serials = np.array([index.serial[tuple(int(v) for v in k)] for k in uniq], dtype=np.int64)[np.ravel(inv)]
-        Ut = self.U[self.t]
-        T = Q[:, self.t]
         box_lo, box_hi, axes, lo, hi, hyp = (index.rows(name) for name in index.FIELDS)
-        for p0 in range(0, len(ks), CHUNK):
-            row, piece = index.pairs(serials[p0:p0 + CHUNK], rows[p0:p0 + CHUNK], T, Ut)
+        for p0 in range(0, len(ks), PAIRS_AT_ONCE):
+            row, piece = index.pairs(serials[p0:p0 + PAIRS_AT_ONCE], rows[p0:p0 + PAIRS_AT_ONCE], T, Ut)
             Tr = T[row]
             near = np.all((Tr + Ut >= box_lo[piece] - TOL) & (Tr - Ut <= box_hi[piece] + TOL), axis=1)
             piece, row = piece[near], row[near]
