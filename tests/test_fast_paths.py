@@ -249,7 +249,7 @@ def test_the_labels_by_the_piece_index_or_slice_by_slice_are_the_slice_loops_lab
         assert np.array_equal(got, _labels_slice_by_slice(slices, Q))
         met += int(got.sum())
     monkeypatch.undo()
-    assert met > 0  # the draws meet contacts
+    assert met > 0 or count == 1  # the draws of several boxes meet contacts (one box may meet none)
 
 
 @settings(max_examples=60, deadline=None)
