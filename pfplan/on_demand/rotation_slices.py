@@ -36,6 +36,7 @@ from pfplan.features import MOVING, BasicContact
 from pfplan.geometry import dof_scales
 from pfplan.kinematics import rot_rpy
 from pfplan.on_demand.minkowski import obstacle_facets
+from pfplan.on_demand.piece_index import PieceIndex
 from pfplan.on_demand.pieces import (TOL, axes_and_extents, boxes_meet, clip, clip_to_box, segment_on_plane,
                                      subtract)
 from pfplan.spec import Task
@@ -43,8 +44,12 @@ from pfplan.spec import Task
 #: pieces are kept within the workspace's translations widened by this many U (a box of a measured
 #: configuration up to 1.5 U outside the workspace reaches 2.5 U)
 BOUND = 3.0
-#: cells tested against one slice at a time (bounds the (cells, pieces) prefilter's memory)
-CHUNK = 20_000
+#: boxes per slice asked from which :meth:`RotationSlices.labels` tests slice by slice (below, by the piece index)
+BOXES_PER_SLICE = 32
+#: boxes tested against one slice at a time (bounds the (boxes, pieces) prefilter's memory)
+CELLS_AT_ONCE = 20_000
+#: (box, slice) pairs whose candidate pieces from the piece index are tested at once (bounds their memory)
+PAIRS_AT_ONCE = 2_000
 
 
 @dataclass
@@ -100,6 +105,13 @@ class RotationSlices:
         self.index: dict[tuple, int] = {}
         self.contacts: dict[tuple, BasicContact] = {}  #: contact key -> its constraint and normal
         self.slices_built = 0
+
+    def __getstate__(self) -> dict:
+        """Pickled without the pieces kept end to end (:meth:`_index`: the slices' own arrays again), which
+        :meth:`labels` builds again on first use."""
+        state = dict(self.__dict__)
+        state.pop("_pieces", None)
+        return state
 
     # ---------------------------------------------------------------- one slice
 
@@ -239,30 +251,59 @@ class RotationSlices:
 
     def labels(self, Q: np.ndarray) -> np.ndarray:
         """(k, H) bool: whether the box ``Q[i] ± U`` meets each hypothesis (H: those met so far, in the
-        order :attr:`keys` numbers them) in some lattice slice inside its rotations."""
+        order :attr:`keys` numbers them) in some lattice slice inside its rotations.
+
+        Where the boxes are few for their slices (the executor's poses), the pieces a box may meet in its slices
+        are found at once for all boxes from the slices' bucket grid (:class:`~pfplan.on_demand.piece_index.
+        PieceIndex`, which loses none) and tested in groups of :data:`PAIRS_AT_ONCE` (box, slice) pairs; where
+        they are many (:data:`BOXES_PER_SLICE`: an exploration's wave), each slice's pieces are tested against
+        its boxes. Both make the same comparisons, pair by pair."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         ks, rows = self.slices_of(Q)
-        uniq, inv = np.unique(ks, axis=0, return_inverse=True) if len(ks) else (ks, rows)
-        inv = np.ravel(inv)
+        if not len(ks):
+            return np.zeros((len(Q), len(self.keys)), dtype=bool)
+        uniq, inv = np.unique(ks, axis=0, return_inverse=True)
         for k in uniq:
             self.slice(tuple(k))
         out = np.zeros((len(Q), len(self.keys)), dtype=bool)
         Ut = self.U[self.t]
         T = Q[:, self.t]
-        for s, k in enumerate(uniq):
-            sl = self.slices[tuple(int(v) for v in k)]
-            if not len(sl.hyp):
-                continue
-            cells = rows[inv == s]
-            for c0 in range(0, len(cells), CHUNK):
-                cs = cells[c0:c0 + CHUNK]
-                Tc = T[cs]
-                near = np.all((Tc[:, None] + Ut >= sl.box_lo[None] - TOL) & (Tc[:, None] - Ut <= sl.box_hi[None] + TOL),
-                              axis=2)
-                ii, jj = np.nonzero(near)
-                hit = boxes_meet(Tc[ii], Ut, sl.axes[jj], sl.lo[jj], sl.hi[jj])
-                out[cs[ii[hit]], sl.hyp[jj[hit]]] = True
+        if len(ks) >= BOXES_PER_SLICE * len(uniq):  # many boxes per slice (an exploration's wave): slice by slice
+            inv = np.ravel(inv)
+            for s, k in enumerate(uniq):
+                sl = self.slices[tuple(int(v) for v in k)]
+                cells = rows[inv == s]
+                for c0 in range(0, len(cells) if len(sl.hyp) else 0, CELLS_AT_ONCE):
+                    cs = cells[c0:c0 + CELLS_AT_ONCE]
+                    Tc = T[cs]
+                    near = np.all((Tc[:, None] + Ut >= sl.box_lo[None] - TOL)
+                                  & (Tc[:, None] - Ut <= sl.box_hi[None] + TOL), axis=2)
+                    ii, jj = np.nonzero(near)
+                    hit = boxes_meet(Tc[ii], Ut, sl.axes[jj], sl.lo[jj], sl.hi[jj])
+                    out[cs[ii[hit]], sl.hyp[jj[hit]]] = True
+            return out
+        index = self._index()
+        if not index.n:
+            return out
+        serials = np.array([index.serial[tuple(int(v) for v in k)] for k in uniq], dtype=np.int64)[np.ravel(inv)]
+        box_lo, box_hi, axes, lo, hi, hyp = (index.rows(name) for name in index.FIELDS)
+        for p0 in range(0, len(ks), PAIRS_AT_ONCE):
+            row, piece = index.pairs(serials[p0:p0 + PAIRS_AT_ONCE], rows[p0:p0 + PAIRS_AT_ONCE], T, Ut)
+            Tr = T[row]
+            near = np.all((Tr + Ut >= box_lo[piece] - TOL) & (Tr - Ut <= box_hi[piece] + TOL), axis=1)
+            piece, row = piece[near], row[near]
+            hit = boxes_meet(T[row], Ut, axes[piece], lo[piece], hi[piece])
+            out[row[hit], hyp[piece[hit]]] = True
         return out
+
+    def _index(self) -> PieceIndex:
+        """The pieces of every slice built so far (extended as slices are built)."""
+        index = self.__dict__.get("_pieces")
+        if index is None:
+            index = self.__dict__["_pieces"] = PieceIndex(self.U[self.t], self.bound)
+        if len(index) < len(self.slices):
+            index.extend([(k, sl) for k, sl in self.slices.items() if k not in index.serial])
+        return index
 
     def witness(self, q_hat: np.ndarray, h: int) -> np.ndarray | None:
         """A configuration (6,) of hypothesis ``h`` in the box ``q_hat ± U`` on one of its lattice slices
@@ -277,3 +318,4 @@ class RotationSlices:
                 if len(piece):
                     return self.configuration(piece.mean(axis=0), sl.rotation)
         return None
+
