@@ -110,6 +110,26 @@ def plan_loops(transitions, central, order, noise) -> list[Loop]:
     return out
 
 
+def reversals(transitions, central: dict[str, np.ndarray]) -> list[tuple[str, str]]:
+    """The repetitive cycles of two states: pairs ``(a, b)``, ``a < b``, with a transition each
+    way whose central directions are more than 90 degrees apart (the commands send the part
+    back and forth, e.g. one state lifting off a rim and the other coming down onto it).
+
+    A strongly connected component counts its cycles as one finding; a change of the plan
+    inside a component that already is repetitive adds or removes such cycles unseen, so
+    the planner counts them too (:func:`pfplan.planner.plan`).
+
+    >>> up, down = np.array([0.0, 1.0]), np.array([0.0, -1.0])
+    >>> reversals([("a", "b"), ("b", "a"), ("b", "c")], {"a": up, "b": down, "c": up})
+    [('a', 'b')]
+    """
+    edges = set(transitions)
+    out = [(a, b) for a, b in edges
+           if a < b and (b, a) in edges and a in central and b in central
+           and float(central[a] @ central[b]) < PSEUDO_COS]
+    return sorted(out)
+
+
 def _path(g: nx.DiGraph, a: str, b: str, order: dict[str, int]) -> list[str]:
     """A shortest path from ``a`` to ``b``, ties broken by state order (deterministic)."""
     if a == b:

@@ -19,8 +19,10 @@
    loops where an alternative exists (DESIGN.md §5.5): it forbids, in one state of the
    offending pair, the directions that lead back into the component (else the set it
    chose) and plans again, keeping a change only when it leaves fewer repetitive loops
-   (fewer states in them), within ``MAX_REPAIRS`` re-plans; those it cannot avoid are
-   reported with the reason.
+   (fewer states in them) and no more repetitive cycles of two states
+   (:func:`pfplan.loops.reversals`: a change inside a component that is repetitive already
+   can shrink it by adding one, the new command sending the part straight back), within
+   ``MAX_REPAIRS`` re-plans; those it cannot avoid are reported with the reason.
 6. **Common operator**: the intersection of all sets, when it is not empty.
 
 The planner sees a task's PF-states only through :class:`~pfplan.state_space.StateSpace`
@@ -34,7 +36,7 @@ import numpy as np
 
 from pfplan.errors import NoPlanError
 from pfplan.goals import describe
-from pfplan.loops import Loop, plan_loops, noise_edges, ways_into, with_forbidden
+from pfplan.loops import Loop, plan_loops, noise_edges, reversals, ways_into, with_forbidden
 from pfplan.goal_distance import Depths, adjacency, feasible_edges, goal_directions, shortest_to, steps_to_goal, strong_steps
 from pfplan.operator_choice import Ranking, choose, step_mask
 from pfplan.solution import Operator, Solution
@@ -146,7 +148,7 @@ def plan(space: StateSpace, initial: list[str] | None = None,
                     new = _plan_once(_Forbidding(space, trial), initial, goalward, memo)
                 except NoPlanError:
                     continue
-                if _badness(new) < _badness(sol):
+                if _badness(new) < _badness(sol) and _reversal_count(new) <= _reversal_count(sol):
                     better = (trial, new)
                     break
             if better is not None:
@@ -165,6 +167,11 @@ def plan(space: StateSpace, initial: list[str] | None = None,
 def _badness(sol: Solution) -> tuple[int, int]:
     rep = [lp for lp in sol.loops if lp.kind == "repetitive"]
     return len(rep), sum(len(lp.component) for lp in rep)
+
+
+def _reversal_count(sol: Solution) -> int:
+    """The repetitive cycles of two states of ``sol`` (:func:`pfplan.loops.reversals`)."""
+    return len(reversals(sol.transitions, {s: op.central for s, op in sol.operators.items()}))
 
 
 def _repairs(space: StateSpace, sol: Solution, lp: Loop):
