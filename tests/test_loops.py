@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from pfplan.loops import find_loops, noise_edges
+from pfplan.loops import find_loops, noise_edges, reversals
 from pfplan.pipeline import solve
 
 
@@ -62,6 +62,32 @@ def test_loop_findings_agree_with_enumerating_every_cycle(graph):
         if lp.kind == "repetitive":  # through two states that command opposite motions
             C = np.stack([central[s] for s in lp.states])
             assert np.min(C @ C.T) < 0
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.integers(2, 7).flatmap(lambda n: st.tuples(
+    st.just(n),
+    st.sets(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=3 * n),
+    st.lists(st.sampled_from([0.0, 45.0, 80.0, 100.0, 180.0, 270.0]), min_size=n, max_size=n))))
+def test_the_two_state_reversals_are_the_repetitive_cycles_of_two_states(graph):
+    """Each pair :func:`reversals` gives is a cycle of two states whose commands are more than 90 degrees
+    apart, inside a component :func:`find_loops` calls repetitive; every such cycle of the graph is given,
+    once, whichever way round."""
+    n, edges, angles = graph
+    names = [f"s{k}" for k in range(n)]
+    edges = [(names[a], names[b]) for a, b in edges]
+    central = {names[k]: _unit(a) for k, a in enumerate(angles)}
+    found = reversals(edges, central)
+    kinds = {s: lp.kind for lp in find_loops(edges, central, {s: k for k, s in enumerate(names)})
+             for s in lp.component}
+    es = set(edges)
+    for a, b in found:
+        assert a < b and (a, b) in es and (b, a) in es
+        assert central[a] @ central[b] < 0
+        assert kinds[a] == kinds[b] == "repetitive"
+    every = {frozenset((a, b)) for a, b in es if a != b and (b, a) in es
+             and np.degrees(np.arccos(np.clip(central[a] @ central[b], -1, 1))) > 90.0 + 1e-6}
+    assert {frozenset(p) for p in found} == every and len(found) == len(every)
 
 
 def test_a_part_at_rest_by_a_frontier_links_the_states_on_both_sides(corner):

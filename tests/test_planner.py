@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -10,6 +11,7 @@ from conftest import ROOT, analysis
 from pfplan.pipeline import solve
 from pfplan.plan_io import dumps, plan_document
 from pfplan.goal_distance import goal_directions
+from pfplan.loops import reversals
 from pfplan.planner import plan
 from pfplan.solution import soundness
 
@@ -101,6 +103,33 @@ def test_the_chamfered_slot_plan_has_no_opposite_commands_above_the_slot():
     for s in free:  # every free-space state over the slot commands within 90 degrees of down
         if s in new.operators and s in above:
             assert new.operators[s].central[1] < 0, s
+
+
+def _reversals(sol):
+    return reversals(sol.transitions, {s: op.central for s, op in sol.operators.items()})
+
+
+def test_the_loop_repairs_add_no_repetitive_cycle_of_two_states(shipped):
+    """A repair of a repetitive loop is kept only when it leaves no more two-state cycles of opposite
+    commands than the plan had (DESIGN.md §5.5: fewer repetitive loops, not a smaller component that
+    holds more of them); the first pass is the plan without repairs."""
+    first = plan(shipped.space, avoid_loops=False)
+    final = plan(shipped.space)
+    assert len(_reversals(final)) <= len(_reversals(first))
+
+
+@pytest.mark.slow
+def test_the_six_dof_peg_does_not_lift_off_the_rim_it_came_down_on():
+    """tasks/peg_hole_6dof.yaml: free space (``OO``) can only come down (-z: every other direction
+    leaves the workspace); the repair that shrank the plan's one repetitive component by forbidding
+    ``cdO``'s set (the peg measured over the west and south rims) gave it +z, straight back up to ``OO``,
+    and 16 two-state cycles more than the plan without repairs. Analysis about 3 min."""
+    an = analysis(str(ROOT / "tasks" / "peg_hole_6dof.yaml"))
+    first = plan(an.space, avoid_loops=False)
+    final = plan(an.space)
+    assert soundness(an.space, final) == []
+    assert len(_reversals(final)) <= len(_reversals(first))
+    assert ("OO", "cdO") not in _reversals(final)
 
 
 def test_where_progress_is_guaranteed_every_transition_gets_closer_to_the_goal():
