@@ -118,6 +118,48 @@ def test_the_loop_repairs_add_no_repetitive_cycle_of_two_states(shipped):
     assert len(_reversals(final)) <= len(_reversals(first))
 
 
+def _fake_solution(transitions, angles):
+    from pfplan.loops import find_loops
+    from pfplan.solution import Operator, Solution
+
+    central = {s: np.array([np.cos(np.radians(a)), np.sin(np.radians(a))]) for s, a in angles.items()}
+    ops = {s: Operator(mask=np.ones(4, bool), central=c, margin=0.1) for s, c in central.items()}
+    order = {s: k for k, s in enumerate(sorted(angles))}
+    return Solution(initial=["s0"], states=sorted(angles), transitions=sorted(transitions), operators=ops,
+                    loops=find_loops(transitions, central, order), common=None)
+
+
+class _NoSuccessors:
+    """Just what :func:`pfplan.planner.plan` asks of a space when its passes are given."""
+
+    dirs = range(4)
+
+    def goal_states(self):
+        return {"g"}
+
+    def successors(self, name):
+        return {}
+
+
+def test_a_repair_that_shrinks_a_component_by_adding_a_two_state_reversal_is_not_kept(monkeypatch):
+    """The first pass leaves a repetitive cycle of four states (up, right, down, left); a repair that
+    leaves three states in the component is kept when they turn one way round (up, right, down), and not
+    when two of them send the part back and forth (up and down, each the other's successor)."""
+    import pfplan.planner as planner
+
+    first = _fake_solution([("s0", "s1"), ("s1", "s2"), ("s2", "s3"), ("s3", "s0")],
+                           {"s0": 90, "s1": 0, "s2": 270, "s3": 180})
+    round_ = _fake_solution([("s0", "s1"), ("s1", "s2"), ("s2", "s0")], {"s0": 90, "s1": 0, "s2": 270})
+    back_and_forth = _fake_solution([("s0", "s1"), ("s1", "s0"), ("s1", "s2"), ("s2", "s0")],
+                                    {"s0": 90, "s1": 270, "s2": 0})
+    assert [lp.kind for lp in first.loops + round_.loops + back_and_forth.loops] == ["repetitive"] * 3
+    for repaired, kept in ((round_, True), (back_and_forth, False)):
+        passes = iter([first] + [repaired] * planner.MAX_REPAIRS)
+        monkeypatch.setattr(planner, "_plan_once", lambda *args, passes=passes: next(passes))
+        out = planner.plan(_NoSuccessors(), goal_ward=False)
+        assert (out is repaired) == kept and (out is first) == (not kept)
+
+
 @pytest.mark.slow
 def test_the_six_dof_peg_does_not_lift_off_the_rim_it_came_down_on():
     """tasks/peg_hole_6dof.yaml: free space (``OO``) can only come down (-z: every other direction
