@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from pfplan.fcl_scene import Scene
@@ -82,11 +82,19 @@ def test_a_face_of_nearly_parallel_edges_at_a_turn_of_1e_10_is_a_basic_contact(p
                                        np.r_[f.polygon.mean(axis=0), rot])
 
 
+#: how far a face's centre may lie inside the parts (m): a face of merged nearly coplanar facets
+#: (minkowski.obstacle_facets) has the corners of all of them, up to about 1e-7 m off its support plane;
+#: at turns of 1e-6 rad the centres were measured up to 1.1e-8 m inside (40 draws, 2026-12-24), where 1e-9
+#: failed a hypothesis draw of (0, 0, 1e-6) on main
+PLANE_TOL = 1e-7
+
+
 @settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@example(rot=(0.0, 0.0, 1e-6))
 @given(rotations)
 def test_fcl_agrees_that_a_face_touches(peg, rot):
-    """At each face's centre (off the other parts' C-obstacles by eps): no penetration; eps inside
-    collides with its part; eps outside is free of every part."""
+    """At each face's centre (off the other parts' C-obstacles by eps): no penetration beyond ``PLANE_TOL``;
+    eps inside collides with its part; eps outside is free of every part."""
     task, scene, *_ = peg
     mov = scene.polytope(MOVING)
     R = rot_rpy(*rot)
@@ -99,7 +107,7 @@ def test_fcl_agrees_that_a_face_touches(peg, rot):
                 for p in range(len(task.environment)) if p != f.part):
             continue  # far out, or on or in another part's C-obstacle
         q = np.r_[c, rot]
-        assert np.max(scene.penetration_many(q[None])) < 1e-9
+        assert np.max(scene.penetration_many(q[None])) < PLANE_TOL
         assert scene.colliding_many(np.r_[c - eps * f.normal, rot][None], f.part)[0]
         assert not scene.colliding_many(np.r_[c + eps * f.normal, rot][None])[0]
         checked += 1
