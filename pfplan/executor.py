@@ -65,6 +65,7 @@ from pfplan.loops import ways_into, with_forbidden
 from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import ControlSpecs, HybridSpec, ModeSpec
+from pfplan import rotating_hybrid
 from pfplan.run_operators import Operators
 from pfplan.six_dof_hybrid import hybrid_spec
 from pfplan.six_dof_turns import is_six_dof
@@ -130,6 +131,9 @@ class Executor:
         #: six dofs in hybrid: the plan's hybrid specs force-control every dof, so the run's are built here
         #: (:mod:`pfplan.six_dof_hybrid`)
         self._six_dof_hybrid = mode == "hybrid" and is_six_dof(an)
+        #: a rotating task of fewer dofs in hybrid: the plan's specs rescale the turn and press it through
+        #: contacts, so the run's are built here too (:mod:`pfplan.rotating_hybrid`)
+        self._rotating_hybrid = mode == "hybrid" and not self._six_dof_hybrid and rotating_hybrid.applies(an)
         self._hybrid_specs: dict[tuple, HybridSpec] = {}
         #: six dofs: a goal state presses onto the goal parts before a claim (hybrid too, since 2026-12-24)
         #: (:mod:`pfplan.goal_claim`); the time that press began (None: not pressing)
@@ -177,7 +181,7 @@ class Executor:
         guarded = self._turn_guard.command(name, d, q_hat)
         if guarded is not None:
             d = guarded[0]
-        if self._six_dof_hybrid:
+        if self._six_dof_hybrid or self._rotating_hybrid:
             return Decision(name, self._hybrid_spec(name, d, self._turns_past_range(q_hat)), d)
         spec = (self.ops.specs[name] if guarded is None else guarded[1]).of(self.mode)
         return Decision(name, spec, d)
@@ -214,13 +218,16 @@ class Executor:
         return Decision(name, specs.of(self.mode), d)
 
     def _hybrid_spec(self, name: str, d: np.ndarray, held: tuple = ()) -> HybridSpec:
-        """Six dofs, hybrid: the run-time spec of :func:`pfplan.six_dof_hybrid.hybrid_spec` (force along the
-        state's parts' normals, the motion yielding to the reading but along ``held``), found once per state,
-        direction and held dofs."""
+        """Hybrid, six dofs: the run-time spec of :func:`pfplan.six_dof_hybrid.hybrid_spec` (force along the
+        state's parts' normals, the motion yielding to the reading but along ``held``); a rotating task of
+        fewer dofs: :func:`pfplan.rotating_hybrid.hybrid_spec` (the plan's rows without their turns, the
+        translation rescaled, the planned turn yielding to the torques but along ``held``); found once per
+        state, direction and held dofs."""
         key = (name, d.tobytes(), held)
         spec = self._hybrid_specs.get(key)
         if spec is None:
-            spec = self._hybrid_specs[key] = hybrid_spec(self.an, name, d, held)
+            build = hybrid_spec if self._six_dof_hybrid else rotating_hybrid.hybrid_spec
+            spec = self._hybrid_specs[key] = build(self.an, name, d, held)
         return spec
 
     def _turns_past_range(self, q_hat: np.ndarray) -> tuple:
