@@ -14,7 +14,12 @@ from pfplan.pfstates import Partition, PFState
 
 
 def force_basis(part: Partition, s: PFState) -> np.ndarray:
-    """Orthonormal basis (k, n) of the normals a force state is sure to press on.
+    """Orthonormal basis (k, n) of the normals a force state is sure to press on (:func:`force_normals`)."""
+    return orthonormal_basis(force_normals(part, s), part.task.n)
+
+
+def force_normals(part: Partition, s: PFState) -> np.ndarray:
+    """The generalized normals (k, n; unit, scaled, in surface order) a force state is sure to press on.
 
     These are the normals of its single-surface hypotheses (the upper-case letters of its
     name), or, when it has none, those of the surfaces every one of its formations has (else,
@@ -39,7 +44,7 @@ def force_basis(part: Partition, s: PFState) -> np.ndarray:
     singles = {k for h in s.hypotheses if len(cs.hypotheses[h].surfaces) == 1 for k in cs.hypotheses[h].surfaces}
     common = set.intersection(*(set(cs.hypotheses[h].surfaces) for h in s.hypotheses)) if s.hypotheses else set()
     surf = sorted(singles or common or set(normal))
-    return orthonormal_basis([normal[k] for k in surf], part.task.n)
+    return np.array([normal[k] for k in surf]).reshape(-1, part.task.n)
 
 
 def specs_for(part: Partition, s: PFState, central: np.ndarray) -> dict:

@@ -26,7 +26,8 @@ controller commands. At every decision it
    c/mu wedges, or pressed at the bottom turns further than the rigid parts allow and no
    state holds it; in six dofs the range is the rotation slices' and a turn outside it is always turned back, a
    zero planned turn included; and hybrid specs are built at run time, force along the parts a state surely presses:
-   :mod:`pfplan.six_dof_hybrid`); in a state outside SOLGraph replans from it (``replan failed`` when no
+   :mod:`pfplan.six_dof_hybrid`; with a rotational dof in fewer dofs too, the plan's rows without their turns, the
+   planned turn not rescaled and yielding to the torques: :mod:`pfplan.rotating_hybrid`); in a state outside SOLGraph replans from it (``replan failed`` when no
    plan exists from there);
 3. watches for loops (DESIGN.md §5.5): when a state is entered more than the task's
    ``control.loop_limit`` times, the states entered since its previous entry are a loop

@@ -19,8 +19,10 @@ no progress creep: on peg_hole_3dof ``fgFG``, pressed on both walls of the hole,
 the basis, and unscaled it commanded almost nothing while ``F_d`` pushed the peg up the walls out of the
 workspace (hybrid 23 of 30). So here (:func:`hybrid_motion`):
 
-- the rows are the plan's basis vectors' translational parts (their torque left out), made orthonormal
-  again: the force loop regulates forces, and the turn follows the direction alone;
+- the rows are the translational parts of the normals the plan's basis is made of (their torque left
+  out), made orthonormal, a row within the force-direction uncertainty ``U_phi`` of the earlier ones dropped (the sensor
+  cannot tell a force along it from theirs): the force loop regulates forces, and the turn follows the
+  direction alone;
 - the translational remainder (off those rows) is rescaled to the direction's translational share, so a
   press keeps moving along what is left at the planned speed (``fgFG`` goes down the hole as on main), and
   the turn is the planned one, never scaled up: the commanded velocity's norm is the speed, its turn at
@@ -38,7 +40,7 @@ from __future__ import annotations
 import numpy as np
 
 from pfplan.bases import orthonormal_basis
-from pfplan.control_specs import force_basis
+from pfplan.control_specs import force_normals
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import AccommodatingHybridSpec
 
@@ -52,17 +54,22 @@ def applies(an: Analysis) -> bool:
     return RUN_TIME_HYBRID and an.task.n < 6 and any(an.task.rotational)
 
 
-def hybrid_motion(rows: np.ndarray, direction: np.ndarray, rotational) -> tuple[np.ndarray, np.ndarray]:
+def hybrid_motion(rows: np.ndarray, direction: np.ndarray, rotational,
+                  apart: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """``(basis, velocity)`` of moving along the unit ``direction`` (n,) against force rows ``rows`` (k, n)
     (scaled coordinates; ``rotational`` the mask of the turning dofs): the basis is the rows' translational
-    parts made orthonormal (rows with none are dropped), the velocity (unit speed) the direction's
-    translational part off that basis rescaled to the direction's translational norm plus the direction's
-    turn as it is; only the turn when no translation is left (module docstring)."""
+    parts made orthonormal, a row whose translational part lies within ``apart`` (rad) of the earlier rows'
+    span dropped (two contacts on one wall, their normals' forces 1.3 degrees apart, would give a row
+    across the wall that no contact pushes: peg_hole_3dof's ``fgFG`` crept up the hole along it at
+    ``k_f F_d``); the velocity (unit speed) is the direction's translational part off that basis rescaled
+    to the direction's translational norm plus the direction's turn as it is; only the turn when no
+    translation is left (module docstring)."""
     d = np.asarray(direction, dtype=float)
     rot = np.asarray(rotational, dtype=bool)
     n = len(d)
     flat = np.where(rot, 0.0, np.asarray(rows, dtype=float).reshape(-1, n))
-    B = orthonormal_basis([r for r in flat if np.linalg.norm(r) > 1e-9], n)
+    units = [r / np.linalg.norm(r) for r in flat if np.linalg.norm(r) > 1e-9]
+    B = orthonormal_basis(units, n, tol=max(float(np.sin(apart)), 1e-6))
     d_T = np.where(rot, 0.0, d)
     rest = d_T - (B.T @ (B @ d_T) if len(B) else 0.0)
     size = float(np.linalg.norm(rest))
@@ -74,12 +81,13 @@ def hybrid_motion(rows: np.ndarray, direction: np.ndarray, rotational) -> tuple[
 
 def hybrid_spec(an: Analysis, name: str, direction: np.ndarray, held: tuple = ()) -> AccommodatingHybridSpec:
     """The run-time hybrid spec of moving along ``direction`` (scaled, unit) in PF-state ``name``:
-    :func:`hybrid_motion` on the plan's force basis (:func:`pfplan.control_specs.force_basis`), the turns
+    :func:`hybrid_motion` on the normals the plan's force basis is made of
+    (:func:`pfplan.control_specs.force_normals`; rows within ``U_phi`` of the earlier ones dropped), the turns
     yielding to the reading by the task's admittance but along ``held`` (rotational dofs measured past the
     goal's turn range), the translations never."""
     c, part = an.task.control, an.partition
     rot = np.asarray(an.task.rotational, dtype=bool)
-    B, v = hybrid_motion(force_basis(part, part.state(name)), direction, rot)
+    B, v = hybrid_motion(force_normals(part, part.state(name)), direction, rot, an.task.uncertainty.force_angle)
     stiff = tuple(int(i) for i in np.flatnonzero(~rot)) + tuple(int(i) for i in held)
     return AccommodatingHybridSpec(force_basis=tuple(tuple(float(x) for x in b) for b in B), force=float(c.force),
                                    velocity_direction=tuple(float(x) for x in v), speed=float(c.speed),

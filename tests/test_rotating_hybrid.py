@@ -60,17 +60,37 @@ def test_a_press_on_both_walls_keeps_moving_down_at_the_planned_translational_sp
     assert v[2] == pytest.approx(d[2]) and v[0] == 0.0
 
 
+def test_two_contacts_on_one_wall_give_one_row_not_a_row_across_the_wall():
+    """peg_hole_3dof's ``fgFG`` as planned: a corner and a face on the shoulder wall, their normals
+    (-0.972, 0.023, 0.233) and (-1, 0, 0). Their translational parts are 1.3 degrees apart, and Gram-Schmidt
+    made a second row along y that no contact pushes (``F_d`` along it moved the peg up the hole at
+    ``k_f F_d``, 4 mm/s, out of the workspace: 24 of 100 hybrid trials); within U_phi = 0.15 rad of the
+    first, the second row is dropped and the press goes down the wall at the translational share."""
+    normals = [[-0.972, 0.023, 0.233], [-1.0, 0.0, 0.0]]
+    d = np.array([0.535, -0.774, -0.338])
+    B, _ = hybrid_motion(normals, d, TURN)
+    assert len(B) == 2  # without the tolerance: a row across the wall
+    B, v = hybrid_motion(normals, d, TURN, apart=0.15)
+    assert len(B) == 1 and B[0] @ _unit([-1.0, 0.023, 0.0]) == pytest.approx(1.0)
+    assert v[1] < -0.9 and v[2] == pytest.approx(d[2])
+
+
 unit3 = st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3).filter(lambda v: np.linalg.norm(v) > 0.1)
 
 
 @settings(max_examples=300, deadline=None)
-@given(rows=st.lists(unit3, min_size=0, max_size=3), d=unit3, which=st.integers(0, 2))
-def test_the_motion_never_turns_faster_than_planned_and_keeps_the_translational_speed(rows, d, which):
+@given(rows=st.lists(unit3, min_size=0, max_size=3), d=unit3, which=st.integers(0, 2), apart=st.floats(0.0, 0.3))
+def test_the_motion_never_turns_faster_than_planned_and_keeps_the_translational_speed(rows, d, which, apart):
     rot = tuple(i == which for i in range(3))
     d = _unit(d)
-    B, v = hybrid_motion(np.array(rows).reshape(-1, 3), d, rot)
+    B, v = hybrid_motion(np.array(rows).reshape(-1, 3), d, rot, apart)
     assert np.allclose(B[:, which], 0.0)  # the rows' turns left out
     assert np.allclose(B @ B.T, np.eye(len(B)), atol=1e-9)
+    for r in rows:  # every row's translational part is within ``apart`` of the basis (dropped or kept)
+        t = np.where(rot, 0.0, r)
+        if np.linalg.norm(t) > 1e-9:
+            t = t / np.linalg.norm(t)
+            assert np.linalg.norm(t - B.T @ (B @ t)) <= max(np.sin(apart), 1e-6) + 1e-9
     assert np.allclose(B @ v, 0.0, atol=1e-9)  # the motion lies off the force rows
     assert v[which] == pytest.approx(d[which], abs=1e-12)  # the planned turn, never rescaled
     assert np.linalg.norm(v) <= 1.0 + 1e-9
