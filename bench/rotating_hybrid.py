@@ -130,7 +130,13 @@ def main(argv=None) -> int:
 
         docs = rotating_family(args.seed, args.rz, args.ry)
         if args.only:
-            docs = [d for d in docs if d["name"] in args.only.split(",")]
+            wanted = args.only.split(",")
+            unknown = [n for n in wanted if n not in {d["name"] for d in docs}]
+            if unknown:
+                print(f"--only: {', '.join(unknown)} not in rotating_family({args.seed}, {args.rz}, {args.ry}); "
+                      f"expected names from {', '.join(d['name'] for d in docs)}", file=sys.stderr)
+                return 2
+            docs = [d for d in docs if d["name"] in wanted]
         paths = []
         for d in docs:
             p = folder / f"{d['name']}.yaml"
