@@ -40,16 +40,24 @@ def _brute_force_loops(edges, central):
     return out
 
 
-@settings(max_examples=60, deadline=None, derandomize=True)
-@given(st.integers(2, 7).flatmap(lambda n: st.tuples(
+#: graphs of 2-7 states: (n, edges as index pairs, each state's command as an angle in degrees)
+small_graphs = st.integers(2, 7).flatmap(lambda n: st.tuples(
     st.just(n),
     st.sets(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=3 * n),
-    st.lists(st.sampled_from([0.0, 45.0, 80.0, 100.0, 180.0, 270.0]), min_size=n, max_size=n))))
-def test_loop_findings_agree_with_enumerating_every_cycle(graph):
+    st.lists(st.sampled_from([0.0, 45.0, 80.0, 100.0, 180.0, 270.0]), min_size=n, max_size=n)))
+
+
+def _named(graph):
+    """A drawn graph as state names, edges by name and each state's unit command."""
     n, edges, angles = graph
     names = [f"s{k}" for k in range(n)]
-    edges = [(names[a], names[b]) for a, b in edges]
-    central = {names[k]: _unit(a) for k, a in enumerate(angles)}
+    return names, [(names[a], names[b]) for a, b in edges], {names[k]: _unit(a) for k, a in enumerate(angles)}
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(small_graphs)
+def test_loop_findings_agree_with_enumerating_every_cycle(graph):
+    names, edges, central = _named(graph)
     order = {s: k for k, s in enumerate(names)}
     found = find_loops(edges, central, order)
     assert {frozenset(lp.component): lp.kind for lp in found} == _brute_force_loops(edges, central)
@@ -65,18 +73,12 @@ def test_loop_findings_agree_with_enumerating_every_cycle(graph):
 
 
 @settings(max_examples=60, deadline=None, derandomize=True)
-@given(st.integers(2, 7).flatmap(lambda n: st.tuples(
-    st.just(n),
-    st.sets(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=3 * n),
-    st.lists(st.sampled_from([0.0, 45.0, 80.0, 100.0, 180.0, 270.0]), min_size=n, max_size=n))))
+@given(small_graphs)
 def test_the_two_state_reversals_are_the_repetitive_cycles_of_two_states(graph):
     """Each pair :func:`reversals` gives is a cycle of two states whose commands are more than 90 degrees
     apart, inside a component :func:`find_loops` calls repetitive; every such cycle of the graph is given,
     once, whichever way round."""
-    n, edges, angles = graph
-    names = [f"s{k}" for k in range(n)]
-    edges = [(names[a], names[b]) for a, b in edges]
-    central = {names[k]: _unit(a) for k, a in enumerate(angles)}
+    names, edges, central = _named(graph)
     found = reversals(edges, central)
     kinds = {s: lp.kind for lp in find_loops(edges, central, {s: k for k, s in enumerate(names)})
              for s in lp.component}
