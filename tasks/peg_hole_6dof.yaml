@@ -7,9 +7,9 @@
 # axis; friction 0.3 (steel on steel, dry). The peg starts 2 mm above the hole's mouth. Goal: the
 # peg on the floor of the hole (its tip at z = -0.010), at least 8 mm in (the floor is reachable only
 # inside the hole, so touching it implies the depth). Planned in six dofs on demand
-# (pfplan/on_demand/six_dof.py, the region by six_dof_goals.py): a sound plan of 1,026 PF-states; in
-# Drake it reaches the goal in 97/100 damping, 98/100 stiffness and 91/100 hybrid trials of seed 1
-# (BENCHMARKS.md, "The six-dof tasks, 100 trials a mode on main after this stop's merges").
+# (pfplan/on_demand/six_dof.py, the region by six_dof_goals.py): a sound plan of 1,013 PF-states; in
+# Drake it reaches the goal in 96/100 damping, 98/100 stiffness and 94/100 hybrid trials of seed 1
+# (BENCHMARKS.md, "The rim loop OO <-> cdO", 2026-12-24).
 name: peg-hole-6dof
 summary: 12 mm square peg into a 12.3 mm chamfered square hole, pose known to +-1 mm and +-1 deg, six dofs, friction 0.3
 dofs: [x, y, z, rx, ry, rz]
