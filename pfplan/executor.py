@@ -27,8 +27,8 @@ controller commands. At every decision it
    state holds it; in six dofs the range is the rotation slices' and a turn outside it is always turned back, a
    zero planned turn included; and hybrid specs are built at run time, force along the parts a state surely presses:
    :mod:`pfplan.six_dof_hybrid`; with a rotational dof in fewer dofs too, the plan's rows without their turns, the
-   planned turn not rescaled and yielding to the torques: :mod:`pfplan.rotating_hybrid`); in a state outside SOLGraph replans from it (``replan failed`` when no
-   plan exists from there);
+   planned turn not rescaled and yielding to the torques: :mod:`pfplan.rotating_hybrid`); in a state outside
+   SOLGraph replans from it (``replan failed`` when no plan exists from there);
 3. watches for loops (DESIGN.md §5.5): when a state is entered more than the task's
    ``control.loop_limit`` times, the states entered since its previous entry are a loop
    met at run time; it re-plans from there with every direction that may lead from one
@@ -134,7 +134,7 @@ class Executor:
         self._six_dof_hybrid = mode == "hybrid" and is_six_dof(an)
         #: a rotating task of fewer dofs in hybrid: the plan's specs rescale the turn and press it through
         #: contacts, so the run's are built here too (:mod:`pfplan.rotating_hybrid`)
-        self._rotating_hybrid = mode == "hybrid" and not self._six_dof_hybrid and rotating_hybrid.applies(an)
+        self._rotating_hybrid = mode == "hybrid" and rotating_hybrid.applies(an)  # fewer than six dofs
         self._hybrid_specs: dict[tuple, HybridSpec] = {}
         #: six dofs: a goal state presses onto the goal parts before a claim (hybrid too, since 2026-12-24)
         #: (:mod:`pfplan.goal_claim`); the time that press began (None: not pressing)

@@ -60,11 +60,20 @@ class HybridSpec:
 
 @dataclass(frozen=True)
 class AccommodatingHybridSpec(HybridSpec):
-    """A run-time hybrid spec (six dofs, :mod:`pfplan.six_dof_hybrid`) whose motion subspace also yields to
-    the reading: ``v += admittance * P⊥ f̂`` off ``force_basis``. Never written to a plan file."""
+    """A run-time hybrid spec (six dofs, :mod:`pfplan.six_dof_hybrid`; rotating tasks of fewer dofs,
+    :mod:`pfplan.rotating_hybrid`) whose motion subspace also yields to the reading: ``v += admittance * P⊥ f̂``
+    off ``force_basis``. Never written to a plan file."""
 
     admittance: float = 0.0  #: m/s/N along the motion subspace (the damping law's A)
     held: tuple[int, ...] = ()  #: dofs that do not yield (turns measured past the goal's turn range)
+
+    @classmethod
+    def of_motion(cls, basis: np.ndarray, velocity: np.ndarray, control, held=()) -> "AccommodatingHybridSpec":
+        """The spec of force rows ``basis`` (k, n) and velocity direction ``velocity`` (n,) with the task's
+        ``control`` (its force, speed and admittance), not yielding along ``held``."""
+        return cls(force_basis=tuple(tuple(float(x) for x in b) for b in basis), force=float(control.force),
+                   velocity_direction=tuple(float(x) for x in velocity), speed=float(control.speed),
+                   admittance=float(control.admittance), held=tuple(int(i) for i in held))
 
 
 ModeSpec = DampingSpec | StiffnessSpec | HybridSpec

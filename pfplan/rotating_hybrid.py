@@ -89,6 +89,4 @@ def hybrid_spec(an: Analysis, name: str, direction: np.ndarray, held: tuple = ()
     rot = np.asarray(an.task.rotational, dtype=bool)
     B, v = hybrid_motion(force_normals(part, part.state(name)), direction, rot, an.task.uncertainty.force_angle)
     stiff = tuple(int(i) for i in np.flatnonzero(~rot)) + tuple(int(i) for i in held)
-    return AccommodatingHybridSpec(force_basis=tuple(tuple(float(x) for x in b) for b in B), force=float(c.force),
-                                   velocity_direction=tuple(float(x) for x in v), speed=float(c.speed),
-                                   admittance=float(c.admittance), held=tuple(sorted(set(stiff))))
+    return AccommodatingHybridSpec.of_motion(B, v, c, sorted(set(stiff)))

@@ -90,6 +90,4 @@ def hybrid_spec(an: Analysis, name: str, direction: np.ndarray, held: tuple = ()
     d = np.asarray(direction, dtype=float)
     B = orthonormal_basis(part_normals(an, name), an.task.n)
     v = d - (B.T @ (B @ d) if len(B) else 0.0)
-    return AccommodatingHybridSpec(force_basis=tuple(tuple(float(x) for x in b) for b in B), force=float(c.force),
-                                   velocity_direction=tuple(float(x) for x in v), speed=float(c.speed),
-                                   admittance=float(c.admittance), held=tuple(int(i) for i in held))
+    return AccommodatingHybridSpec.of_motion(B, v, c, held)

@@ -318,4 +318,3 @@ class RotationSlices:
                 if len(piece):
                     return self.configuration(piece.mean(axis=0), sl.rotation)
         return None
-
