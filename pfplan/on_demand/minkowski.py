@@ -70,14 +70,16 @@ _SAME_FACE = 1.0 - 1e-12
 _NEAR_SAME = 1e-9
 
 
-def _parallel_rows(n: np.ndarray, seen: np.ndarray) -> np.ndarray:
-    """The rows ``m`` of ``seen`` (k, 3) with ``float(n @ m) > _SAME_FACE`` (indices): all rows in one product,
-    whose last bits may differ from the one-by-one products; where one lies within :data:`_NEAR_SAME` of the
-    threshold they are taken one by one, so the answer is the same."""
-    dots = seen @ n
-    if (np.abs(dots - _SAME_FACE) <= _NEAR_SAME).any():
-        return np.array([j for j, m in enumerate(seen) if float(n @ m) > _SAME_FACE], dtype=int)
-    return np.flatnonzero(dots > _SAME_FACE)
+def _parallel_pairs(normals: np.ndarray) -> np.ndarray:
+    """The pairs ``(i, j)``, ``j < i``, of unit normals (f, 3) with ``float(normals[i] @ normals[j]) > _SAME_FACE``
+    ((pairs, 2) indices): all dot products in one product, whose last bits may differ from the one-by-one
+    products; those within :data:`_NEAR_SAME` of the threshold are taken one by one (only they can be decided
+    otherwise), so the answer is the same."""
+    dots = normals @ normals.T
+    above = dots > _SAME_FACE
+    for i, j in zip(*np.nonzero(np.abs(dots - _SAME_FACE) <= _NEAR_SAME)):
+        above[i, j] = float(normals[i] @ normals[j]) > _SAME_FACE
+    return np.argwhere(np.tril(above, -1))
 
 
 def _faces(hull: ConvexHull) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -89,18 +91,24 @@ def _faces(hull: ConvexHull) -> tuple[np.ndarray, list[np.ndarray]]:
     facet joining only the first face with a facet parallel to it, a 1e-6 rad turn about y split the peg's
     wall's underside, three facets 1.0e-12 apart in their normals' dot product, into overlapping faces.)
     """
-    group = np.empty(len(hull.equations), dtype=int)  # each facet's group, relabelled on joins
     normals = np.empty((len(hull.equations), 3))
     for i, eq in enumerate(hull.equations):
-        n = eq[:3] / norm(eq[:3])
-        linked = _parallel_rows(n, normals[:i])
-        if len(linked):
-            first = int(group[linked].min())
-            group[:i][np.isin(group[:i], group[linked])] = first
-            group[i] = first
-        else:
-            group[i] = i
-        normals[i] = n
+        normals[i] = eq[:3] / norm(eq[:3])
+    # the groups are the connected components of the parallel pairs, each labelled by its first facet
+    # (union-find, the smaller root kept)
+    root = list(range(len(normals)))
+
+    def find(x: int) -> int:
+        while root[x] != x:
+            root[x] = root[root[x]]
+            x = root[x]
+        return x
+
+    for i, j in _parallel_pairs(normals).tolist():
+        a, b = find(i), find(j)
+        if a != b:
+            root[max(a, b)] = min(a, b)
+    group = np.array([find(i) for i in range(len(normals))], dtype=int)
     firsts = np.unique(group)  # a group's label is its first facet's index
     return normals[firsts], [np.unique(hull.simplices[group == g]) for g in firsts]
 
@@ -117,10 +125,19 @@ def _feature_holding(poly: Polytope, ids: set, part: int) -> Feature | None:
     return Feature(part, *min(holding, key=lambda c: c[0])[1:]) if holding else None
 
 
-def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray) -> list[Facet]:
+#: (m) how far beyond a plane of ``outside``'s box every corner of a face must lie for it to be skipped: far
+#: more than the clipping's tolerance and the rounding of its interpolated corners
+OUTSIDE_MARGIN = 1e-9
+
+
+def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray,
+                    outside: np.ndarray | None = None) -> list[Facet]:
     """The faces of environment part ``part``'s C-obstacle at rotation ``R`` (3, 3), exactly.
 
-    ``env`` is the part's polytope (world), ``moving`` the moving part's (frame M).
+    ``env`` is the part's polytope (world), ``moving`` the moving part's (frame M). ``outside`` (3, 2), a box
+    of translations (m): faces whose corners all lie more than :data:`OUTSIDE_MARGIN` beyond one of its
+    planes are left out before they are ordered and named (clipped to the box they would be nothing; most
+    faces of a large part's C-obstacle are such).
 
     >>> from pfplan.features import Polytope
     >>> cube = Polytope.from_points(np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float))
@@ -136,6 +153,10 @@ def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray) -
     tol = REL_TOL * size
     normals, corners = _faces(hull)
     facets: list[Facet] = []
+    if outside is not None:
+        lo, hi = np.asarray(outside, float)[:, 0] - OUTSIDE_MARGIN, np.asarray(outside, float)[:, 1] + OUTSIDE_MARGIN
+        beyond = [bool(((pts[own].min(axis=0) > hi) | (pts[own].max(axis=0) < lo)).any()) for own in corners]
+        normals, corners = [n for n, b in zip(normals, beyond) if not b], [c for c, b in zip(corners, beyond) if not b]
     for n, own in zip(normals, corners):
         # the face's polygon: the corners of all its hull facets (nearly coplanar ones included, up to 7e-8 m
         # inside the first one's plane, left where they are: on their neighbouring faces' planes); points near

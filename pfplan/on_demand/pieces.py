@@ -27,31 +27,30 @@ def clip(piece: np.ndarray, n: np.ndarray, d: float, outside: bool) -> np.ndarra
     """The part of ``piece`` (k, 3) with ``n . x + d <= 0`` (``outside``: ``>= 0``), within :data:`TOL`;
     (0, 3) when nothing is left."""
     s = -1.0 if outside else 1.0
-    v = s * (piece @ n + d)
-    if (v <= TOL).all():
+    # the corners' values as Python floats: the same numbers and tests, without numpy's reductions on a few values
+    vl = (s * (piece @ n + d)).tolist()
+    if all(x <= TOL for x in vl):
         return piece
-    if (v > TOL).all():
+    if all(x > TOL for x in vl):
         return piece[:0]
     k = len(piece)
     if k == 1:
         return piece[:0]
-    vl = v.tolist()  # the corners' values as Python floats: the same arithmetic, without numpy's scalars
     if k == 2:
         a, b = piece
         x = a + (vl[0] / (vl[0] - vl[1])) * (b - a)
         return np.vstack([a if vl[0] <= TOL else b, x])
+    rows = piece.tolist()  # the corners and the crossings in Python floats: the same operations, the same bits
     out = []
     for i in range(k):
         j = (i + 1) % k
         vi, vj = vl[i], vl[j]
         if vi <= TOL:
-            out.append(piece[i])
-        if (vi <= TOL) != (vj <= TOL) and abs(vi - vj) > 0:
-            x = piece[i] + (vi / (vi - vj)) * (piece[j] - piece[i])
-            if vi < -TOL or vj < -TOL:
-                out.append(x)
-    out = np.asarray(out)
-    return _dedupe(out)
+            out.append(rows[i])
+        if (vi <= TOL) != (vj <= TOL) and abs(vi - vj) > 0 and (vi < -TOL or vj < -TOL):
+            t = vi / (vi - vj)
+            out.append([a + t * (b - a) for a, b in zip(rows[i], rows[j])])
+    return _dedupe(np.asarray(out), out)
 
 
 def clip_to_box(piece: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -65,11 +64,12 @@ def clip_to_box(piece: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray
     return piece
 
 
-def _dedupe(points: np.ndarray) -> np.ndarray:
-    """Consecutive repeats (within :data:`TOL`) removed from a loop of corners."""
+def _dedupe(points: np.ndarray, rows: list | None = None) -> np.ndarray:
+    """Consecutive repeats (within :data:`TOL`) removed from a loop of corners (``rows``: ``points.tolist()``
+    when the caller has it)."""
     if len(points) <= 1:
         return points
-    rows = points.tolist()
+    rows = points.tolist() if rows is None else rows
     keep = [0]
     for i in range(1, len(rows)):
         if _chebyshev(rows[i], rows[keep[-1]]) > TOL:

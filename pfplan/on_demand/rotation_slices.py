@@ -52,6 +52,13 @@ CELLS_AT_ONCE = 20_000
 PAIRS_AT_ONCE = 2_000
 
 
+def _bounds(piece: np.ndarray) -> tuple[list, list]:
+    """A piece's least and greatest corner coordinates, as lists of Python floats (``piece.min(axis=0)``,
+    ``piece.max(axis=0)``: the same numbers)."""
+    rows = piece.tolist()
+    return [min(c) for c in zip(*rows)], [max(c) for c in zip(*rows)]
+
+
 @dataclass
 class Slice:
     """The pieces of every hypothesis met at one rotation, as arrays for the box test."""
@@ -157,7 +164,7 @@ class RotationSlices:
     def _build(self, rotation: np.ndarray) -> Slice:
         self.slices_built += 1
         R = rot_rpy(*rotation)
-        facets = [self._bounded(obstacle_facets(env, self.moving, p, R)) for p, env in enumerate(self.env)]
+        facets = [self._bounded(obstacle_facets(env, self.moving, p, R, outside=self.bound)) for p, env in enumerate(self.env)]
         N = [np.array([f.normal for f in fs]) for fs in facets]
         D = [np.array([f.offset for f in fs]) for fs in facets]
         hull_lo = [np.min(np.vstack([f.polygon for f in fs]), axis=0) for fs in facets]
@@ -167,15 +174,24 @@ class RotationSlices:
         reach_lo = [lo - TOL for lo in hull_lo]
         reach_hi = [hi + TOL for hi in hull_hi]
 
+        reach = [(lo.tolist(), hi.tolist()) for lo, hi in zip(reach_lo, reach_hi)]
+
         def minus_others(pieces, mine):
+            boxes = [_bounds(x) for x in pieces]  # each piece's bounding box, found once for every part
             for p in parts:
                 if p in mine or not pieces:
                     continue
-                near, far = [], []  # the pieces whose bounding box meets part p's hull's, and the others, in order
-                for x in pieces:
-                    (near if (x.max(axis=0) >= reach_lo[p]).all() and (x.min(axis=0) <= reach_hi[p]).all()
-                     else far).append(x)
-                pieces = far + subtract(near, N[p], D[p]) if near else far
+                lo_p, hi_p = reach[p]
+                near, far, far_boxes = [], [], []  # the pieces whose bounding box meets part p's hull's, and the others
+                for x, (x_lo, x_hi) in zip(pieces, boxes):
+                    if all(a >= b for a, b in zip(x_hi, lo_p)) and all(a <= b for a, b in zip(x_lo, hi_p)):
+                        near.append(x)
+                    else:
+                        far.append(x)
+                        far_boxes.append((x_lo, x_hi))
+                if near:
+                    cut = subtract(near, N[p], D[p])
+                    pieces, boxes = far + cut, far_boxes + [_bounds(x) for x in cut]
             return pieces
 
         found: list[tuple[tuple, np.ndarray]] = []  # (contact keys, piece)
