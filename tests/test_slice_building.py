@@ -178,3 +178,75 @@ def test_clip_in_python_floats_is_the_numpy_clip(poly, n, d, outside, points):
     piece = ring if points == 3 else ring[:points]
     n = np.asarray(n, float) / np.linalg.norm(n)
     assert _same(clip(piece, n, d, outside), _clip_former(piece, n, d, outside))
+
+
+def _axes_former(piece):
+    """``pieces.axes_and_extents`` before: one piece at a time, its own arrays."""
+    from pfplan.arrays import norm as vector_norm
+    from pfplan.on_demand.pieces import MAX_AXES, cross_rows
+    eye = np.eye(3)
+    rows = [eye]
+    if len(piece) >= 2:
+        edges = np.roll(piece, -1, axis=0) - piece if len(piece) > 2 else piece[1:] - piece[:1]
+        if len(piece) > 2:
+            n = cross_rows(piece[1] - piece[0], piece[2] - piece[0])
+            rows.append(n[None] / max(vector_norm(n), 1e-300))
+        rows.append(cross_rows(edges[:, None, :], eye[None]).reshape(-1, 3))
+    ax = np.vstack(rows)
+    norm_ = np.linalg.norm(ax, axis=1)
+    ax = ax[norm_ > 1e-12] / norm_[norm_ > 1e-12, None]
+    ax = ax[:MAX_AXES]
+    proj = piece @ ax.T
+    axes = np.zeros((MAX_AXES, 3))
+    lo, hi = np.full(MAX_AXES, -np.inf), np.full(MAX_AXES, np.inf)
+    axes[:len(ax)], lo[:len(ax)], hi[:len(ax)] = ax, proj.min(axis=0), proj.max(axis=0)
+    return axes, lo, hi
+
+
+@settings(max_examples=60, deadline=None)
+@given(shapes=st.lists(st.tuples(polygons, st.integers(1, 3)), min_size=1, max_size=12))
+def test_axes_of_many_pieces_are_each_pieces_own(shapes):
+    from pfplan.on_demand.pieces import axes_and_extents_many
+    pieces = []
+    for (angles_, r, c), points in shapes:
+        ring = np.array([[c[0] + r * np.cos(a), c[1] + r * np.sin(a), c[2] + 0.3 * r * np.sin(2 * a)]
+                         for a in sorted(angles_)])
+        pieces.append(ring if points == 3 else ring[:points])
+    axes, lo, hi = axes_and_extents_many(pieces)
+    for i, piece in enumerate(pieces):
+        a, l, h = _axes_former(piece)
+        assert _same(axes[i], a) and _same(lo[i], l) and _same(hi[i], h)
+
+
+@lru_cache(maxsize=None)
+def _lattice(name: str):
+    from pfplan.on_demand.rotation_slices import RotationSlices
+    from pfplan.pfstates import measurement_grid
+    task = load_task(ROOT / "tasks" / f"{name}.yaml")
+    scene = Scene.from_task(task)
+    origin, cell, _ = measurement_grid(task, 2.0)
+    return task, scene, origin, cell
+
+
+@settings(max_examples=6, deadline=None)
+@given(name=st.sampled_from(TASKS), k=st.tuples(*[st.integers(-3, 3)] * 3))
+def test_a_slice_is_built_as_without_the_shortcuts(name, k):
+    """A whole slice (pieces, axes, extents, hypotheses, contacts) is the same, bit for bit, with faces
+    skipped outside the bound and segments not clipped by faces they lie inside, as without either."""
+    import pfplan.on_demand.rotation_slices as rs
+    task, scene, origin, cell = _lattice(name)
+    fast_slices = rs.RotationSlices(task, scene.polytopes, origin, cell)
+    fast = fast_slices.slice(k)
+    inside, facets = rs.INSIDE, rs.obstacle_facets
+    try:
+        rs.INSIDE = -np.inf
+        rs.obstacle_facets = lambda env, moving, part, R, outside=None: facets(env, moving, part, R)
+        plain_slices = rs.RotationSlices(task, scene.polytopes, origin, cell)
+        plain = plain_slices.slice(k)
+    finally:
+        rs.INSIDE, rs.obstacle_facets = inside, facets
+    for field in ("rotation", "hyp", "axes", "lo", "hi", "box_lo", "box_hi"):
+        assert _same(getattr(fast, field), getattr(plain, field)), field
+    assert len(fast.pieces) == len(plain.pieces) and all(_same(a, b) for a, b in zip(fast.pieces, plain.pieces))
+    assert fast_slices.keys == plain_slices.keys and list(fast_slices.contacts) == list(plain_slices.contacts)
+    assert len(fast.pieces) > 0

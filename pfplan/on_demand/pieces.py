@@ -150,23 +150,41 @@ def segment_on_plane(polygon: np.ndarray, n: np.ndarray, d: float) -> np.ndarray
 def axes_and_extents(piece: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The separating axes of a piece against axis-aligned boxes, padded to :data:`MAX_AXES` (unused
     rows 0 with infinite extents): axes (A, 3), and the piece's least and greatest projection (A,)."""
-    eye = _EYE
-    rows = [eye]
-    if len(piece) >= 2:
-        edges = np.roll(piece, -1, axis=0) - piece if len(piece) > 2 else piece[1:] - piece[:1]
-        if len(piece) > 2:
-            n = cross_rows(piece[1] - piece[0], piece[2] - piece[0])
-            rows.append(n[None] / max(vector_norm(n), 1e-300))
-        rows.append(cross_rows(edges[:, None, :], eye[None]).reshape(-1, 3))
-    ax = np.vstack(rows)
-    norm = np.linalg.norm(ax, axis=1)
-    ax = ax[norm > 1e-12] / norm[norm > 1e-12, None]
-    if len(ax) > MAX_AXES:  # a polygon of many corners: keep the box axes, its normal, and its first edges
-        ax = ax[:MAX_AXES]
-    proj = piece @ ax.T
-    axes = np.zeros((MAX_AXES, 3))
-    lo, hi = np.full(MAX_AXES, -np.inf), np.full(MAX_AXES, np.inf)
-    axes[:len(ax)], lo[:len(ax)], hi[:len(ax)] = ax, proj.min(axis=0), proj.max(axis=0)
+    axes, lo, hi = axes_and_extents_many([piece])
+    return axes[0], lo[0], hi[0]
+
+
+def axes_and_extents_many(pieces: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`axes_and_extents` of every piece: (p, A, 3), (p, A), (p, A).
+
+    The cross products and lengths of the pieces with the same number of corners are taken together (the
+    same operations element by element); each piece's unit axes and its projections on them are then made
+    one piece at a time as one piece alone would make them (a product of the same shapes and layout: BLAS
+    may sum in another order in a larger one).
+    """
+    axes = np.zeros((len(pieces), MAX_AXES, 3))
+    lo, hi = np.full((len(pieces), MAX_AXES), -np.inf), np.full((len(pieces), MAX_AXES), np.inf)
+    by_size: dict[int, list[int]] = {}
+    for i, piece in enumerate(pieces):
+        by_size.setdefault(len(piece), []).append(i)
+    for k, rows in by_size.items():
+        P = np.stack([pieces[i] for i in rows])  # (m, k, 3)
+        parts = [np.broadcast_to(_EYE, (len(rows), 3, 3))]
+        if k >= 2:
+            edges = np.roll(P, -1, axis=1) - P if k > 2 else P[:, 1:] - P[:, :1]
+            if k > 2:
+                n = cross_rows(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0])  # (m, 3)
+                parts.append(np.stack([v[None] / max(vector_norm(v), 1e-300) for v in n]))
+            parts.append(cross_rows(edges[:, :, None, :], _EYE[None, None]).reshape(len(rows), -1, 3))
+        ax_all = np.concatenate(parts, axis=1)  # (m, rows, 3)
+        norm_all = np.linalg.norm(ax_all, axis=2)
+        for r, i in enumerate(rows):
+            keep = norm_all[r] > 1e-12
+            ax = ax_all[r][keep] / norm_all[r][keep, None]
+            if len(ax) > MAX_AXES:  # a polygon of many corners: keep the box axes, its normal, and its first edges
+                ax = ax[:MAX_AXES]
+            proj = pieces[i] @ ax.T
+            axes[i, :len(ax)], lo[i, :len(ax)], hi[i, :len(ax)] = ax, proj.min(axis=0), proj.max(axis=0)
     return axes, lo, hi
 
 

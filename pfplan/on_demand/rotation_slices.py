@@ -37,13 +37,16 @@ from pfplan.geometry import dof_scales
 from pfplan.kinematics import rot_rpy
 from pfplan.on_demand.minkowski import obstacle_facets
 from pfplan.on_demand.piece_index import PieceIndex
-from pfplan.on_demand.pieces import (TOL, axes_and_extents, boxes_meet, clip, clip_to_box, segment_on_plane,
+from pfplan.on_demand.pieces import (TOL, axes_and_extents_many, boxes_meet, clip, clip_to_box, segment_on_plane,
                                      subtract)
 from pfplan.spec import Task
 
 #: pieces are kept within the workspace's translations widened by this many U (a box of a measured
 #: configuration up to 1.5 U outside the workspace reaches 2.5 U)
 BOUND = 3.0
+#: (m) a piece whose corners' values on a face, all in one product, are at most this is inside that face for
+#: :func:`~pfplan.on_demand.pieces.clip` too (TOL less a margin far above the products' rounding)
+INSIDE = TOL - 1e-13
 #: boxes per slice asked from which :meth:`RotationSlices.labels` tests slice by slice (below, by the piece index)
 BOXES_PER_SLICE = 32
 #: boxes tested against one slice at a time (bounds the (boxes, pieces) prefilter's memory)
@@ -219,9 +222,17 @@ class RotationSlices:
                     if abs(fi.normal @ fj.normal) > 1 - 1e-9:
                         continue
                     seg = segment_on_plane(fi.polygon, fj.normal, fj.offset)
+                    G = None  # the segment's values on every face of q, while it is unchanged
                     for jj in range(len(facets[q])):
-                        if jj != j and len(seg):
-                            seg = clip(seg, N[q][jj], D[q][jj], outside=False)
+                        if jj == j or not len(seg):
+                            continue
+                        if G is None:
+                            G = seg @ N[q].T + D[q]
+                        if (G[:, jj] <= INSIDE).all():
+                            continue  # inside that face: clip would return it as it is
+                        cut = clip(seg, N[q][jj], D[q][jj], outside=False)
+                        if cut is not seg:
+                            seg, G = cut, None
                     if len(seg):
                         segments.append((fi, fj, seg, {p, q}))
         every = [f for p in parts for f in facets[p]]
@@ -241,13 +252,12 @@ class RotationSlices:
             for key in keys:
                 self._contact(key, q)
         hyp = np.array([self._hypothesis(keys) for keys, _ in found], dtype=int)
-        arrays = [axes_and_extents(piece) for _, piece in found]
         pieces = [piece for _, piece in found]
         if not found:
             z = np.zeros((0, 3))
             return Slice(rotation, hyp, [], np.zeros((0, 0, 3)), np.zeros((0, 0)), np.zeros((0, 0)), z, z)
-        return Slice(rotation=rotation, hyp=hyp, pieces=pieces, axes=np.stack([a[0] for a in arrays]),
-                     lo=np.stack([a[1] for a in arrays]), hi=np.stack([a[2] for a in arrays]),
+        axes, lo, hi = axes_and_extents_many(pieces)
+        return Slice(rotation=rotation, hyp=hyp, pieces=pieces, axes=axes, lo=lo, hi=hi,
                      box_lo=np.array([x.min(axis=0) for x in pieces]), box_hi=np.array([x.max(axis=0) for x in pieces]))
 
     # ---------------------------------------------------------------- queries
