@@ -10,6 +10,7 @@ decisions of a trial must not change by one bit.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -47,6 +48,10 @@ def test_point_jacobian_with_the_chain_is_the_one_without_bit_for_bit(cq, p_W):
     assert np.array_equal(point_jacobian(dofs, q, p_W, chain), point_jacobian(dofs, q, p_W))
 
 
+# an edge-edge contact drawn with its edges parallel has no normal (0/0: NaN rows, compared bit for bit all the
+# same); the plans never hold one (README, six dofs: such a pair is written as vertex-face and face-vertex contacts)
+@pytest.mark.filterwarnings("ignore:invalid value encountered:RuntimeWarning",
+                            "ignore:divide by zero encountered:RuntimeWarning")
 @settings(max_examples=150, deadline=None)
 @given(contacts_and_q())
 def test_normals_of_many_contacts_at_one_configuration_are_each_contacts_normal_bit_for_bit(cq):
