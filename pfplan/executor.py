@@ -17,7 +17,8 @@ controller commands. At every decision it
    still sliding down a wall, its reading turned by the contact's compliance, is not yet on the
    bottom it seems to press); until then the last command goes on (six dofs: the state presses
    straight onto the goal parts and the reading must be taken once that press has acted for
-   ``PRESS_TIME``, :mod:`pfplan.goal_claim`); in a SOLGraph state applies the central
+   ``PRESS_TIME``, :mod:`pfplan.goal_claim`; so does a state that may be at the goal once it has held
+   ``control.jam_time``); in a SOLGraph state applies the central
    direction of that state's operator set, its turn guarded (:mod:`pfplan.turn_guard`): with a
    rotational dof, when the measured turn lies outside the goal's turn range
    (:func:`~pfplan.turn_guard.goal_turn_range`) and the direction turns it further out, the turn
@@ -59,7 +60,7 @@ import numpy as np
 from pfplan.arrays import norm
 from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
-from pfplan.goal_claim import PRESS_TIME, press_direction
+from pfplan.goal_claim import PRESS_TIME, may_be_at_goal, press_command
 from pfplan.goal_distance import goal_directions
 from pfplan.identification import classify_reading
 from pfplan.loops import ways_into, with_forbidden
@@ -142,6 +143,7 @@ class Executor:
         self._pressed_since: float | None = None
         #: state -> (press direction, its specs: None in hybrid), None: nothing to press
         self._press: dict[str, tuple | None] = {}
+        self._stall_pressing = False  #: six dofs: pressing onto the goal from a held state that may be at it
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -167,10 +169,22 @@ class Executor:
             return Decision(self.state, None, None)  # keep pushing until the reading is firm and the part rests
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
+        stalled = self._press_goal and self._stalled_at_goal(t)
         self._watch_jam(t, q_hat)
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
+        if stalled:
+            return self._pressing(self.state, self._press_of(self.state), q_hat)
         return self._command(self.state, q_hat)
+
+    def _stalled_at_goal(self, t: float) -> bool:
+        """Six dofs: whether the non-goal state held may be at the goal and has held ``control.jam_time``, so it
+        presses onto the goal parts (:mod:`pfplan.goal_claim`); the jam watch starts afresh as that press begins."""
+        if not self._stall_pressing and t - self.sequence[-1][0] >= self.an.task.control.jam_time - 1e-9:
+            self._stall_pressing = may_be_at_goal(self.an, self.state) and self._press_of(self.state) is not None
+            if self._stall_pressing:
+                self._still.reset()
+        return self._stall_pressing
 
     def _command(self, name: str, q_hat: np.ndarray) -> Decision:
         """The operator of ``name``, its turn guarded (:class:`pfplan.turn_guard.TurnGuard`): with the
@@ -194,13 +208,7 @@ class Executor:
         taken while the part rests once the press has acted for :data:`~pfplan.goal_claim.PRESS_TIME`; a state
         with no goal contact to press keeps the last command and is claimed as in fewer dofs."""
         name = self.state
-        if name not in self._press:
-            d, part = press_direction(self.an, name), self.an.partition
-            # hybrid commands the press by its run-time spec (below), so it needs no planned specs
-            specs = None if d is None or self._six_dof_hybrid else ControlSpecs.from_dict(
-                specs_for(part, part.state(name), d))
-            self._press[name] = None if d is None else (d, specs)
-        press = self._press[name]
+        press = self._press_of(name)
         if press is None:
             if self._goal_reached(f_hat) and self._settled(before, t, q_hat):
                 return self._end(Outcome.SUCCESS)
@@ -210,6 +218,16 @@ class Executor:
         elif (t - self._pressed_since >= PRESS_TIME - 1e-9 and self._goal_reached(f_hat)
               and self._settled(before, t, q_hat)):
             return self._end(Outcome.SUCCESS)
+        return self._pressing(name, press, q_hat)
+
+    def _press_of(self, name: str) -> tuple | None:
+        """:func:`pfplan.goal_claim.press_command` in ``name`` (no specs in hybrid: built at run time); found once."""
+        if name not in self._press:
+            self._press[name] = press_command(self.an, name, with_specs=not self._six_dof_hybrid)
+        return self._press[name]
+
+    def _pressing(self, name: str, press: tuple, q_hat: np.ndarray) -> Decision:
+        """The decision that applies ``press`` (:meth:`_press_of`) in ``name``, its turn guarded."""
         d, specs = press
         guarded = self._turn_guard.command(name, d, q_hat)
         if guarded is not None:
@@ -242,6 +260,7 @@ class Executor:
 
     def _enter(self, t: float, name: str) -> None:
         self.state = name
+        self._stall_pressing = False
         if name not in self.goals:
             self._pressed_since = None  # a press onto the goal goes on from one goal state to the next
         self._candidate, self._seen = None, 0

@@ -14,13 +14,25 @@ So in six dofs a goal state's command is :func:`press_direction`, straight onto 
 :data:`PRESS_TIME`: a part held by friction on walls slides on when the sideways push that made the friction
 ends (trial 20: on the floor 40 ms after the press began, the reading then 4.3 N straight up, 4.9 N after
 90 ms), and one on the goal reads the press's reaction along the goal's normal.
+
+A part can also rest on the goal in a state that is not a goal state: on the floor and pressed into a wall,
+its reading the command's reaction, mostly the wall's (square-peg-000 of ``pfplan.six_dof_families``, seed 1,
+damping trials 0, 2, 3: true z 7.5 mm down, a corner on the floor, pressed +x on the east wall; the reading
+(-3.4, 0.5, 0.5, ...) N fits ``abcdeA_3``, whose label holds ``a`` (east alone) beside ``ae``). That state's
+operator made its way by a turn the turn guard held back at the range's edge, so the part turned to and fro
+there, neither leaving the state nor still long enough for a jam, until the run timed out. So a state that
+:func:`may_be_at_goal` and has held for ``control.jam_time`` (the executor's time without progress) gets the
+goal's press too: on the goal its reading then turns onto the goal's normal and a goal state is claimed as
+above; off it, the press moves the part towards the goal parts.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from pfplan.control_specs import specs_for
 from pfplan.pipeline import Analysis
+from pfplan.plan_model import ControlSpecs
 from pfplan.six_dof_hybrid import part_normal_sums
 
 #: seconds a press onto the goal acts before a reading under it may end the run (module docstring)
@@ -36,3 +48,21 @@ def press_direction(an: Analysis, state: str) -> np.ndarray | None:
     total[np.asarray(task.rotational, dtype=bool)] = 0.0
     size = float(np.linalg.norm(total))
     return None if size < 1e-9 else -total / size
+
+
+def may_be_at_goal(an: Analysis, state: str) -> bool:
+    """Whether some hypothesis of ``state`` touches every goal part (a goal state: every one does, DESIGN.md
+    §3): the part may rest on the goal there, its reading explained by other contacts too."""
+    need = set(an.task.goal.contacts)
+    cs = an.cs
+    return bool(need) and any(need <= set(cs.hypotheses[h].parts) for h in an.partition.state(state).hypotheses)
+
+
+def press_command(an: Analysis, state: str, with_specs: bool = True) -> tuple | None:
+    """``(direction, specs)``: :func:`press_direction` in ``state`` and its control specs (``None`` unless
+    ``with_specs``: hybrid builds its spec at run time); ``None`` when the state has no goal contact to press."""
+    d = press_direction(an, state)
+    if d is None:
+        return None
+    part = an.partition
+    return d, ControlSpecs.from_dict(specs_for(part, part.state(state), d)) if with_specs else None

@@ -214,3 +214,48 @@ def test_a_six_dof_hybrid_turn_measured_past_the_range_does_not_yield_to_the_tor
     for q, held in ((past, (3, 5)), (inside, ())):
         spec = ex._command(name, q).spec
         assert spec.admittance == an.task.control.admittance and spec.held == held, (q, spec.held)
+
+
+def test_a_six_dof_state_that_may_be_at_the_goal_presses_onto_it_once_held_for_the_jam_time(planned, monkeypatch):
+    """A non-goal state with a hypothesis touching every goal part, held for ``control.jam_time``, presses onto the
+    goal parts (pfplan/goal_claim.py; the reduced cube's corner): square-peg-000 of the six-dof family, seed 1, damping trials 0, 2, 3 rested
+    on the floor pressed into the east wall in ``abcdeA_3`` (its label holds east alone beside east + floor), the
+    operator's turn held back by the guard, and timed out. Before the jam time the plan's operator is applied; a
+    state none of whose hypotheses touches every goal part keeps it (and jams); the jam watch starts afresh when the press begins. Fails
+    without the press (the operator's direction all along) and without the fresh jam watch (a jam at the press)."""
+    import pfplan.executor as executor
+    from pfplan.goal_claim import may_be_at_goal, press_direction
+    from pfplan.run_operators import Operators
+    from pfplan.turn_guard import goal_turn_range
+
+    an, sol = planned
+    part, cs = an.partition, an.cs
+    need = set(an.task.goal.contacts)
+    maybe = [s for s in part.states if not s.goal and not s.null_force and s.name in sol.operators
+             and may_be_at_goal(an, s.name) and press_direction(an, s.name) is not None]
+    never = [s for s in part.states if not s.goal and not s.null_force and s.name in sol.operators
+             and not may_be_at_goal(an, s.name)]
+    assert maybe and never
+    assert all(any(need <= set(cs.hypotheses[h].parts) for h in s.hypotheses) for s in maybe)
+    assert not any(need <= set(cs.hypotheses[h].parts) for s in never for h in s.hypotheses)
+    rot, lo, hi = goal_turn_range(an)
+    q = np.zeros(6)
+    q[rot] = 0.5 * (lo + hi)  # inside the turn range: the guard leaves every command as planned
+    jam_time = an.task.control.jam_time
+    times = np.arange(0.0, jam_time + 0.5, 0.01)
+    for state, pressed in ((maybe[0], True), (never[0], False)):
+        monkeypatch.setattr(executor, "classify_reading", lambda an_, q_, f_, s=state: s)
+        for mode in ("damping", "stiffness", "hybrid"):
+            ops = Operators.from_solution(an, sol)
+            ex = executor.Executor(an, ops, mode)
+            # the part still all along, its reading the operator's reaction: no state change, no progress
+            decisions = [ex.decide(float(t), q, -5.0 * ops.central[state.name]) for t in times]
+            early = [d for t, d in zip(times, decisions) if t < jam_time - 1e-6]
+            late = [d for t, d in zip(times, decisions) if t >= jam_time - 1e-6]
+            assert all(d.outcome is None and np.allclose(d.direction, ops.central[state.name]) for d in early), mode
+            if pressed:
+                press = press_direction(an, state.name)
+                # the press for the rest of the state's hold, the jam watch given another jam_time from there
+                assert all(d.outcome is None and np.allclose(d.direction, press) for d in late), mode
+            else:
+                assert any(d.outcome is not None and d.outcome.value == "jam" for d in late), mode
