@@ -13,7 +13,7 @@ controller commands. At every decision it
    that explains it touches the goal parts, asked at those turns and along the force);
 2. in a goal state ends with ``success`` on a firm reading (``GOAL_FORCE`` times U_M) taken
    while the part rests on the state's contacts (since the last decision it has moved into none
-   of its hypotheses' contacts faster than ``SETTLED_SPEED`` times the commanded speed: a part
+   of its hypotheses' contacts faster than ``goal_claim.SETTLED_SPEED`` times the commanded speed: a part
    still sliding down a wall, its reading turned by the contact's compliance, is not yet on the
    bottom it seems to press); until then the last command goes on (six dofs: the state presses
    straight onto the goal parts and the reading must be taken once that press has acted for
@@ -60,7 +60,7 @@ import numpy as np
 from pfplan.arrays import norm
 from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
-from pfplan.goal_claim import PRESS_TIME, may_be_at_goal, press_command
+from pfplan.goal_claim import PRESS_TIME, may_be_at_goal, press_command, settled
 from pfplan.goal_distance import goal_directions
 from pfplan.identification import classify_reading
 from pfplan.loops import ways_into, with_forbidden
@@ -78,10 +78,6 @@ from pfplan.turn_guard import TurnGuard
 GOAL_FORCE = 2.0
 #: loops escaped by re-planning in one run before ``loop limit`` ends it
 MAX_ESCAPES = 5
-#: a goal state is success only while the part approaches none of its contacts faster than
-#: SETTLED_SPEED * control.speed (measured between decisions; slot-015 of the seed-1 family:
-#: false goals approached the bottom at 0.67-1.16 of the speed, claims made on the bottom at most 0.07)
-SETTLED_SPEED = 0.25
 
 
 @dataclass(frozen=True)
@@ -382,24 +378,8 @@ class Executor:
         return norm(np.asarray(f_hat, dtype=float)) >= GOAL_FORCE * self.an.task.uncertainty.force_magnitude
 
     def _settled(self, before: tuple[float, np.ndarray] | None, t: float, q_hat: np.ndarray) -> bool:
-        """Whether the part rests on the contacts of the goal state it is in: since the last
-        decision ``before`` (time, pose) it has moved into none of the contacts of the state's
-        hypotheses faster than ``SETTLED_SPEED`` times the commanded speed (``N_k · v``, the
-        generalized normals near ``q_hat``, scaled coordinates; DESIGN.md §2). The measured pose
-        is off the true one by a constant offset, so its velocity is the part's. A part pressed
-        on its goal contacts cannot move into them; one that does is still on its way (sliding
-        down a wall whose compliant edge turns the reaction into the corner's cone, the bottom
-        still ahead: slot-015 of the seed-1 family, "goal not confirmed"). ``False`` without a
-        pose before (the first decision)."""
-        if before is None or t <= before[0]:
-            return False
-        cs = self.an.cs
-        velocity = (np.asarray(q_hat, dtype=float) - before[1]) * cs.scales / (t - before[0])
-        hyps = [h for h in self.an.space.state(self.state).hypotheses if not cs.hypotheses[h].is_free]
-        if not hyps:
-            return True
-        N = np.concatenate([cs.normals_near(h, q_hat) for h in hyps])
-        return float(np.min(N @ velocity)) >= -SETTLED_SPEED * self.an.task.control.speed
+        """:func:`pfplan.goal_claim.settled` in the state held."""
+        return settled(self.an, self.state, before, t, q_hat)
 
     def _watch_jam(self, t: float, q_hat: np.ndarray) -> None:
         s = self.an.space.state(self.state)

@@ -35,6 +35,10 @@ from pfplan.pipeline import Analysis
 from pfplan.plan_model import ControlSpecs
 from pfplan.six_dof_hybrid import part_normal_sums
 
+#: a goal state is success only while the part approaches none of its contacts faster than
+#: SETTLED_SPEED * control.speed (measured between decisions; slot-015 of the seed-1 family:
+#: false goals approached the bottom at 0.67-1.16 of the speed, claims made on the bottom at most 0.07)
+SETTLED_SPEED = 0.25
 #: seconds a press onto the goal acts before a reading under it may end the run (module docstring)
 PRESS_TIME = 0.1
 
@@ -66,3 +70,24 @@ def press_command(an: Analysis, state: str, with_specs: bool = True) -> tuple | 
         return None
     part = an.partition
     return d, ControlSpecs.from_dict(specs_for(part, part.state(state), d)) if with_specs else None
+
+
+def settled(an: Analysis, state: str, before: tuple[float, np.ndarray] | None, t: float, q_hat: np.ndarray) -> bool:
+    """Whether the part rests on the contacts of goal state ``state``: since the last
+    decision ``before`` (time, pose) it has moved into none of the contacts of the state's
+    hypotheses faster than ``SETTLED_SPEED`` times the commanded speed (``N_k · v``, the
+    generalized normals near ``q_hat``, scaled coordinates; DESIGN.md §2). The measured pose
+    is off the true one by a constant offset, so its velocity is the part's. A part pressed
+    on its goal contacts cannot move into them; one that does is still on its way (sliding
+    down a wall whose compliant edge turns the reaction into the corner's cone, the bottom
+    still ahead: slot-015 of the seed-1 family, "goal not confirmed"). ``False`` without a
+    pose before (the first decision)."""
+    if before is None or t <= before[0]:
+        return False
+    cs = an.cs
+    velocity = (np.asarray(q_hat, dtype=float) - before[1]) * cs.scales / (t - before[0])
+    hyps = [h for h in an.space.state(state).hypotheses if not cs.hypotheses[h].is_free]
+    if not hyps:
+        return True
+    N = np.concatenate([cs.normals_near(h, q_hat) for h in hyps])
+    return float(np.min(N @ velocity)) >= -SETTLED_SPEED * an.task.control.speed

@@ -18,8 +18,9 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-import pfplan.executor as executor_module
-from pfplan.executor import SETTLED_SPEED, Executor
+import pfplan.goal_claim as goal_claim
+from pfplan.executor import Executor
+from pfplan.goal_claim import SETTLED_SPEED
 from pfplan.families import family
 from pfplan.outcomes import Outcome
 from pfplan.pipeline import analyse, solve
@@ -72,7 +73,7 @@ def test_without_the_rest_check_the_recording_names_a_false_goal(slot015, name, 
     contacts touch the left wall only."""
     an, ops = slot015
     rec = json.loads((READINGS / name).read_text())
-    monkeypatch.setattr(executor_module, "SETTLED_SPEED", float("inf"))
+    monkeypatch.setattr(goal_claim, "SETTLED_SPEED", float("inf"))
     k, q_true, ex = replay(an, ops, rec)
     assert ex.outcome == Outcome.SUCCESS and k < len(rec["readings"]) - 1
     assert q_true[1] - BOTTOM_Y > 3e-4
