@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from pfplan.spec import MODES  # noqa: E402
 
 
-def run_task(doc: dict, trials: int, seed: int) -> dict:
+def run_task(doc: dict, trials: int, seed: int, modes: tuple = MODES) -> dict:
     from pfplan.errors import PfplanError
     from pfplan.run_operators import Operators
     from pfplan.pipeline import analyse, solve
@@ -47,7 +47,7 @@ def run_task(doc: dict, trials: int, seed: int) -> dict:
     out["unavoidable_loops"] = sum(lp.kind == "repetitive" for lp in sol.loops)
     ops = Operators.from_solution(an, sol)
     out["modes"] = {}
-    for mode in MODES:
+    for mode in modes:
         res = run_trials(an, ops, mode, trials, seed, progress=False)
         out["modes"][mode] = {"successes": res["successes"], "trials": res["trials"], "failures": res["failures"],
                               "replans": res["replans"],
@@ -66,7 +66,8 @@ def report(results: list[dict], seed: int, trials: int, wall: float) -> None:
     planned = [r for r in results if "modes" in r]
     refused = [r for r in results if "refused" in r]
     rows = []
-    for mode in MODES if planned else ():
+    run = [m for m in MODES if planned and m in planned[0]["modes"]]  # the modes this run ran
+    for mode in run:
         ok = sum(r["modes"][mode]["successes"] for r in planned)
         n = sum(r["modes"][mode]["trials"] for r in planned)
         worst = min(planned, key=lambda r: r["modes"][mode]["successes"] / r["modes"][mode]["trials"])
@@ -88,21 +89,22 @@ def report(results: list[dict], seed: int, trials: int, wall: float) -> None:
         print(f"UNSOUND: {r['name']}: {r['problems']}")
     lines = []
     for r in planned:
-        fails = {m: r["modes"][m]["failures"] for m in MODES if r["modes"][m]["failures"]}
+        fails = {m: r["modes"][m]["failures"] for m in run if r["modes"][m]["failures"]}
         if fails:
             lines.append([r["name"], r["summary"], json.dumps(fails)])
     if lines:
         print(table(lines, ["task", "summary", "failures"]))
 
 
-def run_family(docs: list[dict], trials: int, seed: int, jobs: int, desc: str = "tasks") -> tuple[list[dict], float]:
+def run_family(docs: list[dict], trials: int, seed: int, jobs: int, desc: str = "tasks",
+               modes: tuple = MODES) -> tuple[list[dict], float]:
     """:func:`run_task` on every document in ``jobs`` worker processes, with a progress bar: the results in
-    the documents' order and the wall seconds."""
+    the documents' order and the wall seconds; ``modes`` the control modes run (default all)."""
     from tqdm import tqdm
 
     t0 = time.perf_counter()
     with ProcessPoolExecutor(jobs) as pool:
-        futs = [pool.submit(run_task, d, trials, seed) for d in docs]
+        futs = [pool.submit(run_task, d, trials, seed, tuple(modes)) for d in docs]
         results = [f.result() for f in tqdm(futs, desc=desc, file=sys.stderr)]
     return results, time.perf_counter() - t0
 

@@ -8,7 +8,8 @@ runs ``--trials`` trials in each mode with paired draws (trial k of every mode h
 offsets and start), as ``bench/families.py`` does. Printed: per member the plan's CPU time, its
 PF-states and SOLGraph states and the successes per mode; then the family's table per mode
 (successes over all, the worst member), refusals, unsound plans and the failure reasons.
-``--only NAME,NAME`` runs the named members alone (the draws stay those of the full family).
+``--only NAME,NAME`` runs the named members alone (the draws stay those of the full family);
+``--modes damping stiffness`` runs only those modes (the trials of each mode are the same either way).
 ``bench/family_task.py NAME --rz N --ry M`` writes a member to a YAML task file.
 """
 
@@ -29,16 +30,16 @@ from families import report, run_family  # noqa: E402  (bench/families.py)
 from pfplan.spec import MODES  # noqa: E402
 
 
-def member_rows(results: list[dict]) -> list[list[str]]:
+def member_rows(results: list[dict], modes: tuple = MODES) -> list[list[str]]:
     """One row per member: name, plan CPU, PF-states, SOLGraph, sound, successes per mode."""
     rows = []
     for r in results:
         if "refused" in r:
-            rows.append([r["name"], f"{r['plan_cpu']:.1f}", "-", "-", "refused", *("-" for _ in MODES)])
+            rows.append([r["name"], f"{r['plan_cpu']:.1f}", "-", "-", "refused", *("-" for _ in modes)])
             continue
         rows.append([r["name"], f"{r['plan_cpu']:.1f}", str(r["states"]), str(r["solgraph"]),
                      "yes" if not r["problems"] else "NO",
-                     *(f"{r['modes'][m]['successes']}/{r['modes'][m]['trials']}" for m in MODES)])
+                     *(f"{r['modes'][m]['successes']}/{r['modes'][m]['trials']}" for m in modes)])
     return rows
 
 
@@ -50,6 +51,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1, help="family and trial seed (default 1)")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
     ap.add_argument("--only", default="", help="comma-separated member names to run (default: all)")
+    ap.add_argument("--modes", nargs="+", choices=MODES, default=list(MODES), help="control modes to run (default all)")
     ap.add_argument("--json", help="write every member's results here")
     args = ap.parse_args(argv)
 
@@ -66,8 +68,9 @@ def main(argv=None) -> int:
                   f"expected names from {', '.join(sorted(names))}", file=sys.stderr)
             return 2
         docs = [d for d in docs if d["name"] in wanted]
-    results, wall = run_family(docs, args.trials, args.seed, args.jobs, desc="members")
-    print(table(member_rows(results), ["member", "plan CPU (s)", "PF-states", "SOLGraph", "sound", *MODES]))
+    modes = tuple(m for m in MODES if m in args.modes)
+    results, wall = run_family(docs, args.trials, args.seed, args.jobs, desc="members", modes=modes)
+    print(table(member_rows(results, modes), ["member", "plan CPU (s)", "PF-states", "SOLGraph", "sound", *modes]))
     report(results, args.seed, args.trials, wall)
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
