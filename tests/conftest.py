@@ -119,3 +119,19 @@ def reduced_cube_plan():
 
     an = analyse(small_cube())
     return an, solve(an)
+
+
+#: the shipped six-dof tasks (by file stem)
+SIX_DOF_TASKS = ("peg_hole_6dof", "cube_corner_6dof")
+
+
+@functools.lru_cache(maxsize=None)
+def six_dof_parts(name: str):
+    """The moving part's polytope and the environment parts' (part, polytope) of a shipped six-dof task."""
+    from pfplan.fcl_scene import Scene
+    from pfplan.features import MOVING
+    from pfplan.spec import load_task
+
+    task = load_task(ROOT / "tasks" / f"{name}.yaml")
+    scene = Scene.from_task(task)
+    return scene.polytope(MOVING), [(p, scene.polytope(p)) for p in range(len(task.environment))]

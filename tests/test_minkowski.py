@@ -11,8 +11,6 @@ support set was not a feature (a face tilted so that one corner fell just past t
 
 from __future__ import annotations
 
-from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,22 +18,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
-from pfplan.fcl_scene import Scene
-from pfplan.features import MOVING
+from conftest import SIX_DOF_TASKS, six_dof_parts
 from pfplan.kinematics import rot_rpy
 from pfplan.on_demand.minkowski import REL_TOL, obstacle_facets
-from pfplan.spec import load_task
-
-ROOT = Path(__file__).resolve().parents[1]
-TASKS = ("peg_hole_6dof", "cube_corner_6dof")
-
-
-@lru_cache(maxsize=None)
-def _parts(name: str):
-    """The moving part's polytope and the environment parts' (part, polytope) of a shipped six-dof task."""
-    task = load_task(ROOT / "tasks" / f"{name}.yaml")
-    scene = Scene.from_task(task)
-    return scene.polytope(MOVING), [(p, scene.polytope(p)) for p in range(len(task.environment))]
 
 
 def _plane_axes(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -68,7 +53,7 @@ def _hull(env, moving, R):
 
 
 def _check_cover(name: str, R: np.ndarray) -> None:
-    moving, parts = _parts(name)
+    moving, parts = six_dof_parts(name)
     for p, env in parts:
         pts, hull, tol = _hull(env, moving, R)
         faces = obstacle_facets(env, moving, p, R)
@@ -97,7 +82,7 @@ def test_a_tilt_of_four_nanoradians_keeps_the_floors_top_whole():
     """The case found by the CI dry run: the peg over the floor tilted 4e-9 rad about x. The floor's
     C-obstacle top is the floor's top (40 mm square: its x and y extents from the hull) grown by the peg's
     12 mm square: 52 mm wide, not 12 mm."""
-    moving, parts = _parts("peg_hole_6dof")
+    moving, parts = six_dof_parts("peg_hole_6dof")
     R = rot_rpy(4e-9, 0.0, 0.0)
     p, floor = parts[-1]
     pts, _, _ = _hull(floor, moving, R)
@@ -112,7 +97,7 @@ axes = st.tuples(*[st.floats(-1.0, 1.0, allow_nan=False)] * 3).filter(lambda a: 
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.sampled_from(TASKS), axes, st.floats(-10.0, -5.0), st.booleans())
+@given(st.sampled_from(SIX_DOF_TASKS), axes, st.floats(-10.0, -5.0), st.booleans())
 def test_the_faces_cover_the_hull_at_small_tilts(name, axis, log_turn, principal):
     """A turn of 1e-10 to 1e-5 rad about a random axis (or the principal axis nearest it): the polygons'
     areas sum to at least the hull's surface area, each hull facet lies in a face's polygon, and each polygon
@@ -123,7 +108,7 @@ def test_the_faces_cover_the_hull_at_small_tilts(name, axis, log_turn, principal
     _check_cover(name, rot_rpy(*(10.0 ** log_turn * a / np.linalg.norm(a))))
 
 
-@pytest.mark.parametrize("name", TASKS)
+@pytest.mark.parametrize("name", SIX_DOF_TASKS)
 def test_the_faces_cover_the_hull_at_zero_and_at_a_few_degrees(name):
     for rot in [(0.0, 0.0, 0.0), (0.03, -0.02, 0.01), (-0.05, 0.05, -0.05)]:
         _check_cover(name, rot_rpy(*rot))

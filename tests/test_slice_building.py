@@ -12,31 +12,20 @@ random rotations, small tilts included (where flush faces split into nearly copl
 from __future__ import annotations
 
 from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 
+from conftest import ROOT, SIX_DOF_TASKS, six_dof_parts
 from pfplan.arrays import norm
 from pfplan.fcl_scene import Scene
-from pfplan.features import MOVING
 from pfplan.kinematics import rot_rpy
 from pfplan.on_demand import minkowski
 from pfplan.on_demand.minkowski import _NEAR_SAME, _SAME_FACE, _faces, obstacle_facets
 from pfplan.on_demand.pieces import TOL, _dedupe, clip, clip_to_box
 from pfplan.spec import load_task
-
-ROOT = Path(__file__).resolve().parents[1]
-TASKS = ("peg_hole_6dof", "cube_corner_6dof")
-
-
-@lru_cache(maxsize=None)
-def _parts(name: str):
-    task = load_task(ROOT / "tasks" / f"{name}.yaml")
-    scene = Scene.from_task(task)
-    return scene.polytope(MOVING), [(p, scene.polytope(p)) for p in range(len(task.environment))]
 
 
 def _faces_former(hull: ConvexHull):
@@ -101,10 +90,10 @@ tilts = st.sampled_from([0.0, 1e-10, 1e-9, 4e-9, 1e-7, 1e-6, 1e-5])
 
 
 @settings(max_examples=40, deadline=None)
-@given(name=st.sampled_from(TASKS), rot=st.tuples(angles, angles, angles), tilt=tilts)
+@given(name=st.sampled_from(SIX_DOF_TASKS), rot=st.tuples(angles, angles, angles), tilt=tilts)
 @example(name="peg_hole_6dof", rot=(0.0, 0.0, 0.0), tilt=4e-9)
 def test_faces_grouped_by_union_find_are_the_facet_by_facet_groups(name, rot, tilt):
-    moving, env = _parts(name)
+    moving, env = six_dof_parts(name)
     R = rot_rpy(rot[0] + tilt, rot[1], rot[2] - tilt)
     M = np.asarray(moving.vertices, float) @ R.T
     for _, poly in env:
@@ -117,12 +106,12 @@ def test_faces_grouped_by_union_find_are_the_facet_by_facet_groups(name, rot, ti
 
 
 @settings(max_examples=40, deadline=None)
-@given(name=st.sampled_from(TASKS), rot=st.tuples(angles, angles, angles), tilt=tilts,
+@given(name=st.sampled_from(SIX_DOF_TASKS), rot=st.tuples(angles, angles, angles), tilt=tilts,
        centre=st.tuples(*[st.floats(-0.02, 0.02)] * 3), half=st.floats(0.0005, 0.02))
 def test_faces_outside_the_bound_are_the_ones_clipping_would_drop(name, rot, tilt, centre, half):
     """Skipped faces are exactly faces that clipping to the box empties: the faces kept after clipping are the
     same, in the same order, with the same bits, with and without ``outside``; and some are skipped."""
-    moving, env = _parts(name)
+    moving, env = six_dof_parts(name)
     R = rot_rpy(rot[0] + tilt, rot[1], rot[2] - tilt)
     box = np.c_[np.asarray(centre) - half, np.asarray(centre) + half]
 
@@ -145,7 +134,7 @@ def test_faces_outside_the_bound_are_the_ones_clipping_would_drop(name, rot, til
 
 
 def test_a_bound_far_from_the_part_skips_every_face():
-    moving, env = _parts("peg_hole_6dof")
+    moving, env = six_dof_parts("peg_hole_6dof")
     p, poly = env[0]
     far = np.array([[5.0, 5.1], [5.0, 5.1], [5.0, 5.1]])
     assert obstacle_facets(poly, moving, p, np.eye(3), outside=far) == []
@@ -154,7 +143,7 @@ def test_a_bound_far_from_the_part_skips_every_face():
 
 def test_the_margin_keeps_a_face_just_outside_the_bound():
     """A face a hair (less than the margin) beyond the box is not skipped: only clipping decides there."""
-    moving, env = _parts("peg_hole_6dof")
+    moving, env = six_dof_parts("peg_hole_6dof")
     p, poly = env[0]
     faces = obstacle_facets(poly, moving, p, np.eye(3))
     top = max(faces, key=lambda f: f.polygon[:, 2].min())
@@ -229,7 +218,7 @@ def _lattice(name: str):
 
 
 @settings(max_examples=6, deadline=None)
-@given(name=st.sampled_from(TASKS), k=st.tuples(*[st.integers(-3, 3)] * 3))
+@given(name=st.sampled_from(SIX_DOF_TASKS), k=st.tuples(*[st.integers(-3, 3)] * 3))
 def test_a_slice_is_built_as_without_the_shortcuts(name, k):
     """A whole slice (pieces, axes, extents, hypotheses, contacts) is the same, bit for bit, with faces
     skipped outside the bound and segments not clipped by faces they lie inside, as without either."""
