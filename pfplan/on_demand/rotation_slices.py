@@ -167,7 +167,8 @@ class RotationSlices:
     def _build(self, rotation: np.ndarray) -> Slice:
         self.slices_built += 1
         R = rot_rpy(*rotation)
-        facets = [self._bounded(obstacle_facets(env, self.moving, p, R, outside=self.bound)) for p, env in enumerate(self.env)]
+        facets = [self._bounded(obstacle_facets(env, self.moving, p, R, outside=self.bound))
+                  for p, env in enumerate(self.env)]
         N = [np.array([f.normal for f in fs]) for fs in facets]
         D = [np.array([f.offset for f in fs]) for fs in facets]
         hull_lo = [np.min(np.vstack([f.polygon for f in fs]), axis=0) for fs in facets]
@@ -176,7 +177,6 @@ class RotationSlices:
 
         reach_lo = [lo - TOL for lo in hull_lo]
         reach_hi = [hi + TOL for hi in hull_hi]
-
         reach = [(lo.tolist(), hi.tolist()) for lo, hi in zip(reach_lo, reach_hi)]
 
         def minus_others(pieces, mine):
