@@ -177,7 +177,8 @@ def test_the_operators_memo_of_made_contacts_changes_no_transition(monkeypatch, 
 
     an = reduced_cube_plan[0]
     real = operators._rule
-    monkeypatch.setattr(operators, "_rule", lambda *a: real(*a[:-1], None))  # no memo
+    # a fresh memo for every pair of states (``made``, the argument before ``surfaces``)
+    monkeypatch.setattr(operators, "_rule", lambda *a: real(*a[:-2], {}, a[-1]))
     fresh = operators.build_transitions(an.partition, an.cgraph, an.frontiers,
                                         boundary=six_dof_exits(an.partition))
     monkeypatch.undo()
