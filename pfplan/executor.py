@@ -139,7 +139,9 @@ class Executor:
         self._pressed_since: float | None = None
         #: state -> (press direction, its specs: None in hybrid), None: nothing to press
         self._press: dict[str, tuple | None] = {}
-        self._stall_pressing = False  #: six dofs: pressing onto the goal from a held state that may be at it
+        #: six dofs: whether the held state presses onto the goal (it may be at it), decided once it has held
+        #: ``control.jam_time`` (None: not yet)
+        self._stall_pressing: bool | None = None
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -176,11 +178,12 @@ class Executor:
     def _stalled_at_goal(self, t: float) -> bool:
         """Six dofs: whether the non-goal state held may be at the goal and has held ``control.jam_time``, so it
         presses onto the goal parts (:mod:`pfplan.goal_claim`); the jam watch starts afresh as that press begins."""
-        if not self._stall_pressing and t - self.sequence[-1][0] >= self.an.task.control.jam_time - 1e-9:
+        if self._stall_pressing is None and t - self.sequence[-1][0] >= self.an.task.control.jam_time - 1e-9:
+            # the answer depends on the state alone: decided once per entry
             self._stall_pressing = may_be_at_goal(self.an, self.state) and self._press_of(self.state) is not None
             if self._stall_pressing:
                 self._still.reset()
-        return self._stall_pressing
+        return bool(self._stall_pressing)
 
     def _command(self, name: str, q_hat: np.ndarray) -> Decision:
         """The operator of ``name``, its turn guarded (:class:`pfplan.turn_guard.TurnGuard`): with the
@@ -256,7 +259,7 @@ class Executor:
 
     def _enter(self, t: float, name: str) -> None:
         self.state = name
-        self._stall_pressing = False
+        self._stall_pressing = None
         if name not in self.goals:
             self._pressed_since = None  # a press onto the goal goes on from one goal state to the next
         self._candidate, self._seen = None, 0

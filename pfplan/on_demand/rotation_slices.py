@@ -175,9 +175,7 @@ class RotationSlices:
         hull_hi = [np.max(np.vstack([f.polygon for f in fs]), axis=0) for fs in facets]
         parts = range(len(facets))
 
-        reach_lo = [lo - TOL for lo in hull_lo]
-        reach_hi = [hi + TOL for hi in hull_hi]
-        reach = [(lo.tolist(), hi.tolist()) for lo, hi in zip(reach_lo, reach_hi)]
+        reach = [((lo - TOL).tolist(), (hi + TOL).tolist()) for lo, hi in zip(hull_lo, hull_hi)]  # each hull's box
 
         def minus_others(pieces, mine):
             boxes = [_bounds(x) for x in pieces]  # each piece's bounding box, found once for every part
