@@ -155,9 +155,9 @@ def obstacle_facets(env: Polytope, moving: Polytope, part: int, R: np.ndarray,
     facets: list[Facet] = []
     if outside is not None:
         lo, hi = np.asarray(outside, float)[:, 0] - OUTSIDE_MARGIN, np.asarray(outside, float)[:, 1] + OUTSIDE_MARGIN
-        beyond = [bool(((pts[own].min(axis=0) > hi) | (pts[own].max(axis=0) < lo)).any()) for own in corners]
-        normals, corners = [n for n, b in zip(normals, beyond) if not b], [c for c, b in zip(corners, beyond) if not b]
     for n, own in zip(normals, corners):
+        if outside is not None and ((pts[own].min(axis=0) > hi) | (pts[own].max(axis=0) < lo)).any():
+            continue  # wholly beyond one plane of the box
         # the face's polygon: the corners of all its hull facets (nearly coplanar ones included, up to 7e-8 m
         # inside the first one's plane, left where they are: on their neighbouring faces' planes); points near
         # the plane but not on these facets are on neighbouring faces (or inside this one) and are left out
