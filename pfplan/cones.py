@@ -8,8 +8,32 @@ is frictionless; :mod:`pfplan.friction` adds Coulomb friction and is this one at
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from scipy.optimize import nnls
+from scipy.optimize import nnls as scipy_nnls
+
+try:  # the compiled routine scipy.optimize.nnls calls (scipy 1.15 and later)
+    from scipy.optimize._slsqplib import nnls as _nnls_routine
+except ImportError:  # pragma: no cover - another scipy: its public function
+    _nnls_routine = None
+
+
+def nnls(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """``scipy.optimize.nnls(A, b)``: the same compiled routine on the same arrays, so the same bits, without
+    the public function's per-call checks (a deprecation wrapper, ``asarray_chkfinite``, shape checks: about
+    3 us of a call that takes 2-20 us here; the cones and friction dampers make half a million a plan).
+    Anything that is not finite, or not a 2-D ``A`` with a 1-D ``b`` of as many rows, goes to scipy's function
+    (its errors). ``nnls(A, b)`` equals ``scipy_nnls(A, b)`` bit for bit (tests/test_fast_paths.py)."""
+    A = np.asarray(A, dtype=np.float64, order="C")  # as scipy.optimize.nnls converts them
+    b = np.asarray(b, dtype=np.float64)
+    if (_nnls_routine is None or A.ndim != 2 or b.ndim != 1 or len(b) != len(A)
+            or not math.isfinite(A.sum()) or not math.isfinite(b.sum())):  # a sum is finite only if every term is
+        return scipy_nnls(A, b)
+    x, rnorm, info = _nnls_routine(A, b, 3 * A.shape[1])  # scipy's default maxiter
+    if info == 3:
+        raise RuntimeError("Maximum number of iterations reached.")
+    return x, rnorm
 
 
 def project_cone(v: np.ndarray, generators: np.ndarray) -> np.ndarray:

@@ -69,9 +69,8 @@ import functools
 import itertools
 
 import numpy as np
-from scipy.optimize import nnls
 
-from pfplan.cones import damper
+from pfplan.cones import damper, nnls
 from pfplan.kinematics import point_jacobian
 
 #: the reaction is taken to lie in the friction cone when NNLS leaves a residual below this

@@ -295,3 +295,38 @@ def test_the_piece_index_lists_every_piece_a_box_is_near(seed, u, on_borders):
                           axis=1)
             for j in np.flatnonzero(near):
                 assert (i, start + j) in got
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 7), st.integers(1, 60), st.sampled_from(["normal", "cone", "ties"]))
+def test_the_fast_nnls_is_scipys_bit_for_bit(seed, m, n, kind):
+    """``cones.nnls`` (the compiled routine without scipy's per-call checks) gives scipy's ``nnls`` solution
+    and residual bit for bit: random systems, cones of unit rays about an axis (as the cones and friction
+    dampers ask, ``A`` a transposed view), and rays repeated or zero (ties in the active set)."""
+    from scipy.optimize import nnls as scipy_nnls
+
+    from pfplan.cones import nnls
+
+    rng = np.random.default_rng(seed)
+    G = rng.normal(size=(n, m))
+    if kind == "cone":
+        G = np.eye(m)[0] + 0.5 * G
+        G /= np.linalg.norm(G, axis=1, keepdims=True)
+    elif kind == "ties":
+        G = np.round(G, 1)
+        G[rng.integers(n)] = 0.0
+        G = np.vstack([G, G[: n // 2]])
+    b = rng.normal(size=m)
+    x, r = nnls(G.T, b)
+    x0, r0 = scipy_nnls(G.T, b)
+    assert same(x, x0) and same(np.float64(r), np.float64(r0))
+
+
+def test_the_fast_nnls_leaves_non_finite_input_to_scipy():
+    """A NaN or an infinity in ``A`` or ``b`` raises scipy's ValueError (the fast path takes finite input only)."""
+    from pfplan.cones import nnls
+
+    A, b = np.eye(3), np.ones(3)
+    for bad_A, bad_b in ((A * np.nan, b), (A, b * np.inf), (np.where(A > 0, np.inf, -np.inf), b)):
+        with pytest.raises(ValueError):
+            nnls(bad_A, bad_b)
