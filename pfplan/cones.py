@@ -60,6 +60,74 @@ def angle_to_cone(d: np.ndarray, generators: np.ndarray) -> np.ndarray:
     return out
 
 
+def near_cone(d: np.ndarray, generators: np.ndarray, mu_angle: float, u_phi: float) -> np.ndarray:
+    """(k,) bool ``np.maximum(0.0, angle_to_cone(d, generators) - mu_angle) <= u_phi``: whether each unit
+    direction of ``d`` (k, n) lies within ``mu_angle + u_phi`` of the cone (a force region,
+    :func:`pfplan.force_regions.force_regions`), the NNLS of :func:`angle_to_cone` taken only where no
+    certificate decides. With unit generators, ``a`` their mean direction, ``h`` the least ``a . g_j``
+    and ``alpha = mu_angle + u_phi`` (below pi/2), each certificate holds by a margin of
+    :data:`_NEAR_MARGIN` rad, far beyond the NNLS's rounding:
+
+    * inside: the cone is within ``arccos(d . g_j)`` of ``d`` for every generator;
+    * outside: the cone lies within ``arccos(h)`` of ``a``, so at least ``angle(d, a) - arccos(h)`` from
+      ``d``; or no generator has ``d . g_j >= 0`` (the projection is 0, the angle pi/2);
+    * outside: the residual ``r = e - p`` of a direction ``e`` already projected, ``w = r / |r|``, with
+      ``eps`` the largest ``g_j . w`` (0 up to rounding), bounds the distance from ``d`` to the cone by
+      ``d . w - eps / h`` (the coefficients of the nearest point sum to at most ``1 / h``); the distance
+      is the angle's sine.
+
+    Otherwise the NNLS decides, as in :func:`angle_to_cone`; so for every cone and direction not of unit
+    rows (within :data:`_UNIT`: the candidate directions are unit to 2e-12; the angle :func:`angle_to_cone`
+    takes, ``arccos |p|``, then moves by less than 1e-8 rad, far less than the margin, with ``alpha``
+    between 1e-3 and pi/2 - 1e-3, else the NNLS for all).
+    The same answers as the NNLS for every direction (tests/test_fast_paths.py)."""
+    d = np.atleast_2d(d)
+    G = np.asarray(generators, dtype=float)
+    alpha = mu_angle + u_phi
+    slow = len(G) < 2 or not 1e-3 < alpha < np.pi / 2 - 1e-3 or not (
+        np.all(np.abs(np.einsum("ij,ij->i", G, G) - 1.0) <= _UNIT)
+        and np.all(np.abs(np.einsum("ij,ij->i", d, d) - 1.0) <= _UNIT))
+    if slow:
+        return np.maximum(0.0, angle_to_cone(d, G) - mu_angle) <= u_phi
+    S = d @ G.T
+    best = S.max(axis=1)
+    out = np.arccos(np.clip(best, -1.0, 1.0)) < alpha - _NEAR_MARGIN
+    decided = out | (best < -1e-12)
+    axis = G.sum(axis=0)
+    size = float(np.linalg.norm(axis))
+    h = float((G @ axis).min()) / size if size > 0 else 0.0
+    if h > 1e-3:  # pointed: the mean direction's bound, and the residuals' below
+        half = float(np.arccos(min(1.0, h)))
+        decided |= np.arccos(np.clip(d @ (axis / size), -1.0, 1.0)) - half > alpha + _NEAR_MARGIN
+    sin_alpha = float(np.sin(alpha))
+    W: list = []  # unit residuals of the directions projected so far
+    slack: list = []  # their eps / h
+    rows, angles = [], []
+    for i in np.flatnonzero(~decided):
+        v = d[i]
+        if W and float((np.array(W) @ v - slack).max()) > sin_alpha + _NEAR_MARGIN:
+            continue  # outside
+        p = project_cone(v, G)
+        norm = np.linalg.norm(p)
+        rows.append(i)
+        angles.append(np.arccos(min(1.0, norm)) if norm > 1e-12 else np.pi / 2)  # as angle_to_cone
+        r = v - p
+        size = float(np.linalg.norm(r))
+        if h > 1e-3 and size > 1e-9:
+            w = r / size
+            W.append(w)
+            slack.append(max(0.0, float((G @ w).max())) / h)
+    if rows:
+        out[rows] = np.maximum(0.0, np.array(angles) - mu_angle) <= u_phi
+    return out
+
+
+#: :func:`near_cone`: how far (rad; the sine for the residuals' bound) a certificate must clear the threshold
+_NEAR_MARGIN = 1e-6
+#: :func:`near_cone` takes its certificates where every row is unit within this
+_UNIT = 1e-9
+
+
 def angle_to_cone_all(d: np.ndarray, generators: np.ndarray, tol: float = 1e-12,
                       subsets: dict | None = None) -> np.ndarray:
     """:func:`angle_to_cone` for many directions at once, by the cone's faces.

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pfplan.arrangement import build_arrangement, locate
-from pfplan.cones import angle_to_cone, angle_to_cone_all
+from pfplan.cones import angle_to_cone, angle_to_cone_all, near_cone
 from pfplan.directions import Directions
 
 #: generators closer than this (rad) are one
@@ -174,10 +174,11 @@ def force_regions(generators: dict[int, np.ndarray], u_phi: float, mu_angle: flo
         if exact:
             out = inside(points, g, u_phi, mu_angle)
         else:  # past 3 dof with many generators the subsets of angle_to_cone_all are too many: NNLS per direction
-            many = points.shape[1] > 3 and len(g) > points.shape[1]
-            ang = (angle_to_cone(points, g) if many else
-                   angle_to_cone_all(points, g, subsets=memo.setdefault("subsets", {}) if cached else None))
-            out = np.maximum(0.0, ang - mu_angle) <= u_phi
+            if points.shape[1] > 3 and len(g) > points.shape[1]:  # the NNLS where no certificate decides
+                out = near_cone(points, g, mu_angle, u_phi)
+            else:
+                ang = angle_to_cone_all(points, g, subsets=memo.setdefault("subsets", {}) if cached else None)
+                out = np.maximum(0.0, ang - mu_angle) <= u_phi
         if k is not None:
             memo[k] = out
         return out

@@ -330,3 +330,53 @@ def test_the_fast_nnls_leaves_non_finite_input_to_scipy():
     for bad_A, bad_b in ((A * np.nan, b), (A, b * np.inf), (np.where(A > 0, np.inf, -np.inf), b)):
         with pytest.raises(ValueError):
             nnls(bad_A, bad_b)
+
+
+def _cone_about(rng, count: int, spread: float, n: int = 6) -> np.ndarray:
+    """``count`` unit rays about a random axis (``spread`` 1 and more: cones that are not pointed)."""
+    axis = rng.normal(size=n)
+    G = axis / np.linalg.norm(axis) + spread * rng.uniform(-1.0, 1.0, size=(count, n))
+    return G / np.linalg.norm(G, axis=1, keepdims=True)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(7, 60), st.sampled_from([0.05, 0.2, 0.5, 1.5]),
+       st.sampled_from([(0.29, 0.17), (0.0, 0.05), (0.6, 0.4), (1.0, 0.6)]))
+def test_near_cone_gives_the_nnls_answer(seed, count, spread, angles):
+    """``near_cone`` (certificates, then NNLS) equals ``angle_to_cone``'s NNLS angle thresholded, for (nearly) unit
+    directions spread over the sphere and directions placed just inside and just outside the widened
+    cone (a generator turned by ``alpha`` plus or minus a hair), on pointed and unpointed cones."""
+    from pfplan.cones import angle_to_cone, near_cone, project_cone
+
+    mu_angle, u_phi = angles
+    rng = np.random.default_rng(seed)
+    G = _cone_about(rng, count, spread)
+    D = rng.normal(size=(300, 6))
+    alpha = mu_angle + u_phi
+    for e in rng.normal(size=(80, 6)):  # at angle alpha +- a hair from the cone: off its nearest point p
+        p = project_cone(e, G)  # along the residual e - p (the nearest point of p + s (e - p) stays p)
+        r = e - p
+        if np.linalg.norm(p) < 1e-6 or np.linalg.norm(r) < 1e-6:
+            continue
+        a = alpha + rng.choice([-1e-5, -3e-7, 3e-7, 1e-5])
+        D = np.vstack([D, np.cos(a) * p / np.linalg.norm(p) + np.sin(a) * r / np.linalg.norm(r)])
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    D *= 1.0 + 2e-12 * rng.uniform(-1.0, 1.0, size=(len(D), 1))  # unit as the candidate directions are
+    expected = np.maximum(0.0, angle_to_cone(D, G) - mu_angle) <= u_phi
+    assert np.array_equal(near_cone(D, G, mu_angle, u_phi), expected)
+
+
+def test_near_cone_decides_most_directions_without_the_nnls(monkeypatch):
+    """On a pointed cone like the six-dof partition's the certificates leave most directions unprojected
+    (else near_cone would be no faster than angle_to_cone)."""
+    import pfplan.cones as cones
+
+    rng = np.random.default_rng(3)
+    G = _cone_about(rng, 40, 0.3)
+    D = rng.normal(size=(400, 6))
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    calls = []
+    real = cones.project_cone
+    monkeypatch.setattr(cones, "project_cone", lambda v, g: calls.append(1) or real(v, g))
+    cones.near_cone(D, G, 0.29, 0.17)
+    assert 0 < len(calls) <= 100
