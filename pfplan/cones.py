@@ -13,6 +13,8 @@ import math
 import numpy as np
 from scipy.optimize import nnls as scipy_nnls
 
+from pfplan.arrays import norm
+
 try:  # the compiled routine scipy.optimize.nnls calls (scipy 1.15 and later)
     from scipy.optimize._slsqplib import nnls as _nnls_routine
 except ImportError:  # pragma: no cover - another scipy: its public function
@@ -55,8 +57,8 @@ def angle_to_cone(d: np.ndarray, generators: np.ndarray) -> np.ndarray:
     out = np.empty(len(d))
     for i, v in enumerate(d):
         p = project_cone(v, generators)
-        norm = np.linalg.norm(p)
-        out[i] = np.arccos(min(1.0, norm)) if norm > 1e-12 else np.pi / 2
+        size = norm(p)
+        out[i] = np.arccos(min(1.0, size)) if size > 1e-12 else np.pi / 2
     return out
 
 
@@ -108,11 +110,11 @@ def near_cone(d: np.ndarray, generators: np.ndarray, mu_angle: float, u_phi: flo
         if W and float((np.array(W) @ v - slack).max()) > sin_alpha + _NEAR_MARGIN:
             continue  # outside
         p = project_cone(v, G)
-        norm = np.linalg.norm(p)
+        size = norm(p)
         rows.append(i)
-        angles.append(np.arccos(min(1.0, norm)) if norm > 1e-12 else np.pi / 2)  # as angle_to_cone
+        angles.append(np.arccos(min(1.0, size)) if size > 1e-12 else np.pi / 2)  # as angle_to_cone
         r = v - p
-        size = float(np.linalg.norm(r))
+        size = norm(r)
         if h > 1e-3 and size > 1e-9:
             w = r / size
             W.append(w)

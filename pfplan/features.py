@@ -23,6 +23,7 @@ from functools import cached_property
 
 import numpy as np
 
+from pfplan.arrays import norm
 from pfplan.kinematics import ChainAt, chain_at, full_configurations, point_jacobian, pose_from_q, rotations_rpy
 
 #: the part index of the moving part in a :class:`Feature` (environment parts count from 0)
@@ -279,7 +280,7 @@ class BasicContact:
         # the contact point: the moving edge's line at its closest to the environment edge's line
         w, b = p_mov - self.p_E, d_M @ self.axis_E
         s = (b * (self.axis_E @ w) - d_M @ w) / (1.0 - b * b)
-        return n / np.linalg.norm(n), p_mov + s * d_M, p_mov
+        return n / norm(n), p_mov + s * d_M, p_mov
 
     def g(self, q: np.ndarray) -> float:
         """The constraint ``n_W . (p_moving - p_env)`` (m): 0 on the C-surface, > 0 apart.
@@ -325,8 +326,8 @@ class BasicContact:
         """
         n_W, p_contact, _ = self._frame(q, None if chain is None else chain.X)
         v = point_jacobian(self.dofs, q, p_contact, chain).T @ n_W / self.scales
-        norm = np.linalg.norm(v)
-        return v / norm if norm > 1e-12 else v
+        size = norm(v)
+        return v / size if size > 1e-12 else v
 
 
 def normals_at(contacts, q: np.ndarray) -> np.ndarray:

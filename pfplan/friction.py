@@ -70,6 +70,7 @@ import itertools
 
 import numpy as np
 
+from pfplan.arrays import norm
 from pfplan.cones import damper, nnls
 from pfplan.kinematics import point_jacobian
 
@@ -160,7 +161,7 @@ def in_friction_cone(force: np.ndarray, normals: np.ndarray, mu: float, tangents
     False
     """
     force = np.asarray(force, float)
-    size = float(np.linalg.norm(force))
+    size = norm(force)
     if size <= STICK_TOL:
         return True
     if len(normals) == 0:
@@ -286,11 +287,11 @@ def _widened(delta: np.ndarray, normals: np.ndarray, mu: float, tol: float):
     else:
         lam, _ = nnls(normals.T, -delta)
     f0 = normals.T @ lam
-    if np.linalg.norm(f0) <= tol:  # no contact pushed: the part leaves them
+    if norm(f0) <= tol:  # no contact pushed: the part leaves them
         return delta.copy(), np.zeros_like(delta), ()
     v0 = delta + f0
     active = tuple(int(k) for k in np.flatnonzero(np.abs(normals @ v0) <= 1e-7))
-    speed, total = float(np.linalg.norm(v0)), float(lam.sum())
+    speed, total = norm(v0), float(lam.sum())
     if speed <= mu * total + tol or in_friction_cone(-delta, normals, mu):
         return np.zeros_like(delta), -delta, tuple(range(len(normals)))
     v = v0 * (1.0 - mu * total / speed)

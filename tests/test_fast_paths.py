@@ -380,3 +380,17 @@ def test_near_cone_decides_most_directions_without_the_nnls(monkeypatch):
     monkeypatch.setattr(cones, "project_cone", lambda v, g: calls.append(1) or real(v, g))
     cones.near_cone(D, G, 0.29, 0.17)
     assert 0 < len(calls) <= 100
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([(3,), (6,), (48,), (7, 6), (6, 7)]), st.booleans(),
+       st.sampled_from([1e-300, 1e-8, 1.0, 1e150]))
+def test_arrays_norm_is_numpys_norm_bit_for_bit(seed, shape, strided, scale):
+    """``arrays.norm`` equals ``float(np.linalg.norm(x))`` bit for bit: vectors and matrices, contiguous and
+    strided views (a column, every other entry), tiny and huge entries (underflow, overflow)."""
+    from pfplan.arrays import norm
+
+    x = scale * np.random.default_rng(seed).normal(size=shape)
+    views = [x, x[::2], x.T] + ([x[:, 1]] if x.ndim == 2 else [])
+    for v in views if strided else views[:1]:
+        assert same(np.float64(norm(v)), np.float64(np.linalg.norm(v)))

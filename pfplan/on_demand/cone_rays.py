@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pfplan.arrays import norm
 from pfplan.cones import project_cone
 
 
@@ -42,7 +43,7 @@ def extreme_rays(G: np.ndarray, tol: float = 1e-6) -> np.ndarray:
         others = index[keep & (index != i)]
         verdict = _decide_row(G, i, others, vertex, lam, tol)
         if verdict is None:  # no certificate: the slow test itself
-            verdict = not (len(others) and np.linalg.norm(project_cone(G[i], G[others]) - G[i]) <= tol)
+            verdict = not (len(others) and norm(project_cone(G[i], G[others]) - G[i]) <= tol)
         keep[i] = verdict
     return G[keep]
 
@@ -67,7 +68,7 @@ def extreme_rays_by_nnls(G: np.ndarray, tol: float = 1e-6) -> np.ndarray:
     keep = np.ones(len(G), bool)
     for i in range(len(G)):
         others = G[keep & (np.arange(len(G)) != i)]
-        if len(others) and np.linalg.norm(project_cone(G[i], others) - G[i]) <= tol:
+        if len(others) and norm(project_cone(G[i], others) - G[i]) <= tol:
             keep[i] = False
     return G[keep]
 
