@@ -126,14 +126,15 @@ def point_jacobian(dofs: tuple[str, ...], q: np.ndarray, p_W: np.ndarray, chain:
     else:
         origin, axes = chain.origin, chain.axes
     lever = np.asarray(p_W, dtype=float) - origin
-    J = np.zeros((3, len(dofs)))
-    for i, d in enumerate(dofs):
-        J[:, i] = cross3(axes[d], lever) if d in axes else _EYE[world_axis(d)]
-    return J
+    # the columns as Python floats, stacked and transposed into a C-ordered (3, n) array: the values and
+    # the layout of the former np.zeros filled column by column, without its per-column assignments
+    return np.array([cross3(axes[d], lever) if d in axes else _UNIT_COLUMNS[d] for d in dofs]).T.copy()
 
 
 _EYE = np.eye(3)
 _EYE.setflags(write=False)
+#: a translational dof's column of :func:`point_jacobian`, its world axis (Python floats)
+_UNIT_COLUMNS = {d: _EYE[world_axis(d)].tolist() for d in ("x", "y", "z")}
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> list[float]:

@@ -394,3 +394,36 @@ def test_arrays_norm_is_numpys_norm_bit_for_bit(seed, shape, strided, scale):
     views = [x, x[::2], x.T] + ([x[:, 1]] if x.ndim == 2 else [])
     for v in views if strided else views[:1]:
         assert same(np.float64(norm(v)), np.float64(np.linalg.norm(v)))
+
+
+def _point_jacobian_filled(dofs, q, p_W):
+    """The former ``point_jacobian``: np.zeros filled column by column (the reference)."""
+    from pfplan.kinematics import _EYE, _turn_axes, cross3, full_configuration
+    from pfplan.dofs import world_axis
+
+    c = full_configuration(dofs, q)
+    origin, axes = c[:3], _turn_axes(c)
+    lever = np.asarray(p_W, dtype=float) - origin
+    J = np.zeros((3, len(dofs)))
+    for i, d in enumerate(dofs):
+        J[:, i] = cross3(axes[d], lever) if d in axes else _EYE[world_axis(d)]
+    return J
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([("x", "y", "z", "rx", "ry", "rz"), ("x", "y", "rz"), ("x", "y"),
+                                                   ("z", "rx", "ry"), ("rz", "x")]))
+def test_point_jacobian_is_the_filled_one_bit_for_bit(seed, dofs):
+    """``point_jacobian`` (columns stacked at once) equals the former column-by-column fill bit for bit, in
+    values and in memory layout (C order: ``J.T @ n`` then makes the same BLAS call), with and without the
+    chain, and so does a contact's generalized normal built on it."""
+    from pfplan.kinematics import chain_at, point_jacobian
+
+    rng = np.random.default_rng(seed)
+    q = rng.uniform(-1.0, 1.0, size=len(dofs))
+    p = rng.normal(size=3) * rng.choice([1e-3, 1.0])
+    want = _point_jacobian_filled(dofs, q, p)
+    for got in (point_jacobian(dofs, q, p), point_jacobian(dofs, q, p, chain_at(dofs, q))):
+        assert same(got, want) and got.flags["C_CONTIGUOUS"]
+        n = rng.normal(size=3)
+        assert same(got.T @ n, want.T @ n)
