@@ -24,7 +24,7 @@ from functools import cached_property
 import numpy as np
 
 from pfplan.arrays import norm
-from pfplan.kinematics import ChainAt, chain_at, full_configurations, point_jacobian, pose_from_q, rotations_rpy
+from pfplan.kinematics import ChainAt, chain_at, cross3, full_configurations, point_jacobian, pose_from_q, rotations_rpy
 
 #: the part index of the moving part in a :class:`Feature` (environment parts count from 0)
 MOVING = -1
@@ -276,7 +276,7 @@ class BasicContact:
         if self.kind == "face-moving":
             return -(R @ self.axis_M), self.p_E, p_mov
         d_M = R @ self.axis_M
-        n = np.cross(d_M, self.axis_E) * self.sign
+        n = np.array(cross3(d_M, self.axis_E)) * self.sign  # np.cross's bits, without its set-up
         # the contact point: the moving edge's line at its closest to the environment edge's line
         w, b = p_mov - self.p_E, d_M @ self.axis_E
         s = (b * (self.axis_E @ w) - d_M @ w) / (1.0 - b * b)

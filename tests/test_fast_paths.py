@@ -61,6 +61,9 @@ def test_cross_rows_is_nps_cross_bit_for_bit(a, b):
     A, B = np.stack(a), np.stack(b)
     assert same(pieces.cross_rows(A[0], B[0]), np.cross(A[0], B[0]))
     assert same(pieces.cross_rows(A[:, None, :], B[None]), np.cross(A[:, None, :], B[None]))
+    from pfplan.kinematics import cross3  # the contacts' edge-edge normals (features.BasicContact._frame)
+
+    assert same(np.array(cross3(A[0], B[-1])) * -1.0, np.cross(A[0], B[-1]) * -1.0)
 
 
 rotations = st.tuples(*[st.floats(-0.06, 0.06, allow_nan=False)] * 3)
