@@ -262,6 +262,29 @@ def test_the_cones_kept_by_the_partition_are_those_the_identification_computed(p
             assert cones[h].shape == g.shape and cones[h].tobytes() == g.tobytes()
 
 
+def test_the_cones_with_the_corner_normals_kept_equal_those_computed_afresh(planned, monkeypatch):
+    """:meth:`SixDofContactSpace.normals_over` keeps each contact's normal at each box corner by its surface
+    (the hypotheses of an SP share both); its cones equal, bit for bit, those with every corner's normals
+    computed afresh for each hypothesis (``normals_at`` of the hypothesis's held contacts, as before), and
+    the reduced cube's hypotheses do share surfaces (else the memo is never asked twice)."""
+    from pfplan.features import normals_at
+
+    an, _ = planned
+    cs, part = an.cs, an.partition
+    shared = [(sp, h) for sp in range(len(part.sps)) for h in part.sps[sp].hypotheses if h != 0]
+    kept = {(sp, h): cs.normals_over(h, part.sp_cells(sp), part.cell) for sp, h in shared}
+    by_surface = {}
+    for _, h in shared:
+        for s in cs.hypotheses[h].surfaces:
+            by_surface.setdefault(s, set()).add(h)
+    assert any(len(hs) > 1 for hs in by_surface.values())
+    monkeypatch.setattr(type(cs), "_normals_at_corner",
+                        lambda self, h, rows, q: normals_at([self.hypotheses[h].contacts[r] for r in rows], q))
+    for (sp, h), g in kept.items():
+        fresh = cs.normals_over(h, part.sp_cells(sp), part.cell)
+        assert fresh.shape == g.shape and fresh.tobytes() == g.tobytes()
+
+
 def test_the_identification_with_labels_asked_at_once_names_the_states_it_named_pose_by_pose(planned, monkeypatch):
     """:func:`pfplan.identification.classify_reading` hands the poses it steps round an impossible reading to
     :meth:`SixDofContactSpace.keep_labels` first; without that (each pose labelled when classified) it must

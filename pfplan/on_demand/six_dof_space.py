@@ -20,8 +20,9 @@ from pfplan.arrays import getvector
 from pfplan.cones import angle_to_cone
 from pfplan.contact_space import FREE, ContactSpace, Hypothesis, Surface
 from pfplan.fcl_scene import Scene
-from pfplan.features import BasicContact, normals_at
+from pfplan.features import BasicContact
 from pfplan.geometry import dof_scales
+from pfplan.kinematics import chain_at
 from pfplan.naming import unique_names
 from pfplan.on_demand.cone_rays import extreme_rays
 from pfplan.on_demand.merged_labels import MergedLabels, merged_contacts, surface_name, vertex_contacts
@@ -35,6 +36,8 @@ NORMALS_KEPT = 20_000
 #: configurations :meth:`SixDofContactSpace.label_margin` keeps with their labels (more than one call of
 #: :func:`pfplan.identification.classify_reading` asks)
 LABELS_KEPT = 256
+#: box corners :meth:`SixDofContactSpace.normals_over` keeps its contacts' normals at (emptied when full)
+CORNERS_KEPT = 4096
 
 
 @dataclass(frozen=True)
@@ -168,11 +171,33 @@ class SixDofContactSpace(ContactSpace):
         lo = q_hats.min(axis=0) - 0.5 * cell - self.U
         hi = q_hats.max(axis=0) + 0.5 * cell + self.U
         corners = np.array([np.where(c, hi, lo) for c in product((False, True), repeat=len(lo))])
-        mine = [hyp.contacts[r] for r in rows]
-        G = np.vstack([normals_at(mine, q) for q in corners])
+        G = np.vstack([self._normals_at_corner(h, rows, q) for q in corners])
         G = np.round(G, 3)
         G /= np.linalg.norm(G, axis=1, keepdims=True)
         return extreme_rays(np.unique(G, axis=0))
+
+    def _normals_at_corner(self, h: int, rows: list[int], q: np.ndarray) -> np.ndarray:
+        """``normals_at([h's contacts at rows], q)``, each contact's row kept by its surface and ``q``, with the
+        chain at ``q``: the hypotheses of one SP share their surfaces' contacts and the SP's box corners
+        (:meth:`normals_over`). A row depends only on its contact and ``q`` (``normals_at`` stacks
+        ``normal_at(q, chain_at(dofs, q))`` contact by contact), so the stack is the same bits."""
+        hyp = self.hypotheses[h]
+        memo = self._corner_normals
+        key = q.tobytes()
+        if key not in memo:
+            if len(memo) >= CORNERS_KEPT:
+                memo.clear()
+            memo[key] = (chain_at(self.dofs, q), {})
+        chain, found = memo[key]  # found: surface index -> its contact's normal at q
+        for r in rows:
+            if hyp.surfaces[r] not in found:
+                found[hyp.surfaces[r]] = hyp.contacts[r].normal_at(q, chain)
+        return np.stack([found[hyp.surfaces[r]] for r in rows])
+
+    @cached_property
+    def _corner_normals(self) -> dict:
+        """:meth:`_normals_at_corner`'s rows so far, by the corner's bytes."""
+        return {}
 
 
 @dataclass
