@@ -51,16 +51,3 @@ def norm(v: np.ndarray) -> float:
     5.0
     """
     return math.sqrt(v.dot(v))
-
-
-def norm(x: np.ndarray) -> float:
-    """``np.linalg.norm(x)`` of a float array (no ``axis``, no ``ord``) as numpy computes it, ``sqrt(x.dot(x))``
-    over ``x.ravel(order="K")``, as a Python float (the same value: both square roots are IEEE's), without
-    its dispatch and checks (about 1.4 us of 1.9 on a 6-vector; the normals and dampers take a million a
-    plan). Equal to ``float(np.linalg.norm(x))`` bit for bit (tests/test_fast_paths.py).
-
-    >>> norm(np.array([3.0, 4.0]))
-    5.0
-    """
-    x = x.ravel(order="K")
-    return math.sqrt(x.dot(x))

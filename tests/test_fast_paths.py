@@ -386,17 +386,18 @@ def test_near_cone_decides_most_directions_without_the_nnls(monkeypatch):
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.integers(0, 2**31 - 1), st.sampled_from([(3,), (6,), (48,), (7, 6), (6, 7)]), st.booleans(),
-       st.sampled_from([1e-300, 1e-8, 1.0, 1e150]))
-def test_arrays_norm_is_numpys_norm_bit_for_bit(seed, shape, strided, scale):
-    """``arrays.norm`` equals ``float(np.linalg.norm(x))`` bit for bit: vectors and matrices, contiguous and
-    strided views (a column, every other entry), tiny and huge entries (underflow, overflow)."""
+@given(st.integers(0, 2**31 - 1), st.sampled_from([3, 6, 48]), st.sampled_from([1e-300, 1e-8, 1.0, 1e150]))
+def test_arrays_norm_is_numpys_norm_bit_for_bit(seed, size, scale):
+    """``arrays.norm`` (now also the contact normals', the dampers' and the cones' norm, always of a new
+    contiguous vector) equals ``float(np.linalg.norm(v))`` bit for bit: tiny and huge entries (underflow,
+    overflow), and the vectors those callers pass (a product, a difference)."""
     from pfplan.arrays import norm
 
-    x = scale * np.random.default_rng(seed).normal(size=shape)
-    views = [x, x[::2], x.T] + ([x[:, 1]] if x.ndim == 2 else [])
-    for v in views if strided else views[:1]:
-        assert same(np.float64(norm(v)), np.float64(np.linalg.norm(v)))
+    rng = np.random.default_rng(seed)
+    v = scale * rng.normal(size=size)
+    M = rng.normal(size=(size, 4))
+    for x in (v, M @ rng.normal(size=4), v - M[:, 0]):
+        assert same(np.float64(norm(x)), np.float64(np.linalg.norm(x)))
 
 
 def _point_jacobian_filled(dofs, q, p_W):
