@@ -292,10 +292,25 @@ def _widened(delta: np.ndarray, normals: np.ndarray, mu: float, tol: float):
     v0 = delta + f0
     active = tuple(int(k) for k in np.flatnonzero(np.abs(normals @ v0) <= 1e-7))
     speed, total = norm(v0), float(lam.sum())
-    if speed <= mu * total + tol or in_friction_cone(-delta, normals, mu):
+    if speed <= mu * total + tol or (not _beyond_friction_cone(delta, speed, normals, mu)
+                                     and in_friction_cone(-delta, normals, mu)):
         return np.zeros_like(delta), -delta, tuple(range(len(normals)))
     v = v0 * (1.0 - mu * total / speed)
     return v, v - delta, active
+
+
+def _beyond_friction_cone(delta: np.ndarray, speed: float, normals: np.ndarray, mu: float) -> bool:
+    """For :func:`_widened`: ``in_friction_cone(-delta, normals, mu)`` is certainly False. ``f = -delta / |delta|``
+    is ``speed / |delta|`` from ``cone(normals)`` (``speed = |v0|``, the residual found); a point ``x`` of the
+    rays' cone, ``sum_k c_k (N_k + mu u_k)`` (unit ``u_k``), is at most ``mu sum c_k <= mu |x| L`` from it
+    (``L``: :func:`_cached_cone`), so ``f`` within ``e = 2 CONE_TOL`` of the rays' cone is within
+    ``e + mu (1 + e) L`` of ``cone(normals)``. Beyond that by ``1e-9`` the NNLS residual exceeds ``CONE_TOL``."""
+    size = norm(delta)
+    if len(normals) < 2 or size <= STICK_TOL:  # one contact: decided by its angle; a null force: True
+        return False
+    _, bound = _cached_cone(np.ascontiguousarray(normals, float).tobytes(), len(delta), mu, None)
+    e = 2.0 * CONE_TOL
+    return bound < np.inf and speed / size > e + mu * (1.0 + e) * bound + 1e-9
 
 
 def _exact(delta: np.ndarray, normals: np.ndarray, tangents: np.ndarray, mu: float, tol: float):

@@ -431,3 +431,50 @@ def test_point_jacobian_is_the_filled_one_bit_for_bit(seed, dofs):
         assert same(got, want) and got.flags["C_CONTIGUOUS"]
         n = rng.normal(size=3)
         assert same(got.T @ n, want.T @ n)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 24), st.sampled_from([0.2, 0.6, 1.5]),
+       st.sampled_from([0.1, 0.3, 0.6]))
+def test_the_widened_damper_with_its_beyond_the_cone_certificate_is_the_damper_without(seed, count, spread, mu):
+    """``friction_damper`` with ``_beyond_friction_cone`` (sliding decided from the frictionless motion's
+    distance to the normals' cone, no NNLS on the friction cone's rays) gives the same motion, reaction and
+    contacts, bit for bit, as with every such direction asked of ``in_friction_cone``: random commands, unit
+    and not, and commands whose reaction lies just inside or outside the friction cone (a ray, pushed)."""
+    import pfplan.friction as friction
+
+    normals = _contacts(seed, count, spread)
+    rays, _ = friction._cached_cone(np.ascontiguousarray(normals).tobytes(), 6, mu, None)
+    rng = np.random.default_rng(seed + 1)
+    D = list(rng.normal(size=(60, 6)))
+    D += [-(rays[rng.integers(len(rays))] + eps * rng.normal(size=6)) for eps in (1e-9, 1e-7, 1e-5, 1e-3, 0.1, 0.3)
+          for _ in range(4)]
+    D = [d / np.linalg.norm(d) * scale for d in D for scale in (1.0, rng.uniform(0.2, 5.0))]
+    fast = [friction.friction_damper(d, normals, mu) for d in D]
+    fired = []
+    real = friction._beyond_friction_cone
+    try:
+        friction._beyond_friction_cone = lambda *a: fired.append(real(*a)) and False
+        slow = [friction.friction_damper(d, normals, mu) for d in D]
+    finally:
+        friction._beyond_friction_cone = real
+    for (v, f, act), (v0, f0, act0) in zip(fast, slow):
+        assert same(v, v0) and same(f, f0) and act == act0
+
+
+def test_the_beyond_the_cone_certificate_decides_some_slides():
+    """On contacts like a peg's (the six-dof partition's hypotheses hold 2 to 40) the certificate takes a
+    part of the sliding commands off the friction cone's NNLS (else it would only cost time)."""
+    import pfplan.friction as friction
+
+    normals = _contacts(5, 8, 0.3)
+    rng = np.random.default_rng(2)
+    asked = []
+    real = friction._beyond_friction_cone
+    try:
+        friction._beyond_friction_cone = lambda *a: asked.append(real(*a)) or asked[-1]
+        for d in rng.normal(size=(200, 6)):
+            friction.friction_damper(d / np.linalg.norm(d), normals, 0.3)
+    finally:
+        friction._beyond_friction_cone = real
+    assert sum(asked) >= len(asked) // 5 > 0
