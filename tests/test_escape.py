@@ -41,3 +41,41 @@ def test_a_loop_met_again_is_commanded_alike(rim_task):
     assert not an.space.bad("deE")[j] and not an.space.bad("bdeE")[j]
     # the shared command slides the peg towards the slot (left), pressing on the rim
     assert a[0] < 0 and a[1] < 0
+
+
+def test_an_escape_first_forbids_the_way_the_part_went_where_the_model_sees_none(corner):
+    """The part going back and forth between two states the model has no way between (here two free
+    states of block_corner_2d, as peg-rz-002's peg turned across states at the hole's bottom between two
+    decisions): the escape's first re-plan forbids, in each, every direction along the way the part went
+    into the other (the model's own ways between them are none), then the usual forbids follow."""
+    from pfplan.errors import NoPlanError
+    from pfplan.loops import ways_into
+
+    an = corner
+    part = an.partition
+    a, b = "abO", "OO"
+    assert not ways_into(an.space, a, {b}).any() and not ways_into(an.space, b, {a}).any()
+    q = {s: part.sp_configuration(an.space.state(s).sp) for s in (a, b)}
+    asked = []
+
+    class NoPlans:  # records each re-plan's forbid; no plan exists
+        def operators(self, an_, name, forbid=None):
+            asked.append(forbid)
+            raise NoPlanError("none")
+
+    ops = Operators.from_solution(an, solve(an))
+    ops.plan_memo = NoPlans()
+    ex = Executor(an, ops, "damping")
+    t = 0.0
+    while not ex.escapes and t < 10.0:
+        for s in (a, b):
+            for _ in range(2):
+                t += 0.01
+                ex.decide(t, q[s], np.zeros(2))
+    assert ex.escapes and len(asked) == 4  # the way along, then ways back, the loop's sets, the last state's
+    first, ways_back = asked[0], asked[1]
+    for s, other in ((a, b), (b, a)):
+        way = (q[other] - q[s]) * an.cs.scales
+        along = part.dirs.vectors @ (way / np.linalg.norm(way)) > 1e-9
+        assert first[s][along].all() and not ways_back[s][along].all()
+        assert np.array_equal(first[s], ways_back[s] | along)
