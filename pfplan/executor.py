@@ -33,9 +33,7 @@ controller commands. At every decision it
 3. watches for loops (DESIGN.md §5.5): when a state is entered more than the task's
    ``control.loop_limit`` times, the states entered since its previous entry are a loop
    met at run time; it re-plans from there with every direction that may lead from one
-   of those states to another forbidden (first with, too, every direction along the way the
-   part went from one to the next where the model foresees none:
-   :func:`~pfplan.loops.unforeseen_ways`; else only their operator sets, else only the set
+   of those states to another forbidden (else only their operator sets, else only the set
    of the state where it closed), together with
    what its earlier escapes forbade (the paper's "different strategy"), the new plan's
    operators replacing the old ones, and goes on. A loop that shares a state with one
@@ -65,7 +63,7 @@ from pfplan.errors import NoPlanError
 from pfplan.goal_claim import PRESS_TIME, may_be_at_goal, press_command, settled
 from pfplan.goal_distance import goal_directions
 from pfplan.identification import classify_reading
-from pfplan.loops import unforeseen_ways, ways_into, with_forbidden
+from pfplan.loops import ways_into, with_forbidden
 from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import ControlSpecs, HybridSpec, ModeSpec
@@ -117,7 +115,6 @@ class Executor:
         self.visits: dict[str, int] = {}  #: entries per state since the last loop escape
         self.sequence: list[tuple[float, str]] = []  #: (time, state) at each switch
         self._came_with: list[np.ndarray | None] = []  #: per switch, the command it was made under
-        self._entered_at: list[np.ndarray] = []  #: per switch, the measured pose it was made at
         self.replans = 0
         self.escapes: list[list[str]] = []  #: the loops escaped by re-planning, as met
         self._since = 0  #: index in ``sequence`` where the visit counts start
@@ -269,7 +266,6 @@ class Executor:
         self._still.reset()
         before = self.sequence[-1][1] if self.sequence else None
         self._came_with.append(self.ops.central.get(before) if before is not None else None)
-        self._entered_at.append(self._last_pose[1])
         self.sequence.append((t, name))
         self.visits[name] = self.visits.get(name, 0) + 1
         if name not in self.goals and self.visits[name] > self.loop_limit:
@@ -280,13 +276,9 @@ class Executor:
 
     def loop_at(self, name: str) -> list[str]:
         """The states entered since the previous entry of ``name`` (the loop just closed)."""
-        return list(dict.fromkeys(self._walk_at(name)[0]))
-
-    def _walk_at(self, name: str) -> tuple[list[str], list[np.ndarray]]:
-        """The entries since the previous entry of ``name`` (that one included), with their measured poses."""
         seq = [s for _, s in self.sequence[self._since:]]
         prev = len(seq) - 2 - seq[-2::-1].index(name) if name in seq[:-1] else 0
-        return seq[prev:], self._entered_at[self._since + prev:]
+        return list(dict.fromkeys(seq[prev:]))
 
     def _escape(self, name: str) -> None:
         """A loop met at run time: re-plan from ``name`` with its states' sets forbidden."""
@@ -305,11 +297,9 @@ class Executor:
         # last without the set of the state where it closed
         sets = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in loop if s in self.ops.masks})
         ways_back = with_forbidden(sets, {s: ways_into(self.an.space, s, loop) for s in loop})
-        # before those: also every direction along the way the part went where the model sees none
-        unforeseen = unforeseen_ways(self.an.space, *self._walk_at(name), self.an.cs.scales)
         here = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in (name,) if s in self.ops.masks})
         new = None
-        for forbid in ((with_forbidden(ways_back, unforeseen),) if unforeseen else ()) + (ways_back, sets, here):
+        for forbid in (ways_back, sets, here):
             try:
                 new = self.ops.plan_memo.operators(self.an, name, forbid)
                 break

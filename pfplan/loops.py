@@ -160,41 +160,6 @@ def ways_into(space, state: str, targets) -> np.ndarray:
     return out
 
 
-def unforeseen_ways(space, walk, poses, scales) -> dict[str, np.ndarray]:
-    """(M,) bool masks, per state of a closed walk met at run time: the directions with a
-    component along the way the part went from that state into the next one of the walk where
-    the model foresees no way at all (:func:`ways_into` of the pair empty: the part crossed
-    states between two decisions, or moved as the model does not predict). ``poses`` are the
-    measured configurations (dof units) at each entry of ``walk``, ``scales`` those of the
-    scaled coordinates. The model's own ways between the walk's states are :func:`ways_into`'s;
-    these are the ways it does not see (a peg pressed at a hole's bottom, turned back and forth
-    by commands the model has leading to the states between: peg-rz-002, BENCHMARKS.md).
-
-    >>> class D:
-    ...     vectors = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0]])
-    ...     def __len__(self): return 3
-    >>> class S:  # two states, no way between them in the model
-    ...     dirs = D()
-    ...     def successors(self, name): return {}
-    >>> m = unforeseen_ways(S(), ["a", "b", "a"], [np.zeros(2), np.array([0.1, 0.01]), np.zeros(2)], np.ones(2))
-    >>> {k: v.tolist() for k, v in sorted(m.items())}
-    {'a': [True, False, True], 'b': [False, True, False]}
-    """
-    moved: dict[str, np.ndarray] = {}
-    for k in range(len(walk) - 1):
-        s, t = walk[k], walk[k + 1]
-        if s == t or ways_into(space, s, {t}).any():
-            continue
-        step = (np.asarray(poses[k + 1], float) - np.asarray(poses[k], float)) * scales
-        moved[s] = moved.get(s, 0.0) + step
-    out = {}
-    for s, m in moved.items():
-        size = float(np.linalg.norm(m))
-        if size > 0:
-            out[s] = space.dirs.vectors @ (m / size) > 1e-9
-    return out
-
-
 def with_forbidden(forbid: dict[str, np.ndarray], more: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """A new forbid map: ``forbid`` with the masks of ``more`` added, state by state."""
     out = dict(forbid)

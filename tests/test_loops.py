@@ -131,24 +131,3 @@ def test_the_loops_of_a_shipped_plan_are_its_strongly_connected_states(shipped):
         C = np.stack([sol.operators[s].central for s in lp.component if s in sol.operators])
         assert (lp.kind == "repetitive") == bool(np.min(C @ C.T) < -1e-9)
         assert (lp.reason is not None) == (lp.kind == "repetitive")
-
-
-class _TwoWays:
-    """A stub state space: three directions in the plane; from ``a`` direction 2 leads to ``b``,
-    nothing leads from ``b`` to ``a``."""
-
-    dirs = type("Dirs", (), {"vectors": np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0]]),
-                             "__len__": lambda self: 3})()
-
-    def successors(self, name):
-        return {"b": np.array([False, False, True])} if name == "a" else {}
-
-
-def test_unforeseen_ways_are_only_those_the_model_has_none_for():
-    """The part went a -> b -> a along x: the model has a way a -> b (so ``ways_into`` covers it), none
-    b -> a, so only ``b`` gets the directions along the way it went (towards -x)."""
-    from pfplan.loops import unforeseen_ways
-
-    poses = [np.zeros(2), np.array([0.2, 0.0]), np.zeros(2)]
-    out = unforeseen_ways(_TwoWays(), ["a", "b", "a"], poses, np.array([1.0, 1.0]))
-    assert set(out) == {"b"} and out["b"].tolist() == [False, True, False]
