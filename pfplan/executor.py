@@ -140,8 +140,9 @@ class Executor:
         #: state -> (press direction, its specs: None in hybrid), None: nothing to press
         self._press: dict[str, tuple | None] = {}
         #: six dofs: whether the held state presses onto the goal (it may be at it), decided once it has held
-        #: ``control.jam_time`` (None: not yet)
+        #: ``control.jam_time`` (None: not yet), and the time that press began
         self._stall_pressing: bool | None = None
+        self._stall_began = 0.0
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -177,12 +178,19 @@ class Executor:
 
     def _stalled_at_goal(self, t: float) -> bool:
         """Six dofs: whether the non-goal state held may be at the goal and has held ``control.jam_time``, so it
-        presses onto the goal parts (:mod:`pfplan.goal_claim`); the jam watch starts afresh as that press begins."""
-        if self._stall_pressing is None and t - self.sequence[-1][0] >= self.an.task.control.jam_time - 1e-9:
+        presses onto the goal parts (:mod:`pfplan.goal_claim`) for at most another ``jam_time``: a press that
+        brings no goal state by then gives way to the operator for the rest of the hold. The jam watch starts
+        afresh as the press begins and as it ends."""
+        jam_time = self.an.task.control.jam_time
+        if self._stall_pressing is None and t - self.sequence[-1][0] >= jam_time - 1e-9:
             # the answer depends on the state alone: decided once per entry
             self._stall_pressing = may_be_at_goal(self.an, self.state) and self._press_of(self.state) is not None
             if self._stall_pressing:
                 self._still.reset()
+                self._stall_began = t
+        elif self._stall_pressing and t - self._stall_began >= jam_time - 1e-9:
+            self._stall_pressing = False
+            self._still.reset()
         return bool(self._stall_pressing)
 
     def _command(self, name: str, q_hat: np.ndarray) -> Decision:

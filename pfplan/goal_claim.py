@@ -23,7 +23,10 @@ operator made its way by a turn the turn guard held back at the range's edge, so
 there, neither leaving the state nor still long enough for a jam, until the run timed out. So a state that
 :func:`may_be_at_goal` and has held for ``control.jam_time`` (the executor's time without progress) gets the
 goal's press too: on the goal its reading then turns onto the goal's normal and a goal state is claimed as
-above; off it, the press moves the part towards the goal parts.
+above; off it, the press moves the part towards the goal parts. A press that brings no goal state within another
+``jam_time`` gives way to the state's operator for the rest of the hold (square-peg-003, hybrid trial 3: on the floor
+against the west wall, every reading under the press fitting no state, the press held to the timeout where the
+operator had gone on to a goal state).
 """
 
 from __future__ import annotations

@@ -221,8 +221,10 @@ def test_a_six_dof_state_that_may_be_at_the_goal_presses_onto_it_once_held_for_t
     goal parts (pfplan/goal_claim.py; the reduced cube's corner): square-peg-000 of the six-dof family, seed 1, damping trials 0, 2, 3 rested
     on the floor pressed into the east wall in ``abcdeA_3`` (its label holds east alone beside east + floor), the
     operator's turn held back by the guard, and timed out. Before the jam time the plan's operator is applied; a
-    state none of whose hypotheses touches every goal part keeps it (and jams); the jam watch starts afresh when the press begins. Fails
-    without the press (the operator's direction all along) and without the fresh jam watch (a jam at the press)."""
+    state none of whose hypotheses touches every goal part keeps it (and jams); the jam watch starts afresh when the press begins.
+    A press that brings no goal state within another jam time gives way to the operator (square-peg-003 hybrid 3: the
+    press held to the timeout under readings no state explains). Fails without the press (the operator's direction
+    all along), without the fresh jam watch (a jam at the press) and with the press kept on."""
     import pfplan.executor as executor
     from pfplan.goal_claim import may_be_at_goal, press_direction
     from pfplan.run_operators import Operators
@@ -242,7 +244,7 @@ def test_a_six_dof_state_that_may_be_at_the_goal_presses_onto_it_once_held_for_t
     q = np.zeros(6)
     q[rot] = 0.5 * (lo + hi)  # inside the turn range: the guard leaves every command as planned
     jam_time = an.task.control.jam_time
-    times = np.arange(0.0, jam_time + 0.5, 0.01)
+    times = np.arange(0.0, 2 * jam_time + 0.5, 0.01)
     for state, pressed in ((maybe[0], True), (never[0], False)):
         monkeypatch.setattr(executor, "classify_reading", lambda an_, q_, f_, s=state: s)
         for mode in ("damping", "stiffness", "hybrid"):
@@ -251,11 +253,14 @@ def test_a_six_dof_state_that_may_be_at_the_goal_presses_onto_it_once_held_for_t
             # the part still all along, its reading the operator's reaction: no state change, no progress
             decisions = [ex.decide(float(t), q, -5.0 * ops.central[state.name]) for t in times]
             early = [d for t, d in zip(times, decisions) if t < jam_time - 1e-6]
-            late = [d for t, d in zip(times, decisions) if t >= jam_time - 1e-6]
+            late = [d for t, d in zip(times, decisions) if jam_time - 1e-6 <= t < 2 * jam_time - 1e-6]
+            after = [d for t, d in zip(times, decisions) if t >= 2 * jam_time - 1e-6]
             assert all(d.outcome is None and np.allclose(d.direction, ops.central[state.name]) for d in early), mode
             if pressed:
                 press = press_direction(an, state.name)
-                # the press for the rest of the state's hold, the jam watch given another jam_time from there
+                # the press for another jam_time, the jam watch given another jam_time from there; then the
+                # operator again, the jam watch afresh (no jam in the half second after)
                 assert all(d.outcome is None and np.allclose(d.direction, press) for d in late), mode
+                assert all(d.outcome is None and np.allclose(d.direction, ops.central[state.name]) for d in after), mode
             else:
                 assert any(d.outcome is not None and d.outcome.value == "jam" for d in late), mode
