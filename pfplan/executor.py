@@ -60,7 +60,7 @@ import numpy as np
 from pfplan.arrays import norm
 from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
-from pfplan.goal_claim import PRESS_TIME, may_be_at_goal, press_command, settled
+from pfplan.goal_claim import PRESS_TIME, HeldPress, press_command, settled
 from pfplan.goal_distance import goal_directions
 from pfplan.identification import classify_reading
 from pfplan.loops import ways_into, with_forbidden
@@ -139,10 +139,8 @@ class Executor:
         self._pressed_since: float | None = None
         #: state -> (press direction, its specs: None in hybrid), None: nothing to press
         self._press: dict[str, tuple | None] = {}
-        #: six dofs: whether the held state presses onto the goal (it may be at it), decided once it has held
-        #: ``control.jam_time`` (None: not yet), and the time that press began
-        self._stall_pressing: bool | None = None
-        self._stall_began = 0.0
+        #: six dofs: the held state's press onto the goal when it may be at it (:class:`HeldPress`)
+        self._held_press = HeldPress(an)
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -177,21 +175,13 @@ class Executor:
         return self._command(self.state, q_hat)
 
     def _stalled_at_goal(self, t: float) -> bool:
-        """Six dofs: whether the non-goal state held may be at the goal and has held ``control.jam_time``, so it
-        presses onto the goal parts (:mod:`pfplan.goal_claim`) for at most another ``jam_time``: a press that
-        brings no goal state by then gives way to the operator for the rest of the hold. The jam watch starts
-        afresh as the press begins and as it ends."""
-        jam_time = self.an.task.control.jam_time
-        if self._stall_pressing is None and t - self.sequence[-1][0] >= jam_time - 1e-9:
-            # the answer depends on the state alone: decided once per entry
-            self._stall_pressing = may_be_at_goal(self.an, self.state) and self._press_of(self.state) is not None
-            if self._stall_pressing:
-                self._still.reset()
-                self._stall_began = t
-        elif self._stall_pressing and t - self._stall_began >= jam_time - 1e-9:
-            self._stall_pressing = False
+        """Six dofs: whether the non-goal state held presses onto the goal parts now
+        (:class:`pfplan.goal_claim.HeldPress`); the jam watch starts afresh as that press begins and ends."""
+        press, restart = self._held_press.step(t, self.sequence[-1][0], self.state,
+                                               lambda: self._press_of(self.state) is not None)
+        if restart:
             self._still.reset()
-        return bool(self._stall_pressing)
+        return press
 
     def _command(self, name: str, q_hat: np.ndarray) -> Decision:
         """The operator of ``name``, its turn guarded (:class:`pfplan.turn_guard.TurnGuard`): with the
@@ -267,7 +257,7 @@ class Executor:
 
     def _enter(self, t: float, name: str) -> None:
         self.state = name
-        self._stall_pressing = None
+        self._held_press.enter()
         if name not in self.goals:
             self._pressed_since = None  # a press onto the goal goes on from one goal state to the next
         self._candidate, self._seen = None, 0

@@ -65,6 +65,35 @@ def may_be_at_goal(an: Analysis, state: str) -> bool:
     return bool(need) and any(need <= set(cs.hypotheses[h].parts) for h in an.partition.state(state).hypotheses)
 
 
+class HeldPress:
+    """Six dofs: whether a held non-goal state presses onto the goal parts (module docstring): decided once it has
+    held ``control.jam_time``, from the state alone (:func:`may_be_at_goal`, and a press it can make), then kept for
+    at most another ``jam_time``; with no goal state by then the state's operator resumes for the rest of the hold."""
+
+    def __init__(self, an: Analysis):
+        self.an, self.jam_time = an, an.task.control.jam_time
+        self.pressing: bool | None = None  #: None: not decided in this hold yet
+        self.began = 0.0  #: the time the press began
+
+    def enter(self) -> None:
+        """A state entered: nothing decided for its hold."""
+        self.pressing = None
+
+    def step(self, t: float, entered: float, state: str, can_press) -> tuple[bool, bool]:
+        """``(press now, the jam watch starts afresh)`` at time ``t`` in ``state``, held since ``entered``;
+        ``can_press()``: whether the state has a press to make."""
+        if self.pressing is None:
+            if t - entered < self.jam_time - 1e-9:
+                return False, False
+            self.pressing = may_be_at_goal(self.an, state) and can_press()
+            self.began = t
+            return self.pressing, self.pressing
+        if self.pressing and t - self.began >= self.jam_time - 1e-9:
+            self.pressing = False
+            return False, True
+        return self.pressing, False
+
+
 def press_command(an: Analysis, state: str, with_specs: bool = True) -> tuple | None:
     """``(direction, specs)``: :func:`press_direction` in ``state`` and its control specs (``None`` unless
     ``with_specs``: hybrid builds its spec at run time); ``None`` when the state has no goal contact to press."""
