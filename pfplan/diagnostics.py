@@ -139,9 +139,11 @@ def explain_no_plan(an, exc: PfplanError) -> str | None:
     """Why a plan failed, when the resolution is to blame: the lost surfaces and a resolution that resolves them.
 
     Tries the task's own resolution (when finer than the one used) and half the one used;
-    ``None`` when neither samples anything this one lost.
+    ``None`` when neither samples anything this one lost, and for six dofs: their grid is fixed
+    (``pfplan plan`` refuses ``--resolution`` there) and a sampled six-dof contact space at a finer
+    cell would not fit in memory (square-peg-005 of the six-dof family, seed 1: killed at 23 GB).
     """
-    if not isinstance(exc, NoPlanError):
+    if not isinstance(exc, NoPlanError) or an.task.n == 6:
         return None
     from pfplan.pipeline import MAX_CELLS
 

@@ -181,6 +181,22 @@ def test_a_resolution_given_for_a_six_dof_task_is_refused_in_one_line(capsys):
     assert len(err) == 1 and err[0].startswith("pfplan plan: error: --resolution: got 1;") and "2 U" in err[0], err
 
 
+def test_a_six_dof_refusal_gets_no_resolution_hint_and_samples_no_dense_contact_space(planned, monkeypatch):
+    """A refused six-dof plan is reported as refused: the resolution hint of fewer dofs samples a dense contact
+    space at a finer cell (pfplan/diagnostics.py), which for square-peg-005 of the six-dof family (seed 1, an
+    unchamfered hole) grew to 23 GB and had ``pfplan plan`` killed without a word. Fails with the hint tried."""
+    import pfplan.contact_sampling
+    from pfplan.diagnostics import explain_no_plan
+    from pfplan.errors import NoPlanError
+
+    def sampled(*args, **kwargs):
+        raise AssertionError("a dense contact space sampled for a six-dof refusal")
+
+    monkeypatch.setattr(pfplan.contact_sampling, "build_contact_space", sampled)
+    an, _ = planned
+    assert explain_no_plan(an, NoPlanError("no plan from initial state OO")) is None
+
+
 @pytest.mark.slow
 def test_the_peg_in_the_hole_plans_soundly_from_the_cli_with_its_goal_region(tmp_path, capsys):
     """tasks/peg_hole_6dof.yaml (goal: the floor touched, the tip at least 8 mm in): a sound plan whose goal
