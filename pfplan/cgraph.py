@@ -36,6 +36,8 @@ class Frontiers:
     normals: dict[tuple[int, int], np.ndarray]  #: (p, c) ordered -> (k, n) unit normals from p into c
     #: SP -> its number of grid cells, for the SPs of fewer than ``MIN_FACES`` cells (the rest: none given)
     small: dict[int, int] = field(default_factory=dict)
+    #: shared cell faces that make a frontier (``MIN_FACES``; six dofs: one, :mod:`pfplan.on_demand.six_dof`)
+    min_faces: int = MIN_FACES
 
     def adjacent(self, p: int, c: int) -> bool:
         """Whether SPs ``p`` and ``c`` share a frontier of dimension n-1: at least ``MIN_FACES`` cell faces, or
@@ -43,7 +45,7 @@ class Frontiers:
         the ``MIN_FACES`` rule alone left it no neighbour: an island whose states lead only to each other
         (peg-rz-002 and peg-ry-000 of the seed-1 rotating family: the one-cell SPs ``cdel`` and ``cdk``
         within the start region, so no plan from their null states ``cdelO`` and ``cdkO_2``)."""
-        need = min(MIN_FACES, self.small.get(p, MIN_FACES), self.small.get(c, MIN_FACES))
+        need = min(self.min_faces, self.small.get(p, MIN_FACES), self.small.get(c, MIN_FACES))
         return self.faces.get((min(p, c), max(p, c)), 0) >= need
 
 

@@ -56,6 +56,12 @@ LEVEL = "parts"
 #: the dense method's fractions of U a six-dof grid has 10^7-10^9 cells, and the exploration labels
 #: free space too)
 CELL_IN_U = 2.0
+#: shared cell faces that make two SPs contiguous: one. On the dense grids of two and three dofs two are
+#: asked (:data:`pfplan.cgraph.MIN_FACES`, against slivers one cell thick); a six-dof cell is 2 U in every
+#: dof, and where the free space is one cell wide across (a hole of 0.17 mm clearance under U = 0.5 mm) the
+#: SPs down the hole meet one face at a time: with two asked, square-peg-005 of the six-dof family (seed 1,
+#: an unchamfered hole) had the mouth's SPs and the hole's in two CGraph components and was refused
+FRONTIER_FACES = 1
 #: slices per grid cell along each rotation dof (at 2 U a cell, slices U apart: 3 per dof in a box)
 SUB = 2
 #: about how many directions the coarse sphere of the candidate set has
@@ -153,7 +159,8 @@ def frontiers_on_faces(part: Partition) -> Frontiers:
     shared faces. The dense method's fit of a hyperplane to the frontier points
     (:func:`pfplan.cgraph.frontiers`) needs a neighbourhood search and an SVD per face, too slow for the
     tens of thousands of faces of a six-dof grid; the axis normals are coarser (more normals, so the
-    rules that ask for some normal with ``delta . n >= 0`` admit more successors, never fewer)."""
+    rules that ask for some normal with ``delta . n >= 0`` admit more successors, never fewer). One shared
+    face makes a frontier (:data:`FRONTIER_FACES`)."""
     grid = part.sp_grid
     n = grid.ndim
     faces: dict = {}
@@ -169,7 +176,7 @@ def frontiers_on_faces(part: Partition) -> Frontiers:
     for (p, c), es in axes.items():
         nr = np.array(sorted(es))
         normals[(p, c)], normals[(c, p)] = nr, -nr
-    return Frontiers(faces=faces, normals=normals)
+    return Frontiers(faces=faces, normals=normals, min_faces=FRONTIER_FACES)
 
 
 def exit_normals(part: Partition, oracle) -> dict[int, np.ndarray]:
