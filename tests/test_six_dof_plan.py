@@ -46,6 +46,23 @@ def test_the_reduced_cube_plans_soundly_on_demand(planned):
     assert len(an.partition.sps) > 1 and an.explored["hypotheses"] <= 7
 
 
+def test_six_dof_sps_sharing_one_cell_face_are_contiguous(planned):
+    """Every two SPs of the six-dof grid that share a cell face are adjacent, one face enough, and their null
+    states are CGraph neighbours (pfplan/on_demand/six_dof.py, ``FRONTIER_FACES``). With two faces asked, as on
+    the dense grids, square-peg-005 of the six-dof family (seed 1: 0.17 mm clearance under U = 0.5 mm, the hole
+    one 2 U cell across) had its mouth and its hole in two CGraph components: 141 of its 333 SP pairs share a
+    single face. Fails with two faces asked (the reduced cube has such pairs too)."""
+    an, _ = planned
+    part, fr, cg = an.partition, an.frontiers, an.cgraph
+    single = [pair for pair, k in fr.faces.items() if k == 1]
+    assert single, "the reduced cube has SP pairs sharing a single face"
+    null = {s.sp: s.name for s in part.states if s.null_force}
+    for p, c in fr.faces:
+        assert fr.adjacent(p, c), (p, c)
+        if p in null and c in null:
+            assert cg.has_edge(null[p], null[c]), (null[p], null[c])
+
+
 def _resting_on_floor(tilt: tuple) -> np.ndarray:
     """A cube configuration tilted by ``tilt`` (rx, ry, rz) with its lowest corner on the floor (y = 0), 8 mm
     from the other walls."""
