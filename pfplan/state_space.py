@@ -177,15 +177,7 @@ class DenseStateSpace:
 
     def initial_states(self) -> list[str]:
         part = self.part
-        c = np.asarray(self.task.start.configuration)
-        half = np.asarray(self.task.start.spread) + part.cs.U
-        lo = np.floor((c - half - part.origin) / part.cell).astype(int)
-        hi = np.ceil((c + half - part.origin) / part.cell).astype(int)
-        shape = np.array(part.sp_grid.shape)
-        lo, hi = np.clip(lo, 0, shape - 1), np.clip(hi, 0, shape - 1)
-        win = part.sp_grid[tuple(slice(a, b + 1) for a, b in zip(lo, hi))]
-        sps = sorted(set(win[win >= 0].tolist()))
-        return [part.states[part.null_of[sp]].name for sp in sps]
+        return [part.states[part.null_of[sp]].name for sp in start_sps(part)]
 
     def goal_states(self) -> set[str]:
         return {s.name for s in self.part.states if s.goal}
@@ -198,3 +190,16 @@ class DenseStateSpace:
             X = part.centres() * part.cs.scales
             self._centres = {int(sp): X[grid == sp].mean(axis=0) for sp in np.unique(grid[grid >= 0])}
         return self._centres
+
+
+def start_sps(part) -> list[int]:
+    """The SPs (indices, sorted) that meet the task's start region widened by U (DESIGN.md §5.1)."""
+    task = part.task
+    c = np.asarray(task.start.configuration)
+    half = np.asarray(task.start.spread) + part.cs.U
+    lo = np.floor((c - half - part.origin) / part.cell).astype(int)
+    hi = np.ceil((c + half - part.origin) / part.cell).astype(int)
+    shape = np.array(part.sp_grid.shape)
+    lo, hi = np.clip(lo, 0, shape - 1), np.clip(hi, 0, shape - 1)
+    win = part.sp_grid[tuple(slice(a, b + 1) for a, b in zip(lo, hi))]
+    return sorted(set(win[win >= 0].tolist()))

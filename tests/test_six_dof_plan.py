@@ -46,21 +46,55 @@ def test_the_reduced_cube_plans_soundly_on_demand(planned):
     assert len(an.partition.sps) > 1 and an.explored["hypotheses"] <= 7
 
 
-def test_six_dof_sps_sharing_one_cell_face_are_contiguous(planned):
-    """Every two SPs of the six-dof grid that share a cell face are adjacent, one face enough, and their null
-    states are CGraph neighbours (pfplan/on_demand/six_dof.py, ``FRONTIER_FACES``). With two faces asked, as on
-    the dense grids, square-peg-005 of the six-dof family (seed 1: 0.17 mm clearance under U = 0.5 mm, the hole
-    one 2 U cell across) had its mouth and its hole in two CGraph components: 141 of its 333 SP pairs share a
-    single face. Fails with two faces asked (the reduced cube has such pairs too)."""
+def test_six_dof_frontiers_keep_two_faces_where_the_start_meets_the_goal(planned):
+    """The reduced cube's start meets its goal through SPs sharing two or more cell faces, so one shared face is
+    no frontier there, as on the dense grids (pfplan/on_demand/six_dof.py, ``FRONTIER_FACES``)."""
+    from pfplan.cgraph import MIN_FACES
+    from pfplan.on_demand.six_dof import frontiers_on_faces, start_meets_goal
+
     an, _ = planned
-    part, fr, cg = an.partition, an.frontiers, an.cgraph
+    fr = frontiers_on_faces(an.partition)
+    assert fr.min_faces == MIN_FACES == 2 and start_meets_goal(an.partition, fr)
     single = [pair for pair, k in fr.faces.items() if k == 1]
-    assert single, "the reduced cube has SP pairs sharing a single face"
-    null = {s.sp: s.name for s in part.states if s.null_force}
-    for p, c in fr.faces:
-        assert fr.adjacent(p, c), (p, c)
-        if p in null and c in null:
-            assert cg.has_edge(null[p], null[c]), (null[p], null[c])
+    assert single and not any(fr.adjacent(*pair) for pair in single)
+
+
+def test_six_dof_frontiers_take_one_face_where_two_leave_the_start_apart_from_the_goal(planned, monkeypatch):
+    """Where the SPs met by two shared faces leave no goal state in the start's component, one shared face makes a
+    frontier (square-peg-005 of the six-dof family, seed 1: the mouth and the hole, one 2 U cell across, in two
+    CGraph components, so refused). A chain start 0 -(2 faces)- 1 -(1 face)- 2 (goal): apart with two, joined with
+    one; the reduced cube's frontiers with the criterion forced false count every shared face."""
+    from types import SimpleNamespace
+
+    import pfplan.on_demand.six_dof as six_dof
+    from pfplan.cgraph import Frontiers
+
+    chain = SimpleNamespace(states=[SimpleNamespace(sp=0, goal=False), SimpleNamespace(sp=1, goal=False),
+                                    SimpleNamespace(sp=2, goal=True)])
+    monkeypatch.setattr(six_dof, "start_sps", lambda part: [0])
+    assert not six_dof.start_meets_goal(chain, Frontiers(faces={(0, 1): 2, (1, 2): 1}, normals={}))
+    assert six_dof.start_meets_goal(chain, Frontiers(faces={(0, 1): 2, (1, 2): 1}, normals={}, min_faces=1))
+    assert six_dof.start_meets_goal(chain, Frontiers(faces={(0, 1): 2, (1, 2): 2}, normals={}))
+    monkeypatch.undo()
+    monkeypatch.setattr(six_dof, "start_meets_goal", lambda part, fr: False)
+    an, _ = planned
+    fr = six_dof.frontiers_on_faces(an.partition)
+    assert fr.min_faces == 1 and all(fr.adjacent(*pair) for pair in fr.faces)
+
+
+@pytest.mark.slow
+def test_an_unchamfered_hole_one_cell_across_plans_soundly():
+    """square-peg-005 of the six-dof family (seed 1): an 11.94 mm peg into a 12.11 mm unchamfered hole 9.2 mm deep
+    under U = 0.51 mm. Refused with two shared faces asked everywhere (no goal state in the start's component)."""
+    from pfplan.six_dof_families import family
+    from pfplan.spec import task_from_dict
+
+    doc = dict(family(1, 6)[5])
+    task = task_from_dict(doc)
+    an = analyse(task)
+    sol = solve(an)
+    assert an.frontiers.min_faces == 1
+    assert soundness(an.space, sol) == [] and set(sol.goals)
 
 
 def _resting_on_floor(tilt: tuple) -> np.ndarray:

@@ -49,6 +49,7 @@ from pfplan.on_demand.six_dof_goals import six_dof_goal_rule
 from pfplan.on_demand.six_dof_space import SixDofPartition, contact_space, label_grid, named_by_parts
 from pfplan.pfstates import Partition, measurement_grid, partition_from_labels
 from pfplan.spec import Task
+from pfplan.state_space import start_sps
 
 #: the merge level the planner works at (:data:`pfplan.on_demand.merged_labels.LEVELS`)
 LEVEL = "parts"
@@ -56,11 +57,12 @@ LEVEL = "parts"
 #: the dense method's fractions of U a six-dof grid has 10^7-10^9 cells, and the exploration labels
 #: free space too)
 CELL_IN_U = 2.0
-#: shared cell faces that make two SPs contiguous: one. On the dense grids of two and three dofs two are
-#: asked (:data:`pfplan.cgraph.MIN_FACES`, against slivers one cell thick); a six-dof cell is 2 U in every
-#: dof, and where the free space is one cell wide across (a hole of 0.17 mm clearance under U = 0.5 mm) the
-#: SPs down the hole meet one face at a time: with two asked, square-peg-005 of the six-dof family (seed 1,
-#: an unchamfered hole) had the mouth's SPs and the hole's in two CGraph components and was refused
+#: shared cell faces that make two SPs contiguous when the usual two (:data:`pfplan.cgraph.MIN_FACES`) leave
+#: no goal state in the start's CGraph component: where the free space is one 2 U cell across (a hole of
+#: 0.17 mm clearance under U = 0.5 mm) the SPs down the hole meet one face at a time, and square-peg-005 of
+#: the six-dof family (seed 1, an unchamfered hole) had its mouth and its hole in two components and was
+#: refused. Not for every task: with one face everywhere square-peg-001's hybrid trials fell from 14 to 7 of
+#: 15 (left the workspace from the rim states), so a task whose start already meets its goal keeps two.
 FRONTIER_FACES = 1
 #: slices per grid cell along each rotation dof (at 2 U a cell, slices U apart: 3 per dof in a box)
 SUB = 2
@@ -160,7 +162,7 @@ def frontiers_on_faces(part: Partition) -> Frontiers:
     (:func:`pfplan.cgraph.frontiers`) needs a neighbourhood search and an SVD per face, too slow for the
     tens of thousands of faces of a six-dof grid; the axis normals are coarser (more normals, so the
     rules that ask for some normal with ``delta . n >= 0`` admit more successors, never fewer). One shared
-    face makes a frontier (:data:`FRONTIER_FACES`)."""
+    face makes a frontier when two leave the start apart from the goal (:data:`FRONTIER_FACES`)."""
     grid = part.sp_grid
     n = grid.ndim
     faces: dict = {}
@@ -176,7 +178,33 @@ def frontiers_on_faces(part: Partition) -> Frontiers:
     for (p, c), es in axes.items():
         nr = np.array(sorted(es))
         normals[(p, c)], normals[(c, p)] = nr, -nr
-    return Frontiers(faces=faces, normals=normals, min_faces=FRONTIER_FACES)
+    fr = Frontiers(faces=faces, normals=normals)
+    if not start_meets_goal(part, fr):
+        fr.min_faces = FRONTIER_FACES
+    return fr
+
+
+def start_meets_goal(part: Partition, fr: Frontiers) -> bool:
+    """Whether an SP holding a goal state is in the start SPs' component of the SP adjacency ``fr``
+    (the CGraph's components: an SP's states are contiguous with its null state, and the null states
+    of adjacent SPs with each other)."""
+    goal_sps = {s.sp for s in part.states if s.goal}
+    near: dict[int, list[int]] = {}
+    for p, c in fr.faces:
+        if fr.adjacent(p, c):
+            near.setdefault(p, []).append(c)
+            near.setdefault(c, []).append(p)
+    seen = set(start_sps(part))
+    todo = list(seen)
+    while todo:
+        p = todo.pop()
+        if p in goal_sps:
+            return True
+        for c in near.get(p, ()):
+            if c not in seen:
+                seen.add(c)
+                todo.append(c)
+    return False
 
 
 def exit_normals(part: Partition, oracle) -> dict[int, np.ndarray]:
