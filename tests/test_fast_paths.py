@@ -325,6 +325,8 @@ def test_the_fast_nnls_is_scipys_bit_for_bit(seed, m, n, kind):
     assert same(x, x0) and same(np.float64(r), np.float64(r0))
 
 
+# the third case sums inf and -inf in pfplan.cones.nnls's finiteness check: numpy warns, and the NaN sends it to scipy
+@pytest.mark.filterwarnings("ignore:invalid value encountered in reduce:RuntimeWarning")
 def test_the_fast_nnls_leaves_non_finite_input_to_scipy():
     """A NaN or an infinity in ``A`` or ``b`` raises scipy's ValueError (the fast path takes finite input only)."""
     from pfplan.cones import nnls
