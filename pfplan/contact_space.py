@@ -20,6 +20,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pfplan.box_index import BoxIndex
+from pfplan.exact_cones import extreme_rays, friction_rays_at
 from pfplan.features import BasicContact, normals_at
 from pfplan.oracle import ContactOracle
 
@@ -274,6 +275,41 @@ class ContactSpace:
         if not hyp.rotates or hyp.is_free:
             return hyp.normals
         q_hats = np.atleast_2d(q_hats)
+        pts = self._region_samples(h, q_hats, cell, lattice)
+        if len(pts) == 0:
+            return self.normals_near(h, q_hats.mean(axis=0))
+        G = np.vstack([hyp.normals_at(p) for p in pts])
+        G = np.round(G, NORMAL_DIGITS)
+        G /= np.linalg.norm(G, axis=1, keepdims=True)
+        return np.unique(G, axis=0)
+
+    def friction_rays_over(self, h: int, q_hats: np.ndarray, cell: np.ndarray, mu: float,
+                           lattice: "CellLattice | None" = None) -> np.ndarray:
+        """(k, n) unit rays spanning hypothesis ``h``'s exact friction cone over a region (issue 8).
+
+        :meth:`normals_over`'s samples, and at each the rays ``N +- mu T`` of every contact of ``h``
+        (:func:`pfplan.exact_cones.friction_rays_at`) in place of the normals ``N``; rounded to
+        :data:`NORMAL_DIGITS` digits, deduplicated and kept to the cone's extreme rays. Where the
+        region holds no sample, the sample nearest its middle (as :meth:`normals_near`).
+        """
+        hyp = self.hypotheses[h]
+        q_hats = np.atleast_2d(q_hats)
+        pts = self._region_samples(h, q_hats, cell, lattice)
+        if len(pts) == 0:
+            _, k = self.trees[h].query(q_hats.mean(axis=0) / self.U, p=np.inf)
+            pts = hyp.points[[k]]
+        G = np.vstack([friction_rays_at(hyp.contacts, p, mu) for p in pts])
+        G /= np.linalg.norm(G, axis=1, keepdims=True)
+        G = np.round(G, NORMAL_DIGITS)
+        G /= np.linalg.norm(G, axis=1, keepdims=True)
+        return extreme_rays(np.unique(G, axis=0))
+
+    def _region_samples(self, h: int, q_hats: np.ndarray, cell: np.ndarray,
+                        lattice: "CellLattice | None") -> np.ndarray:
+        """(k, n) the samples of ``h`` whose normals span its cone over the region of :meth:`normals_over`:
+        of its samples whose box meets a cell, those farthest along each dof and the one nearest the
+        region's middle, in their order; empty when none meets a cell."""
+        hyp = self.hypotheses[h]
         lo = q_hats.min(axis=0) - 0.5 * cell - self.U
         hi = q_hats.max(axis=0) + 0.5 * cell + self.U
         # the samples in the box [lo, hi], in their order (the box test on the samples of the buckets it meets)
@@ -291,15 +327,12 @@ class ContactSpace:
                 meets[ask] = d <= 1.0 + 1e-9
             pts = pts[meets]
         if len(pts) == 0:
-            return self.normals_near(h, q_hats.mean(axis=0))
+            return pts
         mid = q_hats.mean(axis=0)
         picks = {int(np.argmin(np.max(np.abs(pts - mid) / self.U, axis=1)))}
         for i in range(pts.shape[1]):
             picks |= {int(np.argmin(pts[:, i])), int(np.argmax(pts[:, i]))}
-        G = np.vstack([hyp.normals_at(pts[k]) for k in sorted(picks)])
-        G = np.round(G, NORMAL_DIGITS)
-        G /= np.linalg.norm(G, axis=1, keepdims=True)
-        return np.unique(G, axis=0)
+        return pts[sorted(picks)]
 
     def hypotheses_of(self, mask: int) -> list[int]:
         """Indices of the hypotheses in a label bit mask."""

@@ -11,7 +11,9 @@ The dense method (exact up to the grid resolution, for up to 3 dof):
   ``F(f) = {h in label, h != free : angle(f, N_h) <= U_phi}``; the regions come from
   :func:`pfplan.force_regions.force_regions` (in 3 dof exact, from the cones' geometry,
   with a witness direction of every region added to the candidate directions; in 2 dof
-  runs of the dense ring), and a force state's directions are the candidates inside it.
+  runs of the dense ring), and a force state's directions are the candidates inside it. With
+  friction and a turn (below six dofs) the cone of ``h`` is its exact friction cone (the rays
+  ``N +- mu T`` of its contacts, :mod:`pfplan.exact_cones`) and ``F(f)`` asks ``angle(f, FC_h) <= U_phi``.
 
 Names follow the paper: lower-case letters of the C-surfaces in the SP label, then ``O``
 (null force) or the upper-case letters of the single-surface hypotheses of the force
@@ -85,7 +87,8 @@ class Partition:
     #: (:attr:`pfplan.force_regions.ForceRegions.contiguous`)
     force_contiguous: frozenset[tuple[int, int]] = frozenset()
     #: per SP: hypothesis -> (k, n) generators of its cone over the SP's cells, those its force regions were
-    #: made of (:meth:`ContactSpace.normals_over`); kept for the run-time identification of six dofs
+    #: made of (:meth:`ContactSpace.normals_over`; under a turn below six dofs the exact friction cone's rays,
+    #: :meth:`ContactSpace.friction_rays_over`); kept for the run-time identification of six dofs
     generators: dict = field(default_factory=dict, repr=False, compare=False)
     #: (SPs, M) index of the force state holding each direction, -1 for none (from ``states``)
     force_table: np.ndarray = field(init=False, repr=False)
@@ -346,15 +349,19 @@ def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origi
 
     mu_angle = np.arctan(task.friction)
     u_phi = task.uncertainty.force_angle
+    # under a turn (below six dofs) the regions are made of the exact friction cones' rays, not widened
+    rays = exact_friction_cones(task)
+    region_mu = 0.0 if rays else mu_angle
     # the cone of each contact hypothesis of each SP (the same for every SP with translations only)
     generators = {}
     for sp in sps:
         mask = sp_grid == sp.index
         q_sp = _cell_centres(origin, cell, mask)
         lattice = CellLattice(origin, cell, mask) if any(task.rotational) else None
-        generators[sp.index] = {h: cs.normals_over(h, q_sp, cell, lattice) for h in sp.hypotheses if h != 0}
+        generators[sp.index] = {h: (cs.friction_rays_over(h, q_sp, cell, task.friction, lattice) if rays else
+                                    cs.normals_over(h, q_sp, cell, lattice)) for h in sp.hypotheses if h != 0}
     exact = shared_cones(list(generators.values()))
-    dirs = dirs.extended(witness_directions(list(generators.values()), u_phi, mu_angle))
+    dirs = dirs.extended(witness_directions(list(generators.values()), u_phi, region_mu))
     H = len(cs.hypotheses)
     n_dofs = task.n
     angles = np.full((H, len(dirs)), np.pi)
@@ -378,7 +385,7 @@ def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origi
         null_of[sp.index] = len(states)
         states.append(PFState(index=len(states), name=(sp.name or "O") + "O", sp=sp.index, null_force=True,
                               hypotheses=sp.hypotheses, directions=np.zeros(0, int), goal=False))
-        regions = force_regions(generators[sp.index], u_phi, mu_angle, dirs, memo=memo, exact=exact)
+        regions = force_regions(generators[sp.index], u_phi, region_mu, dirs, memo=memo, exact=exact)
         force_labels[sp.index] = regions.labels
         first = len(states)
         for value, comp_idx in regions.regions:
@@ -391,6 +398,13 @@ def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origi
     return Partition(task=task, cs=cs, dirs=dirs, origin=origin, cell=cell, sp_grid=sp_grid, label_grid=label,
                      sps=sps, states=states, force_labels=force_labels, null_of=null_of, angles=angles,
                      force_contiguous=frozenset(contiguous), generators=generators)
+
+
+def exact_friction_cones(task: Task) -> bool:
+    """Whether the force regions are made of the exact friction cones (:mod:`pfplan.exact_cones`, issue 8):
+    a task with friction and a rotational dof, below six dofs. Translations keep the round widening (exact
+    there), and six dofs theirs (its identification reads :attr:`Partition.generators` as normals)."""
+    return task.friction > 0.0 and any(task.rotational) and task.n < 6
 
 
 def _unique_names(states: list[PFState]) -> list[PFState]:
