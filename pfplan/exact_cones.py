@@ -32,6 +32,13 @@ ELLIPSE_RAYS = 8
 _FLAT = 1e-9
 
 
+def exact_friction_cones(task) -> bool:
+    """Whether a task's force regions are made of the exact friction cones (issue 8): friction and a
+    rotational dof, below six dofs. Translations keep the round widening (exact there), and six dofs
+    theirs (its identification reads :attr:`pfplan.pfstates.Partition.generators` as normals)."""
+    return task.friction > 0.0 and any(task.rotational) and task.n < 6
+
+
 def contact_rays(N: np.ndarray, T: np.ndarray, mu: float) -> np.ndarray:
     """Rays (k, n) of one contact's exact friction cone, from its unit generalized normal ``N`` (n,)
     and the generalized images ``T`` (2, n) of two orthonormal world tangents (module docstring).

@@ -33,6 +33,7 @@ from pfplan.arrays import getvector, norm
 from pfplan.cones import angle_to_cone, angle_to_cone_all
 from pfplan.contact_space import CellLattice, ContactSpace
 from pfplan.directions import Directions, candidate_directions
+from pfplan.exact_cones import exact_friction_cones
 from pfplan.force_regions import force_regions, shared_cones, witness_directions
 from pfplan.goals import goal_rule
 from pfplan.grid_labels import grid_labels
@@ -398,13 +399,6 @@ def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origi
     return Partition(task=task, cs=cs, dirs=dirs, origin=origin, cell=cell, sp_grid=sp_grid, label_grid=label,
                      sps=sps, states=states, force_labels=force_labels, null_of=null_of, angles=angles,
                      force_contiguous=frozenset(contiguous), generators=generators)
-
-
-def exact_friction_cones(task: Task) -> bool:
-    """Whether the force regions are made of the exact friction cones (:mod:`pfplan.exact_cones`, issue 8):
-    a task with friction and a rotational dof, below six dofs. Translations keep the round widening (exact
-    there), and six dofs theirs (its identification reads :attr:`Partition.generators` as normals)."""
-    return task.friction > 0.0 and any(task.rotational) and task.n < 6
 
 
 def _unique_names(states: list[PFState]) -> list[PFState]:
