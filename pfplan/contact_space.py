@@ -20,8 +20,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pfplan.box_index import BoxIndex
-from pfplan.exact_cones import extreme_rays, friction_rays_at
+from pfplan.exact_cones import friction_rays_at
 from pfplan.features import BasicContact, normals_at
+from pfplan.on_demand.cone_rays import extreme_rays_by_nnls
 from pfplan.oracle import ContactOracle
 
 FREE = "free"
@@ -73,6 +74,10 @@ class Hypothesis:
         if not self.rotates or not self.contacts:
             return self.normals
         return normals_at(self.contacts, q)
+
+
+#: the residual below which a friction ray lies in the cone of the others (:meth:`ContactSpace.friction_rays_over`)
+EXTREME_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -302,7 +307,7 @@ class ContactSpace:
         G /= np.linalg.norm(G, axis=1, keepdims=True)
         G = np.round(G, NORMAL_DIGITS)
         G /= np.linalg.norm(G, axis=1, keepdims=True)
-        return extreme_rays(np.unique(G, axis=0))
+        return extreme_rays_by_nnls(np.unique(G, axis=0), EXTREME_TOL)
 
     def _region_samples(self, h: int, q_hats: np.ndarray, cell: np.ndarray,
                         lattice: "CellLattice | None") -> np.ndarray:

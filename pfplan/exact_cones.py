@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from pfplan.cones import nnls
 from pfplan.kinematics import chain_at, point_jacobian
 
 #: rays on the boundary of a contact's friction ellipse when both tangents act (past 3 dof)
@@ -82,19 +81,3 @@ def friction_rays_at(contacts, q: np.ndarray, mu: float) -> np.ndarray:
         T = (J.T @ _tangents(n_W).T).T / c.scales / nu
         rays.append(contact_rays(g / nu, T, mu))
     return np.vstack(rays) if rays else np.zeros((0, len(q)))
-
-
-def extreme_rays(G: np.ndarray, tol: float = 1e-9) -> np.ndarray:
-    """The rows of ``G`` (k, n; unit, distinct) not in the cone of the others: the same cone, fewer rays
-    (the subsets :func:`pfplan.cones.angle_to_cone_all` tries grow as the cube of their number).
-
-    >>> extreme_rays(np.array([[1.0, 0.0], [0.6, 0.8], [0.0, 1.0]])).tolist()
-    [[1.0, 0.0], [0.0, 1.0]]
-    """
-    keep = np.ones(len(G), bool)
-    for i in range(len(G)):
-        others = keep.copy()
-        others[i] = False
-        if others.any() and nnls(G[others].T, G[i])[1] <= tol:
-            keep[i] = False
-    return G[keep]

@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 
 from pfplan.cones import angle_to_cone, angle_to_cone_all
-from pfplan.exact_cones import contact_rays, extreme_rays, friction_rays_at
+from pfplan.contact_space import EXTREME_TOL
+from pfplan.exact_cones import contact_rays, friction_rays_at
+from pfplan.on_demand.cone_rays import extreme_rays_by_nnls
 from pfplan.features import BasicContact, Feature
 from pfplan.force_regions import inside
 
@@ -82,11 +84,11 @@ def test_two_tangents_that_act_give_rays_round_an_ellipse():
     assert np.allclose((off[:, 0] / MU) ** 2 + (off[:, 2] / (0.5 * MU)) ** 2, 1.0)
 
 
-def test_extreme_rays_keep_the_cone():
+def test_extreme_rays_at_the_friction_rays_tolerance_keep_the_cone():
     rng = np.random.default_rng(3)
     G = rng.normal(size=(12, 3)) + np.array([0.0, 0.0, 3.0])
     G /= np.linalg.norm(G, axis=1, keepdims=True)
-    E = extreme_rays(G)
+    E = extreme_rays_by_nnls(G, EXTREME_TOL)
     assert len(E) < len(G)
     d = rng.normal(size=(200, 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
