@@ -22,6 +22,7 @@ from scipy.spatial import cKDTree
 from pfplan.box_index import BoxIndex
 from pfplan.exact_cones import friction_rays_at
 from pfplan.features import BasicContact, normals_at
+from pfplan.label_memo import LabelMemo
 from pfplan.on_demand.cone_rays import extreme_rays_by_nnls
 from pfplan.oracle import ContactOracle
 
@@ -32,6 +33,9 @@ NORMAL_DIGITS = 3
 #: kept off a label's certified margin (:meth:`ContactSpace.label_margin`, in units of U) for the
 #: rounding of the distances it rests on (about 1e-14 at the workspace's scale)
 MARGIN_SAFETY = 1e-9
+#: :meth:`ContactSpace.label_margin` answers from its exact run-time memo (:mod:`pfplan.label_memo`);
+#: False: the full computation each time (tests compare the two)
+RUNTIME_MEMO = True
 
 
 @dataclass(frozen=True)
@@ -170,6 +174,13 @@ class ContactSpace:
         q_hat = np.asarray(q_hat, dtype=float).reshape(1, -1)
         lo, hi = self._sample_bounds
         x = q_hat / self.U
+        found = self._label_memo.label_margin(x[0], self._samples_by_first) if RUNTIME_MEMO else None
+        if found is not None:
+            out, margin = found
+            if out == 0:
+                free = not bool(self.oracle.colliding_many(q_hat)[0]) if self.oracle else False
+                return int(free), 0.0
+            return out | 1, max(margin - MARGIN_SAFETY, 0.0)
         gap = np.maximum(lo - x, x - hi).max(axis=1)  # (H,), as labels() computes it
         out, margin = 0, np.inf
         for j, g in enumerate(gap.tolist()):
@@ -196,6 +207,12 @@ class ContactSpace:
             return np.inf
         d = float(np.abs(points[a:b] - x).max(axis=1).min())
         return d if d <= bound else np.inf
+
+    @cached_property
+    def _label_memo(self) -> LabelMemo:
+        """The run-time memo of :meth:`label_margin` (:mod:`pfplan.label_memo`)."""
+        lo, hi = self._sample_bounds
+        return LabelMemo(len(self.hypotheses), lo, hi, MARGIN_SAFETY)
 
     @cached_property
     def _samples_by_first(self) -> tuple:

@@ -97,6 +97,9 @@ class Partition:
     #: certified margin (:meth:`ContactSpace.label_margin`), and the SP of each (label, grid cell)
     _labels_near: list = field(default_factory=list, init=False, repr=False, compare=False)
     _sp_of_cell: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    #: :meth:`_interior_sp` per grid cell, and the grid's origin and cell as lists (:meth:`_cell_index`)
+    _interior_of_cell: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _grid_lists: tuple | None = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         self.force_table = -np.ones((len(self.sps), len(self.dirs)), dtype=int)
@@ -191,13 +194,22 @@ class Partition:
         """The grid cell holding one configuration, as a list of ints: in Python numbers (a run-time
         query on one point, where numpy's per-call cost dominated); round() rounds half to even as
         np.round does, so the cell is the same."""
-        return [round((x - o) / c) for x, o, c in zip(q_hat.tolist(), self.origin.tolist(), self.cell.tolist())]
+        if self._grid_lists is None:
+            self._grid_lists = (self.origin.tolist(), self.cell.tolist())
+        return [round((x - o) / c) for x, o, c in zip(q_hat.tolist(), *self._grid_lists)]
 
     def _interior_sp(self, q_hat: np.ndarray) -> int | None:
         """The SP of the cell holding ``q_hat`` when that cell and its face neighbours all
-        belong to it (the point is then well inside it); ``None`` near a frontier."""
-        grid = self.sp_grid
+        belong to it (the point is then well inside it); ``None`` near a frontier. Found once per cell."""
         k = self._cell_index(q_hat)
+        key = tuple(k)
+        if key not in self._interior_of_cell:
+            self._interior_of_cell[key] = self._interior_of(k)
+        return self._interior_of_cell[key]
+
+    def _interior_of(self, k: list[int]) -> int | None:
+        """:meth:`_interior_sp` of the cell ``k``."""
+        grid = self.sp_grid
         if any(a < 1 or a >= s - 1 for a, s in zip(k, grid.shape)):
             return None
         v = int(grid[tuple(k)])
