@@ -28,7 +28,7 @@ from pfplan.fcl_scene import Scene  # noqa: E402
 from pfplan.kinematics import rot_rpy  # noqa: E402
 from pfplan.on_demand import minkowski  # noqa: E402
 from pfplan.on_demand.rotation_slices import RotationSlices  # noqa: E402
-from pfplan.pfstates import measurement_grid  # noqa: E402
+from pfplan.partition_build import measurement_grid  # noqa: E402
 from pfplan.spec import load_task  # noqa: E402
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 from pfplan.fcl_scene import Scene
 from pfplan.on_demand.rotation_slices import RotationSlices
-from pfplan.pfstates import measurement_grid
+from pfplan.partition_build import measurement_grid
 from pfplan.spec import load_task
 
 

@@ -72,7 +72,7 @@ def _explore_any_goal(task, scene, cell_u, sub):
     """:func:`explore_six_dof` without the goal check (the labels of a task the planner refuses)."""
     from pfplan.on_demand.rotation_explore import explore
     from pfplan.on_demand.rotation_slices import RotationSlices
-    from pfplan.pfstates import measurement_grid
+    from pfplan.partition_build import measurement_grid
 
     origin, cell, shape = measurement_grid(task, cell_u)
     slices = RotationSlices(task, scene.polytopes, origin, cell, sub=sub)

@@ -19,7 +19,8 @@ from pfplan.contact_space import ContactSpace
 from pfplan.errors import UnknownStateError, UnsupportedTaskError
 from pfplan.fcl_scene import Scene, check_start
 from pfplan.operators import TransitionModel, build_transitions
-from pfplan.pfstates import Partition, build_partition
+from pfplan.partition_build import build_partition
+from pfplan.pfstates import Partition
 from pfplan.planner import plan
 from pfplan.solution import Solution
 from pfplan.spec import Task

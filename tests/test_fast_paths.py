@@ -30,7 +30,7 @@ from pfplan.kinematics import chain_at
 from pfplan.on_demand import pieces
 from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.on_demand.cone_rays import extreme_rays, extreme_rays_by_nnls
-from pfplan.pfstates import measurement_grid
+from pfplan.partition_build import measurement_grid
 from pfplan.spec import load_task
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -26,7 +26,7 @@ from pfplan.kinematics import rot_rpy
 from pfplan.on_demand.minkowski import obstacle_facets
 from pfplan.on_demand.pieces import axes_and_extents, boxes_meet, clip
 from pfplan.on_demand.rotation_slices import RotationSlices
-from pfplan.pfstates import measurement_grid
+from pfplan.partition_build import measurement_grid
 from pfplan.spec import load_task
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from pfplan.fcl_scene import Scene
 from pfplan.on_demand.rotation_slices import RotationSlices
-from pfplan.pfstates import measurement_grid
+from pfplan.partition_build import measurement_grid
 from pfplan.six_dof_turns import TOLERANCE, _probe, _touches_goal, slice_turn_range
 from pfplan.spec import load_task
 

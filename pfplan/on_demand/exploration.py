@@ -1,6 +1,6 @@
 """Exploration of the SPs outward from the start (DESIGN.md §11), and their PF-states.
 
-The measured configurations live on the dense method's grid (:func:`pfplan.pfstates.measurement_grid`),
+The measured configurations live on the dense method's grid (:func:`pfplan.partition_build.measurement_grid`),
 but only the cells the exploration reaches are labelled: starting from the cells of the
 start region widened by U (where the initial states are), each wave labels the face
 neighbours of the cells labelled so far with a non-empty label (:mod:`pfplan.on_demand.labelling`,
@@ -9,7 +9,7 @@ exploration stops at the empty labels (measurements that cannot happen, deep in 
 obstacle) and at the workspace's faces, and every SP it meets is explored whole: what it
 returns is the set of SPs connected to the start, each with all its cells.
 
-The PF-states of those SPs come from :func:`pfplan.pfstates.partition_from_labels` (force
+The PF-states of those SPs come from :func:`pfplan.partition_build.partition_from_labels` (force
 states from the hypotheses' normal cones, by the exact regions of :mod:`pfplan.force_regions`),
 over a :class:`~pfplan.contact_space.ContactSpace` built from what discovery found and
 whose label query is the exact one (:class:`OnDemandContactSpace`); cells not explored have
@@ -33,7 +33,8 @@ from pfplan.on_demand.discovery import Discovery, require_contacts
 from pfplan.on_demand.labelling import ContactModel
 from pfplan.on_demand.slices import SliceModel
 from pfplan.oracle import ContactOracle
-from pfplan.pfstates import Partition, measurement_grid, partition_from_labels
+from pfplan.partition_build import measurement_grid, partition_from_labels
+from pfplan.pfstates import Partition
 from pfplan.spec import Task
 
 #: a label is asked only where discovery has sampled this far round its box (in U)
@@ -62,7 +63,7 @@ class OnDemandContactSpace(ContactSpace):
 
 def start_cells(task: Task, origin: np.ndarray, cell: np.ndarray, shape: tuple) -> np.ndarray:
     """(k, n) grid indices of the cells of the start region widened by U (the grid of ``origin``,
-    ``cell``, ``shape``: :func:`pfplan.pfstates.measurement_grid`)."""
+    ``cell``, ``shape``: :func:`pfplan.partition_build.measurement_grid`)."""
     c = np.asarray(task.start.configuration, dtype=float)
     half = np.asarray(task.start.spread) + np.asarray(task.uncertainty.position, dtype=float)
     top = np.array(shape) - 1

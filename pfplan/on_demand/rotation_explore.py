@@ -1,7 +1,7 @@
 """Six-dof exploration of SP labels from the start (DESIGN.md §11), over rotation slices.
 
 The measured configurations are the cells of the dense method's grid
-(:func:`pfplan.pfstates.measurement_grid`, at a coarse ``planning.resolution``); only the cells reached
+(:func:`pfplan.partition_build.measurement_grid`, at a coarse ``planning.resolution``); only the cells reached
 from the start region widened by U are labelled, wave by wave (the face neighbours of the cells of
 non-empty label), by :class:`~pfplan.on_demand.rotation_slices.RotationSlices`. A label is a set of
 hypotheses (their contact keys), numbered as met: no bit mask, so there is no limit on how many

@@ -47,7 +47,8 @@ from pfplan.on_demand.rotation_explore import LabelGrid, explore
 from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.on_demand.six_dof_goals import six_dof_goal_rule
 from pfplan.on_demand.six_dof_space import SixDofPartition, contact_space, label_grid, named_by_parts
-from pfplan.pfstates import Partition, measurement_grid, partition_from_labels
+from pfplan.partition_build import measurement_grid, partition_from_labels
+from pfplan.pfstates import Partition
 from pfplan.spec import Task
 from pfplan.state_space import start_sps
 

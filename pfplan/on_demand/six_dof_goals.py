@@ -17,7 +17,7 @@ them); what lies between slices is not checked (the slices' one approximation). 
 box), so the corners of a convex piece in it put the whole piece in it. A hypothesis with no piece
 found in the boxes is not shown to be in the region, so it is not (a goal must be shown). ``free`` allows
 any configuration of the boxes: the boxes of all the SP's cells must lie in the region, as in the dense
-rule. Only force states are goals (:func:`pfplan.pfstates.partition_from_labels` asks this rule for them).
+rule. Only force states are goals (:func:`pfplan.partition_build.partition_from_labels` asks this rule for them).
 """
 
 from __future__ import annotations
