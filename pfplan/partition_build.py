@@ -18,7 +18,7 @@ from pfplan.force_regions import force_regions, shared_cones, witness_directions
 from pfplan.goals import goal_rule
 from pfplan.grid_labels import grid_labels
 from pfplan.naming import unique_names
-from pfplan.pfstates import SP, Partition, PFState
+from pfplan.pfstates import SP, Partition, PFState, cell_centres
 from pfplan.spec import Task
 
 
@@ -34,11 +34,6 @@ def _force_name(cs: ContactSpace, hyps) -> str:
     # that may also be on one of its edges is named by that edge)
     least = min(len(cs.hypotheses[h].surfaces) for h in hyps)
     return _letters(cs, [h for h in hyps if len(cs.hypotheses[h].surfaces) == least]).upper()
-
-
-def _cell_centres(origin: np.ndarray, cell: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """(k, n) centres of the grid cells where ``mask`` holds."""
-    return origin + np.argwhere(mask) * cell
 
 
 def _grid(task: Task, cs: ContactSpace, resolution: float):
@@ -131,7 +126,7 @@ def partition_from_labels(task: Task, cs: ContactSpace, label: np.ndarray, origi
     generators = {}
     for sp in sps:
         mask = sp_grid == sp.index
-        q_sp = _cell_centres(origin, cell, mask)
+        q_sp = cell_centres(origin, cell, mask)
         lattice = CellLattice(origin, cell, mask) if any(task.rotational) else None
         generators[sp.index] = {h: (cs.friction_rays_over(h, q_sp, cell, task.friction, lattice) if rays else
                                     cs.normals_over(h, q_sp, cell, lattice)) for h in sp.hypotheses if h != 0}

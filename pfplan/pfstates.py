@@ -105,7 +105,7 @@ class Partition:
 
     def sp_cells(self, sp: int) -> np.ndarray:
         """(k, n) centres of the grid cells of SP ``sp`` (dof units)."""
-        return _cell_centres(self.origin, self.cell, self.sp_grid == sp)
+        return cell_centres(self.origin, self.cell, self.sp_grid == sp)
 
     def sp_configuration(self, sp: int) -> np.ndarray:
         """A measured configuration inside SP ``sp`` (dof units): the centre of its first grid cell.
@@ -250,3 +250,8 @@ class Partition:
         j = int(self.dirs.nearest(f_hat / mag)[0])
         k = int(self.force_table[sp, j])
         return self.states[k] if k >= 0 else None
+
+
+def cell_centres(origin: np.ndarray, cell: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(k, n) centres of the grid cells where ``mask`` holds."""
+    return origin + np.argwhere(mask) * cell
