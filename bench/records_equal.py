@@ -22,17 +22,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+from pfplan.trials import without_wall_clock
+
 ROOT = Path(__file__).resolve().parents[1]
-WALL_CLOCK = ("wall_time", "realtime_factor")
-
-
-def without_wall_clock(document):
-    """The results document without the fields that depend on the machine's speed."""
-    if isinstance(document, dict):
-        return {k: without_wall_clock(v) for k, v in document.items() if k not in WALL_CLOCK}
-    if isinstance(document, list):
-        return [without_wall_clock(v) for v in document]
-    return document
 
 
 def simulate(tree: Path, task: str, mode: str, trials: int, seed: int, out: Path) -> dict:

@@ -191,3 +191,18 @@ def summarise(task: Task, mode: str, seed: int, records: list[dict]) -> dict:
         "seed": seed,
         "runs": records,
     }
+
+
+#: the fields of a results document that depend on the machine's speed, not on the run
+WALL_CLOCK = ("realtime_factor", "wall_time")
+
+
+def without_wall_clock(document):
+    """A results document (or any part of one) without the :data:`WALL_CLOCK` fields, at every depth: what two
+    runs of the same trials must agree on."""
+    if isinstance(document, dict):
+        return {k: without_wall_clock(v) for k, v in document.items() if k not in WALL_CLOCK}
+    if isinstance(document, list):
+        return [without_wall_clock(v) for v in document]
+    return document
+

@@ -18,13 +18,13 @@ import sys
 from pathlib import Path
 
 from pfplan.spec import MODES
+from pfplan.trials import without_wall_clock
 
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN = ROOT / "tests" / "data" / "golden"
 PLAN_TASKS = ("block_corner_2d", "peg_hole_2d", "chamfer_slot_2d", "block_corner_3d")
 TRIAL_TASKS = ("peg_hole_2d", "chamfer_slot_2d")
 TRIALS, SEED = 2, 3
-WALL_CLOCK = ("realtime_factor", "wall_time")
 MACHINE = GOLDEN / "machine.json"
 
 
@@ -59,13 +59,6 @@ def results(task: str, plan_file: Path, mode: str, out: Path) -> None:
     out.write_text(json.dumps(without_wall_clock(json.loads(out.read_text())), indent=1) + "\n")
 
 
-def without_wall_clock(document):
-    """The results document with the fields that depend on the machine's speed removed."""
-    if isinstance(document, dict):
-        return {k: without_wall_clock(v) for k, v in document.items() if k not in WALL_CLOCK}
-    if isinstance(document, list):
-        return [without_wall_clock(v) for v in document]
-    return document
 
 
 def main() -> None:
