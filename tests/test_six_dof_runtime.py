@@ -264,3 +264,47 @@ def test_a_six_dof_state_that_may_be_at_the_goal_presses_onto_it_once_held_for_t
                 assert all(d.outcome is None and np.allclose(d.direction, ops.central[state.name]) for d in after), mode
             else:
                 assert any(d.outcome is not None and d.outcome.value == "jam" for d in late), mode
+
+
+def test_a_six_dof_goal_press_is_kept_through_readings_of_another_state_shorter_than_the_press_time(planned,
+                                                                                                    monkeypatch):
+    """A goal state under its press onto the goal is left for a non-goal state only once that state has been read in
+    a row for PRESS_TIME (pfplan/goal_claim.py ``holds_press``): square-peg-006 of the six-dof family, seed 1,
+    damping trial 12 read the goal state and the walls' states in turns of 10-30 ms on the floor, left the goal
+    state at each second wall reading and never pressed for PRESS_TIME (loop limit). Here readings alternate two
+    of the goal state, two of another state: the goal state is held, the press kept, and the run ends with
+    success on a goal reading once the press has acted; no claim while the other state is confirmed. The other
+    state read for PRESS_TIME ends the hold. Fails with the goal state left at the second reading (as before)."""
+    import pfplan.executor as executor
+    from pfplan.goal_claim import PRESS_TIME, press_direction
+    from pfplan.outcomes import Outcome
+    from pfplan.run_operators import Operators
+    from pfplan.turn_guard import goal_turn_range
+
+    an, sol = planned
+    part = an.partition
+    goal = next(s for s in part.states if s.goal)
+    other = next(s for s in part.states if not s.goal and not s.null_force and s.name in sol.operators)
+    press = press_direction(an, goal.name)
+    rot, lo, hi = goal_turn_range(an)
+    q = np.zeros(6)
+    q[rot] = 0.5 * (lo + hi)
+    f = -5.0 * press
+    times = np.arange(0.0, 0.3, 0.01)
+    for mode in ("damping", "stiffness", "hybrid"):
+        reads = iter([goal, goal] + [goal, goal, other, other] * 20)
+        monkeypatch.setattr(executor, "classify_reading", lambda an_, q_, f_: next(reads))
+        ex = executor.Executor(an, Operators.from_solution(an, sol), mode)
+        decisions = [ex.decide(float(t), q, f) for t in times]
+        ended = [k for k, d in enumerate(decisions) if d.outcome is not None]
+        assert ended and decisions[ended[0]].outcome == Outcome.SUCCESS, mode
+        assert times[ended[0]] >= PRESS_TIME - 1e-9 and (ended[0] - 2) % 4 in (0, 1, 2), mode  # a goal reading
+        assert all(d.state == goal.name and np.allclose(d.direction, press) for d in decisions[:ended[0]]), mode
+        assert [s for _, s in ex.sequence] == [goal.name], mode
+        # the other state read in a row: held for PRESS_TIME, then entered
+        reads = iter([goal, goal] + [other] * 40)
+        ex = executor.Executor(an, Operators.from_solution(an, sol), mode)
+        decisions = [ex.decide(float(t), q, f) for t in times]
+        entered = [t for t, s in ex.sequence if s == other.name]
+        assert entered and abs(entered[0] - (0.02 + PRESS_TIME)) < 0.011, (mode, entered)
+        assert all(d.outcome is None for d in decisions), mode
