@@ -17,8 +17,7 @@ controller commands. At every decision it
    still sliding down a wall, its reading turned by the contact's compliance, is not yet on the
    bottom it seems to press); until then the last command goes on (six dofs: the state presses
    straight onto the goal parts and the reading must be taken once that press has acted for
-   ``PRESS_TIME``, :mod:`pfplan.goal_claim`, and a goal state under that press is left only for another goal
-   state or for a state read in a row for ``PRESS_TIME``; so does a state that may be at the goal once it has held
+   ``PRESS_TIME``, :mod:`pfplan.goal_claim`; so does a state that may be at the goal once it has held
    ``control.jam_time``); in a SOLGraph state applies the central
    direction of that state's operator set, its turn guarded (:mod:`pfplan.turn_guard`): with a
    rotational dof, when the measured turn lies outside the goal's turn range
@@ -61,7 +60,7 @@ import numpy as np
 from pfplan.arrays import norm
 from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
-from pfplan.goal_claim import PRESS_TIME, HeldPress, holds_press, press_command, settled
+from pfplan.goal_claim import PRESS_TIME, HeldPress, press_command, settled
 from pfplan.goal_distance import goal_directions
 from pfplan.identification import classify_reading
 from pfplan.loops import ways_into, with_forbidden
@@ -112,7 +111,6 @@ class Executor:
         self.loop_limit = c.loop_limit
         self.state: str | None = None
         self._candidate: str | None = None
-        self._candidate_since = 0.0  #: the time the candidate state was first read in a row
         self._seen = 0
         self.visits: dict[str, int] = {}  #: entries per state since the last loop escape
         self.sequence: list[tuple[float, str]] = []  #: (time, state) at each switch
@@ -152,11 +150,9 @@ class Executor:
         s = classify_reading(self.an, q_hat, f_hat)
         name = s.name if s is not None else None
         if name is not None and name != self.state:
-            if name != self._candidate:
-                self._seen, self._candidate_since = 0, t
-            self._seen += 1
+            self._seen = self._seen + 1 if name == self._candidate else 1
             self._candidate = name
-            if (self._seen >= self.confirm and not self._press_holds(t)) or self.state is None:
+            if self._seen >= self.confirm or self.state is None:
                 self._enter(t, name)
         elif name == self.state:
             self._candidate, self._seen = None, 0
@@ -177,13 +173,6 @@ class Executor:
         if stalled:
             return self._pressing(self.state, self._press_of(self.state), q_hat)
         return self._command(self.state, q_hat)
-
-    def _press_holds(self, t: float) -> bool:
-        """Six dofs: whether the goal state held keeps its press although another state is confirmed (read
-        ``confirm`` times in a row): a non-goal state must be read in a row for :data:`PRESS_TIME` to end a press
-        onto the goal that has begun (:func:`pfplan.goal_claim.holds_press`)."""
-        return holds_press(self._press_goal and self.state in self.goals and self._pressed_since is not None,
-                           self._candidate in self.goals, t - self._candidate_since)
 
     def _stalled_at_goal(self, t: float) -> bool:
         """Six dofs: whether the non-goal state held presses onto the goal parts now
@@ -223,7 +212,7 @@ class Executor:
             return Decision(name, None, None)
         if self._pressed_since is None:
             self._pressed_since = t
-        elif (t - self._pressed_since >= PRESS_TIME - 1e-9 and self._seen < self.confirm and self._goal_reached(f_hat)
+        elif (t - self._pressed_since >= PRESS_TIME - 1e-9 and self._goal_reached(f_hat)
               and self._settled(before, t, q_hat)):
             return self._end(Outcome.SUCCESS)
         return self._pressing(name, press, q_hat)

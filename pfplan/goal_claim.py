@@ -27,10 +27,6 @@ above; off it, the press moves the part towards the goal parts. A press that bri
 ``jam_time`` gives way to the state's operator for the rest of the hold (square-peg-003, hybrid trial 3: on the floor
 against the west wall, every reading under the press fitting no state, the press held to the timeout where the
 operator had gone on to a goal state).
-
-A goal state whose press has begun is left for a non-goal state only once that state has been read in a row for
-:data:`PRESS_TIME` (:func:`holds_press`): on the floor against a wall the readings of the goal state and of the
-wall's states alternated every decision or two, each command driving the part towards the other reading.
 """
 
 from __future__ import annotations
@@ -96,16 +92,6 @@ class HeldPress:
             self.pressing = False
             return False, True
         return self.pressing, False
-
-
-def holds_press(pressing: bool, to_goal: bool, read_for: float) -> bool:
-    """Whether a goal state whose press onto the goal has begun (``pressing``) stays held although another state
-    is confirmed: unless that state is a goal state too (``to_goal``: the press goes on there), until it has been
-    read in a row for :data:`PRESS_TIME` (``read_for`` seconds). On the floor against a wall the readings of the
-    goal state and of the wall's states alternate every decision or two, each state's command driving the part
-    towards the other's reading (square-peg-006 of ``pfplan.six_dof_families``, seed 1, damping trial 12:
-    ``abcdeE`` held 10-30 ms at a time, the press never acting for :data:`PRESS_TIME`, the visits a loop limit)."""
-    return pressing and not to_goal and read_for < PRESS_TIME - 1e-9
 
 
 def press_command(an: Analysis, state: str, with_specs: bool = True) -> tuple | None:
