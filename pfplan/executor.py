@@ -40,7 +40,8 @@ controller commands. At every decision it
    escaped before (re-planning did not end it) gets one command for all its states
    instead: the command under which the run first entered one of them (else the most
    goal-ward of their commands), one that jams or leaves the workspace in none of them,
-   so the part keeps moving one way through states the sensors cannot tell apart; so does a
+   so the part keeps moving one way through states the sensors cannot tell apart (six dofs: a slide along the
+   contacts towards the goal, :mod:`pfplan.six_dof_slide`); so does a
    loop from which no re-plan exists. ``loop limit`` ends the run only when neither a plan
    nor such a command exists, or when ``MAX_ESCAPES`` escapes did not end the looping. The
    run-time plans are kept (:class:`~pfplan.run_operators.ReplanMemo`, shared by the trials of
@@ -71,6 +72,7 @@ from pfplan import rotating_hybrid
 from pfplan.run_operators import Operators
 from pfplan.six_dof_hybrid import hybrid_spec
 from pfplan.six_dof_turns import is_six_dof
+from pfplan.six_dof_slide import rim_slide
 from pfplan.stillness import StillWatch
 from pfplan.turn_guard import TurnGuard
 
@@ -341,7 +343,10 @@ class Executor:
             return not any(space.bad(s)[j] for s in states)
 
         entry = self._entry_command(set(loop))
-        if entry is not None and safe(entry):
+        slide = rim_slide(self.an, states, aims) if is_six_dof(self.an) else None
+        if slide is not None:
+            best = slide
+        elif entry is not None and safe(entry):
             best = entry
         else:
             candidates = [d for d in [self.ops.central[s] for s in states if s in self.ops.central] + aims if safe(d)]

@@ -264,3 +264,38 @@ def test_a_six_dof_state_that_may_be_at_the_goal_presses_onto_it_once_held_for_t
                 assert all(d.outcome is None and np.allclose(d.direction, ops.central[state.name]) for d in after), mode
             else:
                 assert any(d.outcome is not None and d.outcome.value == "jam" for d in late), mode
+
+
+def test_a_six_dof_loop_met_again_slides_along_its_contacts_towards_the_goal(planned):
+    """``rim_slide`` (pfplan/six_dof_slide.py): the loop states' goal direction less its part along the mean normal
+    of their SPs' force states, with a light press into them, translation only (square-peg-005 damping trial 13 of
+    the six-dof family, seed 1: the peg on the east and south rim tops, lifted off and brought down at the same place
+    until the loop limit). Fails with the press away from the contacts or the goal's part along the normal kept."""
+    from pfplan.goal_distance import goal_directions
+    from pfplan.six_dof_hybrid import part_normals
+    from pfplan.six_dof_slide import PRESS, rim_slide
+
+    an, _ = planned
+    part = an.partition
+    goalward = goal_directions(an.space, an.space.goal_states())
+    rot = np.asarray(an.task.rotational, dtype=bool)
+    checked = 0
+    for s in part.states:
+        if s.goal or not s.null_force or s.name not in goalward:
+            continue
+        rows = [r for st in part.states if st.sp == s.sp and not st.null_force for r in part_normals(an, st.name)]
+        if not rows:
+            continue
+        normal = np.mean(rows, axis=0)
+        normal /= np.linalg.norm(normal)
+        aim = goalward[s.name].copy()
+        aim[rot] = 0.0
+        d = rim_slide(an, [s.name], [goalward[s.name]])
+        if np.linalg.norm(aim - (aim @ normal) * normal) < 1e-3:
+            continue
+        assert d is not None and np.isclose(np.linalg.norm(d), 1.0) and np.all(d[rot] == 0.0), s.name
+        assert np.isclose(d @ normal, -PRESS / np.hypot(1.0, PRESS)), s.name  # a light press into the contacts
+        assert d @ aim > 0.0, s.name  # towards the goal
+        assert rim_slide(an, [s.name], [normal]) is None, s.name  # the goal along the normal: nothing to slide
+        checked += 1
+    assert checked
