@@ -1,15 +1,26 @@
-"""Shared task catalogue: the shipped tasks, the reference partition, and degenerate ones."""
+"""Shared task catalogue: the shipped tasks, the reference partition, and degenerate ones; the hypothesis profile.
+
+Property tests draw the same examples on every run (``derandomize``: `make test` and CI give the same verdict on the
+same code); ``PFPLAN_HYPOTHESIS=explore`` draws afresh each run, to search for new counterexamples (a failure found
+that way goes into the tests as an explicit example).
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import os
 from pathlib import Path
 
 import pytest
 import yaml
+from hypothesis import settings
 
 from pfplan.dofs import ROTATIONAL
+
+settings.register_profile("fixed", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("PFPLAN_HYPOTHESIS", "fixed"))
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"

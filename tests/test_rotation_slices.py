@@ -70,6 +70,14 @@ def test_a_faces_affine_form_is_the_basic_contacts_g(peg, rot):
             assert np.allclose(bc.g_many(np.c_[T, np.tile(rot, (4, 1))]), T @ f.normal + f.offset, atol=1e-10, rtol=0)
 
 
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="turns of 1e-9 to 1e-8 rad about one axis (found by "
+                   "hypothesis in a CI dry run, 2026-12-24): a face-face facet's affine form is not its basic contact's "
+                   "g (e.g. -0.0296 against -0.0270 at rx = 3.35e-9); not traced")
+@pytest.mark.parametrize("rot", [(3.35033903e-09, 0.0, 0.0), (1e-8, 0.0, 0.0), (0.0, 3.35e-9, 0.0)])
+def test_a_faces_affine_form_at_a_turn_of_a_few_nanoradians(peg, rot):
+    test_a_faces_affine_form_is_the_basic_contacts_g.hypothesis.inner_test(peg, rot)
+
+
 @pytest.mark.xfail(strict=True, raises=ValueError, reason="a turn of 1e-10 rad: minkowski names a face by two "
                    "edges parallel to within 1e-9, which BasicContact.from_features refuses (found by hypothesis)")
 @pytest.mark.parametrize("rot", [(0.0, 8.636804865217058e-11, 8.636804865217058e-11)])
