@@ -172,29 +172,29 @@ class ContactSpace:
         :data:`MARGIN_SAFETY` for rounding (distances beyond ``box_distance``'s bound count as 1.5).
         """
         q_hat = np.asarray(q_hat, dtype=float).reshape(1, -1)
-        lo, hi = self._sample_bounds
         x = q_hat / self.U
         found = self._label_memo.label_margin(x[0], self._samples_by_first) if RUNTIME_MEMO else None
-        if found is not None:
-            out, margin = found
-            if out == 0:
-                free = not bool(self.oracle.colliding_many(q_hat)[0]) if self.oracle else False
-                return int(free), 0.0
-            return out | 1, max(margin - MARGIN_SAFETY, 0.0)
+        out, margin = found if found is not None else self._contact_bits(x[0])
+        if out == 0:
+            free = not bool(self.oracle.colliding_many(q_hat)[0]) if self.oracle else False
+            return int(free), 0.0
+        return out | 1, max(margin - MARGIN_SAFETY, 0.0)
+
+    def _contact_bits(self, x: np.ndarray) -> tuple[int, float]:
+        """The contact bits of the label at ``x`` (n,), ``q / U``, and the least gap of a bit's distance to 1:
+        :meth:`label_margin`'s full computation."""
+        lo, hi = self._sample_bounds
         gap = np.maximum(lo - x, x - hi).max(axis=1)  # (H,), as labels() computes it
         out, margin = 0, np.inf
         for j, g in enumerate(gap.tolist()):
             if g > 1.0:  # not near: the samples' bounding box is beyond the box (inf for none)
                 margin = min(margin, g - 1.0)
                 continue
-            d = self._chebyshev(x[0], j)
+            d = self._chebyshev(x, j)
             if d <= 1.0:
                 out |= 1 << j
             margin = min(margin, 0.5 if d == np.inf else abs(d - 1.0))
-        if out == 0:
-            free = not bool(self.oracle.colliding_many(q_hat)[0]) if self.oracle else False
-            return int(free), 0.0
-        return out | 1, max(margin - MARGIN_SAFETY, 0.0)
+        return out, margin
 
     def _chebyshev(self, x: np.ndarray, h: int, bound: float = 1.5) -> float:
         """:meth:`box_distance` of one point ``x`` (n,), already in ``q / U``: the least
@@ -267,8 +267,7 @@ class ContactSpace:
         key = (h, q_hat.shape, q_hat.tobytes())  # the operators and the planner ask again at each SP's configuration
         found = self._normals_near.get(key)
         if found is None:
-            _, k = self.trees[h].query(q_hat / self.U, p=np.inf)
-            found = hyp.normals_at(hyp.points[k])
+            found = hyp.normals_at(self._nearest_sample(h, q_hat))
             found.setflags(write=False)  # shared by every caller that asks the same
             self._normals_near[key] = found
         return found
@@ -318,13 +317,17 @@ class ContactSpace:
         q_hats = np.atleast_2d(q_hats)
         pts = self._region_samples(h, q_hats, cell, lattice)
         if len(pts) == 0:
-            _, k = self.trees[h].query(q_hats.mean(axis=0) / self.U, p=np.inf)
-            pts = hyp.points[[k]]
+            pts = self._nearest_sample(h, q_hats.mean(axis=0))[None]
         G = np.vstack([friction_rays_at(hyp.contacts, p, mu) for p in pts])
         G /= np.linalg.norm(G, axis=1, keepdims=True)
         G = np.round(G, NORMAL_DIGITS)
         G /= np.linalg.norm(G, axis=1, keepdims=True)
         return extreme_rays_by_nnls(np.unique(G, axis=0), EXTREME_TOL)
+
+    def _nearest_sample(self, h: int, q_hat: np.ndarray) -> np.ndarray:
+        """(n,) the sample of ``h`` nearest ``q_hat`` (dof units) in the max norm of ``q / U``."""
+        _, k = self.trees[h].query(q_hat / self.U, p=np.inf)
+        return self.hypotheses[h].points[k]
 
     def _region_samples(self, h: int, q_hats: np.ndarray, cell: np.ndarray,
                         lattice: "CellLattice | None") -> np.ndarray:
