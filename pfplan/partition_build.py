@@ -36,10 +36,6 @@ def _force_name(cs: ContactSpace, hyps) -> str:
     return _letters(cs, [h for h in hyps if len(cs.hypotheses[h].surfaces) == least]).upper()
 
 
-def _grid(task: Task, cs: ContactSpace, resolution: float):
-    return measurement_grid(task, resolution)
-
-
 def measurement_grid(task: Task, resolution: float) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
     """The grid of measured configurations over the workspace: centre of cell 0 and cell size
     (n,) in dof units, and the grid's shape; the cell is ``resolution * U``."""
@@ -66,7 +62,7 @@ def build_partition(task: Task, cs: ContactSpace, resolution: float | None = Non
     """
     res = resolution if resolution is not None else task.planning.resolution
     dirs = dirs or candidate_directions(task.n, task.planning.directions)
-    origin, cell, shape = _grid(task, cs, res)
+    origin, cell, shape = measurement_grid(task, res)
     # contact bits first (``cs.labels`` of every cell centre, bit for bit, by :func:`grid_labels`); free
     # is decided per connected contact-free region (one FCL query each)
     label = grid_labels(cs, origin, cell, shape)

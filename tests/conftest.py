@@ -12,6 +12,7 @@ import functools
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import settings
@@ -146,3 +147,8 @@ def six_dof_parts(name: str):
     task = load_task(ROOT / "tasks" / f"{name}.yaml")
     scene = Scene.from_task(task)
     return scene.polytope(MOVING), [(p, scene.polytope(p)) for p in range(len(task.environment))]
+
+def same(a: np.ndarray, b: np.ndarray) -> bool:
+    """The same shape, dtype and bytes (signed zeros included)."""
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()

@@ -20,15 +20,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from conftest import same
 import pfplan.on_demand.cone_rays as cone_rays
 from pfplan.on_demand import pieces
 from pfplan.on_demand.cone_rays import extreme_rays, extreme_rays_by_nnls
-
-
-def same(a: np.ndarray, b: np.ndarray) -> bool:
-    """The same shape, dtype and bytes (signed zeros included)."""
-    a, b = np.asarray(a), np.asarray(b)
-    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
 
 
 coords = st.floats(-2.0, 2.0, allow_nan=False, width=64)

@@ -20,6 +20,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from conftest import same
 import pfplan.on_demand.rotation_slices as rotation_slices
 from pfplan.fcl_scene import Scene
 from pfplan.kinematics import chain_at
@@ -30,12 +31,6 @@ from pfplan.spec import load_task
 
 ROOT = Path(__file__).resolve().parents[1]
 TASK = ROOT / "tasks" / "peg_hole_6dof.yaml"
-
-
-def same(a: np.ndarray, b: np.ndarray) -> bool:
-    """The same shape, dtype and bytes (signed zeros included)."""
-    a, b = np.asarray(a), np.asarray(b)
-    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
 
 
 @pytest.fixture(scope="module")
