@@ -35,6 +35,7 @@ import time
 from dataclasses import dataclass, fields
 from typing import Callable
 
+import networkx as nx
 import numpy as np
 
 from pfplan.cgraph import Frontiers, sp_faces
@@ -189,23 +190,10 @@ def start_meets_goal(part: Partition, fr: Frontiers) -> bool:
     """Whether an SP holding a goal state is in the start SPs' component of the SP adjacency ``fr``
     (the CGraph's components: an SP's states are contiguous with its null state, and the null states
     of adjacent SPs with each other)."""
-    goal_sps = {s.sp for s in part.states if s.goal}
-    near: dict[int, list[int]] = {}
-    for p, c in fr.faces:
-        if fr.adjacent(p, c):
-            near.setdefault(p, []).append(c)
-            near.setdefault(c, []).append(p)
-    seen = set(start_sps(part))
-    todo = list(seen)
-    while todo:
-        p = todo.pop()
-        if p in goal_sps:
-            return True
-        for c in near.get(p, ()):
-            if c not in seen:
-                seen.add(c)
-                todo.append(c)
-    return False
+    adjacency = nx.Graph(pc for pc in fr.faces if fr.adjacent(*pc))
+    adjacency.add_nodes_from(start_sps(part))
+    reached = set().union(*(nx.node_connected_component(adjacency, p) for p in start_sps(part)))
+    return any(s.goal and s.sp in reached for s in part.states)
 
 
 def exit_normals(part: Partition, oracle) -> dict[int, np.ndarray]:
