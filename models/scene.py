@@ -19,9 +19,7 @@ control modes are written as desired states, and :func:`models.servo.servo_gains
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import (
@@ -32,8 +30,10 @@ from pydrake.geometry import (
     Convex,
     Cylinder,
     GeometryId,
+    InMemoryMesh,
     ProximityProperties,
 )
+from pydrake.common import MemoryFile
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
@@ -52,7 +52,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, MatrixGain
 
 from pfplan.bases import hull_triangles
-from pfplan.geometry import dof_scales, part_pieces, part_vertices, scale_length, shape_pose
+from pfplan.geometry import part_pieces, part_vertices, scale_length, shape_pose
 from models.ft_sensor import ForceTorqueSensor, add_force_outputs, part_forces, push_pulse
 from models.servo import HAND_MASS, PART_MASS, ServoGains, servo_gains
 from pfplan.spec import Part, Task
@@ -114,32 +114,29 @@ class SceneHandles:
 # ----------------------------------------------------------------------------- shapes
 
 
-def _write_obj(points: np.ndarray, directory: Path, name: str) -> Path:
-    path = directory / f"{name}.obj"
+def _obj_mesh(points: np.ndarray, name: str) -> InMemoryMesh:
+    """The convex hull of ``points`` as OBJ text held in memory (no file is written)."""
     lines = [f"v {p[0]:.9g} {p[1]:.9g} {p[2]:.9g}" for p in points]
     lines += ["f " + " ".join(str(i + 1) for i in face) for face in hull_triangles(points)]
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    return InMemoryMesh(mesh_file=MemoryFile("\n".join(lines) + "\n", ".obj", name))
 
 
-def drake_shapes(part: Part, workdir: Path | None = None, tolerance: float = 1e-5) -> list:
+def drake_shapes(part: Part, tolerance: float = 1e-5) -> list:
     """The Drake shapes of a part, in its shape frame (the pose is :func:`shape_pose`).
 
     A convex part becomes a :class:`Convex`; a mesh becomes one :class:`Convex` per convex
     piece of its decomposition (:func:`pfplan.geometry.part_pieces`), the same pieces the
     planner's FCL scene uses, so a block with a hole keeps its hole. Points go through OBJ
-    files written to ``workdir``.
+    text in memory (the same text a file would hold, so the same hull).
     """
     if part.shape == "box":
         return [Box(*part.size)]
     if part.shape == "cylinder":
         r, length = part.size
         return [Cylinder(r, length)]
-    workdir = workdir or Path(tempfile.mkdtemp(prefix="pfplan_shapes_"))
     if part.shape == "mesh":
-        return [Convex(_write_obj(p, workdir, f"{part.name}.{k}"))
-                for k, p in enumerate(part_pieces(part, tolerance))]
-    return [Convex(_write_obj(np.asarray(part.vertices, float), workdir, part.name))]
+        return [Convex(_obj_mesh(p, f"{part.name}.{k}")) for k, p in enumerate(part_pieces(part, tolerance))]
+    return [Convex(_obj_mesh(np.asarray(part.vertices, float), part.name))]
 
 
 def _resolution_hint(part: Part) -> float:
@@ -228,13 +225,12 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     weld = plant.WeldFrames(hand.body_frame(), part_body.body_frame(), RigidTransform())
 
     friction = CoulombFriction(task.friction, task.friction)
-    workdir = Path(tempfile.mkdtemp(prefix="pfplan_shapes_"))
     X_MS = RigidTransform(shape_pose(task.moving))
     props = ProximityProperties()
     AddCompliantHydroelasticProperties(_resolution_hint(task.moving), hydroelastic_modulus, props)
     AddContactMaterial(DISSIPATION, 1e5, friction, props)
     # a non-convex moving mesh: each convex piece a compliant hydroelastic geometry on the same body
-    shapes = drake_shapes(task.moving, workdir, task.planning.mesh_tolerance)
+    shapes = drake_shapes(task.moving, task.planning.mesh_tolerance)
     moving_geometries = []
     for k, shape in enumerate(shapes):
         name = task.moving.name if len(shapes) == 1 else f"{task.moving.name}.{k}"
@@ -248,7 +244,7 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
         props = ProximityProperties()
         AddRigidHydroelasticProperties(_resolution_hint(part), props)
         AddContactMaterial(DISSIPATION, 1e5, friction, props)
-        shapes = drake_shapes(part, workdir, task.planning.mesh_tolerance)
+        shapes = drake_shapes(part, task.planning.mesh_tolerance)
         for k, shape in enumerate(shapes):
             name = part.name if len(shapes) == 1 else f"{part.name}.{k}"
             gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WS, shape, name, props)

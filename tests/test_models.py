@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import re
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -188,7 +189,12 @@ def test_six_dof_chain_matches_pose_from_q_and_all_shapes_build(tmp_path):
         "uncertainty": {"position": [0.001] * 3 + [0.01] * 3, "force_magnitude": 0.5, "force_angle": 0.17},
     }
     task = task_from_dict(data, source=str(tmp_path / "t.yaml"))
-    scene = build_scene(task, weld_sensor=True)
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(tempfile, "tempdir", str(scratch))
+        scene = build_scene(task, weld_sensor=True)
+    assert list(scratch.iterdir()) == []  # convex and mesh shapes are held in memory: nothing left in /tmp
     assert scene.plant.num_positions() == 6
     assert sorted(scene.environment_geometry.values()) == ["base", "tet", "wedge"]
     ctx = scene.diagram.CreateDefaultContext()
