@@ -65,21 +65,21 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
         # 18 runs that ended on such a claim in damping trials 0-99), and no limit on the turn
         # tells them apart
         if len(rotational):
-            turned = [q_hat] if 0.0 in GOAL_TURN else []
-            turned += _stepped(q_hat, U, [f for f in GOAL_TURN if f > 0], rotational)
-            if an.task.goal.region is None and an.task.goal.contacts:  # else pressed_into_goal asks no label
-                an.partition.cs.keep_labels(turned + along)
-            for q in turned:
-                s = pressed_into_goal(an, q, f_hat)
-                if s is not None:
-                    return s
+            # the turns one fraction after another (labelled a fraction at a time, as in _classify_stepped)
+            groups = [[q_hat]] if 0.0 in GOAL_TURN else []
+            groups += [list(_stepped(q_hat, U, (f,), rotational)) for f in GOAL_TURN if f > 0]
             # a part pressed into a corner of the goal sinks into both faces: its measured pose can
             # lie outside every SP (peg_tilt_3dof damping trial 56: 0.06 mm past the box in x, in
             # the bottom's corner with the shoulder); ask the goal allowance along the force too
-            for q in along:
-                s = pressed_into_goal(an, q, f_hat)
-                if s is not None:
-                    return s
+            groups.append(along)
+            labelled = an.task.goal.region is None and an.task.goal.contacts  # else pressed_into_goal asks no label
+            for group in groups:
+                if labelled:
+                    an.partition.cs.keep_labels(group)
+                for q in group:
+                    s = pressed_into_goal(an, q, f_hat)
+                    if s is not None:
+                        return s
     return None
 
 
@@ -135,15 +135,18 @@ def _stepped(q_hat: np.ndarray, U: np.ndarray, fracs, dofs):
 
 
 def _classify_stepped(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray, U: np.ndarray, fracs, dofs):
-    """The first state ``an.space`` classifies at a pose of :func:`_stepped`, or None. The poses' labels are
-    computed at once first where the contact space does that faster
-    (:meth:`~pfplan.contact_space.ContactSpace.keep_labels`: six dofs)."""
-    poses = list(_stepped(q_hat, U, fracs, dofs))
-    if not poses:
-        return None
-    an.partition.cs.keep_labels(poses)
-    for q in poses:
-        s = an.space.classify(q, f_hat)
-        if s is not None:
-            return s
+    """The first state ``an.space`` classifies at a pose of :func:`_stepped`, or None. The labels of one
+    fraction's poses are computed at once before they are asked, where the contact space does that faster
+    (:meth:`~pfplan.contact_space.ContactSpace.keep_labels`: six dofs), and a fraction's only once the poses
+    of the smaller ones held no state: the same poses are asked in the same order, but those past the first
+    state found are not labelled (six dofs: the rotation slices of turns never asked are not built)."""
+    for frac in fracs:
+        poses = list(_stepped(q_hat, U, (frac,), dofs))
+        if not poses:
+            return None
+        an.partition.cs.keep_labels(poses)
+        for q in poses:
+            s = an.space.classify(q, f_hat)
+            if s is not None:
+                return s
     return None
