@@ -49,11 +49,23 @@ def main(argv=None) -> int:
     ap.add_argument("--first", type=int, default=0, help="the first trial's index")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--store", action="store_true",
+                    help="read the run-time plans and slices of earlier campaigns before the trials and write them "
+                         "after (pfplan.run_store; main has none: leave it off there)")
     args = ap.parse_args(argv)
     task = load_task(args.task)
     plan = read_plan(args.plan, task)
     an, _ = analyse_cached(task, plan_resolution(task, plan))
     ops = operators_for(an, plan, args.plan)
+    if args.store:
+        from pfplan import run_store
+
+        store = run_store.store_path(an, plan_resolution(task, plan))
+        analysed = run_store.analysed_slices(an)
+        c0 = time.process_time()
+        note = run_store.load(an, ops, store)
+        print(f"store {note.status}: {note.replans} re-plans, {note.slices} slices, {time.process_time() - c0:.1f} s CPU "
+              f"({store})", flush=True)
 
     decide_cpu = [0.0]
     original = Executor.decide
@@ -98,6 +110,11 @@ def main(argv=None) -> int:
     rep = sum(t["replan_cpu"] for t in timing)
     print(f"{'all':>5s} {sum(r['success'] for r in records):3d} {sim:6.2f} {wall:8.1f} {cpu:8.1f} {sim / wall:8.3f} "
           f"{sim / cpu:8.3f} {dec:12.1f} {rep:12.1f}", flush=True)
+    if args.store:
+        c0 = time.process_time()
+        note = run_store.save(an, ops, store, analysed)
+        print(f"store {note.status}: {note.replans} re-plans, {note.slices} slices, {time.process_time() - c0:.1f} s CPU",
+              flush=True)
     if args.json:
         doc = summarise(task, args.mode, args.seed, records)
         doc["timing"] = timing

@@ -33,11 +33,12 @@ def _drake(verb: str):
 
 
 def _task_and_operators(args, runner):
-    """The task, its analysis (at the plan's resolution) and the operators to execute."""
+    """The task, its analysis, the operators to execute and the resolution analysed at (the plan's)."""
     task = load_task(args.task)
     plan = read_plan(args.plan, task) if args.plan else None
-    an = analysis_for(args, task, plan_resolution(task, plan))
-    return task, an, runner.operators_for(an, plan, args.plan)
+    resolution = plan_resolution(task, plan)
+    an = analysis_for(args, task, resolution)
+    return task, an, runner.operators_for(an, plan, args.plan), resolution
 
 
 def _write_results(path: str, results: dict | list[dict]) -> None:
@@ -69,7 +70,14 @@ def simulate(args) -> int:
     if isinstance(args.record_trial, int) and args.record_trial >= args.trials:
         raise UsageError(f"--record-trial: expected a trial number below --trials {args.trials}, got "
                          f"{args.record_trial}")
-    _, an, ops = _task_and_operators(args, runner)
+    _, an, ops, resolution = _task_and_operators(args, runner)
+    store = None
+    if not getattr(args, "no_cache", False):  # the run-time plans and slices of earlier campaigns (pfplan.run_store)
+        from pfplan import run_store
+
+        store = run_store.store_path(an, resolution)
+        analysed = run_store.analysed_slices(an)
+        run_store.load(an, ops, store)
     meshcat = None
     if args.meshcat:
         from pydrake.geometry import Meshcat, MeshcatParams
@@ -80,6 +88,8 @@ def simulate(args) -> int:
     res = campaign.run_campaign(an, ops, args.mode, args.trials, args.seed, push=args.push, record=args.record,
                                 record_trial=args.record_trial, meshcat=meshcat, realtime=args.meshcat,
                                 quiet=args.quiet, offset_scale=args.offset_scale)
+    if store is not None:
+        run_store.save(an, ops, store, analysed)
     print(results_table([res]))
     if args.push > 0:
         print(f"push {args.push:g} N: began before the end in {res['pushed']} of {res['trials']} trials; "

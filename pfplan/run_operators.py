@@ -34,11 +34,21 @@ class Operators:
     plan_memo: "ReplanMemo" = field(default_factory=lambda: ReplanMemo(), repr=False, compare=False)
 
     @classmethod
-    def from_solution(cls, an: Analysis, sol: Solution) -> "Operators":
+    def from_solution(cls, an: Analysis, sol: Solution, specs_memo: dict | None = None) -> "Operators":
+        """The operators of a solution on ``an``. ``specs_memo`` keeps each state's specs by its central
+        direction's bytes (:func:`pfplan.control_specs.specs_for` depends only on the partition, the state
+        and the direction; the run-time plans of a campaign give most states the same direction again)."""
         part = an.partition
         central = {s: op.central for s, op in sol.operators.items()}
-        specs = {s: ControlSpecs.from_dict(specs_for(part, part.state(s), op.central))
-                 for s, op in sol.operators.items()}
+        specs = {}
+        for s, op in sol.operators.items():
+            key = (s, op.central.tobytes())
+            found = None if specs_memo is None else specs_memo.get(key)
+            if found is None:
+                found = ControlSpecs.from_dict(specs_for(part, part.state(s), op.central))
+                if specs_memo is not None:
+                    specs_memo[key] = found
+            specs[s] = found
         masks = {s: op.mask.copy() for s, op in sol.operators.items()}
         return cls(central=central, specs=specs, masks=masks)
 
@@ -92,16 +102,29 @@ class ReplanMemo:
 
     def __init__(self) -> None:
         self._plans: dict[tuple, "Operators | NoPlanError"] = {}
+        self._specs: dict[tuple, ControlSpecs] = {}  #: (state, central bytes) -> its specs (one analysis)
 
     def __len__(self) -> int:
         return len(self._plans)
+
+    def entries(self) -> dict:
+        """The plans kept, by their key: ``(central, specs, masks)`` dicts of the plan's operators, or the
+        :class:`NoPlanError` (what :mod:`pfplan.run_store` keeps on disk; no memo inside)."""
+        return {key: found if isinstance(found, NoPlanError) else (found.central, found.specs, found.masks)
+                for key, found in self._plans.items()}
+
+    def absorb(self, entries: dict) -> None:
+        """Keep the plans of :meth:`entries` (of the same analysis) not kept already."""
+        for key, found in entries.items():
+            if key not in self._plans:
+                self._plans[key] = found if isinstance(found, NoPlanError) else Operators(*found)
 
     def operators(self, an: Analysis, name: str, forbid: dict[str, np.ndarray] | None = None) -> "Operators":
         """The operators of the plan from ``name`` with ``forbid``; raises its NoPlanError."""
         key = (name, tuple(sorted((s, np.asarray(m, bool).tobytes()) for s, m in (forbid or {}).items())))
         if key not in self._plans:
             try:
-                self._plans[key] = Operators.from_solution(an, solve(an, name, forbid=forbid))
+                self._plans[key] = Operators.from_solution(an, solve(an, name, forbid=forbid), self._specs)
             except NoPlanError as exc:
                 self._plans[key] = exc
         found = self._plans[key]

@@ -245,6 +245,11 @@ class RotationSlices:
                             continue  # its own faces, or on the plane of a face but off the face
                         if minus_others([end[None]], mine | {fk.part}):
                             found.append(((fi.key, fj.key, fk.key), end[None]))
+        return self._assemble(rotation, found)
+
+    def _assemble(self, rotation: np.ndarray, found: list) -> Slice:
+        """The slice at ``rotation`` of its pieces ``found``, ``[(contact keys, (k, 3) piece)]`` in the order
+        they were found; numbers the hypotheses first met and makes the contacts first met, as it goes."""
         for keys, piece in found:
             q = self.configuration(piece.mean(axis=0), rotation)
             for key in keys:
@@ -257,6 +262,19 @@ class RotationSlices:
         axes, lo, hi = axes_and_extents_many(pieces)
         return Slice(rotation=rotation, hyp=hyp, pieces=pieces, axes=axes, lo=lo, hi=hi,
                      box_lo=np.array([x.min(axis=0) for x in pieces]), box_hi=np.array([x.max(axis=0) for x in pieces]))
+
+    def pieces_of(self, k: tuple) -> list:
+        """Kept slice ``k``'s pieces as :meth:`_assemble` takes them (contact keys and corners, in order): what
+        :meth:`absorb` needs to keep the same slice in another process (:mod:`pfplan.run_store`)."""
+        sl = self.slices[k]
+        return [(self.keys[int(h)], piece) for h, piece in zip(sl.hyp, sl.pieces)]
+
+    def absorb(self, k: tuple, found: list) -> None:
+        """Keep lattice slice ``k`` (3 ints) of pieces :meth:`pieces_of` gave (of the same task and lattice)
+        unless it is kept already: the slice :meth:`slice` would build, its hypotheses numbered here."""
+        k = tuple(int(v) for v in k)
+        if k not in self.slices:
+            self.slices[k] = self._assemble(self.rotation(k), found)
 
     # ---------------------------------------------------------------- queries
 
