@@ -32,7 +32,7 @@ from pfplan.cache import analysis_modules, cache_dir, cache_key
 from pfplan.pipeline import Analysis
 from pfplan.run_operators import Operators
 
-FORMAT = b"pfplan.run-store/1"
+FORMAT = b"pfplan.run-store/2"
 
 
 @lru_cache(maxsize=1)
@@ -117,7 +117,7 @@ def save(an: Analysis, ops: Operators, path: Path | None, analysed: set | None =
     if slices is not None:
         for k in slices.slices:
             if k not in kept and (analysed is None or k not in analysed):
-                kept[k] = slices.pieces_of(k)
+                kept[k] = slices.export(k)
     if (len(replans), len(kept)) == n0:
         return StoreNote(len(replans), len(kept), "unchanged")
     payload = pickle.dumps({"replans": replans, "slices": kept}, protocol=pickle.HIGHEST_PROTOCOL)

@@ -117,7 +117,7 @@ def test_a_slice_absorbed_elsewhere_labels_as_the_slice_built_there(reduced_cube
     b.slice(tuple(int(v) for v in k0 + (-1, -1, 1)))  # numbers other hypotheses first
     built = b.slices_built
     for k in ks:
-        b.absorb(k, a.pieces_of(k))
+        b.absorb(k, a.export(k))
     assert b.slices_built == built  # absorbed, not built
     assert a.keys != b.keys  # numbered otherwise: the labels are compared by name
     rng = np.random.default_rng(5)

@@ -247,15 +247,19 @@ class RotationSlices:
                             found.append(((fi.key, fj.key, fk.key), end[None]))
         return self._assemble(rotation, found)
 
-    def _assemble(self, rotation: np.ndarray, found: list) -> Slice:
+    def _assemble(self, rotation: np.ndarray, found: list, kept: Slice | None = None) -> Slice:
         """The slice at ``rotation`` of its pieces ``found``, ``[(contact keys, (k, 3) piece)]`` in the order
-        they were found; numbers the hypotheses first met and makes the contacts first met, as it goes."""
+        they were found; numbers the hypotheses first met and makes the contacts first met, as it goes.
+        ``kept``: the same slice made elsewhere (:meth:`export`), whose pieces' separating axes and extents
+        are taken instead of computed again (the same numbers)."""
         for keys, piece in found:
             q = self.configuration(piece.mean(axis=0), rotation)
             for key in keys:
                 self._contact(key, q)
         hyp = np.array([self._hypothesis(keys) for keys, _ in found], dtype=int)
         pieces = [piece for _, piece in found]
+        if kept is not None:
+            return replace(kept, rotation=rotation, hyp=hyp, pieces=pieces)
         if not found:
             z = np.zeros((0, 3))
             return Slice(rotation, hyp, [], np.zeros((0, 0, 3)), np.zeros((0, 0)), np.zeros((0, 0)), z, z)
@@ -263,18 +267,19 @@ class RotationSlices:
         return Slice(rotation=rotation, hyp=hyp, pieces=pieces, axes=axes, lo=lo, hi=hi,
                      box_lo=np.array([x.min(axis=0) for x in pieces]), box_hi=np.array([x.max(axis=0) for x in pieces]))
 
-    def pieces_of(self, k: tuple) -> list:
-        """Kept slice ``k``'s pieces as :meth:`_assemble` takes them (contact keys and corners, in order): what
-        :meth:`absorb` needs to keep the same slice in another process (:mod:`pfplan.run_store`)."""
+    def export(self, k: tuple) -> tuple[list, Slice]:
+        """Kept slice ``k`` for another process (:mod:`pfplan.run_store`): its pieces as :meth:`_assemble` takes
+        them (contact keys and corners, in order) and the slice (its hypothesis numbers are this set's)."""
         sl = self.slices[k]
-        return [(self.keys[int(h)], piece) for h, piece in zip(sl.hyp, sl.pieces)]
+        return [(self.keys[int(h)], piece) for h, piece in zip(sl.hyp, sl.pieces)], sl
 
-    def absorb(self, k: tuple, found: list) -> None:
-        """Keep lattice slice ``k`` (3 ints) of pieces :meth:`pieces_of` gave (of the same task and lattice)
-        unless it is kept already: the slice :meth:`slice` would build, its hypotheses numbered here."""
+    def absorb(self, k: tuple, exported: tuple[list, Slice]) -> None:
+        """Keep lattice slice ``k`` (3 ints) as :meth:`export` gave it (of the same task and lattice) unless it is
+        kept already: the slice :meth:`slice` would build, its hypotheses numbered here."""
         k = tuple(int(v) for v in k)
         if k not in self.slices:
-            self.slices[k] = self._assemble(self.rotation(k), found)
+            found, kept = exported
+            self.slices[k] = self._assemble(self.rotation(k), found, kept)
 
     # ---------------------------------------------------------------- queries
 
