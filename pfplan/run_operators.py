@@ -5,7 +5,7 @@
 a plan file; the executor merges into it the plans made at run time (a state outside the plan)
 and overrides it with those that escape a loop. :class:`ReplanMemo` keeps those run-time plans
 for every trial of a campaign (the planner is deterministic, so the same arguments give the
-same plan).
+same plan); :mod:`pfplan.run_store` keeps them on disk for later campaigns.
 """
 
 from __future__ import annotations
