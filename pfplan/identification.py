@@ -5,7 +5,9 @@
 observation it calls impossible is moved by at most 5% of U to the nearest state, or, pressed, back
 along its force by at most 0.8 mm, or its turn back by at most 3 U; a pressed reading that no state
 holds is the goal when every pair of surfaces that explains it touches the goal parts
-(:func:`pressed_into_goal`), asked at those turns and along the force.
+(:func:`pressed_into_goal`), asked at those turns and along the force. In six dofs a pressed reading that a
+state holds is also asked back along its force by the contacts' give (:func:`sunk_state`): where that grows the
+SP's label, the part may be pressing into contacts the rigid box just misses, and the grown SP's state is taken.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from pfplan.pipeline import Analysis
+from pfplan.six_dof_turns import is_six_dof
 
 #: fractions of U by which an impossible observation's pose is moved to find a state
 SNAP = (0.02, 0.05)
@@ -24,6 +27,9 @@ TURN_COMPLIANCE = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 #: (:func:`pressed_into_goal`); (0.0,) asks it at the measured pose only, which lost more
 #: true goals than it spared false ones (BENCHMARKS.md, "Success after the reliability fixes")
 GOAL_TURN = (0.0,) + TURN_COMPLIANCE
+#: distances (m, scaled) by which a pressed reading's pose is moved back along its force to find the SP the
+#: contacts' give hides (:func:`sunk_state`; six dofs): a face pressed on a face with 4-5 N sinks 0.03-0.06 mm
+SINK = (2.5e-5, 5e-5, 1e-4)
 
 
 def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
@@ -38,6 +44,8 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
     space = an.space
     s = space.classify(q_hat, f_hat)
     if s is not None:
+        if not s.null_force and is_six_dof(an):
+            return sunk_state(an, s, q_hat, f_hat) or s
         return s
     U = an.cs.U
     s = _classify_stepped(an, q_hat, f_hat, U, SNAP, range(len(U)))
@@ -80,6 +88,33 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
                 s = pressed_into_goal(an, q, f_hat)
                 if s is not None:
                     return s
+    return None
+
+
+def sunk_state(an: Analysis, s, q_hat: np.ndarray, f_hat: np.ndarray):
+    """Six dofs: the state of a pressed reading (force state ``s`` at ``q_hat``) in the SP its pose meets once
+    moved back along the measured reaction by up to ``SINK``, when that SP's label holds every hypothesis of
+    ``s``'s SP and more; else ``None``.
+
+    A pressed part sinks into its contacts, so its rigid pose lies back along the reaction; with the measured
+    pose near the edge of the uncertainty (an offset of 0.9 U) the box ``q_hat +- U`` then just misses the
+    contacts the part presses into. The slices' labels make that worse under a turn: they ask the box's turns
+    only at the rotation lattice's slices inside it (:mod:`pfplan.on_demand.rotation_slices`), and a peg
+    tilted by one lattice step stands its corner 0.1 mm higher over a floor. On square-peg-006 of the
+    six-dof family (seed 1, damping trial 12) the peg lay on the floor with the measured pose 0.46 mm low,
+    and its readings straight up fitted the four walls' SP (``abcdABCD_5``: their friction holds a push up)
+    at one decision and the floor's goal state the next, 25 um higher; the executor switched every 10-30 ms
+    until the loop limit. The smallest give that grows the label is taken, and only a growth: a hypothesis
+    the rigid box holds is never dropped."""
+    part = an.partition
+    held = set(part.sps[s.sp].hypotheses)
+    out = f_hat / float(np.linalg.norm(f_hat)) / an.cs.scales  # the reaction's direction, in dof units
+    poses = [q_hat + depth * out for depth in SINK]
+    part.cs.keep_labels(poses)
+    for q in poses:
+        t = an.space.classify(q, f_hat)
+        if t is not None and t.sp != s.sp and held < set(part.sps[t.sp].hypotheses):
+            return t
     return None
 
 
