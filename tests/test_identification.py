@@ -40,8 +40,8 @@ def _readings():
 def test_a_peg_pressed_on_the_floor_and_measured_low_is_classified_with_the_floor(member006):
     """Every reading taken with the peg on the floor that lands in a state holding the floor once its pose is moved
     back along the force by the contacts' give (``GIVE``) is classified in such a state (all 41 taken on the floor;
-    main put 29 of them in the walls' SP: ``abcdABCD_5``, ``abcdCD_3``, ``abcdC``, ...). No reading's state drops a hypothesis of the SP the
-    rigid classification gives."""
+    main put 29 of them in the walls' SP: ``abcdABCD_5``, ``abcdCD_3``, ``abcdC``, ...). No reading's state drops a
+    hypothesis of the SP the rigid classification gives."""
     from pfplan.identification import classify_reading
 
     an = member006
