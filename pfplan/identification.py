@@ -53,8 +53,7 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
         return s
     mag = float(np.linalg.norm(f_hat))
     if mag > an.task.uncertainty.force_magnitude:
-        out = f_hat / mag / an.cs.scales  # the reaction's direction, in dof units
-        along = [q_hat + depth * out for depth in COMPLIANCE]
+        along = _along_force(an, q_hat, f_hat, COMPLIANCE)
         an.partition.cs.keep_labels(along)
         for q in along:
             s = space.classify(q, f_hat)
@@ -108,8 +107,7 @@ def sunk_state(an: Analysis, s, q_hat: np.ndarray, f_hat: np.ndarray):
     the rigid box holds is never dropped."""
     part = an.partition
     held = set(part.sps[s.sp].hypotheses)
-    out = f_hat / float(np.linalg.norm(f_hat)) / an.cs.scales  # the reaction's direction, in dof units
-    poses = [q_hat + depth * out for depth in SINK]
+    poses = _along_force(an, q_hat, f_hat, SINK)
     part.cs.keep_labels(poses)
     for q in poses:
         t = an.space.classify(q, f_hat)
@@ -156,6 +154,12 @@ def pressed_into_goal(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
         return None
     D = part.dirs.vectors
     return max(goals, key=lambda s: float(np.max(D[s.directions] @ d)))
+
+
+def _along_force(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray, depths) -> list[np.ndarray]:
+    """``q_hat`` moved back along the measured reaction ``f_hat`` by each of ``depths`` (scaled), in dof units."""
+    out = f_hat / float(np.linalg.norm(f_hat)) / an.cs.scales  # the reaction's direction, in dof units
+    return [q_hat + depth * out for depth in depths]
 
 
 def _stepped(q_hat: np.ndarray, U: np.ndarray, fracs, dofs):
