@@ -60,12 +60,10 @@ def main(argv=None) -> int:
     if args.store:
         from pfplan import run_store
 
-        store = run_store.store_path(an, plan_resolution(task, plan))
-        analysed = run_store.analysed_slices(an)
         c0 = time.process_time()
-        note = run_store.load(an, ops, store)
+        store, note = run_store.Campaign.open(an, ops, plan_resolution(task, plan))
         print(f"store {note.status}: {note.replans} re-plans, {note.slices} slices, {time.process_time() - c0:.1f} s CPU "
-              f"({store})", flush=True)
+              f"({store.path})", flush=True)
 
     decide_cpu = [0.0]
     original = Executor.decide
@@ -112,7 +110,7 @@ def main(argv=None) -> int:
           f"{sim / cpu:8.3f} {dec:12.1f} {rep:12.1f}", flush=True)
     if args.store:
         c0 = time.process_time()
-        note = run_store.save(an, ops, store, analysed)
+        note = store.close()
         print(f"store {note.status}: {note.replans} re-plans, {note.slices} slices, {time.process_time() - c0:.1f} s CPU",
               flush=True)
     if args.json:

@@ -75,9 +75,7 @@ def simulate(args) -> int:
     if not getattr(args, "no_cache", False):  # the run-time plans and slices of earlier campaigns (pfplan.run_store)
         from pfplan import run_store
 
-        store = run_store.store_path(an, resolution)
-        analysed = run_store.analysed_slices(an)
-        run_store.load(an, ops, store)
+        store, _ = run_store.Campaign.open(an, ops, resolution)
     meshcat = None
     if args.meshcat:
         from pydrake.geometry import Meshcat, MeshcatParams
@@ -89,7 +87,7 @@ def simulate(args) -> int:
                                 record_trial=args.record_trial, meshcat=meshcat, realtime=args.meshcat,
                                 quiet=args.quiet, offset_scale=args.offset_scale)
     if store is not None:
-        run_store.save(an, ops, store, analysed)
+        store.close()
     print(results_table([res]))
     if args.push > 0:
         print(f"push {args.push:g} N: began before the end in {res['pushed']} of {res['trials']} trials; "

@@ -134,3 +134,25 @@ def analysed_slices(an: Analysis) -> set:
     """The lattice indices of the slices ``an`` holds now (call before a campaign: those are the analysis's)."""
     slices = _slices(an)
     return set() if slices is None else set(slices.slices)
+
+
+@dataclass
+class Campaign:
+    """The store of one campaign: :meth:`open` before its trials, :meth:`close` after (the path and the slices the
+    analysis held before the store's were added are kept here, so a caller cannot take them in the wrong order)."""
+
+    an: Analysis
+    ops: Operators
+    path: Path | None
+    analysed: set
+
+    @classmethod
+    def open(cls, an: Analysis, ops: Operators, resolution: float | None = None) -> tuple["Campaign", StoreNote]:
+        """The campaign's store of ``an`` (analysed at ``resolution``) read into ``ops`` and ``an``, and what it held."""
+        path = store_path(an, resolution)
+        campaign = cls(an, ops, path, analysed_slices(an))
+        return campaign, load(an, ops, path)
+
+    def close(self) -> StoreNote:
+        """Write what the campaign added (:func:`save`)."""
+        return save(self.an, self.ops, self.path, self.analysed)

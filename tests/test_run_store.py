@@ -153,3 +153,20 @@ def test_the_stepped_identification_labels_one_fraction_at_a_time(reduced_cube_p
     assert len(asked) == 2 * len(dofs) + 3 and all(np.array_equal(x, y) for x, y in zip(asked, every))
     assert len(labelled) == 2 * 2 * len(dofs)
     assert all(np.array_equal(x, y) for x, y in zip(labelled, every))
+
+
+def test_a_campaign_writes_its_replans_and_the_next_one_reads_them(replanned, tmp_path, monkeypatch):
+    """``Campaign.open`` / ``close`` as ``pfplan simulate`` uses them: the first campaign finds no store and writes its
+    run-time plans at the cache's path; the next reads them back."""
+    from pfplan import run_store
+    from pfplan.run_operators import Operators
+
+    an, sol, ops, *_ = replanned
+    monkeypatch.setattr(run_store, "store_path", lambda an, resolution=None: tmp_path / "campaign.pickle")
+    first, note = run_store.Campaign.open(an, Operators.from_solution(an, sol))
+    assert note.status == "none"
+    first.ops = ops  # the campaign's trials made these run-time plans
+    assert first.close().status == "written" and (tmp_path / "campaign.pickle").exists()
+    fresh = Operators.from_solution(an, sol)
+    _, note = run_store.Campaign.open(an, fresh)
+    assert note.status == "read" and note.replans == 3 and len(fresh.plan_memo) == 3
