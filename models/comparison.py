@@ -26,6 +26,7 @@ from typing import Callable
 from models.parallel import Campaign, TrialPool
 from pfplan.errors import NoPlanError
 from pfplan.run_operators import Operators
+from pfplan.run_store import Campaign as RunStore
 from pfplan.pipeline import Analysis
 from pfplan.spec import MODES, Task
 from pfplan.stats import pairs, row
@@ -62,7 +63,8 @@ def _operators(an: Analysis, operators_for: Callable) -> tuple[Operators | None,
 def run_comparison(task: Task, operators_for: Callable[[Analysis], Operators], modes: list[str], trials: int,
                    seed: int, push: float = 0.0, an: Analysis | None = None,
                    sweep: tuple[str, list[float]] | None = None, analyse: Callable[[Task], Analysis] | None = None,
-                   jobs: int = 1, scheduler: str | None = None, on_trial: Callable[[], None] | None = None) -> dict:
+                   jobs: int = 1, scheduler: str | None = None, on_trial: Callable[[], None] | None = None,
+                   store: bool = False, resolution: float | None = None) -> dict:
     """The ``compare --json`` document.
 
     Parameters
@@ -76,6 +78,8 @@ def run_comparison(task: Task, operators_for: Callable[[Analysis], Operators], m
     sweep : ``(variable, values)``, variable one of :data:`SWEEP_VARIABLES`; each point is
         analysed with ``analyse(task)`` and planned afresh (``an`` is not used).
     jobs, scheduler : where the trials run (:class:`models.parallel.TrialPool`).
+    store, resolution : without a sweep, read the run-time store of ``an`` analysed at ``resolution``
+        (:mod:`pfplan.run_store`) before the trials and add to it what they learn (not on a cluster).
     on_trial : called after each trial (progress).
 
     Returns
@@ -106,7 +110,10 @@ def run_comparison(task: Task, operators_for: Callable[[Analysis], Operators], m
                 ops, reason = _operators(point_an, operators_for)
             if reason is not None:
                 no_plan.append({"sweep": point, "reason": reason})
-            campaign = Campaign(point_an, ops, seed, push)
+            kept = None
+            if store and point is None and ops is not None and scheduler is None:
+                kept, _ = RunStore.open(point_an, ops, resolution)
+            campaign = Campaign(point_an, ops, seed, push, kept)
             todo = [(m, i) for m in modes for i in range(trials)]
             records = pool.run(campaign, todo, on_trial)
             summaries = [summarise(task, m, seed, records[k * trials:(k + 1) * trials]) for k, m in enumerate(modes)]

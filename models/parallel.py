@@ -16,11 +16,17 @@ where it runs changes nothing but its wall time. :class:`TrialPool` runs a list 
   campaign is scattered to every worker once, and each trial is a task. The workers must
   import ``pfplan``, ``models`` and ``controllers`` (the same code: install pfplan there).
 
+A campaign may carry its run-time store (:mod:`pfplan.run_store`: the plans made and rotation slices built at
+run time, kept beside the analysis cache): each process that learned something in a trial writes it there
+after the trial, here or in a worker (not on a cluster, whose workers need not share the cache directory).
+What a trial decides does not depend on it.
+
 Records come back in the order the trials were given.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 import pickle
@@ -31,6 +37,7 @@ from dataclasses import dataclass
 from pfplan.cache import pickle_without_scene, unpickle_with_scene
 from pfplan.errors import DependencyError, PfplanError, UsageError
 from pfplan.run_operators import Operators
+from pfplan.run_store import Campaign as RunStore
 from pfplan.pipeline import Analysis
 from pfplan.spec import MODES
 from pfplan.trials import draw_trial
@@ -54,9 +61,11 @@ class Campaign:
     ops: Operators | None  #: None: no plan (the planner's modes then fail with ``no plan``)
     seed: int
     push: float = 0.0
+    #: the run-time store the trials add to (:mod:`pfplan.run_store`; read into ``an`` and ``ops`` already), or None
+    store: RunStore | None = None
 
     def __reduce__(self):
-        data = pickle_without_scene((self.an, self.ops, self.seed, self.push), self.an.task)
+        data = pickle_without_scene((self.an, self.ops, self.seed, self.push, self.store), self.an.task)
         return (_campaign_from_bytes, (self.an.task, data))
 
 
@@ -75,6 +84,8 @@ def run_trial_of(campaign: Campaign, mode: str, index: int) -> dict:
                 "sim_time": 0.0, "wall_time": 0.0}
     if mode in MODES:
         rec, _ = run_one(campaign.an, campaign.ops, mode, draw)
+        if campaign.store is not None:  # what this process learned in the trial, for later campaigns
+            campaign.store.keep()
         return rec
     try:
         return run_baseline_trial(campaign.an, mode, draw)
@@ -143,7 +154,8 @@ class TrialPool:
         """The records of ``trials`` (``(mode, index)`` pairs), in that order; ``on_done()`` after each."""
         tick = on_done or (lambda: None)
         if self._client is not None:
-            shared = self._client.scatter(campaign, broadcast=True)
+            # a cluster's workers need not share this machine's cache directory: no run-time store there
+            shared = self._client.scatter(dataclasses.replace(campaign, store=None), broadcast=True)
             futures = [self._client.submit(run_trial_of, shared, m, i, pure=False) for m, i in trials]
             from distributed import as_completed
 

@@ -148,7 +148,7 @@ def _parser() -> argparse.ArgumentParser:
         if analyses:
             v.add_argument("--no-cache", action="store_true",
                            help="analyse the task afresh, neither reading nor writing the analysis cache "
-                                "($PFPLAN_CACHE, default ~/.cache/pfplan)")
+                                "($PFPLAN_CACHE, default ~/.cache/pfplan) nor the run-time store beside it")
         if writes:
             v.add_argument("--force", action="store_true",
                            help="replace existing output files even when they are not of the kind written "

@@ -149,7 +149,9 @@ def compare(args) -> int:
         doc = comparison.run_comparison(task, operators, args.modes, args.trials, args.seed, push=args.push,
                                         an=an, sweep=args.sweep, analyse=lambda t: analysis_for(args, t),
                                         jobs=args.jobs, scheduler=args.scheduler,
-                                        on_trial=bar.update if bar is not None else None)
+                                        on_trial=bar.update if bar is not None else None,
+                                        store=not getattr(args, "no_cache", False),
+                                        resolution=plan_resolution(task, plan))
     finally:
         if bar is not None:
             bar.close()

@@ -139,20 +139,35 @@ def analysed_slices(an: Analysis) -> set:
 @dataclass
 class Campaign:
     """The store of one campaign: :meth:`open` before its trials, :meth:`close` after (the path and the slices the
-    analysis held before the store's were added are kept here, so a caller cannot take them in the wrong order)."""
+    analysis held before the store's were added are kept here, so a caller cannot take them in the wrong order).
+    A campaign whose trials run in worker processes (``pfplan compare``) is pickled with its store, and each
+    worker calls :meth:`keep` after a trial: it writes only when the worker has learned something since."""
 
     an: Analysis
     ops: Operators
     path: Path | None
     analysed: set
+    written: tuple = (0, 0)  #: (plans kept, slices held) when the store was last read or written here
 
     @classmethod
     def open(cls, an: Analysis, ops: Operators, resolution: float | None = None) -> tuple["Campaign", StoreNote]:
         """The campaign's store of ``an`` (analysed at ``resolution``) read into ``ops`` and ``an``, and what it held."""
         path = store_path(an, resolution)
         campaign = cls(an, ops, path, analysed_slices(an))
-        return campaign, load(an, ops, path)
+        note = load(an, ops, path)
+        campaign.written = campaign._held()
+        return campaign, note
+
+    def _held(self) -> tuple:
+        slices = _slices(self.an)
+        return len(self.ops.plan_memo), 0 if slices is None else len(slices.slices)
 
     def close(self) -> StoreNote:
         """Write what the campaign added (:func:`save`)."""
+        self.written = self._held()
         return save(self.an, self.ops, self.path, self.analysed)
+
+    def keep(self) -> StoreNote | None:
+        """:meth:`close` if a plan or a slice was added since the store was last read or written here, else
+        ``None`` (no file read)."""
+        return self.close() if self._held() != self.written else None

@@ -170,3 +170,35 @@ def test_a_campaign_writes_its_replans_and_the_next_one_reads_them(replanned, tm
     fresh = Operators.from_solution(an, sol)
     _, note = run_store.Campaign.open(an, fresh)
     assert note.status == "read" and note.replans == 3 and len(fresh.plan_memo) == 3
+
+
+def test_a_compare_campaign_adds_what_its_trials_learn_to_the_store(reduced_cube_plan, tmp_path, monkeypatch):
+    """``pfplan compare``'s campaign carries its store into the worker processes (the store's analysis and
+    operators are the campaign's own after unpickling, so a worker's re-plans reach it); a trial that re-plans
+    writes the store, one that learns nothing reads and writes nothing, and a later campaign reads the plan."""
+    import pickle
+
+    pytest.importorskip("pydrake")
+    import models.runner
+    from models.parallel import Campaign, run_trial_of
+    from pfplan import run_store
+    from pfplan.run_operators import Operators
+
+    an, sol = reduced_cube_plan
+    name = next(s for s in sol.operators if len(sol.operators[s].mask) and sol.operators[s].mask.any())
+    monkeypatch.setattr(run_store, "store_path", lambda an, resolution=None: tmp_path / "store.pickle")
+
+    def replanning(an, ops, mode, draw):  # a trial whose executor re-plans from `name` once
+        ops.plan_memo.operators(an, name)
+        return {"trial": draw.index}, None
+
+    monkeypatch.setattr(models.runner, "run_one", replanning)
+    store, note = run_store.Campaign.open(an, Operators.from_solution(an, sol))
+    assert note.status == "none"
+    worker = pickle.loads(pickle.dumps(Campaign(an, store.ops, 1, 0.0, store)))  # as a worker process gets it
+    assert worker.store.ops is worker.ops and worker.store.an is worker.an
+    run_trial_of(worker, "damping", 0)
+    assert (tmp_path / "store.pickle").exists()
+    assert worker.store.keep() is None  # nothing new since the trial's write
+    later, note = run_store.Campaign.open(an, Operators.from_solution(an, sol))
+    assert note.status == "read" and note.replans == 1 and len(later.ops.plan_memo) == 1
