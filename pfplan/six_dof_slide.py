@@ -7,11 +7,13 @@ it was, and the executor's loop escapes commanded the loop's states alike with t
 model has neither jam nor leave the workspace: mostly up or straight down, the peg drifting along the rim, often
 away from the hole (seed 1, damping trials 3 and 10 of member 002, 5, 10 and 13 of member 005: loop limit).
 
-So in six dofs a loop met again gets :func:`rim_slide` when there is one: the mean goal direction of its states
-(``pfplan.goal_distance.goal_directions``) with its part along the mean normal of the force states of their SPs
-removed (:func:`pfplan.six_dof_hybrid.part_normals`: on the rim a wall piece's mean normal leans from the rim top
-towards the hole), translation only, plus a light press along that normal (:data:`PRESS`). It is applied whatever
-the model says of it: the merged hypotheses' model calls a press-and-slide along a rim top bad (``adAD_3``).
+So in six dofs a loop met again gets :func:`rim_slide` when there is one: the translation of the mean goal
+direction of its states (``pfplan.goal_distance.goal_directions``; its turns dropped) with its part along the mean
+normal of the force states of their SPs removed (:func:`pfplan.six_dof_hybrid.part_normals`: on the rim a wall
+piece's mean normal leans from the rim top towards the hole), plus a light press along that normal (:data:`PRESS`).
+The normal is generalized: where it has turn components, removing the part along it and the press add a small
+turn, so the slide is a translation only where the normal is. It is applied whatever the model says of it: the
+merged hypotheses' model calls a press-and-slide along a rim top bad (``adAD_3``).
 """
 
 from __future__ import annotations
