@@ -17,10 +17,10 @@ controller commands. At every decision it
    still sliding down a wall, its reading turned by the contact's compliance, is not yet on the
    bottom it seems to press); until then the last command goes on (six dofs: the state presses
    straight onto the goal parts and the reading must be taken once that press has acted for
-   ``PRESS_TIME``, :mod:`pfplan.goal_claim`; so does a state that may be at the goal once it has held
-   ``control.jam_time``); in a SOLGraph state applies the central
-   direction of that state's operator set, its turn guarded (:mod:`pfplan.turn_guard`): with a
-   rotational dof, when the measured turn lies outside the goal's turn range
+   ``PRESS_TIME``, in hybrid with its force loop no longer driving the part into the goal parts,
+   :mod:`pfplan.goal_claim`; so does a state that may be at the goal once it has held ``control.jam_time``); in a
+   SOLGraph state applies the central direction of that state's operator set, its turn guarded
+   (:mod:`pfplan.turn_guard`): with a rotational dof, when the measured turn lies outside the goal's turn range
    (:func:`~pfplan.turn_guard.goal_turn_range`) and the direction turns it further out, the turn
    is reversed (else left compliant, zeroed) where the model has that neither jam nor leave the
    workspace (rotation first: a peg tilted past
@@ -61,7 +61,7 @@ import numpy as np
 from pfplan.arrays import norm
 from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
-from pfplan.goal_claim import PRESS_TIME, HeldPress, press_command, settled
+from pfplan.goal_claim import PRESS_TIME, HeldPress, force_loop_settled, press_command, settled
 from pfplan.goal_distance import goal_directions
 from pfplan.identification import classify_reading
 from pfplan.loops import ways_into, with_forbidden
@@ -163,7 +163,7 @@ class Executor:
         if self.state in self.goals and self._press_goal:
             return self._pressed_goal(t, before, q_hat, f_hat)
         if self.state in self.goals:
-            if self._goal_reached(f_hat) and self._settled(before, t, q_hat):
+            if self._goal_reached(f_hat) and self._settled(before, t, q_hat, f_hat):
                 return self._end(Outcome.SUCCESS)
             return Decision(self.state, None, None)  # keep pushing until the reading is firm and the part rests
         if self.outcome is not None:
@@ -209,13 +209,13 @@ class Executor:
         name = self.state
         press = self._press_of(name)
         if press is None:
-            if self._goal_reached(f_hat) and self._settled(before, t, q_hat):
+            if self._goal_reached(f_hat) and self._settled(before, t, q_hat, f_hat):
                 return self._end(Outcome.SUCCESS)
             return Decision(name, None, None)
         if self._pressed_since is None:
             self._pressed_since = t
         elif (t - self._pressed_since >= PRESS_TIME - 1e-9 and self._goal_reached(f_hat)
-              and self._settled(before, t, q_hat)):
+              and self._settled(before, t, q_hat, f_hat)):
             return self._end(Outcome.SUCCESS)
         return self._pressing(name, press, q_hat)
 
@@ -383,9 +383,11 @@ class Executor:
         decision that cannot be taken back."""
         return norm(np.asarray(f_hat, dtype=float)) >= GOAL_FORCE * self.an.task.uncertainty.force_magnitude
 
-    def _settled(self, before: tuple[float, np.ndarray] | None, t: float, q_hat: np.ndarray) -> bool:
-        """:func:`pfplan.goal_claim.settled` in the state held."""
-        return settled(self.an, self.state, before, t, q_hat)
+    def _settled(self, before: tuple[float, np.ndarray] | None, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> bool:
+        """:func:`pfplan.goal_claim.settled` in the state held; six dofs in hybrid, its press's force loop too
+        (:func:`~pfplan.goal_claim.force_loop_settled`)."""
+        return (settled(self.an, self.state, before, t, q_hat)
+                and (not self._six_dof_hybrid or force_loop_settled(self.an, self.state, f_hat)))
 
     def _watch_jam(self, t: float, q_hat: np.ndarray) -> None:
         s = self.an.space.state(self.state)

@@ -27,16 +27,27 @@ above; off it, the press moves the part towards the goal parts. A press that bri
 ``jam_time`` gives way to the state's operator for the rest of the hold (square-peg-003, hybrid trial 3: on the floor
 against the west wall, every reading under the press fitting no state, the press held to the timeout where the
 operator had gone on to a goal state).
+
+In hybrid the press is force-controlled along the goal's normal (:mod:`pfplan.six_dof_hybrid`: ``F_d`` along each
+part the state surely presses, the floor among them), so the part approaches the goal no faster than the force loop
+drives it, ``k_f (F_d - f.b)``, at most ``k_f F_d`` (4 mm/s on the peg): under the rest check's ``SETTLED_SPEED``
+times the speed (7.5 mm/s), which thus never held a hybrid claim back. A peg wedged on two walls short of the floor
+slid down under the press at that loop's pace, its reading along the floor's row 0.6-1.1 N of ``F_d`` = 2 N, the
+rest of it sideways, and was claimed (shipped peg, seed 1, hybrid trials 10, 81, 95: 0.45-1.1 mm above the floor;
+square-peg-003 trial 12, square-peg-006 trial 0 of the family). So in hybrid a claim also needs the force loop to
+have stopped driving the part into the goal parts (:func:`force_loop_settled`): on the goal, the goal parts carry
+the press and the loop's error along their normal vanishes.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from pfplan.bases import orthonormal_basis
 from pfplan.control_specs import specs_for
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import ControlSpecs
-from pfplan.six_dof_hybrid import part_normal_sums
+from pfplan.six_dof_hybrid import part_normal_sums, part_normals
 
 #: a goal state is success only while the part approaches none of its contacts faster than
 #: SETTLED_SPEED * control.speed (measured between decisions; slot-015 of the seed-1 family:
@@ -123,3 +134,18 @@ def settled(an: Analysis, state: str, before: tuple[float, np.ndarray] | None, t
         return True
     N = np.concatenate([cs.normals_near(h, q_hat) for h in hyps])
     return float(np.min(N @ velocity)) >= -SETTLED_SPEED * an.task.control.speed
+
+
+def force_loop_settled(an: Analysis, state: str, f_hat: np.ndarray) -> bool:
+    """Hybrid, six dofs, goal state ``state`` pressed (module docstring): whether the force loop drives the part
+    into the goal parts no faster than ``SETTLED_SPEED`` times its full pace ``k_f F_d``. Along each row ``b`` of the
+    press's force basis (:func:`pfplan.six_dof_hybrid.part_normals`, orthonormal) the loop moves the part at
+    ``k_f (F_d - f.b)`` against ``b``, so its approach along the goal's normal ``-press_direction`` is
+    ``k_f sum_b (F_d - f.b) (b . n)``; ``True`` when the state has no press or no force row."""
+    d = press_direction(an, state)
+    B = orthonormal_basis(part_normals(an, state), an.task.n)
+    if d is None or not len(B):
+        return True
+    force = an.task.control.force
+    approach = float((force - B @ np.asarray(f_hat, dtype=float)) @ (B @ -d))
+    return approach <= SETTLED_SPEED * force
