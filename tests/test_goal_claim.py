@@ -111,3 +111,80 @@ def test_slot015_trials_that_named_a_false_goal_reach_the_bottom_in_drake(slot01
         rec, _ = run_one(an, ops, mode, draw_trial(an.task, 1, trial))
         assert rec["success"], (mode, trial, rec["reason"])
         assert "bottom" in rec["contacts"]
+
+
+# --- six dofs, hybrid: the press's force loop must have settled on the goal parts (issue 9, branch claim9) ---
+
+#: square-peg-003 of the six-dof family, hybrid trial 12 of seed 1, recorded on main 87f388a from the start: the
+#: run claimed ``abcdeCDE_2`` at 0.53 s with the peg wedged on the south and west walls 1.1 mm above the floor
+#: (true z -6.98 mm, the floor at -8.1), its reading (1.8, 1.7, 0.8) N, 0.8 N of F_d = 2 N along the floor's row
+WEDGED = READINGS / "square_peg_003_hybrid_12.json"
+
+
+def _stub_analysis(force: float = 2.0):
+    from types import SimpleNamespace
+
+    return SimpleNamespace(task=SimpleNamespace(n=6, control=SimpleNamespace(force=force)))
+
+
+@pytest.mark.parametrize("reading, settled", [
+    ((-2.0, -2.0, 2.0, 0, 0, 0), True),   # F_d along the east, north and floor rows: the floor carries the press
+    ((-2.0, -2.0, 2.6, 0, 0, 0), True),   # more than F_d along the floor: pressed home
+    ((-2.0, -2.0, 1.6, 0, 0, 0), True),   # 0.4 N short: within SETTLED_SPEED * F_d = 0.5 N
+    ((-2.0, -2.0, 1.0, 0, 0, 0), False),  # the wedged pegs: 1 N short, the loop still drives it down at k_f * 1 N
+    ((-1.0, -1.0, 1.0, 0, 0, 0), False),
+    ((0.0, 0.0, 0.0, 0, 0, 0), False),
+])
+def test_a_hybrid_press_is_settled_once_its_loop_no_longer_drives_into_the_goal(monkeypatch, reading, settled):
+    """:func:`pfplan.goal_claim.force_loop_settled` on a press (0, 0, -1) with force rows east (-x), north (-y) and
+    floor (+z): the loop's approach along the floor's normal is ``k_f (F_d - f.z)``, allowed up to SETTLED_SPEED of
+    its full pace ``k_f F_d``, whatever the walls' rows read."""
+    rows = np.array([[-1.0, 0, 0, 0, 0, 0], [0, -1.0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0]])
+    monkeypatch.setattr(goal_claim, "part_normals", lambda an, state: rows)
+    monkeypatch.setattr(goal_claim, "press_direction", lambda an, state: np.array([0, 0, -1.0, 0, 0, 0]))
+    assert goal_claim.force_loop_settled(_stub_analysis(), "s", np.array(reading)) == settled
+
+
+def test_a_hybrid_press_without_force_rows_or_press_is_settled(monkeypatch):
+    monkeypatch.setattr(goal_claim, "part_normals", lambda an, state: np.zeros((0, 6)))
+    monkeypatch.setattr(goal_claim, "press_direction", lambda an, state: np.array([0, 0, -1.0, 0, 0, 0]))
+    assert goal_claim.force_loop_settled(_stub_analysis(), "s", np.zeros(6))
+    monkeypatch.setattr(goal_claim, "press_direction", lambda an, state: None)
+    assert goal_claim.force_loop_settled(_stub_analysis(), "s", np.zeros(6))
+
+
+@pytest.fixture(scope="module")
+def member003():
+    from pfplan.six_dof_families import family
+
+    an = analyse(task_from_dict(family(1, 8)[3]))
+    return an, Operators.from_solution(an, solve(an))
+
+
+def _replay_6dof(an, ops, doc):
+    """Feed a six-dof recording's readings (t, q, f, true pose) to a fresh executor: (index of the outcome, the
+    executor), or (None, executor) when no reading ends the run."""
+    ex = Executor(an, ops.copy(), doc["mode"])
+    for k, row in enumerate(doc["readings"]):
+        if ex.decide(row[0], np.asarray(row[1:7]), np.asarray(row[7:13])).outcome is not None:
+            return k, ex
+    return None, ex
+
+
+@pytest.mark.slow
+def test_a_peg_wedged_above_the_floor_is_not_claimed_in_hybrid(member003, monkeypatch):
+    """The wedged peg's readings end in no claim: the press's loop is 0.6-0.7 of F_d short along the floor at every
+    reading in the goal state. With the loop's check off (main) the same readings end in the recorded false claim,
+    at the last reading, the peg 1.1 mm above the floor."""
+    an, ops = member003
+    doc = json.loads(WEDGED.read_text())
+    k, ex = _replay_6dof(an, ops, doc)
+    assert k is None and ex.outcome is None
+    assert ex.state in an.space.goal_states()  # the press goes on in the goal state the run claimed
+    monkeypatch.setattr(goal_claim, "force_loop_settled", lambda an, state, f: True)
+    import pfplan.executor as executor
+
+    monkeypatch.setattr(executor, "force_loop_settled", lambda an, state, f: True)
+    k, ex = _replay_6dof(an, ops, doc)
+    assert ex.outcome == Outcome.SUCCESS and k >= len(doc["readings"]) - 2
+    assert doc["readings"][k][15] > -0.0075  # true z: more than 0.6 mm above the floor (-8.1 mm)
