@@ -32,7 +32,7 @@ In hybrid the press is force-controlled along the goal's normal (:mod:`pfplan.si
 part the state surely presses, the floor among them), so the part approaches the goal no faster than the force loop
 drives it, ``k_f (F_d - f.b)``, at most ``k_f F_d`` (4 mm/s on the peg): under the rest check's ``SETTLED_SPEED``
 times the speed (7.5 mm/s), which thus never held a hybrid claim back. A peg wedged on two walls short of the floor
-slid down under the press at that loop's pace, its reading along the floor's row 0.6-1.1 N of ``F_d`` = 2 N, the
+slid down under the press at that loop's pace, its reading along the floor's row 0.6-1.2 N of ``F_d`` = 2 N, the
 rest of it sideways, and was claimed (shipped peg, seed 1, hybrid trials 10, 81, 95: 0.45-1.1 mm above the floor;
 square-peg-003 trial 12, square-peg-006 trial 0 of the family). So in hybrid a claim also needs the force loop to
 have stopped driving the part into the goal parts (:func:`force_loop_settled`): on the goal, the goal parts carry
