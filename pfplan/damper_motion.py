@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pfplan.exact_damper import exact_damper_many
 from pfplan.friction import friction_damper, widened_damper_many
 
 #: :meth:`DamperMotion.force_within` on some rows: an angle this near (rad) the slack is decided as a whole
@@ -35,16 +36,18 @@ class DamperMotion:
 
     @classmethod
     def of(cls, hyp, normals: np.ndarray, D: np.ndarray, by_surfaces: dict, mu: float = 0.0,
-           surfaces: tuple | None = None) -> "DamperMotion":
+           surfaces: tuple | None = None, tangents: np.ndarray | None = None) -> "DamperMotion":
         """The motions under every direction of ``D`` (M, n) of hypothesis ``hyp`` with contact normals ``normals``
         (rows: ``surfaces``, default ``hyp.surfaces``); ``by_surfaces`` names the hypothesis of a set of kept
-        surfaces."""
+        surfaces. ``tangents`` ((m, n), one generalized tangent per row of ``normals``): the exact friction cone
+        (:func:`pfplan.friction.friction_damper`'s exact mode, issue 8); ``None``: the widened cone."""
         surfaces = hyp.surfaces if surfaces is None else surfaces
         V, F = np.zeros_like(D), np.zeros_like(D)
         kept_h = np.full(len(D), -1)
         by_kept: dict = {}
         if mu > 0.0 and len(normals) == 1:  # one contact: all directions at once
-            V, F, active = widened_damper_many(D, normals[0], mu)
+            V, F, active = (widened_damper_many(D, normals[0], mu) if tangents is None else
+                            exact_damper_many(D, normals[0], tangents[0], mu))
             kept = frozenset(surfaces)
             for key, rows in ((frozenset(), ~active), (kept, active)):
                 if rows.any():
@@ -52,7 +55,7 @@ class DamperMotion:
             kept_h[active] = by_surfaces.get(kept, -1)
         else:
             for j in range(len(D)):
-                v, f, act = friction_damper(D[j], normals, mu, convex=hyp.convex)
+                v, f, act = friction_damper(D[j], normals, mu, tangents, convex=hyp.convex)
                 V[j], F[j] = v, f
                 kept = frozenset(surfaces[k] for k in act)
                 by_kept.setdefault(kept, []).append(j)

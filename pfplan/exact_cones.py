@@ -69,15 +69,43 @@ def friction_rays_at(contacts, q: np.ndarray, mu: float) -> np.ndarray:
     task) at configuration ``q`` (dof units), all contacts' rays stacked; scaled coordinates, not normalized.
 
     Each contact's normal is :meth:`BasicContact.normal_at`'s (the same point and world normal)."""
+    rays = [contact_rays(N, T, mu) for N, T in _generalized(contacts, q) if N is not None]
+    return np.vstack(rays) if rays else np.zeros((0, len(q)))
+
+
+def _generalized(contacts, q: np.ndarray):
+    """Per contact ``(N, T)``: its unit generalized normal (n,) and the images (2, n) of two orthonormal world
+    tangents over ``nu`` (module docstring); ``(None, None)`` where the normal has no image."""
     chain = chain_at(contacts[0].dofs, q)
-    rays = []
     for c in contacts:
         n_W, p_contact, _ = c._frame(q, chain.X)
         J = point_jacobian(c.dofs, q, p_contact, chain)
         g = J.T @ n_W / c.scales
         nu = float(np.linalg.norm(g))
         if nu <= 1e-12:
+            yield None, None
             continue
-        T = (J.T @ _tangents(n_W).T).T / c.scales / nu
-        rays.append(contact_rays(g / nu, T, mu))
-    return np.vstack(rays) if rays else np.zeros((0, len(q)))
+        yield g / nu, (J.T @ _tangents(n_W).T).T / c.scales / nu
+
+
+def friction_tangents_at(contacts, q: np.ndarray) -> np.ndarray | None:
+    """(m, n) one generalized tangent per contact at configuration ``q`` (dof units), for the exact damper of
+    :func:`pfplan.friction.friction_damper` (``tangents``): the image of the world tangent in the plane of
+    motion, whose friction rays are :func:`friction_rays_at`'s ``N +- mu T`` (a zero row where friction has no
+    image). ``None`` when some contact's friction has images along two generalized directions (four or five
+    dofs: the damper's exact mode takes one tangent a contact, and the widened cone is kept there).
+
+    The sign of a row is arbitrary (the friction law is symmetric in it)."""
+    rows = []
+    for N, T in _generalized(contacts, q):
+        if N is None:
+            rows.append(np.zeros(len(q)))
+            continue
+        _, s, vt = np.linalg.svd(np.asarray(T, float), full_matrices=False)
+        if s[0] <= 1e-12:
+            rows.append(np.zeros(len(q)))
+        elif s[1] <= _FLAT * s[0]:
+            rows.append(s[0] * vt[0])
+        else:
+            return None
+    return np.stack(rows)

@@ -8,7 +8,8 @@ excluded from every transition operator set ``TS``.
 The rules (``R_s`` the force directions of ``s``, ``n_sc`` the frontier normals from the SP
 of ``s`` into that of ``c``, ``v_h`` the damper motion of hypothesis ``h`` with the task's
 friction, :func:`pfplan.friction.friction_damper`, which is :func:`pfplan.cones.damper` at
-``mu = 0``):
+``mu = 0``; with friction and a turn below six dofs on the exact friction cones, the generalized
+tangents of :func:`held_tangents`, the force regions' rays; else on the widened, round cone):
 
 ==========================  =========================================================
 null -> null, other SP      ``delta . n_sc >= 0`` for some frontier normal
@@ -53,6 +54,7 @@ import numpy as np
 
 from pfplan.cgraph import Frontiers
 from pfplan.damper_motion import DamperMotion
+from pfplan.exact_cones import exact_friction_cones
 from pfplan.pfstates import Partition, PFState
 
 TOL = 1e-9
@@ -155,12 +157,14 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
             sp_by_surfaces[sp] = found
         return sp_by_surfaces[sp]
 
-    def dampers(h: int, normals: np.ndarray, sp: int) -> "DamperMotion":
+    def dampers(h: int, normals: np.ndarray, sp: int, tangents: np.ndarray | None) -> "DamperMotion":
         cut = part.contacts_held(sp, h) is not None
         key = (h, sp, normals.tobytes()) if cut else (h, normals.tobytes())
+        if tangents is not None:
+            key += (tangents.tobytes(),)
         if key not in motion:
             motion[key] = DamperMotion.of(cs.hypotheses[h], normals, D, by_surfaces_in(sp) if cut else by_surfaces,
-                                          task.friction, surfaces=held_surfaces(part, sp, h))
+                                          task.friction, surfaces=held_surfaces(part, sp, h), tangents=tangents)
         return motion[key]
 
     states = {s.name: s for s in part.states}
@@ -168,6 +172,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
     # the normals of a hypothesis at the configuration of an SP, asked for every pair of states
     # and hypothesis: found once per (SP, hypothesis)
     sp_normals: dict[tuple[int, int], np.ndarray] = {}
+    sp_tangents: dict[tuple[int, int], np.ndarray | None] = {}  # the same for their tangents (exact cones)
 
     # per force state, the least and the largest delta . d over its region, for every direction
     # delta: asked for the state itself and by the null state of its SP (null -> force)
@@ -191,8 +196,10 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
                 sp_normals[(sp, h)] = held_normals(part, sp, h, q_s)
             return sp_normals[(sp, h)]
 
-        def at(h: int, sp=s.sp) -> DamperMotion:
-            return dampers(h, normals(h), sp)
+        def at(h: int, q_s=q_s, sp=s.sp) -> DamperMotion:
+            if (sp, h) not in sp_tangents:
+                sp_tangents[(sp, h)] = held_tangents(part, sp, h, q_s)
+            return dampers(h, normals(h), sp, sp_tangents[(sp, h)])
 
         def surfaces(h: int, sp=s.sp) -> tuple:
             return held_surfaces(part, sp, h)
@@ -223,6 +230,18 @@ def held_normals(part: Partition, sp: int, h: int, q_s: np.ndarray) -> np.ndarra
     found = part.cs.normals_near(h, q_s)
     rows = part.contacts_held(sp, h)
     return found if rows is None else found[rows]
+
+
+def held_tangents(part: Partition, sp: int, h: int, q_s: np.ndarray) -> np.ndarray | None:
+    """(m, n) the generalized tangents of :func:`held_normals`'s rows, for the exact friction damper, in a task
+    whose force regions are the exact friction cones (:func:`pfplan.exact_cones.exact_friction_cones`: friction
+    and a turn below six dofs; issue 8); ``None`` elsewhere (the widened cone, exact with translations only), and
+    where a contact's friction acts along two tangents (:meth:`~pfplan.contact_space.ContactSpace.tangents_near`)."""
+    if not exact_friction_cones(part.task):
+        return None
+    found = part.cs.tangents_near(h, q_s)
+    rows = part.contacts_held(sp, h)
+    return found if rows is None or found is None else found[rows]
 
 
 def held_surfaces(part: Partition, sp: int, h: int) -> tuple:
@@ -258,8 +277,9 @@ def _jam(part: Partition, states: dict, s: PFState, reach, dampers, slack: float
     (:mod:`pfplan.pfstates`), so this is the friction damper's stick test taken over the
     possible normals of ``s`` as the paper takes them (any direction within ``U_phi`` of a
     hypothesis's cone): for a contact of normal ``n'`` the damper with friction sticks when
-    ``-delta`` lies within ``atan(mu)`` of ``n'``. Without friction it is the paper's
-    ``-delta in R_s``. (The friction angle is not added a second time: ``R_s`` has it.)
+    ``-delta`` lies within ``atan(mu)`` of ``n'`` (under a turn below six dofs, in the cone of the
+    rays ``N +- mu T``, as ``R_s``). Without friction it is the paper's ``-delta in R_s``. (The friction
+    angle is not added a second time: ``R_s`` has it.)
 
     With friction the damper of each hypothesis ``h`` is asked too, as its cone may reach past
     the widening of the force regions (an exact cone, or the sum of several contacts' cones):

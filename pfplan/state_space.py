@@ -29,7 +29,7 @@ from pfplan.cgraph import Frontiers
 from pfplan.friction import friction_damper
 from pfplan.directions import Directions
 from pfplan.operator_sets import central_direction
-from pfplan.operators import TransitionModel, held_normals
+from pfplan.operators import TransitionModel, held_normals, held_tangents
 from pfplan.pfstates import Partition, PFState
 from pfplan.spec import Task
 
@@ -82,7 +82,8 @@ class StateSpace(Protocol):
     def comes_to_rest(self, name: str, direction: np.ndarray) -> bool:
         """Whether commanding ``direction`` (unit, scaled) in force state ``name`` may stop the
         part: the damper motion (with the task's friction) of one of its hypotheses is zero (pressed
-        into a concave formation, or inside the friction cone)."""
+        into a concave formation, or inside the friction cone: under a turn below six dofs the exact one,
+        :func:`pfplan.operators.held_tangents`)."""
 
     def initial_states(self) -> list[str]:
         """The null states whose SP meets the start region widened by U (DESIGN.md §5.1)."""
@@ -116,7 +117,8 @@ class DenseStateSpace:
         self._centres: dict[int, np.ndarray] | None = None
         self._central: dict[bytes, tuple[np.ndarray, float]] = {}
         self._rest: dict[tuple[str, bytes], bool] = {}
-        self._sp_normals: dict[tuple[int, int], np.ndarray] = {}  #: (SP, hypothesis) -> its normals there
+        #: (SP, hypothesis) -> its normals there and their tangents (None: the widened cone, :func:`held_tangents`)
+        self._sp_normals: dict[tuple[int, int], tuple] = {}
 
     @property
     def states(self) -> Sequence[PFState]:
@@ -168,8 +170,10 @@ class DenseStateSpace:
             rest = False
             for h in s.hypotheses:
                 if (s.sp, h) not in self._sp_normals:  # asked for every direction of every state of the SP
-                    self._sp_normals[(s.sp, h)] = held_normals(self.part, s.sp, h, q_s)
-                v, _, _ = friction_damper(direction, self._sp_normals[(s.sp, h)], self.task.friction,
+                    self._sp_normals[(s.sp, h)] = (held_normals(self.part, s.sp, h, q_s),
+                                                   held_tangents(self.part, s.sp, h, q_s))
+                normals, tangents = self._sp_normals[(s.sp, h)]
+                v, _, _ = friction_damper(direction, normals, self.task.friction, tangents,
                                           convex=cs.hypotheses[h].convex)
                 rest |= bool(np.linalg.norm(v) < 1e-6)
             self._rest[key] = rest
