@@ -177,3 +177,34 @@ def test_a_turning_blocks_rest_test_and_transition_damper_take_the_exact_cone():
             assert space.comes_to_rest(s.name, d) == exact
             differ += exact != rnd
     assert differ > 0
+
+
+def _pressed_analysis(friction: float, dofs=DOFS):
+    """A fake analysis for :func:`pfplan.identification.pressed_into_goal`: one SP, one goal force state, one
+    hypothesis (the wall contact at (0.5, 0, 0) of the first test, the goal part ``wall``)."""
+    N, T = wall_contact([0.5, 0.0, 0.0])
+    goal = SimpleNamespace(name="a", sp=0, goal=True, null_force=False, directions=np.array([0]))
+    task = SimpleNamespace(friction=friction, rotational=tuple(d.startswith("r") for d in dofs), n=len(dofs),
+                           goal=SimpleNamespace(region=None, contacts=("wall",)),
+                           uncertainty=SimpleNamespace(force_angle=0.05))
+    hyp = SimpleNamespace(surfaces=(0,), parts=frozenset({"wall"}))
+    cs = SimpleNamespace(hypotheses=[SimpleNamespace(surfaces=(), parts=frozenset()), hyp],
+                         normals_near=lambda h, q: N[None],
+                         friction_rays_near=lambda h, q, mu: np.vstack([N + mu * T, N - mu * T]))
+    part = SimpleNamespace(sp_of=lambda q: 0, states=[goal], sps=[SimpleNamespace(hypotheses=[1])],
+                           dirs=SimpleNamespace(vectors=-N[None]))
+    return SimpleNamespace(task=task, partition=part, cs=cs)
+
+
+def test_a_pressed_reading_is_explained_by_the_exact_cone_under_a_turn():
+    """The goal allowance for a pressed reading: under a turn a contact explains a reading within ``U_phi`` of its
+    exact cone. ``(-1, 0.3, 0)`` lies 16.7 deg from the wall's normal (inside ``atan(0.5) + U_phi``) but 11.8 deg
+    from the fan ``y = rz`` of its rays (past ``U_phi`` = 2.9 deg): it is the goal on the round cone only."""
+    from pfplan.identification import pressed_into_goal
+
+    f = np.array([-1.0, 0.3, 0.0])
+    on_fan = np.array([-1.0, 0.3, 0.3])  # N + 0.3 T: inside the exact cone
+    assert pressed_into_goal(_pressed_analysis(MU), np.zeros(3), f) is None
+    assert pressed_into_goal(_pressed_analysis(MU), np.zeros(3), on_fan).name == "a"
+    # without a turn the round cone is kept (exact there): the first reading is the goal
+    assert pressed_into_goal(_pressed_analysis(MU, ("x", "y", "z")), np.zeros(3), f).name == "a"
