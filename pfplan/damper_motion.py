@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pfplan.exact_damper import exact_damper_many
+from pfplan.exact_damper import exact_damper_many, exact_damper_table
 from pfplan.friction import friction_damper, widened_damper_many
 
 #: :meth:`DamperMotion.force_within` on some rows: an angle this near (rad) the slack is decided as a whole
@@ -54,9 +54,14 @@ class DamperMotion:
                     by_kept[key] = list(np.flatnonzero(rows))
             kept_h[active] = by_surfaces.get(kept, -1)
         else:
-            for j in range(len(D)):
-                v, f, act = friction_damper(D[j], normals, mu, tangents, convex=hyp.convex)
-                V[j], F[j] = v, f
+            if mu > 0.0 and tangents is not None:  # the exact cones: every mode solved for all directions at once
+                V, F, acts = exact_damper_table(D, normals, tangents, mu, hyp.convex)
+            else:
+                acts = []
+                for j in range(len(D)):
+                    V[j], F[j], act = friction_damper(D[j], normals, mu, convex=hyp.convex)
+                    acts.append(act)
+            for j, act in enumerate(acts):
                 kept = frozenset(surfaces[k] for k in act)
                 by_kept.setdefault(kept, []).append(j)
                 if kept:

@@ -9,9 +9,11 @@ law and the same choice (the stick test first, then the consistent mode of least
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
-from pfplan.friction import CONE_TOL, REST_TOL, STICK_TOL, friction_damper
+from pfplan.friction import CONE_TOL, REST_TOL, STICK_TOL, friction_damper, in_friction_cone
 
 
 def exact_damper_many(D: np.ndarray, normal: np.ndarray, tangent: np.ndarray, mu: float, tol: float = 1e-9):
@@ -92,3 +94,91 @@ def _slide(D, nd, N, T, mu, s, tol):
     Vm = D + lam[:, None] * g
     ok = (lam >= -tol) & (s * (Vm @ T) > tol) & (np.linalg.norm(Vm, axis=1) > REST_TOL) & (np.abs(Vm @ N) <= 1e-9)
     return ok, Vm
+
+
+def exact_damper_table(D: np.ndarray, normals: np.ndarray, tangents: np.ndarray, mu: float, convex: bool = False,
+                       tol: float = 1e-9):
+    """:func:`friction_damper` on the exact cones (``tangents`` (m, n), ``mu > 0``) for many directions ``D`` (M, n).
+
+    One contact is :func:`exact_damper_many`. For several, each mode of the contacts (separate, held, sliding
+    forward, back) is one linear system whose matrix does not depend on the direction: its pseudo-inverse is
+    taken once and the law checked for all the rows at once, as :func:`pfplan.friction._solve_mode` checks one;
+    the stick test is :func:`pfplan.friction.in_friction_cone` itself, asked on the rows some mode would move.
+    A convex formation slides on the contact it points least into, as :func:`friction_damper` does.
+
+    Returns ``V, F`` (M, n) and ``active``: a list of M tuples, the contacts kept, as :func:`friction_damper`'s.
+    """
+    D = np.asarray(D, dtype=float)
+    normals = np.asarray(normals, dtype=float).reshape(-1, D.shape[1])
+    tangents = np.asarray(tangents, dtype=float).reshape(normals.shape)
+    m, M = len(normals), len(D)
+    if m == 1 or (convex and m > 1):
+        V, F = D.copy(), np.zeros_like(D)
+        active: list = [()] * M
+        nd = D @ normals.T
+        pick = np.zeros(M, int) if m == 1 else np.argmax(nd, axis=1)
+        pressed = np.ones(M, bool) if m == 1 else ~np.any(nd >= -tol, axis=1)
+        for k in range(m):
+            rows = np.flatnonzero(pressed & (pick == k))
+            if len(rows):
+                V[rows], F[rows], act = exact_damper_many(D[rows], normals[k], tangents[k], mu, tol)
+                for j, a in zip(rows, act):
+                    active[j] = (k,) if a else ()
+        return V, F, active
+    V, F = D.copy(), np.zeros_like(D)
+    active = [()] * M
+    pushed = ~np.all(D @ normals.T >= -tol, axis=1)
+    best_V, best_f = np.zeros_like(D), np.full(M, np.inf)
+    best_act = np.full(M, -1)
+    modes_list = list(itertools.product(("separate", "stick", "forward", "back"), repeat=m))
+    for i, modes in enumerate(modes_list):
+        ok, Vm = _mode_many(D, normals, tangents, mu, modes, tol)
+        ok &= pushed
+        fm = np.linalg.norm(Vm - D, axis=1)
+        take = ok & ((best_act < 0) | (fm < best_f - 1e-12))
+        best_V[take], best_f[take], best_act[take] = Vm[take], fm[take], i
+    for j in np.flatnonzero(pushed):
+        if best_act[j] >= 0 and not in_friction_cone(-D[j], normals, mu, tangents):
+            V[j] = best_V[j]
+            active[j] = tuple(k for k, mode in enumerate(modes_list[best_act[j]]) if mode != "separate")
+        else:  # sticks (or no consistent mode: taken to stick)
+            V[j] = 0.0
+            active[j] = tuple(range(m))
+        F[j] = V[j] - D[j]
+    return V, F, active
+
+
+def _mode_many(D, normals, tangents, mu, modes, tol):
+    """(ok (M,), V (M, n)): :func:`pfplan.friction._solve_mode` of one mode for every row of ``D``."""
+    cols, rows, kinds = [], [], []
+    for k, mode in enumerate(modes):
+        N, T = normals[k], tangents[k]
+        if mode == "separate":
+            continue
+        rows.append(N)
+        if mode == "stick":
+            cols += [N, T]
+            rows.append(T)
+            kinds += [("lam", k), ("beta", k)]
+        else:
+            s = 1.0 if mode == "forward" else -1.0
+            cols.append(N - mu * s * T)
+            kinds.append(("slide", k, s))
+    if not cols:
+        return np.all(D @ normals.T >= -tol, axis=1), D.copy()
+    G, C = np.array(cols).T, np.array(rows)
+    X = -(D @ C.T) @ np.linalg.pinv(C @ G).T  # (M, k): the least-squares solutions, as lstsq's
+    V = D + X @ G.T
+    ok = (np.linalg.norm(V @ C.T, axis=1) <= 1e-9) & (np.linalg.norm(V, axis=1) > REST_TOL)
+    lam = {kind[1]: X[:, i] for i, kind in enumerate(kinds) if kind[0] in ("lam", "slide")}
+    for i, kind in enumerate(kinds):
+        k = kind[1]
+        ok &= lam[k] >= -tol
+        if kind[0] == "beta":
+            ok &= np.abs(X[:, i]) <= mu * lam[k] + tol
+        if kind[0] == "slide":
+            ok &= kind[2] * (V @ tangents[k]) > tol
+    for k, mode in enumerate(modes):
+        if mode == "separate":
+            ok &= V @ normals[k] >= -tol
+    return ok, V

@@ -17,7 +17,7 @@ import pytest
 
 from pfplan.damper_motion import DamperMotion
 from pfplan.exact_cones import friction_rays_at, friction_tangents_at
-from pfplan.exact_damper import exact_damper_many
+from pfplan.exact_damper import exact_damper_many, exact_damper_table
 from pfplan.friction import contact_generators, friction_damper, widened_damper_many
 from pfplan.operators import held_tangents
 from tests.test_exact_cones import corner_on_floor
@@ -93,6 +93,27 @@ def test_the_many_directions_damper_is_the_exact_damper_row_by_row(in_plane):
     assert (sticks > 500) if in_plane else (sticks == 0)  # one contact's fan is two-dimensional in three dofs
 
 
+@pytest.mark.parametrize("m, convex", [(2, False), (3, False), (2, True), (3, True)])
+def test_the_table_of_several_contacts_is_the_exact_damper_row_by_row(m, convex):
+    """Every mode solved for all directions at once (:func:`exact_damper_table`) against :func:`friction_damper`
+    direction by direction: the same motions, reactions and kept contacts, sticking included."""
+    rng = np.random.default_rng(7 + m)
+    sticks = 0
+    for _ in range(8):
+        N = rng.normal(size=(m, 3))
+        N /= np.linalg.norm(N, axis=1, keepdims=True)
+        T = rng.normal(size=(m, 3)) * rng.uniform(0.2, 2.0)
+        mu = rng.uniform(0.05, 0.8)
+        D = rng.normal(size=(150, 3))
+        D /= np.linalg.norm(D, axis=1, keepdims=True)
+        V, F, active = exact_damper_table(D, N, T, mu, convex)
+        for j, d in enumerate(D):
+            v, f, act = friction_damper(d, N, mu, T, convex)
+            assert np.allclose(V[j], v, atol=1e-9) and np.allclose(F[j], f, atol=1e-9) and active[j] == tuple(act)
+            sticks += np.linalg.norm(v) <= 1e-9
+    assert (sticks == 0) if convex else (sticks > 50)  # a convex formation slides on one contact, a plane fan
+
+
 def test_the_tangents_are_those_of_the_force_regions_rays():
     """``N +- mu T`` of :func:`friction_tangents_at` are :func:`friction_rays_at`'s rays (the corner on a floor)."""
     c = corner_on_floor()
@@ -144,8 +165,9 @@ def test_the_motion_table_takes_the_exact_cone_when_given_tangents_and_the_widen
     two = DamperMotion.of(SimpleNamespace(surfaces=(0, 1), convex=False), np.stack([N, N2]), D, {}, MU,
                           tangents=np.stack([T, T2]))
     for j, d in enumerate(D):
-        v, _, _ = friction_damper(d, np.stack([N, N2]), MU, np.stack([T, T2]))
-        assert np.array_equal(two.V[j], v)
+        v, _, act = friction_damper(d, np.stack([N, N2]), MU, np.stack([T, T2]))
+        assert np.allclose(two.V[j], v, atol=1e-12)
+        assert two.kept_hypothesis[j] == -1 and frozenset(act) in {k for k, js in two.by_kept.items() if j in js}
 
 
 @pytest.mark.slow  # one analysis of the turning block with friction, about 10-20 s
