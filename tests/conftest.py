@@ -1,15 +1,27 @@
-"""Shared task catalogue: the shipped tasks, the reference partition, and degenerate ones."""
+"""Shared task catalogue: the shipped tasks, the reference partition, and degenerate ones; the hypothesis profile.
+
+Property tests draw the same examples on every run (``derandomize``: `make test` and CI give the same verdict on the
+same code); ``PFPLAN_HYPOTHESIS=explore`` draws afresh each run, to search for new counterexamples (a failure found
+that way goes into the tests as an explicit example).
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
+from hypothesis import settings
 
 from pfplan.dofs import ROTATIONAL
+
+settings.register_profile("fixed", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("PFPLAN_HYPOTHESIS", "fixed"))
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared"
@@ -135,3 +147,8 @@ def six_dof_parts(name: str):
     task = load_task(ROOT / "tasks" / f"{name}.yaml")
     scene = Scene.from_task(task)
     return scene.polytope(MOVING), [(p, scene.polytope(p)) for p in range(len(task.environment))]
+
+def same(a: np.ndarray, b: np.ndarray) -> bool:
+    """The same shape, dtype and bytes (signed zeros included)."""
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()

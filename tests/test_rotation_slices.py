@@ -26,7 +26,7 @@ from pfplan.kinematics import rot_rpy
 from pfplan.on_demand.minkowski import obstacle_facets
 from pfplan.on_demand.pieces import axes_and_extents, boxes_meet, clip
 from pfplan.on_demand.rotation_slices import RotationSlices
-from pfplan.pfstates import measurement_grid
+from pfplan.partition_build import measurement_grid
 from pfplan.spec import load_task
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,6 +68,14 @@ def test_a_faces_affine_form_is_the_basic_contacts_g(peg, rot):
                                             np.r_[f.polygon.mean(axis=0), rot])
             T = rng.normal(scale=0.01, size=(4, 3))
             assert np.allclose(bc.g_many(np.c_[T, np.tile(rot, (4, 1))]), T @ f.normal + f.offset, atol=1e-10, rtol=0)
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason="turns of 1e-9 to 1e-8 rad about one axis (found by "
+                   "hypothesis in a CI dry run, 2026-12-24): a face-face facet's affine form is not its basic contact's "
+                   "g (e.g. -0.0296 against -0.0270 at rx = 3.35e-9); not traced")
+@pytest.mark.parametrize("rot", [(3.35033903e-09, 0.0, 0.0), (1e-8, 0.0, 0.0), (0.0, 3.35e-9, 0.0)])
+def test_a_faces_affine_form_at_a_turn_of_a_few_nanoradians(peg, rot):
+    test_a_faces_affine_form_is_the_basic_contacts_g.hypothesis.inner_test(peg, rot)
 
 
 @pytest.mark.xfail(strict=True, raises=ValueError, reason="a turn of 1e-10 rad: minkowski names a face by two "
