@@ -289,13 +289,6 @@ class ContactSpace:
             self._normals_near[key] = found
         return self._normals_near[key]
 
-    def friction_rays_near(self, h: int, q_hat: np.ndarray, mu: float) -> np.ndarray:
-        """(k, n) rays of hypothesis ``h``'s exact friction cone at the sample :meth:`normals_near` takes
-        (:func:`pfplan.exact_cones.friction_rays_at`, not normalized)."""
-        hyp = self.hypotheses[h]
-        _, k = self.trees[h].query(np.asarray(q_hat, dtype=float) / self.U, p=np.inf)
-        return friction_rays_at(hyp.contacts, hyp.points[k], mu)
-
     @cached_property
     def _normals_near(self) -> dict:
         """:meth:`normals_near`'s answers so far, by ``(h, q_hat shape, q_hat bytes)``."""

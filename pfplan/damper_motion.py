@@ -18,6 +18,16 @@ from pfplan.friction import friction_damper, widened_damper_many
 
 #: :meth:`DamperMotion.force_within` on some rows: an angle this near (rad) the slack is decided as a whole
 EDGE = 1e-9
+#: one contact on the exact cone (:meth:`DamperMotion.of`): a command the widened, round cone stops (its motion at
+#: most this) is stopped on the exact cone too. The exact cone frees such a command where its torque share lies
+#: off the plane of the fan: the part turns about the contact point. That turn took peg_tilt_3dof's peg, its
+#: corner on the rim's wall, into the shoulder's edge, a wedge its SP has no state for (damping trials 9, 17, 28 of
+#: seed 1 on branch ``damp8``), and made pressing straight down on peg_hole_ry's rim a plan whose hybrid spec slid
+#: the peg out of the workspace (hybrid trials 10, 13, 26); the round cone's stop is what main's plans were made on.
+#: Where the round cone slides the part and the exact one turns it about the contact point, the workspace rule asks
+#: both motions (:attr:`DamperMotion.widened`): the hybrid spec moves along the command's share in the contact's
+#: tangent, as the round slide does (peg_hole_ry hybrid trial 13, a push down and out on the rim).
+ROUND_STICKS = 1e-9
 
 
 @dataclass
@@ -30,6 +40,9 @@ class DamperMotion:
     fnorm: np.ndarray  #: (M,) |f|
     kept_hypothesis: np.ndarray  #: (M,) index of the hypothesis of the contacts kept, -1 if none
     by_kept: dict  #: frozenset of surfaces kept -> indices of the directions that keep them
+    #: (M, n) one contact on the exact cone: the widened cone's motions, which the workspace rule asks too
+    #: (:func:`pfplan.operators._leaving`); else None
+    widened: np.ndarray | None = None
     _within: dict = field(default_factory=dict)
     _partial: dict = field(default_factory=dict)  #: key -> (rows asked so far, their answers), (M,) each
     _kept_in: dict = field(default_factory=dict)
@@ -40,14 +53,20 @@ class DamperMotion:
         """The motions under every direction of ``D`` (M, n) of hypothesis ``hyp`` with contact normals ``normals``
         (rows: ``surfaces``, default ``hyp.surfaces``); ``by_surfaces`` names the hypothesis of a set of kept
         surfaces. ``tangents`` ((m, n), one generalized tangent per row of ``normals``): the exact friction cone
-        (:func:`pfplan.friction.friction_damper`'s exact mode, issue 8); ``None``: the widened cone."""
+        (:func:`pfplan.friction.friction_damper`'s exact mode, issue 8), for one contact only where the widened
+        cone has the command move (:data:`ROUND_STICKS`); ``None``: the widened cone."""
         surfaces = hyp.surfaces if surfaces is None else surfaces
         V, F = np.zeros_like(D), np.zeros_like(D)
         kept_h = np.full(len(D), -1)
         by_kept: dict = {}
+        widened = None
         if mu > 0.0 and len(normals) == 1:  # one contact: all directions at once
-            V, F, active = (widened_damper_many(D, normals[0], mu) if tangents is None else
-                            exact_damper_many(D, normals[0], tangents[0], mu))
+            V, F, active = widened_damper_many(D, normals[0], mu)
+            if tangents is not None:  # the exact cone where the widened one has the command move (ROUND_STICKS)
+                widened = V
+                stuck = active & (np.linalg.norm(V, axis=1) <= ROUND_STICKS)
+                V, F, active = exact_damper_many(D, normals[0], tangents[0], mu)
+                V[stuck], F[stuck], active[stuck] = 0.0, -D[stuck], True
             kept = frozenset(surfaces)
             for key, rows in ((frozenset(), ~active), (kept, active)):
                 if rows.any():
@@ -68,7 +87,7 @@ class DamperMotion:
                     kept_h[j] = by_surfaces.get(kept, -1)
         vnorm = np.linalg.norm(V, axis=1)
         fnorm = np.linalg.norm(F, axis=1)
-        return cls(V, F, vnorm, fnorm, kept_h, {k: np.array(js) for k, js in by_kept.items()})
+        return cls(V, F, vnorm, fnorm, kept_h, {k: np.array(js) for k, js in by_kept.items()}, widened)
 
     def __post_init__(self):
         # asked for every (state, neighbour) pair: computed once per motion table

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from pfplan.exact_cones import exact_friction_cones
 from pfplan.pipeline import Analysis
 
 #: fractions of U by which an impossible observation's pose is moved to find a state
@@ -92,8 +91,7 @@ def pressed_into_goal(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
     faces at once: a formation of zero measure in the turn, which the sampled contact space
     misses) presses with a force in the cone of two surfaces' normals that no hypothesis has. The
     reading is explained by a pair (or one) of the surfaces of the SP's label whose normals at
-    ``q_hat``, widened by ``U_phi`` and the friction angle, span it (under a turn below six dofs the rays of
-    their exact friction cones there, widened by ``U_phi`` alone: :func:`pfplan.exact_cones.exact_friction_cones`); when every such explanation
+    ``q_hat``, widened by ``U_phi`` and the friction angle, span it; when every such explanation
     touches all the goal parts, the part is at the goal whichever it is. Tasks with a goal region
     are left alone (the region is a property of configurations, not of contacts)."""
     task = an.task
@@ -109,19 +107,14 @@ def pressed_into_goal(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
     from pfplan.cones import angle_to_cone
 
     d = f_hat / np.linalg.norm(f_hat)
+    widen = task.uncertainty.force_angle + float(np.arctan(task.friction))
     surfaces = [h for h in part.sps[sp].hypotheses if len(cs.hypotheses[h].surfaces) == 1]
-    if exact_friction_cones(task):  # under a turn below six dofs: the exact friction cones' rays (issue 8)
-        widen = task.uncertainty.force_angle
-        rays = {h: cs.friction_rays_near(h, q_hat, task.friction) for h in surfaces}
-        normals = {h: G / np.linalg.norm(G, axis=1, keepdims=True) for h, G in rays.items()}
-    else:
-        widen = task.uncertainty.force_angle + float(np.arctan(task.friction))
-        normals = {h: cs.normals_near(h, q_hat)[:1] for h in surfaces}
+    normals = {h: cs.normals_near(h, q_hat)[0] for h in surfaces}
     need = set(task.goal.contacts)
     explained = []
     for k, h1 in enumerate(surfaces):
         for h2 in surfaces[k:]:
-            G = np.vstack([normals[h1], normals[h2]]) if h2 != h1 else normals[h1]
+            G = np.stack([normals[h1], normals[h2]]) if h2 != h1 else normals[h1][None]
             if float(angle_to_cone(d[None], G)[0]) <= widen:
                 explained.append(cs.hypotheses[h1].parts | cs.hypotheses[h2].parts)
     if not explained or not all(need <= set(parts) for parts in explained):

@@ -25,8 +25,7 @@ force -> force, same SP     the damper motion of some ``h`` of ``s`` keeps, brea
 jam in force state ``s``    the damper with friction may stop the part with a reaction ``s`` reads:
                             ``-delta`` in ``R_s``, the friction-widened cones widened by ``U_phi``;
                             or, with ``mu > 0``, the damper of some ``h`` of ``s`` sticks and its
-                            reaction lies within ``U_phi`` of no force region of the SP holding ``h``;
-                            or, on the exact cones, it wedges where the SP has no state (:mod:`pfplan.wedge_jams`)
+                            reaction lies within ``U_phi`` of no force region of the SP holding ``h``
 leaving the workspace       the SP of ``s`` touches the workspace boundary and the motion
                             (``delta``, or ``v_h`` in a force state) points out of it by more
                             than ``EXIT_TOLERANCE_DEG``; in a state where that leaves no
@@ -57,7 +56,6 @@ from pfplan.cgraph import Frontiers
 from pfplan.damper_motion import DamperMotion
 from pfplan.exact_cones import exact_friction_cones
 from pfplan.pfstates import Partition, PFState
-from pfplan.wedge_jams import wedge_jams
 
 TOL = 1e-9
 #: motion within this angle of a workspace face is taken to stay inside the workspace (deg)
@@ -141,7 +139,6 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
     gap = axis_gap_deg(D) + 1e-3 if task.n <= 3 else 0.0
     wide_tol = np.sin(np.radians(max(EXIT_TOLERANCE_DEG, gap)))
     model = TransitionModel(part=part, cgraph=cgraph, frontiers=fr)
-    exact = exact_friction_cones(task)
 
     by_surfaces = {frozenset(h.surfaces): i for i, h in enumerate(cs.hypotheses)}
     # damper motions per contact hypothesis and its normals (at a configuration of the state)
@@ -219,8 +216,6 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
             model.jam[s.name] = np.zeros(M, bool)
         else:
             model.jam[s.name] = _jam(part, states, s, reach, at, slack, task.friction)
-            if exact:  # a turn into a formation the SP lacks (pfplan.wedge_jams)
-                model.jam[s.name] |= wedge_jams(part, s, at, normals, surfaces, D, task.friction)
         outward = bnormals.get(s.sp)
         ex = _leaving(s, outward, D, at, out_tol)
         if outward is not None and wide_tol > out_tol and (ex | model.jam[s.name]).all():
@@ -259,15 +254,17 @@ def _leaving(s: PFState, outward: np.ndarray | None, D: np.ndarray, at, tol: flo
     """(M,) the directions under which ``s`` may leave the workspace through a face of outward
     normals ``outward`` ((k, n); None: it touches none), a motion counting as leaving when it points
     out by more than the angle of sine ``tol``: ``delta`` in a null state, the damper motion of
-    some hypothesis (``at(h).V``) in a force state."""
+    some hypothesis (``at(h).V``, and its widened cone's motion :attr:`~pfplan.damper_motion.DamperMotion.widened`
+    where it has one) in a force state."""
     ex = np.zeros(len(D), bool)
     if outward is None:
         return ex
     if s.null_force:
         return np.any(D @ outward.T > tol, axis=1)
     for h in s.hypotheses:
-        V = at(h).V
-        ex |= np.any(V @ outward.T > tol * np.linalg.norm(V, axis=1, keepdims=True), axis=1)
+        dh = at(h)
+        for V in (dh.V,) if dh.widened is None else (dh.V, dh.widened):  # one contact on the exact cone: both
+            ex |= np.any(V @ outward.T > tol * np.linalg.norm(V, axis=1, keepdims=True), axis=1)
     return ex
 
 

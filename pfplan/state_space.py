@@ -83,7 +83,8 @@ class StateSpace(Protocol):
         """Whether commanding ``direction`` (unit, scaled) in force state ``name`` may stop the
         part: the damper motion (with the task's friction) of one of its hypotheses is zero (pressed
         into a concave formation, or inside the friction cone: under a turn below six dofs the exact one,
-        :func:`pfplan.operators.held_tangents`)."""
+        :func:`pfplan.operators.held_tangents`, and for one contact the widened one too,
+        :data:`pfplan.damper_motion.ROUND_STICKS`)."""
 
     def initial_states(self) -> list[str]:
         """The null states whose SP meets the start region widened by U (DESIGN.md §5.1)."""
@@ -176,6 +177,9 @@ class DenseStateSpace:
                 v, _, _ = friction_damper(direction, normals, self.task.friction, tangents,
                                           convex=cs.hypotheses[h].convex)
                 rest |= bool(np.linalg.norm(v) < 1e-6)
+                if tangents is not None and len(normals) == 1 and not rest:  # as DamperMotion.of (ROUND_STICKS)
+                    v, _, _ = friction_damper(direction, normals, self.task.friction)
+                    rest |= bool(np.linalg.norm(v) < 1e-6)
             self._rest[key] = rest
         return self._rest[key]
 

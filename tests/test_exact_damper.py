@@ -151,15 +151,23 @@ def test_the_exact_damper_is_taken_only_with_friction_and_a_turn_below_six_dofs(
 
 
 def test_the_motion_table_takes_the_exact_cone_when_given_tangents_and_the_widened_one_else():
+    """One contact on the exact cone: a push the round cone holds stays held (row 0, which the exact cone alone
+    would turn about the contact point: :data:`pfplan.damper_motion.ROUND_STICKS`); where the round cone slides the
+    part (row 3, 45 deg off ``-N``) the exact cone's motion is taken, not the round one's."""
     N, T = wall_contact([0.5, 0.0, 0.0])
     hyp = SimpleNamespace(surfaces=(0,), convex=False)
-    D = np.array([[1.0, -0.3, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]])
+    D = np.array([[1.0, -0.3, 0.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [1.0, -1.0, 0.0]])
     D /= np.linalg.norm(D, axis=1, keepdims=True)
     widened = DamperMotion.of(hyp, N[None], D, {frozenset({0}): 1}, MU)
     V, F, _ = widened_damper_many(D, N, MU)
     assert np.array_equal(widened.V, V) and np.array_equal(widened.F, F)  # bit for bit, as before
     exact = DamperMotion.of(hyp, N[None], D, {frozenset({0}): 1}, MU, tangents=T[None])
-    assert not exact.moving[2] and exact.moving[0] and not widened.moving[0]
+    assert not exact.moving[2] and not exact.moving[0] and not widened.moving[0]
+    assert np.array_equal(exact.F[0], -D[0]) and exact.kept_hypothesis[0] == 1
+    assert np.linalg.norm(friction_damper(D[0], N[None], MU, T[None])[0]) > 0.1  # the exact cone alone turns it
+    v, _, _ = friction_damper(D[3], N[None], MU, T[None])
+    assert widened.moving[3] and np.allclose(exact.V[3], v, atol=1e-12)
+    assert not np.allclose(exact.V[3], widened.V[3], atol=1e-3)
     # two contacts: each row is friction_damper's exact answer
     N2, T2 = wall_contact([0.5, 0.2, 0.0])
     two = DamperMotion.of(SimpleNamespace(surfaces=(0, 1), convex=False), np.stack([N, N2]), D, {}, MU,
@@ -194,39 +202,50 @@ def test_a_turning_blocks_rest_test_and_transition_damper_take_the_exact_cone():
                 normals, tangents = held_normals(part, s.sp, h, q_s), held_tangents(part, s.sp, h, q_s)
                 assert tangents is not None and tangents.shape == normals.shape
                 convex = an.cs.hypotheses[h].convex
+                held = np.linalg.norm(friction_damper(d, normals, 0.3, None, convex)[0]) < 1e-6
                 exact |= np.linalg.norm(friction_damper(d, normals, 0.3, tangents, convex)[0]) < 1e-6
-                rnd |= np.linalg.norm(friction_damper(d, normals, 0.3, None, convex)[0]) < 1e-6
+                exact |= len(normals) == 1 and held  # one contact: the round cone's hold kept (ROUND_STICKS)
+                rnd |= held
             assert space.comes_to_rest(s.name, d) == exact
             differ += exact != rnd
     assert differ > 0
 
 
-def _pressed_analysis(friction: float, dofs=DOFS):
-    """A fake analysis for :func:`pfplan.identification.pressed_into_goal`: one SP, one goal force state, one
-    hypothesis (the wall contact at (0.5, 0, 0) of the first test, the goal part ``wall``)."""
-    N, T = wall_contact([0.5, 0.0, 0.0])
-    goal = SimpleNamespace(name="a", sp=0, goal=True, null_force=False, directions=np.array([0]))
-    task = SimpleNamespace(friction=friction, rotational=tuple(d.startswith("r") for d in dofs), n=len(dofs),
-                           goal=SimpleNamespace(region=None, contacts=("wall",)),
-                           uncertainty=SimpleNamespace(force_angle=0.05))
-    hyp = SimpleNamespace(surfaces=(0,), parts=frozenset({"wall"}))
-    cs = SimpleNamespace(hypotheses=[SimpleNamespace(surfaces=(), parts=frozenset()), hyp],
-                         normals_near=lambda h, q: N[None],
-                         friction_rays_near=lambda h, q, mu: np.vstack([N + mu * T, N - mu * T]))
-    part = SimpleNamespace(sp_of=lambda q: 0, states=[goal], sps=[SimpleNamespace(hypotheses=[1])],
-                           dirs=SimpleNamespace(vectors=-N[None]))
-    return SimpleNamespace(task=task, partition=part, cs=cs)
+@pytest.mark.slow  # one analysis of peg_tilt_3dof, about 20 s
+def test_peg_tilt_3dofs_wedging_command_is_held_as_on_the_round_cone():
+    """Branch ``damp8b``'s trace of damping trial 9 (seed 1): in ``dfD`` (the peg's lower left corner on the rim's
+    wall, its SP ``df`` without the formation of that corner with the shoulder's edge) the exact cone alone turns
+    the peg about its corner under ``(-0.967, -0.216, -0.136)``, into the shoulder's edge; the model had it reach
+    ``dfhD`` and the planner chose it (a wedge no state explained, until the run's end). Held, as the round cone
+    holds it, it may stop the part and leads to no other SP."""
+    from pfplan.spec import load_task
+    from pfplan.pipeline import analyse
+
+    task = load_task(str(Path(__file__).resolve().parents[1] / "tasks" / "peg_tilt_3dof.yaml"))
+    an = analyse(task)
+    d = np.array([-0.967, -0.216, -0.136])
+    j = int(an.partition.dirs.nearest(d / np.linalg.norm(d))[0])
+    assert an.space.comes_to_rest("dfD", an.partition.dirs.vectors[j])
+    sp = an.partition.state("dfD").sp
+    assert not any(mask[j] for c, mask in an.model.successors["dfD"].items() if an.partition.state(c).sp != sp)
 
 
-def test_a_pressed_reading_is_explained_by_the_exact_cone_under_a_turn():
-    """The goal allowance for a pressed reading: under a turn a contact explains a reading within ``U_phi`` of its
-    exact cone. ``(-1, 0.3, 0)`` lies 16.7 deg from the wall's normal (inside ``atan(0.5) + U_phi``) but 11.8 deg
-    from the fan ``y = rz`` of its rays (past ``U_phi`` = 2.9 deg): it is the goal on the round cone only."""
-    from pfplan.identification import pressed_into_goal
+def test_the_workspace_rule_asks_the_widened_motion_of_one_contact_on_the_exact_cone_too():
+    """peg_hole_ry's ``abcABC`` (its SP at the workspace's -x face), the peg's corner on the rim's top:
+    ``N = (0, 0.981, 0.196)``, ``T = (-0.981, 0, 0)``. Pushed down and out, ``(-0.194, -0.981, 0.003)``, the exact cone
+    turns the peg about the corner (no motion along x), the round cone slides it out along -x, and so did the hybrid
+    spec (trial 13 of seed 1 left the workspace): the direction leaves the workspace."""
+    from pfplan.operators import _leaving
 
-    f = np.array([-1.0, 0.3, 0.0])
-    on_fan = np.array([-1.0, 0.3, 0.3])  # N + 0.3 T: inside the exact cone
-    assert pressed_into_goal(_pressed_analysis(MU), np.zeros(3), f) is None
-    assert pressed_into_goal(_pressed_analysis(MU), np.zeros(3), on_fan).name == "a"
-    # without a turn the round cone is kept (exact there): the first reading is the goal
-    assert pressed_into_goal(_pressed_analysis(MU, ("x", "y", "z")), np.zeros(3), f).name == "a"
+    N, T = np.array([0.0, 0.981, 0.196]), np.array([-0.981, 0.0, 0.0])
+    D = np.array([[-0.194, -0.981, 0.003], [0.194, -0.981, 0.003]])
+    D /= np.linalg.norm(D, axis=1, keepdims=True)
+    unit = N / np.linalg.norm(N)
+    dm = DamperMotion.of(SimpleNamespace(surfaces=(1,), convex=False), unit[None], D, {frozenset({1}): 2}, 0.25,
+                         tangents=(T / np.linalg.norm(N))[None])
+    assert np.array_equal(dm.widened, widened_damper_many(D, unit, 0.25)[0])
+    assert abs(dm.V[0, 0]) < 1e-9 and dm.widened[0, 0] < -0.01  # the exact turn stays, the round slide goes out
+    s = SimpleNamespace(null_force=False, hypotheses=(2,))
+    out = _leaving(s, np.array([[-1.0, 0.0, 0.0]]), D, lambda h: dm, np.sin(np.radians(1.0)))
+    assert out.tolist() == [True, False]
+    assert DamperMotion.of(SimpleNamespace(surfaces=(1,), convex=False), unit[None], D, {}, 0.25).widened is None
