@@ -5,7 +5,9 @@
 observation it calls impossible is moved by at most 5% of U to the nearest state, or, pressed, back
 along its force by at most 0.8 mm, or its turn back by at most 3 U; a pressed reading that no state
 holds is the goal when every pair of surfaces that explains it touches the goal parts
-(:func:`pressed_into_goal`), asked at those turns and along the force.
+(:func:`pressed_into_goal`), asked at those turns and along the force. In six dofs a pressed reading that a
+state holds is also asked back along its force by the contacts' give (:func:`sunk_state`): where that grows the
+SP's label, the part may be pressing into contacts the rigid box just misses, and the grown SP's state is taken.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from pfplan.pipeline import Analysis
+from pfplan.six_dof_turns import is_six_dof
 
 #: fractions of U by which an impossible observation's pose is moved to find a state
 SNAP = (0.02, 0.05)
@@ -24,6 +27,9 @@ TURN_COMPLIANCE = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 #: (:func:`pressed_into_goal`); (0.0,) asks it at the measured pose only, which lost more
 #: true goals than it spared false ones (BENCHMARKS.md, "Success after the reliability fixes")
 GOAL_TURN = (0.0,) + TURN_COMPLIANCE
+#: distances (m, scaled) by which a pressed reading's pose is moved back along its force to find the SP the
+#: contacts' give hides (:func:`sunk_state`; six dofs): a face pressed on a face with 4-5 N sinks 0.03-0.06 mm
+SINK = (2.5e-5, 5e-5, 1e-4)
 
 
 def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
@@ -38,6 +44,8 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
     space = an.space
     s = space.classify(q_hat, f_hat)
     if s is not None:
+        if not s.null_force and is_six_dof(an):
+            return sunk_state(an, s, q_hat, f_hat) or s
         return s
     U = an.cs.U
     s = _classify_stepped(an, q_hat, f_hat, U, SNAP, range(len(U)))
@@ -45,8 +53,7 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
         return s
     mag = float(np.linalg.norm(f_hat))
     if mag > an.task.uncertainty.force_magnitude:
-        out = f_hat / mag / an.cs.scales  # the reaction's direction, in dof units
-        along = [q_hat + depth * out for depth in COMPLIANCE]
+        along = _along_force(an, q_hat, f_hat, COMPLIANCE)
         an.partition.cs.keep_labels(along)
         for q in along:
             s = space.classify(q, f_hat)
@@ -65,21 +72,47 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
         # 18 runs that ended on such a claim in damping trials 0-99), and no limit on the turn
         # tells them apart
         if len(rotational):
-            turned = [q_hat] if 0.0 in GOAL_TURN else []
-            turned += _stepped(q_hat, U, [f for f in GOAL_TURN if f > 0], rotational)
-            if an.task.goal.region is None and an.task.goal.contacts:  # else pressed_into_goal asks no label
-                an.partition.cs.keep_labels(turned + along)
-            for q in turned:
-                s = pressed_into_goal(an, q, f_hat)
-                if s is not None:
-                    return s
+            # the turns one fraction after another (labelled a fraction at a time, as in _classify_stepped)
+            groups = [[q_hat]] if 0.0 in GOAL_TURN else []
+            groups += [list(_stepped(q_hat, U, (f,), rotational)) for f in GOAL_TURN if f > 0]
             # a part pressed into a corner of the goal sinks into both faces: its measured pose can
             # lie outside every SP (peg_tilt_3dof damping trial 56: 0.06 mm past the box in x, in
             # the bottom's corner with the shoulder); ask the goal allowance along the force too
-            for q in along:
-                s = pressed_into_goal(an, q, f_hat)
-                if s is not None:
-                    return s
+            groups.append(along)
+            labelled = an.task.goal.region is None and an.task.goal.contacts  # else pressed_into_goal asks no label
+            for group in groups:
+                if labelled:
+                    an.partition.cs.keep_labels(group)
+                for q in group:
+                    s = pressed_into_goal(an, q, f_hat)
+                    if s is not None:
+                        return s
+    return None
+
+
+def sunk_state(an: Analysis, s, q_hat: np.ndarray, f_hat: np.ndarray):
+    """Six dofs: the state of a pressed reading (force state ``s`` at ``q_hat``) in the SP its pose meets once
+    moved back along the measured reaction by up to ``SINK``, when that SP's label holds every hypothesis of
+    ``s``'s SP and more; else ``None``.
+
+    A pressed part sinks into its contacts, so its rigid pose lies back along the reaction; with the measured
+    pose near the edge of the uncertainty (an offset of 0.9 U) the box ``q_hat +- U`` then just misses the
+    contacts the part presses into. The slices' labels make that worse under a turn: they ask the box's turns
+    only at the rotation lattice's slices inside it (:mod:`pfplan.on_demand.rotation_slices`), and a peg
+    tilted by one lattice step stands its corner 0.1 mm higher over a floor. On square-peg-006 of the
+    six-dof family (seed 1, damping trial 12) the peg lay on the floor with the measured pose 0.46 mm low,
+    and its readings straight up fitted the four walls' SP (``abcdABCD_5``: their friction holds a push up)
+    at one decision and the floor's goal state the next, 25 um higher; the executor switched every 10-30 ms
+    until the loop limit. The smallest give that grows the label is taken, and only a growth: a hypothesis
+    the rigid box holds is never dropped."""
+    part = an.partition
+    held = set(part.sps[s.sp].hypotheses)
+    poses = _along_force(an, q_hat, f_hat, SINK)
+    part.cs.keep_labels(poses)
+    for q in poses:
+        t = an.space.classify(q, f_hat)
+        if t is not None and t.sp != s.sp and held < set(part.sps[t.sp].hypotheses):
+            return t
     return None
 
 
@@ -123,6 +156,12 @@ def pressed_into_goal(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
     return max(goals, key=lambda s: float(np.max(D[s.directions] @ d)))
 
 
+def _along_force(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray, depths) -> list[np.ndarray]:
+    """``q_hat`` moved back along the measured reaction ``f_hat`` by each of ``depths`` (scaled), in dof units."""
+    out = f_hat / float(np.linalg.norm(f_hat)) / an.cs.scales  # the reaction's direction, in dof units
+    return [q_hat + depth * out for depth in depths]
+
+
 def _stepped(q_hat: np.ndarray, U: np.ndarray, fracs, dofs):
     """``q_hat`` stepped by ``-/+ frac * U`` along one of ``dofs`` (fractions first, then dofs, then
     the minus side), one pose after another."""
@@ -135,15 +174,18 @@ def _stepped(q_hat: np.ndarray, U: np.ndarray, fracs, dofs):
 
 
 def _classify_stepped(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray, U: np.ndarray, fracs, dofs):
-    """The first state ``an.space`` classifies at a pose of :func:`_stepped`, or None. The poses' labels are
-    computed at once first where the contact space does that faster
-    (:meth:`~pfplan.contact_space.ContactSpace.keep_labels`: six dofs)."""
-    poses = list(_stepped(q_hat, U, fracs, dofs))
-    if not poses:
-        return None
-    an.partition.cs.keep_labels(poses)
-    for q in poses:
-        s = an.space.classify(q, f_hat)
-        if s is not None:
-            return s
+    """The first state ``an.space`` classifies at a pose of :func:`_stepped`, or None. The labels of one
+    fraction's poses are computed at once before they are asked, where the contact space does that faster
+    (:meth:`~pfplan.contact_space.ContactSpace.keep_labels`: six dofs), and a fraction's only once the poses
+    of the smaller ones held no state: the same poses are asked in the same order, but those past the first
+    state found are not labelled (six dofs: the rotation slices of turns never asked are not built)."""
+    for frac in fracs:
+        poses = list(_stepped(q_hat, U, (frac,), dofs))
+        if not poses:
+            return None
+        an.partition.cs.keep_labels(poses)
+        for q in poses:
+            s = an.space.classify(q, f_hat)
+            if s is not None:
+                return s
     return None
