@@ -43,6 +43,9 @@ class DamperMotion:
     #: (M, n) one contact on the exact cone: the widened cone's motions, which the workspace rule asks too
     #: (:func:`pfplan.operators._leaving`); else None
     widened: np.ndarray | None = None
+    #: (M, n) one contact on the exact cone: the exact cone's motion on the rows the widened cone's hold overrides
+    #: (:data:`ROUND_STICKS`; zero elsewhere), which :func:`pfplan.wedge_jams.wedge_jams` asks; else None
+    freed: np.ndarray | None = None
     _within: dict = field(default_factory=dict)
     _partial: dict = field(default_factory=dict)  #: key -> (rows asked so far, their answers), (M,) each
     _kept_in: dict = field(default_factory=dict)
@@ -59,13 +62,14 @@ class DamperMotion:
         V, F = np.zeros_like(D), np.zeros_like(D)
         kept_h = np.full(len(D), -1)
         by_kept: dict = {}
-        widened = None
+        widened = freed = None
         if mu > 0.0 and len(normals) == 1:  # one contact: all directions at once
             V, F, active = widened_damper_many(D, normals[0], mu)
             if tangents is not None:  # the exact cone where the widened one has the command move (ROUND_STICKS)
                 widened = V
                 stuck = active & (np.linalg.norm(V, axis=1) <= ROUND_STICKS)
                 V, F, active = exact_damper_many(D, normals[0], tangents[0], mu)
+                freed = np.where(stuck[:, None], V, 0.0)
                 V[stuck], F[stuck], active[stuck] = 0.0, -D[stuck], True
             kept = frozenset(surfaces)
             for key, rows in ((frozenset(), ~active), (kept, active)):
@@ -87,7 +91,8 @@ class DamperMotion:
                     kept_h[j] = by_surfaces.get(kept, -1)
         vnorm = np.linalg.norm(V, axis=1)
         fnorm = np.linalg.norm(F, axis=1)
-        return cls(V, F, vnorm, fnorm, kept_h, {k: np.array(js) for k, js in by_kept.items()}, widened)
+        return cls(V, F, vnorm, fnorm, kept_h, {k: np.array(js) for k, js in by_kept.items()}, widened,
+                   freed)
 
     def __post_init__(self):
         # asked for every (state, neighbour) pair: computed once per motion table

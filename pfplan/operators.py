@@ -25,7 +25,8 @@ force -> force, same SP     the damper motion of some ``h`` of ``s`` keeps, brea
 jam in force state ``s``    the damper with friction may stop the part with a reaction ``s`` reads:
                             ``-delta`` in ``R_s``, the friction-widened cones widened by ``U_phi``;
                             or, with ``mu > 0``, the damper of some ``h`` of ``s`` sticks and its
-                            reaction lies within ``U_phi`` of no force region of the SP holding ``h``
+                            reaction lies within ``U_phi`` of no force region of the SP holding ``h``;
+                            or, on the exact cones, a turn the round hold hides wedges (:mod:`pfplan.wedge_jams`)
 leaving the workspace       the SP of ``s`` touches the workspace boundary and the motion
                             (``delta``, or ``v_h`` in a force state) points out of it by more
                             than ``EXIT_TOLERANCE_DEG``; in a state where that leaves no
@@ -56,6 +57,7 @@ from pfplan.cgraph import Frontiers
 from pfplan.damper_motion import DamperMotion
 from pfplan.exact_cones import exact_friction_cones
 from pfplan.pfstates import Partition, PFState
+from pfplan.wedge_jams import wedge_jams
 
 TOL = 1e-9
 #: motion within this angle of a workspace face is taken to stay inside the workspace (deg)
@@ -139,6 +141,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
     gap = axis_gap_deg(D) + 1e-3 if task.n <= 3 else 0.0
     wide_tol = np.sin(np.radians(max(EXIT_TOLERANCE_DEG, gap)))
     model = TransitionModel(part=part, cgraph=cgraph, frontiers=fr)
+    exact = exact_friction_cones(task)  # the round hold's hidden turns (pfplan.wedge_jams)
 
     by_surfaces = {frozenset(h.surfaces): i for i, h in enumerate(cs.hypotheses)}
     # damper motions per contact hypothesis and its normals (at a configuration of the state)
@@ -216,6 +219,8 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
             model.jam[s.name] = np.zeros(M, bool)
         else:
             model.jam[s.name] = _jam(part, states, s, reach, at, slack, task.friction)
+            if exact:
+                model.jam[s.name] |= wedge_jams(part, s, at, normals, surfaces, D)
         outward = bnormals.get(s.sp)
         ex = _leaving(s, outward, D, at, out_tol)
         if outward is not None and wide_tol > out_tol and (ex | model.jam[s.name]).all():
