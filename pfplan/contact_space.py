@@ -20,7 +20,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pfplan.box_index import BoxIndex
-from pfplan.exact_cones import friction_rays_at, friction_tangents_at
+from pfplan.exact_cones import friction_rays_at
 from pfplan.features import BasicContact, normals_at
 from pfplan.label_memo import LabelMemo
 from pfplan.on_demand.cone_rays import extreme_rays_by_nnls
@@ -271,23 +271,6 @@ class ContactSpace:
             found.setflags(write=False)  # shared by every caller that asks the same
             self._normals_near[key] = found
         return found
-
-    def tangents_near(self, h: int, q_hat: np.ndarray) -> np.ndarray | None:
-        """(m, n) one generalized tangent per contact of hypothesis ``h`` at the sample :meth:`normals_near` takes
-        (:func:`pfplan.exact_cones.friction_tangents_at`; its rows those of the normals), for the exact friction
-        damper; ``None`` without a turn, for ``free``, or where a contact's friction acts along two tangents."""
-        hyp = self.hypotheses[h]
-        if not hyp.rotates or hyp.is_free:
-            return None
-        q_hat = np.asarray(q_hat, dtype=float)
-        key = ("tangents", h, q_hat.shape, q_hat.tobytes())
-        if key not in self._normals_near:
-            _, k = self.trees[h].query(q_hat / self.U, p=np.inf)
-            found = friction_tangents_at(hyp.contacts, hyp.points[k])
-            if found is not None:
-                found.setflags(write=False)
-            self._normals_near[key] = found
-        return self._normals_near[key]
 
     @cached_property
     def _normals_near(self) -> dict:

@@ -109,3 +109,15 @@ def friction_tangents_at(contacts, q: np.ndarray) -> np.ndarray | None:
         else:
             return None
     return np.stack(rows)
+
+
+def tangents_near(cs, h: int, q_hat: np.ndarray) -> np.ndarray | None:
+    """(m, n) :func:`friction_tangents_at` for hypothesis ``h`` of contact space ``cs`` at the sample
+    :meth:`~pfplan.contact_space.ContactSpace.normals_near` takes for ``q_hat`` (its rows those of the normals), for
+    the exact friction damper; ``None`` without a turn, for ``free``, or where friction acts along two tangents.
+    Not kept: the callers keep it per (SP, hypothesis)."""
+    hyp = cs.hypotheses[h]
+    if not hyp.rotates or hyp.is_free:
+        return None
+    _, k = cs.trees[h].query(np.asarray(q_hat, dtype=float) / cs.U, p=np.inf)
+    return friction_tangents_at(hyp.contacts, hyp.points[k])

@@ -55,7 +55,7 @@ import numpy as np
 
 from pfplan.cgraph import Frontiers
 from pfplan.damper_motion import DamperMotion
-from pfplan.exact_cones import exact_friction_cones
+from pfplan.exact_cones import exact_friction_cones, tangents_near
 from pfplan.pfstates import Partition, PFState
 from pfplan.wedge_jams import wedge_jams
 
@@ -241,10 +241,10 @@ def held_tangents(part: Partition, sp: int, h: int, q_s: np.ndarray) -> np.ndarr
     """(m, n) the generalized tangents of :func:`held_normals`'s rows, for the exact friction damper, in a task
     whose force regions are the exact friction cones (:func:`pfplan.exact_cones.exact_friction_cones`: friction
     and a turn below six dofs; issue 8); ``None`` elsewhere (the widened cone, exact with translations only), and
-    where a contact's friction acts along two tangents (:meth:`~pfplan.contact_space.ContactSpace.tangents_near`)."""
+    where a contact's friction acts along two tangents (:func:`pfplan.exact_cones.tangents_near`)."""
     if not exact_friction_cones(part.task):
         return None
-    found = part.cs.tangents_near(h, q_s)
+    found = tangents_near(part.cs, h, q_s)
     rows = part.contacts_held(sp, h)
     return found if rows is None or found is None else found[rows]
 

@@ -132,14 +132,14 @@ def test_a_contact_whose_friction_acts_along_two_tangents_has_no_single_tangent(
 
 
 def _part(dofs, friction):
+    """A partition whose hypothesis 1 turns, with one contact at its sample 0 (its tangent: a corner on a floor)."""
     rot = tuple(d.startswith("r") for d in dofs)
     task = SimpleNamespace(friction=friction, rotational=rot, n=len(dofs))
-
-    def tangents_near(h, q):
-        return np.array([[0.0, 1.0, 1.0]])
-
-    return SimpleNamespace(task=task, cs=SimpleNamespace(tangents_near=tangents_near),
-                           contacts_held=lambda sp, h: None)
+    c = dataclasses.replace(corner_on_floor(), dofs=dofs, scales=np.ones(len(dofs)))
+    hyp = SimpleNamespace(rotates=True, is_free=False, contacts=[c], points=np.zeros((1, len(dofs))))
+    tree = SimpleNamespace(query=lambda q, p: (0.0, 0))
+    cs = SimpleNamespace(hypotheses={1: hyp}, trees={1: tree}, U=np.ones(len(dofs)))
+    return SimpleNamespace(task=task, cs=cs, contacts_held=lambda sp, h: None)
 
 
 def test_the_exact_damper_is_taken_only_with_friction_and_a_turn_below_six_dofs():
