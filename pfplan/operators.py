@@ -8,7 +8,8 @@ excluded from every transition operator set ``TS``.
 The rules (``R_s`` the force directions of ``s``, ``n_sc`` the frontier normals from the SP
 of ``s`` into that of ``c``, ``v_h`` the damper motion of hypothesis ``h`` with the task's
 friction, :func:`pfplan.friction.friction_damper`, which is :func:`pfplan.cones.damper` at
-``mu = 0``):
+``mu = 0``; with friction and a turn below six dofs on the exact friction cones, the generalized
+tangents of :func:`held_tangents`, the force regions' rays; else on the widened, round cone):
 
 ==========================  =========================================================
 null -> null, other SP      ``delta . n_sc >= 0`` for some frontier normal
@@ -24,7 +25,8 @@ force -> force, same SP     the damper motion of some ``h`` of ``s`` keeps, brea
 jam in force state ``s``    the damper with friction may stop the part with a reaction ``s`` reads:
                             ``-delta`` in ``R_s``, the friction-widened cones widened by ``U_phi``;
                             or, with ``mu > 0``, the damper of some ``h`` of ``s`` sticks and its
-                            reaction lies within ``U_phi`` of no force region of the SP holding ``h``
+                            reaction lies within ``U_phi`` of no force region of the SP holding ``h``;
+                            or, on the exact cones, a turn the round hold hides wedges (:mod:`pfplan.wedge_jams`)
 leaving the workspace       the SP of ``s`` touches the workspace boundary and the motion
                             (``delta``, or ``v_h`` in a force state) points out of it by more
                             than ``EXIT_TOLERANCE_DEG``; in a state where that leaves no
@@ -53,7 +55,9 @@ import numpy as np
 
 from pfplan.cgraph import Frontiers
 from pfplan.damper_motion import DamperMotion
+from pfplan.exact_cones import exact_friction_cones, tangents_near
 from pfplan.pfstates import Partition, PFState
+from pfplan.wedge_jams import wedge_jams
 
 TOL = 1e-9
 #: motion within this angle of a workspace face is taken to stay inside the workspace (deg)
@@ -137,6 +141,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
     gap = axis_gap_deg(D) + 1e-3 if task.n <= 3 else 0.0
     wide_tol = np.sin(np.radians(max(EXIT_TOLERANCE_DEG, gap)))
     model = TransitionModel(part=part, cgraph=cgraph, frontiers=fr)
+    exact = exact_friction_cones(task)  # the round hold's hidden turns (pfplan.wedge_jams)
 
     by_surfaces = {frozenset(h.surfaces): i for i, h in enumerate(cs.hypotheses)}
     # damper motions per contact hypothesis and its normals (at a configuration of the state)
@@ -155,12 +160,14 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
             sp_by_surfaces[sp] = found
         return sp_by_surfaces[sp]
 
-    def dampers(h: int, normals: np.ndarray, sp: int) -> "DamperMotion":
+    def dampers(h: int, normals: np.ndarray, sp: int, tangents: np.ndarray | None) -> "DamperMotion":
         cut = part.contacts_held(sp, h) is not None
         key = (h, sp, normals.tobytes()) if cut else (h, normals.tobytes())
+        if tangents is not None:
+            key += (tangents.tobytes(),)
         if key not in motion:
             motion[key] = DamperMotion.of(cs.hypotheses[h], normals, D, by_surfaces_in(sp) if cut else by_surfaces,
-                                          task.friction, surfaces=held_surfaces(part, sp, h))
+                                          task.friction, surfaces=held_surfaces(part, sp, h), tangents=tangents)
         return motion[key]
 
     states = {s.name: s for s in part.states}
@@ -168,6 +175,7 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
     # the normals of a hypothesis at the configuration of an SP, asked for every pair of states
     # and hypothesis: found once per (SP, hypothesis)
     sp_normals: dict[tuple[int, int], np.ndarray] = {}
+    sp_tangents: dict[tuple[int, int], np.ndarray | None] = {}  # the same for their tangents (exact cones)
 
     # per force state, the least and the largest delta . d over its region, for every direction
     # delta: asked for the state itself and by the null state of its SP (null -> force)
@@ -191,8 +199,10 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
                 sp_normals[(sp, h)] = held_normals(part, sp, h, q_s)
             return sp_normals[(sp, h)]
 
-        def at(h: int, sp=s.sp) -> DamperMotion:
-            return dampers(h, normals(h), sp)
+        def at(h: int, q_s=q_s, sp=s.sp) -> DamperMotion:
+            if (sp, h) not in sp_tangents:
+                sp_tangents[(sp, h)] = held_tangents(part, sp, h, q_s)
+            return dampers(h, normals(h), sp, sp_tangents[(sp, h)])
 
         def surfaces(h: int, sp=s.sp) -> tuple:
             return held_surfaces(part, sp, h)
@@ -209,6 +219,8 @@ def build_transitions(part: Partition, cgraph: nx.Graph, fr: Frontiers,
             model.jam[s.name] = np.zeros(M, bool)
         else:
             model.jam[s.name] = _jam(part, states, s, reach, at, slack, task.friction)
+            if exact:
+                model.jam[s.name] |= wedge_jams(part, s, at, normals, surfaces, D)
         outward = bnormals.get(s.sp)
         ex = _leaving(s, outward, D, at, out_tol)
         if outward is not None and wide_tol > out_tol and (ex | model.jam[s.name]).all():
@@ -225,6 +237,18 @@ def held_normals(part: Partition, sp: int, h: int, q_s: np.ndarray) -> np.ndarra
     return found if rows is None else found[rows]
 
 
+def held_tangents(part: Partition, sp: int, h: int, q_s: np.ndarray) -> np.ndarray | None:
+    """(m, n) the generalized tangents of :func:`held_normals`'s rows, for the exact friction damper, in a task
+    whose force regions are the exact friction cones (:func:`pfplan.exact_cones.exact_friction_cones`: friction
+    and a turn below six dofs; issue 8); ``None`` elsewhere (the widened cone, exact with translations only), and
+    where a contact's friction acts along two tangents (:func:`pfplan.exact_cones.tangents_near`)."""
+    if not exact_friction_cones(part.task):
+        return None
+    found = tangents_near(part.cs, h, q_s)
+    rows = part.contacts_held(sp, h)
+    return found if rows is None or found is None else found[rows]
+
+
 def held_surfaces(part: Partition, sp: int, h: int) -> tuple:
     """The surfaces of :func:`held_normals`'s rows."""
     surfaces, rows = part.cs.hypotheses[h].surfaces, part.contacts_held(sp, h)
@@ -235,15 +259,17 @@ def _leaving(s: PFState, outward: np.ndarray | None, D: np.ndarray, at, tol: flo
     """(M,) the directions under which ``s`` may leave the workspace through a face of outward
     normals ``outward`` ((k, n); None: it touches none), a motion counting as leaving when it points
     out by more than the angle of sine ``tol``: ``delta`` in a null state, the damper motion of
-    some hypothesis (``at(h).V``) in a force state."""
+    some hypothesis (``at(h).V``, and its widened cone's motion :attr:`~pfplan.damper_motion.DamperMotion.widened`
+    where it has one) in a force state."""
     ex = np.zeros(len(D), bool)
     if outward is None:
         return ex
     if s.null_force:
         return np.any(D @ outward.T > tol, axis=1)
     for h in s.hypotheses:
-        V = at(h).V
-        ex |= np.any(V @ outward.T > tol * np.linalg.norm(V, axis=1, keepdims=True), axis=1)
+        dh = at(h)
+        for V in (dh.V,) if dh.widened is None else (dh.V, dh.widened):  # one contact on the exact cone: both
+            ex |= np.any(V @ outward.T > tol * np.linalg.norm(V, axis=1, keepdims=True), axis=1)
     return ex
 
 
@@ -258,8 +284,9 @@ def _jam(part: Partition, states: dict, s: PFState, reach, dampers, slack: float
     (:mod:`pfplan.pfstates`), so this is the friction damper's stick test taken over the
     possible normals of ``s`` as the paper takes them (any direction within ``U_phi`` of a
     hypothesis's cone): for a contact of normal ``n'`` the damper with friction sticks when
-    ``-delta`` lies within ``atan(mu)`` of ``n'``. Without friction it is the paper's
-    ``-delta in R_s``. (The friction angle is not added a second time: ``R_s`` has it.)
+    ``-delta`` lies within ``atan(mu)`` of ``n'`` (under a turn below six dofs, in the cone of the
+    rays ``N +- mu T``, as ``R_s``). Without friction it is the paper's ``-delta in R_s``. (The friction
+    angle is not added a second time: ``R_s`` has it.)
 
     With friction the damper of each hypothesis ``h`` is asked too, as its cone may reach past
     the widening of the force regions (an exact cone, or the sum of several contacts' cones):
