@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pfplan.exact_damper import exact_damper_many, exact_damper_table
-from pfplan.friction import friction_damper, widened_damper_many
+from pfplan.damper_many import exact_damper_many, exact_damper_table, widened_damper_many
+from pfplan.friction import friction_damper
 
 #: :meth:`DamperMotion.force_within` on some rows: an angle this near (rad) the slack is decided as a whole
 EDGE = 1e-9

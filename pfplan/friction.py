@@ -329,8 +329,10 @@ def _exact(delta: np.ndarray, normals: np.ndarray, tangents: np.ndarray, mu: flo
     return best
 
 
-def _solve_mode(delta, normals, tangents, mu, modes, tol):
-    """The motion of one contact mode, or ``None`` when it breaks the law (module docstring)."""
+def mode_system(normals, tangents, mu, modes):
+    """``(cols, rows, kinds)`` of one contact mode: the reaction's columns (a stick's ``N`` and ``T``, a slide's
+    ``N - mu s T``), the rows the motion must keep at zero (``N``, and a stick's ``T``), and what each unknown
+    is (``("lam", k)``, ``("beta", k)``, ``("slide", k, s)``); a separating contact adds none."""
     cols, rows, kinds = [], [], []
     for k, mode in enumerate(modes):
         N, T = normals[k], tangents[k]
@@ -345,6 +347,12 @@ def _solve_mode(delta, normals, tangents, mu, modes, tol):
             s = 1.0 if mode == "forward" else -1.0
             cols.append(N - mu * s * T)
             kinds.append(("slide", k, s))
+    return cols, rows, kinds
+
+
+def _solve_mode(delta, normals, tangents, mu, modes, tol):
+    """The motion of one contact mode, or ``None`` when it breaks the law (module docstring)."""
+    cols, rows, kinds = mode_system(normals, tangents, mu, modes)
     if not cols:
         v = delta.copy()
         return (v, np.zeros_like(v), ()) if np.all(normals @ v >= -tol) else None
@@ -370,46 +378,3 @@ def _solve_mode(delta, normals, tangents, mu, modes, tol):
             return None
     active = tuple(k for k, mode in enumerate(modes) if mode != "separate")
     return v, v - delta, active
-
-
-def widened_damper_many(D: np.ndarray, normal: np.ndarray, mu: float, tol: float = 1e-9):
-    """:func:`friction_damper` of one contact (widened cone, ``mu > 0``) for many directions at once.
-
-    Parameters
-    ----------
-    D : (M, n) commanded directions, scaled coordinates.
-    normal : (n,) the contact's unit generalized normal.
-    mu : Coulomb coefficient, > 0.
-
-    Returns
-    -------
-    V, F : (M, n) motions and reactions, as :func:`friction_damper` row by row.
-    active : (M,) bool, whether the contact is kept (its ``active`` is ``(0,)``, else ``()``).
-
-    >>> D = np.array([[np.sin(0.2), -np.cos(0.2)], [np.sin(0.5), -np.cos(0.5)], [0.0, 1.0]])
-    >>> V, F, act = widened_damper_many(D, np.array([0.0, 1.0]), 0.3)
-    >>> rows = [friction_damper(d, np.array([[0.0, 1.0]]), 0.3) for d in D]
-    >>> bool(np.allclose(V, [r[0] for r in rows], atol=1e-15)), act.tolist() == [len(r[2]) == 1 for r in rows]
-    (True, True)
-    """
-    D = np.asarray(D, dtype=float)
-    g = np.asarray(normal, dtype=float)
-    lam = np.maximum(0.0, -(D @ g)) / float(g @ g)  # (M,)
-    f0 = lam[:, None] * g[None, :]
-    pushed = np.linalg.norm(f0, axis=1) > tol
-    v0 = D + f0
-    kept = np.abs(v0 @ g) <= 1e-7
-    speed = np.linalg.norm(v0, axis=1)
-    size = np.linalg.norm(D, axis=1)  # |-delta|
-    along = -(D @ g)
-    cone = (size <= STICK_TOL) | ((along > 0) & (np.sqrt(np.maximum(0.0, size ** 2 - along ** 2))
-                                                 <= mu * along + STICK_TOL * size))
-    stick = pushed & ((speed <= mu * lam + tol) | cone)
-    slide = pushed & ~stick
-    V, F = D.copy(), np.zeros_like(D)
-    V[stick], F[stick] = 0.0, -D[stick]
-    scale = 1.0 - mu * lam[slide] / speed[slide]
-    V[slide] = v0[slide] * scale[:, None]
-    F[slide] = V[slide] - D[slide]
-    active = stick | (slide & kept)
-    return V, F, active

@@ -1,6 +1,6 @@
 """Wedges a state's SP has no state for: a transition rule of the exact friction cones under a turn (issue 8).
 
-On the exact cone (:mod:`pfplan.exact_damper`) a single contact under a turn does not stick where the
+On the exact cone (:mod:`pfplan.damper_many`) a single contact under a turn does not stick where the
 command's torque share lies off the plane of its fan: the part turns about the contact point, or slides
 with a turn. The transition rules keep the widened, round cone's hold there
 (:data:`pfplan.damper_motion.ROUND_STICKS`: the exact turn wedged pegs and made presses the hybrid spec

@@ -219,7 +219,7 @@ def test_widened_damper_many_is_the_damper_row_by_row(n, mu, seed):
     """The vectorised one-contact damper the transition model uses gives, for every direction,
     the motion, reaction and kept contact of ``friction_damper`` (directions on the sphere, a few
     on the friction cone's edge, where stick and slide meet)."""
-    from pfplan.friction import widened_damper_many
+    from pfplan.damper_many import widened_damper_many
 
     rng = np.random.default_rng(seed)
     g = rng.normal(size=n)

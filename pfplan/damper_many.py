@@ -1,4 +1,6 @@
-"""The exact friction damper of one contact for many directions at once (DESIGN.md §4; issue 8).
+"""The friction damper of one contact for many directions at once (DESIGN.md §4; issue 8), on the widened cone
+(:func:`widened_damper_many`) and on the exact one (:func:`exact_damper_many`, several contacts mode by mode:
+:func:`exact_damper_table`).
 
 :func:`pfplan.friction.friction_damper`'s exact mode (one generalized tangent a contact: a planar contact
 under a turn) solves each direction on its own, trying every mode of the contact; the transition rules ask it
@@ -13,7 +15,7 @@ import itertools
 
 import numpy as np
 
-from pfplan.friction import CONE_TOL, REST_TOL, STICK_TOL, friction_damper, in_friction_cone
+from pfplan.friction import CONE_TOL, REST_TOL, STICK_TOL, friction_damper, in_friction_cone, mode_system
 
 
 def exact_damper_many(D: np.ndarray, normal: np.ndarray, tangent: np.ndarray, mu: float, tol: float = 1e-9):
@@ -150,20 +152,7 @@ def exact_damper_table(D: np.ndarray, normals: np.ndarray, tangents: np.ndarray,
 
 def _mode_many(D, normals, tangents, mu, modes, tol):
     """(ok (M,), V (M, n)): :func:`pfplan.friction._solve_mode` of one mode for every row of ``D``."""
-    cols, rows, kinds = [], [], []
-    for k, mode in enumerate(modes):
-        N, T = normals[k], tangents[k]
-        if mode == "separate":
-            continue
-        rows.append(N)
-        if mode == "stick":
-            cols += [N, T]
-            rows.append(T)
-            kinds += [("lam", k), ("beta", k)]
-        else:
-            s = 1.0 if mode == "forward" else -1.0
-            cols.append(N - mu * s * T)
-            kinds.append(("slide", k, s))
+    cols, rows, kinds = mode_system(normals, tangents, mu, modes)
     if not cols:
         return np.all(D @ normals.T >= -tol, axis=1), D.copy()
     G, C = np.array(cols).T, np.array(rows)
@@ -182,3 +171,46 @@ def _mode_many(D, normals, tangents, mu, modes, tol):
         if mode == "separate":
             ok &= V @ normals[k] >= -tol
     return ok, V
+
+
+def widened_damper_many(D: np.ndarray, normal: np.ndarray, mu: float, tol: float = 1e-9):
+    """:func:`friction_damper` of one contact (widened cone, ``mu > 0``) for many directions at once.
+
+    Parameters
+    ----------
+    D : (M, n) commanded directions, scaled coordinates.
+    normal : (n,) the contact's unit generalized normal.
+    mu : Coulomb coefficient, > 0.
+
+    Returns
+    -------
+    V, F : (M, n) motions and reactions, as :func:`friction_damper` row by row.
+    active : (M,) bool, whether the contact is kept (its ``active`` is ``(0,)``, else ``()``).
+
+    >>> D = np.array([[np.sin(0.2), -np.cos(0.2)], [np.sin(0.5), -np.cos(0.5)], [0.0, 1.0]])
+    >>> V, F, act = widened_damper_many(D, np.array([0.0, 1.0]), 0.3)
+    >>> rows = [friction_damper(d, np.array([[0.0, 1.0]]), 0.3) for d in D]
+    >>> bool(np.allclose(V, [r[0] for r in rows], atol=1e-15)), act.tolist() == [len(r[2]) == 1 for r in rows]
+    (True, True)
+    """
+    D = np.asarray(D, dtype=float)
+    g = np.asarray(normal, dtype=float)
+    lam = np.maximum(0.0, -(D @ g)) / float(g @ g)  # (M,)
+    f0 = lam[:, None] * g[None, :]
+    pushed = np.linalg.norm(f0, axis=1) > tol
+    v0 = D + f0
+    kept = np.abs(v0 @ g) <= 1e-7
+    speed = np.linalg.norm(v0, axis=1)
+    size = np.linalg.norm(D, axis=1)  # |-delta|
+    along = -(D @ g)
+    cone = (size <= STICK_TOL) | ((along > 0) & (np.sqrt(np.maximum(0.0, size ** 2 - along ** 2))
+                                                 <= mu * along + STICK_TOL * size))
+    stick = pushed & ((speed <= mu * lam + tol) | cone)
+    slide = pushed & ~stick
+    V, F = D.copy(), np.zeros_like(D)
+    V[stick], F[stick] = 0.0, -D[stick]
+    scale = 1.0 - mu * lam[slide] / speed[slide]
+    V[slide] = v0[slide] * scale[:, None]
+    F[slide] = V[slide] - D[slide]
+    active = stick | (slide & kept)
+    return V, F, active

@@ -1,4 +1,4 @@
-"""The transition rules' damper on the exact friction cone under a turn (issue 8, pfplan/exact_damper.py).
+"""The transition rules' damper on the exact friction cone under a turn (issue 8, pfplan/damper_many.py).
 
 A contact of a part turning in the plane (x, y, rz; scales 1, 1, 0.5) on a wall of normal -x: its generalized
 friction tangent is not the round cone's, so the round (widened) cone of half-angle ``atan(mu)`` about the
@@ -17,8 +17,8 @@ import pytest
 
 from pfplan.damper_motion import DamperMotion
 from pfplan.exact_cones import friction_rays_at, friction_tangents_at
-from pfplan.exact_damper import exact_damper_many, exact_damper_table
-from pfplan.friction import contact_generators, friction_damper, widened_damper_many
+from pfplan.damper_many import exact_damper_many, exact_damper_table, widened_damper_many
+from pfplan.friction import contact_generators, friction_damper
 from pfplan.operators import held_tangents
 from tests.test_exact_cones import corner_on_floor
 
