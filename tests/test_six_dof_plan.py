@@ -117,7 +117,7 @@ def test_a_true_floor_contact_measured_within_U_is_labelled_and_classified_with_
     40 mm from the frame then moves in height by up to 40 mm x 2 x 0.0175 rad = 1.4 mm = 0.47 U; at 0.94 U
     a tilt-free cube on the floor was missed."""
     an, _ = planned
-    cs, part = an.cs, an.partition
+    cs = an.cs
     q = _resting_on_floor(tilt)
     assert not cs.oracle.colliding_many(q[None] + np.r_[0, 1e-7, 0, 0, 0, 0])[0]
     q_hat = q + np.asarray(error) * cs.U

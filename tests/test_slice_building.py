@@ -209,7 +209,6 @@ def test_axes_of_many_pieces_are_each_pieces_own(shapes):
 
 @lru_cache(maxsize=None)
 def _lattice(name: str):
-    from pfplan.on_demand.rotation_slices import RotationSlices
     from pfplan.partition_build import measurement_grid
     task = load_task(ROOT / "tasks" / f"{name}.yaml")
     scene = Scene.from_task(task)

@@ -22,7 +22,6 @@ from scipy import ndimage
 from pfplan.on_demand.exploration import next_wave, start_cells
 from pfplan.on_demand.rotation_slices import RotationSlices
 from pfplan.oracle import ContactOracle
-from pfplan.spec import Task
 
 #: the label of a free cell whose box meets no contact
 FREE_LABEL = frozenset()
