@@ -18,15 +18,14 @@ controller commands. At every decision it
    bottom it seems to press); until then the last command goes on (six dofs: the state presses
    straight onto the goal parts and the reading must be taken once that press has acted for
    ``PRESS_TIME``, :mod:`pfplan.goal_claim`; so does a state that may be at the goal once it has held
-   ``control.jam_time``); in a SOLGraph state applies the central
-   direction of that state's operator set, its turn guarded (:mod:`pfplan.turn_guard`): with a
-   rotational dof, when the measured turn lies outside the goal's turn range
-   (:func:`~pfplan.turn_guard.goal_turn_range`) and the direction turns it further out, the turn
-   is reversed (else left compliant, zeroed) where the model has that neither jam nor leave the
-   workspace (rotation first: a peg tilted past
-   c/mu wedges, or pressed at the bottom turns further than the rigid parts allow and no
-   state holds it; in six dofs the range is the rotation slices' and a turn outside it is always turned back, a
-   zero planned turn included; and hybrid specs are built at run time, force along the parts a state surely presses:
+   ``control.jam_time``); in a SOLGraph state applies the central direction of that state's operator set,
+   its turn guarded (:mod:`pfplan.turn_guard`): with a rotational dof, when the measured turn lies outside the
+   goal's turn range (:func:`~pfplan.turn_guard.goal_turn_range`) and the direction turns it further out, the
+   turn is reversed (else left compliant, zeroed) where the model has that neither jam nor leave the workspace
+   (rotation first: a peg tilted past c/mu wedges, or pressed at the bottom turns further than the rigid parts
+   allow and no state holds it; in six dofs the range is the rotation slices' and a turn outside it is always
+   turned back, a zero planned turn included, as is a turn past the workspace's in fewer dofs, where a direction
+   turning further out is re-planned without its set; and hybrid specs are built at run time, force along the parts a state surely presses:
    :mod:`pfplan.six_dof_hybrid`; with a rotational dof in fewer dofs too, the plan's rows without their turns, the
    planned turn not rescaled and yielding to the torques: :mod:`pfplan.rotating_hybrid`); in a state outside
    SOLGraph replans from it (``replan failed`` when no plan exists from there);
@@ -74,7 +73,7 @@ from pfplan.six_dof_hybrid import hybrid_spec
 from pfplan.six_dof_turns import is_six_dof
 from pfplan.six_dof_slide import rim_slide
 from pfplan.stillness import StillWatch
-from pfplan.turn_guard import TurnGuard
+from pfplan.turn_guard import TurnGuard, replan_turned_out
 
 #: a goal state is success on a reading of at least GOAL_FORCE * U_M
 GOAL_FORCE = 2.0
@@ -186,11 +185,13 @@ class Executor:
         return press
 
     def _command(self, name: str, q_hat: np.ndarray) -> Decision:
-        """The operator of ``name``, its turn guarded (:class:`pfplan.turn_guard.TurnGuard`): with the
-        measured turn outside the goal's turn range, a command that turns it further out is applied
-        with that turn reversed (rotation first, back towards the range), else without it (the turn
-        left compliant), provided the planner's model has that direction neither jam nor leave the
-        workspace in ``name``; else as planned."""
+        """The operator of ``name``, its turn guarded (:class:`pfplan.turn_guard.TurnGuard`: the turn reversed or
+        zeroed outside the goal's turn range where the model allows; past the workspace's turns in fewer dofs,
+        turned back whatever the model says, and a planned direction turning further out re-planned without
+        its set, :func:`~pfplan.turn_guard.replan_turned_out`); else as planned."""
+        if self._turn_guard.turns_out_past_workspace(name, self.ops.central[name], q_hat):
+            self.replans += 1
+            self._forbidden = replan_turned_out(self.an, self.ops, self._forbidden, name) or self._forbidden
         d = self.ops.central[name]
         guarded = self._turn_guard.command(name, d, q_hat)
         if guarded is not None:

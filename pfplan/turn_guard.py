@@ -10,6 +10,15 @@ measured outside it is turned back, whatever the planned direction turns (a zero
 the model says of the result: a turn left compliant is turned on by the contact's torque (damping trials 20,
 26, 64, 84, 90 of seed 1 on the peg left the workspace so, under commands that did not turn), and the
 merged hypotheses' model calls most directions of the peg's states in the hole bad.
+In fewer dofs a turn measured past the workspace's turns (:func:`workspace_turns`) is turned back the six-dof way
+too, whatever the model says: where the goal's turn range spans the whole sampled domain (the generated pegs of
+:mod:`pfplan.rotating_families` whose short walls let the peg touch the bottom at any turn) the model-checked rule
+acts only past the workspace's turn, where the model calls both guarded directions bad, and the turn ran on out
+of the workspace (peg-rz-004, peg-rz-006, peg-ry-001 of seed 1, BENCHMARKS.md, branch ``turn8``). A planned
+direction that turns the part further out there does not move it as the model has it (the model has no
+direction of a set leave the workspace), so the executor re-plans from the state with that set forbidden
+(:meth:`TurnGuard.turns_out_past_workspace`, :func:`replan_turned_out`): held at the workspace's turn, a peg
+pressed into the hole's wall with a turn share stayed there, the guard turning it back and forth, to the timeout.
 """
 
 from __future__ import annotations
@@ -17,6 +26,8 @@ from __future__ import annotations
 import numpy as np
 
 from pfplan.control_specs import specs_for
+from pfplan.errors import NoPlanError
+from pfplan.loops import with_forbidden
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import ControlSpecs
 from pfplan.six_dof_turns import is_six_dof, six_dof_turn_range
@@ -26,6 +37,19 @@ TURN_GUARD = True
 #: six dofs: the least turn back (share of the unit direction, before it is normalised again) commanded along a
 #: rotational dof measured outside the goal's turn range (:meth:`TurnGuard._six_dof_command`)
 TURN_BACK = 0.5
+#: fewer dofs: a turn measured past the workspace's turns is turned back as in six dofs (:meth:`TurnGuard.command`)
+WORKSPACE_GUARD = True
+
+
+def workspace_turns(an: Analysis):
+    """``(dofs, lo, hi)``: the rotational dofs and the task's workspace range of each (rad); ``None``
+    without a rotational dof. The plan's states lie within about 1.5 U of it (the sampled domain) and a
+    trial ends 3 U past it (``models.trial.WORKSPACE_MARGIN``)."""
+    rot = np.flatnonzero(an.task.rotational)
+    if not len(rot):
+        return None
+    ws = np.asarray(an.task.workspace, dtype=float)
+    return rot, ws[rot, 0], ws[rot, 1]
 
 
 def goal_turn_range(an: Analysis):
@@ -68,20 +92,30 @@ class TurnGuard:
         #: of seed 1 turned out of the workspace past the range, the guard standing aside; a jam may be
         #: escaped by a replan, leaving the workspace ends the run)
         self.hard = is_six_dof(an)
-        #: (state, dofs turned back, direction; six dofs: state, sides, direction) -> guarded command
+        #: fewer dofs: the workspace's turns (:func:`workspace_turns`); a turn measured past them is turned back
+        #: whatever the model says (:meth:`command`)
+        self.bound = None if self.hard else workspace_turns(an)
+        #: (state, dofs turned back, direction; six dofs and past the workspace: state, sides, direction, tagged)
+        #: -> guarded command
         self._guarded: dict[tuple, tuple | None] = {}
+        self._turned_out: set[tuple] = set()  #: (state, planned direction) found turning out past the workspace
 
     def command(self, name: str, d: np.ndarray, q_hat: np.ndarray):
         """``(direction, specs)`` for the planned direction ``d`` of ``name`` at the measured
         ``q_hat``: with the measured turn outside the goal's turn range and ``d`` turning it further
         out, ``d`` with that turn reversed, else zeroed (:meth:`_turned_back`); ``None``: as planned
         (inside the range, turning back, no rotational dof, :data:`TURN_GUARD` off, or no guarded
-        direction that the model has neither jam nor leave the workspace). Six dofs: see
-        :meth:`_six_dof_command`."""
+        direction that the model has neither jam nor leave the workspace). Six dofs, and in fewer dofs a
+        turn measured past the workspace's turns (:attr:`bound`, :data:`WORKSPACE_GUARD`): turned back by at
+        least :data:`TURN_BACK` whatever the model says (:meth:`_six_dof_command`)."""
         if self.range is None or not TURN_GUARD:
             return None
         if self.hard:
             return self._six_dof_command(name, d, *self.toward(q_hat))
+        if self.bound is not None and WORKSPACE_GUARD:
+            rot, toward = _toward(q_hat, *self.bound)
+            if toward.any():
+                return self._six_dof_command(name, d, rot, toward, tag="workspace")
         rot, lo, hi = self.range
         turn, q = d[rot], q_hat[rot]
         away = ((q < lo) & (turn < 0)) | ((q > hi) & (turn > 0))
@@ -92,14 +126,30 @@ class TurnGuard:
             self._guarded[key] = self._turned_back(name, d, rot[away])
         return self._guarded[key]
 
+    def turns_out_past_workspace(self, name: str, d: np.ndarray, q_hat: np.ndarray) -> bool:
+        """Fewer dofs: whether, with the measured turn past the workspace's turns (:attr:`bound`), the planned
+        direction ``d`` of ``name`` turns the part further out; the first time per state and direction only (the
+        executor re-plans then, :func:`replan_turned_out`)."""
+        if self.bound is None or self.range is None or not (TURN_GUARD and WORKSPACE_GUARD):
+            return False
+        rot, toward = _toward(q_hat, *self.bound)
+        key = (name, d.tobytes())
+        if not (toward * d[rot] < 0).any() or key in self._turned_out:
+            return False
+        self._turned_out.add(key)
+        return True
+
     def toward(self, q_hat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(dofs, toward)``: the range's rotational dofs and, per dof, the way back into the range of the
-        measured turn (+1 below it, -1 above, 0 inside); requires :attr:`range`."""
-        rot, lo, hi = self.range
-        q = np.asarray(q_hat, dtype=float)[rot]
-        return rot, np.where(q > hi, -1, np.where(q < lo, 1, 0))
+        measured turn (+1 below it, -1 above, 0 inside); requires :attr:`range`. In fewer dofs a turn past the
+        workspace's turns (:attr:`bound`) counts as outside too."""
+        rot, toward = _toward(q_hat, *self.range)
+        if self.bound is not None and WORKSPACE_GUARD:
+            _, past = _toward(q_hat, *self.bound)
+            toward = np.where(toward != 0, toward, past)
+        return rot, toward
 
-    def _six_dof_command(self, name: str, d: np.ndarray, rot: np.ndarray, toward: np.ndarray):
+    def _six_dof_command(self, name: str, d: np.ndarray, rot: np.ndarray, toward: np.ndarray, tag: str = ""):
         """Six dofs: ``(direction, specs)`` with every rotational dof measured outside the range (``toward``
         +1 below it, -1 above, 0 inside) turned back towards it by at least :data:`TURN_BACK` (the planned
         turn reversed where it turns further out and is larger), the translation and the other turns as
@@ -115,7 +165,7 @@ class TurnGuard:
         short = back & (toward * d[rot] < TURN_BACK)
         if not short.any():
             return None
-        key = (name, toward.astype(np.int8).tobytes(), d.tobytes())  # a replan or escape changes the command
+        key = (tag, name, toward.astype(np.int8).tobytes(), d.tobytes())  # a replan or escape changes the command
         if key not in self._guarded:
             g = d.copy()
             g[rot[short]] = toward[short] * np.maximum(np.abs(d[rot[short]]), TURN_BACK)
@@ -140,3 +190,27 @@ class TurnGuard:
                 continue
             return g, ControlSpecs.from_dict(specs_for(part, part.state(name), g))
         return None
+
+
+def _toward(q_hat: np.ndarray, rot: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(rot, toward)``: per dof of ``rot``, the way back into ``[lo, hi]`` of the measured turn (+1 below, -1 above,
+    0 inside)."""
+    q = np.asarray(q_hat, dtype=float)[rot]
+    return rot, np.where(q > hi, -1, np.where(q < lo, 1, 0))
+
+
+
+def replan_turned_out(an: Analysis, ops, forbidden: dict, name: str) -> dict | None:
+    """``name``'s set turned the part further out past the workspace's turns (:meth:`TurnGuard.turns_out_past_workspace`):
+    re-plan from ``name`` with that set forbidden too (``forbidden``: what the run forbids already) and apply the
+    plan to ``ops`` (:class:`pfplan.run_operators.Operators`); the new forbidden map, or ``None`` when no plan
+    exists (the guard's command goes on)."""
+    if name not in ops.masks:
+        return None
+    forbid = with_forbidden(forbidden, {name: ops.masks[name]})
+    try:
+        new = ops.plan_memo.operators(an, name, forbid)
+    except NoPlanError:
+        return None
+    ops.override(new)
+    return forbid

@@ -236,3 +236,42 @@ def test_a_replanned_direction_is_guarded_afresh_not_from_the_memo(turned, monke
     g2, _ = guard.command("OO", second, q_out)
     assert np.allclose(g1, first * [1, 1, -1])
     assert np.allclose(g2, second * [1, 1, -1])
+
+
+def test_a_turn_past_the_workspace_is_turned_back_whatever_the_model_says(turned, monkeypatch):
+    """Fewer than six dofs: where the goal's turn range is wider than the workspace's turns (the generated
+    pegs whose short walls let the peg touch the bottom at any turn), a measured turn past the workspace's
+    turns and a command turning further out get the turn reversed by at least ``TURN_BACK`` (the
+    translation kept, the mode's spec too), even where the model calls every guarded direction bad;
+    inside the workspace's turns, the command as planned. ``WORKSPACE_GUARD = False``: as planned."""
+    import pfplan.executor as executor
+    import pfplan.run_operators as run_operators
+    import pfplan.turn_guard as turn_guard
+
+    sol = solve(turned)
+    name = "OO"
+    out_turn = np.array([-0.6, -0.6, 0.2])
+    out_turn = out_turn / np.linalg.norm(out_turn)
+    back = np.array([out_turn[0], out_turn[1], -turn_guard.TURN_BACK])
+    back = back / np.linalg.norm(back)
+    monkeypatch.setattr(turned.space, "bad", lambda s: np.ones(len(turned.partition.dirs), bool))
+
+    def executor_with():
+        ops = run_operators.Operators.from_solution(turned, sol)
+        ops.central[name] = out_turn
+        ex = executor.Executor(turned, ops, "damping")
+        monkeypatch.setattr(ex._turn_guard, "range", (np.array([2]), np.array([-1.0]), np.array([1.0])))
+        monkeypatch.setattr(ex._turn_guard, "bound", (np.array([2]), np.array([-0.01]), np.array([0.01])))
+        return ex
+
+    q_past, q_in = np.array([0.02, 0.02, 0.02]), np.array([0.02, 0.02, 0.005])
+    ex = executor_with()
+    d = ex._command(name, q_past)
+    assert np.allclose(d.direction, back) and np.allclose(d.spec.direction, back)
+    assert np.array_equal(ex._command(name, q_in).direction, out_turn)
+    lo = np.array([0.02, 0.02, -0.02])  # past the low side: the planned turn (positive) turns back already by 0.2
+    up = ex._command(name, lo).direction
+    assert up[2] > 0 and np.isclose(up[2] / np.linalg.norm(up[:2]), turn_guard.TURN_BACK / np.linalg.norm(out_turn[:2]))
+    assert turn_guard.workspace_turns(turned)[0].tolist() == [2]
+    monkeypatch.setattr(turn_guard, "WORKSPACE_GUARD", False)
+    assert np.array_equal(executor_with()._command(name, q_past).direction, out_turn)
