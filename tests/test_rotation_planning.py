@@ -275,3 +275,41 @@ def test_a_turn_past_the_workspace_is_turned_back_whatever_the_model_says(turned
     assert turn_guard.workspace_turns(turned)[0].tolist() == [2]
     monkeypatch.setattr(turn_guard, "WORKSPACE_GUARD", False)
     assert np.array_equal(executor_with()._command(name, q_past).direction, out_turn)
+
+
+def test_a_direction_turning_out_past_the_workspace_is_replanned_without_its_set(turned, monkeypatch):
+    """Past the workspace's turns, a planned direction that turns the part further out does not move it as the
+    model has it: the executor re-plans from the state with that state's set forbidden (the run's forbidden
+    map keeps it), once per state and direction; a direction turning back, or a turn inside the workspace's,
+    is not re-planned."""
+    import pfplan.executor as executor
+    import pfplan.run_operators as run_operators
+
+    sol = solve(turned)
+    name = "OO"
+    out_turn = np.array([-0.6, -0.6, 0.2]) / np.linalg.norm([0.6, 0.6, 0.2])
+    asked = []
+
+    def fake_plan(an, state, forbid=None):
+        asked.append((state, {s: m.copy() for s, m in (forbid or {}).items()}))
+        new = run_operators.Operators.from_solution(turned, sol)
+        new.central[state] = np.array([-0.6, -0.6, -0.2]) / np.linalg.norm([0.6, 0.6, 0.2])
+        return new
+
+    ops = run_operators.Operators.from_solution(turned, sol)
+    ops.central[name] = out_turn
+    monkeypatch.setattr(ops.plan_memo, "operators", fake_plan)
+    ex = executor.Executor(turned, ops, "damping")
+    monkeypatch.setattr(ex._turn_guard, "range", (np.array([2]), np.array([-1.0]), np.array([1.0])))
+    monkeypatch.setattr(ex._turn_guard, "bound", (np.array([2]), np.array([-0.01]), np.array([0.01])))
+    mask = ops.masks[name].copy()
+    ex._command(name, np.array([0.02, 0.02, 0.005]))  # inside the workspace's turns
+    ex._command(name, np.array([0.02, 0.02, -0.02]))  # past the low side: the planned turn turns back
+    assert asked == [] and ex.replans == 0
+    d = ex._command(name, np.array([0.02, 0.02, 0.02]))
+    assert [s for s, _ in asked] == [name] and np.array_equal(asked[0][1][name], mask)
+    assert ex.replans == 1 and np.array_equal(ex._forbidden[name], mask)
+    assert d.direction[2] < 0 and ex.ops.central[name][2] < 0  # the new plan's direction, turning back
+    ex.ops.central[name] = out_turn  # the same direction met again: not re-planned again
+    ex._command(name, np.array([0.02, 0.02, 0.02]))
+    assert ex.replans == 1
