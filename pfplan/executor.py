@@ -74,7 +74,7 @@ from pfplan.six_dof_hybrid import hybrid_spec
 from pfplan.six_dof_turns import is_six_dof
 from pfplan.six_dof_slide import rim_slide
 from pfplan.stillness import StillWatch
-from pfplan.turn_guard import TurnGuard, replan_turned_out
+from pfplan.turn_guard import TurnGuard
 
 #: a goal state is success on a reading of at least GOAL_FORCE * U_M
 GOAL_FORCE = 2.0
@@ -189,10 +189,11 @@ class Executor:
         """The operator of ``name``, its turn guarded (:class:`pfplan.turn_guard.TurnGuard`: the turn reversed or
         zeroed outside the goal's turn range where the model allows; past the workspace's turns in fewer dofs,
         turned back whatever the model says, and a planned direction turning further out re-planned without
-        its set, :func:`~pfplan.turn_guard.replan_turned_out`); else as planned."""
+        its set, :meth:`_replan_without`, the guarded command going on where none exists); else as planned."""
         if self._turn_guard.turns_out_past_workspace(name, self.ops.central[name], q_hat):
             self.replans += 1
-            self._forbidden = replan_turned_out(self.an, self.ops, self._forbidden, name) or self._forbidden
+            if name in self.ops.masks:
+                self._replan_without(name, [with_forbidden(self._forbidden, {name: self.ops.masks[name]})])
         d = self.ops.central[name]
         guarded = self._turn_guard.command(name, d, q_hat)
         if guarded is not None:
@@ -300,14 +301,7 @@ class Executor:
         sets = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in loop if s in self.ops.masks})
         ways_back = with_forbidden(sets, {s: ways_into(self.an.space, s, loop) for s in loop})
         here = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in (name,) if s in self.ops.masks})
-        new = None
-        for forbid in (ways_back, sets, here):
-            try:
-                new = self.ops.plan_memo.operators(self.an, name, forbid)
-                break
-            except NoPlanError:
-                continue
-        if new is None:
+        if not self._replan_without(name, (ways_back, sets, here)):
             # no other strategy exists from here: command the loop's states alike, as for a
             # loop met again, before giving up
             if self._command_alike(loop):
@@ -315,9 +309,20 @@ class Executor:
             else:
                 self.outcome = Outcome.LOOP_LIMIT
             return
-        self._forbidden = forbid
-        self.ops.override(new)
         self._count_visits_from(name)
+
+    def _replan_without(self, name: str, forbids) -> bool:
+        """Re-plan from ``name`` with the first of ``forbids`` (forbidden maps, each holding what the run forbids
+        already) from which a plan exists: apply it and keep that map as the run's; ``False`` when none has one."""
+        for forbid in forbids:
+            try:
+                new = self.ops.plan_memo.operators(self.an, name, forbid)
+            except NoPlanError:
+                continue
+            self._forbidden = forbid
+            self.ops.override(new)
+            return True
+        return False
 
     def _count_visits_from(self, name: str) -> None:
         """After an escape: count loop visits afresh from this entry of ``name``."""

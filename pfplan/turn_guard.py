@@ -17,7 +17,7 @@ acts only past the workspace's turn, where the model calls both guarded directio
 of the workspace (peg-rz-004, peg-rz-006, peg-ry-001 of seed 1, BENCHMARKS.md, branch ``turn8``). A planned
 direction that turns the part further out there does not move it as the model has it (the model has no
 direction of a set leave the workspace), so the executor re-plans from the state with that set forbidden
-(:meth:`TurnGuard.turns_out_past_workspace`, :func:`replan_turned_out`): held at the workspace's turn, a peg
+(:meth:`TurnGuard.turns_out_past_workspace`, :meth:`pfplan.executor.Executor._replan_without`): held at the workspace's turn, a peg
 pressed into the hole's wall with a turn share stayed there, the guard turning it back and forth, to the timeout.
 """
 
@@ -26,8 +26,6 @@ from __future__ import annotations
 import numpy as np
 
 from pfplan.control_specs import specs_for
-from pfplan.errors import NoPlanError
-from pfplan.loops import with_forbidden
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import ControlSpecs
 from pfplan.six_dof_turns import is_six_dof, six_dof_turn_range
@@ -129,7 +127,7 @@ class TurnGuard:
     def turns_out_past_workspace(self, name: str, d: np.ndarray, q_hat: np.ndarray) -> bool:
         """Fewer dofs: whether, with the measured turn past the workspace's turns (:attr:`bound`), the planned
         direction ``d`` of ``name`` turns the part further out; the first time per state and direction only (the
-        executor re-plans then, :func:`replan_turned_out`)."""
+        executor re-plans then without the state's set)."""
         if self.bound is None or self.range is None or not (TURN_GUARD and WORKSPACE_GUARD):
             return False
         rot, toward = _toward(q_hat, *self.bound)
@@ -197,20 +195,3 @@ def _toward(q_hat: np.ndarray, rot: np.ndarray, lo: np.ndarray, hi: np.ndarray) 
     0 inside)."""
     q = np.asarray(q_hat, dtype=float)[rot]
     return rot, np.where(q > hi, -1, np.where(q < lo, 1, 0))
-
-
-
-def replan_turned_out(an: Analysis, ops, forbidden: dict, name: str) -> dict | None:
-    """``name``'s set turned the part further out past the workspace's turns (:meth:`TurnGuard.turns_out_past_workspace`):
-    re-plan from ``name`` with that set forbidden too (``forbidden``: what the run forbids already) and apply the
-    plan to ``ops`` (:class:`pfplan.run_operators.Operators`); the new forbidden map, or ``None`` when no plan
-    exists (the guard's command goes on)."""
-    if name not in ops.masks:
-        return None
-    forbid = with_forbidden(forbidden, {name: ops.masks[name]})
-    try:
-        new = ops.plan_memo.operators(an, name, forbid)
-    except NoPlanError:
-        return None
-    ops.override(new)
-    return forbid
