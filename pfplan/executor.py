@@ -43,7 +43,7 @@ controller commands. At every decision it
    so the part keeps moving one way through states the sensors cannot tell apart (six dofs: a slide along the
    contacts towards the goal, :mod:`pfplan.six_dof_slide`); so does a
    loop from which no re-plan exists. ``loop limit`` ends the run only when neither a plan
-   nor such a command exists, or when ``MAX_ESCAPES`` escapes did not end the looping. The
+   nor such a command exists, or when ``MAX_ESCAPES`` escapes did not end the looping (:mod:`pfplan.loop_escapes`). The
    run-time plans are kept (:class:`~pfplan.run_operators.ReplanMemo`, shared by the trials of
    a campaign); and
 4. ends with ``jam`` when a non-goal state holds while the measured pose stays still for
@@ -59,27 +59,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from pfplan.arrays import norm
-from pfplan.control_specs import specs_for
 from pfplan.errors import NoPlanError
 from pfplan.goal_claim import PRESS_TIME, HeldPress, force_loop_settled, press_command, settled
-from pfplan.goal_distance import goal_directions
 from pfplan.identification import classify_reading
-from pfplan.loops import ways_into, with_forbidden
+from pfplan.loops import with_forbidden
+from pfplan.loop_escapes import LoopEscapes
 from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis
-from pfplan.plan_model import ControlSpecs, HybridSpec, ModeSpec
+from pfplan.plan_model import HybridSpec, ModeSpec
 from pfplan import rotating_hybrid
 from pfplan.run_operators import Operators
 from pfplan.six_dof_hybrid import hybrid_spec
 from pfplan.six_dof_turns import is_six_dof
-from pfplan.six_dof_slide import rim_slide
 from pfplan.stillness import StillWatch
 from pfplan.turn_guard import TurnGuard
 
 #: a goal state is success on a reading of at least GOAL_FORCE * U_M
 GOAL_FORCE = 2.0
-#: loops escaped by re-planning in one run before ``loop limit`` ends it
-MAX_ESCAPES = 5
 
 
 @dataclass(frozen=True)
@@ -92,7 +88,7 @@ class Decision:
     outcome: Outcome | None = None  #: set when the run is over
 
 
-class Executor:
+class Executor(LoopEscapes):
     """Run-time identification and operator choice for one trial.
 
     Parameters
@@ -276,103 +272,6 @@ class Executor:
             return
         if name not in self.goals and name not in self.ops.specs:
             self._replan(name)
-
-    def loop_at(self, name: str) -> list[str]:
-        """The states entered since the previous entry of ``name`` (the loop just closed)."""
-        seq = [s for _, s in self.sequence[self._since:]]
-        prev = len(seq) - 2 - seq[-2::-1].index(name) if name in seq[:-1] else 0
-        return list(dict.fromkeys(seq[prev:]))
-
-    def _escape(self, name: str) -> None:
-        """A loop met at run time: re-plan from ``name`` with its states' sets forbidden."""
-        loop = self.loop_at(name)
-        if len(self.escapes) >= MAX_ESCAPES:
-            self.outcome = Outcome.LOOP_LIMIT
-            return
-        again = any(set(loop) & set(earlier) for earlier in self.escapes)
-        self.escapes.append(loop)
-        self.replans += 1
-        if again and self._command_alike(loop):
-            self._count_visits_from(name)
-            return
-        # the sets of earlier escapes stay forbidden, so each escape is a new strategy; first
-        # try without every way from one loop state to another, then without the loop's sets,
-        # last without the set of the state where it closed
-        sets = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in loop if s in self.ops.masks})
-        ways_back = with_forbidden(sets, {s: ways_into(self.an.space, s, loop) for s in loop})
-        here = with_forbidden(self._forbidden, {s: self.ops.masks[s] for s in (name,) if s in self.ops.masks})
-        if not self._replan_without(name, (ways_back, sets, here)):
-            # no other strategy exists from here: command the loop's states alike, as for a
-            # loop met again, before giving up
-            if self._command_alike(loop):
-                self._count_visits_from(name)
-            else:
-                self.outcome = Outcome.LOOP_LIMIT
-            return
-        self._count_visits_from(name)
-
-    def _replan_without(self, name: str, forbids) -> bool:
-        """Re-plan from ``name`` with the first of ``forbids`` (forbidden maps, each holding what the run forbids
-        already) from which a plan exists: apply it and keep that map as the run's; ``False`` when none has one."""
-        for forbid in forbids:
-            try:
-                new = self.ops.plan_memo.operators(self.an, name, forbid)
-            except NoPlanError:
-                continue
-            self._forbidden = forbid
-            self.ops.override(new)
-            return True
-        return False
-
-    def _count_visits_from(self, name: str) -> None:
-        """After an escape: count loop visits afresh from this entry of ``name``."""
-        self.visits = {name: 1}
-        self._since = len(self.sequence) - 1
-
-    def _command_alike(self, loop: list[str]) -> bool:
-        """A loop met again after re-planning: command its states alike (the strategy that
-        keeps the part moving one way through a region whose states the sensors cannot tell
-        apart, e.g. a rim either side of a slot within U). The direction is the command under
-        which the run first entered a state of the loop (the part keeps its way), else the one among
-        the loop states' commands and goal directions nearest the goal directions of all of
-        them (the worst cosine); it must jam or leave the workspace in none of them.
-        ``False`` when no such direction exists."""
-        space, part = self.an.space, self.an.partition
-        if self._goalward is None:
-            self._goalward = goal_directions(space, self.goals)
-        states = [s for s in loop if s not in self.goals]
-        aims = [self._goalward[s] for s in states if s in self._goalward]
-        if len(states) < 2 or not aims:
-            return False
-
-        def safe(d: np.ndarray) -> bool:
-            j = int(part.dirs.nearest(d)[0])
-            return not any(space.bad(s)[j] for s in states)
-
-        entry = self._entry_command(set(loop))
-        slide = rim_slide(self.an, states, aims) if is_six_dof(self.an) else None
-        if slide is not None:
-            best = slide
-        elif entry is not None and safe(entry):
-            best = entry
-        else:
-            candidates = [d for d in [self.ops.central[s] for s in states if s in self.ops.central] + aims if safe(d)]
-            if not candidates:
-                return False
-            best = max(candidates, key=lambda d: min(float(d @ a) for a in aims))
-        mask = np.zeros(len(part.dirs), bool)
-        mask[part.dirs.nearest(best)] = True
-        for s in states:
-            self.ops.central[s] = best
-            self.ops.specs[s] = ControlSpecs.from_dict(specs_for(part, part.state(s), best))
-            self.ops.masks[s] = mask.copy()
-        return True
-
-    def _entry_command(self, loop: set[str]) -> np.ndarray | None:
-        """The command under which the run first entered a state of ``loop``: the way the part
-        was moving when it came into the loop's region, before any looping there."""
-        first = next(k for k, (_, s) in enumerate(self.sequence) if s in loop)
-        return self._came_with[first]
 
     def _replan(self, name: str) -> None:
         self.replans += 1

@@ -17,7 +17,7 @@ acts only past the workspace's turn, where the model calls both guarded directio
 of the workspace (peg-rz-004, peg-rz-006, peg-ry-001 of seed 1, BENCHMARKS.md, branch ``turn8``). A planned
 direction that turns the part further out there does not move it as the model has it (the model has no
 direction of a set leave the workspace), so the executor re-plans from the state with that set forbidden
-(:meth:`TurnGuard.turns_out_past_workspace`, :meth:`pfplan.executor.Executor._replan_without`): held at the workspace's turn, a peg
+(:meth:`TurnGuard.turns_out_past_workspace`, :meth:`pfplan.loop_escapes.LoopEscapes._replan_without`): held at the workspace's turn, a peg
 pressed into the hole's wall with a turn share stayed there, the guard turning it back and forth, to the timeout.
 """
 

@@ -152,11 +152,11 @@ def test_a_loop_met_at_run_time_is_escaped_by_replanning_without_its_operators(c
 
 
 def test_a_loop_that_goes_on_after_every_escape_ends_the_run(corner):
-    import pfplan.executor as executor
+    import pfplan.loop_escapes as loop_escapes
 
     ex = Executor(corner, Operators.from_solution(corner, solve(corner)), "damping", confirm=1)
     assert _alternate(ex, FREE_ABOVE, ON_FLOOR) == "loop limit"
-    assert 1 <= len(ex.escapes) <= executor.MAX_ESCAPES
+    assert 1 <= len(ex.escapes) <= loop_escapes.MAX_ESCAPES
     assert max(ex.visits.values()) == corner.task.control.loop_limit + 1
 
 

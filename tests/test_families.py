@@ -124,15 +124,15 @@ def test_a_run_that_meets_a_repetitive_loop_replans_and_reaches_the_goal(monkeyp
     """On the chamfered slot the earlier rule's plan commands opposite motions over the
     chamfers; its runs chatter there. Without the escape the run ends in ``loop limit``;
     with it the executor re-plans from the loop without its operators and gets in."""
-    import pfplan.executor as executor
+    import pfplan.loop_escapes as loop_escapes
     from models.runner import run_one
 
     an = analysis(str(ROOT / "tasks" / "chamfer_slot_2d.yaml"))
     ops = Operators.from_solution(an, plan(an.space, goal_ward=False, avoid_loops=False))
     draw = draw_trial(an.task, 1, 0)
-    monkeypatch.setattr(executor, "MAX_ESCAPES", 0)
+    monkeypatch.setattr(loop_escapes, "MAX_ESCAPES", 0)
     stuck, _ = run_one(an, ops, "damping", draw)
     assert not stuck["success"] and stuck["reason"] == "loop limit"
-    monkeypatch.setattr(executor, "MAX_ESCAPES", 3)
+    monkeypatch.setattr(loop_escapes, "MAX_ESCAPES", 3)
     rec, _ = run_one(an, ops, "damping", draw)
     assert rec["success"] and rec["loop_escapes"] >= 1 and rec["replans"] >= 1
