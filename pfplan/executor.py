@@ -4,9 +4,10 @@ Pure: it takes measurements and returns decisions; ``models/`` turns decisions i
 controller commands. At every decision it
 
 1. classifies the measured configuration and generalized force (:mod:`pfplan.identification`)
-   with the planner's own state space (:meth:`pfplan.state_space.StateSpace.classify`; a new
-   state must be seen ``confirm`` times in a row, so a single noisy sample does not switch the
-   operator; an
+   with the planner's own state space (:meth:`pfplan.state_space.StateSpace.classify`; the
+   readings must name a state other than the held one ``confirm`` times in a row, and the last one's is
+   entered, so a single noisy sample does not switch the operator and a part crossing thin states
+   faster than they can be named twice does not keep a stale one; an
    observation it calls impossible is moved by at most 5% of U to the nearest state, or,
    pressed, back along its force by at most 0.8 mm, or its turn back by at most 3 U: contact
    compliance; a pressed reading that no state holds is the goal when every pair of surfaces
@@ -96,7 +97,7 @@ class Executor(LoopEscapes):
     an : the task's analysis (the same partition the plan was made on).
     ops : the operators of the plan.
     mode : ``damping``, ``stiffness`` or ``hybrid``: which spec to return.
-    confirm : consecutive identical classifications needed to switch state.
+    confirm : consecutive classifications other than the held state needed to switch state (to the last one).
     """
 
     def __init__(self, an: Analysis, ops: Operators, mode: str, confirm: int = 2):
@@ -108,8 +109,7 @@ class Executor(LoopEscapes):
         c = an.task.control
         self.loop_limit = c.loop_limit
         self.state: str | None = None
-        self._candidate: str | None = None
-        self._seen = 0
+        self._seen = 0  #: readings in a row that named a state other than the held one
         self.visits: dict[str, int] = {}  #: entries per state since the last loop escape
         self.sequence: list[tuple[float, str]] = []  #: (time, state) at each switch
         self._came_with: list[np.ndarray | None] = []  #: per switch, the command it was made under
@@ -148,12 +148,15 @@ class Executor(LoopEscapes):
         s = classify_reading(self.an, q_hat, f_hat)
         name = s.name if s is not None else None
         if name is not None and name != self.state:
-            self._seen = self._seen + 1 if name == self._candidate else 1
-            self._candidate = name
+            # readings that disagree with the held state: a new state is entered once ``confirm`` of them come in a
+            # row, the last one's state, though they name different states (a part moving across thin states at
+            # about one U a decision never named one twice and kept the stale state's command out of the
+            # workspace: peg-rz-005 of the seed-2 rotating family, damping trial 0)
+            self._seen += 1
             if self._seen >= self.confirm or self.state is None:
                 self._enter(t, name)
         elif name == self.state:
-            self._candidate, self._seen = None, 0
+            self._seen = 0
         if self.state is None:  # nothing identified yet (outside the uncertain contact subspace)
             return Decision(None, None, None)
         if self.state in self.goals and self._press_goal:
@@ -261,7 +264,7 @@ class Executor(LoopEscapes):
         self._held_press.enter()
         if name not in self.goals:
             self._pressed_since = None  # a press onto the goal goes on from one goal state to the next
-        self._candidate, self._seen = None, 0
+        self._seen = 0
         self._still.reset()
         before = self.sequence[-1][1] if self.sequence else None
         self._came_with.append(self.ops.central.get(before) if before is not None else None)
