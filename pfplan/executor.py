@@ -4,10 +4,10 @@ Pure: it takes measurements and returns decisions; ``models/`` turns decisions i
 controller commands. At every decision it
 
 1. classifies the measured configuration and generalized force (:mod:`pfplan.identification`)
-   with the planner's own state space (:meth:`pfplan.state_space.StateSpace.classify`; the
-   readings must name a state other than the held one ``confirm`` times in a row, and the last one's is
-   entered, so a single noisy sample does not switch the operator and a part crossing thin states
-   faster than they can be named twice does not keep a stale one; an
+   with the planner's own state space (:meth:`pfplan.state_space.StateSpace.classify`; a new
+   state must be seen ``confirm`` times in a row, so a single noisy sample does not switch the
+   operator, or ``STALE`` readings in a row must name states other than the held one, the last one's then
+   entered, so a part crossing thin states faster than they can be named twice does not keep a stale one; an
    observation it calls impossible is moved by at most 5% of U to the nearest state, or,
    pressed, back along its force by at most 0.8 mm, or its turn back by at most 3 U: contact
    compliance; a pressed reading that no state holds is the goal when every pair of surfaces
@@ -77,6 +77,8 @@ from pfplan.turn_guard import TurnGuard
 
 #: a goal state is success on a reading of at least GOAL_FORCE * U_M
 GOAL_FORCE = 2.0
+#: readings in a row that name states other than the held one, never the same twice, after which the last is entered
+STALE = 4
 
 
 @dataclass(frozen=True)
@@ -97,7 +99,7 @@ class Executor(LoopEscapes):
     an : the task's analysis (the same partition the plan was made on).
     ops : the operators of the plan.
     mode : ``damping``, ``stiffness`` or ``hybrid``: which spec to return.
-    confirm : consecutive classifications other than the held state needed to switch state (to the last one).
+    confirm : consecutive identical classifications needed to switch state (else ``STALE`` disagreeing ones).
     """
 
     def __init__(self, an: Analysis, ops: Operators, mode: str, confirm: int = 2):
@@ -109,7 +111,9 @@ class Executor(LoopEscapes):
         c = an.task.control
         self.loop_limit = c.loop_limit
         self.state: str | None = None
-        self._seen = 0  #: readings in a row that named a state other than the held one
+        self._candidate: str | None = None
+        self._seen = 0  #: readings in a row that named ``_candidate``
+        self._disagree = 0  #: readings in a row that named a state other than the held one
         self.visits: dict[str, int] = {}  #: entries per state since the last loop escape
         self.sequence: list[tuple[float, str]] = []  #: (time, state) at each switch
         self._came_with: list[np.ndarray | None] = []  #: per switch, the command it was made under
@@ -148,15 +152,17 @@ class Executor(LoopEscapes):
         s = classify_reading(self.an, q_hat, f_hat)
         name = s.name if s is not None else None
         if name is not None and name != self.state:
-            # readings that disagree with the held state: a new state is entered once ``confirm`` of them come in a
-            # row, the last one's state, though they name different states (a part moving across thin states at
-            # about one U a decision never named one twice and kept the stale state's command out of the
-            # workspace: peg-rz-005 of the seed-2 rotating family, damping trial 0)
-            self._seen += 1
-            if self._seen >= self.confirm or self.state is None:
+            self._seen = self._seen + 1 if name == self._candidate else 1
+            self._candidate = name
+            # readings that disagree with the held state, though never twice alike: after STALE of them in a row the
+            # last one's state is entered (a part crossing thin states at about one U a decision never named one
+            # twice and kept the stale state's command out of the workspace: peg-rz-005 of the seed-2 rotating
+            # family, damping trial 0)
+            self._disagree += 1
+            if self._seen >= self.confirm or self._disagree >= STALE or self.state is None:
                 self._enter(t, name)
         elif name == self.state:
-            self._seen = 0
+            self._candidate, self._seen, self._disagree = None, 0, 0
         if self.state is None:  # nothing identified yet (outside the uncertain contact subspace)
             return Decision(None, None, None)
         if self.state in self.goals and self._press_goal:
@@ -264,7 +270,7 @@ class Executor(LoopEscapes):
         self._held_press.enter()
         if name not in self.goals:
             self._pressed_since = None  # a press onto the goal goes on from one goal state to the next
-        self._seen = 0
+        self._candidate, self._seen, self._disagree = None, 0, 0
         self._still.reset()
         before = self.sequence[-1][1] if self.sequence else None
         self._came_with.append(self.ops.central.get(before) if before is not None else None)
