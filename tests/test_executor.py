@@ -62,6 +62,26 @@ def test_one_noisy_sample_does_not_switch_state(corner):
     assert d.state == "aO"
 
 
+def test_readings_that_never_name_one_state_twice_still_leave_a_stale_state(corner):
+    """A part crossing thin states at about one U a decision: the readings disagree with the held
+    state but never name one state twice in a row. After ``STALE`` of them the last one's state is
+    entered (before, the held state's command went on: peg-rz-005 of the seed-2 rotating family left the
+    workspace so); fewer leave the held state alone."""
+    from pfplan.executor import STALE
+
+    ex = _ex(corner)
+    ex.decide(0.0, *ON_FLOOR)
+    ex.decide(0.01, *ON_FLOOR)
+    assert ex.state == "aA"
+    readings = [FREE_ABOVE, (np.array([0.10, 0.03]), np.zeros(2))]  # aO and OO by turns
+    names = []
+    for k in range(STALE):
+        ex.decide(0.02 + 0.01 * k, *readings[k % 2])
+        names.append(ex.state)
+    assert names[:-1] == ["aA"] * (STALE - 1)
+    assert names[-1] == ("aO", "OO")[(STALE - 1) % 2]
+
+
 def test_a_state_outside_the_solgraph_is_replanned(corner):
     ex = _ex(corner, "aO")
     assert "bB" not in ex.ops.specs
