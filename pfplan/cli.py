@@ -303,11 +303,11 @@ def cmd_plan(args) -> int:
     try:
         sol = solve(an, args.from_state)
     except PfplanError as exc:
-        from pfplan.diagnostics import explain_no_plan
+        from pfplan.diagnostics import no_plan_message
 
-        hint = explain_no_plan(an, exc)
-        if hint:
-            raise type(exc)(f"{exc}; {hint}") from None
+        text = no_plan_message(an, exc)
+        if text != str(exc):
+            raise type(exc)(text) from None
         raise
     print(describe_solution(an, sol))
     t = an.timings

@@ -119,8 +119,12 @@ def lost_at(an, finer: float) -> list[str]:
     """
     from pfplan.contact_sampling import build_contact_space
 
-    fine = build_contact_space(an.task, finer)
-    here_s, here_f = _surface_keys(an.cs), _formation_keys(an.cs)
+    return _lost(an.cs, build_contact_space(an.task, finer), finer)
+
+
+def _lost(cs, fine, finer: float) -> list[str]:
+    """:func:`lost_at` between two contact spaces, ``fine`` at resolution ``finer``."""
+    here_s, here_f = _surface_keys(cs), _formation_keys(cs)
     out = []
     lost_surfaces = set()
     for key, s in _surface_keys(fine).items():
@@ -135,16 +139,63 @@ def lost_at(an, finer: float) -> list[str]:
     return out
 
 
-def explain_no_plan(an, exc: PfplanError) -> str | None:
-    """Why a plan failed, when the resolution is to blame: the lost surfaces and a resolution that resolves them.
+#: how the planner's error begins when no PF-state is a goal, and the question it ends on (pfplan/planner.py)
+NO_GOAL = "no PF-state is a goal"
+GOAL_QUESTION = " (is the goal reachable inside the workspace?)"
 
-    Tries the task's own resolution (when finer than the one used) and half the one used;
-    ``None`` when neither samples anything this one lost, and for six dofs: their grid is fixed
-    (``pfplan plan`` refuses ``--resolution`` there) and a sampled six-dof contact space at a finer
-    cell would not fit in memory (square-peg-005 of the six-dof family, seed 1: killed at 23 GB).
-    """
-    if not isinstance(exc, NoPlanError) or an.task.n == 6:
-        return None
+
+def goal_hypotheses(task, cs) -> list:
+    """The contact hypotheses of ``cs`` that may be at the goal: they touch every goal part and,
+    with a goal region, some sample of theirs lies in it (within one sampling step)."""
+    parts = set(task.goal.contacts)
+    region = None if task.goal.region is None else np.asarray(task.goal.region, float)
+    out = []
+    for h in cs.hypotheses:
+        if h.is_free or not len(h.points) or not parts <= h.parts:
+            continue
+        if region is not None and not np.any(np.all((h.points >= region[:, 0] - cs.step)
+                                                    & (h.points <= region[:, 1] + cs.step), axis=1)):
+            continue
+        out.append(h)
+    return out
+
+
+def unreachable_goal(task, cs) -> str:
+    """Why no contact of ``cs`` is at the goal (call when :func:`goal_hypotheses` is empty): one sentence."""
+    from pfplan.goals import describe
+
+    parts = list(task.goal.contacts)
+    letters = {p: [s.letter for s in cs.surfaces if s.part_name == p] for p in parts}
+    never = [p for p in parts if not letters[p]]
+    if never:
+        return (f"the goal cannot be reached: {', '.join(repr(p) for p in never)} "
+                f"{'is' if len(never) == 1 else 'are'} never touched inside the workspace (no C-surface)")
+    if len(parts) > 1 and not any(set(parts) <= h.parts for h in cs.hypotheses):
+        return ("the goal cannot be reached: no contact formation inside the workspace touches "
+                + " and ".join(repr(p) for p in parts) + " together ("
+                + "; ".join(f"{p}: surface{'s' if len(letters[p]) > 1 else ''} {' '.join(letters[p])}"
+                            for p in parts) + ")")
+    return (f"the goal cannot be reached: no contact configuration inside the workspace satisfies it "
+            f"({describe(task)})")
+
+
+def sensing_too_coarse(task) -> str:
+    """A sentence when the position uncertainty spans half the workspace or more along some dof, else ``""``."""
+    ws = np.asarray(task.workspace, float)
+    U = np.asarray(task.uncertainty.position, float)
+    wide = [i for i in range(task.n) if 2.0 * U[i] >= ws[i, 1] - ws[i, 0]]
+    if not wide:
+        return ""
+    said = ", ".join(f"{task.dofs[i]} (+-{_amount(task.dofs[i], U[i])} in a workspace "
+                     f"{_amount(task.dofs[i], ws[i, 1] - ws[i, 0])} wide)" for i in wide)
+    return (f"the position uncertainty spans half the workspace or more along {said}: a measured pose cannot "
+            "tell the goal from the rest of the workspace; narrow uncertainty.position")
+
+
+def _finer(an):
+    """``(resolution, lost sentences, finer contact space)`` of the first finer resolution that samples
+    what this one loses, or ``None``."""
+    from pfplan.contact_sampling import build_contact_space
     from pfplan.pipeline import MAX_CELLS
 
     res = _resolution(an)
@@ -156,10 +207,62 @@ def explain_no_plan(an, exc: PfplanError) -> str | None:
         if cells > MAX_CELLS:
             continue
         try:
-            lost = lost_at(an, finer)
+            fine = build_contact_space(an.task, finer)
         except PfplanError:
             continue
+        lost = _lost(an.cs, fine, finer)
         if lost:
-            return (f"at resolution {res:g} the sampling grid (step {an.cs.step[0] * 1e3:.3g} mm) loses "
-                    + "; ".join(lost) + f": plan with --resolution {finer:g} (or set planning.resolution)")
+            return finer, lost, fine
     return None
+
+
+def explain_no_plan(an, exc: PfplanError) -> str | None:
+    """Why a plan failed, when the analysis can tell: one clause, or ``None``.
+
+    When no PF-state is a goal: whether the position uncertainty spans the workspace
+    (:func:`sensing_too_coarse`), whether any contact can be at the goal at all
+    (:func:`goal_hypotheses`, else :func:`unreachable_goal`), and whether the resolution is to
+    blame. Otherwise, when the resolution is to blame: the lost surfaces and a resolution that
+    resolves them (the task's own resolution when finer than the one used, then half the one used).
+    ``None`` when nothing is found, and for six dofs: their grid is fixed (``pfplan plan`` refuses
+    ``--resolution`` there) and a sampled six-dof contact space at a finer cell would not fit in
+    memory (square-peg-005 of the six-dof family, seed 1: killed at 23 GB).
+    """
+    if not isinstance(exc, NoPlanError) or an.task.n == 6:
+        return None
+    finer = _finer(an)
+    hint = None
+    if finer is not None:
+        res, lost = finer[0], finer[1]
+        hint = (f"at resolution {_resolution(an):g} the sampling grid (step {an.cs.step[0] * 1e3:.3g} mm) loses "
+                + "; ".join(lost) + f": plan with --resolution {res:g} (or set planning.resolution)")
+    if not str(exc).startswith(NO_GOAL):
+        return hint
+    sensing = sensing_too_coarse(an.task)
+    reach = goal_hypotheses(an.task, an.cs)
+    if reach:
+        why = (f"the goal can be reached (by {', '.join(h.name for h in reach[:6])}"
+               + (", ..." if len(reach) > 6 else "") + ") but not recognised: every PF-state that may be there "
+               "may also be off the goal")
+    elif finer is not None and goal_hypotheses(an.task, finer[2]):
+        why = None
+    else:
+        why = unreachable_goal(an.task, an.cs) + f" (sampled at resolution {_resolution(an):g}" + (
+            f" and {finer[0]:g})" if finer is not None else ")")
+        hint = None
+    if sensing:
+        hint = None  # a finer grid does not make sensing finer
+    parts = [x for x in (sensing, why, hint) if x]
+    return "; ".join(parts) if parts else None
+
+
+def no_plan_message(an, exc: PfplanError) -> str:
+    """The planner's error with :func:`explain_no_plan`'s reason added (and its own question dropped
+    once the reason answers it)."""
+    text = str(exc)
+    reason = explain_no_plan(an, exc)
+    if not reason:
+        return text
+    if text.endswith(GOAL_QUESTION):
+        text = text[: -len(GOAL_QUESTION)]
+    return f"{text}; {reason}"
