@@ -356,4 +356,21 @@ def check_start(task: Task, scene: Scene | None = None) -> None:
         i = int(np.argmax(depth))
         raise GeometryError(
             f"start.configuration: {list(task.start.configuration)} puts {task.moving.name!r} "
-            f"{depth[i] * 1000:.3g} mm inside {task.environment[i].name!r}; move the start into free space")
+            f"{depth[i] * 1000:.3g} mm inside {task.environment[i].name!r}; move the start into free space"
+            + _unit_hint(task, scene))
+
+
+#: a part larger than this (m) in a fine-motion task was almost surely written in millimetres
+HUGE_PART = 1.0
+
+
+def _unit_hint(task: Task, scene: Scene) -> str:
+    """A clause naming the parts bigger than :data:`HUGE_PART` (sizes are in metres), or ``""``."""
+    from pfplan.features import MOVING
+
+    names = [task.moving.name if i == MOVING else task.environment[i].name for i, poly in scene.polytopes.items()
+             if float(np.ptp(np.asarray(poly.vertices, float), axis=0).max()) > HUGE_PART]
+    if not names:
+        return ""
+    return (f" (part {', '.join(repr(n) for n in names)} spans more than {HUGE_PART:g} m: sizes, positions and "
+            "vertices are in metres, e.g. size: [0.008, 0.02, 0.01] for 8 x 20 x 10 mm)")

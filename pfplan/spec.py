@@ -246,8 +246,14 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
         lo, hi = workspace[i]
         c, s = start.configuration[i], start.spread[i]
         if not lo <= c - s or not c + s <= hi:
-            raise fail("start", [c - s, c + s], f"the start region along {x} must lie inside workspace.{x} "
-                        f"[{lo}, {hi}]")
+            raise fail("start", [_tidy(c - s), _tidy(c + s)], f"the start region along {x} must lie inside "
+                        f"workspace.{x} [{lo:g}, {hi:g}]")
+    if goal.region is not None:
+        for i, x in enumerate(dofs):
+            (g_lo, g_hi), (lo, hi) = goal.region[i], workspace[i]
+            if g_hi < lo or g_lo > hi:
+                raise fail(f"goal.region.{x}", [g_lo, g_hi], f"expected a range that meets workspace.{x} "
+                            f"[{lo:g}, {hi:g}] (no configuration of the workspace can reach this goal)")
 
     friction = number(d.get("friction", 0.0), "friction", minimum=0.0)
     if friction > 2.0:
@@ -305,6 +311,11 @@ def task_from_dict(data: Any, source: str | None = None) -> Task:
                 workspace=tuple(workspace), start=start, goal=goal, uncertainty=uncertainty,
                 friction=friction, scale_length=scale_length, planning=planning, control=control,
                 source=source)
+
+
+def _tidy(x: float) -> float:
+    """``x`` without the last digits of float sums (``0.008499999999999999`` -> ``0.0085``), for messages."""
+    return float(f"{x:.12g}")
 
 
 def load_task(path: str | Path) -> Task:
