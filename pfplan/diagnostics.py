@@ -40,11 +40,19 @@ def _resolution(an) -> float:
 
 
 def goal_near_workspace(an) -> list[str]:
-    """Goal C-surfaces and formations within U of a workspace face, one sentence each."""
+    """Goal C-surfaces and formations within U plus one grid cell of a workspace face, one sentence each.
+
+    The grid cell counts: the cells of an SP at the goal reach a cell beyond ``U`` from it, and the
+    planner excludes the directions that may leave the workspace from them (a 23 x 17 x 31 mm box
+    into a corner, U = 3.5 mm along y at resolution 0.5, the workspace 4 mm past the corner: the
+    plan stepped away from the corner and every damping trial looped; 7 mm past it, 5 of 5 reached it).
+    """
     task, cs = an.task, an.cs
     goal = set(task.goal.contacts)
     ws = np.asarray(task.workspace, float)
     U = np.asarray(task.uncertainty.position, float)
+    cell = np.asarray(getattr(an.partition, "cell", np.zeros(task.n)), float)
+    margin, wide = U + cell, 1.5 * U + cell
     out, warned = [], set()
     for s in cs.surfaces:
         if s.part_name not in goal or not len(s.points):  # six dofs: surfaces have no samples
@@ -55,13 +63,13 @@ def goal_near_workspace(an) -> list[str]:
             level = float(np.mean(s.points[:, i]))
             for side, bound in (("low", ws[i, 0]), ("high", ws[i, 1])):
                 gap = abs(level - bound)
-                if gap < U[i]:
+                if gap < margin[i]:
                     warned.add((i, side))
-                    wider = level - 1.5 * U[i] if side == "low" else level + 1.5 * U[i]
+                    wider = level - wide[i] if side == "low" else level + wide[i]
                     out.append(f"goal surface {s.letter} ({s.part_name}) lies {_amount(d, gap)} from the workspace "
-                               f"face {d} = {bound:g}, closer than U = {_amount(d, U[i])}: measured poses at the goal "
-                               f"fall outside the workspace and the plan may loop; move workspace.{d} {side} "
-                               f"to {wider:.4g} or beyond")
+                               f"face {d} = {bound:g}, closer than U = {_amount(d, U[i])} plus a grid cell: measured "
+                               f"poses at the goal fall outside the workspace and the plan may loop; move "
+                               f"workspace.{d} {side} to {wider:.4g} or beyond")
     for h in cs.hypotheses:
         if len(h.surfaces) < 2 or not (h.parts & goal) or not len(h.points):
             continue
@@ -73,12 +81,12 @@ def goal_near_workspace(an) -> list[str]:
             level = float(np.mean(h.points[:, i]))
             for side, bound in (("low", ws[i, 0]), ("high", ws[i, 1])):
                 gap = abs(level - bound)
-                if gap < U[i] and (i, side) not in warned:
+                if gap < margin[i] and (i, side) not in warned:
                     warned.add((i, side))
-                    wider = level - 1.5 * U[i] if side == "low" else level + 1.5 * U[i]
+                    wider = level - wide[i] if side == "low" else level + wide[i]
                     out.append(f"goal formation {h.name} lies {_amount(d, gap)} from the workspace face "
-                               f"{d} = {bound:g}, closer than U = {_amount(d, U[i])}: the plan may loop; move "
-                               f"workspace.{d} {side} to {wider:.4g} or beyond")
+                               f"{d} = {bound:g}, closer than U = {_amount(d, U[i])} plus a grid cell: the plan may "
+                               f"loop; move workspace.{d} {side} to {wider:.4g} or beyond")
     return out
 
 

@@ -65,3 +65,25 @@ def test_a_start_outside_the_workspace_shows_tidy_numbers(tmp_path, capsys):
     code, line = _run(capsys, "check", str(p))
     assert code == 2
     assert "got [0.0085, 0.0095]" in line, line  # not 0.008499999999999999
+
+
+def test_a_goal_within_u_plus_a_grid_cell_of_the_workspace_is_warned_about(tmp_path, capsys):
+    """The paper's block corner (U = 3 mm, cells of 0.75 mm) with the workspace 3.3 mm past the
+    walls: farther than U, nearer than U plus a cell. It has no plan (every operator from OO may
+    leave the workspace) and, before, no warning said why; at the bound the warning suggests it
+    plans. The 3-dof case of the same kind (odd_corner_3d in BENCHMARKS.md, branch user12) planned
+    away from the corner and looped in every damping trial; at the suggested bound, 5 of 5."""
+    import yaml
+
+    d = yaml.safe_load((ROOT / "tasks" / "block_corner_2d.yaml").read_text())
+    d["workspace"] = {"x": [-0.0033, 0.15], "y": [-0.0033, 0.15]}
+    p = tmp_path / "corner.yaml"
+    p.write_text(yaml.safe_dump(d))
+    assert main(["plan", str(p)]) == 3
+    err = capsys.readouterr().err
+    assert "warning: goal surface" in err and "plus a grid cell" in err, err
+    assert "move workspace.x low to -0.00525 or beyond" in err, err  # 1.5 U + a cell past the wall
+    d["workspace"] = {"x": [-0.00525, 0.15], "y": [-0.00525, 0.15]}
+    p.write_text(yaml.safe_dump(d))
+    assert main(["plan", str(p)]) == 0
+    assert "warning" not in capsys.readouterr().err
