@@ -38,7 +38,23 @@ def _task_and_operators(args, runner):
     plan = read_plan(args.plan, task) if args.plan else None
     resolution = plan_resolution(task, plan)
     an = analysis_for(args, task, resolution)
-    return task, an, runner.operators_for(an, plan, args.plan), resolution
+    return task, an, _explained(an, lambda: runner.operators_for(an, plan, args.plan)), resolution
+
+
+def _explained(an, make):
+    """``make()``, its :class:`NoPlanError` given the reason :func:`pfplan.diagnostics.no_plan_message` finds
+    (as ``pfplan plan`` gives it)."""
+    from pfplan.errors import NoPlanError
+
+    try:
+        return make()
+    except NoPlanError as exc:
+        from pfplan.diagnostics import no_plan_message
+
+        text = no_plan_message(an, exc)
+        if text != str(exc):
+            raise type(exc)(text) from None
+        raise
 
 
 def _write_results(path: str, results: dict | list[dict]) -> None:
@@ -136,7 +152,7 @@ def compare(args) -> int:
             note(args, f"note: {task.name} is not analysed ({exc}); the baselines run on its geometry alone")
 
     def operators(point_an):
-        return runner.operators_for(point_an, plan if point_an is an else None, args.plan)
+        return _explained(point_an, lambda: runner.operators_for(point_an, plan if point_an is an else None, args.plan))
 
     points = 1 if args.sweep is None else len(args.sweep[1])
     bar = None

@@ -87,3 +87,10 @@ def test_a_goal_within_u_plus_a_grid_cell_of_the_workspace_is_warned_about(tmp_p
     p.write_text(yaml.safe_dump(d))
     assert main(["plan", str(p)]) == 0
     assert "warning" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("verb", ["simulate", "compare"])
+def test_simulate_and_compare_give_the_same_reason_as_plan(capsys, verb):
+    code, line = _run(capsys, verb, str(DATA / "goal_two_walls.yaml"), "--trials", "1", "-q")
+    assert code == 3, line
+    assert line.startswith(f"pfplan {verb}: error:") and "the goal cannot be reached" in line, line
