@@ -229,14 +229,28 @@ def node_size(g: nx.Graph) -> float:
     return float(max(26.0, 4.1 * longest + 6.0) ** 2)
 
 
-def _graph_panel(ax, g: nx.Graph, pos: dict, colours: list, title: str, directed: bool) -> None:
+#: the widest a graph panel is drawn (inches): past it the nodes shrink to fit and lose their labels
+#: (1,042 states of a user's x y rz peg made a PNG 56,529 pixels wide, 1,113 states 77,022)
+MAX_PANEL_INCHES = 24.0
+
+
+def _graph_panel(ax, g: nx.Graph, pos: dict, colours: list, title: str, directed: bool,
+                 inches: float | None = None) -> None:
+    """Draw a layered graph on ``ax``; ``inches``, the panel's width, when it was capped at
+    :data:`MAX_PANEL_INCHES` (the nodes are then drawn as small unlabelled dots that fit)."""
     layers = {}
     for n, (x, y) in pos.items():
         layers.setdefault(y, []).append(x)
     width = max(len(v) for v in layers.values())
     size = node_size(g)
+    if inches is not None:
+        fit = 0.8 * inches * 72.0 / (width + 1)  # points a layout unit spans, less a gap
+        if fit ** 2 < size:
+            size = max(fit, 2.0) ** 2
+            title += "\n(too many states to label: `pfplan plan` lists them)"
     nx.draw_networkx_nodes(g, pos=pos, ax=ax, node_color=colours, node_size=size, edgecolors="0.2", linewidths=0.5)
-    nx.draw_networkx_labels(g, pos=pos, ax=ax, font_size=6.5)
+    if size >= node_size(g):
+        nx.draw_networkx_labels(g, pos=pos, ax=ax, font_size=6.5)
     down = [(u, v) for u, v in g.edges if pos[u][1] != pos[v][1]]
     flat = [(u, v) for u, v in g.edges if pos[u][1] == pos[v][1]]
     kw = dict(arrows=True, arrowsize=10, node_size=size, width=0.8, edge_color="0.35") if directed else dict(
@@ -279,7 +293,9 @@ def draw_graphs(an: Analysis, sol: Solution | None, path: str | Path) -> None:
         return max(rows.values()), len(rows)
 
     per_node = max(0.75, 1.5 * np.sqrt(node_size(an.cgraph)) / 72)  # inches per node in a layer
-    widths = [max(5.0, per_node * extent(p)[0] + 1) for p in graphs]
+    wanted = [max(5.0, per_node * extent(p)[0] + 1) for p in graphs]
+    widths = [min(w, MAX_PANEL_INCHES) for w in wanted]
+    capped = [w if w < want else None for w, want in zip(widths, wanted)]
     height = max(6.0, max(0.8 * extent(p)[1] + 1.5 for p in graphs))
     map_w = 7.0 if part.task.n in (2, 3) else 4
     window = goal_window(an) if part.task.n in (2, 3) else None
@@ -298,7 +314,8 @@ def draw_graphs(an: Analysis, sol: Solution | None, path: str | Path) -> None:
             for n in an.cgraph.nodes]
     _graph_panel(axes[1], an.cgraph, cpos, ccol,
                  f"CGraph: {an.cgraph.number_of_nodes()} states, {an.cgraph.number_of_edges()} edges\n"
-                 "layers by distance from the initial states; goals at the bottom", directed=False)
+                 "layers by distance from the initial states; goals at the bottom", directed=False,
+                 inches=capped[0])
     axes[1].legend(handles=[Patch(color="tab:blue", label="null-force state"),
                             Patch(color="tab:orange", label="force state"), Patch(color="tab:green", label="goal")],
                    fontsize=7, loc="upper left", frameon=False)
@@ -306,7 +323,7 @@ def draw_graphs(an: Analysis, sol: Solution | None, path: str | Path) -> None:
         scol = ["tab:green" if n in goal else ("tab:red" if n in sol.initial else "0.75") for n in g.nodes]
         _graph_panel(axes[2], g, spos, scol,
                      f"SOLGraph: {len(sol.states)} states, {len(sol.transitions)} transitions\n"
-                     "initial states on top, goals at the bottom", directed=True)
+                     "initial states on top, goals at the bottom", directed=True, inches=capped[1])
         axes[2].legend(handles=[Patch(color="tab:red", label="initial"), Patch(color="0.75", label="on the way"),
                                 Patch(color="tab:green", label="goal")], fontsize=7, loc="upper left",
                        frameon=False)

@@ -89,3 +89,21 @@ def test_the_sweep_chart_is_drawn_against_the_sweep_variable(tmp_path):
     out = tmp_path / "s.png"
     draw_comparison(doc, out)
     assert out.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_a_graph_too_wide_for_its_panel_is_drawn_capped_with_unlabelled_nodes(tmp_path, monkeypatch):
+    """A user's x y rz peg (1,042 states) made a PNG 56,529 pixels wide; the panels are now capped at
+    MAX_PANEL_INCHES. Here the cap is lowered so that the 33 states of peg_hole_2d exceed it."""
+    import pfplan.figures as figures
+    from matplotlib.image import imread
+
+    an = analysis(str(ROOT / "tasks" / "peg_hole_2d.yaml"))
+    sol = solve(an)
+    wide = tmp_path / "wide.png"
+    draw_graphs(an, sol, wide)
+    monkeypatch.setattr(figures, "MAX_PANEL_INCHES", 3.0)
+    narrow = tmp_path / "narrow.png"
+    draw_graphs(an, sol, narrow)
+    dpi = 110
+    assert imread(narrow).shape[1] <= dpi * (7.0 + 1.2 + 2 * 3.0) + 2  # the map's 8.2 in plus two capped panels
+    assert imread(narrow).shape[1] < imread(wide).shape[1]
