@@ -328,13 +328,14 @@ def locate(arr: Arrangement, points: np.ndarray) -> np.ndarray:
         first = np.take_along_axis(flat, order[:, :1], axis=1)[:, 0]
         second = np.take_along_axis(flat, order[:, 1:2], axis=1)[:, 0]
         j = order[:, 0] // 2
-        x = np.cos(first)[:, None] * q + np.sin(first)[:, None] * t
-        # entering the cap (d.c growing) means the point was outside: the half-edge 2a+1's face
-        rate = -A_[np.arange(len(q)), j] * np.sin(first) + B_[np.arange(len(q)), j] * np.cos(first)
-        f = arr.frames[j]
-        theta = np.arctan2(np.sum(x * f[:, 1], axis=1), np.sum(x * f[:, 0], axis=1))
-        arc, near_vertex = _arc_of(arr, j, theta)
-        ok = ~bad & np.isfinite(first) & (np.abs(rate) > 1e-9) & ~near_vertex & (second - first > 1e-9)
+        with np.errstate(invalid="ignore"):  # rows without a crossing (first = inf) are masked by ok
+            x = np.cos(first)[:, None] * q + np.sin(first)[:, None] * t
+            # entering the cap (d.c growing) means the point was outside: the half-edge 2a+1's face
+            rate = -A_[np.arange(len(q)), j] * np.sin(first) + B_[np.arange(len(q)), j] * np.cos(first)
+            f = arr.frames[j]
+            theta = np.arctan2(np.sum(x * f[:, 1], axis=1), np.sum(x * f[:, 0], axis=1))
+            arc, near_vertex = _arc_of(arr, j, theta)
+            ok = ~bad & np.isfinite(first) & (np.abs(rate) > 1e-9) & ~near_vertex & (second - first > 1e-9)
         last = attempt == min(8, rank.shape[1]) - 1
         take = ok | (last & np.isfinite(first))
         e = 2 * arc + (rate > 0)

@@ -177,3 +177,24 @@ def test_block_corner_3d_has_30_states_and_79_edges_with_the_three_small_vertex_
         same_sp = {frozenset(part.hypothesis_names(part.state(t))) for t in an.cgraph[s.name]
                    if part.state(t).sp == vertex.index}
         assert same_sp == expect
+
+
+def test_locating_a_direction_that_meets_no_circle_first_prints_no_numpy_warning():
+    """`pfplan plan tasks/mesh_peg_hole.yaml` printed five numpy RuntimeWarnings (cos, sin and subtract of
+    inf) from `locate`: the rows whose great circle crossed no circle are masked out, the arithmetic on
+    them is not. The circles and the direction are the ones that analysis met (branch user12)."""
+    import warnings
+
+    c = np.array([[1.0, 2.2500519966628112e-11, -4.7369515718908931e-12],
+                  [4.1448326253652634e-12, 1.0, -2.3684757859127357e-12],
+                  [1.0, 2.2500519966628112e-11, -4.7369515718908931e-12],
+                  [4.1448326253652634e-12, 1.0, -2.3684757859127357e-12],
+                  [4.7369515718376013e-12, 2.3684757858931019e-12, 1.0],
+                  [-4.7369515718376013e-12, -2.3684757858931019e-12, -1.0]])
+    r = np.array([0.17, 0.17, 0.17, 0.17, 1.4007963267948966, 1.4007963267948966])
+    p = np.array([[9.8558476691226549e-01, -1.6918234905123938e-01, 8.1699967012727150e-12]])
+    arr = build_arrangement(c, r)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        face = locate(arr, p)
+    assert face.shape == (1,) and 0 <= face[0] < arr.face.max() + 1
