@@ -355,7 +355,8 @@ def check_start(task: Task, scene: Scene | None = None) -> None:
     if np.any(depth > 1e-6):
         i = int(np.argmax(depth))
         raise GeometryError(
-            f"start.configuration: {list(task.start.configuration)} puts {task.moving.name!r} "
+            (f"{task.source}: " if task.source else "")
+            + f"start.configuration: {list(task.start.configuration)} puts {task.moving.name!r} "
             f"{depth[i] * 1000:.3g} mm inside {task.environment[i].name!r}; move the start into free space"
             + _unit_hint(task, scene))
 

@@ -52,9 +52,11 @@ def test_a_goal_region_outside_the_workspace_is_bad_input(capsys):
 
 
 def test_a_part_written_in_millimetres_is_named_with_the_unit(capsys):
-    code, line = _run(capsys, "check", str(DATA / "peg_in_millimetres.yaml"))
+    path = str(DATA / "peg_in_millimetres.yaml")
+    code, line = _run(capsys, "check", path)
     assert code == 2
     assert "'peg' spans more than 1 m" in line and "in metres" in line, line
+    assert line.startswith(f"pfplan check: error: {path}: start.configuration:"), line  # the file, as every task error
 
 
 def test_a_start_outside_the_workspace_shows_tidy_numbers(tmp_path, capsys):
