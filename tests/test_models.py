@@ -216,3 +216,41 @@ def test_six_dof_chain_matches_pose_from_q_and_all_shapes_build(tmp_path):
     L = scale_length(task)
     assert np.allclose(Q[:3], f_W)
     assert np.allclose(Q[3:], [tau_W @ a / L for a in axes])
+
+
+def _reactive_policy(task, mode):
+    """A policy whose commands follow its readings: down until the reading passes a threshold (1 N; 0.4 N in
+    stiffness, where the noise crosses it), then sideways, a stop at 0.4 s and a verdict at 0.6 s (so when each
+    decision reads the state changes the run)."""
+    c = task.control
+    threshold = 1.0 if mode == "damping" else 0.4
+    if mode == "damping":
+        down = Command.damping([0.0, -1.0], c.speed, c.admittance, state="aO")
+        side = Command.damping([-1.0, -1.0], c.speed, c.admittance, state="aA")
+    else:
+        down = Command.stiffness([0.0, -1.0], 200.0, 0.002, state="aO")
+        side = Command.stiffness([-1.0, -1.0], 200.0, 0.002, state="aA")
+    stop, done = Command.stop(state="aA"), Command.stop(state="aA", outcome="success")
+
+    def policy(t, q, f):
+        if t > 0.6:
+            return done
+        if t > 0.4:
+            return stop
+        return side if abs(float(f[1])) > threshold else down
+    return policy
+
+
+def test_the_decision_loop_runs_as_the_periodic_event(corner):
+    """The trial's decisions driven from Python (:func:`models.trial.decide`) give the run of the controller's own
+    periodic event bit for bit: poses, readings (noise included), commands, the desired state of every step."""
+    task = _fast(corner)
+    runs = [run_trial(task, _reactive_policy(task, mode), mode, [0.10, 0.012], duration=1.0, rng=np.random.default_rng(4),
+                      ft_bias=[0.1, 0.3], ft_noise_std=0.2, record_desired=True, periodic_policy=periodic)
+            for mode in ("damping", "stiffness") for periodic in (True, False)]
+    for event, loop in (runs[:2], runs[2:]):
+        assert event.outcome == loop.outcome == "success"
+        assert event.sim_time == loop.sim_time and event.plant_steps == loop.plant_steps
+        for name in ("t", "q", "f_meas", "f_true", "directions", "desired"):
+            assert getattr(event, name).tobytes() == getattr(loop, name).tobytes(), name
+        assert event.states == loop.states and event.contacts == loop.contacts
