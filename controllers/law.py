@@ -33,6 +33,8 @@ cost at six dofs). The desired state is a direct feedthrough of the measured pos
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from pydrake.symbolic import Variable, if_then_else, sqrt
 from pydrake.common.value import AbstractValue
@@ -68,21 +70,29 @@ def _variables(name: str, k: int) -> list:
     return [Variable(f"{name}{i}") for i in range(k)]
 
 
-def law_diagram(scales: np.ndarray, dt: float) -> Diagram:
-    """The law (module doc) for dofs of scales ``scales`` (n,) at period ``dt`` (s).
+@dataclass(frozen=True)
+class LawPorts:
+    """The law's systems in a builder (:func:`add_law`): the input ports each input feeds, its outputs, and
+    its memory (start it with :func:`start_memory`)."""
 
-    Inputs: ``configuration`` (n, the measured pose ``q``), ``reading`` (n, the F/T reading, scaled),
-    ``parameters`` (:func:`parameter_size`). Outputs: ``desired_state`` (2n, ``[q_d, v_d]``) and
-    ``reference`` (n, ``r``, held since the last step). The reference and the last reading are held
-    by the subsystem ``memory`` (a ``ZeroOrderHold`` of a bus, abstract state): start them with
-    :func:`set_reference`.
-    """
+    configuration: tuple  #: the input ports the measured pose ``q`` (n) feeds
+    reading: tuple  #: those the F/T reading (n, scaled) feeds
+    parameters: object  #: the input port of the law's terms (:func:`parameter_size`)
+    desired_state: object  #: the output port ``[q_d, v_d]`` (2n)
+    reference: object  #: the output port ``r`` (n), held since the last step
+    memory: object  #: the ``ZeroOrderHold`` of the reference and the last reading
+
+
+def add_law(b: DiagramBuilder, scales: np.ndarray, dt: float, prefix: str = "") -> LawPorts:
+    """The law (module doc) for dofs of scales ``scales`` (n,) at period ``dt`` (s), its systems added to
+    ``b`` (named with ``prefix``), not wrapped in a diagram of its own: the same systems and connections as
+    :func:`law_diagram`, one diagram level fewer for the simulator to walk at each step. The caller connects
+    the inputs (:class:`LawPorts`)."""
     s = np.asarray(scales, float)
     n = len(s)
-    b = DiagramBuilder()
 
     def add(system, name):
-        system.set_name(name)
+        system.set_name(prefix + name)
         return b.AddSystem(system)
 
     f, f_last, c, G = _variables("f", n), _variables("f_last", n), _variables("c", n), _variables("G", n * n)
@@ -122,12 +132,7 @@ def law_diagram(scales: np.ndarray, dt: float) -> Diagram:
     new_reference = add(Demultiplexer([n, 2 * n]), "desired_out")
 
     # the law's f̂: the mean of this step's reading and the last one's (module doc)
-    b.ExportInput(terms.get_input_port(), "parameters")
-    b.ExportInput(to_velocity.get_input_port(0), "reading")
-    b.ConnectInput("reading", latch.get_input_port(1))
     b.Connect(memory.get_output_port(1), to_velocity.get_input_port(1))
-    b.ExportInput(to_lead.get_input_port(2), "configuration")
-    b.ConnectInput("configuration", to_out.get_input_port(2))
     b.Connect(terms.get_output_port(0), to_velocity.get_input_port(2))
     b.Connect(to_velocity.get_output_port(), velocity.get_input_port())
     b.Connect(velocity.get_output_port(), velocities.get_input_port())
@@ -144,8 +149,31 @@ def law_diagram(scales: np.ndarray, dt: float) -> Diagram:
     b.Connect(to_out.get_output_port(), out.get_input_port())
     b.Connect(out.get_output_port(), new_reference.get_input_port())
     b.Connect(new_reference.get_output_port(0), latch.get_input_port(0))
-    b.ExportOutput(new_reference.get_output_port(1), "desired_state")
-    b.ExportOutput(memory.get_output_port(0), "reference")
+    return LawPorts(configuration=(to_lead.get_input_port(2), to_out.get_input_port(2)),
+                    reading=(to_velocity.get_input_port(0), latch.get_input_port(1)),
+                    parameters=terms.get_input_port(), desired_state=new_reference.get_output_port(1),
+                    reference=memory.get_output_port(0), memory=held)
+
+
+def law_diagram(scales: np.ndarray, dt: float) -> Diagram:
+    """The law (module doc) for dofs of scales ``scales`` (n,) at period ``dt`` (s), as a diagram of its own.
+
+    Inputs: ``configuration`` (n, the measured pose ``q``), ``reading`` (n, the F/T reading, scaled),
+    ``parameters`` (:func:`parameter_size`). Outputs: ``desired_state`` (2n, ``[q_d, v_d]``) and
+    ``reference`` (n, ``r``, held since the last step). The reference and the last reading are held
+    by the subsystem ``memory`` (a ``ZeroOrderHold`` of a bus, abstract state): start them with
+    :func:`set_reference`. A trial adds the law's systems to its own diagram instead (:func:`add_law`).
+    """
+    b = DiagramBuilder()
+    law = add_law(b, scales, dt)
+    b.ExportInput(law.parameters, "parameters")
+    for name in ("reading", "configuration"):
+        first, *rest = getattr(law, name)
+        b.ExportInput(first, name)
+        for port in rest:
+            b.ConnectInput(name, port)
+    b.ExportOutput(law.desired_state, "desired_state")
+    b.ExportOutput(law.reference, "reference")
     diagram = b.Build()
     diagram.set_name("law")
     return diagram
@@ -159,9 +187,16 @@ def _memory_value(r: np.ndarray, reading: np.ndarray) -> BusValue:
 
 
 def set_reference(law: Diagram, law_context, r: np.ndarray) -> None:
-    """Start the law at the reference ``r`` (n,), with no last reading (zero), in its context."""
+    """Start the law (:func:`law_diagram`) at the reference ``r`` (n,), with no last reading (zero), in its context."""
     held = law.GetSubsystemByName("memory")
     context = law.GetMutableSubsystemContext(held, law_context)
+    context.get_mutable_abstract_state(0).set_value(_memory_value(r, np.zeros(len(r))))
+
+
+def start_memory(law: LawPorts, root_context, r: np.ndarray) -> None:
+    """Start the law of :func:`add_law` at the reference ``r`` (n,), with no last reading (zero), in the root
+    context of the diagram holding it."""
+    context = law.memory.GetMyMutableContextFromRoot(root_context)
     context.get_mutable_abstract_state(0).set_value(_memory_value(r, np.zeros(len(r))))
 
 

@@ -5,7 +5,7 @@ by the trial's true offset ``offset_W`` (so the true relative configuration is
 ``q − offset``), or displaced by its true pose ``X_WE`` when the offset has rotations
 (the true configuration is then :func:`pfplan.trials.true_configuration`). The F/T reading the
 policy and the law see carries a constant bias and Gaussian noise (:func:`add_reading`). The
-loop: the scene, the law (:func:`controllers.law.law_diagram`, C++, each plant step) and the mode's
+loop: the scene, the law (:func:`controllers.law.add_law`, C++, each plant step) and the mode's
 controller (the policy, Python, every :data:`controllers.base.DECISION_PERIOD`). Logs are taken
 every :data:`LOG_PERIOD`.
 """
@@ -27,7 +27,7 @@ from pydrake.systems.primitives import (Adder, ConstantVectorSource, LogVectorOu
 
 from controllers.base import DECISION_PERIOD, PERIOD, observation_input
 from controllers.command import Command, Policy
-from controllers.law import law_diagram, set_reference
+from controllers.law import add_law, start_memory
 from controllers.registry import CONTROLLERS
 from models.scene import TIME_STEP, build_scene, touching_parts
 from pfplan.geometry import dof_scales
@@ -191,18 +191,20 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
                                    periodic=periodic_policy)
     builder = DiagramBuilder()
     sub = builder.AddSystem(scene.diagram)
-    law = builder.AddSystem(law_diagram(scales, PERIOD))
+    law = add_law(builder, scales, PERIOD, prefix="law.")  # its systems in the trial's diagram (one level fewer)
     builder.AddSystem(controller)
     reading, noise = add_reading(builder, sub.GetOutputPort("generalized_force"),
                                  np.zeros(n) if ft_bias is None else ft_bias, ft_noise_std, n)
-    builder.Connect(sub.GetOutputPort("configuration"), law.GetInputPort("configuration"))
-    builder.Connect(reading.get_output_port(), law.GetInputPort("reading"))
+    for port in law.configuration:
+        builder.Connect(sub.GetOutputPort("configuration"), port)
+    for port in law.reading:
+        builder.Connect(reading.get_output_port(), port)
     observation_input(builder, controller, sub.GetOutputPort("configuration"), reading.get_output_port(),
-                      law.GetOutputPort("reference"))
-    builder.Connect(controller.GetOutputPort("parameters"), law.GetInputPort("parameters"))
-    builder.Connect(law.GetOutputPort("desired_state"), sub.GetInputPort("desired_state"))
+                      law.reference)
+    builder.Connect(controller.GetOutputPort("parameters"), law.parameters)
+    builder.Connect(law.desired_state, sub.GetInputPort("desired_state"))
     # published at the end of each step: the context the next step's updates are computed from
-    desired_sink = LogVectorOutput(law.GetOutputPort("desired_state"), builder, TIME_STEP) if record_desired else None
+    desired_sink = LogVectorOutput(law.desired_state, builder, TIME_STEP) if record_desired else None
     ports = (sub.GetOutputPort("configuration"), sub.GetOutputPort("true_generalized_force"), reading.get_output_port(),
              controller.GetOutputPort("status"))
     # one sink for the four (one periodic event instead of four), split again after the run
@@ -220,7 +222,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     root = simulator.get_mutable_context()
     scene.set_configuration(root, q0)
     controller.reset(controller.GetMyMutableContextFromRoot(root), q0)
-    set_reference(law, law.GetMyMutableContextFromRoot(root), q0)
+    start_memory(law, root, q0)
     seed_noise(noise, root, rng)
     simulator.Initialize()
 
