@@ -70,6 +70,85 @@ def _variables(name: str, k: int) -> list:
     return [Variable(f"{name}{i}") for i in range(k)]
 
 
+#: up to this many dofs the lead, its clamp and the outputs are one symbolic system (:func:`_combined_stage`): the
+#: same floats as the three systems of :func:`_staged_stage` (tests/test_law.py), five systems fewer for the simulator
+#: at each step; beyond it the clamp's norm, evaluated once per output that uses it, would cost more than they save
+COMBINED_MAX_DOFS = 3
+
+
+@dataclass(frozen=True)
+class _Stage:
+    """The law after the velocities: its input ports (the held reference ``r``, the velocities ``[w, w₀]``, the
+    lead bound ℓ, the terms ``[h, m, ρ, ν]``; those the measured pose feeds) and its output ``[r', q_d, v_d]``."""
+
+    reference: object
+    velocities: object
+    lead: object
+    terms: object
+    configuration: tuple
+    output: object
+
+
+def _outputs(e: list, k, s: np.ndarray, q, w, h, m, rho, nu) -> list:
+    """``[r', q_d, v_d]`` of the module doc from the lead ``e`` (scaled) and its clamp factor ``k``."""
+    n = len(s)
+    delta = [e[i] * k / s[i] for i in range(n)]
+    return ([q[i] + delta[i] for i in range(n)] + [h[i] + m[i] * q[i] + rho[i] * delta[i] for i in range(n)]
+            + [nu[i] * w[i] for i in range(n)])
+
+
+def _clamp(e: list, lead):
+    """The clamp factor ``min(1, ℓ / |e|)``."""
+    norm = sqrt(sum(x * x for x in e))
+    return if_then_else(norm > lead, lead / norm, 1.0)
+
+
+def _staged_stage(add, b: DiagramBuilder, s: np.ndarray, dt: float) -> _Stage:
+    """The lead as a ``MatrixGain``, its clamp and the outputs as two symbolic systems (any number of dofs)."""
+    n = len(s)
+    velocities = add(Demultiplexer([n, n]), "velocities")
+    e, lead = _variables("e", n), Variable("lead")
+    factor = add(SymbolicVectorSystem(input=e + [lead], output=[_clamp(e, lead)]), "lead_clamp")
+    q, w, h, m, rho, nu = (_variables(x, n) for x in ("q", "w", "h", "m", "rho", "nu"))
+    k = Variable("k")
+    out = add(SymbolicVectorSystem(input=e + [k] + q + w + h + m + rho + nu,
+                                   output=_outputs(e, k, s, q, w, h, m, rho, nu)), "desired")
+    lead_gain = add(MatrixGain(np.hstack([np.diag(s), dt * np.diag(s), -np.diag(s)])), "lead")  # (r + w dt − q)∘s
+    to_lead = add(Multiplexer([n, n, n]), "lead_in")
+    to_factor = add(Multiplexer([n, 1]), "lead_clamp_in")
+    to_out = add(Multiplexer([n, 1, n, n, 4 * n]), "desired_in")
+    b.Connect(velocities.get_output_port(0), to_lead.get_input_port(1))
+    b.Connect(to_lead.get_output_port(), lead_gain.get_input_port())
+    b.Connect(lead_gain.get_output_port(), to_factor.get_input_port(0))
+    b.Connect(to_factor.get_output_port(), factor.get_input_port())
+    for i, source in enumerate((lead_gain, factor)):
+        b.Connect(source.get_output_port(), to_out.get_input_port(i))
+    b.Connect(velocities.get_output_port(1), to_out.get_input_port(3))
+    b.Connect(to_out.get_output_port(), out.get_input_port())
+    return _Stage(reference=to_lead.get_input_port(0), velocities=velocities.get_input_port(),
+                  lead=to_factor.get_input_port(1), terms=to_out.get_input_port(4),
+                  configuration=(to_lead.get_input_port(2), to_out.get_input_port(2)), output=out.get_output_port())
+
+
+def _combined_stage(add, b: DiagramBuilder, s: np.ndarray, dt: float) -> _Stage:
+    """The lead, its clamp and the outputs as one symbolic system: the lead ``e_i = s_i r_i + (dt s_i) w_i − s_i q_i``
+    is the ``MatrixGain`` row's arithmetic (the same products summed in the same order)."""
+    n = len(s)
+    r, w, w0, q = (_variables(x, n) for x in ("r", "w", "w0", "q"))
+    lead = Variable("lead")
+    h, m, rho, nu = (_variables(x, n) for x in ("h", "m", "rho", "nu"))
+    D = dt * np.diag(s)
+    e = [s[i] * r[i] + D[i, i] * w[i] + (-s[i]) * q[i] for i in range(n)]
+    k = _clamp(e, lead)
+    out = add(SymbolicVectorSystem(input=r + w + w0 + q + [lead] + h + m + rho + nu,
+                                   output=_outputs(e, k, s, q, w0, h, m, rho, nu)), "desired")
+    to_out = add(Multiplexer([n, 2 * n, n, 1, 4 * n]), "desired_in")
+    b.Connect(to_out.get_output_port(), out.get_input_port())
+    to_out_ports = [to_out.get_input_port(i) for i in range(5)]
+    return _Stage(reference=to_out_ports[0], velocities=to_out_ports[1], lead=to_out_ports[3], terms=to_out_ports[4],
+                  configuration=(to_out_ports[2],), output=out.get_output_port())
+
+
 @dataclass(frozen=True)
 class LawPorts:
     """The law's systems in a builder (:func:`add_law`): the input ports each input feeds, its outputs, and
@@ -100,18 +179,10 @@ def add_law(b: DiagramBuilder, scales: np.ndarray, dt: float, prefix: str = "") 
     velocity = add(SymbolicVectorSystem(
         input=f + f_last + c + G, output=[c[i] + sum(G[i * n + j] * x[j] for j in range(n)) for x in (mean, f)
                                           for i in range(n)]), "velocity")  # [w (with f̂), w of the newest reading]
-    velocities = add(Demultiplexer([n, n]), "velocities")
-    e, lead = _variables("e", n), Variable("lead")
-    norm = sqrt(sum(x * x for x in e))
-    factor = add(SymbolicVectorSystem(input=e + [lead], output=[if_then_else(norm > lead, lead / norm, 1.0)]),
-                 "lead_clamp")
-    q, w, h, m, rho, nu = (_variables(x, n) for x in ("q", "w", "h", "m", "rho", "nu"))
-    k = Variable("k")
-    delta = [e[i] * k / s[i] for i in range(n)]
-    out = add(SymbolicVectorSystem(
-        input=e + [k] + q + w + h + m + rho + nu,
-        output=[q[i] + delta[i] for i in range(n)] + [h[i] + m[i] * q[i] + rho[i] * delta[i] for i in range(n)]
-        + [nu[i] * w[i] for i in range(n)]), "desired")
+    if n <= COMBINED_MAX_DOFS:
+        stage = _combined_stage(add, b, s, dt)
+    else:
+        stage = _staged_stage(add, b, s, dt)
     # the memory (r and the reading, held a step): an abstract hold, latched by an unrestricted update
     # as the plant's step is (a discrete update would be computed after the step, from the new state)
     latch = add(BusCreator(), "memory_in")
@@ -123,33 +194,21 @@ def add_law(b: DiagramBuilder, scales: np.ndarray, dt: float, prefix: str = "") 
         memory.DeclareVectorOutputPort(name, n)
     b.Connect(latch.get_output_port(), held.get_input_port())
     b.Connect(held.get_output_port(), memory.get_input_port())
-    lead_gain = add(MatrixGain(np.hstack([np.diag(s), dt * np.diag(s), -np.diag(s)])), "lead")  # (r + w dt − q)∘s
     terms = add(Demultiplexer([n + n * n, 1, 4 * n]), "terms")  # [c, G], ℓ, [h, m, ρ, ν]
     to_velocity = add(Multiplexer([n, n, n + n * n]), "velocity_in")
-    to_lead = add(Multiplexer([n, n, n]), "lead_in")
-    to_factor = add(Multiplexer([n, 1]), "lead_clamp_in")
-    to_out = add(Multiplexer([n, 1, n, n, 4 * n]), "desired_in")
     new_reference = add(Demultiplexer([n, 2 * n]), "desired_out")
 
     # the law's f̂: the mean of this step's reading and the last one's (module doc)
     b.Connect(memory.get_output_port(1), to_velocity.get_input_port(1))
     b.Connect(terms.get_output_port(0), to_velocity.get_input_port(2))
     b.Connect(to_velocity.get_output_port(), velocity.get_input_port())
-    b.Connect(velocity.get_output_port(), velocities.get_input_port())
-    b.Connect(memory.get_output_port(0), to_lead.get_input_port(0))
-    b.Connect(velocities.get_output_port(0), to_lead.get_input_port(1))
-    b.Connect(to_lead.get_output_port(), lead_gain.get_input_port())
-    b.Connect(lead_gain.get_output_port(), to_factor.get_input_port(0))
-    b.Connect(terms.get_output_port(1), to_factor.get_input_port(1))
-    b.Connect(to_factor.get_output_port(), factor.get_input_port())
-    for i, source in enumerate((lead_gain, factor)):
-        b.Connect(source.get_output_port(), to_out.get_input_port(i))
-    b.Connect(velocities.get_output_port(1), to_out.get_input_port(3))
-    b.Connect(terms.get_output_port(2), to_out.get_input_port(4))
-    b.Connect(to_out.get_output_port(), out.get_input_port())
-    b.Connect(out.get_output_port(), new_reference.get_input_port())
+    b.Connect(memory.get_output_port(0), stage.reference)
+    b.Connect(velocity.get_output_port(), stage.velocities)
+    b.Connect(terms.get_output_port(1), stage.lead)
+    b.Connect(terms.get_output_port(2), stage.terms)
+    b.Connect(stage.output, new_reference.get_input_port())
     b.Connect(new_reference.get_output_port(0), latch.get_input_port(0))
-    return LawPorts(configuration=(to_lead.get_input_port(2), to_out.get_input_port(2)),
+    return LawPorts(configuration=stage.configuration,
                     reading=(to_velocity.get_input_port(0), latch.get_input_port(1)),
                     parameters=terms.get_input_port(), desired_state=new_reference.get_output_port(1),
                     reference=memory.get_output_port(0), memory=held)

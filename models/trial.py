@@ -108,19 +108,22 @@ def seed_noise(noise, root_context, rng: np.random.Generator) -> None:
                                RandomGenerator(int(rng.integers(2 ** 32))))
 
 
-def decide(simulator, controller, context, duration: float) -> None:
+def decide(simulator, controller, context, duration: float, step: float = TIME_STEP) -> None:
     """Advance ``simulator`` to ``duration``, the controller (built with ``periodic=False``) deciding at the
     times its periodic event would have: ``k·period`` (the same doubles as Drake's ``offset + k·period`` with a
-    zero offset), each after the updates due then (the plant's step among them) and before the time's
-    last publishes were taken, as a discrete update event's; none at ``duration`` itself (``AdvanceTo`` leaves
-    the events due at its end pending). Returns early, after a decision, when the controller's ``watch`` ends
-    the run."""
+    zero offset), each after the updates due then and before the time's last publishes were taken, as a
+    discrete update event's; none at ``duration`` itself (``AdvanceTo`` leaves the events due at its end
+    pending). The trial's updates (the plant's step, the law's memory, the F/T noise) are all periodic at
+    ``step`` with a zero offset, so they are due at a decision's time ``t`` only when ``t`` is ``j·step`` as a
+    double: only then are they handled first (``AdvancePendingEvents``, a step of zero length). Returns early,
+    after a decision, when the controller's ``watch`` ends the run."""
     period = controller.period
     k = 0
     while k * period < duration:
         t = k * period
         simulator.AdvanceTo(t)
-        simulator.AdvancePendingEvents()
+        if round(t / step) * step == t:
+            simulator.AdvancePendingEvents()
         if controller.decide_now(context):
             return
         k += 1

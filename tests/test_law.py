@@ -195,3 +195,54 @@ def test_the_accommodating_hybrid_terms_add_the_admittance_off_the_basis_but_alo
         want = np.concatenate([_clamp(r + v * DT, q, 0.005, SCALES), v])
         got = evaluate(SCALES, DT, _controller("hybrid", SCALES, KP).terms(spec), r, q, f, f)[1]
         assert got == pytest.approx(want, rel=1e-9, abs=1e-15), held
+
+
+def _both_stages(scales, monkeypatch):
+    """The law of ``scales`` built with its lead, clamp and outputs as one symbolic system and as three."""
+    import controllers.law as law_module
+
+    combined = law_diagram(np.array(scales), DT)
+    monkeypatch.setattr(law_module, "COMBINED_MAX_DOFS", 0)
+    staged = law_diagram(np.array(scales), DT)
+    monkeypatch.undo()
+    assert len(combined.GetSystems()) < len(staged.GetSystems())
+    return combined, staged
+
+
+def _outputs_of(law, parameters, r, q, f, f_last) -> bytes:
+    """The desired state and the new reference (latched for the next step) as bytes."""
+    ctx = law.CreateDefaultContext()
+    law.GetInputPort("configuration").FixValue(ctx, q)
+    law.GetInputPort("reading").FixValue(ctx, f)
+    law.GetInputPort("parameters").FixValue(ctx, parameters)
+    memory = law.GetSubsystemByName("memory")
+    law.GetMutableSubsystemContext(memory, ctx).get_mutable_abstract_state(0).set_value(_memory_value(r, f_last))
+    split = law.GetSubsystemByName("desired_out")
+    new_reference = split.get_output_port(0).Eval(law.GetSubsystemContext(split, ctx))
+    return law.GetOutputPort("desired_state").Eval(ctx).tobytes() + new_reference.tobytes()
+
+
+@pytest.mark.parametrize("scales", [(1.0, 1.0), (1.0, 1.0, 0.02), (1.0, 0.004), (1.0, 1.0, 1.0)])
+def test_the_combined_stage_gives_the_staged_floats(scales, monkeypatch):
+    """Up to COMBINED_MAX_DOFS the lead, its clamp and the outputs are one symbolic system: the same floats bit for
+    bit as the MatrixGain and the two symbolic systems it replaces, the lead clamped or not, ℓ = 0 (stop) included,
+    in every mode's pattern of terms (not for arbitrary ``h, m, ρ`` together, which no mode sends: a first version
+    of this test drew those and found other last bits of ``q_d``)."""
+    combined, staged = _both_stages(scales, monkeypatch)
+    n = len(scales)
+    rng = np.random.default_rng(11)
+    for k in range(3000):
+        size = rng.choice([1e-5, 1e-3, 1e-2])
+        lead = rng.choice([0.0, 1e-4, 5e-3, 1.0])
+        ones = np.ones(n)
+        # the modes' patterns (controllers.damping, .hybrid, .stiffness, stop): velocity laws m = ρ = ν = 1, h = 0;
+        # stiffness m = 1, ρ = K/Kp, ν = h = 0; stop all zero but h
+        pattern = k % 3
+        m, rho, nu = ((ones, ones, ones) if pattern == 0 else (ones, rng.uniform(0.1, 3.0, n), 0 * ones) if pattern == 2
+                      else (0 * ones,) * 3)
+        hold = size * rng.normal(size=n) if pattern == 1 else 0 * ones
+        p = pack(n, c=0.03 * rng.normal(size=n), G=0.01 * rng.normal(size=n * n), lead=lead if pattern != 1 else 0.0,
+                 hold=hold, m=m, rho=rho, nu=nu)
+        r, q = size * rng.normal(size=n), size * rng.normal(size=n)
+        f, f_last = 5 * rng.normal(size=n), 5 * rng.normal(size=n)
+        assert _outputs_of(combined, p, r, q, f, f_last) == _outputs_of(staged, p, r, q, f, f_last), (k, scales)
