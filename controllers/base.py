@@ -63,16 +63,13 @@ class CommandController(LeafSystem):
     force_gain : the hybrid force loop's gain (m/s/N).
     velocity_lead : bound of a velocity law's lead (m, scaled).
     period : the policy's period (s).
-    periodic : decide in a periodic discrete update of this system (Drake calls the policy); ``False``:
-        no event, a loop in Python calls :meth:`decide_now` at the same times (one Python call fewer into
-        the framework per decision, and no discrete update event for Drake to schedule).
     """
 
     MODE = ""
 
     def __init__(self, policy: Policy, scales: np.ndarray, kp: np.ndarray, speed: float,
                  q0: np.ndarray | None = None, force_gain: float = 0.002, velocity_lead: float = VELOCITY_LEAD,
-                 period: float = DECISION_PERIOD, periodic: bool = True):
+                 period: float = DECISION_PERIOD):
         super().__init__()
         self._policy = policy
         self._scales = np.asarray(scales, float)
@@ -88,9 +85,7 @@ class CommandController(LeafSystem):
         self._parameters = self.DeclareDiscreteState(stop_parameters(q0))
         self._status = self.DeclareDiscreteState([1.0, 0.0])
         self._status_now = [1.0, 0]  #: the decision's copy of ``status``: [holding, command index]
-        self.period = float(period)
-        if periodic:
-            self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._decide)
+        self.DeclarePeriodicDiscreteUpdateEvent(float(period), 0.0, self._decide)
         self.DeclareStateOutputPort("parameters", self._parameters)
         self.DeclareStateOutputPort("status", self._status)
         #: ``watch(t, q, f, cmd) -> bool``, asked after each decision: True ends the simulation
@@ -137,22 +132,7 @@ class CommandController(LeafSystem):
 
     # ------------------------------------------------------------------ Drake callback
     def _decide(self, context, discrete_state) -> None:
-        """The periodic event (``periodic=True``): :meth:`_decision`, the state written through the event's
-        ``discrete_state``."""
-        if self._decision(context, discrete_state.set_value):
-            return EventStatus.ReachedTermination(self, "the run ended")
-        return EventStatus.Succeeded()
-
-    def decide_now(self, context) -> bool:
-        """One decision at the time of ``context`` (this controller's own context), its state written into the
-        context; whether the run ends (:attr:`watch`). The loop that drives a controller built with
-        ``periodic=False`` (:func:`models.trial.run_trial`) calls it where the periodic event would run: after
-        the updates due at that time (``Simulator.AdvancePendingEvents``), so it reads what the event reads."""
-        return self._decision(context, lambda i, v: context.get_mutable_discrete_state(i).SetFromVector(v))
-
-    def _decision(self, context, write) -> bool:
-        """One decision at the context's time: the policy's command, and the law's terms when they change
-        (``write(group, values)``); whether the run ends."""
+        """One decision at the context's time: the policy's command, and the law's terms when they change."""
         n = self._n
         observed = self.observation_port.Eval(context)  # a new array at each call
         q, f = observed[:n], observed[n:2 * n]
@@ -170,19 +150,21 @@ class CommandController(LeafSystem):
                 # a plain stop holds the measured pose; a verdict holds the reference, so a part
                 # pressed into its goal stays pressed (and its true contacts can be checked)
                 hold = observed[2 * n:].copy() if cmd.outcome is not None else q
-                write(self._parameters, stop_parameters(hold))
+                discrete_state.set_value(self._parameters, stop_parameters(hold))
                 holding = 1.0
         else:
             if cmd.mode != self.MODE:
                 raise ValueError(f"{type(self).__name__} executes {self.MODE!r} and 'stop' commands, "
                                  f"got {cmd.mode!r}")
             if holding > 0.5 or cmd.spec is not prev.spec:
-                write(self._parameters, self.terms(cmd.spec))
+                discrete_state.set_value(self._parameters, self.terms(cmd.spec))
             holding = 0.0
         if [holding, index] != self._status_now:
             self._status_now = [holding, index]
-            write(self._status, [holding, float(index)])
-        return self.watch is not None and bool(self.watch(t, q, f, cmd))
+            discrete_state.set_value(self._status, [holding, float(index)])
+        if self.watch is not None and self.watch(t, q, f, cmd):
+            return EventStatus.ReachedTermination(self, "the run ended")
+        return EventStatus.Succeeded()
 
 
 def observation_input(builder, controller: CommandController, configuration, reading, reference) -> None:

@@ -108,35 +108,12 @@ def seed_noise(noise, root_context, rng: np.random.Generator) -> None:
                                RandomGenerator(int(rng.integers(2 ** 32))))
 
 
-def decide(simulator, controller, context, duration: float, step: float = TIME_STEP) -> None:
-    """Advance ``simulator`` to ``duration``, the controller (built with ``periodic=False``) deciding at the
-    times its periodic event would have: ``k·period`` (the same doubles as Drake's ``offset + k·period`` with a
-    zero offset), each after the updates due then and before the time's last publishes were taken, as a
-    discrete update event's; none at ``duration`` itself (``AdvanceTo`` leaves the events due at its end
-    pending). The trial's updates (the plant's step, the law's memory, the F/T noise) are all periodic at
-    ``step`` with a zero offset, so they are due at a decision's time ``t`` only when ``t`` is ``j·step`` as a
-    double: only then are they handled first (``AdvancePendingEvents``, a step of zero length). Returns early,
-    after a decision, when the controller's ``watch`` ends the run."""
-    period = controller.period
-    k = 0
-    while k * period < duration:
-        t = k * period
-        simulator.AdvanceTo(t)
-        if round(t / step) * step == t:
-            simulator.AdvancePendingEvents()
-        if controller.decide_now(context):
-            return
-        k += 1
-    simulator.AdvanceTo(duration)
-
-
 def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), ft_bias=None,
               ft_noise_std: float = 0.0, rng: np.random.Generator | None = None, duration: float | None = None,
               meshcat=None, record: str | Path | None = None,
               stop_fn: Callable[[float, np.ndarray, np.ndarray], bool] | None = None,
               state_names=(), realtime: bool = False, push=None, X_WE: np.ndarray | None = None,
-              policy_period: float = DECISION_PERIOD, record_desired: bool = False,
-              periodic_policy: bool = False) -> TrialLog:
+              policy_period: float = DECISION_PERIOD, record_desired: bool = False) -> TrialLog:
     """Simulate one trial.
 
     Parameters
@@ -162,8 +139,6 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     policy_period : the policy's period (s; default :data:`controllers.base.DECISION_PERIOD`).
     record_desired : log the law's output at every plant step (:attr:`TrialLog.desired`; for the
         benchmarks' bare plant, :mod:`models.bare_plant`).
-    periodic_policy : call the policy from the controller's own periodic event (Drake calling Python)
-        instead of the loop of :func:`decide`; the runs are the same bit for bit (a test compares them).
 
     A run that diverges is cut short and reported in :attr:`TrialLog.fault`, never raised:
     a non-finite pose or force (``diverged``), the simulator failing (``solver failure``),
@@ -190,8 +165,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     scene = build_scene(task, offset_W=offset_W, meshcat=meshcat, mode=mode, push=push, X_WE=X_WE)
     scales = dof_scales(task)
     controller = CONTROLLERS[mode](policy, scales, scene.gains.kp, task.control.speed, q0=q0,
-                                   force_gain=task.control.force_gain, period=policy_period,
-                                   periodic=periodic_policy)
+                                   force_gain=task.control.force_gain, period=policy_period)
     builder = DiagramBuilder()
     sub = builder.AddSystem(scene.diagram)
     law = add_law(builder, scales, PERIOD, prefix="law.")  # its systems in the trial's diagram (one level fewer)
@@ -274,14 +248,10 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
         return False
 
     controller.watch = watch
-    controller_context = controller.GetMyMutableContextFromRoot(root)
     wall0 = time.perf_counter()
     cpu0 = time.process_time()
     try:
-        if periodic_policy:
-            simulator.AdvanceTo(duration)
-        else:
-            decide(simulator, controller, controller_context, duration)
+        simulator.AdvanceTo(duration)
     except Exception as exc:  # a fault of the run, or a bug: told apart by the state
         t = root.get_time()
         x = sub.GetOutputPort("state").Eval(sub.GetMyContextFromRoot(root))
