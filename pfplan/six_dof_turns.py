@@ -92,6 +92,20 @@ def slice_turn_range(an) -> tuple[np.ndarray, np.ndarray] | None:
     return lo, hi
 
 
+def kept_turn_range(an):
+    """The range :func:`six_dof_turn_range` has computed (or been given, :func:`keep_turn_range`) for ``an`` in this
+    process, else ``None``."""
+    kept = _RANGES.get(id(an.cs))
+    return kept[1] if kept is not None and kept[0] is an.cs else None
+
+
+def keep_turn_range(an, found) -> None:
+    """Take ``found`` as ``an``'s range (what :func:`six_dof_turn_range` gave for the same analysis and code in
+    another process: :mod:`pfplan.run_store`) unless one is kept already."""
+    if kept_turn_range(an) is None:
+        _RANGES[id(an.cs)] = (an.cs, found)
+
+
 def six_dof_turn_range(an):
     """``(dofs, lo, hi)`` for :class:`pfplan.turn_guard.TurnGuard`: the rotational dofs and the goal's turn
     range along each (:func:`slice_turn_range`), narrowed to the goal region where it bounds a turn, else
