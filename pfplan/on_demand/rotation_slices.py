@@ -37,6 +37,7 @@ from pfplan.geometry import dof_scales
 from pfplan.kinematics import rot_rpy
 from pfplan.on_demand.minkowski import obstacle_facets
 from pfplan.on_demand.piece_index import PieceIndex
+from pfplan.on_demand.slice_memo import SliceMemo
 from pfplan.on_demand.pieces import (TOL, axes_and_extents_many, boxes_meet, clip, clip_to_box, segment_on_plane,
                                      subtract)
 from pfplan.spec import Task
@@ -121,6 +122,7 @@ class RotationSlices:
         :meth:`labels` builds again on first use."""
         state = dict(self.__dict__)
         state.pop("_pieces", None)
+        state.pop("_kept_tests", None)
         return state
 
     # ---------------------------------------------------------------- one slice
@@ -283,12 +285,16 @@ class RotationSlices:
 
     # ---------------------------------------------------------------- queries
 
+    def lattice_range(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(k, 3) each: the least and greatest lattice index per rotation dof inside each box's rotations."""
+        a = (Q[:, self.r] - self.U[self.r] - self.theta0) / self.delta
+        b = (Q[:, self.r] + self.U[self.r] - self.theta0) / self.delta
+        return np.ceil(a - 1e-9).astype(int), np.floor(b + 1e-9).astype(int)
+
     def slices_of(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The lattice slices inside each box's rotations: (pairs, 3) slice indices and (pairs,) rows of ``Q``."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
-        a = (Q[:, self.r] - self.U[self.r] - self.theta0) / self.delta
-        b = (Q[:, self.r] + self.U[self.r] - self.theta0) / self.delta
-        lo, hi = np.ceil(a - 1e-9).astype(int), np.floor(b + 1e-9).astype(int)
+        lo, hi = self.lattice_range(Q)
         span = int(np.max(hi - lo)) + 1 if len(Q) else 0
         off = np.array(list(product(range(span), repeat=3)), dtype=int)
         ks = lo[:, None, :] + off[None]
@@ -296,7 +302,7 @@ class RotationSlices:
         rows = np.broadcast_to(np.arange(len(Q))[:, None], ok.shape)[ok]
         return ks[ok], rows
 
-    def labels(self, Q: np.ndarray) -> np.ndarray:
+    def labels(self, Q: np.ndarray, run_time: bool = False) -> np.ndarray:
         """(k, H) bool: whether the box ``Q[i] ± U`` meets each hypothesis (H: those met so far, in the
         order :attr:`keys` numbers them) in some lattice slice inside its rotations.
 
@@ -304,8 +310,12 @@ class RotationSlices:
         are found at once for all boxes from the slices' bucket grid (:class:`~pfplan.on_demand.piece_index.
         PieceIndex`, which loses none) and tested in groups of :data:`PAIRS_AT_ONCE` (box, slice) pairs; where
         they are many (:data:`BOXES_PER_SLICE`: an exploration's wave), each slice's pieces are tested against
-        its boxes. Both make the same comparisons, pair by pair."""
+        its boxes. Both make the same comparisons, pair by pair. ``run_time`` (the executor's few boxes): each
+        (box, slice) pair is answered by :class:`~pfplan.on_demand.slice_memo.SliceMemo`, which makes those
+        comparisons again only where the translation has left the radius certified at one it kept."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        if run_time:
+            return self._memo().labels(self, Q)
         ks, rows = self.slices_of(Q)
         if not len(ks):
             return np.zeros((len(Q), len(self.keys)), dtype=bool)
@@ -342,6 +352,13 @@ class RotationSlices:
             hit = boxes_meet(T[row], Ut, axes[piece], lo[piece], hi[piece])
             out[row[hit], hyp[piece[hit]]] = True
         return out
+
+    def _memo(self) -> SliceMemo:
+        """The run-time memo of the slices' box tests (not pickled with the slices)."""
+        memo = self.__dict__.get("_kept_tests")
+        if memo is None:
+            memo = self.__dict__["_kept_tests"] = SliceMemo(self.U[self.t])
+        return memo
 
     def _index(self) -> PieceIndex:
         """The pieces of every slice built so far (extended as slices are built)."""

@@ -55,19 +55,23 @@ class SixDofContactSpace(ContactSpace):
     origin: np.ndarray | None = field(default=None, repr=False, compare=False)
     cell: np.ndarray | None = field(default=None, repr=False, compare=False)
 
-    def labels(self, q_hat: np.ndarray, free_mask: np.ndarray | None = None) -> np.ndarray:
+    def labels(self, q_hat: np.ndarray, free_mask: np.ndarray | None = None, run_time: bool = False) -> np.ndarray:
         """SP label bit masks (bit 0 free, bit ``j`` hypothesis ``j``) of measured configurations (k, 6), from
         the slices (feature-pair hypotheses first met here, not merged into a hypothesis of the
-        partition, are left out)."""
+        partition, are left out). ``run_time`` (:meth:`label_margin`, :meth:`keep_labels`): the slices' run-time
+        memo answers, and FCL is asked only for rows with no contact bit (the free bit is set for the others either
+        way); off, every row is asked, as the analysis counts its queries."""
         q_hat = np.atleast_2d(np.asarray(q_hat, dtype=float))
-        hit = self.slices.labels(q_hat)
+        hit = self.slices.labels(q_hat, run_time=run_time)
         out = np.zeros(len(q_hat), dtype=np.int64)
         met = np.flatnonzero(hit.any(axis=0))
         if len(met):
             bits = np.array([self._bit_of(int(h)) for h in met], dtype=np.int64)
             out = np.bitwise_or.reduce(np.where(hit[:, met], bits, np.int64(0)), axis=1)
         if free_mask is None:
-            free_mask = ~self.oracle.colliding_many(q_hat)
+            ask = np.flatnonzero(out == 0) if run_time else np.arange(len(q_hat))
+            free_mask = np.ones(len(q_hat), dtype=bool)
+            free_mask[ask] = ~self.oracle.colliding_many(q_hat[ask]) if len(ask) else True
         return out | ((out != 0) | free_mask).astype(np.int64)
 
     @cached_property
@@ -101,7 +105,7 @@ class SixDofContactSpace(ContactSpace):
         memo = self._labels_kept
         label = memo.get(key)
         if label is None:
-            label = int(self.labels(q_hat[None])[0])
+            label = int(self.labels(q_hat[None], run_time=True)[0])
             if len(memo) >= LABELS_KEPT:
                 del memo[next(iter(memo))]  # the oldest
             memo[key] = label
@@ -116,7 +120,7 @@ class SixDofContactSpace(ContactSpace):
         new = [i for i, key in enumerate(keys) if key not in memo]
         if not new:
             return
-        for i, label in zip(new, self.labels(Q[new]).tolist()):
+        for i, label in zip(new, self.labels(Q[new], run_time=True).tolist()):
             if len(memo) >= LABELS_KEPT:
                 del memo[next(iter(memo))]
             memo[keys[i]] = int(label)
@@ -247,17 +251,37 @@ class SixDofPartition(Partition):
             sp = self.sp_of(q_hat)
         if sp is None:
             return None
+        # the rest depends on the SP and the reading only (so does the fallback): kept per SP for the last reading
+        memo = self.__dict__.get("_by_reading")
+        key = (f_hat.tobytes(), exact)
+        if memo is None or memo[0] != key:
+            memo = self.__dict__["_by_reading"] = (key, {})
+        if sp not in memo[1]:
+            memo[1][sp] = self._pressed_state(sp, q_hat, f_hat, mag, exact)
+        return memo[1][sp]
+
+    def _pressed_state(self, sp: int, q_hat: np.ndarray, f_hat: np.ndarray, mag: float, exact: bool) -> PFState | None:
+        """:meth:`classify` of a pressed reading ``f_hat`` (``|f_hat| = mag``) at ``q_hat``, in SP ``sp``."""
         d = f_hat / mag
         mu_angle = float(np.arctan(self.task.friction))
         label = frozenset(h for h, g in self.cones(sp).items()
                           if max(0.0, float(angle_to_cone(d[None], g)[0]) - mu_angle) <= self.task.uncertainty.force_angle)
-        same = [st for st in self.states if st.sp == sp and not st.null_force and frozenset(st.hypotheses) == label]
+        same = [st for st, hyps in self._force_states(sp) if hyps == label]
         if not same:
             return super().classify(q_hat, f_hat, exact)
         if len(same) == 1:
             return same[0]
-        best = max(same, key=lambda st: float(np.max(self.dirs.vectors[st.directions] @ d)))
-        return best
+        return max(same, key=lambda st: float(np.max(self.dirs.vectors[st.directions] @ d)))
+
+    def _force_states(self, sp: int) -> list:
+        """The force states of SP ``sp`` with their hypotheses as a frozenset, in state order; found once."""
+        index = self.__dict__.get("_force_of_sp")
+        if index is None:
+            index = self.__dict__["_force_of_sp"] = {}
+            for st in self.states:
+                if not st.null_force:
+                    index.setdefault(st.sp, []).append((st, frozenset(st.hypotheses)))
+        return index.get(sp, [])
 
 
 def contact_space(task: Task, scene: Scene, slices: RotationSlices, pairs: LabelGrid, merged: MergedLabels,
