@@ -202,3 +202,26 @@ def test_a_compare_campaign_adds_what_its_trials_learn_to_the_store(reduced_cube
     assert worker.store.keep() is None  # nothing new since the trial's write
     later, note = run_store.Campaign.open(an, Operators.from_solution(an, sol))
     assert note.status == "read" and note.replans == 1 and len(later.ops.plan_memo) == 1
+
+
+def test_the_turn_guards_range_is_read_from_the_store_not_built_again(replanned, tmp_path, monkeypatch):
+    """The six-dof turn range a campaign computed is written with its store; a process that has none reads it
+    back and the turn guard takes it without building its bisection's slices."""
+    import pfplan.six_dof_turns as six_dof_turns
+    from pfplan import run_store
+    from pfplan.run_operators import Operators
+
+    an, sol, ops, *_ = replanned
+    monkeypatch.setattr(six_dof_turns, "_RANGES", {})  # a fresh process
+    found = six_dof_turns.six_dof_turn_range(an)
+    path = tmp_path / "store.pickle"
+    assert run_store.save(an, ops, path).status == "written"
+    monkeypatch.setattr(six_dof_turns, "_RANGES", {})  # another process
+
+    def no_bisection(an):
+        raise AssertionError("built the turn range again: the store's was not used")
+
+    monkeypatch.setattr(six_dof_turns, "slice_turn_range", no_bisection)
+    assert run_store.load(an, Operators.from_solution(an, sol), path).status == "read"
+    kept = six_dof_turns.six_dof_turn_range(an)
+    assert all(np.array_equal(a, b) for a, b in zip(kept, found))
