@@ -6,8 +6,9 @@ controller commands. At every decision it
 1. classifies the measured configuration and generalized force (:mod:`pfplan.identification`)
    with the planner's own state space (:meth:`pfplan.state_space.StateSpace.classify`; a new
    state must be seen ``confirm`` times in a row, so a single noisy sample does not switch the
-   operator, or ``STALE`` readings in a row must name states other than the held one, the last one's then
-   entered, so a part crossing thin states faster than they can be named twice does not keep a stale one; an
+   operator, or ``STALE`` readings in a row must name states other than the held one with the part moved
+   more than U from where one last named it, the last one's then entered, so a part crossing thin states
+   faster than they can be named twice does not keep a stale one; an
    observation it calls impossible is moved by at most 5% of U to the nearest state, or,
    pressed, back along its force by at most 0.8 mm, or its turn back by at most 3 U: contact
    compliance; a pressed reading that no state holds is the goal when every pair of surfaces
@@ -78,6 +79,7 @@ from pfplan.turn_guard import TurnGuard
 #: a goal state is success on a reading of at least GOAL_FORCE * U_M
 GOAL_FORCE = 2.0
 #: readings in a row that name states other than the held one, never the same twice, after which the last is entered
+#: (when the part has moved more than U from where a reading last named the held state)
 STALE = 4
 
 
@@ -114,6 +116,7 @@ class Executor(LoopEscapes):
         self._candidate: str | None = None
         self._seen = 0  #: readings in a row that named ``_candidate``
         self._disagree = 0  #: readings in a row that named a state other than the held one
+        self._named_at: np.ndarray | None = None  #: the measured pose of the last reading that named the held state
         self.visits: dict[str, int] = {}  #: entries per state since the last loop escape
         self.sequence: list[tuple[float, str]] = []  #: (time, state) at each switch
         self._came_with: list[np.ndarray | None] = []  #: per switch, the command it was made under
@@ -154,15 +157,19 @@ class Executor(LoopEscapes):
         if name is not None and name != self.state:
             self._seen = self._seen + 1 if name == self._candidate else 1
             self._candidate = name
-            # readings that disagree with the held state, though never twice alike: after STALE of them in a row the
-            # last one's state is entered (a part crossing thin states at about one U a decision never named one
-            # twice and kept the stale state's command out of the workspace: peg-rz-005 of the seed-2 rotating
-            # family, damping trial 0)
+            # readings that disagree with the held state, though never twice alike, while the part moves on: after
+            # STALE of them in a row, the measured pose more than U from where a reading last named the held state,
+            # the last one's state is entered (a part crossing thin states at about one U a decision never named
+            # one twice and kept the stale state's command out of the workspace: peg-rz-005 of the seed-2 rotating
+            # family, damping trial 0; without the move, readings flickering among a slow six-dof peg's states
+            # took it into one it stayed in: peg_hole_6dof damping trial 6 of seed 1)
             self._disagree += 1
-            if self._seen >= self.confirm or self._disagree >= STALE or self.state is None:
+            if (self._seen >= self.confirm or self.state is None
+                    or (self._disagree >= STALE and self._moved_on(q_hat))):
                 self._enter(t, name)
         elif name == self.state:
             self._candidate, self._seen, self._disagree = None, 0, 0
+            self._named_at = np.array(q_hat, dtype=float)
         if self.state is None:  # nothing identified yet (outside the uncertain contact subspace)
             return Decision(None, None, None)
         if self.state in self.goals and self._press_goal:
@@ -180,6 +187,11 @@ class Executor(LoopEscapes):
         if stalled:
             return self._pressing(self.state, self._press_of(self.state), q_hat)
         return self._command(self.state, q_hat)
+
+    def _moved_on(self, q_hat: np.ndarray) -> bool:
+        """Whether the measured pose lies more than U (along some dof) from the last reading that named the held
+        state."""
+        return self._named_at is None or bool(np.any(np.abs(q_hat - self._named_at) > self.an.cs.U))
 
     def _stalled_at_goal(self, t: float) -> bool:
         """Six dofs: whether the non-goal state held presses onto the goal parts now
@@ -267,6 +279,7 @@ class Executor(LoopEscapes):
 
     def _enter(self, t: float, name: str) -> None:
         self.state = name
+        self._named_at = self._last_pose[1] if self._last_pose is not None else None
         self._held_press.enter()
         if name not in self.goals:
             self._pressed_since = None  # a press onto the goal goes on from one goal state to the next

@@ -82,6 +82,21 @@ def test_readings_that_never_name_one_state_twice_still_leave_a_stale_state(corn
     assert names[-1] == ("aO", "OO")[(STALE - 1) % 2]
 
 
+def test_readings_flickering_about_a_part_that_stays_put_leave_the_held_state_alone(corner):
+    """The same readings, never one state twice, at one pose: the part has not moved on, so however many
+    of them come the held state stays (a slow six-dof peg's readings flicker so among its states)."""
+    from pfplan.executor import STALE
+
+    ex = _ex(corner)
+    q = np.array([0.0005, 0.0005])
+    ex.decide(0.0, q, np.zeros(2))
+    ex.decide(0.01, q, np.zeros(2))
+    assert ex.state == "abO"
+    for k in range(3 * STALE):
+        ex.decide(0.02 + 0.01 * k, q, (UP, RIGHT)[k % 2])  # abA and abB by turns
+        assert ex.state == "abO"
+
+
 def test_a_state_outside_the_solgraph_is_replanned(corner):
     ex = _ex(corner, "aO")
     assert "bB" not in ex.ops.specs
