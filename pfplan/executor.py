@@ -8,7 +8,7 @@ controller commands. At every decision it
    state must be seen ``confirm`` times in a row, so a single noisy sample does not switch the
    operator, or ``STALE`` readings in a row must name states other than the held one with the part moved
    more than U from where one last named it, the last one's then entered, so a part crossing thin states
-   faster than they can be named twice does not keep a stale one; an
+   faster than they can be named twice does not keep a stale one (fewer than six dofs); an
    observation it calls impossible is moved by at most 5% of U to the nearest state, or,
    pressed, back along its force by at most 0.8 mm, or its turn back by at most 3 U: contact
    compliance; a pressed reading that no state holds is the goal when every pair of surfaces
@@ -79,7 +79,7 @@ from pfplan.turn_guard import TurnGuard
 #: a goal state is success on a reading of at least GOAL_FORCE * U_M
 GOAL_FORCE = 2.0
 #: readings in a row that name states other than the held one, never the same twice, after which the last is entered
-#: (when the part has moved more than U from where a reading last named the held state)
+#: (when the part has moved more than U from where a reading last named the held state; fewer than six dofs)
 STALE = 4
 
 
@@ -117,6 +117,7 @@ class Executor(LoopEscapes):
         self._seen = 0  #: readings in a row that named ``_candidate``
         self._disagree = 0  #: readings in a row that named a state other than the held one
         self._named_at: np.ndarray | None = None  #: the measured pose of the last reading that named the held state
+        self._six_dof = is_six_dof(an)  #: no stale-state rule in six dofs (:meth:`_moved_on`)
         self.visits: dict[str, int] = {}  #: entries per state since the last loop escape
         self.sequence: list[tuple[float, str]] = []  #: (time, state) at each switch
         self._came_with: list[np.ndarray | None] = []  #: per switch, the command it was made under
@@ -162,7 +163,7 @@ class Executor(LoopEscapes):
             # the last one's state is entered (a part crossing thin states at about one U a decision never named
             # one twice and kept the stale state's command out of the workspace: peg-rz-005 of the seed-2 rotating
             # family, damping trial 0; without the move, readings flickering among a slow six-dof peg's states
-            # took it into one it stayed in: peg_hole_6dof damping trial 6 of seed 1)
+            # took it into one it stayed in: peg_hole_6dof damping trial 6 of seed 1, so not in six dofs)
             self._disagree += 1
             if (self._seen >= self.confirm or self.state is None
                     or (self._disagree >= STALE and self._moved_on(q_hat))):
@@ -190,7 +191,10 @@ class Executor(LoopEscapes):
 
     def _moved_on(self, q_hat: np.ndarray) -> bool:
         """Whether the measured pose lies more than U (along some dof) from the last reading that named the held
-        state."""
+        state; never in six dofs, where the rotation slices' states are many and a slow peg's readings flicker among
+        them while it drifts past U (the rule took the peg's damping trial 6 of seed 1 into abcdA_3, to the timeout)."""
+        if self._six_dof:  # the peg's damping trial 6 of seed 1 went into abcdA_3 and timed out under it
+            return False
         return self._named_at is None or bool(np.any(np.abs(q_hat - self._named_at) > self.an.cs.U))
 
     def _stalled_at_goal(self, t: float) -> bool:
