@@ -79,7 +79,8 @@ from pfplan.turn_guard import TurnGuard
 #: a goal state is success on a reading of at least GOAL_FORCE * U_M
 GOAL_FORCE = 2.0
 #: readings in a row that name states other than the held one, never the same twice, after which the last is entered
-#: (when the part has moved more than U from where a reading last named the held state; fewer than six dofs)
+#: (when the part has moved more than U from where a reading last named the held state, and it is not a goal state;
+#: fewer than six dofs)
 STALE = 4
 
 
@@ -163,10 +164,12 @@ class Executor(LoopEscapes):
             # the last one's state is entered (a part crossing thin states at about one U a decision never named
             # one twice and kept the stale state's command out of the workspace: peg-rz-005 of the seed-2 rotating
             # family, damping trial 0; without the move, readings flickering among a slow six-dof peg's states
-            # took it into one it stayed in: peg_hole_6dof damping trial 6 of seed 1, so not in six dofs)
+            # took it into one it stayed in: peg_hole_6dof damping trial 6 of seed 1, so not in six dofs). A goal
+            # state is entered only when named ``confirm`` times: one reading of it after readings of other
+            # states was a false goal twice (peg_tilt_3dof damping trials 24 and 26 of seed 1)
             self._disagree += 1
             if (self._seen >= self.confirm or self.state is None
-                    or (self._disagree >= STALE and self._moved_on(q_hat))):
+                    or (self._disagree >= STALE and name not in self.goals and self._moved_on(q_hat))):
                 self._enter(t, name)
         elif name == self.state:
             self._candidate, self._seen, self._disagree = None, 0, 0
