@@ -6,7 +6,9 @@ controller commands. At every decision it
 1. classifies the measured configuration and generalized force (:mod:`pfplan.identification`)
    with the planner's own state space (:meth:`pfplan.state_space.StateSpace.classify`; a new
    state must be seen ``confirm`` times in a row, so a single noisy sample does not switch the
-   operator; an
+   operator, or ``STALE`` readings in a row must name states other than the held one with the part moved
+   more than U from where one last named it, the last one's then entered, so a part crossing thin states
+   faster than they can be named twice does not keep a stale one (fewer than six dofs); an
    observation it calls impossible is moved by at most 5% of U to the nearest state, or,
    pressed, back along its force by at most 0.8 mm, or its turn back by at most 3 U: contact
    compliance; a pressed reading that no state holds is the goal when every pair of surfaces
@@ -76,6 +78,10 @@ from pfplan.turn_guard import TurnGuard
 
 #: a goal state is success on a reading of at least GOAL_FORCE * U_M
 GOAL_FORCE = 2.0
+#: readings in a row that name states other than the held one, never the same twice, after which the last is entered
+#: (when the part has moved more than U from where a reading last named the held state, and it is not a goal state;
+#: fewer than six dofs)
+STALE = 4
 
 
 @dataclass(frozen=True)
@@ -96,7 +102,7 @@ class Executor(LoopEscapes):
     an : the task's analysis (the same partition the plan was made on).
     ops : the operators of the plan.
     mode : ``damping``, ``stiffness`` or ``hybrid``: which spec to return.
-    confirm : consecutive identical classifications needed to switch state.
+    confirm : consecutive identical classifications needed to switch state (else ``STALE`` disagreeing ones).
     """
 
     def __init__(self, an: Analysis, ops: Operators, mode: str, confirm: int = 2):
@@ -109,7 +115,10 @@ class Executor(LoopEscapes):
         self.loop_limit = c.loop_limit
         self.state: str | None = None
         self._candidate: str | None = None
-        self._seen = 0
+        self._seen = 0  #: readings in a row that named ``_candidate``
+        self._disagree = 0  #: readings in a row that named a state other than the held one
+        self._named_at: np.ndarray | None = None  #: the measured pose of the last reading that named the held state
+        self._six_dof = is_six_dof(an)  #: no stale-state rule in six dofs (:meth:`_moved_on`)
         self.visits: dict[str, int] = {}  #: entries per state since the last loop escape
         self.sequence: list[tuple[float, str]] = []  #: (time, state) at each switch
         self._came_with: list[np.ndarray | None] = []  #: per switch, the command it was made under
@@ -150,10 +159,21 @@ class Executor(LoopEscapes):
         if name is not None and name != self.state:
             self._seen = self._seen + 1 if name == self._candidate else 1
             self._candidate = name
-            if self._seen >= self.confirm or self.state is None:
+            # readings that disagree with the held state, though never twice alike, while the part moves on: after
+            # STALE of them in a row, the measured pose more than U from where a reading last named the held state,
+            # the last one's state is entered (a part crossing thin states at about one U a decision never named
+            # one twice and kept the stale state's command out of the workspace: peg-rz-005 of the seed-2 rotating
+            # family, damping trial 0; without the move, readings flickering among a slow six-dof peg's states
+            # took it into one it stayed in: peg_hole_6dof damping trial 6 of seed 1, so not in six dofs). A goal
+            # state is entered only when named ``confirm`` times: one reading of it after readings of other
+            # states was a false goal twice (peg_tilt_3dof damping trials 24 and 26 of seed 1)
+            self._disagree += 1
+            if (self._seen >= self.confirm or self.state is None
+                    or (self._disagree >= STALE and name not in self.goals and self._moved_on(q_hat))):
                 self._enter(t, name)
         elif name == self.state:
-            self._candidate, self._seen = None, 0
+            self._candidate, self._seen, self._disagree = None, 0, 0
+            self._named_at = np.array(q_hat, dtype=float)
         if self.state is None:  # nothing identified yet (outside the uncertain contact subspace)
             return Decision(None, None, None)
         if self.state in self.goals and self._press_goal:
@@ -171,6 +191,14 @@ class Executor(LoopEscapes):
         if stalled:
             return self._pressing(self.state, self._press_of(self.state), q_hat)
         return self._command(self.state, q_hat)
+
+    def _moved_on(self, q_hat: np.ndarray) -> bool:
+        """Whether the measured pose lies more than U (along some dof) from the last reading that named the held
+        state; never in six dofs, where the rotation slices' states are many and a slow peg's readings flicker among
+        them while it drifts past U (the rule took the peg's damping trial 6 of seed 1 into abcdA_3, to the timeout)."""
+        if self._six_dof:  # the peg's damping trial 6 of seed 1 went into abcdA_3 and timed out under it
+            return False
+        return self._named_at is None or bool(np.any(np.abs(q_hat - self._named_at) > self.an.cs.U))
 
     def _stalled_at_goal(self, t: float) -> bool:
         """Six dofs: whether the non-goal state held presses onto the goal parts now
@@ -258,10 +286,11 @@ class Executor(LoopEscapes):
 
     def _enter(self, t: float, name: str) -> None:
         self.state = name
+        self._named_at = self._last_pose[1] if self._last_pose is not None else None
         self._held_press.enter()
         if name not in self.goals:
             self._pressed_since = None  # a press onto the goal goes on from one goal state to the next
-        self._candidate, self._seen = None, 0
+        self._candidate, self._seen, self._disagree = None, 0, 0
         self._still.reset()
         before = self.sequence[-1][1] if self.sequence else None
         self._came_with.append(self.ops.central.get(before) if before is not None else None)
