@@ -124,6 +124,18 @@ def small_cube():
 
 
 @pytest.fixture(scope="session")
+def peg_6dof_cells():
+    """The shipped six-dof peg: its task, FCL scene, and the origin and cell of its measurement grid at 2 U."""
+    from pfplan.fcl_scene import Scene
+    from pfplan.partition_build import measurement_grid
+    from pfplan.spec import load_task
+
+    task = load_task(ROOT / "tasks" / "peg_hole_6dof.yaml")
+    origin, cell, _ = measurement_grid(task, 2.0)
+    return task, Scene.from_task(task), origin, cell
+
+
+@pytest.fixture(scope="session")
 def reduced_cube_plan():
     """``(analysis, solution)`` of :func:`small_cube`, made once per session for the six-dof tests (read only;
     tests that change it do so through ``monkeypatch``)."""

@@ -13,8 +13,6 @@ tests/test_rotation_slices.py tests the slices' geometry itself.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -22,23 +20,10 @@ from hypothesis import strategies as st
 
 from conftest import same
 import pfplan.on_demand.rotation_slices as rotation_slices
-from pfplan.fcl_scene import Scene
 from pfplan.kinematics import chain_at
 from pfplan.on_demand import pieces
 from pfplan.on_demand.rotation_slices import RotationSlices
-from pfplan.partition_build import measurement_grid
-from pfplan.spec import load_task
 
-ROOT = Path(__file__).resolve().parents[1]
-TASK = ROOT / "tasks" / "peg_hole_6dof.yaml"
-
-
-@pytest.fixture(scope="module")
-def peg():
-    task = load_task(TASK)
-    scene = Scene.from_task(task)
-    origin, cell, _ = measurement_grid(task, 2.0)
-    return task, scene, origin, cell
 
 
 rotations = st.tuples(*[st.floats(-0.06, 0.06, allow_nan=False)] * 3)
@@ -46,8 +31,8 @@ rotations = st.tuples(*[st.floats(-0.06, 0.06, allow_nan=False)] * 3)
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.tuples(*[st.floats(-3.0, 3.0, allow_nan=False)] * 6))
-def test_a_normal_with_the_chain_once_is_normal_at(peg, offset):
-    task, scene, origin, cell = peg
+def test_a_normal_with_the_chain_once_is_normal_at(peg_6dof_cells, offset):
+    task, scene, origin, cell = peg_6dof_cells
     slices = RotationSlices(task, scene.polytopes, origin, cell, sub=2)
     slices.slice((3, 3, 3))
     q = np.asarray(task.start.configuration, dtype=float) + np.asarray(offset) * np.asarray(task.uncertainty.position)
@@ -107,13 +92,13 @@ def _labels_slice_by_slice(slices: RotationSlices, Q: np.ndarray) -> np.ndarray:
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.integers(0, 2**31 - 1), st.sampled_from([1, 7, 40]), st.sampled_from([None, 1, 7]),
        st.sampled_from(["index", "slice by slice"]))
-def test_the_labels_by_the_piece_index_or_slice_by_slice_are_the_slice_loops_labels(peg, monkeypatch, seed, count,
+def test_the_labels_by_the_piece_index_or_slice_by_slice_are_the_slice_loops_labels(peg_6dof_cells, monkeypatch, seed, count,
                                                                                    at_once, path):
     """Boxes about the start (some past the lattice built so far, so slices are built during the call), one
     and many at a time, by either of the two ways :meth:`RotationSlices.labels` takes (forced), in one group
     or many (small ``PAIRS_AT_ONCE`` / ``CELLS_AT_ONCE``); the slices built by one call are kept for the next
     (the piece index grows)."""
-    task, scene, origin, cell = peg
+    task, scene, origin, cell = peg_6dof_cells
     monkeypatch.setattr(rotation_slices, "BOXES_PER_SLICE", 10**9 if path == "index" else 0)
     if at_once is not None:
         monkeypatch.setattr(rotation_slices, "PAIRS_AT_ONCE", at_once)

@@ -24,15 +24,21 @@ def _law(scales: tuple):
     return _DIAGRAMS[scales]
 
 
-def _drake_law(scales, parameters, r, q, f, f_last) -> np.ndarray:
-    """The diagram's desired state for these inputs and memory."""
-    law = _law(tuple(scales))
+def _context(law, parameters, r, q, f, f_last):
+    """A context of the law diagram with these inputs and memory (reference ``r``, last reading ``f_last``)."""
     ctx = law.CreateDefaultContext()
     law.GetInputPort("configuration").FixValue(ctx, q)
     law.GetInputPort("reading").FixValue(ctx, f)
     law.GetInputPort("parameters").FixValue(ctx, parameters)
     memory = law.GetSubsystemByName("memory")
     law.GetMutableSubsystemContext(memory, ctx).get_mutable_abstract_state(0).set_value(_memory_value(r, f_last))
+    return ctx
+
+
+def _drake_law(scales, parameters, r, q, f, f_last) -> np.ndarray:
+    """The diagram's desired state for these inputs and memory."""
+    law = _law(tuple(scales))
+    ctx = _context(law, parameters, r, q, f, f_last)
     assert np.array_equal(law.GetOutputPort("reference").Eval(ctx), r)
     return law.GetOutputPort("desired_state").Eval(ctx).copy()
 
@@ -211,12 +217,7 @@ def _both_stages(scales, monkeypatch):
 
 def _outputs_of(law, parameters, r, q, f, f_last) -> bytes:
     """The desired state and the new reference (latched for the next step) as bytes."""
-    ctx = law.CreateDefaultContext()
-    law.GetInputPort("configuration").FixValue(ctx, q)
-    law.GetInputPort("reading").FixValue(ctx, f)
-    law.GetInputPort("parameters").FixValue(ctx, parameters)
-    memory = law.GetSubsystemByName("memory")
-    law.GetMutableSubsystemContext(memory, ctx).get_mutable_abstract_state(0).set_value(_memory_value(r, f_last))
+    ctx = _context(law, parameters, r, q, f, f_last)
     split = law.GetSubsystemByName("desired_out")
     new_reference = split.get_output_port(0).Eval(law.GetSubsystemContext(split, ctx))
     return law.GetOutputPort("desired_state").Eval(ctx).tobytes() + new_reference.tobytes()

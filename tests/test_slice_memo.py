@@ -10,29 +10,13 @@ full tests they stand for (issue 11, item 7).
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import pfplan.on_demand.slice_memo as slice_memo
-from pfplan.fcl_scene import Scene
 from pfplan.on_demand.rotation_slices import RotationSlices
-from pfplan.partition_build import measurement_grid
-from pfplan.spec import load_task
 
-ROOT = Path(__file__).resolve().parents[1]
-TASK = ROOT / "tasks" / "peg_hole_6dof.yaml"
-
-
-@pytest.fixture(scope="module")
-def peg():
-    task = load_task(TASK)
-    scene = Scene.from_task(task)
-    origin, cell, _ = measurement_grid(task, 2.0)
-    return task, scene, origin, cell
 
 
 def _walk(rng, start: np.ndarray, U: np.ndarray, steps: int) -> list[np.ndarray]:
@@ -62,8 +46,8 @@ def _stepped(q: np.ndarray, U: np.ndarray) -> np.ndarray:
 
 @settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.integers(0, 2**31 - 1))
-def test_the_run_time_labels_are_the_full_tests_labels_along_a_walk(peg, monkeypatch, seed):
-    task, scene, origin, cell = peg
+def test_the_run_time_labels_are_the_full_tests_labels_along_a_walk(peg_6dof_cells, monkeypatch, seed):
+    task, scene, origin, cell = peg_6dof_cells
     slices = RotationSlices(task, scene.polytopes, origin, cell)
     tests = [0]
     test = slice_memo.SliceMemo._test
