@@ -118,7 +118,7 @@ class Executor(LoopEscapes):
         self._seen = 0  #: readings in a row that named ``_candidate``
         self._disagree = 0  #: readings in a row that named a state other than the held one
         self._named_at: np.ndarray | None = None  #: the measured pose of the last reading that named the held state
-        self._six_dof = is_six_dof(an)  #: no stale-state rule in six dofs (:meth:`_moved_on`)
+        self._six_dof = is_six_dof(an)  #: six dofs: no stale-state rule (:meth:`_stale`), goal presses, run-time hybrid specs
         self.visits: dict[str, int] = {}  #: entries per state since the last loop escape
         self.sequence: list[tuple[float, str]] = []  #: (time, state) at each switch
         self._came_with: list[np.ndarray | None] = []  #: per switch, the command it was made under
@@ -135,14 +135,14 @@ class Executor(LoopEscapes):
         self._last_pose: tuple[float, np.ndarray] | None = None  #: (time, measured pose) of the last decision
         #: six dofs in hybrid: the plan's hybrid specs force-control every dof, so the run's are built here
         #: (:mod:`pfplan.six_dof_hybrid`)
-        self._six_dof_hybrid = mode == "hybrid" and is_six_dof(an)
+        self._six_dof_hybrid = mode == "hybrid" and self._six_dof
         #: a rotating task of fewer dofs in hybrid: the plan's specs rescale the turn and press it through
         #: contacts, so the run's are built here too (:mod:`pfplan.rotating_hybrid`)
         self._rotating_hybrid = mode == "hybrid" and rotating_hybrid.applies(an)  # fewer than six dofs
         self._hybrid_specs: dict[tuple, HybridSpec] = {}
         #: six dofs: a goal state presses onto the goal parts before a claim (hybrid too, since 2026-12-24)
         #: (:mod:`pfplan.goal_claim`); the time that press began (None: not pressing)
-        self._press_goal = is_six_dof(an)
+        self._press_goal = self._six_dof
         self._pressed_since: float | None = None
         #: state -> (press direction, its specs: None in hybrid), None: nothing to press
         self._press: dict[str, tuple | None] = {}
@@ -159,21 +159,12 @@ class Executor(LoopEscapes):
         if name is not None and name != self.state:
             self._seen = self._seen + 1 if name == self._candidate else 1
             self._candidate = name
-            # readings that disagree with the held state, though never twice alike, while the part moves on: after
-            # STALE of them in a row, the measured pose more than U from where a reading last named the held state,
-            # the last one's state is entered (a part crossing thin states at about one U a decision never named
-            # one twice and kept the stale state's command out of the workspace: peg-rz-005 of the seed-2 rotating
-            # family, damping trial 0; without the move, readings flickering among a slow six-dof peg's states
-            # took it into one it stayed in: peg_hole_6dof damping trial 6 of seed 1, so not in six dofs). A goal
-            # state is entered only when named ``confirm`` times: one reading of it after readings of other
-            # states was a false goal twice (peg_tilt_3dof damping trials 24 and 26 of seed 1)
             self._disagree += 1
-            if (self._seen >= self.confirm or self.state is None
-                    or (self._disagree >= STALE and name not in self.goals and self._moved_on(q_hat))):
+            if self._seen >= self.confirm or self.state is None or self._stale(name, q_hat):
                 self._enter(t, name)
         elif name == self.state:
             self._candidate, self._seen, self._disagree = None, 0, 0
-            self._named_at = np.array(q_hat, dtype=float)
+            self._named_at = self._last_pose[1]  # this decision's pose, copied above
         if self.state is None:  # nothing identified yet (outside the uncertain contact subspace)
             return Decision(None, None, None)
         if self.state in self.goals and self._press_goal:
@@ -192,11 +183,16 @@ class Executor(LoopEscapes):
             return self._pressing(self.state, self._press_of(self.state), q_hat)
         return self._command(self.state, q_hat)
 
-    def _moved_on(self, q_hat: np.ndarray) -> bool:
-        """Whether the measured pose lies more than U (along some dof) from the last reading that named the held
-        state; never in six dofs, where the rotation slices' states are many and a slow peg's readings flicker among
-        them while it drifts past U (the rule took the peg's damping trial 6 of seed 1 into abcdA_3, to the timeout)."""
-        if self._six_dof:  # the peg's damping trial 6 of seed 1 went into abcdA_3 and timed out under it
+    def _stale(self, name: str, q_hat: np.ndarray) -> bool:
+        """Whether the held state is stale and the reading's state ``name`` is to be entered: ``STALE`` readings in a
+        row named other states (never one twice: a part crossing thin states at about one U a decision, peg-rz-005
+        of the seed-2 rotating family, damping trial 0, kept the stale state's command out of the workspace), the
+        measured pose lies more than U (along some dof) from where a reading last named the held state, and
+        ``name`` is no goal state (a goal is entered only when named ``confirm`` times: one reading of it after
+        readings of other states was a false goal in peg_tilt_3dof damping trials 24 and 26 of seed 1). Never in
+        six dofs, where the rotation slices' states are many and a slow peg's readings flicker among them while
+        it drifts past U (the rule took the peg's damping trial 6 of seed 1 into abcdA_3, to the timeout)."""
+        if self._six_dof or self._disagree < STALE or name in self.goals:
             return False
         return self._named_at is None or bool(np.any(np.abs(q_hat - self._named_at) > self.an.cs.U))
 
