@@ -38,7 +38,7 @@ from pfplan.errors import NoPlanError
 from pfplan.goals import describe
 from pfplan.loops import Loop, plan_loops, noise_edges, reversals, ways_into, with_forbidden
 from pfplan.goal_distance import Depths, adjacency, feasible_edges, goal_directions, shortest_to, steps_to_goal, strong_steps
-from pfplan.operator_choice import Ranking, choose, step_mask
+from pfplan.operator_choice import MIN_WIDTH, Ranking, choose, step_mask
 from pfplan.solution import Operator, Solution
 from pfplan.state_space import StateSpace
 
@@ -252,7 +252,7 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
         masks, current = [], None
         for a, b in zip(path[:-1], path[1:]):
             step = step_mask(space, a, b, strong)
-            if current is not None and (step & current).any():
+            if current is not None and np.count_nonzero(step & current) >= MIN_WIDTH:
                 current = choose(space, a, step & current, ranking, ancestors, memo)
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
