@@ -211,6 +211,13 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
         raise NoPlanError("the start region lies outside every SP (inside an obstacle or outside the workspace)")
     solved = _Solved(space)
     ops = solved.ops  # read here; changed only through solved.set
+    # a run keeps its common directions only while MIN_WIDTH remain: intersected down to one or two of a dense
+    # circle or sphere's candidates, every state of the run got the one command they all allow (corner-000 of the
+    # 2-dof family of seed 2: straight down, a frictionless slide down a 10.6 deg floor at 0.18 of the speed, a
+    # timeout). Six dofs keep any common direction: their few hundred candidates (DESIGN.md section 11) are far
+    # apart, so MIN_WIDTH of them is a wide spread, and the six-dof peg's damping trials took 2-3 times as long
+    # with it, one of 20 timing out (BENCHMARKS.md, "The planner's filtering")
+    shared = MIN_WIDTH if len(space.task.dofs) < 6 else 1
     dead: set[str] = set()
     queue = list(initial)
     parents: dict[str, set[str]] = {}
@@ -248,11 +255,11 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
             _cut(space, solved, parents, s0)
             continue
         # operators, filtered as they are chosen: a step keeps to the directions it shares
-        # with the run of steps before it when there are any (one command for several steps)
+        # with the run of steps before it when there are enough (one command for several steps)
         masks, current = [], None
         for a, b in zip(path[:-1], path[1:]):
             step = step_mask(space, a, b, strong)
-            if current is not None and np.count_nonzero(step & current) >= MIN_WIDTH:
+            if current is not None and np.count_nonzero(step & current) >= shared:
                 current = choose(space, a, step & current, ranking, ancestors, memo)
                 for k in range(len(masks) - 1, -1, -1):
                     if not (masks[k] & current).any():
