@@ -158,19 +158,42 @@ class Partition:
 
     def sp_of(self, q_hat: np.ndarray, label: int | None = None) -> int | None:
         """The SP of a measured configuration, or ``None`` outside the uncertain contact subspace."""
+        found = self._sps_of(q_hat, label)
+        return found[0][0] if found else None
+
+    def _sps_of(self, q_hat: np.ndarray, label: int | None = None) -> tuple[tuple[int, bool], ...]:
+        """The SPs a measured configuration may be classified in, best first, each with whether its label
+        holds every hypothesis of the configuration's own (:meth:`_sp_of_cell_search`); empty outside the
+        uncertain contact subspace."""
         q_hat = np.asarray(q_hat, dtype=float)
         if label is None:
             label = self.label_of(q_hat)
         if label == 0:
-            return None
+            return ()
         k = self._cell_index(q_hat)  # the answer depends on the label and the cell only
         key = (label, tuple(k))
         if key not in self._sp_of_cell:
             self._sp_of_cell[key] = self._sp_of_cell_search(k, label)
         return self._sp_of_cell[key]
 
-    def _sp_of_cell_search(self, k: list[int], label: int) -> int | None:
-        """The SP of label ``label`` most common in the smallest window round cell ``k`` holding it."""
+    #: a label no cell within 3 of the configuration's holds is a sliver of it between the grid's cells: the SP is
+    #: found among the cell's neighbours (:meth:`_sp_of_cell_search`); the six-dof partition keeps the earlier rule
+    SLIVERS = True
+
+    def _sp_of_cell_search(self, k: list[int], label: int) -> tuple[tuple[int, bool], ...]:
+        """The SP of label ``label`` most common in the smallest window round cell ``k`` holding it.
+
+        Where no cell within 3 of ``k`` holds it, the label is a sliver thinner than a cell between cells of other
+        labels (slot-001 of the seed-2 family: the box of a peg on the rim reaching the slot's far wall but not the
+        step beyond it, ``abcd`` between ``ab`` and ``abcde``, 1 mm wide on a 1.5 mm grid; slot-025: the box
+        reaching the rim and the bottom at once, ``abf``, 37 um between ``ab`` and ``bf``). The plan knows the
+        grid's SPs there, so the candidates are the SPs of the cell and its neighbours: first those whose label
+        holds every hypothesis of ``label`` (the smallest first), then the cell's own, then the rest by how many
+        hypotheses their labels and ``label`` do not share; each with whether its label holds ``label``
+        (:meth:`classify` takes no goal state of one that does not). The earlier rule took the one SP of that
+        label anywhere in the grid (slot-001: ``abcd`` 8 mm below, at the slot's bottom, whose plan sent the peg
+        on the rim back the way it came) and left the rest to the executor's snapping (slot-025: into the
+        bottom's goal state ``bfF`` from the rim, "goal not confirmed")."""
         shape = self.sp_grid.shape
         for radius in range(0, 4):
             win = tuple(slice(min(max(a - radius, 0), s - 1), min(max(a + radius, 0), s - 1) + 1)
@@ -178,9 +201,21 @@ class Partition:
             cand = self.sp_grid[win][self.label_grid[win] == label]
             cand = cand[cand >= 0]
             if len(cand):
-                return int(np.bincount(cand).argmax())
-        same = [sp.index for sp in self.sps if sp.label == label]
-        return same[0] if len(same) == 1 else None
+                return ((int(np.bincount(cand).argmax()), True),)
+        if not self.SLIVERS:
+            same = [sp.index for sp in self.sps if sp.label == label]
+            return ((same[0], True),) if len(same) == 1 else ()
+        cell = tuple(min(max(a, 0), s - 1) for a, s in zip(k, shape))
+        win = tuple(slice(max(a - 1, 0), a + 2) for a in cell)
+        near = [int(v) for v in np.unique(self.sp_grid[win]) if v >= 0]
+        own = int(self.sp_grid[cell])
+
+        def rank(sp: int) -> tuple:
+            other = self.sps[sp].label
+            holds = other & label == label
+            return (not holds, bin(other).count("1") if holds else 0, sp != own, bin(other ^ label).count("1"), sp)
+
+        return tuple((sp, self.sps[sp].label & label == label) for sp in sorted(near, key=rank))
 
     def _cell_index(self, q_hat: np.ndarray) -> list[int]:
         """The grid cell holding one configuration, as a list of ints: in Python numbers (a run-time
@@ -240,16 +275,20 @@ class Partition:
         q_hat = getvector(q_hat, n, "measured configuration")
         f_hat = getvector(f_hat, n, "measured force")
         sp = None if exact else self._interior_sp(q_hat)
-        if sp is None:
-            sp = self.sp_of(q_hat)
-        if sp is None:
+        found = ((sp, True),) if sp is not None else self._sps_of(q_hat)
+        if not found:
             return None
         mag = norm(f_hat)
         if mag <= self.task.uncertainty.force_magnitude:
-            return self.states[self.null_of[sp]]
+            return self.states[self.null_of[found[0][0]]]
         j = int(self.dirs.nearest(f_hat / mag)[0])
-        k = int(self.force_table[sp, j])
-        return self.states[k] if k >= 0 else None
+        # a goal state only from an SP holding every hypothesis of the configuration's label: a sliver's
+        # neighbour that drops one (the rim of slot-025, next to the bottom) can claim a goal the label denies
+        for sp, holds in found:
+            k = int(self.force_table[sp, j])
+            if k < 0 or holds or not self.states[k].goal:
+                return self.states[k] if k >= 0 else None
+        return None
 
 
 def cell_centres(origin: np.ndarray, cell: np.ndarray, mask: np.ndarray) -> np.ndarray:
