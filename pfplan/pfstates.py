@@ -176,10 +176,6 @@ class Partition:
             self._sp_of_cell[key] = self._sp_of_cell_search(k, label)
         return self._sp_of_cell[key]
 
-    #: a label no cell within 3 of the configuration's holds is a sliver of it between the grid's cells: the SP is
-    #: found among the cell's neighbours (:meth:`_sp_of_cell_search`); the six-dof partition keeps the earlier rule
-    SLIVERS = True
-
     def _sp_of_cell_search(self, k: list[int], label: int) -> tuple[tuple[int, bool], ...]:
         """The SP of label ``label`` most common in the smallest window round cell ``k`` holding it.
 
@@ -193,7 +189,11 @@ class Partition:
         (:meth:`classify` takes no goal state of one that does not). The earlier rule took the one SP of that
         label anywhere in the grid (slot-001: ``abcd`` 8 mm below, at the slot's bottom, whose plan sent the peg
         on the rim back the way it came) and left the rest to the executor's snapping (slot-025: into the
-        bottom's goal state ``bfF`` from the rim, "goal not confirmed")."""
+        bottom's goal state ``bfF`` from the rim, "goal not confirmed"). A task with a turn keeps that rule: there a
+        pressed part's measured pose lies outside the rigid model routinely, and the identification's compliance
+        steps (:func:`pfplan.identification.classify_reading`) find its state where a label has no SP; the
+        neighbour's superset SP pre-empted them on peg_tilt_3dof (damping trial 21 of seed 1: ``defghiDE_2`` held to
+        the timeout where they found ``dfhD_3`` and the goal)."""
         shape = self.sp_grid.shape
         for radius in range(0, 4):
             win = tuple(slice(min(max(a - radius, 0), s - 1), min(max(a + radius, 0), s - 1) + 1)
@@ -202,7 +202,7 @@ class Partition:
             cand = cand[cand >= 0]
             if len(cand):
                 return ((int(np.bincount(cand).argmax()), True),)
-        if not self.SLIVERS:
+        if any(self.task.rotational):  # the earlier rule (see the docstring)
             same = [sp.index for sp in self.sps if sp.label == label]
             return ((same[0], True),) if len(same) == 1 else ()
         cell = tuple(min(max(a, 0), s - 1) for a, s in zip(k, shape))

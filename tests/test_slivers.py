@@ -88,3 +88,16 @@ def test_a_goal_state_of_a_neighbour_dropping_a_hypothesis_is_passed_over(slot02
         part._sp_of_cell.pop(key, None)
         if kept is not None:
             part._sp_of_cell[key] = kept
+
+
+@pytest.mark.slow  # one analysis of peg_tilt_3dof, about 20 s
+def test_a_task_with_a_turn_keeps_the_earlier_rule():
+    """peg_tilt_3dof, damping trial 21 of seed 1: pressed, the peg's label 164689 at grid cell (28, 11, 23) is held by
+    no cell within 3. With a turn the earlier rule stands (no SP: the identification's compliance steps find the
+    state, ``dfhD_3`` and then the goal); the neighbours' superset SP (``defghiDE_2``) was held to the timeout."""
+    from pathlib import Path
+
+    from conftest import analysis
+
+    part = analysis(str(Path(__file__).resolve().parents[1] / "tasks" / "peg_tilt_3dof.yaml")).partition
+    assert part._sp_of_cell_search([28, 11, 23], 164689) == ()

@@ -216,7 +216,6 @@ class SixDofPartition(Partition):
     theirs); a label no force state has falls back to the nearest candidate.
     """
 
-    SLIVERS = False  #: :meth:`Partition._sp_of_cell_search`: a label no cell near holds takes the one SP of it, else none
     _cones: dict = field(default_factory=dict, init=False, repr=False, compare=False)
     _held: dict = field(default_factory=dict, init=False, repr=False, compare=False)  #: (sp, h) -> contacts_held
 
