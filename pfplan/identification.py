@@ -46,6 +46,8 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
     if s is not None:
         if not s.null_force and is_six_dof(an):
             return sunk_state(an, s, q_hat, f_hat) or s
+        if s.goal and not any(an.task.rotational):
+            return sunk_goal(an, s, q_hat, f_hat) or s
         return s
     U = an.cs.U
     s = _classify_stepped(an, q_hat, f_hat, U, SNAP, range(len(U)))
@@ -113,6 +115,25 @@ def sunk_state(an: Analysis, s, q_hat: np.ndarray, f_hat: np.ndarray):
         t = an.space.classify(q, f_hat)
         if t is not None and t.sp != s.sp and held < set(part.sps[t.sp].hypotheses):
             return t
+    return None
+
+
+def sunk_goal(an: Analysis, s, q_hat: np.ndarray, f_hat: np.ndarray):
+    """Translations only: for a reading in goal state ``s``, the state of the pose moved back along the measured
+    reaction by up to ``SINK`` where the label there holds every hypothesis of ``s``'s SP and more, when that state
+    is not a goal; else ``None``. A part pressed on a rim sinks into it, and with the true pose within the contacts'
+    give of the edge of the uncertainty its box just misses the rim: slot-025 of the seed-2 family, hybrid trial 12,
+    the peg on the left rim measured 3.39 mm low (U = 3.38 mm, 50-80 um of give under 6.7-9.5 N), read as the
+    bottom's ``bfF``, whose label drops the rim 14 um short; moved back along the reaction its label is ``abf``
+    (rim or bottom), and no goal."""
+    part = an.partition
+    held = part.sps[s.sp].label
+    for q in _along_force(an, q_hat, f_hat, SINK):
+        label = part.label_of(q)
+        if label != held and label & held == held:
+            t = an.space.classify(q, f_hat)
+            if t is not None and not t.goal:
+                return t
     return None
 
 
