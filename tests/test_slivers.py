@@ -101,3 +101,17 @@ def test_a_task_with_a_turn_keeps_the_earlier_rule():
 
     part = analysis(str(Path(__file__).resolve().parents[1] / "tasks" / "peg_tilt_3dof.yaml")).partition
     assert part._sp_of_cell_search([28, 11, 23], 164689) == ()
+
+
+def test_a_goal_reading_is_asked_back_along_its_force_by_the_contacts_give(slot025):
+    """slot-025, hybrid trial 12: the peg on the left rim, pressed with 9.5 N, measured 3.40 mm low; its box misses the
+    rim by 25 um (the true pose 46 um inside U, the rim's give 50-80 um) and the rigid label is the bottom's ``bf``.
+    Moved back along the reaction by the give its label is the sliver ``abf`` (rim or bottom): no goal (the earlier
+    identification claimed ``bfF``, "goal not confirmed"). Measured 0.1 mm lower, no give reaches the rim: the goal."""
+    from pfplan.identification import classify_reading
+
+    f = np.array([0.116, 9.53])
+    assert slot025.space.classify(np.array([-3.7212e-3, -3.40069e-3]), f).name == "bfF"  # the rigid reading
+    s = classify_reading(slot025, np.array([-3.7212e-3, -3.40069e-3]), f)
+    assert s is not None and not s.goal, s
+    assert classify_reading(slot025, np.array([-3.7212e-3, -3.50069e-3]), f).name == "bfF"
