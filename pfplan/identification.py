@@ -7,7 +7,9 @@ along its force by at most 0.8 mm, or its turn back by at most 3 U; a pressed re
 holds is the goal when every pair of surfaces that explains it touches the goal parts
 (:func:`pressed_into_goal`), asked at those turns and along the force. In six dofs a pressed reading that a
 state holds is also asked back along its force by the contacts' give (:func:`sunk_state`): where that grows the
-SP's label, the part may be pressing into contacts the rigid box just misses, and the grown SP's state is taken.
+SP's label, the part may be pressing into contacts the rigid box just misses, and the grown SP's state is taken; with
+translations only, a reading in a goal state is asked so too (:func:`sunk_goal`), and a grown label's state that is no
+goal is taken.
 """
 
 from __future__ import annotations
