@@ -343,6 +343,8 @@ def test_the_replay_of_a_planned_trial_turns_the_block_with_the_trial(tmp_path):
     assert angle[0] == pytest.approx(run["start"][2], abs=1e-3)
     # it turns towards the environment's turn; it need not end flat against it (pressed into the
     # corner with a vertex on one wall is the goal too, and the executor may claim it there)
+    # (the net turn depends on the plan: 4.6 mrad since the filtering's MIN_WIDTH rule, more before); the replay
+    # shows it turning by more than 0.01 rad on the way
     towards = np.sign(run["offset"][2] - run["start"][2])
-    assert towards * (angle[-1] - angle[0]) > 0.005
+    assert towards * (angle[-1] - angle[0]) > 0.002
     assert np.ptp(angle) > 0.01
