@@ -9,7 +9,8 @@ holds is the goal when every pair of surfaces that explains it touches the goal 
 state holds is also asked back along its force by the contacts' give (:func:`sunk_state`): where that grows the
 SP's label, the part may be pressing into contacts the rigid box just misses, and the grown SP's state is taken; with
 translations only, a reading in a goal state is asked so too (:func:`sunk_goal`), and a grown label's state that is no
-goal is taken.
+goal is taken; with a turn below six dofs, a pressed reading in a goal state is asked by up to ``GOAL_SINK`` and the
+grown SP's state taken (:func:`sunk_state`).
 """
 
 from __future__ import annotations
@@ -32,6 +33,9 @@ GOAL_TURN = (0.0,) + TURN_COMPLIANCE
 #: distances (m, scaled) by which a pressed reading's pose is moved back along its force to find the SP the
 #: contacts' give hides (:func:`sunk_state`; six dofs): a face pressed on a face with 4-5 N sinks 0.03-0.06 mm
 SINK = (2.5e-5, 5e-5, 1e-4)
+#: the same for a pressed reading in a goal state with a turn below six dofs (:func:`classify_reading`): a rim's corner
+#: pressed into the peg's face with 3 N sinks up to 0.2 mm (peg-rz-007 of the rotating family of seed 2, trial 8)
+GOAL_SINK = SINK + (2e-4,)
 
 
 def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
@@ -50,6 +54,11 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
             return sunk_state(an, s, q_hat, f_hat) or s
         if s.goal and not any(an.task.rotational):
             return sunk_goal(an, s, q_hat, f_hat) or s
+        if s.goal and not s.null_force:
+            # with a turn: a peg pressed on a rim's corner 0.1-0.2 mm into its face, its box just missing that corner,
+            # read as on the bottom, and success was claimed (peg-rz-007 of the rotating family of seed 2, trial 8 in
+            # stiffness and hybrid: "goal not confirmed"; BENCHMARKS.md, "A goal reading asked back along its force")
+            return sunk_state(an, s, q_hat, f_hat, GOAL_SINK) or s
         return s
     U = an.cs.U
     s = _classify_stepped(an, q_hat, f_hat, U, SNAP, range(len(U)))
@@ -94,9 +103,9 @@ def classify_reading(an: Analysis, q_hat: np.ndarray, f_hat: np.ndarray):
     return None
 
 
-def sunk_state(an: Analysis, s, q_hat: np.ndarray, f_hat: np.ndarray):
-    """Six dofs: the state of a pressed reading (force state ``s`` at ``q_hat``) in the SP its pose meets once
-    moved back along the measured reaction by up to ``SINK``, when that SP's label holds every hypothesis of
+def sunk_state(an: Analysis, s, q_hat: np.ndarray, f_hat: np.ndarray, sink: tuple = SINK):
+    """The state of a pressed reading (force state ``s`` at ``q_hat``; six dofs, or a goal state with a turn) in the
+    SP its pose meets once moved back along the measured reaction by up to ``sink``, when that SP's label holds every hypothesis of
     ``s``'s SP and more; else ``None``.
 
     A pressed part sinks into its contacts, so its rigid pose lies back along the reaction; with the measured
@@ -111,7 +120,7 @@ def sunk_state(an: Analysis, s, q_hat: np.ndarray, f_hat: np.ndarray):
     the rigid box holds is never dropped."""
     part = an.partition
     held = set(part.sps[s.sp].hypotheses)
-    poses = _along_force(an, q_hat, f_hat, SINK)
+    poses = _along_force(an, q_hat, f_hat, sink)
     part.cs.keep_labels(poses)
     for q in poses:
         t = an.space.classify(q, f_hat)

@@ -1,4 +1,4 @@
-"""Run-time identification (pfplan/identification.py) in six dofs: a pressed reading asked back along its force.
+"""Run-time identification (pfplan/identification.py): a pressed reading asked back along its force (six dofs; with a turn, in a goal state).
 
 The readings are those of square-peg-006 of the six-dof family (``pfplan.six_dof_families.family(1, 8)``),
 damping trial 12 of seed 1, recorded on main ``a6607bf`` from 2.15 to 2.70 s, with the true pose of each: the peg
@@ -66,3 +66,23 @@ def test_a_peg_pressed_on_the_floor_and_measured_low_is_classified_with_the_floo
         lifted += not holds_floor(rigid)
         assert holds_floor(got), (t, rigid.name, got.name)
     assert asked >= 20 and lifted >= 10  # the recording holds the case: the rigid box missed the floor
+
+
+def test_with_a_turn_a_pressed_goal_reading_whose_box_just_misses_a_wall_is_not_the_goal():
+    """peg_hole_3dof: at the measured pose (-0.06 mm, -2.56 mm, 60.4 mrad), a reading along the mean of the goal
+    state ``egiGI``'s normals fits that goal state; moved back along it by 0.1-0.2 mm (the give of a pressed contact)
+    the box also meets ``e``, whose cone holds the reading too, so the part may be pressing a wall short of the goal:
+    the state taken is the grown SP's, not a goal state. A null reading there is left as the planner classifies it."""
+    from conftest import ROOT, analysis
+    from pfplan.identification import GOAL_SINK, SINK, classify_reading
+
+    an = analysis(str(ROOT / "tasks" / "peg_hole_3dof.yaml"))
+    q, f = np.array([-6.0e-5, -2.56e-3, 0.060388]), np.array([-2.123, 2.082, -0.396])
+    rigid = an.space.classify(q, f)
+    assert rigid.name == "egiGI" and rigid.goal
+    s = classify_reading(an, q, f)
+    labels = an.partition.sps
+    assert not s.goal and set(labels[rigid.sp].hypotheses) < set(labels[s.sp].hypotheses)
+    assert GOAL_SINK[: len(SINK)] == SINK and max(GOAL_SINK) <= 2e-4
+    null = classify_reading(an, q, np.zeros(3))
+    assert null.name == an.space.classify(q, np.zeros(3)).name
