@@ -82,6 +82,9 @@ GOAL_FORCE = 2.0
 #: (when the part has moved more than U from where a reading last named the held state, and it is not a goal state;
 #: fewer than six dofs)
 STALE = 4
+#: fewer dofs: the turn guard's take-overs of a state's command in one hold after which its set is re-planned
+#: without (:meth:`Executor._swinging`)
+SWINGS = 3
 
 
 @dataclass(frozen=True)
@@ -148,6 +151,9 @@ class Executor(LoopEscapes):
         self._press: dict[str, tuple | None] = {}
         #: six dofs: the held state's press onto the goal when it may be at it (:class:`HeldPress`)
         self._held_press = HeldPress(an)
+        #: the turn guard's take-overs of the held state's command in this hold, whether it holds it now, and the
+        #: (state, direction) pairs re-planned without for swinging (:meth:`_swinging`)
+        self._swings, self._guard_on, self._swung = 0, False, set()
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
@@ -216,6 +222,8 @@ class Executor(LoopEscapes):
                 self._replan_without(name, [with_forbidden(self._forbidden, {name: self.ops.masks[name]})])
         d = self.ops.central[name]
         guarded = self._turn_guard.command(name, d, q_hat)
+        if self._swinging(name, d, guarded is not None):
+            return self._command(name, q_hat)  # the re-planned set, guarded afresh
         if guarded is not None:
             d = guarded[0]
         if self._six_dof_hybrid or self._rotating_hybrid:
@@ -280,8 +288,29 @@ class Executor(LoopEscapes):
         rot, toward = self._turn_guard.toward(q_hat)
         return tuple(int(i) for i in rot[toward != 0])
 
+    def _swinging(self, name: str, d: np.ndarray, guarded: bool) -> bool:
+        """Fewer dofs: whether the turn guard has now taken over the planned direction ``d`` of the held state
+        ``name`` for the ``SWINGS``-th time in this hold, so that its set is re-planned without (once per state and
+        direction; :meth:`~pfplan.loop_escapes.LoopEscapes._replan_without`). Reversed at the goal's turn bound, the
+        turn brings the part back inside it, the planned turn takes it out again, and so to the timeout: peg_tilt_3dof
+        damping trial 10 of seed 1 swung 20-30 mrad every 20-40 ms in ``defghiDE_2`` for 11.5 s. ``True`` when a re-plan
+        was made."""
+        if self._six_dof:
+            return False
+        if guarded and not self._guard_on:
+            self._swings += 1
+        self._guard_on = guarded
+        key = (name, d.tobytes())
+        if self._swings < SWINGS or key in self._swung or name not in self.ops.masks:
+            return False
+        self._swung.add(key)
+        self.replans += 1
+        self._swings, self._guard_on = 0, False  # the new set's take-overs are counted afresh
+        return self._replan_without(name, [with_forbidden(self._forbidden, {name: self.ops.masks[name]})])
+
     def _enter(self, t: float, name: str) -> None:
         self.state = name
+        self._swings, self._guard_on = 0, False
         self._named_at = self._last_pose[1] if self._last_pose is not None else None
         self._held_press.enter()
         if name not in self.goals:
