@@ -284,3 +284,36 @@ def test_run_time_plans_are_made_once_for_all_copies_of_the_operators(corner, mo
     assert "bB" not in ops.specs  # the trials' replans did not leak into the plan
     assert np.allclose(centrals[0], centrals[1])
     assert np.allclose(centrals[0], Operators.from_solution(corner, solve(corner, "bB")).central["bB"])
+
+
+def test_a_command_the_turn_guard_takes_over_again_and_again_is_replanned_without_its_set(corner, monkeypatch):
+    """A turn reversed at the goal's turn bound brings the part back in, the planned turn takes it out again: after
+    ``SWINGS`` take-overs of the held state's command in one hold its set is re-planned without, the new set disjoint
+    from the old, and a new set that swings too is re-planned without as well. The guard is stood in for (the corner has no turn): it takes over every other decision."""
+    from pfplan.executor import SWINGS
+    from pfplan.turn_guard import TurnGuard
+
+    ex = _ex(corner)
+    calls = []
+
+    def alternating(self, name, d, q_hat):
+        calls.append(name)
+        return (-d, ex.ops.specs[name]) if len(calls) % 2 else None
+
+    monkeypatch.setattr(TurnGuard, "command", alternating)
+    q, f = ON_FLOOR
+    ex.decide(0.0, q, f)  # enters aA (the first reading), guarded: take-over 1
+    old = ex.ops.masks["aA"].copy()
+    directions = [ex.decide(0.01 * k, q, f).direction for k in range(1, 2 * SWINGS - 2)]
+    assert ex.state == "aA" and ex.replans == 0
+    d = ex.decide(0.01 * (2 * SWINGS - 2), q, f).direction  # take-over SWINGS: re-planned
+    assert ex.replans == 1 and not np.any(ex.ops.masks["aA"] & old)
+    assert not np.allclose(d, directions[1]) and not np.allclose(d, -directions[1])
+    seen, replans = [old, ex.ops.masks["aA"].copy()], ex.replans
+    for k in range(2 * SWINGS - 1, 12 * SWINGS):  # the new set's take-overs are counted afresh: it swings, so again
+        ex.decide(0.01 * k, q, f)
+        if ex.replans > replans and not np.array_equal(ex.ops.masks["aA"], seen[-1]):
+            replans = ex.replans  # each new set avoids the sets that swung before it as well
+            assert not any(np.any(ex.ops.masks["aA"] & m) for m in seen)
+            seen.append(ex.ops.masks["aA"].copy())
+    assert len(seen) >= 3 and ex.outcome is None and ex.replans <= len(seen) + 1
