@@ -217,9 +217,7 @@ class Executor(LoopEscapes):
         turned back whatever the model says, and a planned direction turning further out re-planned without
         its set, :meth:`_replan_without`, the guarded command going on where none exists); else as planned."""
         if self._turn_guard.turns_out_past_workspace(name, self.ops.central[name], q_hat):
-            self.replans += 1
-            if name in self.ops.masks:
-                self._replan_without(name, [with_forbidden(self._forbidden, {name: self.ops.masks[name]})])
+            self._replan_without_set(name)
         d = self.ops.central[name]
         guarded = self._turn_guard.command(name, d, q_hat)
         if self._swinging(name, d, guarded is not None):
@@ -304,8 +302,15 @@ class Executor(LoopEscapes):
         if self._swings < SWINGS or key in self._swung or name not in self.ops.masks:
             return False
         self._swung.add(key)
-        self.replans += 1
         self._swings, self._guard_on = 0, False  # the new set's take-overs are counted afresh
+        return self._replan_without_set(name)
+
+    def _replan_without_set(self, name: str) -> bool:
+        """Re-plan from ``name`` without its set, besides what the run forbids already (counted as a re-plan);
+        ``False`` when no plan exists so (the state keeps its set) or it has none."""
+        self.replans += 1
+        if name not in self.ops.masks:
+            return False
         return self._replan_without(name, [with_forbidden(self._forbidden, {name: self.ops.masks[name]})])
 
     def _enter(self, t: float, name: str) -> None:
