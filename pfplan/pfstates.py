@@ -210,12 +210,14 @@ class Partition:
         near = [int(v) for v in np.unique(self.sp_grid[win]) if v >= 0]
         own = int(self.sp_grid[cell])
 
+        def holds(sp: int) -> bool:
+            return self.sps[sp].label & label == label
+
         def rank(sp: int) -> tuple:
             other = self.sps[sp].label
-            holds = other & label == label
-            return (not holds, bin(other).count("1") if holds else 0, sp != own, bin(other ^ label).count("1"), sp)
+            return (not holds(sp), other.bit_count() if holds(sp) else 0, sp != own, (other ^ label).bit_count(), sp)
 
-        return tuple((sp, self.sps[sp].label & label == label) for sp in sorted(near, key=rank))
+        return tuple((sp, holds(sp)) for sp in sorted(near, key=rank))
 
     def _cell_index(self, q_hat: np.ndarray) -> list[int]:
         """The grid cell holding one configuration, as a list of ints: in Python numbers (a run-time

@@ -217,7 +217,7 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
     # timeout). Six dofs keep any common direction: their few hundred candidates (DESIGN.md section 11) are far
     # apart, so MIN_WIDTH of them is a wide spread, and the six-dof peg's damping trials took 2-3 times as long
     # with it, one of 20 timing out (BENCHMARKS.md, "The planner's filtering")
-    shared = MIN_WIDTH if len(space.task.dofs) < 6 else 1
+    shared = MIN_WIDTH if space.task.n < 6 else 1
     dead: set[str] = set()
     queue = list(initial)
     parents: dict[str, set[str]] = {}
