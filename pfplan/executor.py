@@ -298,8 +298,10 @@ class Executor(LoopEscapes):
         if guarded and not self._guard_on:
             self._swings += 1
         self._guard_on = guarded
+        if self._swings < SWINGS:
+            return False
         key = (name, d.tobytes())
-        if self._swings < SWINGS or key in self._swung or name not in self.ops.masks:
+        if key in self._swung or name not in self.ops.masks:
             return False
         self._swung.add(key)
         self._swings, self._guard_on = 0, False  # the new set's take-overs are counted afresh
