@@ -140,13 +140,24 @@ def test_the_partition_does_not_change_when_the_resolution_is_refined():
 
 
 def test_goal_states_touch_every_goal_part(shipped):
-    cs = shipped.cs
-    goal = set(shipped.task.goal.contacts)
-    goals = [s for s in shipped.partition.states if s.goal]
+    """A contact goal: a state is a goal exactly when each of its hypotheses touches every goal part. A region goal
+    (mesh_peg_hole: the peg's tip depth, no contacts), which the contact rule would call every state: each goal
+    state's SP lies in the region widened by what a measured cell can be off (U, half a cell, the sampling step),
+    and some state is not a goal."""
+    cs, part, task = shipped.cs, shipped.partition, shipped.task
+    goals = [s for s in part.states if s.goal]
     assert goals
-    for s in shipped.partition.states:
-        touches = all(goal <= cs.hypotheses[h].parts for h in s.hypotheses)
-        assert s.goal == touches
+    if task.goal.region is None:
+        goal = set(task.goal.contacts)
+        for s in part.states:
+            assert s.goal == all(goal <= cs.hypotheses[h].parts for h in s.hypotheses)
+        return
+    region = np.asarray(task.goal.region, dtype=float)
+    widen = cs.U + 0.5 * part.cell + cs.step
+    for s in goals:
+        q = part.sp_cells(s.sp)
+        assert np.all(q >= region[:, 0] - widen) and np.all(q <= region[:, 1] + widen), s.name
+    assert len(goals) < len(part.states)
 
 
 def test_classify_names_a_wrong_shape(corner):
