@@ -16,13 +16,14 @@
 5. **Loops** (:mod:`pfplan.loops`): the strongly connected components of SOLGraph, with
    the frontiers noise alone can cross; *repetitive* when two of their states' central
    directions are more than 90 degrees apart, else *pseudo*. :func:`plan` avoids repetitive
-   loops where an alternative exists (DESIGN.md §5.5): it forbids, in one state of the
-   offending pair, the directions that lead back into the component (else the set it
-   chose) and plans again, keeping a change only when it leaves fewer repetitive loops
-   (fewer states in them) and no more repetitive cycles of two states
-   (:func:`pfplan.loops.reversals`: a change inside a component that is repetitive already
-   can shrink it by adding one, the new command sending the part straight back), within
-   ``MAX_REPAIRS`` re-plans; those it cannot avoid are reported with the reason.
+   loops where an alternative exists (DESIGN.md §5.5): it forbids, in one state of a
+   two-state cycle between null-force states, the way to the other, or in one state of the
+   offending pair the directions that lead back into the component (else the set it
+   chose), and plans again, keeping a change only when it leaves fewer repetitive loops
+   (fewer states in them) and no more repetitive cycles of two states, in all and between
+   null-force states (:func:`pfplan.loops.reversals`: a change inside a component that is
+   repetitive already can shrink it by adding one, the new command sending the part straight
+   back), within ``MAX_REPAIRS`` re-plans; those it cannot avoid are reported with the reason.
 6. **Common operator**: the intersection of all sets, when it is not empty.
 
 The planner sees a task's PF-states only through :class:`~pfplan.state_space.StateSpace`
@@ -148,7 +149,7 @@ def plan(space: StateSpace, initial: list[str] | None = None,
                     new = _plan_once(_Forbidding(space, trial), initial, goalward, memo)
                 except NoPlanError:
                     continue
-                if _badness(new) < _badness(sol) and _reversal_count(new) <= _reversal_count(sol):
+                if _badness(new) < _badness(sol) and _no_more_reversals(space, new, sol):
                     better = (trial, new)
                     break
             if better is not None:
@@ -169,17 +170,41 @@ def _badness(sol: Solution) -> tuple[int, int]:
     return len(rep), sum(len(lp.component) for lp in rep)
 
 
-def _reversal_count(sol: Solution) -> int:
+def _reversals(sol: Solution) -> list[tuple[str, str]]:
     """The repetitive cycles of two states of ``sol`` (:func:`pfplan.loops.reversals`)."""
-    return len(reversals(sol.transitions, {s: op.central for s, op in sol.operators.items()}))
+    return reversals(sol.transitions, {s: op.central for s, op in sol.operators.items()})
+
+
+def _no_more_reversals(space: StateSpace, new: Solution, sol: Solution) -> bool:
+    """Whether ``new`` has no more repetitive cycles of two states than ``sol``, and no more of
+    them between two null-force states (a repair must not trade a cycle in contact, where the
+    force tells the states apart, for one in free space)."""
+    def counts(s: Solution) -> tuple[int, int]:
+        rev = _reversals(s)
+        return len(rev), sum(space.state(a).null_force and space.state(b).null_force for a, b in rev)
+    return all(n <= o for n, o in zip(counts(new), counts(sol)))
 
 
 def _repairs(space: StateSpace, sol: Solution, lp: Loop):
-    """Candidate forbids that may break repetitive loop ``lp``, as ``(state, mask)``: for the
-    two states of its witness that command opposite motions, then the rest of its component
-    in state order, the directions leading back into the component, then the set the plan
-    chose there."""
+    """Candidate forbids that may break repetitive loop ``lp``, as ``(state, mask)``: first, for
+    each repetitive cycle of two null-force states inside its component (:func:`_reversals`), in
+    each of the two the directions leading to the other; then for the two states of its witness
+    that command opposite motions, then the rest of its component in state order, the
+    directions leading back into the component, then the set the plan chose there.
+
+    The null-force cycles come first: with no contact force to sense, a run between them
+    repeats with nothing learnt (one command sends the part into the other state, whose command
+    sends it straight back), and forbidding only the way to the other state leaves each state
+    the rest of its set. In a large component the witness and state order reached them only
+    after the budget was spent (slot-013 of the seed-2 family: ``abcdeO`` and ``cdeO`` above
+    the rim; BENCHMARKS.md)."""
     comp = set(lp.component)
+    for a, b in _reversals(sol):
+        if a in comp and b in comp and space.state(a).null_force and space.state(b).null_force:
+            for x, y in ((a, b), (b, a)):
+                way = ways_into(space, x, {y})
+                if way.any():
+                    yield x, way
     order = list(dict.fromkeys([lp.states[0], lp.states[_far_index(sol, lp)]] + list(lp.component)))
     for x in order:
         if x not in sol.operators:
