@@ -118,6 +118,28 @@ def test_the_loop_repairs_add_no_repetitive_cycle_of_two_states(shipped):
     assert len(_reversals(final)) <= len(_reversals(first))
 
 
+def _null_cycles(space, sol):
+    return [(a, b) for a, b in _reversals(sol) if space.state(a).null_force and space.state(b).null_force]
+
+
+def test_the_loop_repairs_break_two_state_cycles_in_free_space_first():
+    """slot-013 of the 2-dof family of seed 2 (``pfplan.families.family(2, 26, 6)``; U = 7.49 mm against a 9.9 mm
+    slot): its first plan has four two-state cycles between null-force states above the rim (``abcdeO`` -3 deg and
+    ``cdeO`` 177 deg among them), which the runs repeated to their loop limit. Repairs in witness and state order
+    spent the budget on the loop's other states and left all four; forbidding in each state of such a cycle the way
+    to the other first leaves one, and no more cycles in all than the first plan."""
+    from pfplan.families import family
+    from pfplan.pipeline import analyse
+    from pfplan.spec import task_from_dict
+
+    an = analyse(task_from_dict({d["name"]: d for d in family(2, 26, 6)}["slot-013"]))
+    first, final = plan(an.space, avoid_loops=False), plan(an.space)
+    assert len(_null_cycles(an.space, first)) >= 4  # the case is reproduced
+    assert len(_null_cycles(an.space, final)) <= 1
+    assert ("abcdeO", "cdeO") not in _reversals(final)
+    assert len(_reversals(final)) <= len(_reversals(first))
+
+
 def _fake_solution(transitions, angles):
     from pfplan.loops import find_loops
     from pfplan.solution import Operator, Solution
@@ -140,6 +162,12 @@ class _NoSuccessors:
     def successors(self, name):
         return {}
 
+    def state(self, name):
+        """States named ``...O`` are null-force ones."""
+        from types import SimpleNamespace
+
+        return SimpleNamespace(null_force=name.endswith("O"))
+
 
 def test_a_repair_that_shrinks_a_component_by_adding_a_two_state_reversal_is_not_kept(monkeypatch):
     """The first pass leaves a repetitive cycle of four states (up, right, down, left); a repair that
@@ -154,6 +182,27 @@ def test_a_repair_that_shrinks_a_component_by_adding_a_two_state_reversal_is_not
                                     {"s0": 90, "s1": 270, "s2": 0})
     assert [lp.kind for lp in first.loops + round_.loops + back_and_forth.loops] == ["repetitive"] * 3
     for repaired, kept in ((round_, True), (back_and_forth, False)):
+        passes = iter([first] + [repaired] * planner.MAX_REPAIRS)
+        monkeypatch.setattr(planner, "_plan_once", lambda *args, passes=passes: next(passes))
+        out = planner.plan(_NoSuccessors(), goal_ward=False)
+        assert (out is repaired) == kept and (out is first) == (not kept)
+
+
+def test_a_repair_that_trades_a_two_state_cycle_in_contact_for_one_in_free_space_is_not_kept(monkeypatch):
+    """The first pass has a repetitive component of five states with one two-state cycle in contact (``aA`` up,
+    ``bB`` down); a repair that leaves four states with one two-state cycle as well is kept when that cycle is in
+    contact, and not when it is between two null-force states (``cO``, ``dO``), where no force tells them apart."""
+    import pfplan.planner as planner
+
+    first = _fake_solution([("aA", "bB"), ("bB", "aA"), ("bB", "cO"), ("cO", "dO"), ("dO", "eO"), ("eO", "aA")],
+                           {"aA": 90, "bB": 270, "cO": 0, "dO": 45, "eO": 180})
+    in_contact = _fake_solution([("aA", "bB"), ("bB", "aA"), ("bB", "cO"), ("cO", "aA")],
+                                {"aA": 90, "bB": 270, "cO": 0})
+    in_free_space = _fake_solution([("cO", "dO"), ("dO", "cO"), ("dO", "aA"), ("aA", "cO")],
+                                   {"aA": 90, "cO": 0, "dO": 180})
+    assert len(_reversals(first)) == len(_reversals(in_contact)) == len(_reversals(in_free_space)) == 1
+    for repaired, kept in ((in_contact, True), (in_free_space, False)):
+        assert planner._badness(repaired) < planner._badness(first)
         passes = iter([first] + [repaired] * planner.MAX_REPAIRS)
         monkeypatch.setattr(planner, "_plan_once", lambda *args, passes=passes: next(passes))
         out = planner.plan(_NoSuccessors(), goal_ward=False)
