@@ -197,9 +197,10 @@ def _repairs(space: StateSpace, sol: Solution, lp: Loop):
     sends it straight back), and forbidding only the way to the other state leaves each state
     the rest of its set. In a large component the witness and state order reached them only
     after the budget was spent (slot-013 of the seed-2 family: ``abcdeO`` and ``cdeO`` above
-    the rim; BENCHMARKS.md)."""
+    the rim; BENCHMARKS.md). Below six dofs only: a six-dof plan's repairs keep their earlier order
+    (it changed the peg's plan and was not measured there)."""
     comp = set(lp.component)
-    for a, b in _reversals(sol):
+    for a, b in (_reversals(sol) if space.task.n < 6 else ()):
         if a in comp and b in comp and space.state(a).null_force and space.state(b).null_force:
             for x, y in ((a, b), (b, a)):
                 way = ways_into(space, x, {y})
