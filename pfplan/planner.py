@@ -197,10 +197,11 @@ def _repairs(space: StateSpace, sol: Solution, lp: Loop):
     sends it straight back), and forbidding only the way to the other state leaves each state
     the rest of its set. In a large component the witness and state order reached them only
     after the budget was spent (slot-013 of the seed-2 family: ``abcdeO`` and ``cdeO`` above
-    the rim; BENCHMARKS.md). Below six dofs only: a six-dof plan's repairs keep their earlier order
-    (it changed the peg's plan and was not measured there)."""
+    the rim; BENCHMARKS.md). Translations below six dofs only, where it was measured: it changed the
+    plans of two shipped rotating pegs with no gain (the seed-2 rotating family lost one trial, more
+    re-plans on peg_hole_ry) and the six-dof peg's, not measured there."""
     comp = set(lp.component)
-    for a, b in (_reversals(sol) if space.task.n < 6 else ()):
+    for a, b in (_reversals(sol) if space.task.n < 6 and not any(space.task.rotational) else ()):
         if a in comp and b in comp and space.state(a).null_force and space.state(b).null_force:
             for x, y in ((a, b), (b, a)):
                 way = ways_into(space, x, {y})
