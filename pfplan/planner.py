@@ -17,13 +17,14 @@
    the frontiers noise alone can cross; *repetitive* when two of their states' central
    directions are more than 90 degrees apart, else *pseudo*. :func:`plan` avoids repetitive
    loops where an alternative exists (DESIGN.md §5.5): it forbids, in one state of a
-   two-state cycle between null-force states, the way to the other, or in one state of the
-   offending pair the directions that lead back into the component (else the set it
-   chose), and plans again, keeping a change only when it leaves fewer repetitive loops
-   (fewer states in them) and no more repetitive cycles of two states, in all and between
-   null-force states (:func:`pfplan.loops.reversals`: a change inside a component that is
-   repetitive already can shrink it by adding one, the new command sending the part straight
-   back), within ``MAX_REPAIRS`` re-plans; those it cannot avoid are reported with the reason.
+   two-state cycle between null-force states (translational tasks), the way to the other,
+   or in one state of the offending pair the directions that lead back into the component
+   (else the set it chose), and plans again, keeping a change only when it leaves fewer
+   repetitive loops (fewer states in them) and no more repetitive cycles of two states, in
+   all and between null-force states (:func:`pfplan.loops.reversals`: a change inside a
+   component that is repetitive already can shrink it by adding one, the new command sending
+   the part straight back), within ``MAX_REPAIRS`` re-plans; those it cannot avoid are
+   reported with the reason.
 6. **Common operator**: the intersection of all sets, when it is not empty.
 
 The planner sees a task's PF-states only through :class:`~pfplan.state_space.StateSpace`
@@ -197,11 +198,11 @@ def _repairs(space: StateSpace, sol: Solution, lp: Loop):
     sends it straight back), and forbidding only the way to the other state leaves each state
     the rest of its set. In a large component the witness and state order reached them only
     after the budget was spent (slot-013 of the seed-2 family: ``abcdeO`` and ``cdeO`` above
-    the rim; BENCHMARKS.md). Translations below six dofs only, where it was measured: it changed the
+    the rim; BENCHMARKS.md). Translational tasks only, where it was measured: it changed the
     plans of two shipped rotating pegs with no gain (the seed-2 rotating family lost one trial, more
     re-plans on peg_hole_ry) and the six-dof peg's, not measured there."""
     comp = set(lp.component)
-    for a, b in (_reversals(sol) if space.task.n < 6 and not any(space.task.rotational) else ()):
+    for a, b in (() if any(space.task.rotational) else _reversals(sol)):
         if a in comp and b in comp and space.state(a).null_force and space.state(b).null_force:
             for x, y in ((a, b), (b, a)):
                 way = ways_into(space, x, {y})

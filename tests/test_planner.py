@@ -155,7 +155,7 @@ class _NoSuccessors:
     """Just what :func:`pfplan.planner.plan` asks of a space when its passes are given."""
 
     dirs = range(4)
-    task = type("Task", (), {"n": 2, "rotational": (False, False)})()  #: a 2-dof translational task
+    task = type("Task", (), {"rotational": (False, False)})()  #: a 2-dof translational task
 
     def goal_states(self):
         return {"g"}
