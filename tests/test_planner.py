@@ -210,6 +210,24 @@ def test_a_repair_that_trades_a_two_state_cycle_in_contact_for_one_in_free_space
         assert (out is repaired) == kept and (out is first) == (not kept)
 
 
+@pytest.mark.parametrize("rotational", [(False, False), (False, False, True)], ids=["translations", "a turn"])
+def test_the_null_force_cycles_are_repaired_first_on_translational_tasks_only(rotational):
+    """A repetitive component ``aA -> cO -> dO -> cO``, ``dO -> aA`` holding the null-force two-state cycle ``cO <-> dO``:
+    on a translational task the first candidate repairs forbid, in ``cO`` and in ``dO``, the way to the other (each
+    direction's own bit); under a turn they are the witness's, as before (the rule was measured there with no gain)."""
+    import pfplan.planner as planner
+
+    sol = _fake_solution([("aA", "cO"), ("cO", "dO"), ("dO", "cO"), ("dO", "aA")], {"aA": 90, "cO": 0, "dO": 180})
+    lp = next(lp for lp in sol.loops if lp.kind == "repetitive")
+    bit = {name: np.eye(4, dtype=bool)[k] for k, name in enumerate(["aA", "cO", "dO"])}
+    space = _NoSuccessors()
+    space.task = type("Task", (), {"rotational": rotational})()
+    space.successors = lambda name: {c: bit[c] for a, c in sol.transitions if a == name}
+    first = [(x, tuple(m)) for x, m in list(planner._repairs(space, sol, lp))[:2]]
+    null_first = [("cO", tuple(bit["dO"])), ("dO", tuple(bit["cO"]))]
+    assert (first == null_first) == (not any(rotational))
+
+
 @pytest.mark.slow
 def test_the_six_dof_peg_does_not_lift_off_the_rim_it_came_down_on():
     """tasks/peg_hole_6dof.yaml: free space (``OO``) can only come down (-z: every other direction
