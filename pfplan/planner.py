@@ -137,7 +137,7 @@ def plan(space: StateSpace, initial: list[str] | None = None,
         return sol
     tried, budget = set(), MAX_REPAIRS
     while budget > 0 and _badness(sol) > (0, 0):
-        better = None
+        better, cycles = None, _cycle_counts(space, sol)
         for lp in (lp for lp in sol.loops if lp.kind == "repetitive"):
             for x, mask in _repairs(space, sol, lp):
                 key = (x, mask.tobytes())
@@ -150,7 +150,7 @@ def plan(space: StateSpace, initial: list[str] | None = None,
                     new = _plan_once(_Forbidding(space, trial), initial, goalward, memo)
                 except NoPlanError:
                     continue
-                if _badness(new) < _badness(sol) and _no_more_reversals(space, new, sol):
+                if _badness(new) < _badness(sol) and all(n <= o for n, o in zip(_cycle_counts(space, new), cycles)):
                     better = (trial, new)
                     break
             if better is not None:
@@ -176,14 +176,17 @@ def _reversals(sol: Solution) -> list[tuple[str, str]]:
     return reversals(sol.transitions, {s: op.central for s, op in sol.operators.items()})
 
 
-def _no_more_reversals(space: StateSpace, new: Solution, sol: Solution) -> bool:
-    """Whether ``new`` has no more repetitive cycles of two states than ``sol``, and no more of
-    them between two null-force states (a repair must not trade a cycle in contact, where the
-    force tells the states apart, for one in free space)."""
-    def counts(s: Solution) -> tuple[int, int]:
-        rev = _reversals(s)
-        return len(rev), sum(space.state(a).null_force and space.state(b).null_force for a, b in rev)
-    return all(n <= o for n, o in zip(counts(new), counts(sol)))
+def _in_free_space(space: StateSpace, pair: tuple[str, str]) -> bool:
+    """Whether both states of a two-state cycle are null-force states (no contact force tells them apart)."""
+    return all(space.state(s).null_force for s in pair)
+
+
+def _cycle_counts(space: StateSpace, sol: Solution) -> tuple[int, int]:
+    """The repetitive cycles of two states of ``sol``, in all and between null-force states: a repair is
+    kept only with neither more (it must not trade a cycle in contact, where the force tells the states
+    apart, for one in free space)."""
+    rev = _reversals(sol)
+    return len(rev), sum(_in_free_space(space, pair) for pair in rev)
 
 
 def _repairs(space: StateSpace, sol: Solution, lp: Loop):
@@ -203,7 +206,7 @@ def _repairs(space: StateSpace, sol: Solution, lp: Loop):
     re-plans on peg_hole_ry) and the six-dof peg's, not measured there."""
     comp = set(lp.component)
     for a, b in (() if any(space.task.rotational) else _reversals(sol)):
-        if a in comp and b in comp and space.state(a).null_force and space.state(b).null_force:
+        if a in comp and b in comp and _in_free_space(space, (a, b)):
             for x, y in ((a, b), (b, a)):
                 way = ways_into(space, x, {y})
                 if way.any():
