@@ -33,6 +33,19 @@ class StillWatch:
 
     def update(self, t: float, q: np.ndarray) -> bool:
         """Whether the pose ``q`` at time ``t`` has been still for ``duration``."""
+        if (self.since is not None and type(q) is np.ndarray and q.dtype == np.float64 and q.ndim == 1
+                and type(self.q) is np.ndarray and q.shape == self.q.shape
+                and (self.scales is None or type(self.scales) is np.ndarray and self.scales.shape == q.shape)):
+            # the run-time path (every decision): the same floats as the numpy expression below (each
+            # |q_i - q0_i| * s_i the same operations, a maximum exact) without numpy's per-call cost; a NaN,
+            # which numpy's maximum and Python's place differently, takes the numpy path
+            s = self.scales.tolist() if self.scales is not None else (1.0,) * len(q)
+            moves = [abs(a - b) * c for a, b, c in zip(q.tolist(), self.q.tolist(), s)]
+            if all(x == x for x in moves):
+                if max(moves) > self.tol:
+                    self.since, self.q = t, q.copy()
+                    return False
+                return t - self.since >= self.duration
         scales = 1.0 if self.scales is None else self.scales
         if self.since is None or np.max(np.abs(q - self.q) * scales) > self.tol:
             self.since, self.q = t, np.asarray(q, float).copy()

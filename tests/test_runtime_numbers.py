@@ -64,3 +64,36 @@ def test_nearest_of_one_vector_is_the_old_expression(n):
         assert int(got[0]) == int(np.argmax(np.atleast_2d(row) @ dirs.vectors.T, axis=1)[0])
         assert int(got[0]) == int(np.argmax(dirs.vectors @ row))  # the best cosine
     assert np.array_equal(dirs.nearest(v[:3]), np.argmax(v[:3] @ dirs.vectors.T, axis=1))  # rows unchanged
+
+
+def _numpy_still(tol, duration, scales, steps):
+    """``StillWatch.update`` by its numpy expression alone (the general path), for each ``(t, q)`` of ``steps``."""
+    from pfplan.stillness import StillWatch
+
+    w, out = StillWatch(tol=tol, duration=duration, scales=scales), []
+    for t, q in steps:
+        s = 1.0 if w.scales is None else w.scales
+        if w.since is None or np.max(np.abs(q - w.q) * s) > w.tol:
+            w.since, w.q = t, np.asarray(q, float).copy()
+            out.append((False, w.since, w.q.tolist()))
+        else:
+            out.append((t - w.since >= w.duration, w.since, w.q.tolist()))
+    return out
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 6).flatmap(lambda n: st.tuples(
+    st.lists(arrays(np.float64, n, elements=st.one_of(FINITE, FLOATS, st.just(0.0))), min_size=1, max_size=12),
+    st.one_of(st.none(), arrays(np.float64, n, elements=st.floats(0.0, 10.0))),
+    st.floats(0.0, 1e3))))
+def test_stillness_fast_path_equals_numpy(case):
+    """The watch's run-time path (Python numbers) answers as numpy's expression at each step, with the same
+    settling time and pose: NaN (which Python's ``max`` and numpy's place differently) and infinities included."""
+    from pfplan.stillness import StillWatch
+
+    poses, scales, tol = case
+    steps = [(0.1 * i, q) for i, q in enumerate(poses)]
+    w, got = StillWatch(tol=tol, duration=0.25, scales=scales), []
+    for t, q in steps:
+        got.append((w.update(t, q), w.since, w.q.tolist()))
+    assert repr(got) == repr(_numpy_still(tol, 0.25, scales, steps))
