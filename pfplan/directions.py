@@ -8,13 +8,19 @@ golden-spiral point set on the sphere with its nearest neighbours.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 #: fraction of a spacing by which the ring is turned, so no direction falls on an axis
 _TURN = 0.0173
+#: :meth:`Directions.nearest_one` on a ring answers without numpy only when the best direction's dot product
+#: (Python's) beats its four ring neighbours' by more than this, relative to ``|v|``: far beyond the last-bit
+#: difference between Python's ``a*b + c*d`` and numpy's (BLAS, possibly fused) dot product of the same numbers
+RING_GAP = 1e-12
 
 
 @dataclass(frozen=True)
@@ -37,6 +43,38 @@ class Directions:
         """Index of the direction nearest to each row of ``v`` (any length, non-zero)."""
         v = v[None] if type(v) is np.ndarray and v.ndim == 1 else np.atleast_2d(v)
         return np.argmax(v @ self.vectors.T, axis=1)
+
+    def nearest_one(self, v) -> int:
+        """``int(self.nearest(v)[0])`` for one vector ``v`` (n,) or its list of floats: on a ring of :func:`ring`
+        (two dofs), the direction at ``v``'s angle and its neighbours compared in Python numbers, which decides
+        whenever the best beats its four nearest neighbours by more than :data:`RING_GAP` (every other direction
+        then lies farther round the circle: the same index as numpy's ``argmax``); else, and off a ring, numpy's.
+        A run-time shortcut (one reading a decision), where numpy's per-call cost exceeds the work."""
+        ring_of = self._ring
+        if ring_of is not None:
+            x, y = v if type(v) is list else v.tolist()
+            size = abs(x) + abs(y)
+            if size > 0.0 and size < math.inf:
+                m, per_turn, pairs = ring_of
+                k = round(math.atan2(y, x) * per_turn - _TURN)
+                s = [x * a + y * b for a, b in pairs[k - 2:k + 3]] if 2 <= k <= m - 3 else \
+                    [x * a + y * b for a, b in (pairs[(k + i) % m] for i in (-2, -1, 0, 1, 2))]
+                i = 1 if s[1] > s[2] else 2
+                if s[3] > s[i]:
+                    i = 3
+                if s[i] - max(s[:i] + s[i + 1:]) > RING_GAP * size:
+                    return (k + i - 2) % m
+        return int(self.nearest(np.asarray(v, float))[0])
+
+    @cached_property
+    def _ring(self) -> tuple[int, float, list] | None:
+        """``(m, m / 2π, vectors as a list of pairs)`` when these are exactly the directions of :func:`ring` (``m``), else None."""
+        m = len(self.vectors)
+        if self.vectors.shape != (m, 2) or m < 8 or m % 2:
+            return None
+        if not np.array_equal(self.vectors, ring(m).vectors):
+            return None
+        return m, m / (2.0 * math.pi), [tuple(p) for p in self.vectors.tolist()]
 
     def angles_deg(self) -> np.ndarray:
         """2 dof only: the polar angle of each direction, in degrees [0, 360)."""

@@ -283,7 +283,7 @@ class Partition:
         mag = norm(f_hat)
         if mag <= self.task.uncertainty.force_magnitude:
             return self.states[self.null_of[found[0][0]]]
-        j = int(self.dirs.nearest(f_hat / mag)[0])
+        j = self.dirs.nearest_one([x / mag for x in f_hat.tolist()])  # f_hat / mag, divided as numpy divides
         # a goal state only from an SP holding every hypothesis of the configuration's label: a sliver's
         # neighbour that drops one (the rim of slot-025, next to the bottom) can claim a goal the label denies
         for sp, holds in found:

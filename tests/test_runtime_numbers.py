@@ -97,3 +97,33 @@ def test_stillness_fast_path_equals_numpy(case):
     for t, q in steps:
         got.append((w.update(t, q), w.since, w.q.tolist()))
     assert repr(got) == repr(_numpy_still(tol, 0.25, scales, steps))
+
+
+@pytest.mark.parametrize("m", [720, 64, 8])
+def test_nearest_one_on_a_ring_is_numpys_argmax(m):
+    """``Directions.nearest_one`` (Python numbers on a ring) gives numpy's index: random vectors of every size, and
+    vectors on the midpoints between two directions, just off them and on the directions (near-ties, which it leaves
+    to numpy)."""
+    from pfplan.directions import _TURN, ring
+
+    dirs = ring(m)
+    rng = np.random.default_rng(9)
+    v = rng.standard_normal((4000, 2)) * 10.0 ** rng.uniform(-200, 200, (4000, 1))
+    v[::3] /= np.linalg.norm(v[::3], axis=1, keepdims=True)
+    a = (np.repeat(np.arange(m), 5) + np.tile([0.5, 0.0, 1e-13, 0.5 + 1e-13, 0.5 - 1e-13], m) + _TURN) * 2 * np.pi / m
+    v = np.vstack([v, np.stack([np.cos(a), np.sin(a)], axis=1), [[0.0, 0.0], [np.nan, 1.0], [np.inf, 0.0]]])
+    for row in v:
+        with np.errstate(invalid="ignore"):
+            want = int(np.argmax(np.atleast_2d(row) @ dirs.vectors.T, axis=1)[0])
+        assert dirs.nearest_one(row) == want == dirs.nearest_one(row.tolist())
+
+
+def test_nearest_one_off_a_ring_is_nearest():
+    """Directions that are not exactly a ring (a sphere's; a ring extended by more) take numpy's path."""
+    from pfplan.directions import ring
+
+    rng = np.random.default_rng(4)
+    for dirs in (sphere(3, 64), ring(720).extended(np.array([[0.6, 0.8]]))):
+        assert dirs._ring is None
+        for row in rng.standard_normal((50, dirs.n)):
+            assert dirs.nearest_one(row) == int(dirs.nearest(row)[0])
