@@ -38,12 +38,12 @@ class LabelMemo:
     bit with its point and certified radius, and the last distance search's point, radius and near samples."""
 
     def __init__(self, hypotheses: int, lo: np.ndarray, hi: np.ndarray, safety: float):
-        n = lo.shape[1]
-        #: per hypothesis the point its bit was last computed at, as n columns (H,) (NaN: none yet), the
-        #: bit, and its certified radius r
-        self._at = [np.full(hypotheses, np.nan) for _ in range(n)]
-        self._bit = np.zeros(hypotheses, bool)
-        self._r = np.full(hypotheses, -np.inf)
+        #: per hypothesis the point its bit was last computed at (a list of n floats; None: none yet), the
+        #: bit, and its certified radius r: Python numbers, for one point at a time (numpy's per-call cost on
+        #: H numbers exceeded the work)
+        self._at: list = [None] * hypotheses
+        self._bit = [False] * hypotheses
+        self._r = [-math.inf] * hypotheses
         self._near: list = [None] * hypotheses  #: per hypothesis: (x list, R, n columns of samples) or None
         self._lo, self._hi = lo.tolist(), hi.tolist()  #: (H, n) the samples' bounding boxes, in ``q / U``
         self._safety = float(safety)
@@ -56,22 +56,26 @@ class LabelMemo:
         xl = x.tolist()
         if not all(map(math.isfinite, xl)):
             return None
-        step = _distances(self._at, xl)  # (H,) from each bit's point (NaN where none)
-        for j in np.flatnonzero(~(step < self._r - self._safety)).tolist():
-            # as ContactSpace.labels computes it: max over dofs of max(lo - x, x - hi)
-            g = max(max(a - b, b - c) for a, b, c in zip(self._lo[j], xl, self._hi[j]))
-            if g > 1.0:  # not near: the samples' bounding box is beyond the box (inf for none)
-                bit, r = False, g - 1.0
-            else:
-                d = self.chebyshev(x, xl, j, samples_by_first[j])
-                bit, r = d <= 1.0, (0.5 if d == math.inf else abs(d - 1.0))
-            for col, a in zip(self._at, xl):
-                col[j] = a
-            self._bit[j], self._r[j], step[j] = bit, r, 0.0
-        out = 0
-        for j in np.flatnonzero(self._bit).tolist():
-            out |= 1 << j
-        return out, float((self._r - step).min())
+        safety, at, bits, radii = self._safety, self._at, self._bit, self._r
+        out, least = 0, math.inf
+        for j, c in enumerate(at):
+            # the move from the bit's point: max over dofs of |c_i - x_i| (x is finite, and so is c once set)
+            step = max(abs(a - b) for a, b in zip(c, xl)) if c is not None else math.nan
+            if not step < radii[j] - safety:
+                # as ContactSpace.labels computes it: max over dofs of max(lo - x, x - hi)
+                g = max(max(a - b, b - c) for a, b, c in zip(self._lo[j], xl, self._hi[j]))
+                if g > 1.0:  # not near: the samples' bounding box is beyond the box (inf for none)
+                    bit, r = False, g - 1.0
+                else:
+                    d = self.chebyshev(x, xl, j, samples_by_first[j])
+                    bit, r = d <= 1.0, (0.5 if d == math.inf else abs(d - 1.0))
+                at[j], bits[j], radii[j], step = xl, bit, r, 0.0
+            if bits[j]:
+                out |= 1 << j
+            left = radii[j] - step
+            if left < least:
+                least = left
+        return out, float(least)
 
     def chebyshev(self, x: np.ndarray, xl: list, h: int, by_first: tuple, bound: float = 1.5) -> float:
         """:meth:`~pfplan.contact_space.ContactSpace._chebyshev` of ``x`` (n,) for hypothesis ``h`` (its
