@@ -53,7 +53,10 @@ class LabelMemo:
         """The contact bits of the label at ``x`` (n,), ``q / U``, and the least certified gap of a bit's
         distance to 1 (before the safety is taken off); None when ``x`` is not finite (the caller's full
         computation then answers)."""
-        xl = x.tolist()
+        return self.label_margin_of(x.tolist(), samples_by_first)
+
+    def label_margin_of(self, xl: list, samples_by_first: tuple) -> tuple[int, float] | None:
+        """:meth:`label_margin` of the point given as a list of floats."""
         if not all(map(math.isfinite, xl)):
             return None
         safety, at, bits, radii = self._safety, self._at, self._bit, self._r
@@ -67,7 +70,7 @@ class LabelMemo:
                 if g > 1.0:  # not near: the samples' bounding box is beyond the box (inf for none)
                     bit, r = False, g - 1.0
                 else:
-                    d = self.chebyshev(x, xl, j, samples_by_first[j])
+                    d = self.chebyshev(None, xl, j, samples_by_first[j])
                     bit, r = d <= 1.0, (0.5 if d == math.inf else abs(d - 1.0))
                 at[j], bits[j], radii[j], step = xl, bit, r, 0.0
             if bits[j]:
@@ -77,9 +80,10 @@ class LabelMemo:
                 least = left
         return out, float(least)
 
-    def chebyshev(self, x: np.ndarray, xl: list, h: int, by_first: tuple, bound: float = 1.5) -> float:
+    def chebyshev(self, x: np.ndarray | None, xl: list, h: int, by_first: tuple, bound: float = 1.5) -> float:
         """:meth:`~pfplan.contact_space.ContactSpace._chebyshev` of ``x`` (n,) for hypothesis ``h`` (its
-        samples sorted by the first dof, and that column), from the near samples when they certify it."""
+        samples sorted by the first dof, and that column), from the near samples when they certify it; ``xl``
+        is ``x`` as a list of floats (all it reads; ``x`` may be None)."""
         entry = self._near[h]
         if entry is not None:
             xc, R, sub = entry
@@ -89,7 +93,7 @@ class LabelMemo:
                 if d + s <= R - self._safety:
                     return d  # d <= R < bound
         first, _ = by_first
-        a, b = np.searchsorted(first, (x[0] - bound, x[0] + bound)).tolist()
+        a, b = np.searchsorted(first, (xl[0] - bound, xl[0] + bound)).tolist()
         if a == b:
             self._near[h] = None
             return math.inf
