@@ -24,7 +24,7 @@ import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from controllers.command import Command, Policy
-from controllers.law import pack, stop_parameters
+from controllers.law import PARAMETER_PARTS, pack, parameter_parts, stop_parameters
 
 #: the law's period (s): one evaluation per plant step (models.scene.TIME_STEP)
 PERIOD = 4e-3
@@ -39,11 +39,12 @@ class CommandController(LeafSystem):
 
     Input: ``observation`` (3n): ``[q, f, r]``, the measured pose, the F/T reading given to the
     policy (scaled) and the law's reference (held by a verdict), one port so that a decision reads
-    its inputs in one call (:func:`observation_input`). Output: ``parameters``, the law's terms
-    (:mod:`controllers.law`), a state output (no Python runs to evaluate it), for the law
-    diagram's ``parameters`` input.
+    its inputs in one call (:func:`observation_input`). Outputs: the law's terms (:mod:`controllers.law`)
+    as their three parts ``velocity_terms``, ``lead`` and ``terms`` (:data:`controllers.law.PARAMETER_PARTS`),
+    state outputs (no Python runs to evaluate them) for the law's inputs (:func:`controllers.law.add_law`
+    with ``split_parameters``); ``parameters``, the three as one vector (Python, for benchmarks and tests).
 
-    State: ``parameters`` and ``status`` ``[holding, command]`` (also an output, for logs); the
+    State: the three parts of the terms and ``status`` ``[holding, command]`` (also an output, for logs); the
     command is an index into the controller's table of the :class:`Command` objects the policy has
     returned, each entered when it is not the one before (:meth:`command`). A periodic discrete
     update calls the policy and writes the state only when something changed. Drake computes it
@@ -82,11 +83,19 @@ class CommandController(LeafSystem):
         self.observation_port = self.DeclareVectorInputPort("observation", 3 * n)
         self._commands: list[Command] = [Command.stop()]  #: the policy's commands in turn; ``status`` indexes it
         self._terms: dict = {}  #: memo of :meth:`terms`, by spec
-        self._parameters = self.DeclareDiscreteState(stop_parameters(q0))
+        #: the law's terms as their three parts (controllers.law.PARAMETER_PARTS), one state group and state output
+        #: each, so the law needs no demultiplexer at each plant step; where each part starts and ends
+        sizes = parameter_parts(n)
+        self._bounds = [(a, a + k) for a, k in zip(np.cumsum((0,) + sizes[:-1]).tolist(), sizes)]
+        p0 = stop_parameters(q0)
+        self._parts = [self.DeclareDiscreteState(p0[a:b]) for a, b in self._bounds]
         self._status = self.DeclareDiscreteState([1.0, 0.0])
         self._status_now = [1.0, 0]  #: the decision's copy of ``status``: [holding, command index]
         self.DeclarePeriodicDiscreteUpdateEvent(float(period), 0.0, self._decide)
-        self.DeclareStateOutputPort("parameters", self._parameters)
+        for name, group in zip(PARAMETER_PARTS, self._parts):
+            self.DeclareStateOutputPort(name, group)
+        self.DeclareVectorOutputPort("parameters", sum(sizes), self._calc_parameters,
+                                     prerequisites_of_calc={self.xd_ticket()})
         self.DeclareStateOutputPort("status", self._status)
         #: ``watch(t, q, f, cmd) -> bool``, asked after each decision: True ends the simulation
         #: (the event returns ``ReachedTermination``); None: never
@@ -94,9 +103,21 @@ class CommandController(LeafSystem):
 
     def reset(self, context, q0: np.ndarray) -> None:
         """Set the controller's state for a start at ``q0`` (stopped, holding ``q0``)."""
-        context.get_mutable_discrete_state(self._parameters).SetFromVector(stop_parameters(np.asarray(q0, float)))
+        p = stop_parameters(np.asarray(q0, float))
+        for group, (a, b) in zip(self._parts, self._bounds):
+            context.get_mutable_discrete_state(group).SetFromVector(p[a:b])
         context.get_mutable_discrete_state(self._status).SetFromVector([1.0, 0.0])
         self._status_now = [1.0, 0]
+
+    def _calc_parameters(self, context, output) -> None:
+        """The ``parameters`` output: the three parts' states as one vector (for benchmarks and tests; a trial
+        connects the parts)."""
+        output.SetFromVector(np.concatenate([context.get_discrete_state(g).get_value() for g in self._parts]))
+
+    def _write_parameters(self, discrete_state, p: np.ndarray) -> None:
+        """Write the law's terms ``p`` (:func:`controllers.law.pack`) into the three parts' states."""
+        for group, (a, b) in zip(self._parts, self._bounds):
+            discrete_state.set_value(group, p[a:b])
 
     @property
     def commands(self) -> list:
@@ -150,14 +171,14 @@ class CommandController(LeafSystem):
                 # a plain stop holds the measured pose; a verdict holds the reference, so a part
                 # pressed into its goal stays pressed (and its true contacts can be checked)
                 hold = observed[2 * n:].copy() if cmd.outcome is not None else q
-                discrete_state.set_value(self._parameters, stop_parameters(hold))
+                self._write_parameters(discrete_state, stop_parameters(hold))
                 holding = 1.0
         else:
             if cmd.mode != self.MODE:
                 raise ValueError(f"{type(self).__name__} executes {self.MODE!r} and 'stop' commands, "
                                  f"got {cmd.mode!r}")
             if holding > 0.5 or cmd.spec is not prev.spec:
-                discrete_state.set_value(self._parameters, self.terms(cmd.spec))
+                self._write_parameters(discrete_state, self.terms(cmd.spec))
             holding = 0.0
         if [holding, index] != self._status_now:
             self._status_now = [holding, index]

@@ -156,17 +156,32 @@ class LawPorts:
 
     configuration: tuple  #: the input ports the measured pose ``q`` (n) feeds
     reading: tuple  #: those the F/T reading (n, scaled) feeds
-    parameters: object  #: the input port of the law's terms (:func:`parameter_size`)
+    #: the input port of the law's terms (:func:`parameter_size`); None with ``split_parameters``
+    parameters: object
     desired_state: object  #: the output port ``[q_d, v_d]`` (2n)
     reference: object  #: the output port ``r`` (n), held since the last step
     memory: object  #: the ``ZeroOrderHold`` of the reference and the last reading
+    #: with ``split_parameters``: the input ports of the terms' three parts (:data:`PARAMETER_PARTS`), else None
+    parameter_parts: tuple | None = None
 
 
-def add_law(b: DiagramBuilder, scales: np.ndarray, dt: float, prefix: str = "") -> LawPorts:
+def parameter_parts(n: int) -> tuple[int, int, int]:
+    """The sizes of the parameter vector's three parts (:data:`PARAMETER_PARTS`) for ``n`` dofs."""
+    return n + n * n, 1, 4 * n
+
+
+#: the parts of the parameter vector, in order: the velocity terms ``[c, G]``, the lead bound ℓ, ``[h, m, ρ, ν]``
+PARAMETER_PARTS = ("velocity_terms", "lead", "terms")
+
+
+def add_law(b: DiagramBuilder, scales: np.ndarray, dt: float, prefix: str = "",
+            split_parameters: bool = False) -> LawPorts:
     """The law (module doc) for dofs of scales ``scales`` (n,) at period ``dt`` (s), its systems added to
     ``b`` (named with ``prefix``), not wrapped in a diagram of its own: the same systems and connections as
     :func:`law_diagram`, one diagram level fewer for the simulator to walk at each step. The caller connects
-    the inputs (:class:`LawPorts`)."""
+    the inputs (:class:`LawPorts`). ``split_parameters``: the terms come as their three parts
+    (:attr:`LawPorts.parameter_parts`, as :class:`controllers.base.CommandController` outputs them), with no
+    ``Demultiplexer`` to split one vector at each step."""
     s = np.asarray(scales, float)
     n = len(s)
 
@@ -194,24 +209,29 @@ def add_law(b: DiagramBuilder, scales: np.ndarray, dt: float, prefix: str = "") 
         memory.DeclareVectorOutputPort(name, n)
     b.Connect(latch.get_output_port(), held.get_input_port())
     b.Connect(held.get_output_port(), memory.get_input_port())
-    terms = add(Demultiplexer([n + n * n, 1, 4 * n]), "terms")  # [c, G], ℓ, [h, m, ρ, ν]
+    terms = parts = None
+    if not split_parameters:
+        terms = add(Demultiplexer(list(parameter_parts(n))), "terms")  # [c, G], ℓ, [h, m, ρ, ν]
     to_velocity = add(Multiplexer([n, n, n + n * n]), "velocity_in")
     new_reference = add(Demultiplexer([n, 2 * n]), "desired_out")
 
     # the law's f̂: the mean of this step's reading and the last one's (module doc)
     b.Connect(memory.get_output_port(1), to_velocity.get_input_port(1))
-    b.Connect(terms.get_output_port(0), to_velocity.get_input_port(2))
     b.Connect(to_velocity.get_output_port(), velocity.get_input_port())
     b.Connect(memory.get_output_port(0), stage.reference)
     b.Connect(velocity.get_output_port(), stage.velocities)
-    b.Connect(terms.get_output_port(1), stage.lead)
-    b.Connect(terms.get_output_port(2), stage.terms)
+    if terms is not None:
+        for i, port in enumerate((to_velocity.get_input_port(2), stage.lead, stage.terms)):
+            b.Connect(terms.get_output_port(i), port)
+    else:
+        parts = (to_velocity.get_input_port(2), stage.lead, stage.terms)
     b.Connect(stage.output, new_reference.get_input_port())
     b.Connect(new_reference.get_output_port(0), latch.get_input_port(0))
     return LawPorts(configuration=stage.configuration,
                     reading=(to_velocity.get_input_port(0), latch.get_input_port(1)),
-                    parameters=terms.get_input_port(), desired_state=new_reference.get_output_port(1),
-                    reference=memory.get_output_port(0), memory=held)
+                    parameters=None if terms is None else terms.get_input_port(),
+                    desired_state=new_reference.get_output_port(1),
+                    reference=memory.get_output_port(0), memory=held, parameter_parts=parts)
 
 
 def law_diagram(scales: np.ndarray, dt: float) -> Diagram:

@@ -27,7 +27,7 @@ from pydrake.systems.primitives import (Adder, ConstantVectorSource, LogVectorOu
 
 from controllers.base import DECISION_PERIOD, PERIOD, observation_input
 from controllers.command import Command, Policy
-from controllers.law import add_law, start_memory
+from controllers.law import PARAMETER_PARTS, add_law, start_memory
 from controllers.registry import CONTROLLERS
 from models.scene import TIME_STEP, build_scene, touching_parts
 from pfplan.geometry import dof_scales
@@ -168,7 +168,8 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
                                    force_gain=task.control.force_gain, period=policy_period)
     builder = DiagramBuilder()
     sub = builder.AddSystem(scene.diagram)
-    law = add_law(builder, scales, PERIOD, prefix="law.")  # its systems in the trial's diagram (one level fewer)
+    # the law's systems in the trial's diagram (one level fewer), its terms in three parts (no demultiplexer)
+    law = add_law(builder, scales, PERIOD, prefix="law.", split_parameters=True)
     builder.AddSystem(controller)
     reading, noise = add_reading(builder, sub.GetOutputPort("generalized_force"),
                                  np.zeros(n) if ft_bias is None else ft_bias, ft_noise_std, n)
@@ -178,7 +179,8 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
         builder.Connect(reading.get_output_port(), port)
     observation_input(builder, controller, sub.GetOutputPort("configuration"), reading.get_output_port(),
                       law.reference)
-    builder.Connect(controller.GetOutputPort("parameters"), law.parameters)
+    for name, port in zip(PARAMETER_PARTS, law.parameter_parts):
+        builder.Connect(controller.GetOutputPort(name), port)
     builder.Connect(law.desired_state, sub.GetInputPort("desired_state"))
     # published at the end of each step: the context the next step's updates are computed from
     desired_sink = LogVectorOutput(law.desired_state, builder, TIME_STEP) if record_desired else None
