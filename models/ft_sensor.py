@@ -246,7 +246,8 @@ def add_force_outputs(builder, plant: MultibodyPlant, instance, task: Task, P: n
     inertial load ``M_part q̈`` (the part's mass on translations, its moment about its origin on
     rotations; exact with one rotational dof, to first order in the turn's rates with more, the
     part's inertia being a sphere's). :class:`ForceTorqueSensor` computes the same from the weld's
-    reaction wrench (``weld_generalized_force``; tests compare the two).
+    reaction wrench (``weld_generalized_force``; tests compare the two). Returns the truth's port, the
+    reading's, and the reading's terms in the order they are summed (contact, inertial load, push).
     """
     from pydrake.systems.primitives import Adder
 
@@ -270,4 +271,4 @@ def add_force_outputs(builder, plant: MultibodyPlant, instance, task: Task, P: n
     total.set_name("ft_reading")
     for i, port in enumerate(terms):
         builder.Connect(port, total.get_input_port(i))
-    return contact.get_output_port(), total.get_output_port()
+    return contact.get_output_port(), total.get_output_port(), terms

@@ -93,6 +93,8 @@ class SceneHandles:
     offset_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
     X_WE: np.ndarray = field(default_factory=lambda: np.eye(4))  #: (4, 4) the environment's true pose
     perm: np.ndarray | None = None  #: plant position index of each task dof
+    #: the diagram's outputs whose sum, in this order, is ``generalized_force`` (contact, inertial load, push)
+    reading_terms: tuple = ()
     moving_geometries: tuple = ()  #: all the moving part's collision geometries (one per convex piece)
 
     def plant_context(self, root_context):
@@ -282,7 +284,7 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
         to_plant = builder.AddSystem(MatrixGain(P.T))
         builder.Connect(pulse.get_output_port(), to_plant.get_input_port())
         builder.Connect(to_plant.get_output_port(), plant.get_applied_generalized_force_input_port())
-    true_force, reading = add_force_outputs(builder, plant, instance, task, P, pulse)
+    true_force, reading, reading_terms = add_force_outputs(builder, plant, instance, task, P, pulse)
     zero = builder.AddSystem(ConstantVectorSource(np.zeros(task.n)))
     builder.Connect(zero.get_output_port(), plant.get_actuation_input_port(instance))
 
@@ -295,6 +297,8 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
     builder.ExportOutput(demux.get_output_port(0), "configuration")
     builder.ExportOutput(demux.get_output_port(1), "velocity")
     builder.ExportOutput(reading, "generalized_force")
+    for k, port in enumerate(reading_terms):  # the same reading's terms, for a trial to sum in one adder
+        builder.ExportOutput(port, f"generalized_force_term_{k}")
     builder.ExportOutput(true_force, "true_generalized_force")
     if sensor is not None:
         builder.ExportOutput(sensor.GetOutputPort("generalized_force"), "weld_generalized_force")
@@ -314,7 +318,8 @@ def build_scene(task: Task, offset_W: np.ndarray = np.zeros(3), meshcat=None, mo
                         joint_names=tuple(j.name() for j in joints), moving_geometry=moving_geometry,
                         moving_geometries=tuple(moving_geometries),
                         environment_geometry=env_geometry, sensor=sensor, visualizer=visualizer,
-                        offset_W=offset_W, X_WE=X_WE, perm=perm)
+                        offset_W=offset_W, X_WE=X_WE, perm=perm,
+                        reading_terms=tuple(f"generalized_force_term_{k}" for k in range(len(reading_terms))))
 
 
 def touching_parts(scene: SceneHandles, root_context, min_force: float = 1e-3) -> list[str]:

@@ -83,10 +83,14 @@ def add_reading(builder: DiagramBuilder, force_port, bias, std, n: int):
     ``force_port``: a constant ``bias`` (n,) and white Gaussian noise of standard deviation ``std``
     (N; scalar or (n,)), one draw per plant step, from Drake's ``RandomSource`` (C++; seed it with
     :func:`seed_noise`). Returns the adder (its output is the reading) and the noise source (None
-    when ``std`` is zero)."""
+    when ``std`` is zero). ``force_port`` may be the sensor's terms instead (a sequence of ports,
+    :attr:`models.scene.SceneHandles.reading_terms`): they are summed in the same adder, first and in
+    order, which is the same sum as the sensor's own adder then this one (an adder's sum starts at +0,
+    so a running sum is never -0 and adding it to +0 changes nothing), one system fewer at each step."""
     bias = np.asarray(bias, float).reshape(n)
     std = np.broadcast_to(np.asarray(std, float), (n,))
-    terms = [force_port, builder.AddSystem(ConstantVectorSource(bias)).get_output_port()]
+    forces = list(force_port) if isinstance(force_port, (list, tuple)) else [force_port]
+    terms = forces + [builder.AddSystem(ConstantVectorSource(bias)).get_output_port()]
     noise = None
     if (std > 0).any():
         noise = builder.AddSystem(RandomSource(RandomDistribution.kGaussian, n, TIME_STEP))
@@ -171,7 +175,7 @@ def run_trial(task: Task, policy: Policy, mode: str, q0, offset_W=np.zeros(3), f
     # the law's systems in the trial's diagram (one level fewer), its terms in three parts (no demultiplexer)
     law = add_law(builder, scales, PERIOD, prefix="law.", split_parameters=True)
     builder.AddSystem(controller)
-    reading, noise = add_reading(builder, sub.GetOutputPort("generalized_force"),
+    reading, noise = add_reading(builder, [sub.GetOutputPort(name) for name in scene.reading_terms],
                                  np.zeros(n) if ft_bias is None else ft_bias, ft_noise_std, n)
     for port in law.configuration:
         builder.Connect(sub.GetOutputPort("configuration"), port)
