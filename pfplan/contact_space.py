@@ -171,16 +171,13 @@ class ContactSpace:
         distance moves by at most the step: the margin is the least ``|distance - 1|``, less
         :data:`MARGIN_SAFETY` for rounding (distances beyond ``box_distance``'s bound count as 1.5).
         """
-        if type(q_hat) is np.ndarray and q_hat.dtype == np.float64 and q_hat.shape == self.U.shape:
-            # the run-time path (one measured pose a decision): q / U divided in Python numbers, as numpy divides
-            xl = [a / u for a, u in zip(q_hat.tolist(), self._U_list)]
-        else:
-            xl = (np.asarray(q_hat, dtype=float).reshape(-1) / self.U).tolist()
+        q_hat = np.asarray(q_hat, dtype=float).reshape(-1)
+        xl = ([a / u for a, u in zip(q_hat.tolist(), self.U.tolist())] if q_hat.shape == self.U.shape
+              else (q_hat / self.U).tolist())  # q / U in Python numbers on the run-time path: numpy's quotients
         found = self._label_memo.label_margin_of(xl, self._samples_by_first) if RUNTIME_MEMO else None
         out, margin = found if found is not None else self._contact_bits(np.array(xl))
         if out == 0:
-            free = not bool(self.oracle.colliding_many(np.asarray(q_hat, dtype=float).reshape(1, -1))[0]) \
-                if self.oracle else False
+            free = not bool(self.oracle.colliding_many(q_hat[None])[0]) if self.oracle else False
             return int(free), 0.0
         return out | 1, max(margin - MARGIN_SAFETY, 0.0)
 
@@ -211,11 +208,6 @@ class ContactSpace:
             return np.inf
         d = float(np.abs(points[a:b] - x).max(axis=1).min())
         return d if d <= bound else np.inf
-
-    @cached_property
-    def _U_list(self) -> list:
-        """:attr:`U` as a list of floats (the run-time label's division)."""
-        return self.U.tolist()
 
     @cached_property
     def _label_memo(self) -> LabelMemo:

@@ -22,6 +22,7 @@ tests that compare the two.
 from __future__ import annotations
 
 import math
+from operator import sub as minus
 
 import numpy as np
 
@@ -63,7 +64,7 @@ class LabelMemo:
         out, least = 0, math.inf
         for j, c in enumerate(at):
             # the move from the bit's point: max over dofs of |c_i - x_i| (x is finite, and so is c once set)
-            step = max(abs(a - b) for a, b in zip(c, xl)) if c is not None else math.nan
+            step = max(map(abs, map(minus, c, xl))) if c is not None else math.nan
             if not step < radii[j] - safety:
                 # as ContactSpace.labels computes it: max over dofs of max(lo - x, x - hi)
                 g = max(max(a - b, b - c) for a, b, c in zip(self._lo[j], xl, self._hi[j]))
@@ -87,7 +88,7 @@ class LabelMemo:
         entry = self._near[h]
         if entry is not None:
             xc, R, sub = entry
-            s = max(abs(a - b) for a, b in zip(xl, xc))
+            s = max(map(abs, map(minus, xl, xc)))
             if s < R:
                 d = _least_distance(sub, xl)
                 if d + s <= R - self._safety:

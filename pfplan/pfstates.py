@@ -24,6 +24,7 @@ A name met twice gets a suffix ``_2``, ``_3``, … in grid order.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from operator import sub as minus
 
 import numpy as np
 
@@ -148,7 +149,7 @@ class Partition:
         points a few micrometres apart, 100 times a second)."""
         x = (q_hat / self.cs.U).tolist()
         for y, label, margin in self._labels_near:
-            if max(abs(a - b) for a, b in zip(x, y)) < margin:
+            if max(map(abs, map(minus, x, y))) < margin:
                 return label
         label, margin = self.cs.label_margin(q_hat)
         if margin > 0:
