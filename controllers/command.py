@@ -15,6 +15,8 @@ from typing import Callable
 
 import numpy as np
 
+from pfplan.arrays import norm
+
 from pfplan.outcomes import Outcome
 from pfplan.plan_model import SPEC_TYPES, DampingSpec, HybridSpec, ModeSpec, StiffnessSpec
 from pfplan.spec import MODES as CONTROL_MODES
@@ -91,7 +93,7 @@ def constant_policy(command: Command) -> Policy:
 
 def _unit(v) -> tuple[float, ...]:
     v = np.asarray(v, float).ravel()
-    n = np.linalg.norm(v)
+    n = norm(v)  # np.linalg.norm's bits, without its dispatch (a spiral's command each decision)
     if not np.isfinite(n) or n == 0:
         raise ValueError(f"direction: expected a non-zero vector, got {v.tolist()}")
     return tuple((v / n).tolist())

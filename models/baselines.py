@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pfplan.arrays import norm  # np.linalg.norm of a vector, the same bits, without numpy's dispatch
+
 from controllers.command import Command
 from controllers.base import PERIOD
 from models.trial import TrialLog, run_trial
@@ -69,11 +71,11 @@ def insertion_direction(an: Analysis) -> np.ndarray:
             raise PfplanError("no C-surface of a goal part: give control.spiral.direction")
         e = -np.mean(np.asarray(normals, float), axis=0)
     e = np.where(translational_mask(an), e, 0.0)
-    if np.linalg.norm(e) < 1e-9:
+    if norm(e) < 1e-9:
         what = "control.spiral.direction has" if given is not None else "the goal parts' normals have"
         raise PfplanError(f"{what} no translational component: give control.spiral.direction along the "
                           "translational dofs")
-    return e / np.linalg.norm(e)
+    return e / norm(e)
 
 
 @dataclass(frozen=True)
@@ -160,11 +162,11 @@ def run_position(an: "Analysis | Task | BaselineTarget", draw: TrialDraw, tol: f
 
     def policy(t, q, f):
         d = (target - q) * scales
-        if np.linalg.norm(d) <= tol:
+        if norm(d) <= tol:
             return Command.stop(state="position", outcome=Outcome.ARRIVED)
         if still.update(t, q):  # blocked short of the target: position control is done
             return Command.stop(state="position", outcome=Outcome.STALLED)
-        return Command.stiffness(d, c.stiffness, min(c.lead, float(np.linalg.norm(d))), state="position")
+        return Command.stiffness(d, c.stiffness, min(c.lead, float(norm(d))), state="position")
 
     log = _simulate(an, policy, "stiffness", draw)
     rec = _record(an, draw, log, log.outcome)
@@ -199,17 +201,17 @@ class SpiralPolicy:
         self.scales = np.asarray(an.scales, float)
         self.trans = translational_mask(an)
         e = np.where(self.trans, np.asarray(an.insertion, float), 0.0)
-        if np.linalg.norm(e) < 1e-9:
+        if norm(e) < 1e-9:
             raise PfplanError("the insertion direction has no translational component: give "
                               "control.spiral.direction along the translational dofs")
-        self.e = e / np.linalg.norm(e)
+        self.e = e / norm(e)
         self.basis = _embedded_plane_basis(self.e, self.trans)
         goal = an.goal * self.scales
         U = np.asarray(task.uncertainty.position, float) * self.scales
         self.goal_depth = float(goal @ self.e)
         # a true contact at the goal depth reads within U (along e) of the nominal one, plus compliance
         self.depth_tol = float(np.abs(U) @ np.abs(self.e)) + self.p.drop
-        self.max_radius = self.p.radius * float(np.linalg.norm(self.basis @ np.abs(U)))
+        self.max_radius = self.p.radius * float(norm(self.basis @ np.abs(U)))
         q0s = np.asarray(q0, float) * self.scales
         self.approach = goal + self.e * float((q0s - goal) @ self.e)
         self.phase = "approach"
@@ -222,7 +224,7 @@ class SpiralPolicy:
     def _velocity(self, v: np.ndarray, force: bool, f: np.ndarray | None = None) -> Command:
         if f is not None and not self.trans.all():  # the rotational dofs comply with the measured torque
             v = np.where(self.trans, v, self.c.admittance * f)
-        speed = float(np.linalg.norm(v))
+        speed = float(norm(v))
         direction = v / speed if speed > 1e-12 else self.basis[0]
         normal = [(-self.e).tolist()] if force else []
         return Command.hybrid(normal, self.p.force if force else 0.0, direction, speed, state=self.phase)
@@ -240,10 +242,10 @@ class SpiralPolicy:
         at_goal_depth = depth >= self.goal_depth - self.depth_tol
         if self.phase == "approach":
             err = np.where(self.trans, self.approach - qs, 0.0)  # the turn is not position-controlled
-            if np.linalg.norm(err) <= self.TOL or np.linalg.norm(f) >= self.p.contact_force:
+            if norm(err) <= self.TOL or norm(f) >= self.p.contact_force:
                 self.phase = "descend"
             else:
-                v = err / np.linalg.norm(err) * min(self.c.speed, self.GAIN * float(np.linalg.norm(err)))
+                v = err / norm(err) * min(self.c.speed, self.GAIN * float(norm(err)))
                 return self._velocity(v, force=False, f=f)
         if self.phase in ("descend", "insert"):
             if push >= self.p.contact_force:
@@ -258,7 +260,7 @@ class SpiralPolicy:
                     return Command.stop(state=self.phase, outcome=Outcome.STALLED)
                 return self._velocity(self.p.descent_speed * self.e + comply, force=False, f=f)
         # search: press along the insertion, follow the spiral across it
-        if depth - self.contact_depth >= self.p.drop or np.linalg.norm(self._lateral(f)) >= self.p.lateral_force:
+        if depth - self.contact_depth >= self.p.drop or norm(self._lateral(f)) >= self.p.lateral_force:
             self.phase = "insert"
             self.still.reset()
             return self._velocity(self.p.descent_speed * self.e, force=False, f=f)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from pfplan.arrays import norm
+
 
 def orthonormal_basis(vectors, n: int, tol: float = 1e-6) -> np.ndarray:
     """Gram–Schmidt rows of ``vectors`` (shape (k, n)), in order, keeping their orientation.
@@ -20,9 +22,9 @@ def orthonormal_basis(vectors, n: int, tol: float = 1e-6) -> np.ndarray:
         w = v.copy()
         for b in out:  # modified Gram-Schmidt: one projection at a time
             w -= (w @ b) * b
-        norm = np.linalg.norm(w)
-        if norm > tol * max(np.linalg.norm(v), 1.0):
-            out.append(w / norm)
+        size = norm(w)  # np.linalg.norm's bits (pfplan.arrays.norm)
+        if size > tol * max(norm(v), 1.0):
+            out.append(w / size)
     return np.array(out).reshape(-1, n)
 
 
