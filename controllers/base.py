@@ -50,9 +50,9 @@ class CommandController(LeafSystem):
     update calls the policy and writes the state only when something changed. Drake computes it
     after the unrestricted updates due at the same time (the plant's step, the law's memory): a
     decision at a time the plant steps reads the stepped state, and the step took the terms before.
-    The decision keeps its own copy of ``status`` (it writes every change, and :meth:`reset`
-    sets both), so it reads no state from the context: one controller serves one simulation at a
-    time.
+    The decision keeps its own copy of ``status`` and of the terms it wrote last (it writes every
+    change, and :meth:`reset` sets both), so it reads no state from the context: one controller
+    serves one simulation at a time.
 
     Parameters
     ----------
@@ -82,13 +82,17 @@ class CommandController(LeafSystem):
         q0 = np.zeros(n) if q0 is None else np.asarray(q0, float)
         self.observation_port = self.DeclareVectorInputPort("observation", 3 * n)
         self._commands: list[Command] = [Command.stop()]  #: the policy's commands in turn; ``status`` indexes it
-        self._terms: dict = {}  #: memo of :meth:`terms`, by spec
+        self._terms: dict = {}  #: memo of :meth:`terms` and :meth:`_parts_of`, by spec
+        self._kept_parts: tuple = ({}, {}, {})  #: per part of the terms, the arrays met, by their bytes
+        self._velocity_tail = None  #: :meth:`velocity_terms`' constant tail (made once)
         #: the law's terms as their three parts (controllers.law.PARAMETER_PARTS), one state group and state output
         #: each, so the law needs no demultiplexer at each plant step; where each part starts and ends
         sizes = parameter_parts(n)
         self._bounds = [(a, a + k) for a, k in zip(np.cumsum((0,) + sizes[:-1]).tolist(), sizes)]
         p0 = stop_parameters(q0)
         self._parts = [self.DeclareDiscreteState(p0[a:b]) for a, b in self._bounds]
+        #: the arrays last written into the parts' states (as ``status``, the decision's own copy; reset sets it)
+        self._written = list(self._split(p0))
         self._status = self.DeclareDiscreteState([1.0, 0.0])
         self._status_now = [1.0, 0]  #: the decision's copy of ``status``: [holding, command index]
         self.DeclarePeriodicDiscreteUpdateEvent(float(period), 0.0, self._decide)
@@ -103,21 +107,30 @@ class CommandController(LeafSystem):
 
     def reset(self, context, q0: np.ndarray) -> None:
         """Set the controller's state for a start at ``q0`` (stopped, holding ``q0``)."""
-        p = stop_parameters(np.asarray(q0, float))
-        for group, (a, b) in zip(self._parts, self._bounds):
-            context.get_mutable_discrete_state(group).SetFromVector(p[a:b])
+        parts = self._split(stop_parameters(np.asarray(q0, float)))
+        for group, part in zip(self._parts, parts):
+            context.get_mutable_discrete_state(group).SetFromVector(part)
         context.get_mutable_discrete_state(self._status).SetFromVector([1.0, 0.0])
         self._status_now = [1.0, 0]
+        self._written = list(parts)
 
     def _calc_parameters(self, context, output) -> None:
         """The ``parameters`` output: the three parts' states as one vector (for benchmarks and tests; a trial
         connects the parts)."""
         output.SetFromVector(np.concatenate([context.get_discrete_state(g).get_value() for g in self._parts]))
 
-    def _write_parameters(self, discrete_state, p: np.ndarray) -> None:
-        """Write the law's terms ``p`` (:func:`controllers.law.pack`) into the three parts' states."""
-        for group, (a, b) in zip(self._parts, self._bounds):
-            discrete_state.set_value(group, p[a:b])
+    def _split(self, p: np.ndarray) -> tuple:
+        """The three parts of the law's terms ``p`` (:func:`controllers.law.pack`)."""
+        return tuple(p[a:b] for a, b in self._bounds)
+
+    def _write_parameters(self, discrete_state, parts: tuple) -> None:
+        """Write the parts of the law's terms (:meth:`_split`, or :meth:`_parts_of` a spec) into their states, each
+        only when it is not the array written last (a part equal to it in value is kept as the same array by
+        :meth:`_parts_of`, so a spiral's new spec each decision writes its velocity terms alone)."""
+        for i, part in enumerate(parts):
+            if part is not self._written[i]:
+                discrete_state.set_value(self._parts[i], part)
+                self._written[i] = part
 
     @property
     def commands(self) -> list:
@@ -134,17 +147,30 @@ class CommandController(LeafSystem):
 
     def terms(self, spec) -> np.ndarray:
         """The law's parameters of a spec of this mode (:meth:`parameters`), computed once per spec."""
-        p = self._terms.get(spec)
-        if p is None:
-            p = self._terms[spec] = self.parameters(spec)
-        return p
+        return self._terms_of(spec)[0]
+
+    def _parts_of(self, spec) -> tuple:
+        """:meth:`terms` in its three parts (:meth:`_split`), each part equal in value to one met before that very array."""
+        return self._terms_of(spec)[1]
+
+    def _terms_of(self, spec) -> tuple:
+        found = self._terms.get(spec)
+        if found is None:
+            p = self.parameters(spec)
+            parts = tuple(kept.setdefault(part.tobytes(), part) for kept, part in zip(self._kept_parts, self._split(p)))
+            found = self._terms[spec] = (p, parts)
+        return found
 
     def velocity_terms(self, v_scaled: np.ndarray, gain_scaled: np.ndarray) -> np.ndarray:
         """A velocity law ``v_ref = v + K f̂`` (scaled; ``K`` (n, n)) sent as ``[r, v_ref]`` (dof units),
-        its lead bounded by the controller's ``velocity_lead``."""
-        n, ones = self._n, np.ones(self._n)
+        its lead bounded by the controller's ``velocity_lead``: :func:`controllers.law.pack` of ``c``, ``G``, the
+        lead, ``h = 0`` and ``m = ρ = ν = 1``, its constant tail made once."""
+        n = self._n
+        if self._velocity_tail is None:
+            ones = np.ones(n)
+            self._velocity_tail = pack(n, lead=self._lead, m=ones, rho=ones, nu=ones)[n + n * n:]
         G = np.asarray(gain_scaled, float).reshape(n, n) / self._scales[:, None]
-        return pack(n, c=self.to_dofs(v_scaled), G=G, lead=self._lead, m=ones, rho=ones, nu=ones)
+        return np.concatenate([self.to_dofs(v_scaled).reshape(n), G.reshape(n * n), self._velocity_tail])
 
     # ------------------------------------------------------------------ to override
     def parameters(self, spec) -> np.ndarray:
@@ -171,14 +197,14 @@ class CommandController(LeafSystem):
                 # a plain stop holds the measured pose; a verdict holds the reference, so a part
                 # pressed into its goal stays pressed (and its true contacts can be checked)
                 hold = observed[2 * n:].copy() if cmd.outcome is not None else q
-                self._write_parameters(discrete_state, stop_parameters(hold))
+                self._write_parameters(discrete_state, self._split(stop_parameters(hold)))
                 holding = 1.0
         else:
             if cmd.mode != self.MODE:
                 raise ValueError(f"{type(self).__name__} executes {self.MODE!r} and 'stop' commands, "
                                  f"got {cmd.mode!r}")
             if holding > 0.5 or cmd.spec is not prev.spec:
-                self._write_parameters(discrete_state, self.terms(cmd.spec))
+                self._write_parameters(discrete_state, self._parts_of(cmd.spec))
             holding = 0.0
         if [holding, index] != self._status_now:
             self._status_now = [holding, index]

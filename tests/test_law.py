@@ -296,3 +296,42 @@ def test_the_law_with_its_terms_in_parts_is_the_law(case):
     parts = [ctl.GetOutputPort(name).Eval(cctx) for name in PARAMETER_PARTS]
     assert np.array_equal(np.concatenate(parts), ctl.GetOutputPort("parameters").Eval(cctx))
     assert np.array_equal(ctl.GetOutputPort("parameters").Eval(cctx), stop_parameters(q))
+
+
+@pytest.mark.parametrize("mode", ["damping", "hybrid"])
+def test_the_controller_writes_each_commands_terms(mode):
+    """Whatever the commands in turn (a new spec each decision, as the spiral sends; the same spec again; a stop;
+    specs whose lead and ``[h, m, ρ, ν]`` parts equal the last ones, written only when changed), the controller's
+    terms after each decision are those of its command: ``terms(spec)``, or the stop's hold of the measured pose."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from controllers.command import Command
+    from controllers.registry import CONTROLLERS
+
+    rng = np.random.default_rng(2)
+    q = np.array([0.01, -0.02, 0.03])
+
+    def command():
+        d = rng.standard_normal(3)
+        if mode == "damping":
+            return Command.damping(d, float(rng.uniform(0.001, 0.01)), 0.002)
+        return Command.hybrid([rng.standard_normal(3)], 2.0, d, float(rng.uniform(0.001, 0.01)))
+
+    seq = [command() for _ in range(6)]
+    seq = [seq[0], seq[0], seq[1], Command.stop(), seq[2], seq[2], seq[3], seq[4], Command.stop(), seq[5], seq[1]]
+    calls = iter(seq)
+    b = DiagramBuilder()
+    ctl = b.AddSystem(CONTROLLERS[mode](lambda t, q_, f: next(calls), SCALES, KP, 0.01, force_gain=0.002, q0=q))
+    src = b.AddSystem(ConstantVectorSource(np.concatenate([q, np.zeros(3), q])))
+    b.Connect(src.get_output_port(), ctl.observation_port)
+    diagram = b.Build()
+    sim = Simulator(diagram)
+    ctx = ctl.GetMyContextFromRoot(sim.get_mutable_context())
+    ctl.reset(ctl.GetMyMutableContextFromRoot(sim.get_mutable_context()), q)
+    sim.Initialize()
+    for k, cmd in enumerate(seq):
+        sim.AdvanceTo(0.01 * k + 0.005)  # past the decision at 0.01 k
+        want = stop_parameters(q) if cmd.mode == "stop" else ctl.terms(cmd.spec)
+        assert np.array_equal(ctl.GetOutputPort("parameters").Eval(ctx), want), k
