@@ -112,10 +112,10 @@ def test_nearest_one_on_a_ring_is_numpys_argmax(m):
     v[::3] /= np.linalg.norm(v[::3], axis=1, keepdims=True)
     a = (np.repeat(np.arange(m), 5) + np.tile([0.5, 0.0, 1e-13, 0.5 + 1e-13, 0.5 - 1e-13], m) + _TURN) * 2 * np.pi / m
     v = np.vstack([v, np.stack([np.cos(a), np.sin(a)], axis=1), [[0.0, 0.0], [np.nan, 1.0], [np.inf, 0.0]]])
-    for row in v:
-        with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore"):  # the NaN row
+        for row in v:
             want = int(np.argmax(np.atleast_2d(row) @ dirs.vectors.T, axis=1)[0])
-        assert dirs.nearest_one(row) == want == dirs.nearest_one(row.tolist())
+            assert dirs.nearest_one(row) == want == dirs.nearest_one(row.tolist())
 
 
 def test_nearest_one_off_a_ring_is_nearest():
