@@ -22,6 +22,7 @@ tests that compare the two.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
 from operator import sub as minus
 
 import numpy as np
@@ -49,6 +50,7 @@ class LabelMemo:
         self._lo, self._hi = lo.tolist(), hi.tolist()  #: (H, n) the samples' bounding boxes, in ``q / U``
         self._safety = float(safety)
         self._cols: dict = {}  #: hypothesis -> its sorted samples as columns (:meth:`_columns`)
+        self._firsts: dict = {}  #: hypothesis -> its samples' sorted first coordinates as a list of floats
 
     def label_margin(self, x: np.ndarray, samples_by_first: tuple) -> tuple[int, float] | None:
         """The contact bits of the label at ``x`` (n,), ``q / U``, and the least certified gap of a bit's
@@ -93,8 +95,11 @@ class LabelMemo:
                 d = _least_distance(sub, xl)
                 if d + s <= R - self._safety:
                     return d  # d <= R < bound
-        first, _ = by_first
-        a, b = np.searchsorted(first, (xl[0] - bound, xl[0] + bound)).tolist()
+        firsts = self._firsts.get(h)
+        if firsts is None:
+            firsts = self._firsts[h] = by_first[0].tolist()
+        # np.searchsorted(first, ...) (side "left") on the same sorted floats, without numpy's per-call cost
+        a, b = bisect_left(firsts, xl[0] - bound), bisect_left(firsts, xl[0] + bound)
         if a == b:
             self._near[h] = None
             return math.inf

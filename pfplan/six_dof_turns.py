@@ -37,11 +37,16 @@ REACH = 3.0
 _RANGES: dict[int, tuple] = {}  #: id(contact space) -> (the contact space, its range): computed once per analysis
 
 
+_ROTATION_SLICES: list = []  #: the RotationSlices class, imported at the first call (asked at every decision)
+
+
 def is_six_dof(an) -> bool:
     """Whether ``an`` is a six-dof analysis on merged hypotheses (its contact space has rotation slices)."""
-    from pfplan.on_demand.rotation_slices import RotationSlices
+    if not _ROTATION_SLICES:
+        from pfplan.on_demand.rotation_slices import RotationSlices
 
-    return isinstance(getattr(an.cs, "slices", None), RotationSlices)
+        _ROTATION_SLICES.append(RotationSlices)
+    return isinstance(getattr(an.cs, "slices", None), _ROTATION_SLICES[0])
 
 
 def _probe(slices):
