@@ -171,12 +171,13 @@ class ContactSpace:
         distance moves by at most the step: the margin is the least ``|distance - 1|``, less
         :data:`MARGIN_SAFETY` for rounding (distances beyond ``box_distance``'s bound count as 1.5).
         """
-        q_hat = np.asarray(q_hat, dtype=float).reshape(1, -1)
-        x = q_hat / self.U
-        found = self._label_memo.label_margin(x[0], self._samples_by_first) if RUNTIME_MEMO else None
-        out, margin = found if found is not None else self._contact_bits(x[0])
+        q_hat = np.asarray(q_hat, dtype=float).reshape(-1)
+        xl = ([a / u for a, u in zip(q_hat.tolist(), self.U.tolist())] if q_hat.shape == self.U.shape
+              else (q_hat / self.U).tolist())  # q / U in Python numbers on the run-time path: numpy's quotients
+        found = self._label_memo.label_margin_of(xl, self._samples_by_first) if RUNTIME_MEMO else None
+        out, margin = found if found is not None else self._contact_bits(np.array(xl))
         if out == 0:
-            free = not bool(self.oracle.colliding_many(q_hat)[0]) if self.oracle else False
+            free = not bool(self.oracle.colliding_many(q_hat[None])[0]) if self.oracle else False
             return int(free), 0.0
         return out | 1, max(margin - MARGIN_SAFETY, 0.0)
 

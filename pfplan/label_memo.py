@@ -22,6 +22,8 @@ tests that compare the two.
 from __future__ import annotations
 
 import math
+from bisect import bisect_left
+from operator import sub as minus
 
 import numpy as np
 
@@ -38,54 +40,66 @@ class LabelMemo:
     bit with its point and certified radius, and the last distance search's point, radius and near samples."""
 
     def __init__(self, hypotheses: int, lo: np.ndarray, hi: np.ndarray, safety: float):
-        n = lo.shape[1]
-        #: per hypothesis the point its bit was last computed at, as n columns (H,) (NaN: none yet), the
-        #: bit, and its certified radius r
-        self._at = [np.full(hypotheses, np.nan) for _ in range(n)]
-        self._bit = np.zeros(hypotheses, bool)
-        self._r = np.full(hypotheses, -np.inf)
+        #: per hypothesis the point its bit was last computed at (a list of n floats; None: none yet), the
+        #: bit, and its certified radius r: Python numbers, for one point at a time (numpy's per-call cost on
+        #: H numbers exceeded the work)
+        self._at: list = [None] * hypotheses
+        self._bit = [False] * hypotheses
+        self._r = [-math.inf] * hypotheses
         self._near: list = [None] * hypotheses  #: per hypothesis: (x list, R, n columns of samples) or None
         self._lo, self._hi = lo.tolist(), hi.tolist()  #: (H, n) the samples' bounding boxes, in ``q / U``
         self._safety = float(safety)
         self._cols: dict = {}  #: hypothesis -> its sorted samples as columns (:meth:`_columns`)
+        self._firsts: dict = {}  #: hypothesis -> its samples' sorted first coordinates as a list of floats
 
     def label_margin(self, x: np.ndarray, samples_by_first: tuple) -> tuple[int, float] | None:
         """The contact bits of the label at ``x`` (n,), ``q / U``, and the least certified gap of a bit's
         distance to 1 (before the safety is taken off); None when ``x`` is not finite (the caller's full
         computation then answers)."""
-        xl = x.tolist()
+        return self.label_margin_of(x.tolist(), samples_by_first)
+
+    def label_margin_of(self, xl: list, samples_by_first: tuple) -> tuple[int, float] | None:
+        """:meth:`label_margin` of the point given as a list of floats."""
         if not all(map(math.isfinite, xl)):
             return None
-        step = _distances(self._at, xl)  # (H,) from each bit's point (NaN where none)
-        for j in np.flatnonzero(~(step < self._r - self._safety)).tolist():
-            # as ContactSpace.labels computes it: max over dofs of max(lo - x, x - hi)
-            g = max(max(a - b, b - c) for a, b, c in zip(self._lo[j], xl, self._hi[j]))
-            if g > 1.0:  # not near: the samples' bounding box is beyond the box (inf for none)
-                bit, r = False, g - 1.0
-            else:
-                d = self.chebyshev(x, xl, j, samples_by_first[j])
-                bit, r = d <= 1.0, (0.5 if d == math.inf else abs(d - 1.0))
-            for col, a in zip(self._at, xl):
-                col[j] = a
-            self._bit[j], self._r[j], step[j] = bit, r, 0.0
-        out = 0
-        for j in np.flatnonzero(self._bit).tolist():
-            out |= 1 << j
-        return out, float((self._r - step).min())
+        safety, at, bits, radii = self._safety, self._at, self._bit, self._r
+        out, least = 0, math.inf
+        for j, c in enumerate(at):
+            # the move from the bit's point: max over dofs of |c_i - x_i| (x is finite, and so is c once set)
+            step = max(map(abs, map(minus, c, xl))) if c is not None else math.nan
+            if not step < radii[j] - safety:
+                # as ContactSpace.labels computes it: max over dofs of max(lo - x, x - hi)
+                g = max(max(a - b, b - c) for a, b, c in zip(self._lo[j], xl, self._hi[j]))
+                if g > 1.0:  # not near: the samples' bounding box is beyond the box (inf for none)
+                    bit, r = False, g - 1.0
+                else:
+                    d = self.chebyshev(None, xl, j, samples_by_first[j])
+                    bit, r = d <= 1.0, (0.5 if d == math.inf else abs(d - 1.0))
+                at[j], bits[j], radii[j], step = xl, bit, r, 0.0
+            if bits[j]:
+                out |= 1 << j
+            left = radii[j] - step
+            if left < least:
+                least = left
+        return out, float(least)
 
-    def chebyshev(self, x: np.ndarray, xl: list, h: int, by_first: tuple, bound: float = 1.5) -> float:
+    def chebyshev(self, x: np.ndarray | None, xl: list, h: int, by_first: tuple, bound: float = 1.5) -> float:
         """:meth:`~pfplan.contact_space.ContactSpace._chebyshev` of ``x`` (n,) for hypothesis ``h`` (its
-        samples sorted by the first dof, and that column), from the near samples when they certify it."""
+        samples sorted by the first dof, and that column), from the near samples when they certify it; ``xl``
+        is ``x`` as a list of floats (all it reads; ``x`` may be None)."""
         entry = self._near[h]
         if entry is not None:
             xc, R, sub = entry
-            s = max(abs(a - b) for a, b in zip(xl, xc))
+            s = max(map(abs, map(minus, xl, xc)))
             if s < R:
                 d = _least_distance(sub, xl)
                 if d + s <= R - self._safety:
                     return d  # d <= R < bound
-        first, _ = by_first
-        a, b = np.searchsorted(first, (x[0] - bound, x[0] + bound)).tolist()
+        firsts = self._firsts.get(h)
+        if firsts is None:
+            firsts = self._firsts[h] = by_first[0].tolist()
+        # np.searchsorted(first, ...) (side "left") on the same sorted floats, without numpy's per-call cost
+        a, b = bisect_left(firsts, xl[0] - bound), bisect_left(firsts, xl[0] + bound)
         if a == b:
             self._near[h] = None
             return math.inf

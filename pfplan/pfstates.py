@@ -24,6 +24,7 @@ A name met twice gets a suffix ``_2``, ``_3``, … in grid order.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from operator import sub as minus
 
 import numpy as np
 
@@ -148,7 +149,7 @@ class Partition:
         points a few micrometres apart, 100 times a second)."""
         x = (q_hat / self.cs.U).tolist()
         for y, label, margin in self._labels_near:
-            if max(abs(a - b) for a, b in zip(x, y)) < margin:
+            if max(map(abs, map(minus, x, y))) < margin:
                 return label
         label, margin = self.cs.label_margin(q_hat)
         if margin > 0:
@@ -283,7 +284,7 @@ class Partition:
         mag = norm(f_hat)
         if mag <= self.task.uncertainty.force_magnitude:
             return self.states[self.null_of[found[0][0]]]
-        j = int(self.dirs.nearest(f_hat / mag)[0])
+        j = self.dirs.nearest_one([x / mag for x in f_hat.tolist()])  # f_hat / mag, divided as numpy divides
         # a goal state only from an SP holding every hypothesis of the configuration's label: a sliver's
         # neighbour that drops one (the rim of slot-025, next to the bottom) can claim a goal the label denies
         for sp, holds in found:

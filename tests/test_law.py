@@ -247,3 +247,91 @@ def test_the_combined_stage_gives_the_staged_floats(scales, monkeypatch):
         r, q = size * rng.normal(size=n), size * rng.normal(size=n)
         f, f_last = 5 * rng.normal(size=n), 5 * rng.normal(size=n)
         assert _outputs_of(combined, p, r, q, f, f_last) == _outputs_of(staged, p, r, q, f, f_last), (k, scales)
+
+
+def _split_law(n: int, scales: tuple):
+    """The law of :func:`controllers.law.add_law` with its terms in three parts (as a trial builds it), its inputs
+    exported: ``configuration``, ``reading`` and the parts (``controllers.law.PARAMETER_PARTS``)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from controllers.law import PARAMETER_PARTS, add_law
+
+    b = DiagramBuilder()
+    law = add_law(b, np.array(scales), DT, split_parameters=True)
+    assert law.parameters is None
+    for name, port in zip(PARAMETER_PARTS, law.parameter_parts):
+        b.ExportInput(port, name)
+    for name in ("reading", "configuration"):
+        first, *rest = getattr(law, name)
+        b.ExportInput(first, name)
+        for port in rest:
+            b.ConnectInput(name, port)
+    b.ExportOutput(law.desired_state, "desired_state")
+    diagram = b.Build()
+    return diagram, law
+
+
+@settings(max_examples=40, deadline=None)
+@given(_cases())
+def test_the_law_with_its_terms_in_parts_is_the_law(case):
+    """The trial's law (terms in three parts, no demultiplexer) gives the one-vector law's desired state bit for bit,
+    and the controller's ``parameters`` output is its three parts joined."""
+    from controllers.law import PARAMETER_PARTS, parameter_parts
+    from controllers.registry import CONTROLLERS
+
+    scales, p, r, q, f, f_last = case
+    n = len(scales)
+    diagram, law = _split_law(n, tuple(scales))
+    ctx = diagram.CreateDefaultContext()
+    diagram.GetInputPort("configuration").FixValue(ctx, q)
+    diagram.GetInputPort("reading").FixValue(ctx, f)
+    sizes = np.cumsum((0,) + parameter_parts(n))
+    for i, name in enumerate(PARAMETER_PARTS):
+        diagram.GetInputPort(name).FixValue(ctx, p[sizes[i]:sizes[i + 1]])
+    law.memory.GetMyMutableContextFromRoot(ctx).get_mutable_abstract_state(0).set_value(_memory_value(r, f_last))
+    assert np.array_equal(diagram.GetOutputPort("desired_state").Eval(ctx), _drake_law(scales, p, r, q, f, f_last))
+    ctl = CONTROLLERS["damping"](lambda t, q, f: None, np.array(scales), np.ones(n), 0.01, q0=q)
+    cctx = ctl.CreateDefaultContext()
+    ctl.reset(cctx, q)
+    parts = [ctl.GetOutputPort(name).Eval(cctx) for name in PARAMETER_PARTS]
+    assert np.array_equal(np.concatenate(parts), ctl.GetOutputPort("parameters").Eval(cctx))
+    assert np.array_equal(ctl.GetOutputPort("parameters").Eval(cctx), stop_parameters(q))
+
+
+@pytest.mark.parametrize("mode", ["damping", "hybrid"])
+def test_the_controller_writes_each_commands_terms(mode):
+    """Whatever the commands in turn (a new spec each decision, as the spiral sends; the same spec again; a stop;
+    specs whose lead and ``[h, m, ρ, ν]`` parts equal the last ones, written only when changed), the controller's
+    terms after each decision are those of its command: ``terms(spec)``, or the stop's hold of the measured pose."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from controllers.command import Command
+    from controllers.registry import CONTROLLERS
+
+    rng = np.random.default_rng(2)
+    q = np.array([0.01, -0.02, 0.03])
+
+    def command():
+        d = rng.standard_normal(3)
+        if mode == "damping":
+            return Command.damping(d, float(rng.uniform(0.001, 0.01)), 0.002)
+        return Command.hybrid([rng.standard_normal(3)], 2.0, d, float(rng.uniform(0.001, 0.01)))
+
+    seq = [command() for _ in range(6)]
+    seq = [seq[0], seq[0], seq[1], Command.stop(), seq[2], seq[2], seq[3], seq[4], Command.stop(), seq[5], seq[1]]
+    calls = iter(seq)
+    b = DiagramBuilder()
+    ctl = b.AddSystem(CONTROLLERS[mode](lambda t, q_, f: next(calls), SCALES, KP, 0.01, force_gain=0.002, q0=q))
+    src = b.AddSystem(ConstantVectorSource(np.concatenate([q, np.zeros(3), q])))
+    b.Connect(src.get_output_port(), ctl.observation_port)
+    diagram = b.Build()
+    sim = Simulator(diagram)
+    ctx = ctl.GetMyContextFromRoot(sim.get_mutable_context())
+    ctl.reset(ctl.GetMyMutableContextFromRoot(sim.get_mutable_context()), q)
+    sim.Initialize()
+    for k, cmd in enumerate(seq):
+        sim.AdvanceTo(0.01 * k + 0.005)  # past the decision at 0.01 k
+        want = stop_parameters(q) if cmd.mode == "stop" else ctl.terms(cmd.spec)
+        assert np.array_equal(ctl.GetOutputPort("parameters").Eval(ctx), want), k

@@ -64,3 +64,66 @@ def test_nearest_of_one_vector_is_the_old_expression(n):
         assert int(got[0]) == int(np.argmax(np.atleast_2d(row) @ dirs.vectors.T, axis=1)[0])
         assert int(got[0]) == int(np.argmax(dirs.vectors @ row))  # the best cosine
     assert np.array_equal(dirs.nearest(v[:3]), np.argmax(v[:3] @ dirs.vectors.T, axis=1))  # rows unchanged
+
+
+def _numpy_still(tol, duration, scales, steps):
+    """``StillWatch.update`` by its numpy expression alone (the general path), for each ``(t, q)`` of ``steps``."""
+    from pfplan.stillness import StillWatch
+
+    w, out = StillWatch(tol=tol, duration=duration, scales=scales), []
+    for t, q in steps:
+        s = 1.0 if w.scales is None else w.scales
+        if w.since is None or np.max(np.abs(q - w.q) * s) > w.tol:
+            w.since, w.q = t, np.asarray(q, float).copy()
+            out.append((False, w.since, w.q.tolist()))
+        else:
+            out.append((t - w.since >= w.duration, w.since, w.q.tolist()))
+    return out
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 6).flatmap(lambda n: st.tuples(
+    st.lists(arrays(np.float64, n, elements=st.one_of(FINITE, FLOATS, st.just(0.0))), min_size=1, max_size=12),
+    st.one_of(st.none(), arrays(np.float64, n, elements=st.floats(0.0, 10.0))),
+    st.floats(0.0, 1e3))))
+def test_stillness_fast_path_equals_numpy(case):
+    """The watch's run-time path (Python numbers) answers as numpy's expression at each step, with the same
+    settling time and pose: NaN (which Python's ``max`` and numpy's place differently) and infinities included."""
+    from pfplan.stillness import StillWatch
+
+    poses, scales, tol = case
+    steps = [(0.1 * i, q) for i, q in enumerate(poses)]
+    w, got = StillWatch(tol=tol, duration=0.25, scales=scales), []
+    for t, q in steps:
+        got.append((w.update(t, q), w.since, w.q.tolist()))
+    assert repr(got) == repr(_numpy_still(tol, 0.25, scales, steps))
+
+
+@pytest.mark.parametrize("m", [720, 64, 8])
+def test_nearest_one_on_a_ring_is_numpys_argmax(m):
+    """``Directions.nearest_one`` (Python numbers on a ring) gives numpy's index: random vectors of every size, and
+    vectors on the midpoints between two directions, just off them and on the directions (near-ties, which it leaves
+    to numpy)."""
+    from pfplan.directions import _TURN, ring
+
+    dirs = ring(m)
+    rng = np.random.default_rng(9)
+    v = rng.standard_normal((4000, 2)) * 10.0 ** rng.uniform(-200, 200, (4000, 1))
+    v[::3] /= np.linalg.norm(v[::3], axis=1, keepdims=True)
+    a = (np.repeat(np.arange(m), 5) + np.tile([0.5, 0.0, 1e-13, 0.5 + 1e-13, 0.5 - 1e-13], m) + _TURN) * 2 * np.pi / m
+    v = np.vstack([v, np.stack([np.cos(a), np.sin(a)], axis=1), [[0.0, 0.0], [np.nan, 1.0], [np.inf, 0.0]]])
+    with np.errstate(invalid="ignore"):  # the NaN row
+        for row in v:
+            want = int(np.argmax(np.atleast_2d(row) @ dirs.vectors.T, axis=1)[0])
+            assert dirs.nearest_one(row) == want == dirs.nearest_one(row.tolist())
+
+
+def test_nearest_one_off_a_ring_is_nearest():
+    """Directions that are not exactly a ring (a sphere's; a ring extended by more) take numpy's path."""
+    from pfplan.directions import ring
+
+    rng = np.random.default_rng(4)
+    for dirs in (sphere(3, 64), ring(720).extended(np.array([[0.6, 0.8]]))):
+        assert dirs._ring is None
+        for row in rng.standard_normal((50, dirs.n)):
+            assert dirs.nearest_one(row) == int(dirs.nearest(row)[0])
