@@ -22,6 +22,7 @@ from scipy.spatial import cKDTree
 from pfplan.box_index import BoxIndex
 from pfplan.exact_cones import friction_rays_at
 from pfplan.features import BasicContact, normals_at
+from pfplan.label_cells import CellLabels
 from pfplan.label_memo import LabelMemo
 from pfplan.on_demand.cone_rays import extreme_rays_by_nnls
 from pfplan.oracle import ContactOracle
@@ -174,7 +175,7 @@ class ContactSpace:
         q_hat = np.asarray(q_hat, dtype=float).reshape(-1)
         xl = ([a / u for a, u in zip(q_hat.tolist(), self.U.tolist())] if q_hat.shape == self.U.shape
               else (q_hat / self.U).tolist())  # q / U in Python numbers on the run-time path: numpy's quotients
-        found = self._label_memo.label_margin_of(xl, self._samples_by_first) if RUNTIME_MEMO else None
+        found = self._label_cells.label_margin_of(xl) if RUNTIME_MEMO else None
         out, margin = found if found is not None else self._contact_bits(np.array(xl))
         if out == 0:
             free = not bool(self.oracle.colliding_many(q_hat[None])[0]) if self.oracle else False
@@ -208,6 +209,12 @@ class ContactSpace:
             return np.inf
         d = float(np.abs(points[a:b] - x).max(axis=1).min())
         return d if d <= bound else np.inf
+
+    @cached_property
+    def _label_cells(self) -> CellLabels:
+        """The run-time cell table of :meth:`label_margin` (:mod:`pfplan.label_cells`)."""
+        lo, hi = self._sample_bounds
+        return CellLabels(lo, hi, self._samples_by_first, MARGIN_SAFETY)
 
     @cached_property
     def _label_memo(self) -> LabelMemo:

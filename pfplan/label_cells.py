@@ -1,0 +1,144 @@
+"""Run-time one-point SP labels by grid cell (:meth:`pfplan.contact_space.ContactSpace.label_margin`), exact.
+
+A label's contact bit ``j`` at ``x = q / U`` is whether some sample ``p`` of hypothesis ``j`` has
+``max_i |p_i - x_i| <= 1`` (the floats :meth:`~pfplan.contact_space.ContactSpace._contact_bits` compares:
+its bounding-box test only rules out points no sample is that near, by the monotonicity of rounding).
+The executor asks this once for a point every decision or few, a fraction of a unit from the last, and
+returns to the same places trial after trial. So the space of ``x`` is cut into cubes of side ``2 w``
+(:data:`HALF`), and for each cube met, once, per hypothesis, with ``c`` its centre and ``d_c`` the least
+Chebyshev distance from ``c`` to a sample:
+
+* a bit that no point of the cube can change is kept: none when every sample lies beyond ``1 + w`` of
+  ``c`` (or the samples' bounding box beyond it), set when ``d_c + w < 1``;
+* otherwise the samples within ``1 + w`` of ``c`` are kept: any sample within 1 of a point of the cube
+  is among them, so the bit at ``x`` is the same ``any(max_i |p_i - x_i| <= 1)`` over far fewer samples.
+
+Both distances are 1-Lipschitz in ``x`` (``max`` norm), which gives each bit a certified radius at ``x``
+(:data:`~pfplan.contact_space.MARGIN_SAFETY` kept off every comparison for rounding). Labels are bit for bit
+the full computation's; margins are certified but not the full one's (they may be smaller or larger).
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_left
+
+import numpy as np
+
+#: half the side of a cell, in units of U
+HALF = 0.125
+#: cells kept before the table starts afresh (a long run in new places)
+MAX_CELLS = 200_000
+#: at most this many kept samples are compared in Python numbers, more with numpy
+PYTHON_SAMPLES = 24
+
+
+class CellLabels:
+    """The cell table of one :class:`~pfplan.contact_space.ContactSpace` (module doc), with, per hypothesis,
+    the last point its bit was found at and the bit's certified radius there (kept while the point moves less)."""
+
+    def __init__(self, lo: np.ndarray, hi: np.ndarray, samples_by_first: tuple, safety: float,
+                 half: float = HALF):
+        self._lo, self._hi = lo.tolist(), hi.tolist()  #: (H, n) the samples' bounding boxes, in ``q / U``
+        self._firsts = [f.tolist() for f, _ in samples_by_first]  #: per hypothesis its sorted first coordinates
+        #: per hypothesis its samples (sorted by the first) as n contiguous columns
+        self._cols = [[np.ascontiguousarray(p[:, i]) for i in range(p.shape[1])] for _, p in samples_by_first]
+        self._safety = float(safety)
+        self._half = float(half)
+        self._side = 2.0 * self._half
+        hypotheses = len(self._lo)
+        #: per hypothesis: cell index tuple -> (kind, value): kind 0 the bit unset in the whole cell, 1 set,
+        #: value the bit's radius at the centre; kind 2 open, value the kept samples
+        self._cells: list = [{} for _ in range(hypotheses)]
+        self._size = 0  #: entries in all tables
+        self._at: list = [None] * hypotheses  #: per hypothesis the last point its bit was found at (a list)
+        self._bit = [False] * hypotheses
+        self._r = [-math.inf] * hypotheses  #: the bit's certified radius at that point
+
+    def label_margin_of(self, xl: list) -> tuple[int, float] | None:
+        """The contact bits of the label at ``xl`` (``q / U`` as a list of floats) and a certified radius
+        (:data:`~pfplan.contact_space.MARGIN_SAFETY` taken off; the caller takes it off once more); None when
+        ``x`` is not finite or rounding put it on its cell's edge (the caller's full computation then answers)."""
+        if not all(map(math.isfinite, xl)):
+            return None
+        safety, at, bits, radii = self._safety, self._at, self._bit, self._r
+        out, least, key = 0, math.inf, None
+        last, step = None, math.nan  # the bits found at one point share it: its move computed once
+        for j, c in enumerate(at):
+            if c is not last:
+                step = max([abs(a - b) for a, b in zip(c, xl)]) if c is not None else math.nan
+                last = c
+            if step < radii[j] - safety:
+                left = radii[j] - step
+            else:
+                if key is None:
+                    side = self._side
+                    key = tuple([math.floor(a / side) for a in xl])
+                    centre = [(k + 0.5) * side for k in key]
+                    from_centre = max([abs(a - b) for a, b in zip(xl, centre)])
+                    if not from_centre <= self._half - safety:
+                        return None
+                entry = self._cells[j].get(key)
+                if entry is None:
+                    entry = self._entry(j, key, centre)
+                kind, value = entry
+                if kind == 2:
+                    d = _least(value, xl)
+                    bit = d <= 1.0
+                    # the samples not kept lie beyond 1 + half of the centre, so beyond 1 + half - from_centre of x
+                    left = 1.0 - d if bit else min(d, 1.0 + self._half - from_centre, 1.5) - 1.0
+                else:
+                    bit, left = kind == 1, value - from_centre
+                at[j], bits[j], radii[j] = xl, bit, left
+            if bits[j]:
+                out |= 1 << j
+            if left < least:
+                least = left
+        return out, min(least, 0.5) - safety
+
+    def _entry(self, j: int, key: tuple, centre: list) -> tuple:
+        """Hypothesis ``j``'s entry for a new cell (its index ``key``, its centre), kept."""
+        w, eps = self._half, self._safety
+        reach = 1.0 + w + eps
+        g = max([max(a - b, b - c) for a, b, c in zip(self._lo[j], centre, self._hi[j])])  # inf for no samples
+        if g > reach:
+            entry = (0, g - 1.0)
+        else:
+            firsts = self._firsts[j]
+            a, b = bisect_left(firsts, centre[0] - reach), bisect_left(firsts, centre[0] + reach)
+            cols = [c[a:b] for c in self._cols[j]]
+            dist = _distances(cols, centre) if b > a else None
+            nearest = float(dist.min()) if b > a else math.inf
+            if nearest > reach:  # every sample beyond reach of the centre (those outside the window too)
+                entry = (0, min(nearest, reach) - 1.0)
+            elif nearest + w < 1.0 - eps:
+                entry = (1, 1.0 - nearest)
+            else:
+                keep = dist <= reach
+                kept = [c[keep] for c in cols]
+                entry = (2, list(zip(*[k.tolist() for k in kept])) if len(kept[0]) <= PYTHON_SAMPLES else kept)
+        if self._size >= MAX_CELLS:
+            for table in self._cells:
+                table.clear()
+            self._size = 0
+        self._cells[j][key] = entry
+        self._size += 1
+        return entry
+
+
+def _distances(columns: list, xl: list) -> np.ndarray:
+    """``np.abs(points - x).max(axis=1)`` of the samples given as columns (n of (k,)): the same floats."""
+    m = np.abs(columns[0] - xl[0])
+    for c, a in zip(columns[1:], xl[1:]):
+        t = c - a
+        np.abs(t, out=t)
+        np.maximum(m, t, out=m)
+    return m
+
+
+def _least(kept, xl: list) -> float:
+    """The least Chebyshev distance from ``xl`` to the kept samples: a list of points (tuples of floats)
+    or n numpy columns."""
+    if isinstance(kept, list) and kept and isinstance(kept[0], tuple):
+        return min([max([abs(p - a) for p, a in zip(pt, xl)]) for pt in kept])
+    return float(_distances(kept, xl).min())
