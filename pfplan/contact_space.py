@@ -23,7 +23,6 @@ from pfplan.box_index import BoxIndex
 from pfplan.exact_cones import friction_rays_at
 from pfplan.features import BasicContact, normals_at
 from pfplan.label_cells import CellLabels
-from pfplan.label_memo import LabelMemo
 from pfplan.on_demand.cone_rays import extreme_rays_by_nnls
 from pfplan.oracle import ContactOracle
 
@@ -34,7 +33,7 @@ NORMAL_DIGITS = 3
 #: kept off a label's certified margin (:meth:`ContactSpace.label_margin`, in units of U) for the
 #: rounding of the distances it rests on (about 1e-14 at the workspace's scale)
 MARGIN_SAFETY = 1e-9
-#: :meth:`ContactSpace.label_margin` answers from its exact run-time memo (:mod:`pfplan.label_memo`);
+#: :meth:`ContactSpace.label_margin` answers from its exact run-time cell table (:mod:`pfplan.label_cells`);
 #: False: the full computation each time (tests compare the two)
 RUNTIME_MEMO = True
 
@@ -215,12 +214,6 @@ class ContactSpace:
         """The run-time cell table of :meth:`label_margin` (:mod:`pfplan.label_cells`)."""
         lo, hi = self._sample_bounds
         return CellLabels(lo, hi, self._samples_by_first, MARGIN_SAFETY)
-
-    @cached_property
-    def _label_memo(self) -> LabelMemo:
-        """The run-time memo of :meth:`label_margin` (:mod:`pfplan.label_memo`)."""
-        lo, hi = self._sample_bounds
-        return LabelMemo(len(self.hypotheses), lo, hi, MARGIN_SAFETY)
 
     @cached_property
     def _samples_by_first(self) -> tuple:

@@ -34,8 +34,7 @@ PYTHON_SAMPLES = 24
 
 
 class CellLabels:
-    """The cell table of one :class:`~pfplan.contact_space.ContactSpace` (module doc), with, per hypothesis,
-    the last point its bit was found at and the bit's certified radius there (kept while the point moves less)."""
+    """The cell table of one :class:`~pfplan.contact_space.ContactSpace` (module doc)."""
 
     def __init__(self, lo: np.ndarray, hi: np.ndarray, samples_by_first: tuple, safety: float,
                  half: float = HALF):
@@ -46,14 +45,7 @@ class CellLabels:
         self._safety = float(safety)
         self._half = float(half)
         self._side = 2.0 * self._half
-        hypotheses = len(self._lo)
-        #: per hypothesis: cell index tuple -> (kind, value): kind 0 the bit unset in the whole cell, 1 set,
-        #: value the bit's radius at the centre; kind 2 open, value the kept samples
-        self._cells: list = [{} for _ in range(hypotheses)]
-        self._size = 0  #: entries in all tables
-        self._at: list = [None] * hypotheses  #: per hypothesis the last point its bit was found at (a list)
-        self._bit = [False] * hypotheses
-        self._r = [-math.inf] * hypotheses  #: the bit's certified radius at that point
+        self._cells: dict = {}  #: cell index tuple -> its entry (:meth:`_cell`)
 
     def label_margin_of(self, xl: list) -> tuple[int, float] | None:
         """The contact bits of the label at ``xl`` (``q / U`` as a list of floats) and a certified radius
@@ -61,43 +53,47 @@ class CellLabels:
         ``x`` is not finite or rounding put it on its cell's edge (the caller's full computation then answers)."""
         if not all(map(math.isfinite, xl)):
             return None
-        safety, at, bits, radii = self._safety, self._at, self._bit, self._r
-        out, least, key = 0, math.inf, None
-        last, step = None, math.nan  # the bits found at one point share it: its move computed once
-        for j, c in enumerate(at):
-            if c is not last:
-                step = max([abs(a - b) for a, b in zip(c, xl)]) if c is not None else math.nan
-                last = c
-            if step < radii[j] - safety:
-                left = radii[j] - step
-            else:
-                if key is None:
-                    side = self._side
-                    key = tuple([math.floor(a / side) for a in xl])
-                    centre = [(k + 0.5) * side for k in key]
-                    from_centre = max([abs(a - b) for a, b in zip(xl, centre)])
-                    if not from_centre <= self._half - safety:
-                        return None
-                entry = self._cells[j].get(key)
-                if entry is None:
-                    entry = self._entry(j, key, centre)
-                kind, value = entry
-                if kind == 2:
-                    d = _least(value, xl)
-                    bit = d <= 1.0
-                    # the samples not kept lie beyond 1 + half of the centre, so beyond 1 + half - from_centre of x
-                    left = 1.0 - d if bit else min(d, 1.0 + self._half - from_centre, 1.5) - 1.0
-                else:
-                    bit, left = kind == 1, value - from_centre
-                at[j], bits[j], radii[j] = xl, bit, left
-            if bits[j]:
+        side = self._side
+        key = tuple([math.floor(a / side) for a in xl])
+        cell = self._cells.get(key)
+        if cell is None:
+            if len(self._cells) >= MAX_CELLS:
+                self._cells.clear()
+            cell = self._cells[key] = self._cell(key)
+        centre, out, radius, open_ = cell
+        from_centre = max([abs(a - b) for a, b in zip(xl, centre)])
+        if not from_centre <= self._half - self._safety:
+            return None
+        least = radius - from_centre
+        for j, kept in open_:
+            d = _least(kept, xl)
+            if d <= 1.0:
                 out |= 1 << j
+                left = 1.0 - d
+            else:  # the samples not kept lie beyond 1 + half of the centre, so beyond 1 + half - from_centre of x
+                left = min(d, 1.0 + self._half - from_centre, 1.5) - 1.0
             if left < least:
                 least = left
-        return out, min(least, 0.5) - safety
+        return out, min(least, 0.5) - self._safety
 
-    def _entry(self, j: int, key: tuple, centre: list) -> tuple:
-        """Hypothesis ``j``'s entry for a new cell (its index ``key``, its centre), kept."""
+    def _cell(self, key: tuple) -> tuple:
+        """A new cell's entry (index ``key``): its centre, the bits no point of it changes, the least radius
+        those keep at the centre, and (hypothesis, kept samples) of the rest."""
+        centre = [(k + 0.5) * self._side for k in key]
+        out, radius, open_ = 0, math.inf, []
+        for j in range(len(self._lo)):
+            kind, value = self._entry(j, centre)
+            if kind == 2:
+                open_.append((j, value))
+            else:
+                out |= (kind << j)
+                radius = min(radius, value)
+        return centre, out, radius, tuple(open_)
+
+    def _entry(self, j: int, centre: list) -> tuple:
+        """Hypothesis ``j``'s part of a new cell's entry (the cell's centre): (kind, value), kind 0 the bit
+        unset in the whole cell, 1 set, value the bit's radius at the centre; kind 2 open, value the samples
+        within ``1 + half`` of the centre (a list of points for a few, else n numpy columns)."""
         w, eps = self._half, self._safety
         reach = 1.0 + w + eps
         g = max([max(a - b, b - c) for a, b, c in zip(self._lo[j], centre, self._hi[j])])  # inf for no samples
@@ -117,12 +113,6 @@ class CellLabels:
                 keep = dist <= reach
                 kept = [c[keep] for c in cols]
                 entry = (2, list(zip(*[k.tolist() for k in kept])) if len(kept[0]) <= PYTHON_SAMPLES else kept)
-        if self._size >= MAX_CELLS:
-            for table in self._cells:
-                table.clear()
-            self._size = 0
-        self._cells[j][key] = entry
-        self._size += 1
         return entry
 
 

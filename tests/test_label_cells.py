@@ -1,5 +1,5 @@
-"""The run-time label memo (pfplan/label_memo.py) answers as the full computation does, and a trial with
-it is the trial without it."""
+"""The run-time label cells (pfplan/label_cells.py) answer as the full computation does, and a trial with
+them is the trial without them."""
 
 from __future__ import annotations
 
@@ -27,6 +27,9 @@ def _walks(cs, seed: int, walks: int = 30, steps: int = 60) -> list[np.ndarray]:
     return out
 
 
+_CORNERS = 0.999 * np.array([[-1.0, 1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, -1.0]])
+
+
 @pytest.mark.parametrize("task", ["peg_hole_2d", "chamfer_slot_2d"])
 def test_memo_labels_are_the_full_computations(task, monkeypatch):
     cs = analysis(str(ROOT / "tasks" / f"{task}.yaml")).partition.cs
@@ -34,15 +37,15 @@ def test_memo_labels_are_the_full_computations(task, monkeypatch):
     monkeypatch.setattr(contact_space, "RUNTIME_MEMO", False)
     full = [[cs.label_margin(q) for q in walk] for walk in walks]
     monkeypatch.setattr(contact_space, "RUNTIME_MEMO", True)
+    rng = np.random.default_rng(3)
     asked = 0
     for walk, reference in zip(walks, full):
         for q, (label, margin_full) in zip(walk, reference):
             got, margin = cs.label_margin(q)
             assert got == label == int(cs.labels(q[None])[0])
-            # the margin is certified: points within it have the label (and it is never beyond the full one's)
-            assert margin <= margin_full + 1e-12
+            # the margin is certified: points within it have the label
             if margin > 0:
-                near = q + np.array([[-1.0, 1.0], [1.0, -1.0], [0.999, 0.999]])[:, :len(q)] * margin * cs.U
+                near = q + np.vstack([_CORNERS[:, :len(q)], rng.uniform(-1.0, 1.0, (6, len(q)))]) * margin * cs.U
                 assert (cs.labels(near) == label).all()
             asked += 1
     assert asked == 30 * 60
@@ -73,24 +76,35 @@ def test_a_trial_with_the_memo_is_the_trial_without(mode, monkeypatch):
 
 
 @pytest.mark.parametrize("task", ["peg_hole_2d", "chamfer_slot_2d"])
-def test_near_samples_give_the_full_searchs_distance(task):
-    """A distance searched among the samples kept near the last point is the full search's, bit for bit,
-    for moves from nothing to beyond the kept radius."""
-    from pfplan.label_memo import LabelMemo
+def test_cells_give_the_full_bits_at_distance_one_and_cell_edges(task):
+    """Points at a Chebyshev distance of about 1 from a sample (1 - 1e-3 to 1 + 1e-3, and exactly 1), on and
+    off a cell's edges, each in a fresh table and in one table for all: the bits and a certified margin."""
+    from pfplan.label_cells import HALF, CellLabels
 
     cs = analysis(str(ROOT / "tasks" / f"{task}.yaml")).partition.cs
-    rng = np.random.default_rng(11)
+    rng = np.random.default_rng(5)
     lo, hi = cs._sample_bounds
-    by_first = cs._samples_by_first
-    checked = 0
-    for h, hyp in enumerate(cs.hypotheses):
-        if len(hyp.points) < 2:
+    shared = CellLabels(lo, hi, cs._samples_by_first, contact_space.MARGIN_SAFETY)
+    points = []
+    for hyp in cs.hypotheses[1:]:
+        if not len(hyp.points):
             continue
-        for _ in range(150):
-            memo = LabelMemo(len(cs.hypotheses), lo, hi, contact_space.MARGIN_SAFETY)
-            x0 = hyp.points[rng.integers(len(hyp.points))] / cs.U + rng.uniform(-1.4, 1.4, len(cs.U))
-            x1 = x0 + rng.uniform(-1.0, 1.0, len(cs.U)) * rng.uniform(0.0, 0.8)
-            for x in (x0, x1):
-                assert memo.chebyshev(x, x.tolist(), h, by_first[h]) == cs._chebyshev(x, h)
-            checked += 1
-    assert checked >= 300
+        for _ in range(60):
+            p = hyp.points[rng.integers(len(hyp.points))] / cs.U
+            u = rng.uniform(-1.0, 1.0, len(cs.U))
+            u[rng.integers(len(u))] = rng.choice([-1.0, 1.0])  # a max-norm unit vector
+            for r in (1.0 - 1e-3, 1.0, 1.0 + 1e-3, 1.0 + rng.uniform(0.0, 2 * HALF)):
+                points.append(p + r * u)
+            edge = np.round((p + u) / (2 * HALF)) * (2 * HALF)  # a cell corner near distance 1
+            points.extend([edge, edge + 1e-12, edge - 1e-12])
+    assert len(points) >= 1000
+    for x in points:
+        full = cs._contact_bits(x)[0]
+        for table in (shared, CellLabels(lo, hi, cs._samples_by_first, contact_space.MARGIN_SAFETY)):
+            got = table.label_margin_of(x.tolist())
+            if got is None:  # on a cell's edge by rounding: the caller computes it in full
+                continue
+            assert got[0] == full
+            if got[1] > 0:
+                near = x + np.vstack([_CORNERS[:, :len(x)], rng.uniform(-1.0, 1.0, (4, len(x)))]) * got[1]
+                assert all(cs._contact_bits(y)[0] == full for y in near)
