@@ -38,7 +38,7 @@ class CellLabels:
 
     def __init__(self, lo: np.ndarray, hi: np.ndarray, samples_by_first: tuple, safety: float,
                  half: float = HALF):
-        self._lo, self._hi = lo.tolist(), hi.tolist()  #: (H, n) the samples' bounding boxes, in ``q / U``
+        self._lo_array, self._hi_array = lo, hi  #: (H, n) the samples' bounding boxes, in ``q / U``
         self._firsts = [f.tolist() for f, _ in samples_by_first]  #: per hypothesis its sorted first coordinates
         #: per hypothesis its samples (sorted by the first) as n contiguous columns
         self._cols = [[np.ascontiguousarray(p[:, i]) for i in range(p.shape[1])] for _, p in samples_by_first]
@@ -80,9 +80,13 @@ class CellLabels:
         """A new cell's entry (index ``key``): its centre, the bits no point of it changes, the least radius
         those keep at the centre, and (hypothesis, kept samples) of the rest."""
         centre = [(k + 0.5) * self._side for k in key]
+        reach = 1.0 + self._half + self._safety
+        c = np.array(centre)
+        gaps = np.maximum(self._lo_array - c, c - self._hi_array).max(axis=1).tolist()  # inf for no samples
         out, radius, open_ = 0, math.inf, []
-        for j in range(len(self._lo)):
-            kind, value = self._entry(j, centre)
+        for j, g in enumerate(gaps):
+            # the samples' bounding box beyond reach of the centre: unset in the whole cell
+            kind, value = (0, g - 1.0) if g > reach else self._entry(j, centre)
             if kind == 2:
                 open_.append((j, value))
             else:
@@ -96,24 +100,20 @@ class CellLabels:
         within ``1 + half`` of the centre (a list of points for a few, else n numpy columns)."""
         w, eps = self._half, self._safety
         reach = 1.0 + w + eps
-        g = max([max(a - b, b - c) for a, b, c in zip(self._lo[j], centre, self._hi[j])])  # inf for no samples
-        if g > reach:
-            entry = (0, g - 1.0)
-        else:
-            firsts = self._firsts[j]
-            a, b = bisect_left(firsts, centre[0] - reach), bisect_left(firsts, centre[0] + reach)
-            cols = [c[a:b] for c in self._cols[j]]
-            dist = _distances(cols, centre) if b > a else None
-            nearest = float(dist.min()) if b > a else math.inf
-            if nearest > reach:  # every sample beyond reach of the centre (those outside the window too)
-                entry = (0, min(nearest, reach) - 1.0)
-            elif nearest + w < 1.0 - eps:
-                entry = (1, 1.0 - nearest)
-            else:
-                keep = dist <= reach
-                kept = [c[keep] for c in cols]
-                entry = (2, list(zip(*[k.tolist() for k in kept])) if len(kept[0]) <= PYTHON_SAMPLES else kept)
-        return entry
+        firsts = self._firsts[j]
+        a, b = bisect_left(firsts, centre[0] - reach), bisect_left(firsts, centre[0] + reach)
+        if a == b:  # no sample within reach along the first dof
+            return 0, reach - 1.0
+        cols = [c[a:b] for c in self._cols[j]]
+        dist = _distances(cols, centre)
+        nearest = float(dist.min())
+        if nearest > reach:  # every sample beyond reach of the centre (those outside the window too)
+            return 0, reach - 1.0
+        if nearest + w < 1.0 - eps:
+            return 1, 1.0 - nearest
+        keep = dist <= reach
+        kept = [c[keep] for c in cols]
+        return 2, (list(zip(*[k.tolist() for k in kept])) if len(kept[0]) <= PYTHON_SAMPLES else kept)
 
 
 def _distances(columns: list, xl: list) -> np.ndarray:
