@@ -27,8 +27,8 @@ import numpy as np
 
 #: half the side of a cell, in units of U
 HALF = 0.125
-#: cells kept before the table starts afresh (a long run in new places)
-MAX_CELLS = 200_000
+#: cells kept before the table starts afresh (a long run in new places; an open cell keeps ~100 samples)
+MAX_CELLS = 20_000
 #: at most this many kept samples are compared in Python numbers, more with numpy
 PYTHON_SAMPLES = 24
 

@@ -108,3 +108,19 @@ def test_cells_give_the_full_bits_at_distance_one_and_cell_edges(task):
             if got[1] > 0:
                 near = x + np.vstack([_CORNERS[:, :len(x)], rng.uniform(-1.0, 1.0, (4, len(x)))]) * got[1]
                 assert all(cs._contact_bits(y)[0] == full for y in near)
+
+
+def test_a_full_table_starts_afresh(monkeypatch):
+    """With room for three cells the table is cleared when full, and the labels stay the full computation's."""
+    import pfplan.label_cells as label_cells
+
+    monkeypatch.setattr(label_cells, "MAX_CELLS", 3)
+    cs = analysis(str(ROOT / "tasks" / "chamfer_slot_2d.yaml")).partition.cs
+    lo, hi = cs._sample_bounds
+    table = label_cells.CellLabels(lo, hi, cs._samples_by_first, contact_space.MARGIN_SAFETY)
+    walk = _walks(cs, seed=9, walks=2, steps=40)
+    for q in np.vstack(walk):
+        x = q / cs.U
+        got = table.label_margin_of(x.tolist())
+        assert got is None or got[0] == cs._contact_bits(x)[0]
+        assert len(table._cells) <= 3
