@@ -2,8 +2,8 @@
 
     .venv/bin/python bench/pair_family_runs.py BASE.json NEW.json [--modes damping stiffness]
 
-BASE and NEW are ``--json`` outputs of ``bench/rotating_families.py`` (or ``bench/families.py``) with the
-same seed and trials (trial k of both has the same draw). Printed: per member and mode the successes of
+BASE and NEW are ``--json`` outputs of ``bench/rotating_families.py``, ``bench/families.py`` or
+``bench/six_dof_families.py`` with the same seed and trials (trial k of both has the same draw). Printed: per member and mode the successes of
 each and the trials only one of them succeeded in (``won`` by NEW, ``lost``, with NEW's failure reason),
 then per mode and over the modes the totals with McNemar's exact two-sided p (:func:`pfplan.stats.mcnemar_exact`).
 """
@@ -23,8 +23,16 @@ from pfplan.stats import mcnemar_exact  # noqa: E402
 def outcomes(member: dict, mode: str) -> tuple[list[bool], dict[int, str]]:
     """Per trial, success; and the failed trials' reasons."""
     m = member["modes"][mode]
-    failed = {int(k): reason for k, reason, *_ in m["failed_trials"]}
+    if "failed_trials" in m:  # bench/families.py, bench/rotating_families.py: [trial, reason, states]
+        failed = {int(k): reason for k, reason, *_ in m["failed_trials"]}
+    else:  # bench/six_dof_families.py: {"trial", "reason", ...}
+        failed = {int(f["trial"]): f["reason"] for f in m["failed"]}
     return [k not in failed for k in range(m["trials"])], failed
+
+
+def members(doc: dict) -> dict:
+    """The planned members of a run by name (``tasks`` of the 2-dof and rotating benches, ``members`` of the six-dof one)."""
+    return {t["name"]: t for t in doc.get("tasks", doc.get("members", [])) if t.get("modes")}
 
 
 def main(argv=None) -> int:
@@ -33,8 +41,7 @@ def main(argv=None) -> int:
     ap.add_argument("new", type=Path)
     ap.add_argument("--modes", nargs="+", default=["damping", "stiffness"])
     args = ap.parse_args(argv)
-    base = {t["name"]: t for t in json.loads(args.base.read_text())["tasks"] if "modes" in t}
-    new = {t["name"]: t for t in json.loads(args.new.read_text())["tasks"] if "modes" in t}
+    base, new = (members(json.loads(path.read_text())) for path in (args.base, args.new))
     names = [n for n in new if n in base]
     every_a, every_b = [], []
     for mode in args.modes:
