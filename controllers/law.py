@@ -234,18 +234,23 @@ def add_law(b: DiagramBuilder, scales: np.ndarray, dt: float, prefix: str = "",
                     reference=memory.get_output_port(0), memory=held, parameter_parts=parts)
 
 
-def law_diagram(scales: np.ndarray, dt: float) -> Diagram:
+def law_diagram(scales: np.ndarray, dt: float, split_parameters: bool = False) -> Diagram:
     """The law (module doc) for dofs of scales ``scales`` (n,) at period ``dt`` (s), as a diagram of its own.
 
     Inputs: ``configuration`` (n, the measured pose ``q``), ``reading`` (n, the F/T reading, scaled),
-    ``parameters`` (:func:`parameter_size`). Outputs: ``desired_state`` (2n, ``[q_d, v_d]``) and
+    ``parameters`` (:func:`parameter_size`; with ``split_parameters`` its three parts instead, each an input named
+    as in :data:`PARAMETER_PARTS`, as a trial connects them). Outputs: ``desired_state`` (2n, ``[q_d, v_d]``) and
     ``reference`` (n, ``r``, held since the last step). The reference and the last reading are held
     by the subsystem ``memory`` (a ``ZeroOrderHold`` of a bus, abstract state): start them with
     :func:`set_reference`. A trial adds the law's systems to its own diagram instead (:func:`add_law`).
     """
     b = DiagramBuilder()
-    law = add_law(b, scales, dt)
-    b.ExportInput(law.parameters, "parameters")
+    law = add_law(b, scales, dt, split_parameters=split_parameters)
+    if split_parameters:
+        for name, port in zip(PARAMETER_PARTS, law.parameter_parts):
+            b.ExportInput(port, name)
+    else:
+        b.ExportInput(law.parameters, "parameters")
     for name in ("reading", "configuration"):
         first, *rest = getattr(law, name)
         b.ExportInput(first, name)

@@ -249,28 +249,6 @@ def test_the_combined_stage_gives_the_staged_floats(scales, monkeypatch):
         assert _outputs_of(combined, p, r, q, f, f_last) == _outputs_of(staged, p, r, q, f, f_last), (k, scales)
 
 
-def _split_law(n: int, scales: tuple):
-    """The law of :func:`controllers.law.add_law` with its terms in three parts (as a trial builds it), its inputs
-    exported: ``configuration``, ``reading`` and the parts (``controllers.law.PARAMETER_PARTS``)."""
-    from pydrake.systems.framework import DiagramBuilder
-
-    from controllers.law import PARAMETER_PARTS, add_law
-
-    b = DiagramBuilder()
-    law = add_law(b, np.array(scales), DT, split_parameters=True)
-    assert law.parameters is None
-    for name, port in zip(PARAMETER_PARTS, law.parameter_parts):
-        b.ExportInput(port, name)
-    for name in ("reading", "configuration"):
-        first, *rest = getattr(law, name)
-        b.ExportInput(first, name)
-        for port in rest:
-            b.ConnectInput(name, port)
-    b.ExportOutput(law.desired_state, "desired_state")
-    diagram = b.Build()
-    return diagram, law
-
-
 @settings(max_examples=40, deadline=None)
 @given(_cases())
 def test_the_law_with_its_terms_in_parts_is_the_law(case):
@@ -281,14 +259,15 @@ def test_the_law_with_its_terms_in_parts_is_the_law(case):
 
     scales, p, r, q, f, f_last = case
     n = len(scales)
-    diagram, law = _split_law(n, tuple(scales))
+    diagram = law_diagram(np.array(scales), DT, split_parameters=True)
     ctx = diagram.CreateDefaultContext()
     diagram.GetInputPort("configuration").FixValue(ctx, q)
     diagram.GetInputPort("reading").FixValue(ctx, f)
     sizes = np.cumsum((0,) + parameter_parts(n))
     for i, name in enumerate(PARAMETER_PARTS):
         diagram.GetInputPort(name).FixValue(ctx, p[sizes[i]:sizes[i + 1]])
-    law.memory.GetMyMutableContextFromRoot(ctx).get_mutable_abstract_state(0).set_value(_memory_value(r, f_last))
+    memory = diagram.GetSubsystemByName("memory")
+    diagram.GetMutableSubsystemContext(memory, ctx).get_mutable_abstract_state(0).set_value(_memory_value(r, f_last))
     assert np.array_equal(diagram.GetOutputPort("desired_state").Eval(ctx), _drake_law(scales, p, r, q, f, f_last))
     ctl = CONTROLLERS["damping"](lambda t, q, f: None, np.array(scales), np.ones(n), 0.01, q0=q)
     cctx = ctl.CreateDefaultContext()
