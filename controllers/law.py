@@ -47,9 +47,18 @@ from pydrake.systems.primitives import (BusCreator, BusSelector, Demultiplexer, 
 MEMORY = ("reference", "reading")
 
 
+def parameter_parts(n: int) -> tuple[int, int, int]:
+    """The sizes of the parameter vector's three parts (:data:`PARAMETER_PARTS`) for ``n`` dofs."""
+    return n + n * n, 1, 4 * n
+
+
+#: the parts of the parameter vector, in order: the velocity terms ``[c, G]``, the lead bound ℓ, ``[h, m, ρ, ν]``
+PARAMETER_PARTS = ("velocity_terms", "lead", "terms")
+
+
 def parameter_size(n: int) -> int:
     """Length of the law's parameter vector for ``n`` dofs."""
-    return n + n * n + 1 + 4 * n
+    return sum(parameter_parts(n))
 
 
 def pack(n: int, c=None, G=None, lead: float = 0.0, hold=None, m=None, rho=None, nu=None) -> np.ndarray:
@@ -163,15 +172,6 @@ class LawPorts:
     memory: object  #: the ``ZeroOrderHold`` of the reference and the last reading
     #: with ``split_parameters``: the input ports of the terms' three parts (:data:`PARAMETER_PARTS`), else None
     parameter_parts: tuple | None = None
-
-
-def parameter_parts(n: int) -> tuple[int, int, int]:
-    """The sizes of the parameter vector's three parts (:data:`PARAMETER_PARTS`) for ``n`` dofs."""
-    return n + n * n, 1, 4 * n
-
-
-#: the parts of the parameter vector, in order: the velocity terms ``[c, G]``, the lead bound ℓ, ``[h, m, ρ, ν]``
-PARAMETER_PARTS = ("velocity_terms", "lead", "terms")
 
 
 def add_law(b: DiagramBuilder, scales: np.ndarray, dt: float, prefix: str = "",

@@ -71,11 +71,12 @@ def insertion_direction(an: Analysis) -> np.ndarray:
             raise PfplanError("no C-surface of a goal part: give control.spiral.direction")
         e = -np.mean(np.asarray(normals, float), axis=0)
     e = np.where(translational_mask(an), e, 0.0)
-    if norm(e) < 1e-9:
+    size = norm(e)
+    if size < 1e-9:
         what = "control.spiral.direction has" if given is not None else "the goal parts' normals have"
         raise PfplanError(f"{what} no translational component: give control.spiral.direction along the "
                           "translational dofs")
-    return e / norm(e)
+    return e / size
 
 
 @dataclass(frozen=True)
@@ -162,11 +163,12 @@ def run_position(an: "Analysis | Task | BaselineTarget", draw: TrialDraw, tol: f
 
     def policy(t, q, f):
         d = (target - q) * scales
-        if norm(d) <= tol:
+        size = norm(d)
+        if size <= tol:
             return Command.stop(state="position", outcome=Outcome.ARRIVED)
         if still.update(t, q):  # blocked short of the target: position control is done
             return Command.stop(state="position", outcome=Outcome.STALLED)
-        return Command.stiffness(d, c.stiffness, min(c.lead, float(norm(d))), state="position")
+        return Command.stiffness(d, c.stiffness, min(c.lead, size), state="position")
 
     log = _simulate(an, policy, "stiffness", draw)
     rec = _record(an, draw, log, log.outcome)
@@ -201,10 +203,11 @@ class SpiralPolicy:
         self.scales = np.asarray(an.scales, float)
         self.trans = translational_mask(an)
         e = np.where(self.trans, np.asarray(an.insertion, float), 0.0)
-        if norm(e) < 1e-9:
+        size = norm(e)
+        if size < 1e-9:
             raise PfplanError("the insertion direction has no translational component: give "
                               "control.spiral.direction along the translational dofs")
-        self.e = e / norm(e)
+        self.e = e / size
         self.basis = _embedded_plane_basis(self.e, self.trans)
         goal = an.goal * self.scales
         U = np.asarray(task.uncertainty.position, float) * self.scales
@@ -242,10 +245,11 @@ class SpiralPolicy:
         at_goal_depth = depth >= self.goal_depth - self.depth_tol
         if self.phase == "approach":
             err = np.where(self.trans, self.approach - qs, 0.0)  # the turn is not position-controlled
-            if norm(err) <= self.TOL or norm(f) >= self.p.contact_force:
+            off = norm(err)
+            if off <= self.TOL or norm(f) >= self.p.contact_force:
                 self.phase = "descend"
             else:
-                v = err / norm(err) * min(self.c.speed, self.GAIN * float(norm(err)))
+                v = err / off * min(self.c.speed, self.GAIN * off)
                 return self._velocity(v, force=False, f=f)
         if self.phase in ("descend", "insert"):
             if push >= self.p.contact_force:

@@ -78,19 +78,18 @@ class TrialLog:
         return float(np.max(np.linalg.norm(self.f_true, axis=1))) if len(self.t) else 0.0
 
 
-def add_reading(builder: DiagramBuilder, force_port, bias, std, n: int):
-    """The F/T reading ``f + bias + noise`` (n,), scaled N, added to ``builder`` from the sensor's
-    ``force_port``: a constant ``bias`` (n,) and white Gaussian noise of standard deviation ``std``
-    (N; scalar or (n,)), one draw per plant step, from Drake's ``RandomSource`` (C++; seed it with
-    :func:`seed_noise`). Returns the adder (its output is the reading) and the noise source (None
-    when ``std`` is zero). ``force_port`` may be the sensor's terms instead (a sequence of ports,
-    :attr:`models.scene.SceneHandles.reading_terms`): they are summed in the same adder, first and in
-    order, which is the same sum as the sensor's own adder then this one (an adder's sum starts at +0,
-    so a running sum is never -0 and adding it to +0 changes nothing), one system fewer at each step."""
+def add_reading(builder: DiagramBuilder, force_ports, bias, std, n: int):
+    """The F/T reading ``f + bias + noise`` (n,), scaled N, added to ``builder`` from the sensor's terms
+    ``force_ports`` (a sequence of ports whose sum is ``f``: :attr:`models.scene.SceneHandles.reading_terms`),
+    a constant ``bias`` (n,) and white Gaussian noise of standard deviation ``std`` (N; scalar or (n,)), one
+    draw per plant step, from Drake's ``RandomSource`` (C++; seed it with :func:`seed_noise`). The terms are
+    summed in the same adder, first and in order, which is the same sum as the sensor's own adder then this
+    one (an adder's sum starts at +0, so a running sum is never -0 and adding it to +0 changes nothing), one
+    system fewer at each step. Returns the adder (its output is the reading) and the noise source (None
+    when ``std`` is zero)."""
     bias = np.asarray(bias, float).reshape(n)
     std = np.broadcast_to(np.asarray(std, float), (n,))
-    forces = list(force_port) if isinstance(force_port, (list, tuple)) else [force_port]
-    terms = forces + [builder.AddSystem(ConstantVectorSource(bias)).get_output_port()]
+    terms = list(force_ports) + [builder.AddSystem(ConstantVectorSource(bias)).get_output_port()]
     noise = None
     if (std > 0).any():
         noise = builder.AddSystem(RandomSource(RandomDistribution.kGaussian, n, TIME_STEP))

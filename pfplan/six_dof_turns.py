@@ -24,6 +24,7 @@ analysis's own slices and hypothesis numbering are left as they were.
 from __future__ import annotations
 
 import copy
+import functools
 
 import numpy as np
 
@@ -37,16 +38,17 @@ REACH = 3.0
 _RANGES: dict[int, tuple] = {}  #: id(contact space) -> (the contact space, its range): computed once per analysis
 
 
-_ROTATION_SLICES: list = []  #: the RotationSlices class, imported at the first call (asked at every decision)
+@functools.cache
+def _rotation_slices() -> type:
+    """The ``RotationSlices`` class, imported once (:func:`is_six_dof` is asked at every decision)."""
+    from pfplan.on_demand.rotation_slices import RotationSlices
+
+    return RotationSlices
 
 
 def is_six_dof(an) -> bool:
     """Whether ``an`` is a six-dof analysis on merged hypotheses (its contact space has rotation slices)."""
-    if not _ROTATION_SLICES:
-        from pfplan.on_demand.rotation_slices import RotationSlices
-
-        _ROTATION_SLICES.append(RotationSlices)
-    return isinstance(getattr(an.cs, "slices", None), _ROTATION_SLICES[0])
+    return isinstance(getattr(an.cs, "slices", None), _rotation_slices())
 
 
 def _probe(slices):
