@@ -20,6 +20,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from pfplan.box_index import BoxIndex
+from pfplan.cell_lattice import CellLattice
 from pfplan.exact_cones import friction_rays_at
 from pfplan.features import BasicContact, normals_at
 from pfplan.label_cells import CellLabels
@@ -279,7 +280,7 @@ class ContactSpace:
         return {}
 
     def normals_over(self, h: int, q_hats: np.ndarray, cell: np.ndarray,
-                     lattice: "CellLattice | None" = None) -> np.ndarray:
+                     lattice: CellLattice | None = None) -> np.ndarray:
         """(m, n) generalized normals spanning hypothesis ``h``'s cone over a region of measured configurations.
 
         DESIGN.md §3: with rotations the normal cone of ``C_h`` is taken near the measured
@@ -306,7 +307,7 @@ class ContactSpace:
         return np.unique(G, axis=0)
 
     def friction_rays_over(self, h: int, q_hats: np.ndarray, cell: np.ndarray, mu: float,
-                           lattice: "CellLattice | None" = None) -> np.ndarray:
+                           lattice: CellLattice | None = None) -> np.ndarray:
         """(k, n) unit rays spanning hypothesis ``h``'s exact friction cone over a region (issue 8).
 
         :meth:`normals_over`'s samples, and at each the rays ``N +- mu T`` of every contact of ``h``
@@ -331,7 +332,7 @@ class ContactSpace:
         return self.hypotheses[h].points[k]
 
     def _region_samples(self, h: int, q_hats: np.ndarray, cell: np.ndarray,
-                        lattice: "CellLattice | None") -> np.ndarray:
+                        lattice: CellLattice | None) -> np.ndarray:
         """(k, n) the samples of ``h`` whose normals span its cone over the region of :meth:`normals_over`:
         of its samples whose box meets a cell, those farthest along each dof and the one nearest the
         region's middle, in their order; empty when none meets a cell."""
@@ -363,44 +364,3 @@ class ContactSpace:
     def hypotheses_of(self, mask: int) -> list[int]:
         """Indices of the hypotheses in a label bit mask."""
         return [j for j in range(len(self.hypotheses)) if mask >> j & 1]
-
-
-class CellLattice:
-    """The cells of a regular grid (centres ``origin + index * cell``) where ``mask`` holds, with
-    the number of them in any box of cells (a summed-area table), for :meth:`ContactSpace.normals_over`."""
-
-    def __init__(self, origin: np.ndarray, cell: np.ndarray, mask: np.ndarray):
-        self.origin = np.asarray(origin, dtype=float)
-        self.cell = np.asarray(cell, dtype=float)
-        self.shape = np.array(mask.shape)
-        sat = np.zeros(tuple(self.shape + 1), dtype=np.int64)
-        sat[tuple(slice(1, None) for _ in mask.shape)] = mask
-        for ax in range(mask.ndim):
-            sat = np.cumsum(sat, axis=ax)
-        self._sat = sat
-
-    def count(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-        """(k,) cells of the mask with index in ``[lo, hi]`` (k, n), inclusive; 0 for an empty box."""
-        lo = np.clip(lo, 0, self.shape)
-        end = np.clip(hi + 1, lo, self.shape)  # one past the box; end == lo: an empty box, counted 0
-        n = len(self.shape)
-        total = np.zeros(len(lo), dtype=np.int64)
-        for corner in range(1 << n):  # inclusion-exclusion over the box's corners
-            take_end = [(corner >> i) & 1 == 1 for i in range(n)]
-            idx = tuple(end[:, i] if take_end[i] else lo[:, i] for i in range(n))
-            total += (-1) ** (n - sum(take_end)) * self._sat[idx]
-        return total
-
-    def meets(self, x: np.ndarray, half: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-        """For points ``x`` (k, n) in units of ``half`` (n,): whether the centre ``c`` of some cell of the
-        mask has ``max_i |x_i - c_i / half_i| < radius``, as ``(yes, undecided)``, two (k,) bool arrays;
-        undecided where a cell lies within a millionth of a cell of that edge (the answer is then asked
-        of the centres themselves)."""
-        a = (half * (x - radius) - self.origin) / self.cell  # the cells' index range, unrounded
-        b = (half * (x + radius) - self.origin) / self.cell
-        yes = self.count(np.ceil(a + 1e-6).astype(np.int64), np.floor(b - 1e-6).astype(np.int64)) > 0
-        undecided = np.zeros(len(x), bool)
-        rest = np.flatnonzero(~yes)
-        undecided[rest] = self.count(np.ceil(a[rest] - 1e-6).astype(np.int64),
-                                     np.floor(b[rest] + 1e-6).astype(np.int64)) > 0
-        return yes, undecided

@@ -10,8 +10,9 @@ from typing import Callable
 import numpy as np
 from scipy import ndimage
 
+from pfplan.cell_lattice import CellLattice
 from pfplan.cones import angle_to_cone, angle_to_cone_all
-from pfplan.contact_space import CellLattice, ContactSpace
+from pfplan.contact_space import ContactSpace
 from pfplan.directions import Directions, candidate_directions
 from pfplan.exact_cones import exact_friction_cones
 from pfplan.force_regions import force_regions, shared_cones, witness_directions

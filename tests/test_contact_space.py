@@ -240,7 +240,7 @@ def test_a_cell_lattice_counts_and_meets_as_its_cells_do(shape, density, seed):
     """``CellLattice.count`` is the number of mask cells in an index box; ``meets`` answers, where it
     decides, what the Chebyshev distance to the nearest mask cell centre says (``< radius``), and
     leaves undecided only points with a cell centre near that edge."""
-    from pfplan.contact_space import CellLattice
+    from pfplan.cell_lattice import CellLattice
 
     rng = np.random.default_rng(seed)
     mask = rng.random(shape) < density
