@@ -49,7 +49,12 @@ controller commands. At every decision it
    run-time plans are kept (:class:`~pfplan.run_operators.ReplanMemo`, shared by the trials of
    a campaign); and
 4. ends with ``jam`` when a non-goal state holds while the measured pose stays still for
-   ``control.jam_time``.
+   ``control.jam_time``; a non-goal null state held while every reading for ``jam_time`` is a firm press that fits
+   no state is a jam of that state too: the part is re-identified in its SP's best-fitting force state, which is
+   entered (``jam`` when there is none; :mod:`pfplan.null_press`); and
+5. in hybrid, caps the push along the velocity-controlled translations: once the reading off the spec's force basis
+   passes ``control.force_limit`` the motion there yields to it at the damping law's admittance for the rest of the
+   hold (:mod:`pfplan.force_ceiling`).
 
 A run that ends without an outcome has timed out; the trial runner says so.
 """
@@ -62,10 +67,12 @@ import numpy as np
 
 from pfplan.arrays import norm
 from pfplan.errors import NoPlanError
+from pfplan.force_ceiling import ForceCeiling
 from pfplan.goal_claim import PRESS_TIME, HeldPress, force_loop_settled, press_command, settled
 from pfplan.identification import classify_reading
 from pfplan.loops import with_forbidden
 from pfplan.loop_escapes import LoopEscapes
+from pfplan.null_press import NullPress, best_fitting
 from pfplan.outcomes import Outcome
 from pfplan.pipeline import Analysis
 from pfplan.plan_model import HybridSpec, ModeSpec
@@ -154,9 +161,26 @@ class Executor(LoopEscapes):
         #: the turn guard's take-overs of the held state's command in this hold, whether it holds it now, and the
         #: (state, direction) pairs re-planned without for swinging (:meth:`_swinging`)
         self._swings, self._guard_on, self._swung = 0, False, set()
+        #: the held null state's press that fits no state (:mod:`pfplan.null_press`); hybrid: the force ceiling
+        #: (:mod:`pfplan.force_ceiling`) and the last spec decided (the one a decision without a spec keeps)
+        self._null_press = NullPress(an)
+        self._ceiling = ForceCeiling(c, an.task.rotational) if mode == "hybrid" else None
+        self._last_spec: ModeSpec | None = None
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
+        d = self._decide(t, q_hat, f_hat)
+        if self._ceiling is None or d.outcome is not None or d.state is None:
+            return d
+        spec = d.spec if d.spec is not None else self._last_spec
+        if d.spec is not None:
+            self._last_spec = d.spec
+        if not isinstance(spec, HybridSpec):
+            return d
+        applied = self._ceiling.spec(spec, f_hat)
+        return d if applied is spec else Decision(d.state, applied, d.direction)
+
+    def _decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         if self.outcome is not None:
             return Decision(self.state, None, None, self.outcome)
         before, self._last_pose = self._last_pose, (t, np.array(q_hat, dtype=float))
@@ -171,6 +195,11 @@ class Executor(LoopEscapes):
         elif name == self.state:
             self._candidate, self._seen, self._disagree = None, 0, 0
             self._named_at = self._last_pose[1]  # this decision's pose, copied above
+        if self._null_press.step(t, self.an.space.state(self.state) if self.state else None, s, f_hat):
+            best = best_fitting(self.an, self.an.space.state(self.state).sp, f_hat)
+            if best is None:
+                return self._end(Outcome.JAM)
+            self._enter(t, best)
         if self.state is None:  # nothing identified yet (outside the uncertain contact subspace)
             return Decision(None, None, None)
         if self.state in self.goals and self._press_goal:
@@ -324,6 +353,9 @@ class Executor(LoopEscapes):
             self._pressed_since = None  # a press onto the goal goes on from one goal state to the next
         self._candidate, self._seen, self._disagree = None, 0, 0
         self._still.reset()
+        self._null_press.reset()
+        if self._ceiling is not None:
+            self._ceiling.reset()
         before = self.sequence[-1][1] if self.sequence else None
         self._came_with.append(self.ops.central.get(before) if before is not None else None)
         self.sequence.append((t, name))

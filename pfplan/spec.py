@@ -79,6 +79,9 @@ class Control:
     lead: float = 0.002  #: stiffness: bound of the setpoint's lead over the measured pose (m)
     force: float = 2.0  #: hybrid: desired contact force along the state's normals (N)
     force_gain: float = 0.002  #: hybrid: velocity per newton of force error (m/s/N)
+    #: hybrid: the largest reading along a velocity-controlled translation before that motion yields to it
+    #: (N, scaled; :mod:`pfplan.force_ceiling`): twice the damping law's steady push s/A at the shipped gains
+    force_limit: float = 10.0
     timeout: float = 12.0  #: executor: simulated seconds before a trial times out
     loop_limit: int = 6  #: executor: visits of a repetitive loop before giving up
     jam_time: float = 1.0  #: executor: seconds without progress in a non-goal state = jam
