@@ -1,5 +1,4 @@
-"""The executor's two run-time limits (issues 8, 9): the hybrid force ceiling (pfplan/force_ceiling.py) and a held
-null state pressing with readings that fit no state (pfplan/null_press.py)."""
+"""The hybrid force ceiling (pfplan/force_ceiling.py, issue 8): the executor's specs and the Drake push it bounds."""
 
 from __future__ import annotations
 
@@ -57,34 +56,6 @@ def test_a_new_state_takes_its_own_spec_back(corner):
     for k in range(2):  # confirmed: aO
         d = ex.decide(0.02 + 0.01 * k, ABOVE_FLOOR, np.zeros(2))
     assert d.state == "aO" and type(d.spec) is HybridSpec
-
-
-def test_a_null_state_pressed_with_readings_that_fit_no_state_is_a_jam_of_it(corner):
-    """Held aO above the floor, the reading a firm push down (0, -4) N that fits no state (the floor pushes up):
-    the null state's jam watch is off, so before this rule aO was held to the timeout. For ``jam_time`` it holds;
-    then the part is re-identified in aO's SP's best-fitting force state, which is entered and commanded. A light
-    reading, or one that fits a state, restarts the count."""
-    c = corner.task.control
-    ex = _ex(corner, mode="damping")
-    assert ex.decide(0.0, ABOVE_FLOOR, np.zeros(2)).state == "aO"
-    sp = corner.space.state("aO").sp
-    t, down = 0.0, np.array([0.0, -4.0])
-    while t < c.jam_time - 0.015:
-        t += 0.01
-        d = ex.decide(t, ABOVE_FLOOR, down)
-        assert d.state == "aO" and d.outcome is None
-    for _ in range(3):
-        t += 0.01
-        d = ex.decide(t, ABOVE_FLOOR, down)
-    s = corner.space.state(d.state)
-    assert d.outcome is None and not s.null_force and not s.goal and s.sp == sp
-    assert d.spec is not None and [n for _, n in ex.sequence][-2:] == ["aO", d.state]
-    um = corner.task.uncertainty.force_magnitude
-    for reading in (lambda k: np.array([0.0, -1.5 * um]),  # light: under 2 U_M
-                    lambda k: down if k % 50 else np.zeros(2)):  # firm, but aO's own reading every 0.5 s
-        again = _ex(corner, mode="damping")
-        again.decide(0.0, ABOVE_FLOOR, np.zeros(2))
-        assert all(again.decide(0.01 * k, ABOVE_FLOOR, reading(k)).state == "aO" for k in range(1, 300))
 
 
 def test_under_the_ceiling_a_contact_off_the_basis_is_pressed_at_the_damping_push_not_the_lead_bound():
