@@ -84,3 +84,11 @@ def test_under_the_ceiling_a_contact_off_the_basis_is_pressed_at_the_damping_pus
     assert peaks["plain"] > 40.0
     assert peaks["ceiling"] < 1.5 * c.force_limit
     assert last["ceiling"] == pytest.approx([c.force, c.speed * np.sqrt(0.5) / c.admittance], rel=0.05)
+
+
+def test_the_module_examples_hold():
+    import doctest
+
+    import pfplan.force_ceiling
+
+    assert doctest.testmod(pfplan.force_ceiling).failed == 0

@@ -45,3 +45,11 @@ def test_a_null_state_pressed_with_readings_that_fit_no_state_is_a_jam_of_it(cor
         again = _ex(corner, mode="damping")
         again.decide(0.0, ABOVE_FLOOR, np.zeros(2))
         assert all(again.decide(0.01 * k, ABOVE_FLOOR, reading(k)).state == "aO" for k in range(1, 300))
+
+
+def test_the_module_examples_hold():
+    import doctest
+
+    import pfplan.null_press
+
+    assert doctest.testmod(pfplan.null_press).failed == 0
