@@ -162,16 +162,18 @@ class Partition:
         found = self._sps_of(q_hat, label)
         return found[0][0] if found else None
 
-    def _sps_of(self, q_hat: np.ndarray, label: int | None = None) -> tuple[tuple[int, bool], ...]:
+    def _sps_of(self, q_hat: np.ndarray, label: int | None = None,
+                k: list[int] | None = None) -> tuple[tuple[int, bool], ...]:
         """The SPs a measured configuration may be classified in, best first, each with whether its label
         holds every hypothesis of the configuration's own (:meth:`_sp_of_cell_search`); empty outside the
-        uncertain contact subspace."""
+        uncertain contact subspace. ``k``: its grid cell (:meth:`_cell_index`) when the caller has it."""
         q_hat = np.asarray(q_hat, dtype=float)
         if label is None:
             label = self.label_of(q_hat)
         if label == 0:
             return ()
-        k = self._cell_index(q_hat)  # the answer depends on the label and the cell only
+        if k is None:
+            k = self._cell_index(q_hat)  # the answer depends on the label and the cell only
         key = (label, tuple(k))
         if key not in self._sp_of_cell:
             self._sp_of_cell[key] = self._sp_of_cell_search(k, label)
@@ -228,14 +230,17 @@ class Partition:
             self._grid_lists = (self.origin.tolist(), self.cell.tolist())
         return [round((x - o) / c) for x, o, c in zip(q_hat.tolist(), *self._grid_lists)]
 
-    def _interior_sp(self, q_hat: np.ndarray) -> int | None:
+    def _interior_sp(self, q_hat: np.ndarray, k: list[int] | None = None) -> int | None:
         """The SP of the cell holding ``q_hat`` when that cell and its face neighbours all
-        belong to it (the point is then well inside it); ``None`` near a frontier. Found once per cell."""
-        k = self._cell_index(q_hat)
+        belong to it (the point is then well inside it); ``None`` near a frontier. Found once per cell.
+        ``k``: that cell (:meth:`_cell_index`) when the caller has it (left as it was)."""
+        if k is None:
+            k = self._cell_index(q_hat)
         key = tuple(k)
-        if key not in self._interior_of_cell:
-            self._interior_of_cell[key] = self._interior_of(k)
-        return self._interior_of_cell[key]
+        found = self._interior_of_cell.get(key, -2)
+        if found == -2:
+            found = self._interior_of_cell[key] = self._interior_of(list(k))
+        return found
 
     def _interior_of(self, k: list[int]) -> int | None:
         """:meth:`_interior_sp` of the cell ``k``."""
@@ -277,8 +282,12 @@ class Partition:
         n = self.task.n
         q_hat = getvector(q_hat, n, "measured configuration")
         f_hat = getvector(f_hat, n, "measured force")
-        sp = None if exact else self._interior_sp(q_hat)
-        found = ((sp, True),) if sp is not None else self._sps_of(q_hat)
+        if exact:
+            found = self._sps_of(q_hat)
+        else:
+            k = self._cell_index(q_hat)  # the cell found once for both
+            sp = self._interior_sp(q_hat, k)
+            found = ((sp, True),) if sp is not None else self._sps_of(q_hat, None, k)
         if not found:
             return None
         mag = norm(f_hat)

@@ -209,6 +209,51 @@ def test_near_cone_gives_the_nnls_answer(seed, count, spread, angles):
     assert np.array_equal(near_cone(D, G, mu_angle, u_phi), expected)
 
 
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(2, 160), st.sampled_from([0.05, 0.2, 0.5, 1.5]),
+       st.sampled_from([(0.29, 0.17), (0.0, 0.05), (0.6, 0.4), (1.0, 0.6)]))
+def test_near_cone_one_gives_the_nnls_answer(seed, count, spread, angles):
+    """``near_cone_one`` (one direction: its two certificates, then NNLS) equals ``angle_to_cone``'s NNLS angle
+    thresholded, for directions spread over the sphere, at ``alpha`` plus or minus a hair from a generator (the
+    inside certificate's edge) and just either side of the plane where the cone's nearest generator is orthogonal
+    (the outside one's), unit as a reading divided by its norm is."""
+    from pfplan.cones import angle_to_cone, near_cone_one, unit_rows
+
+    mu_angle, u_phi = angles
+    rng = np.random.default_rng(seed)
+    G = _cone_about(rng, count, spread)
+    alpha = mu_angle + u_phi
+    D = list(rng.normal(size=(200, 6)))
+    for g in G[rng.integers(0, len(G), 40)]:  # at alpha +- a hair from a generator
+        w = rng.normal(size=6)
+        w -= (w @ g) * g
+        a = alpha + rng.choice([-1e-5, -3e-7, 3e-7, 1e-5])
+        D.append(np.cos(a) * g + np.sin(a) * w / np.linalg.norm(w))
+    for e in rng.normal(size=(40, 6)):  # the largest d . g_j just below or above zero
+        best = int(np.argmax(G @ e))
+        D.append(e - ((G[best] @ e) + rng.choice([-1e-9, -1e-13, 1e-13, 1e-9])) * G[best])
+    for d in D:
+        d = d / np.linalg.norm(d)  # as the run-time path divides a reading by its norm
+        expected = max(0.0, float(angle_to_cone(d[None], G)[0]) - mu_angle) <= u_phi
+        assert near_cone_one(d, G, mu_angle, u_phi, unit_rows(G)) == expected
+        assert near_cone_one(d, G, mu_angle, u_phi, False) == expected  # the NNLS alone
+
+
+def test_near_cone_one_decides_directions_without_the_nnls(monkeypatch):
+    """Its certificates decide a direction near a generator and one facing away from the cone with no NNLS."""
+    import pfplan.cones as cones
+
+    rng = np.random.default_rng(5)
+    G = _cone_about(rng, 40, 0.3)
+    calls = []
+    real = cones.project_cone
+    monkeypatch.setattr(cones, "project_cone", lambda v, g: calls.append(1) or real(v, g))
+    axis = G.sum(axis=0) / np.linalg.norm(G.sum(axis=0))
+    assert cones.near_cone_one(G[0], G, 0.29, 0.17, True)
+    assert not cones.near_cone_one(-axis, G, 0.29, 0.17, True)
+    assert not calls
+
+
 def test_near_cone_decides_most_directions_without_the_nnls(monkeypatch):
     """On a pointed cone like the six-dof partition's the certificates leave most directions unprojected
     (else near_cone would be no faster than angle_to_cone)."""

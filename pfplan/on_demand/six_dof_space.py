@@ -16,8 +16,8 @@ from itertools import product
 
 import numpy as np
 
-from pfplan.arrays import getvector
-from pfplan.cones import angle_to_cone
+from pfplan.arrays import getvector, norm
+from pfplan.cones import near_cone_one, unit_rows
 from pfplan.contact_space import FREE, ContactSpace, Hypothesis, Surface
 from pfplan.fcl_scene import Scene
 from pfplan.features import BasicContact
@@ -243,12 +243,14 @@ class SixDofPartition(Partition):
     def classify(self, q_hat: np.ndarray, f_hat: np.ndarray, exact: bool = False) -> PFState | None:
         q_hat = getvector(q_hat, self.task.n, "measured configuration")
         f_hat = getvector(f_hat, self.task.n, "measured force")
-        mag = float(np.linalg.norm(f_hat))
+        mag = norm(f_hat)  # np.linalg.norm's bits
         if mag <= self.task.uncertainty.force_magnitude:
             return super().classify(q_hat, f_hat, exact)
-        sp = None if exact else self._interior_sp(q_hat)
+        k = None if exact else self._cell_index(q_hat)  # the cell found once for both
+        sp = None if exact else self._interior_sp(q_hat, k)
         if sp is None:
-            sp = self.sp_of(q_hat)
+            found = self._sps_of(q_hat, None, k)  # sp_of
+            sp = found[0][0] if found else None
         if sp is None:
             return None
         # the rest depends on the SP and the reading only (so does the fallback): kept per SP for the last reading
@@ -264,8 +266,10 @@ class SixDofPartition(Partition):
         """:meth:`classify` of a pressed reading ``f_hat`` (``|f_hat| = mag``) at ``q_hat``, in SP ``sp``."""
         d = f_hat / mag
         mu_angle = float(np.arctan(self.task.friction))
+        unit = self.__dict__.setdefault("_unit_of_sp", {})  # per SP, whether each cone has unit rows: found once
+        unit = unit[sp] if sp in unit else unit.setdefault(sp, {h: unit_rows(g) for h, g in self.cones(sp).items()})
         label = frozenset(h for h, g in self.cones(sp).items()
-                          if max(0.0, float(angle_to_cone(d[None], g)[0]) - mu_angle) <= self.task.uncertainty.force_angle)
+                          if near_cone_one(d, g, mu_angle, self.task.uncertainty.force_angle, unit[h]))
         same = [st for st, hyps in self._force_states(sp) if hyps == label]
         if not same:
             return super().classify(q_hat, f_hat, exact)

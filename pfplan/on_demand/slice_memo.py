@@ -88,8 +88,8 @@ class SliceMemo:
             for i in ask:
                 found[i] = np.zeros(0, dtype=int)
             return
-        for k in np.unique(ks, axis=0).tolist():
-            slices.slice(tuple(k))
+        for k in sorted(set(map(tuple, ks.tolist()))):  # np.unique(ks, axis=0)'s order: slices built in it
+            slices.slice(k)
         hyps_of: list = [[] for _ in ask]
         left = [math.inf] * len(ask)
         done: dict = {}  # (slice, pose) -> (hypotheses, radius left): the poses that share a translation
@@ -104,7 +104,8 @@ class SliceMemo:
         if len(self._poses) >= RANGES_KEPT:
             self._poses.clear()
         for row, i in enumerate(ask):
-            found[i] = np.unique(np.concatenate(hyps_of[row])) if hyps_of[row] else np.zeros(0, dtype=int)
+            # with repeats (:meth:`labels` only sets their bits)
+            found[i] = np.concatenate(hyps_of[row]) if hyps_of[row] else np.zeros(0, dtype=int)
             entries = self._poses.setdefault(keys[i], [])
             entries.insert(0, (T[i].tolist(), left[row], found[i]))
             del entries[POSES_KEPT:]
@@ -128,27 +129,32 @@ class SliceMemo:
         comparison's, ``a - b`` and ``a + (-b)`` being the same float) and its certified radius."""
         if not len(sl.hyp):
             return sl.hyp, math.inf
-        box, r, lo, hi, l1 = self._arrays(k, sl)
-        bound = (box + np.concatenate([T + self.Ut, -(T - self.Ut)])).min(axis=1)  # (p,) bounding-box least slack
+        box, extents = self._arrays(k, sl)
+        # (p,) bounding-box least slack: the six sums of each piece, their least (the box kept (6, p), so the least is
+        # taken across six rows rather than along each piece's row of six: the same floats, a fifth of the time)
+        bound = (box + np.concatenate([T + self.Ut, -(T - self.Ut)])[:, None]).min(axis=0)
         near = np.flatnonzero(bound >= 0)
         radius = float(np.abs(bound).min()) if len(near) < len(bound) else math.inf
         if not len(near):
             return sl.hyp[near], radius
         # boxes_meet's comparisons: c + r >= lo - TOL and c - r <= hi + TOL, c = a . T as it computes it
         c = np.einsum("mi,mai->ma", np.repeat(T[None], len(near), axis=0), sl.axes[near])
-        rn = r[near]
-        z = np.minimum(((c + rn) - lo[near]) / l1[near], (hi[near] - (c - rn)) / l1[near]).min(axis=1)
+        rn, lo, hi, l1 = extents[:, near]  # one gather for the four
+        z = np.minimum(((c + rn) - lo) / l1, (hi - (c - rn)) / l1).min(axis=1)
         met = z >= 0
         z = np.minimum(z, bound[near])  # a near piece's bounding-box inequalities hold, and count too
         radius = min(radius, float(np.abs(z).min()))
         return sl.hyp[near[met]], radius
 
     def _arrays(self, k: tuple, sl) -> tuple:
-        """Per slice, made once: (p, 6) ``[-(box_lo - TOL), box_hi + TOL]``, (p, A) ``|a| · Ut``, ``lo - TOL``,
-        ``hi + TOL`` and ``|a|_1`` (1 for the padding: zero axes, infinite extents)."""
+        """Per slice, made once: (6, p) ``[-(box_lo - TOL), box_hi + TOL]`` (a row per bound), and (4, p, A) the
+        axes' ``|a| · Ut``, ``lo - TOL``, ``hi + TOL`` and ``|a|_1`` (1 for the padding: zero axes, infinite
+        extents)."""
         found = self._made.get(k)
         if found is None:
             l1 = np.abs(sl.axes).sum(axis=2)
-            found = self._made[k] = (np.concatenate([-(sl.box_lo - TOL), sl.box_hi + TOL], axis=1),
-                                     np.abs(sl.axes) @ self.Ut, sl.lo - TOL, sl.hi + TOL, np.where(l1 > 0, l1, 1.0))
+            box = np.concatenate([-(sl.box_lo - TOL), sl.box_hi + TOL], axis=1)
+            found = self._made[k] = (np.ascontiguousarray(box.T),
+                                     np.stack([np.abs(sl.axes) @ self.Ut, sl.lo - TOL, sl.hi + TOL,
+                                               np.where(l1 > 0, l1, 1.0)]))
         return found
