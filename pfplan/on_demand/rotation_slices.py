@@ -42,6 +42,8 @@ from pfplan.on_demand.pieces import (TOL, axes_and_extents_many, boxes_meet, cli
                                      subtract)
 from pfplan.spec import Task
 
+#: :meth:`RotationSlices.slices_of`'s lattice offsets of each span, made once (read only)
+_OFFSETS: dict = {}
 #: pieces are kept within the workspace's translations widened by this many U (a box of a measured
 #: configuration up to 1.5 U outside the workspace reaches 2.5 U)
 BOUND = 3.0
@@ -291,12 +293,16 @@ class RotationSlices:
         b = (Q[:, self.r] + self.U[self.r] - self.theta0) / self.delta
         return np.ceil(a - 1e-9).astype(int), np.floor(b + 1e-9).astype(int)
 
-    def slices_of(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The lattice slices inside each box's rotations: (pairs, 3) slice indices and (pairs,) rows of ``Q``."""
+    def slices_of(self, Q: np.ndarray, ranges: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """The lattice slices inside each box's rotations: (pairs, 3) slice indices and (pairs,) rows of ``Q``.
+        ``ranges``: ``Q``'s :meth:`lattice_range` when the caller has it."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
-        lo, hi = self.lattice_range(Q)
+        lo, hi = self.lattice_range(Q) if ranges is None else ranges
         span = int(np.max(hi - lo)) + 1 if len(Q) else 0
-        off = np.array(list(product(range(span), repeat=3)), dtype=int)
+        off = _OFFSETS.get(span)
+        if off is None:
+            off = _OFFSETS[span] = np.array(list(product(range(span), repeat=3)), dtype=int)
+            off.setflags(write=False)
         ks = lo[:, None, :] + off[None]
         ok = np.all(ks <= hi[:, None, :], axis=2)
         rows = np.broadcast_to(np.arange(len(Q))[:, None], ok.shape)[ok]

@@ -74,16 +74,16 @@ class SliceMemo:
                     break
         ask = [i for i, f in enumerate(found) if f is None]
         if ask:
-            self._ask(slices, Q, T, ask, keys, found)
+            self._ask(slices, Q, T, ask, keys, found, (lo[ask], hi[ask]))
         out = np.zeros((len(Q), len(slices.keys)), dtype=bool)
         for i, hyps in enumerate(found):
             out[i, hyps] = True
         return out
 
-    def _ask(self, slices, Q: np.ndarray, T: np.ndarray, ask: list, keys: list, found: list) -> None:
-        """The labels of the poses ``Q[ask]`` from the slices' kept tests (made where none certifies), put in
-        ``found`` and kept by lattice range."""
-        ks, rows = slices.slices_of(Q[ask])
+    def _ask(self, slices, Q: np.ndarray, T: np.ndarray, ask: list, keys: list, found: list, ranges: tuple) -> None:
+        """The labels of the poses ``Q[ask]`` (their lattice ranges ``ranges``) from the slices' kept tests (made
+        where none certifies), put in ``found`` and kept by lattice range."""
+        ks, rows = slices.slices_of(Q[ask], ranges)
         if not len(ks):
             for i in ask:
                 found[i] = np.zeros(0, dtype=int)
