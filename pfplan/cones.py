@@ -130,28 +130,37 @@ _NEAR_MARGIN = 1e-6
 _UNIT = 1e-9
 
 
-def unit_rows(generators: np.ndarray) -> bool:
-    """Whether every row of ``generators`` is unit within ``_UNIT`` (:func:`near_cone`'s condition for its
-    certificates; :func:`near_cone_one` takes it from the caller, who finds it once per cone)."""
+def cone_shape(generators: np.ndarray) -> tuple:
+    """What :func:`near_cone_one` takes of a cone, found once per cone: whether every row is unit within ``_UNIT``
+    (:func:`near_cone`'s condition for its certificates), and for a pointed cone (``h > 1e-3``, as in
+    :func:`near_cone`) its unit mean direction ``a`` and ``arccos h``, ``h`` the least ``a . g_j`` (else None)."""
     G = np.asarray(generators, dtype=float)
-    return bool(np.all(np.abs(np.einsum("ij,ij->i", G, G) - 1.0) <= _UNIT))
+    unit = bool(len(G) >= 2 and np.all(np.abs(np.einsum("ij,ij->i", G, G) - 1.0) <= _UNIT))
+    axis = G.sum(axis=0)
+    size = float(np.linalg.norm(axis))
+    h = float((G @ axis).min()) / size if unit and size > 0 else 0.0
+    return (unit, axis / size, float(np.arccos(min(1.0, h)))) if h > 1e-3 else (unit, None, 0.0)
 
 
-def near_cone_one(d: np.ndarray, generators: np.ndarray, mu_angle: float, u_phi: float, unit: bool) -> bool:
+def near_cone_one(d: np.ndarray, generators: np.ndarray, mu_angle: float, u_phi: float, shape: tuple) -> bool:
     """``max(0.0, angle_to_cone(d[None], generators)[0] - mu_angle) <= u_phi`` for one direction ``d`` (n,), the
-    NNLS taken only where neither of :func:`near_cone`'s first two certificates decides (the run-time force
-    label of six dofs asks one reading against every cone of an SP, of up to 160 generators): with unit rows
-    (``unit``, :func:`unit_rows`) and a unit ``d``, a generator within ``alpha - _NEAR_MARGIN`` of ``d`` (inside),
-    or none with ``d . g_j >= -1e-12`` (the projection is 0, the angle pi/2: outside). The same answers as the
+    NNLS taken only where none of :func:`near_cone`'s first three certificates decides (the run-time force label
+    of six dofs asks one reading against every cone of an SP, of up to 160 generators): with unit rows and a unit
+    ``d`` (``shape``: :func:`cone_shape`), a generator within ``alpha - _NEAR_MARGIN`` of ``d`` (inside); none with
+    ``d . g_j >= -1e-12`` (the projection is 0, the angle pi/2: outside); or, the cone pointed, ``d`` more than
+    ``alpha + _NEAR_MARGIN`` beyond the cone's bound about its mean direction (outside). The same answers as the
     NNLS (tests/test_fast_numerics.py)."""
     G = generators
     alpha = mu_angle + u_phi
-    if unit and len(G) >= 2 and 1e-3 < alpha < np.pi / 2 - 1e-3 and abs(float(d @ d) - 1.0) <= _UNIT:
+    unit, axis, half = shape
+    if unit and 1e-3 < alpha < np.pi / 2 - 1e-3 and abs(float(d @ d) - 1.0) <= _UNIT:
         best = float((G @ d).max())
         if best < -1e-12:
             return False
         if math.acos(min(1.0, best)) < alpha - _NEAR_MARGIN:
             return True
+        if axis is not None and math.acos(max(-1.0, min(1.0, float(d @ axis)))) - half > alpha + _NEAR_MARGIN:
+            return False
     return max(0.0, float(angle_to_cone(d[None], G)[0]) - mu_angle) <= u_phi
 
 

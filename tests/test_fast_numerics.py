@@ -217,7 +217,7 @@ def test_near_cone_one_gives_the_nnls_answer(seed, count, spread, angles):
     thresholded, for directions spread over the sphere, at ``alpha`` plus or minus a hair from a generator (the
     inside certificate's edge) and just either side of the plane where the cone's nearest generator is orthogonal
     (the outside one's), unit as a reading divided by its norm is."""
-    from pfplan.cones import angle_to_cone, near_cone_one, unit_rows
+    from pfplan.cones import angle_to_cone, cone_shape, near_cone_one
 
     mu_angle, u_phi = angles
     rng = np.random.default_rng(seed)
@@ -235,8 +235,8 @@ def test_near_cone_one_gives_the_nnls_answer(seed, count, spread, angles):
     for d in D:
         d = d / np.linalg.norm(d)  # as the run-time path divides a reading by its norm
         expected = max(0.0, float(angle_to_cone(d[None], G)[0]) - mu_angle) <= u_phi
-        assert near_cone_one(d, G, mu_angle, u_phi, unit_rows(G)) == expected
-        assert near_cone_one(d, G, mu_angle, u_phi, False) == expected  # the NNLS alone
+        assert near_cone_one(d, G, mu_angle, u_phi, cone_shape(G)) == expected
+        assert near_cone_one(d, G, mu_angle, u_phi, (False, None, 0.0)) == expected  # the NNLS alone
 
 
 def test_near_cone_one_decides_directions_without_the_nnls(monkeypatch):
@@ -249,8 +249,14 @@ def test_near_cone_one_decides_directions_without_the_nnls(monkeypatch):
     real = cones.project_cone
     monkeypatch.setattr(cones, "project_cone", lambda v, g: calls.append(1) or real(v, g))
     axis = G.sum(axis=0) / np.linalg.norm(G.sum(axis=0))
-    assert cones.near_cone_one(G[0], G, 0.29, 0.17, True)
-    assert not cones.near_cone_one(-axis, G, 0.29, 0.17, True)
+    shape = cones.cone_shape(G)
+    assert shape[1] is not None  # pointed
+    assert cones.near_cone_one(G[0], G, 0.29, 0.17, shape)
+    assert not cones.near_cone_one(-axis, G, 0.29, 0.17, shape)
+    w = rng.normal(size=6)
+    w -= (w @ axis) * axis
+    side = np.cos(1.2) * axis + np.sin(1.2) * w / np.linalg.norm(w)  # 1.2 rad off the axis: past the bound, d . g > 0
+    assert (G @ side).max() > 0 and not cones.near_cone_one(side, G, 0.29, 0.17, shape)
     assert not calls
 
 

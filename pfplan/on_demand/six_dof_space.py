@@ -17,7 +17,7 @@ from itertools import product
 import numpy as np
 
 from pfplan.arrays import getvector, norm
-from pfplan.cones import near_cone_one, unit_rows
+from pfplan.cones import cone_shape, near_cone_one
 from pfplan.contact_space import FREE, ContactSpace, Hypothesis, Surface
 from pfplan.fcl_scene import Scene
 from pfplan.features import BasicContact
@@ -266,10 +266,10 @@ class SixDofPartition(Partition):
         """:meth:`classify` of a pressed reading ``f_hat`` (``|f_hat| = mag``) at ``q_hat``, in SP ``sp``."""
         d = f_hat / mag
         mu_angle = float(np.arctan(self.task.friction))
-        unit = self.__dict__.setdefault("_unit_of_sp", {})  # per SP, whether each cone has unit rows: found once
-        unit = unit[sp] if sp in unit else unit.setdefault(sp, {h: unit_rows(g) for h, g in self.cones(sp).items()})
+        shape = self.__dict__.setdefault("_shapes_of_sp", {})  # per SP, each cone's cone_shape: found once
+        shape = shape[sp] if sp in shape else shape.setdefault(sp, {h: cone_shape(g) for h, g in self.cones(sp).items()})
         label = frozenset(h for h, g in self.cones(sp).items()
-                          if near_cone_one(d, g, mu_angle, self.task.uncertainty.force_angle, unit[h]))
+                          if near_cone_one(d, g, mu_angle, self.task.uncertainty.force_angle, shape[h]))
         same = [st for st, hyps in self._force_states(sp) if hyps == label]
         if not same:
             return super().classify(q_hat, f_hat, exact)
