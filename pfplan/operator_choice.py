@@ -65,6 +65,10 @@ class Ranking:
                 self._shared[sig] = self._base[name]
         return self._base[name]
 
+    def goalward_of(self, name: str) -> np.ndarray | None:
+        """The goal direction of ``name`` (:func:`pfplan.goal_distance.goal_directions`), if any."""
+        return None if self._goalward is None else self._goalward.get(name)
+
     def key(self, name: str, avoid: set[str]) -> np.ndarray:
         """(M,) integers, lower first: loops closed (successors in ``avoid``), then worst-case
         progress, goal band, optimistic progress, successor count (:func:`choose`)."""
@@ -111,8 +115,23 @@ def choose(space: StateSpace, name: str, mask: np.ndarray, ranking: Ranking,
             out[best] = True
             return out
     out = np.zeros_like(mask)
-    out[max(_components(space, mask, memo), key=len)] = True
+    out[_fallback(space, name, _components(space, mask, memo), key, ranking.goalward_of(name))] = True
     return out
+
+
+def _fallback(space: StateSpace, name: str, comps: list[np.ndarray], key: np.ndarray,
+              goalward: np.ndarray | None) -> np.ndarray:
+    """The set :func:`choose` keeps when no rank of directions holds :data:`MIN_WIDTH` contiguous ones: the
+    widest component of them all (2 and 3 dof). In six dofs, where a state's few sound directions among the
+    candidates are far apart and the ranks differ by loop counts that are noise (a null state at a hole's
+    mouth: each of its nine sound directions closes 10-27 loops), the component holding the direction
+    nearest the state's goal direction (the insertion, for a free peg over the hole), then the best-ranked,
+    then the widest, then the first: no tie between mirror directions is left to the order of the candidates
+    (BENCHMARKS.md, "Six dofs: the null states' fallback towards the goal")."""
+    if space.dirs.n < 6 or goalward is None:
+        return max(comps, key=len)
+    D = space.dirs.vectors
+    return max(comps, key=lambda c: (round(float(np.max(D[c] @ goalward)), 9), -int(np.min(key[c])), len(c)))
 
 
 def step_mask(space: StateSpace, s: str, c: str, strong: dict[str, float] | None = None) -> np.ndarray:

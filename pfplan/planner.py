@@ -249,6 +249,12 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
     # apart, so MIN_WIDTH of them is a wide spread, and the six-dof peg's damping trials took 2-3 times as long
     # with it, one of 20 timing out (BENCHMARKS.md, "The planner's filtering")
     shared = MIN_WIDTH if space.task.n < 6 else 1
+    # a path through a solved state re-chose its set as a step of the new run (2 and 3 dof); in six dofs it
+    # ends there, keeping that state's set: a null state at a hole's mouth (square-peg-005 of seed 2,
+    # abcdO_39) otherwise took the sideways command of whichever chamfer contact state was planned through
+    # it last (+y or -y by the order of the queue), not the one chosen for it (BENCHMARKS.md, "Six dofs: a
+    # solved state's set kept")
+    keep_solved = space.task.n >= 6
     dead: set[str] = set()
     queue = list(initial)
     parents: dict[str, set[str]] = {}
@@ -285,6 +291,8 @@ def _plan_once(space: "_Forbidding", initial: list[str] | None = None,
             dead.add(s0)
             _cut(space, solved, parents, s0)
             continue
+        if keep_solved:  # six dofs: the path joins the solved states at the first it meets
+            path = next((path[:k + 1] for k in range(1, len(path) - 1) if path[k] in ops), path)
         # operators, filtered as they are chosen: a step keeps to the directions it shares
         # with the run of steps before it when there are enough (one command for several steps)
         masks, current = [], None

@@ -38,7 +38,7 @@ from typing import Callable
 import networkx as nx
 import numpy as np
 
-from pfplan.cgraph import Frontiers, sp_faces
+from pfplan.cgraph import Frontiers, small_sps, sp_faces
 from pfplan.errors import UnsupportedTaskError
 from pfplan.fcl_scene import Scene, check_start
 from pfplan.nominal import toward_goal_parts
@@ -180,7 +180,7 @@ def frontiers_on_faces(part: Partition) -> Frontiers:
     for (p, c), es in axes.items():
         nr = np.array(sorted(es))
         normals[(p, c)], normals[(c, p)] = nr, -nr
-    fr = Frontiers(faces=faces, normals=normals)
+    fr = Frontiers(faces=faces, normals=normals, small=small_sps(grid))
     if not start_meets_goal(part, fr):
         fr.min_faces = FRONTIER_FACES
     return fr
