@@ -126,12 +126,13 @@ def _fallback(space: StateSpace, name: str, comps: list[np.ndarray], key: np.nda
     candidates are far apart and the ranks differ by loop counts that are noise (a null state at a hole's
     mouth: each of its nine sound directions closes 10-27 loops), the component holding the direction
     nearest the state's goal direction (the insertion, for a free peg over the hole), then the best-ranked,
-    then the widest, then the first: no tie between mirror directions is left to the order of the candidates
-    (BENCHMARKS.md, "Six dofs: the null states' fallback towards the goal")."""
+    then the widest, then the one of the lowest candidate index, whatever the components' order: no tie
+    between mirror directions is left to the order they come in (BENCHMARKS.md, "Six dofs: the null states' fallback towards the goal")."""
     if space.dirs.n < 6 or goalward is None:
         return max(comps, key=len)
     D = space.dirs.vectors
-    return max(comps, key=lambda c: (round(float(np.max(D[c] @ goalward)), 9), -int(np.min(key[c])), len(c)))
+    return max(comps, key=lambda c: (round(float(np.max(D[c] @ goalward)), 9), -int(np.min(key[c])), len(c),
+                                     -int(np.min(c))))
 
 
 def step_mask(space: StateSpace, s: str, c: str, strong: dict[str, float] | None = None) -> np.ndarray:

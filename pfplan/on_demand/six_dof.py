@@ -164,7 +164,11 @@ def frontiers_on_faces(part: Partition) -> Frontiers:
     (:func:`pfplan.cgraph.frontiers`) needs a neighbourhood search and an SVD per face, too slow for the
     tens of thousands of faces of a six-dof grid; the axis normals are coarser (more normals, so the
     rules that ask for some normal with ``delta . n >= 0`` admit more successors, never fewer). One shared
-    face makes a frontier when two leave the start apart from the goal (:data:`FRONTIER_FACES`)."""
+    face makes a frontier when two leave the start apart from the goal (:data:`FRONTIER_FACES`), and, as on
+    the dense grids (:func:`pfplan.cgraph.small_sps`), next to an SP of one cell: it shares one face with each
+    neighbour, so asked two it was an island whose states lead only to each other (seed 2 of the six-dof
+    family: square-peg-006 refused from such a start state, ``acdO_5``; square-peg-005's ``abcdO_14`` and
+    square-peg-007's ``abcdC`` met at run time and not re-planned, ``replan failed``)."""
     grid = part.sp_grid
     n = grid.ndim
     faces: dict = {}
