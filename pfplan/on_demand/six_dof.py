@@ -38,7 +38,7 @@ from typing import Callable
 import networkx as nx
 import numpy as np
 
-from pfplan.cgraph import Frontiers, sp_faces
+from pfplan.cgraph import Frontiers, small_sps, sp_faces
 from pfplan.errors import UnsupportedTaskError
 from pfplan.fcl_scene import Scene, check_start
 from pfplan.nominal import toward_goal_parts
@@ -164,7 +164,11 @@ def frontiers_on_faces(part: Partition) -> Frontiers:
     (:func:`pfplan.cgraph.frontiers`) needs a neighbourhood search and an SVD per face, too slow for the
     tens of thousands of faces of a six-dof grid; the axis normals are coarser (more normals, so the
     rules that ask for some normal with ``delta . n >= 0`` admit more successors, never fewer). One shared
-    face makes a frontier when two leave the start apart from the goal (:data:`FRONTIER_FACES`)."""
+    face makes a frontier when two leave the start apart from the goal (:data:`FRONTIER_FACES`), and, as on
+    the dense grids (:func:`pfplan.cgraph.small_sps`), next to an SP of one cell: it shares one face with each
+    neighbour, so asked two it was an island whose states lead only to each other (seed 2 of the six-dof
+    family: square-peg-006 refused from such a start state, ``acdO_5``; square-peg-005's ``abcdO_14`` and
+    square-peg-007's ``abcdC`` met at run time and not re-planned, ``replan failed``)."""
     grid = part.sp_grid
     n = grid.ndim
     faces: dict = {}
@@ -180,7 +184,7 @@ def frontiers_on_faces(part: Partition) -> Frontiers:
     for (p, c), es in axes.items():
         nr = np.array(sorted(es))
         normals[(p, c)], normals[(c, p)] = nr, -nr
-    fr = Frontiers(faces=faces, normals=normals)
+    fr = Frontiers(faces=faces, normals=normals, small=small_sps(grid))
     if not start_meets_goal(part, fr):
         fr.min_faces = FRONTIER_FACES
     return fr
