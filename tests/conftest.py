@@ -78,6 +78,18 @@ def corner():
     return analysis(str(ROOT / "tasks" / "block_corner_2d.yaml"))
 
 
+def executor_on(an, mode: str = "hybrid", **control):
+    """An executor of ``an``'s plan in ``mode``, the task's ``control`` settings replaced by ``control``."""
+    from pfplan.executor import Executor
+    from pfplan.pipeline import solve
+    from pfplan.run_operators import Operators
+
+    if control:
+        an = dataclasses.replace(an, task=dataclasses.replace(an.task, control=dataclasses.replace(an.task.control,
+                                                                                                   **control)))
+    return Executor(an, Operators.from_solution(an, solve(an)), mode)
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _analysis_cache_in_a_temporary_folder(tmp_path_factory):
     """Tests never write the user's analysis cache (~/.cache/pfplan): PFPLAN_CACHE points elsewhere."""

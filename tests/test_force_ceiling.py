@@ -7,19 +7,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pfplan.executor import Executor
 from pfplan.plan_model import AccommodatingHybridSpec, DampingSpec, HybridSpec
-from pfplan.pipeline import solve
-from pfplan.run_operators import Operators
+from conftest import executor_on
 
 ON_FLOOR = np.array([0.08, 0.0005])  #: aA pressed (0, 4) N; its hybrid spec: force along y, velocity along -x
 ABOVE_FLOOR = np.array([0.08, 0.002])  #: aO with no force
-
-
-def _ex(an, mode="hybrid", **control):
-    if control:
-        an = replace(an, task=replace(an.task, control=replace(an.task.control, **control)))
-    return Executor(an, Operators.from_solution(an, solve(an)), mode)
 
 
 def test_hybrid_motion_yields_once_a_velocity_controlled_row_reads_past_the_force_limit(corner):
@@ -29,7 +21,7 @@ def test_hybrid_motion_yields_once_a_velocity_controlled_row_reads_past_the_forc
     ``control.force_limit`` moves the ceiling; damping is never touched."""
     c = corner.task.control
     assert c.force_limit == 10.0
-    ex = _ex(corner)
+    ex = executor_on(corner)
     plan = ex.decide(0.0, ON_FLOOR, np.array([0.0, 4.0])).spec
     assert type(plan) is HybridSpec and plan.force_basis == ((0.0, 1.0),)
     assert ex.decide(0.01, ON_FLOOR, np.array([0.0, 30.0])).spec is plan
@@ -40,17 +32,17 @@ def test_hybrid_motion_yields_once_a_velocity_controlled_row_reads_past_the_forc
     assert (d.spec.force_basis, d.spec.velocity_direction, d.spec.force) == (plan.force_basis,
                                                                           plan.velocity_direction, plan.force)
     assert ex.decide(0.04, ON_FLOOR, np.array([0.0, 4.0])).spec == d.spec
-    higher = _ex(corner, force_limit=15.0)
+    higher = executor_on(corner, force_limit=15.0)
     own = higher.decide(0.0, ON_FLOOR, np.array([0.0, 4.0])).spec
     assert higher.decide(0.01, ON_FLOOR, np.array([12.0, 4.0])).spec is own
-    damped = _ex(corner, mode="damping")
+    damped = executor_on(corner, mode="damping")
     damped.decide(0.0, ON_FLOOR, np.array([0.0, 4.0]))
     assert type(damped.decide(0.01, ON_FLOOR, np.array([40.0, 4.0])).spec) is DampingSpec
 
 
 def test_a_new_state_takes_its_own_spec_back(corner):
     """The yield lasts the hold: entering another state gives that state's spec as planned."""
-    ex = _ex(corner)
+    ex = executor_on(corner)
     ex.decide(0.0, ON_FLOOR, np.array([0.0, 4.0]))
     assert isinstance(ex.decide(0.01, ON_FLOOR, np.array([12.0, 4.0])).spec, AccommodatingHybridSpec)
     for k in range(2):  # confirmed: aO
