@@ -17,7 +17,8 @@ controller commands. At every decision it
    while the part rests on the state's contacts (since the last decision it has moved into none
    of its hypotheses' contacts faster than ``goal_claim.SETTLED_SPEED`` times the commanded speed: a part
    still sliding down a wall, its reading turned by the contact's compliance, is not yet on the
-   bottom it seems to press); until then the last command goes on (six dofs: the state presses
+   bottom it seems to press); until then the last command goes on (six dofs, and with a turn below six dofs
+   in damping and stiffness: the state presses
    straight onto the goal parts and the reading must be taken once that press has acted for
    ``PRESS_TIME``, in hybrid with its force loop no longer driving the part into the goal parts,
    :mod:`pfplan.goal_claim`; so does a state that may be at the goal once it has held ``control.jam_time``); in a
@@ -143,9 +144,10 @@ class Executor(LoopEscapes):
         #: contacts, so the run's are built here too (:mod:`pfplan.rotating_hybrid`)
         self._rotating_hybrid = mode == "hybrid" and rotating_hybrid.applies(an)  # fewer than six dofs
         self._hybrid_specs: dict[tuple, HybridSpec] = {}
-        #: six dofs: a goal state presses onto the goal parts before a claim (hybrid too, since 2026-12-24)
-        #: (:mod:`pfplan.goal_claim`); the time that press began (None: not pressing)
-        self._press_goal = self._six_dof
+        #: six dofs: a goal state presses onto the goal parts before a claim (hybrid too, since 2026-12-24); a
+        #: rotating task of fewer dofs in damping and stiffness too (since 2026-12-25: a peg wedged on a rim's
+        #: corner read as a goal state) (:mod:`pfplan.goal_claim`); the time that press began (None: not pressing)
+        self._press_goal = self._six_dof or (mode != "hybrid" and any(an.task.rotational))
         self._pressed_since: float | None = None
         #: state -> (press direction, its specs: None in hybrid), None: nothing to press
         self._press: dict[str, tuple | None] = {}
@@ -203,8 +205,9 @@ class Executor(LoopEscapes):
         return self._named_at is None or bool(np.any(np.abs(q_hat - self._named_at) > self.an.cs.U))
 
     def _stalled_at_goal(self, t: float) -> bool:
-        """Six dofs: whether the non-goal state held presses onto the goal parts now
-        (:class:`pfplan.goal_claim.HeldPress`); the jam watch starts afresh as that press begins and ends."""
+        """Six dofs (and a rotating task's damping and stiffness): whether the non-goal state held presses onto the
+        goal parts now (:class:`pfplan.goal_claim.HeldPress`); the jam watch starts afresh as that press begins and
+        ends."""
         press, restart = self._held_press.step(t, self.sequence[-1][0], self.state,
                                                lambda: self._press_of(self.state) is not None)
         if restart:
@@ -230,7 +233,7 @@ class Executor(LoopEscapes):
         return Decision(name, spec, d)
 
     def _pressed_goal(self, t: float, before, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
-        """Six dofs, in a goal state: press straight onto the goal parts
+        """Six dofs (and a rotating task's damping and stiffness), in a goal state: press straight onto the goal parts
         (:func:`pfplan.goal_claim.press_direction`, its turn guarded; in hybrid the run-time spec of that
         direction, :meth:`_hybrid_spec`) and end with ``success`` on a firm reading
         taken while the part rests once the press has acted for :data:`~pfplan.goal_claim.PRESS_TIME`; a state

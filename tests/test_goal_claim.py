@@ -188,3 +188,39 @@ def test_a_peg_wedged_above_the_floor_is_not_claimed_in_hybrid(member003, monkey
     k, ex = _replay_6dof(an, ops, doc)
     assert ex.outcome == Outcome.SUCCESS and k >= len(doc["readings"]) - 2
     assert doc["readings"][k][15] > -0.0075  # true z: more than 0.6 mm above the floor (-8.1 mm)
+
+
+# --- with a turn below six dofs: the goal's press in damping and stiffness (issue 8, branch press17) ---
+
+def test_a_rotating_goal_is_claimed_only_under_a_press_onto_the_goal_parts(monkeypatch):
+    """tests/data/rotation/block_corner_rz.yaml (x, y, rz): in damping and stiffness a goal state's command presses
+    straight onto the goal parts (into the corner: both translations negative, no turn) and a firm reading of a
+    resting part ends the run only once that press has acted for PRESS_TIME; hybrid keeps the last command (its
+    run-time specs, pfplan/rotating_hybrid.py). Fails without the press: the run ended on the second reading, under
+    the last operator's command (a peg wedged on a rim's corner read as a goal state: peg-ry-001 damping trial 3
+    and peg-ry-002 stiffness trial 0 of the rotating family of seed 3)."""
+    from conftest import analysis
+    import pfplan.executor as executor
+    from pfplan.goal_claim import PRESS_TIME, press_direction
+
+    an = analysis(str(Path(__file__).resolve().parent / "data" / "rotation" / "block_corner_rz.yaml"))
+    sol = solve(an)
+    goal = next(s for s in an.partition.states if s.goal)
+    press = press_direction(an, goal.name)
+    assert press is not None and np.all(press[:2] < -0.3) and press[2] == 0.0
+    monkeypatch.setattr(executor, "classify_reading", lambda an_, q, f: goal)
+    q = np.zeros(3)
+    f = -5.0 * an.task.uncertainty.force_magnitude * press  # a firm reading, the part at rest
+    times = np.arange(0.0, 0.2, 0.01)
+    for mode in ("damping", "stiffness", "hybrid"):
+        ex = executor.Executor(an, Operators.from_solution(an, sol), mode)
+        decisions = [ex.decide(float(t), q, f) for t in times]
+        ended = [t for t, d in zip(times, decisions) if d.outcome is not None]
+        assert ended and decisions[-1].outcome == Outcome.SUCCESS, mode
+        if mode == "hybrid":
+            assert ended[0] < PRESS_TIME and decisions[0].direction is None, mode
+            continue
+        assert ended[0] >= PRESS_TIME - 1e-9, mode
+        first = decisions[0]
+        assert first.outcome is None and np.allclose(first.direction, press), mode
+        assert np.allclose(first.spec.direction, press), mode
