@@ -1,4 +1,5 @@
-"""Six dofs: a goal claimed under a press straight onto the goal parts (DESIGN.md §7, §8; issue 9).
+"""Six dofs, and a turn below six dofs: a goal claimed under a press straight onto the goal parts (DESIGN.md §7,
+§8; issues 8 and 9).
 
 The executor ends a run with ``success`` in a goal state on a firm reading taken while the part rests
 (:mod:`pfplan.executor`); until then the last command goes on. On the peg that last command was often the
@@ -37,6 +38,13 @@ rest of it sideways, and was claimed (shipped peg, seed 1, hybrid trials 10, 81,
 square-peg-003 trial 12, square-peg-006 trial 0 of the family). So in hybrid a claim also needs the force loop to
 have stopped driving the part into the goal parts (:func:`force_loop_settled`): on the goal, the goal parts carry
 the press and the loop's error along their normal vanishes.
+
+A rotating task of fewer dofs gets the same press in damping and stiffness (its hybrid keeps the last command: its
+run-time specs, :mod:`pfplan.rotating_hybrid`, were not measured with the press). There a peg wedged tilted on the
+hole's far rim, short of the bottom, read as a goal state under the last operator's command (the rotating family of
+seed 3, ``peg-ry-001`` damping trial 3: ``gjqJQ``, the true contact the far rim only; ``peg-ry-002`` stiffness trial 0:
+``cdfjFJ``, turning at about 1 rad/s): "goal not confirmed". Pressed straight down for ``PRESS_TIME``, both went on
+to the bottom and were claimed there (true contacts the bottom and the far rim).
 """
 
 from __future__ import annotations
