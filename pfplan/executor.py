@@ -164,23 +164,17 @@ class Executor(LoopEscapes):
         #: (state, direction) pairs re-planned without for swinging (:meth:`_swinging`)
         self._swings, self._guard_on, self._swung = 0, False, set()
         #: the held null state's press that fits no state (:mod:`pfplan.null_press`); hybrid: the force ceiling
-        #: (:mod:`pfplan.force_ceiling`) and the last spec decided (the one a decision without a spec keeps)
+        #: (:mod:`pfplan.force_ceiling`)
         self._null_press = NullPress(an)
         self._ceiling = ForceCeiling(c, an.task.rotational) if mode == "hybrid" else None
-        self._last_spec: ModeSpec | None = None
 
     def decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         """One decision from the measured configuration (dof units) and force (scaled, N)."""
         d = self._decide(t, q_hat, f_hat)
         if self._ceiling is None or d.outcome is not None or d.state is None:
             return d
-        spec = d.spec if d.spec is not None else self._last_spec
-        if d.spec is not None:
-            self._last_spec = d.spec
-        if not isinstance(spec, HybridSpec):
-            return d
-        applied = self._ceiling.spec(spec, f_hat)
-        return d if applied is spec else Decision(d.state, applied, d.direction)
+        capped = self._ceiling.capped(d.spec, f_hat)
+        return d if capped is None else Decision(d.state, capped, d.direction)
 
     def _decide(self, t: float, q_hat: np.ndarray, f_hat: np.ndarray) -> Decision:
         if self.outcome is not None:
@@ -197,8 +191,9 @@ class Executor(LoopEscapes):
         elif name == self.state:
             self._candidate, self._seen, self._disagree = None, 0, 0
             self._named_at = self._last_pose[1]  # this decision's pose, copied above
-        if self._null_press.step(t, self.an.space.state(self.state) if self.state else None, s, f_hat):
-            best = best_fitting(self.an, self.an.space.state(self.state).sp, f_hat)
+        held = self.an.space.state(self.state) if self.state else None
+        if self._null_press.step(t, held, s, f_hat):
+            best = best_fitting(self.an, held.sp, f_hat)
             if best is None:
                 return self._end(Outcome.JAM)
             self._enter(t, best)

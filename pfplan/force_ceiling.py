@@ -87,11 +87,22 @@ class ForceCeiling:
         self.on = False  #: whether the held state's motion yields (since the reading passed the limit)
         self.times = 0  #: how often the limit was passed in the run (for traces)
         self._made: dict[HybridSpec, AccommodatingHybridSpec] = {}
+        self._last = None  #: the last spec a decision gave (the one a decision without a spec keeps)
         self._rows: dict[int, tuple] = {}  #: id(spec) -> (spec, its off_basis rows): the specs are the executor's, kept
 
     def reset(self) -> None:
         """A new state is held: its spec as it is until a reading passes the limit."""
         self.on = False
+
+    def capped(self, decided, f_hat: np.ndarray):
+        """The executor's decision, spec ``decided`` (None: the last one goes on): the spec to send instead
+        (:meth:`spec` of the spec in force), or None when the spec in force stands (or is no hybrid spec)."""
+        if decided is not None:
+            self._last = decided
+        if not isinstance(self._last, HybridSpec):
+            return None
+        applied = self.spec(self._last, f_hat)
+        return None if applied is self._last else applied
 
     def spec(self, spec: HybridSpec, f_hat: np.ndarray) -> HybridSpec:
         """The spec to apply now: ``spec``, or once a reading of this hold has passed the limit its yielding form

@@ -266,8 +266,8 @@ class SixDofPartition(Partition):
         """:meth:`classify` of a pressed reading ``f_hat`` (``|f_hat| = mag``) at ``q_hat``, in SP ``sp``."""
         d = f_hat / mag
         mu_angle = float(np.arctan(self.task.friction))
-        shape = self.__dict__.setdefault("_shapes_of_sp", {})  # per SP, each cone's cone_shape: found once
-        shape = shape[sp] if sp in shape else shape.setdefault(sp, {h: cone_shape(g) for h, g in self.cones(sp).items()})
+        shapes = self.__dict__.setdefault("_shapes_of_sp", {})  # per SP, each cone's cone_shape: found once
+        shape = shapes.get(sp) or shapes.setdefault(sp, {h: cone_shape(g) for h, g in self.cones(sp).items()})
         label = frozenset(h for h, g in self.cones(sp).items()
                           if near_cone_one(d, g, mu_angle, self.task.uncertainty.force_angle, shape[h]))
         same = [st for st, hyps in self._force_states(sp) if hyps == label]
